@@ -1,0 +1,1 @@
+//! Wavefront OBJ meshes with MTL materials, through tobj.

@@ -1,0 +1,1 @@
+//! Texture images in: PNG and JPEG.

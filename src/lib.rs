@@ -1,0 +1,14 @@
+//! octoray: a stochastic (distribution) ray tracer.
+//!
+//! * [`formats`]: scene files (TOML, NFF, OBJ/MTL) and images in and out;
+//! * [`scene`]: the scene model every format loads into;
+//! * [`geometry`]: rays, boxes and the scalar intersection kernels;
+//! * [`accel`]: the BVH over all primitives (and the brute-force loop it is tested against);
+//! * [`sampling`]: deterministic keyed random numbers and the jittered grids;
+//! * [`render`]: the scalar reference engine, tiles, framebuffer and statistics.
+
+pub mod error;
+pub mod formats;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,58 @@
+//! The set of effects a scene calls for, found at load: the renderer simulates only these.
+
+use super::Scene;
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Effects {
+    /// aa above 1.
+    pub antialiasing: bool,
+    /// At least one sphere light with radius > 0 and more than one sample.
+    pub area_lights: bool,
+    /// At least one reflective material with gloss radius > 0 and samples > 1.
+    pub gloss: bool,
+    /// At least one material with reflectivity > 0 (mirror or glossy).
+    pub reflection: bool,
+    /// At least one material with transmission > 0.
+    pub refraction: bool,
+    /// At least one material with a texture.
+    pub textures: bool,
+    /// At least one triangle with per-vertex normals.
+    pub vertex_normals: bool,
+    pub spheres: bool,
+    pub triangles: bool,
+}
+
+impl Effects {
+    pub fn of(scene: &Scene) -> Effects {
+        let used = scene.used_materials();
+        let mats = || scene.materials.iter().zip(&used).filter(|(_, u)| **u).map(|(m, _)| m);
+        Effects {
+            antialiasing: scene.settings.aa > 1,
+            area_lights: scene.lights.iter().any(|l| l.is_area()),
+            gloss: mats().any(|m| m.is_glossy()),
+            reflection: mats().any(|m| m.reflects()),
+            refraction: mats().any(|m| m.transmits()),
+            textures: mats().any(|m| m.texture.is_some()),
+            vertex_normals: scene.triangles.iter().any(|t| t.has_normals()),
+            spheres: !scene.spheres.is_empty(),
+            triangles: !scene.triangles.is_empty(),
+        }
+    }
+
+    /// Names of the effects that are on, in a fixed order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let all = [
+            (self.antialiasing, "antialiasing"),
+            (self.area_lights, "area-lights"),
+            (self.gloss, "gloss"),
+            (self.reflection, "reflection"),
+            (self.refraction, "refraction"),
+            (self.textures, "textures"),
+            (self.vertex_normals, "vertex-normals"),
+            (self.spheres, "spheres"),
+            (self.triangles, "triangles"),
+        ];
+        all.iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect()
+    }
+}

@@ -1,0 +1,195 @@
+//! The scene model: what every format parses into and every engine renders.
+//!
+//! Data flows one way: scene files (`formats`) → [`Scene`] → acceleration structure (`accel`)
+//! → engines (`render`) → framebuffer → image.
+
+pub mod camera;
+pub mod effects;
+pub mod light;
+pub mod material;
+pub mod shape;
+pub mod texture;
+
+pub use camera::{Camera, CameraFrame};
+pub use effects::Effects;
+pub use light::Light;
+pub use material::{Gloss, Material};
+pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
+pub use texture::{Texture, TextureMode};
+
+use glam::{Vec2, Vec3};
+use std::path::PathBuf;
+
+/// How a render is run; every value has a documented default (docs/scene-format.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    /// N of the N×N jittered grid of samples per pixel; 1 is the pixel centre.
+    pub aa: u32,
+    /// Longest ray path: 1 traces camera rays only; 5 is a camera ray and 4 bounces.
+    pub max_depth: u32,
+    /// Secondary rays whose throughput (largest channel of the product of the weights along
+    /// the path) falls below this are not traced. Default 1/255: they cannot change an 8-bit pixel
+    /// by more than one level.
+    pub cutoff: f32,
+    pub seed: u64,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The file the scene came from (for messages).
+    pub source: PathBuf,
+    pub camera: Camera,
+    pub settings: RenderSettings,
+    pub background: Vec3,
+    pub ambient: Vec3,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub spheres: Vec<Sphere>,
+    pub triangles: Vec<Triangle>,
+    pub vertices: VertexPool,
+    /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    pub fn effects(&self) -> Effects {
+        Effects::of(self)
+    }
+
+    pub fn primitive_count(&self) -> usize {
+        self.spheres.len() + self.triangles.len()
+    }
+
+    /// Which materials some primitive refers to.
+    pub fn used_materials(&self) -> Vec<bool> {
+        let mut used = vec![false; self.materials.len()];
+        for s in &self.spheres {
+            used[s.material as usize] = true;
+        }
+        for t in &self.triangles {
+            used[t.material as usize] = true;
+        }
+        used
+    }
+
+    /// Axis-aligned bounds of all primitives (min, max); an empty scene gives (+inf, -inf).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut lo = Vec3::INFINITY;
+        let mut hi = Vec3::NEG_INFINITY;
+        for s in &self.spheres {
+            lo = lo.min(s.center - s.radius);
+            hi = hi.max(s.center + s.radius);
+        }
+        for t in &self.triangles {
+            for p in self.vertices.corners(t) {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Collects a scene from any format: parsers add materials, lights and primitives, and the
+/// builder checks what every format shares (zero-area triangles are skipped and counted).
+#[derive(Debug)]
+pub struct SceneBuilder {
+    scene: Scene,
+    zero_area: usize,
+}
+
+impl SceneBuilder {
+    pub fn new(source: impl Into<PathBuf>, camera: Camera) -> Self {
+        SceneBuilder {
+            scene: Scene {
+                source: source.into(),
+                camera,
+                settings: RenderSettings::default(),
+                background: Vec3::ZERO,
+                ambient: Vec3::ONE,
+                lights: Vec::new(),
+                materials: Vec::new(),
+                textures: Vec::new(),
+                spheres: Vec::new(),
+                triangles: Vec::new(),
+                vertices: VertexPool::default(),
+                warnings: Vec::new(),
+            },
+            zero_area: 0,
+        }
+    }
+
+    pub fn scene_mut(&mut self) -> &mut Scene {
+        &mut self.scene
+    }
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn add_material(&mut self, m: Material) -> u32 {
+        self.scene.materials.push(m);
+        (self.scene.materials.len() - 1) as u32
+    }
+    pub fn add_texture(&mut self, t: Texture) -> u32 {
+        self.scene.textures.push(t);
+        (self.scene.textures.len() - 1) as u32
+    }
+    pub fn add_light(&mut self, l: Light) {
+        self.scene.lights.push(l);
+    }
+    pub fn add_sphere(&mut self, center: Vec3, radius: f32, material: u32) {
+        self.scene.spheres.push(Sphere { center, radius, material });
+    }
+    pub fn add_position(&mut self, p: Vec3) -> u32 {
+        self.scene.vertices.positions.push(p);
+        (self.scene.vertices.positions.len() - 1) as u32
+    }
+    pub fn add_normal(&mut self, n: Vec3) -> u32 {
+        self.scene.vertices.normals.push(n);
+        (self.scene.vertices.normals.len() - 1) as u32
+    }
+    pub fn add_uv(&mut self, uv: Vec2) -> u32 {
+        self.scene.vertices.uvs.push(uv);
+        (self.scene.vertices.uvs.len() - 1) as u32
+    }
+
+    /// Adds a triangle whose indices refer to vertices already added; a triangle of zero area
+    /// (including one with repeated or collinear corners) is skipped and counted. Returns
+    /// whether it was kept.
+    pub fn add_triangle(&mut self, t: Triangle) -> bool {
+        let [a, b, c] = self.scene.vertices.corners(&t);
+        let area2 = (b - a).cross(c - a).length_squared();
+        if !(area2 > 0.0) || !area2.is_finite() {
+            self.zero_area += 1;
+            return false;
+        }
+        self.scene.triangles.push(t);
+        true
+    }
+
+    /// Adds a triangle from its corners alone (no normals or UVs).
+    pub fn add_flat_triangle(&mut self, p: [Vec3; 3], material: u32) -> bool {
+        let i = p.map(|v| self.add_position(v));
+        self.add_triangle(Triangle { p: i, n: [NO_INDEX; 3], uv: [NO_INDEX; 3], material })
+    }
+
+    pub fn warn(&mut self, w: impl Into<String>) {
+        self.scene.warnings.push(w.into());
+    }
+
+    pub fn finish(mut self) -> Scene {
+        if self.zero_area > 0 {
+            let n = self.zero_area;
+            let what = if n == 1 { "triangle" } else { "triangles" };
+            self.scene.warnings.push(format!("skipped {n} zero-area {what}"));
+        }
+        self.scene
+    }
+}

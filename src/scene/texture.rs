@@ -1,0 +1,66 @@
+//! Image textures: bilinear lookup with repeat wrap, applied OpenGL-style to the material.
+
+use glam::{Vec2, Vec3};
+
+/// How the texel colour Ct combines with a material colour Cf (OpenGL's texture environment).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TextureMode {
+    /// GL_MODULATE: C = Cf·Ct.
+    Modulate,
+    /// GL_BLEND: C = Cf·(1−Ct) + Cc·Ct with a constant colour Cc.
+    Blend(Vec3),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// Row-major texels, row 0 at the top of the image, values in [0, 1] (not gamma-decoded:
+    /// octoray's output is written the same way).
+    pub texels: Vec<Vec3>,
+    pub mode: TextureMode,
+}
+
+impl Texture {
+    pub fn solid(color: Vec3, mode: TextureMode) -> Self {
+        Texture { name: "solid".into(), width: 1, height: 1, texels: vec![color], mode }
+    }
+
+    #[inline]
+    fn texel(&self, x: i64, y: i64) -> Vec3 {
+        let x = x.rem_euclid(self.width as i64) as usize;
+        let y = y.rem_euclid(self.height as i64) as usize;
+        self.texels[y * self.width as usize + x]
+    }
+
+    /// Bilinearly interpolated colour at (u, v), v = 0 at the bottom of the image (OBJ's
+    /// convention); texel centres sit at half-integer positions; wrap is repeat.
+    pub fn lookup(&self, uv: Vec2) -> Vec3 {
+        if !uv.is_finite() {
+            return self.texels[0];
+        }
+        // Reduce to [0, 1) first so f32 → i64 never saturates for huge coordinates.
+        let u = uv.x - uv.x.floor();
+        let v = uv.y - uv.y.floor();
+        let x = u * self.width as f32 - 0.5;
+        let y = (1.0 - v) * self.height as f32 - 0.5;
+        let x0 = x.floor();
+        let y0 = y.floor();
+        let fx = x - x0;
+        let fy = y - y0;
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let top = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
+        let bottom = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        top.lerp(bottom, fy)
+    }
+
+    /// Applies the texture environment to a material colour `cf` given the texel `ct`.
+    #[inline]
+    pub fn apply(&self, cf: Vec3, ct: Vec3) -> Vec3 {
+        match self.mode {
+            TextureMode::Modulate => cf * ct,
+            TextureMode::Blend(cc) => cf * (Vec3::ONE - ct) + cc * ct,
+        }
+    }
+}
