@@ -7,8 +7,16 @@
 //! * [`sampling`]: deterministic keyed random numbers and the jittered grids;
 //! * [`render`]: the scalar reference engine, tiles, framebuffer and statistics.
 
+// `!(x > 0.0)` is how the kernels say "not positive, or NaN": deliberate, not a style slip.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod error;
 pub mod formats;
 pub mod scene;
 
 pub use error::{Error, Result};
+pub mod accel;
+pub mod geometry;
+pub mod render;
+pub mod sampling;
+pub mod testutil;

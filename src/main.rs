@@ -1,1 +1,7 @@
-fn main() {}
+//! The `octoray` command line: render, info, diff.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

@@ -4,9 +4,9 @@
 //! what was expected; none panics.
 
 pub mod image_out;
-pub mod texture_io;
 pub mod nff;
 pub mod obj;
+pub mod texture_io;
 pub mod toml_scene;
 
 use crate::{Error, Result, scene::Scene};
@@ -25,5 +25,6 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 /// Reads a whole text file, mapping I/O failures to an error naming the file.
 pub fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
-    String::from_utf8(bytes).map_err(|e| Error::file(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+    String::from_utf8(bytes)
+        .map_err(|e| Error::file(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
 }

@@ -166,7 +166,7 @@ impl SceneBuilder {
     pub fn add_triangle(&mut self, t: Triangle) -> bool {
         let [a, b, c] = self.scene.vertices.corners(&t);
         let area2 = (b - a).cross(c - a).length_squared();
-        if !(area2 > 0.0) || !area2.is_finite() {
+        if area2 <= 0.0 || !area2.is_finite() {
             self.zero_area += 1;
             return false;
         }

@@ -1,0 +1,25 @@
+//! Every primitive against every ray: the ground truth the BVH is tested against.
+
+use super::{Aggregate, Hit, PrimitiveSet};
+use crate::geometry::Ray;
+
+pub struct BruteForce<'a> {
+    pub prims: &'a PrimitiveSet,
+}
+
+impl Aggregate for BruteForce<'_> {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let mut r = *ray;
+        let mut best = None;
+        for p in 0..self.prims.len() as u32 {
+            if let Some(h) = self.prims.intersect(p, &r) {
+                r.tmax = h.t;
+                best = Some(h);
+            }
+        }
+        best
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        (0..self.prims.len() as u32).any(|p| self.prims.intersect(p, ray).is_some())
+    }
+}

@@ -1,0 +1,82 @@
+//! `octoray info SCENE`.
+
+use octoray::formats::load_scene;
+use octoray::scene::{Light, TextureMode};
+use std::path::Path;
+use std::process::ExitCode;
+
+fn v3(v: glam::Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
+}
+
+pub fn run(path: &Path) -> octoray::Result<ExitCode> {
+    let scene = load_scene(path)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    let c = &scene.camera;
+    println!("scene       {}", path.display());
+    println!(
+        "camera      eye {} look_at {} up {} fov {}° {}x{}",
+        v3(c.eye),
+        v3(c.look_at),
+        v3(c.up),
+        c.vfov_deg,
+        c.width,
+        c.height
+    );
+    let s = &scene.settings;
+    println!("settings    aa {} max_depth {} cutoff {} seed {}", s.aa, s.max_depth, s.cutoff, s.seed);
+    println!(
+        "primitives  {} ({} spheres, {} triangles)",
+        scene.primitive_count(),
+        scene.spheres.len(),
+        scene.triangles.len()
+    );
+    let (lo, hi) = scene.bounds();
+    if scene.primitive_count() > 0 {
+        println!("bounds      {} .. {}", v3(lo), v3(hi));
+    }
+    println!("lights      {}", scene.lights.len());
+    for l in &scene.lights {
+        match l {
+            Light::Point { position, color } => println!("  point   at {} colour {}", v3(*position), v3(*color)),
+            Light::Sphere { center, radius, color, samples } => println!(
+                "  sphere  at {} radius {radius} colour {} samples {samples}x{samples} ({} shadow rays)",
+                v3(*center),
+                v3(*color),
+                l.grid_n() * l.grid_n()
+            ),
+        }
+    }
+    let used = scene.used_materials();
+    println!("materials   {}", scene.materials.len());
+    for (m, used) in scene.materials.iter().zip(used) {
+        let mut parts = vec![format!("ka {} kd {}", v3(m.ambient), v3(m.diffuse))];
+        if m.specular.max_element() > 0.0 {
+            parts.push(format!("ks {} n {}", v3(m.specular), m.shininess));
+        }
+        if m.reflects() {
+            parts.push(format!("kr {}", v3(m.reflectivity)));
+        }
+        if m.is_glossy() {
+            parts.push(format!("gloss {}x{} radius {}", m.gloss.samples, m.gloss.samples, m.gloss.radius));
+        }
+        if m.transmits() {
+            parts.push(format!("kt {} ior {}", v3(m.transmission), m.ior));
+        }
+        if let Some(t) = m.texture {
+            let t = &scene.textures[t as usize];
+            let mode = match t.mode {
+                TextureMode::Modulate => "modulate".to_string(),
+                TextureMode::Blend(c) => format!("blend {}", v3(c)),
+            };
+            parts.push(format!("texture {} {}x{} {mode}", t.name, t.width, t.height));
+        }
+        let unused = if used { "" } else { " (unused)" };
+        println!("  {:<10} {}{unused}", m.name, parts.join(", "));
+    }
+    let fx = scene.effects().names();
+    println!("effects     {}", if fx.is_empty() { "none".into() } else { fx.join(" ") });
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,42 @@
+//! Argument parsing and the three subcommands.
+
+mod diff;
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "octoray", version, about = "A stochastic (distribution) ray tracer")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (.toml or .nff) to an image (.png, .pfm or .exr).
+    Render(render::RenderArgs),
+    /// Describe a scene: primitives, lights, materials, bounds, effects.
+    Info { scene: PathBuf },
+    /// Compare two images: mean and max difference, PSNR, differing pixels.
+    Diff(diff::DiffArgs),
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render::run(args),
+        Command::Info { scene } => info::run(&scene),
+        Command::Diff(args) => diff::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

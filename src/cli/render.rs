@@ -1,0 +1,216 @@
+//! `octoray render SCENE [-o OUT] [options]`.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use octoray::formats::image_out::{ImageFormat, write_image};
+use octoray::formats::load_scene;
+use octoray::render::{self, Region, RenderOptions};
+use octoray::scene::{Light, Scene};
+use octoray::{Error, Result};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file: .toml (octoray's format) or .nff (Eric Haines' NFF).
+    scene: PathBuf,
+    /// Output image: .png (8-bit), .pfm or .exr (linear float). Default: the scene's name, .png.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Anti-aliasing: N×N jittered samples per pixel (1 to 64).
+    #[arg(long)]
+    aa: Option<u32>,
+    /// N×N samples for every sphere light (1 to 64).
+    #[arg(long)]
+    light_samples: Option<u32>,
+    /// N×N rays for every glossy material (1 to 64).
+    #[arg(long)]
+    gloss_samples: Option<u32>,
+    /// Longest ray path (1 = camera rays only).
+    #[arg(long)]
+    max_depth: Option<u32>,
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed of every random number (the image is a pure function of it).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Render only the pixels x0 <= x < x1, y0 <= y < y1: exactly that crop of the full image.
+    #[arg(long, value_name = "x0,y0,x1,y1")]
+    region: Option<String>,
+    /// Write a JSON summary: rays per kind, time per phase, Mrays/s, non-finite samples, effects.
+    #[arg(long, value_name = "FILE.json")]
+    stats: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn check_range(name: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
+    if v < lo || v > hi {
+        return Err(Error::msg(format!("--{name} {v}: expected a whole number from {lo} to {hi}")));
+    }
+    Ok(v)
+}
+
+/// Applies the command-line overrides to a loaded scene.
+fn apply_overrides(scene: &mut Scene, a: &RenderArgs) -> Result<()> {
+    if let Some(n) = a.aa {
+        scene.settings.aa = check_range("aa", n, 1, 64)?;
+    }
+    if let Some(n) = a.light_samples {
+        let n = check_range("light-samples", n, 1, 64)?;
+        for l in &mut scene.lights {
+            if let Light::Sphere { samples, .. } = l {
+                *samples = n;
+            }
+        }
+    }
+    if let Some(n) = a.gloss_samples {
+        let n = check_range("gloss-samples", n, 1, 64)?;
+        for m in &mut scene.materials {
+            m.gloss.samples = n;
+        }
+    }
+    if let Some(d) = a.max_depth {
+        scene.settings.max_depth = check_range("max-depth", d, 1, 64)?;
+    }
+    if let Some(w) = a.width {
+        scene.camera.width = check_range("width", w, 1, 32768)?;
+    }
+    if let Some(h) = a.height {
+        scene.camera.height = check_range("height", h, 1, 32768)?;
+    }
+    if let Some(s) = a.seed {
+        scene.settings.seed = s;
+    }
+    Ok(())
+}
+
+pub fn run(a: RenderArgs) -> Result<ExitCode> {
+    let t_start = Instant::now();
+    let output = a.output.clone().unwrap_or_else(|| {
+        PathBuf::from(a.scene.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "out".into()))
+            .with_extension("png")
+    });
+    // Fail on a bad output name before spending time on the render.
+    ImageFormat::from_path(&output)?;
+    if let Some(s) = &a.stats
+        && s.extension().and_then(|e| e.to_str()) != Some("json")
+    {
+        return Err(Error::file(s, "--stats expects a .json file name"));
+    }
+    if a.threads == Some(0) {
+        return Err(Error::msg("--threads 0: expected at least 1"));
+    }
+    let mut scene = load_scene(&a.scene)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", a.scene.display());
+    }
+    apply_overrides(&mut scene, &a)?;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let region = a.region.as_deref().map(|r| Region::parse(r, w, h)).transpose()?;
+    let load_seconds = t_start.elapsed().as_secs_f64();
+
+    let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);
+    let bar = if !a.quiet && std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(pixels);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {eta} left")
+                .expect("valid template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let progress = |n: u64| {
+        if let Some(b) = &bar {
+            b.inc(n);
+        }
+    };
+    let opts = RenderOptions { threads: a.threads, region, ..Default::default() };
+    let out = render::render(&scene, &opts, &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+
+    let t_write = Instant::now();
+    write_image(&output, &out.image)?;
+    let write_seconds = t_write.elapsed().as_secs_f64();
+    let total_seconds = t_start.elapsed().as_secs_f64();
+    let st = &out.stats;
+    let r = &st.trace.rays;
+    if let Some(path) = &a.stats {
+        let json = serde_json::json!({
+            "scene": a.scene.display().to_string(),
+            "output": output.display().to_string(),
+            "engine": "scalar",
+            "width": w,
+            "height": h,
+            "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),
+            "threads": a.threads.unwrap_or_else(rayon::current_num_threads),
+            "settings": {
+                "aa": scene.settings.aa,
+                "max_depth": scene.settings.max_depth,
+                "cutoff": scene.settings.cutoff,
+                "seed": scene.settings.seed,
+            },
+            "rays": {
+                "camera": r.camera, "shadow": r.shadow, "reflection": r.reflection,
+                "gloss": r.gloss, "refraction": r.refraction, "total": r.total(),
+            },
+            "camera_hits": st.trace.camera_hits,
+            "cutoff_rays": st.trace.cutoff_rays,
+            "nonfinite_samples": st.trace.nonfinite_samples,
+            "seconds": {
+                "load": load_seconds, "build": st.build_seconds, "render": st.render_seconds,
+                "write": write_seconds, "total": total_seconds,
+            },
+            "mrays_per_second": st.mrays_per_second(),
+            "bvh": { "nodes": st.bvh_nodes, "bytes": st.bvh_bytes },
+            "primitives": { "spheres": scene.spheres.len(), "triangles": scene.triangles.len() },
+            "effects": scene.effects().names(),
+        });
+        write_json(path, &json)?;
+    }
+    if !a.quiet {
+        eprintln!(
+            "{}: {}x{} in {:.3} s (load {:.3}, build {:.3}, render {:.3}, write {:.3})",
+            output.display(),
+            out.image.width,
+            out.image.height,
+            total_seconds,
+            load_seconds,
+            st.build_seconds,
+            st.render_seconds,
+            write_seconds
+        );
+        eprintln!(
+            "rays: {} camera, {} shadow, {} reflection, {} gloss, {} refraction; {:.2} Mrays/s",
+            r.camera,
+            r.shadow,
+            r.reflection,
+            r.gloss,
+            r.refraction,
+            st.mrays_per_second()
+        );
+        if st.trace.nonfinite_samples > 0 {
+            eprintln!("warning: {} non-finite samples were dropped", st.trace.nonfinite_samples);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes JSON atomically, like images.
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::file(path, format!("cannot create: {e}")))?;
+    serde_json::to_writer_pretty(tmp.as_file(), v).map_err(|e| Error::file(path, e.to_string()))?;
+    tmp.persist(path).map_err(|e| Error::file(path, e.error.to_string()))?;
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! Linear RGB pixels of a rendered image (or region), row-major, top row first.
+
+use glam::Vec3;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Framebuffer {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Vec3>,
+}
+
+impl Framebuffer {
+    pub fn new(width: u32, height: u32) -> Self {
+        Framebuffer { width, height, pixels: vec![Vec3::ZERO; width as usize * height as usize] }
+    }
+    #[inline]
+    pub fn get(&self, x: u32, y: u32) -> Vec3 {
+        self.pixels[y as usize * self.width as usize + x as usize]
+    }
+    #[inline]
+    pub fn set(&mut self, x: u32, y: u32, c: Vec3) {
+        self.pixels[y as usize * self.width as usize + x as usize] = c;
+    }
+    /// The sub-image [x0, x1) × [y0, y1).
+    pub fn crop(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> Framebuffer {
+        let mut out = Framebuffer::new(x1 - x0, y1 - y0);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                out.set(x - x0, y - y0, self.get(x, y));
+            }
+        }
+        out
+    }
+    /// 8-bit value of a linear channel: clamped to [0, 1], scaled by 255 and rounded.
+    #[inline]
+    pub fn to_u8(v: f32) -> u8 {
+        (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+    }
+}

@@ -1,0 +1,228 @@
+//! Engines, tiles and the render entry point.
+
+pub mod diff;
+pub mod framebuffer;
+pub mod light_sampling;
+pub mod scalar;
+pub mod stats;
+pub mod surface;
+
+pub use framebuffer::Framebuffer;
+pub use stats::{RayCounts, TraceStats};
+
+use crate::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
+use crate::geometry::Ray;
+use crate::sampling::{SampleKey, jittered_cell};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use glam::Vec3;
+use rayon::prelude::*;
+use scalar::{RayKind, ScalarTracer};
+use std::time::Instant;
+
+/// A rectangle of the image, [x0, x1) × [y0, y1) in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Region {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl Region {
+    pub fn full(width: u32, height: u32) -> Self {
+        Region { x0: 0, y0: 0, x1: width, y1: height }
+    }
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+    /// Parses `x0,y0,x1,y1` and checks it lies inside a `width`×`height` image.
+    pub fn parse(s: &str, width: u32, height: u32) -> Result<Region> {
+        let v: Vec<&str> = s.split(',').map(str::trim).collect();
+        let nums: Option<Vec<u32>> = v.iter().map(|x| x.parse().ok()).collect();
+        let bad = || {
+            Error::msg(format!(
+                "--region `{s}`: expected x0,y0,x1,y1 (four whole numbers, x0 < x1 <= {width}, y0 < y1 <= {height})"
+            ))
+        };
+        match nums.as_deref() {
+            Some(&[x0, y0, x1, y1]) if x0 < x1 && y0 < y1 && x1 <= width && y1 <= height => {
+                Ok(Region { x0, y0, x1, y1 })
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+/// Which acceleration the engine uses: the BVH, or every primitive for every ray (tests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AccelKind {
+    #[default]
+    Bvh,
+    BruteForce,
+}
+
+/// The order tiles are handed to the workers (the image must not depend on it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TileOrder {
+    #[default]
+    RowMajor,
+    Reversed,
+    /// A fixed pseudo-random permutation.
+    Shuffled(u64),
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct RenderOptions {
+    /// Worker threads; None uses rayon's global pool (all cores).
+    pub threads: Option<usize>,
+    pub region: Option<Region>,
+    pub tile_size: u32,
+    pub tile_order: TileOrder,
+    pub accel: AccelKind,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            threads: None,
+            region: None,
+            tile_size: 16,
+            tile_order: TileOrder::RowMajor,
+            accel: AccelKind::Bvh,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RenderStats {
+    pub trace: TraceStats,
+    pub build_seconds: f64,
+    pub render_seconds: f64,
+    pub bvh_nodes: usize,
+    pub bvh_bytes: usize,
+}
+
+impl RenderStats {
+    pub fn mrays_per_second(&self) -> f64 {
+        if self.render_seconds > 0.0 { self.trace.rays.total() as f64 / self.render_seconds / 1e6 } else { 0.0 }
+    }
+}
+
+pub struct RenderOutput {
+    pub image: Framebuffer,
+    pub stats: RenderStats,
+}
+
+/// Renders `scene` (or its region) with the scalar reference engine. `progress` is called with
+/// the number of pixels each finished tile covered.
+pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+    let run = || render_inner(scene, opts, progress);
+    match opts.threads {
+        None => Ok(run()),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::msg(format!("cannot start {n} threads: {e}")))?;
+            Ok(pool.install(run))
+        }
+    }
+}
+
+fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
+    let t0 = Instant::now();
+    let prims = PrimitiveSet::from_scene(scene);
+    let bvh = Bvh::build(&prims);
+    let build_seconds = t0.elapsed().as_secs_f64();
+    let mut stats =
+        RenderStats { build_seconds, bvh_nodes: bvh.nodes.len(), bvh_bytes: bvh.memory_bytes(), ..Default::default() };
+    let t1 = Instant::now();
+    let (image, trace) = match opts.accel {
+        AccelKind::Bvh => render_tiles(scene, &prims, &bvh, opts, progress),
+        AccelKind::BruteForce => render_tiles(scene, &prims, &BruteForce { prims: &prims }, opts, progress),
+    };
+    stats.render_seconds = t1.elapsed().as_secs_f64();
+    stats.trace = trace;
+    RenderOutput { image, stats }
+}
+
+fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> {
+    let mut out = Vec::new();
+    let mut y = region.y0;
+    while y < region.y1 {
+        let mut x = region.x0;
+        while x < region.x1 {
+            out.push(Region { x0: x, y0: y, x1: (x + size).min(region.x1), y1: (y + size).min(region.y1) });
+            x += size;
+        }
+        y += size;
+    }
+    match order {
+        TileOrder::RowMajor => {}
+        TileOrder::Reversed => out.reverse(),
+        TileOrder::Shuffled(seed) => {
+            // Fisher–Yates with keyed hashes: deterministic for a seed.
+            for i in (1..out.len()).rev() {
+                let j = (crate::sampling::key::mix64(seed ^ i as u64) % (i as u64 + 1)) as usize;
+                out.swap(i, j);
+            }
+        }
+    }
+    out
+}
+
+fn render_tiles<A: Aggregate>(
+    scene: &Scene,
+    prims: &PrimitiveSet,
+    agg: &A,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Framebuffer, TraceStats) {
+    let cam = &scene.camera;
+    let region = opts.region.unwrap_or(Region::full(cam.width, cam.height));
+    let tracer = ScalarTracer { scene, prims, agg };
+    let frame = cam.frame();
+    let aa = scene.settings.aa;
+    let aa_weight = 1.0 / (aa * aa) as f32;
+    let seed = scene.settings.seed;
+    let results: Vec<(Region, Vec<Vec3>, TraceStats)> = tiles(region, opts.tile_size.max(1), opts.tile_order)
+        .into_par_iter()
+        .map(|tile| {
+            let mut stats = TraceStats::default();
+            let mut px = Vec::with_capacity((tile.width() * tile.height()) as usize);
+            for y in tile.y0..tile.y1 {
+                for x in tile.x0..tile.x1 {
+                    let pixel = y * cam.width + x;
+                    let mut acc = Vec3::ZERO;
+                    for s in 0..aa * aa {
+                        let key = SampleKey::camera(seed, pixel, s);
+                        let off = jittered_cell(s, aa, key.uniform2(0));
+                        let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
+                        let ray = Ray::new(frame.eye, dir);
+                        tracer.trace(&ray, key, RayKind::Camera, 1, aa_weight, Vec3::ONE, &mut acc, &mut stats);
+                    }
+                    px.push(acc);
+                }
+            }
+            progress((tile.width() * tile.height()) as u64);
+            (tile, px, stats)
+        })
+        .collect();
+    let mut fb = Framebuffer::new(region.width(), region.height());
+    let mut total = TraceStats::default();
+    for (tile, px, stats) in results {
+        let mut i = 0;
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                fb.set(x - region.x0, y - region.y0, px[i]);
+                i += 1;
+            }
+        }
+        total += stats;
+    }
+    (fb, total)
+}

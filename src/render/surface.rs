@@ -1,0 +1,77 @@
+//! What shading needs of a hit: position, geometric and shading normals facing the incoming
+//! ray, texture coordinates and material. Shared by every engine.
+
+use crate::accel::{Hit, PrimitiveSet};
+use crate::geometry::Ray;
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfacePoint {
+    /// Hit position, rebuilt from the primitive (not o + t·d) for accuracy.
+    pub p: Vec3,
+    /// Unit geometric normal on the side the ray came from.
+    pub ng: Vec3,
+    /// Unit shading normal (interpolated vertex normal, else ng) on the same side.
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub material: u32,
+    /// True when the ray arrived on the outside (against the outward geometric normal).
+    pub entering: bool,
+}
+
+/// Spherical texture coordinates of a unit direction from a sphere's centre: u runs around the
+/// y axis from −x (u = 0) through +z, v from the south pole (0) to the north pole (1).
+#[inline]
+pub fn sphere_uv(n: Vec3) -> Vec2 {
+    let u = 0.5 + n.z.atan2(-n.x) * (0.5 * std::f32::consts::FRAC_1_PI);
+    let v = 0.5 + n.y.clamp(-1.0, 1.0).asin() * std::f32::consts::FRAC_1_PI;
+    Vec2::new(u.clamp(0.0, 1.0), v)
+}
+
+pub fn surface_point(scene: &Scene, prims: &PrimitiveSet, hit: &Hit, ray: &Ray) -> SurfacePoint {
+    let i = hit.prim as usize;
+    let (p, outward, shading, uv, material) = if i < prims.spheres.len() {
+        let s = &scene.spheres[i];
+        let q = ray.at(hit.t);
+        // Reproject onto the sphere: removes the error of o + t·d along the ray.
+        let d = q - s.center;
+        let len = d.length();
+        let n = if len > 0.0 { d / len } else { Vec3::Z };
+        let p = s.center + n * s.radius;
+        (p, n, n, sphere_uv(n), s.material)
+    } else {
+        let t = &scene.triangles[i - prims.spheres.len()];
+        let e = &prims.triangles[i - prims.spheres.len()];
+        let (u, v) = (hit.u, hit.v);
+        let w = 1.0 - u - v;
+        let p = e.v0 + e.e1 * u + e.e2 * v;
+        let ng = e.e1.cross(e.e2).normalize_or_zero();
+        let ns = if t.has_normals() {
+            let vn = &scene.vertices.normals;
+            let n = vn[t.n[0] as usize] * w + vn[t.n[1] as usize] * u + vn[t.n[2] as usize] * v;
+            let n = n.normalize_or_zero();
+            // Zero-length or cancelling vertex normals: fall back to the geometric normal.
+            if n == Vec3::ZERO { ng } else { n }
+        } else {
+            ng
+        };
+        let uv = if t.has_uvs() {
+            let vt = &scene.vertices.uvs;
+            vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
+        } else {
+            Vec2::new(u, v)
+        };
+        (p, ng, ns, uv, t.material)
+    };
+    let entering = ray.dir.dot(outward) <= 0.0;
+    let flip = if entering { 1.0 } else { -1.0 };
+    let ng = outward * flip;
+    let mut ns = shading * flip;
+    // An interpolated normal may lean past the horizon of the true surface: keep it on the
+    // ray's side so shading and secondary rays stay consistent.
+    if ns.dot(ng) < 0.0 {
+        ns = ng;
+    }
+    SurfacePoint { p, ng, ns, uv, material, entering }
+}

@@ -1,0 +1,82 @@
+//! Sampling keys: a ray's identity, hashed into its random numbers.
+//!
+//! A camera ray's key is (seed, pixel, AA sample) with an empty path. Each branch a ray's
+//! descendants take (reflection, gloss sample k, refraction, shadow ray to light l sample k)
+//! extends the path by hashing the branch into it, so a key names one node of the ray tree and
+//! nothing else: no shared generator, no dependence on the order of evaluation.
+
+/// The branches of the ray tree, each with its index (light sample, gloss sample).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Branch {
+    /// Mirror reflection (one ray).
+    Reflect,
+    /// Gloss sample k of the N×N grid, k = j·N + i.
+    Gloss(u32),
+    /// Refraction (or total internal reflection of the transmitted part).
+    Refract,
+    /// Shadow ray to light `light`, sample k of its N×N grid.
+    Light { light: u32, sample: u32 },
+}
+
+impl Branch {
+    #[inline]
+    fn code(self) -> u64 {
+        match self {
+            Branch::Reflect => 1 << 60,
+            Branch::Gloss(k) => (2 << 60) | k as u64,
+            Branch::Refract => 3 << 60,
+            Branch::Light { light, sample } => (4 << 60) | ((light as u64) << 24) | sample as u64,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SampleKey {
+    pub seed: u64,
+    /// y·width + x in the full image (so a region renders exactly its crop).
+    pub pixel: u32,
+    /// AA sample index k = j·N + i of the N×N pixel grid.
+    pub sample: u32,
+    /// Hash of the branches from the camera ray to this ray; 0 for a camera ray.
+    pub path: u64,
+}
+
+/// The 64-bit finaliser of SplitMix64 (Steele, Lea, Flood 2014): a bijection whose output bits
+/// each depend on every input bit.
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl SampleKey {
+    #[inline]
+    pub fn camera(seed: u64, pixel: u32, sample: u32) -> Self {
+        SampleKey { seed, pixel, sample, path: 0 }
+    }
+
+    /// The key of the child ray along `branch`.
+    #[inline]
+    pub fn child(self, branch: Branch) -> Self {
+        SampleKey { path: mix64(self.path ^ mix64(branch.code())), ..self }
+    }
+
+    /// 64 random bits for dimension `dim` of this key.
+    #[inline]
+    pub fn bits(self, dim: u32) -> u64 {
+        let mut h = mix64(self.seed);
+        h = mix64(h ^ ((self.pixel as u64) << 32 | self.sample as u64));
+        h = mix64(h ^ self.path);
+        mix64(h ^ dim as u64)
+    }
+
+    /// Two uniform numbers in [0, 1) with 24 bits each (every f32 of the form k/2^24).
+    #[inline]
+    pub fn uniform2(self, dim: u32) -> (f32, f32) {
+        let b = self.bits(dim);
+        const S: f32 = 1.0 / (1u32 << 24) as f32;
+        (((b >> 40) as u32) as f32 * S, (((b >> 8) & 0xFF_FFFF) as u32) as f32 * S)
+    }
+}

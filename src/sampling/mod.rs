@@ -1,0 +1,8 @@
+//! Deterministic sampling: every random number is a pure function of (seed, pixel, AA sample,
+//! the ray's path), so images do not depend on threads, tiles or engine. See docs/sampling.md.
+
+pub mod jitter;
+pub mod key;
+
+pub use jitter::{concentric_disk, jittered_cell};
+pub use key::{Branch, SampleKey};

@@ -1,0 +1,93 @@
+//! Scenes and meshes made in code, for tests, benchmarks and property tests.
+
+use crate::scene::{Camera, Gloss, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
+use glam::{Vec2, Vec3};
+
+pub fn camera(eye: Vec3, look_at: Vec3, width: u32, height: u32) -> Camera {
+    Camera { eye, look_at, up: Vec3::Y, vfov_deg: 45.0, width, height }
+}
+
+/// A builder with a camera at (0, 2, 6) looking at (0, 0.5, 0).
+pub fn builder(width: u32, height: u32) -> SceneBuilder {
+    let mut b = SceneBuilder::new("<test>", camera(Vec3::new(0.0, 2.0, 6.0), Vec3::new(0.0, 0.5, 0.0), width, height));
+    b.scene_mut().background = Vec3::new(0.1, 0.1, 0.2);
+    b
+}
+
+/// Adds the square [−h, h]² at height y, facing +y, as two triangles with UVs over [0, 1]².
+pub fn add_floor(b: &mut SceneBuilder, h: f32, y: f32, material: u32) {
+    let p = [Vec3::new(-h, y, -h), Vec3::new(-h, y, h), Vec3::new(h, y, h), Vec3::new(h, y, -h)];
+    let uv = [Vec2::new(0.0, 1.0), Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0)];
+    let pi = p.map(|v| b.add_position(v));
+    let ui = uv.map(|v| b.add_uv(v));
+    for [i, j, k] in [[0, 1, 2], [0, 2, 3]] {
+        b.add_triangle(Triangle { p: [pi[i], pi[j], pi[k]], n: [NO_INDEX; 3], uv: [ui[i], ui[j], ui[k]], material });
+    }
+}
+
+/// A closed UV sphere of `stacks`×`slices` quads (triangles at the poles) with smooth normals
+/// and UVs; 2·slices·(stacks − 1) triangles.
+pub fn add_uv_sphere(b: &mut SceneBuilder, center: Vec3, radius: f32, stacks: u32, slices: u32, material: u32) {
+    let mut rows = Vec::new();
+    for i in 0..=stacks {
+        let theta = std::f32::consts::PI * i as f32 / stacks as f32;
+        let mut row = Vec::new();
+        for j in 0..=slices {
+            let phi = 2.0 * std::f32::consts::PI * (j % slices) as f32 / slices as f32;
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let p = b.add_position(center + n * radius);
+            let nn = b.add_normal(n);
+            let uv = b.add_uv(Vec2::new(j as f32 / slices as f32, 1.0 - i as f32 / stacks as f32));
+            row.push((p, nn, uv));
+        }
+        rows.push(row);
+    }
+    let tri = |b: &mut SceneBuilder, v: [(u32, u32, u32); 3]| {
+        b.add_triangle(Triangle { p: v.map(|x| x.0), n: v.map(|x| x.1), uv: v.map(|x| x.2), material });
+    };
+    for i in 0..stacks as usize {
+        for j in 0..slices as usize {
+            let (a, bb, c, d) = (rows[i][j], rows[i][j + 1], rows[i + 1][j], rows[i + 1][j + 1]);
+            if i != 0 {
+                tri(b, [a, bb, c]);
+            }
+            if i + 1 != stacks as usize {
+                tri(b, [bb, d, c]);
+            }
+        }
+    }
+}
+
+pub fn material(diffuse: Vec3) -> Material {
+    Material { name: "m".into(), ambient: diffuse * 0.1, diffuse, ..Material::default() }
+}
+
+/// A small scene using every effect: a textured-free reflective floor, a glossy sphere, a glass
+/// sphere, a smooth mesh sphere, a point light and a sphere light; aa 2.
+pub fn showcase(width: u32, height: u32) -> Scene {
+    let mut b = builder(width, height);
+    let floor = b.add_material(Material { reflectivity: Vec3::splat(0.3), ..material(Vec3::new(0.8, 0.8, 0.7)) });
+    let glossy = b.add_material(Material {
+        specular: Vec3::splat(0.5),
+        shininess: 30.0,
+        reflectivity: Vec3::splat(0.5),
+        gloss: Gloss { radius: 0.1, samples: 2 },
+        ..material(Vec3::new(0.9, 0.3, 0.2))
+    });
+    let glass = b.add_material(Material {
+        transmission: Vec3::splat(0.9),
+        ior: 1.5,
+        reflectivity: Vec3::splat(0.1),
+        ..material(Vec3::splat(0.05))
+    });
+    let mesh =
+        b.add_material(Material { specular: Vec3::splat(0.3), shininess: 10.0, ..material(Vec3::new(0.2, 0.6, 0.9)) });
+    add_floor(&mut b, 5.0, 0.0, floor);
+    b.add_sphere(Vec3::new(-1.2, 0.7, 0.0), 0.7, glossy);
+    b.add_sphere(Vec3::new(0.3, 0.6, 1.2), 0.6, glass);
+    add_uv_sphere(&mut b, Vec3::new(1.4, 0.6, -0.5), 0.6, 8, 12, mesh);
+    b.add_light(Light::Point { position: Vec3::new(4.0, 6.0, 4.0), color: Vec3::splat(0.6) });
+    b.add_light(Light::Sphere { center: Vec3::new(-3.0, 5.0, 2.0), radius: 0.8, color: Vec3::splat(0.5), samples: 2 });
+    b.scene_mut().settings.aa = 2;
+    b.finish()
+}

@@ -1,0 +1,64 @@
+//! The image is a pure function of the scene and seed: same bits for any thread count, tile
+//! size, tile order, BVH or brute force; a region is exactly the crop of the full image.
+
+use octoray::render::{AccelKind, Region, RenderOptions, TileOrder, render};
+use octoray::testutil::showcase;
+
+fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::render::RenderOutput {
+    render(scene, &opts, &|_| {}).unwrap()
+}
+
+#[test]
+fn thread_count_tile_size_and_order_do_not_change_a_bit() {
+    let scene = showcase(64, 48);
+    let base = run(&scene, RenderOptions { threads: Some(1), ..Default::default() });
+    for (threads, tile_size, tile_order) in [
+        (2, 16, TileOrder::RowMajor),
+        (3, 7, TileOrder::Reversed),
+        (4, 5, TileOrder::Shuffled(42)),
+        (2, 64, TileOrder::Shuffled(7)),
+    ] {
+        let other = run(&scene, RenderOptions { threads: Some(threads), tile_size, tile_order, ..Default::default() });
+        assert!(base.image == other.image, "threads {threads}, tile {tile_size}, {tile_order:?} changed the image");
+        assert_eq!(base.stats.trace, other.stats.trace);
+    }
+    assert!(
+        base.stats.trace.rays.shadow > 0 && base.stats.trace.rays.gloss > 0 && base.stats.trace.rays.refraction > 0
+    );
+    assert_eq!(base.stats.trace.nonfinite_samples, 0);
+}
+
+#[test]
+fn region_is_exactly_the_crop() {
+    let scene = showcase(64, 48);
+    let full = run(&scene, RenderOptions::default());
+    for r in [
+        Region { x0: 0, y0: 0, x1: 1, y1: 1 },
+        Region { x0: 13, y0: 7, x1: 51, y1: 30 },
+        Region { x0: 60, y0: 40, x1: 64, y1: 48 },
+    ] {
+        let part = run(&scene, RenderOptions { region: Some(r), ..Default::default() });
+        assert!(part.image == full.image.crop(r.x0, r.y0, r.x1, r.y1), "region {r:?} differs from the crop");
+    }
+}
+
+#[test]
+fn bvh_renders_the_same_image_as_brute_force() {
+    let scene = showcase(40, 30);
+    let bvh = run(&scene, RenderOptions::default());
+    let brute = run(&scene, RenderOptions { accel: AccelKind::BruteForce, ..Default::default() });
+    assert!(bvh.image == brute.image);
+    assert_eq!(bvh.stats.trace, brute.stats.trace);
+}
+
+#[test]
+fn seed_changes_the_noise_only() {
+    let scene = showcase(40, 30);
+    let mut other = scene.clone();
+    other.settings.seed = 99;
+    let a = run(&scene, RenderOptions::default());
+    let b = run(&other, RenderOptions::default());
+    let d = octoray::render::diff::compare(&a.image, &b.image);
+    assert!(d.differing_pixels > 0, "a different seed must move some samples");
+    assert!(d.mean_abs < 0.02, "but only as noise: mean difference {}", d.mean_abs);
+}
