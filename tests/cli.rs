@@ -1,0 +1,146 @@
+//! The `octoray` command end to end: exit codes, messages, outputs that are whole or absent.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const NFF: &str = "v\nfrom 0 -5 1\nat 0 0 0.5\nup 0 0 1\nangle 40\nhither 0.01\nresolution 32 24\n\
+b 0.1 0.2 0.3\nl 3 -3 5\nf 0.9 0.4 0.3 0.7 0.3 20 0 0\ns 0 0 0.5 0.5\n\
+f 0.8 0.8 0.8 0.8 0 0 0 0\np 4\n-3 -3 0\n3 -3 0\n3 3 0\n-3 3 0\n";
+
+fn octoray(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn setup() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("ball.nff");
+    std::fs::write(&scene, NFF).unwrap();
+    (dir, scene)
+}
+
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".octoray-") || n.starts_with(".tmp"))
+        .collect()
+}
+
+#[test]
+fn render_writes_png_and_stats() {
+    let (dir, _) = setup();
+    let o = octoray(&["render", "ball.nff", "-o", "out.png", "--stats", "s.json", "--aa", "2", "--quiet"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(dir.path().join("out.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (32, 24));
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["rays"]["camera"], 32 * 24 * 4);
+    assert_eq!(s["nonfinite_samples"], 0);
+    assert_eq!(s["settings"]["aa"], 2);
+    let total = ["camera", "shadow", "reflection", "gloss", "refraction"]
+        .iter()
+        .map(|k| s["rays"][k].as_u64().unwrap())
+        .sum::<u64>();
+    assert_eq!(s["rays"]["total"].as_u64().unwrap(), total);
+    assert!(s["rays"]["shadow"].as_u64().unwrap() > 0 && s["rays"]["reflection"].as_u64().unwrap() > 0);
+    for k in ["load", "build", "render", "write", "total"] {
+        assert!(s["seconds"][k].as_f64().unwrap() >= 0.0);
+    }
+    assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+#[test]
+fn float_outputs_round_trip_through_diff() {
+    let (dir, _) = setup();
+    for out in ["a.pfm", "a.exr", "a.png"] {
+        let o = octoray(&["render", "ball.nff", "-o", out, "-q"], dir.path());
+        assert!(o.status.success(), "{out}: {}", stderr(&o));
+    }
+    let o = octoray(&["diff", "a.pfm", "a.exr"], dir.path());
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success());
+    assert!(text.contains("differing pixels  0 "), "{text}");
+    assert!(text.contains("PSNR              inf"), "{text}");
+    // 8-bit quantisation: at most half a level from the float image.
+    let o = octoray(&["diff", "a.pfm", "a.png", "--heatmap", "heat.png"], dir.path());
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let max: f32 = text.lines().find(|l| l.starts_with("max |difference|")).unwrap().split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(max <= 0.5 / 255.0 + 1e-6, "{text}");
+    assert!(dir.path().join("heat.png").exists());
+}
+
+#[test]
+fn region_render_is_the_crop() {
+    let (dir, _) = setup();
+    assert!(octoray(&["render", "ball.nff", "-o", "full.pfm", "-q"], dir.path()).status.success());
+    assert!(octoray(&["render", "ball.nff", "-o", "part.pfm", "-q", "--region", "5,3,20,17"], dir.path()).status.success());
+    let full = octoray::formats::image_out::read_image(&dir.path().join("full.pfm")).unwrap();
+    let part = octoray::formats::image_out::read_image(&dir.path().join("part.pfm")).unwrap();
+    assert!(part == full.crop(5, 3, 20, 17));
+}
+
+#[test]
+fn failed_render_keeps_the_existing_image() {
+    let (dir, _) = setup();
+    std::fs::write(dir.path().join("keep.png"), b"precious").unwrap();
+    std::fs::write(dir.path().join("bad.nff"), format!("{NFF}q 1 2 3\n")).unwrap();
+    let o = octoray(&["render", "bad.nff", "-o", "keep.png"], dir.path());
+    assert!(!o.status.success());
+    let line = NFF.lines().count() + 1;
+    assert!(stderr(&o).contains(&format!("bad.nff:{line}:1: unknown NFF entity `q`")), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.path().join("keep.png")).unwrap(), b"precious");
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+#[test]
+fn bad_command_line_values_are_errors() {
+    let (dir, _) = setup();
+    let cases: &[(&[&str], &str)] = &[
+        (&["render", "ball.nff", "-o", "x.bmp"], "expected .png"),
+        (&["render", "ball.nff", "--aa", "0"], "--aa 0: expected a whole number from 1 to 64"),
+        (&["render", "ball.nff", "--light-samples", "65"], "--light-samples 65"),
+        (&["render", "ball.nff", "--width", "40000"], "--width 40000"),
+        (&["render", "ball.nff", "--region", "10,10,5,20"], "--region `10,10,5,20`"),
+        (&["render", "ball.nff", "--region", "0,0,33,10"], "x1 <= 32"),
+        (&["render", "ball.nff", "--threads", "0"], "--threads 0"),
+        (&["render", "missing.nff"], "missing.nff: file not found"),
+        (&["render", "ball.obj"], "expected a .toml or .nff file"),
+        (&["diff", "nope.png", "nope2.png"], "nope.png: file not found"),
+    ];
+    for (args, want) in cases {
+        let o = octoray(args, dir.path());
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(stderr(&o).contains(want), "{args:?}: expected `{want}` in: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?} panicked");
+    }
+    assert!(!dir.path().join("x.bmp").exists());
+}
+
+#[test]
+fn corrupt_image_in_diff_is_an_error() {
+    let (dir, _) = setup();
+    std::fs::write(dir.path().join("junk.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    assert!(octoray(&["render", "ball.nff", "-o", "a.png", "-q"], dir.path()).status.success());
+    let o = octoray(&["diff", "a.png", "junk.png"], dir.path());
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("junk.png: cannot decode image"), "{}", stderr(&o));
+}
+
+#[test]
+fn info_lists_scene_contents_and_effects() {
+    let (dir, _) = setup();
+    let o = octoray(&["info", "ball.nff"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(t.contains("primitives  3 (1 spheres, 2 triangles)"), "{t}");
+    assert!(t.contains("lights      1"), "{t}");
+    assert!(t.contains("effects     reflection spheres triangles"), "{t}");
+    assert!(t.contains("bounds"), "{t}");
+}
