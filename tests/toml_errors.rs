@@ -424,6 +424,16 @@ fn light_type_missing() {
 }
 
 #[test]
+fn light_type_misspelt() {
+    let src = format!("{CAMERA}[[lights]]\ntyp = \"point\"\nposition = [0, 5, 0]\n");
+    check(
+        &src,
+        "5:1:",
+        &["unknown key `typ` in [[lights]], did you mean `type`?"],
+    );
+}
+
+#[test]
 fn radius_on_point_light() {
     let src = format!("{CAMERA}[[lights]]\ntype = \"point\"\nposition = [0, 5, 0]\nradius = 1\n");
     check(

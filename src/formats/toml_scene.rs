@@ -52,7 +52,6 @@ const MATERIAL_KEYS: &[&str] = &[
     "texture",
 ];
 const GLOSS_KEYS: &[&str] = &["radius", "samples"];
-const POINT_LIGHT_KEYS: &[&str] = &["type", "position", "color"];
 const SPHERE_LIGHT_KEYS: &[&str] = &["type", "position", "color", "radius", "samples"];
 const SPHERE_KEYS: &[&str] = &["center", "radius", "material"];
 const TRIANGLE_KEYS: &[&str] = &["vertices", "normals", "uvs", "material"];
@@ -313,6 +312,9 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     // [[lights]]
     if let Some(all) = root.get("lights") {
         for t in all.array_of_tables(&cx, "[[lights]]")? {
+            // Every key a light may have first (a misspelt `type` is reported as such),
+            // then the sphere-only ones on point lights.
+            t.check_keys(&cx, SPHERE_LIGHT_KEYS)?;
             let tf = t.req(&cx, "type")?;
             let kind = tf.string(&cx)?;
             let sphere = match kind.as_str() {
@@ -335,14 +337,6 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                     }
                 }
             }
-            t.check_keys(
-                &cx,
-                if sphere {
-                    SPHERE_LIGHT_KEYS
-                } else {
-                    POINT_LIGHT_KEYS
-                },
-            )?;
             let position = t.req(&cx, "position")?.vec3(&cx)?;
             let color = t.get("color").map_or(Ok(Vec3::ONE), |f| f.colour(&cx))?;
             if sphere {
