@@ -551,3 +551,31 @@ fn load_scene_reports_missing_scene_file() {
     assert!(msg.contains("/nonexistent/dir/scene.toml"), "{msg}");
     assert!(msg.contains("file not found"), "{msg}");
 }
+
+mod never_panics {
+    use octoray::formats::toml_scene;
+    use proptest::prelude::*;
+    use std::path::Path;
+
+    const SCENE: &str = "[camera]\neye = [0, 2.5, 7]\nlook_at = [0, 0.8, 0]\nfov = 45\nwidth = 64\nheight = 48\n\
+        [render]\naa = 2\nseed = 3\n[world]\nbackground = 0.1\n[materials.m]\ncolor = [1, 0, 0]\nior = 1.5\n\
+        gloss = { radius = 0.1, samples = 3 }\n[[lights]]\ntype = \"sphere\"\nposition = [0, 5, 0]\nradius = 1\n\
+        [[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\n[[triangles]]\n\
+        vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nuvs = [[0, 0], [1, 0], [0, 1]]\nmaterial = \"m\"\n";
+
+    proptest! {
+        /// Replacing any character by one of a few troublesome ones gives a scene or an error
+        /// that names the file, never a panic.
+        #[test]
+        fn mutated_scene(pos in 0usize..SCENE.len(), with in prop::sample::select(vec![
+            "", "-", "0", "nan", "inf", "\"", "[", "]", "{", "=", "\n", "x", "1e40", ",", "."
+        ])) {
+            let mut src = SCENE.to_string();
+            src.replace_range(pos..pos + 1, with);
+            match toml_scene::parse(&src, Path::new("scene.toml")) {
+                Ok(s) => prop_assert!(s.camera.width >= 1),
+                Err(e) => prop_assert!(e.to_string().starts_with("scene.toml"), "{}", e),
+            }
+        }
+    }
+}

@@ -99,7 +99,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     let eye = eye_f.vec3(&cx)?;
     let look_f = camera.req(&cx, "look_at")?;
     let look_at = look_f.vec3(&cx)?;
-    if look_at == eye {
+    if (look_at - eye).normalize_or_zero() == Vec3::ZERO {
         return Err(look_f.err(&cx, "`camera.look_at` must differ from `camera.eye`"));
     }
     let up = match camera.get("up") {
