@@ -67,9 +67,7 @@ fn traversal(c: &mut Criterion) {
     let rays: Vec<Ray> = (0..w * h)
         .map(|i| {
             let (x, y) = ((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
-            let d = frame.forward
-                + frame.right * (2.0 * x / w as f32 - 1.0)
-                + frame.up * (1.0 - 2.0 * y / h as f32);
+            let d = frame.forward + frame.right * (2.0 * x / w as f32 - 1.0) + frame.up * (1.0 - 2.0 * y / h as f32);
             Ray::new(frame.eye, d.normalize())
         })
         .collect();

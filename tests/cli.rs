@@ -38,7 +38,8 @@ fn render_writes_png_and_stats() {
     assert!(o.status.success(), "{}", stderr(&o));
     let img = image::open(dir.path().join("out.png")).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (32, 24));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
     assert_eq!(s["rays"]["camera"], 32 * 24 * 4);
     assert_eq!(s["nonfinite_samples"], 0);
     assert_eq!(s["settings"]["aa"], 2);
@@ -71,7 +72,15 @@ fn float_outputs_round_trip_through_diff() {
     let o = octoray(&["diff", "a.pfm", "a.png", "--heatmap", "heat.png"], dir.path());
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "{}", stderr(&o));
-    let max: f32 = text.lines().find(|l| l.starts_with("max |difference|")).unwrap().split_whitespace().nth(2).unwrap().parse().unwrap();
+    let max: f32 = text
+        .lines()
+        .find(|l| l.starts_with("max |difference|"))
+        .unwrap()
+        .split_whitespace()
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(max <= 0.5 / 255.0 + 1e-6, "{text}");
     assert!(dir.path().join("heat.png").exists());
 }
@@ -80,7 +89,9 @@ fn float_outputs_round_trip_through_diff() {
 fn region_render_is_the_crop() {
     let (dir, _) = setup();
     assert!(octoray(&["render", "ball.nff", "-o", "full.pfm", "-q"], dir.path()).status.success());
-    assert!(octoray(&["render", "ball.nff", "-o", "part.pfm", "-q", "--region", "5,3,20,17"], dir.path()).status.success());
+    assert!(
+        octoray(&["render", "ball.nff", "-o", "part.pfm", "-q", "--region", "5,3,20,17"], dir.path()).status.success()
+    );
     let full = octoray::formats::image_out::read_image(&dir.path().join("full.pfm")).unwrap();
     let part = octoray::formats::image_out::read_image(&dir.path().join("part.pfm")).unwrap();
     assert!(part == full.crop(5, 3, 20, 17));

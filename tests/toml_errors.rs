@@ -20,10 +20,7 @@ fn error_of(src: &str) -> String {
 #[track_caller]
 fn check(src: &str, at: &str, words: &[&str]) {
     let msg = error_of(src);
-    assert!(
-        msg.contains(&format!("scene.toml:{at}")),
-        "expected scene.toml:{at} in: {msg}"
-    );
+    assert!(msg.contains(&format!("scene.toml:{at}")), "expected scene.toml:{at} in: {msg}");
     for w in words {
         assert!(msg.contains(w), "expected `{w}` in: {msg}");
     }
@@ -31,20 +28,12 @@ fn check(src: &str, at: &str, words: &[&str]) {
 
 #[test]
 fn syntax_error_has_line_and_column() {
-    check(
-        "[camera]\neye = [0, 2, 7\nlook_at = [0, 0, 0]\n",
-        "3:",
-        &["TOML syntax error"],
-    );
+    check("[camera]\neye = [0, 2, 7\nlook_at = [0, 0, 0]\n", "3:", &["TOML syntax error"]);
 }
 
 #[test]
 fn duplicate_key_is_a_syntax_error() {
-    check(
-        "[camera]\neye = [0, 2, 7]\neye = [0, 0, 0]\n",
-        "3:1:",
-        &["TOML syntax error", "duplicate key"],
-    );
+    check("[camera]\neye = [0, 2, 7]\neye = [0, 0, 0]\n", "3:1:", &["TOML syntax error", "duplicate key"]);
 }
 
 #[test]
@@ -52,47 +41,30 @@ fn unknown_key_suggests_the_closest() {
     let src = format!(
         "{CAMERA}[materials.red]\ncolor = [1, 0, 0]\n[[spheres]]\ncenter = [0, 1, 0]\nradious = 1\nmaterial = \"red\"\n"
     );
-    check(
-        &src,
-        "8:1:",
-        &["unknown key `radious` in [[spheres]], did you mean `radius`?"],
-    );
+    check(&src, "8:1:", &["unknown key `radious` in [[spheres]], did you mean `radius`?"]);
 }
 
 #[test]
 fn unknown_key_without_close_match_lists_the_keys() {
     let src = format!("{CAMERA}zoom = 3\n");
-    check(
-        &src,
-        "4:1:",
-        &["unknown key `zoom` in [camera]", "expected one of", "`fov`"],
-    );
+    check(&src, "4:1:", &["unknown key `zoom` in [camera]", "expected one of", "`fov`"]);
 }
 
 #[test]
 fn unknown_table_suggests_the_closest() {
     let src = format!("{CAMERA}[[sphere]]\ncenter = [0, 0, 0]\n");
-    check(
-        &src,
-        "4:3:",
-        &["unknown key `sphere`", "did you mean `spheres`?"],
-    );
+    check(&src, "4:3:", &["unknown key `sphere`", "did you mean `spheres`?"]);
 }
 
 #[test]
 fn unknown_material_key() {
     let src = format!("{CAMERA}[materials.red]\nreflectivty = 0.5\n");
-    check(
-        &src,
-        "5:1:",
-        &["unknown key `reflectivty` in [materials.red], did you mean `reflectivity`?"],
-    );
+    check(&src, "5:1:", &["unknown key `reflectivty` in [materials.red], did you mean `reflectivity`?"]);
 }
 
 #[test]
 fn missing_key_points_at_the_table() {
-    let src =
-        format!("{CAMERA}[materials.red]\n\n[[spheres]]\ncenter = [0, 1, 0]\nmaterial = \"red\"\n");
+    let src = format!("{CAMERA}[materials.red]\n\n[[spheres]]\ncenter = [0, 1, 0]\nmaterial = \"red\"\n");
     check(&src, "6:1:", &["missing key `radius` in [[spheres]]"]);
 }
 
@@ -104,23 +76,14 @@ fn missing_camera() {
 
 #[test]
 fn missing_eye() {
-    check(
-        "\n[camera]\nlook_at = [0, 0, 0]\n",
-        "2:1:",
-        &["missing key `eye` in [camera]"],
-    );
+    check("\n[camera]\nlook_at = [0, 0, 0]\n", "2:1:", &["missing key `eye` in [camera]"]);
 }
 
 #[test]
 fn wrong_type_names_both_types() {
-    let src = format!(
-        "{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = \"big\"\nmaterial = \"red\"\n"
-    );
-    check(
-        &src,
-        "7:10:",
-        &["expected a number for `spheres[0].radius`, found a string"],
-    );
+    let src =
+        format!("{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = \"big\"\nmaterial = \"red\"\n");
+    check(&src, "7:10:", &["expected a number for `spheres[0].radius`, found a string"]);
 }
 
 #[test]
@@ -135,23 +98,13 @@ fn wrong_array_length() {
 #[test]
 fn integer_expected() {
     let src = format!("{CAMERA}width = 800.5\n");
-    check(
-        &src,
-        "4:9:",
-        &["expected an integer for `camera.width`, found a float"],
-    );
+    check(&src, "4:9:", &["expected an integer for `camera.width`, found a float"]);
 }
 
 #[test]
 fn nan_is_rejected_at_its_value() {
-    let src = format!(
-        "{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = nan\nmaterial = \"red\"\n"
-    );
-    check(
-        &src,
-        "7:10:",
-        &["`spheres[0].radius` must be a finite number, found NaN"],
-    );
+    let src = format!("{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = nan\nmaterial = \"red\"\n");
+    check(&src, "7:10:", &["`spheres[0].radius` must be a finite number, found NaN"]);
 }
 
 #[test]
@@ -166,23 +119,13 @@ fn infinity_in_a_vector_points_at_the_element() {
 #[test]
 fn huge_number_overflowing_f32() {
     let src = format!("{CAMERA}[world]\nbackground = 1e300\n");
-    check(
-        &src,
-        "5:14:",
-        &["`world.background` must be a finite number, found 1e300"],
-    );
+    check(&src, "5:14:", &["`world.background` must be a finite number, found 1e300"]);
 }
 
 #[test]
 fn negative_sphere_radius() {
-    let src = format!(
-        "{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = -1\nmaterial = \"red\"\n"
-    );
-    check(
-        &src,
-        "7:10:",
-        &["`spheres[0].radius` must be > 0, found -1"],
-    );
+    let src = format!("{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = -1\nmaterial = \"red\"\n");
+    check(&src, "7:10:", &["`spheres[0].radius` must be > 0, found -1"]);
 }
 
 #[test]
@@ -190,21 +133,13 @@ fn second_sphere_is_named_by_index() {
     let src = format!(
         "{CAMERA}[materials.red]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"red\"\n[[spheres]]\ncenter = [0, 1, 0]\nradius = 0\nmaterial = \"red\"\n"
     );
-    check(
-        &src,
-        "11:10:",
-        &["`spheres[1].radius` must be > 0, found 0"],
-    );
+    check(&src, "11:10:", &["`spheres[1].radius` must be > 0, found 0"]);
 }
 
 #[test]
 fn fov_out_of_range() {
     let src = format!("{CAMERA}fov = 180\n");
-    check(
-        &src,
-        "4:7:",
-        &["`camera.fov` must be in (0, 180) degrees, found 180"],
-    );
+    check(&src, "4:7:", &["`camera.fov` must be in (0, 180) degrees, found 180"]);
     let src = format!("{CAMERA}fov = 0\n");
     check(&src, "4:7:", &["`camera.fov` must be in (0, 180)"]);
 }
@@ -212,21 +147,13 @@ fn fov_out_of_range() {
 #[test]
 fn width_zero() {
     let src = format!("{CAMERA}width = 0\n");
-    check(
-        &src,
-        "4:9:",
-        &["`camera.width` must be in 1..=32768, found 0"],
-    );
+    check(&src, "4:9:", &["`camera.width` must be in 1..=32768, found 0"]);
 }
 
 #[test]
 fn height_too_large() {
     let src = format!("{CAMERA}height = 40000\n");
-    check(
-        &src,
-        "4:10:",
-        &["`camera.height` must be in 1..=32768, found 40000"],
-    );
+    check(&src, "4:10:", &["`camera.height` must be in 1..=32768, found 40000"]);
 }
 
 #[test]
@@ -240,21 +167,13 @@ fn aa_zero_and_too_large() {
 #[test]
 fn max_depth_zero() {
     let src = format!("{CAMERA}[render]\nmax_depth = 0\n");
-    check(
-        &src,
-        "5:13:",
-        &["`render.max_depth` must be in 1..=64, found 0"],
-    );
+    check(&src, "5:13:", &["`render.max_depth` must be in 1..=64, found 0"]);
 }
 
 #[test]
 fn cutoff_one() {
     let src = format!("{CAMERA}[render]\ncutoff = 1\n");
-    check(
-        &src,
-        "5:10:",
-        &["`render.cutoff` must be in [0, 1), found 1"],
-    );
+    check(&src, "5:10:", &["`render.cutoff` must be in [0, 1), found 1"]);
 }
 
 #[test]
@@ -265,56 +184,32 @@ fn negative_seed() {
 
 #[test]
 fn light_samples_zero() {
-    let src = format!(
-        "{CAMERA}[[lights]]\ntype = \"sphere\"\nposition = [0, 5, 0]\nradius = 1\nsamples = 0\n"
-    );
-    check(
-        &src,
-        "8:11:",
-        &["`lights[0].samples` must be in 1..=64, found 0"],
-    );
+    let src = format!("{CAMERA}[[lights]]\ntype = \"sphere\"\nposition = [0, 5, 0]\nradius = 1\nsamples = 0\n");
+    check(&src, "8:11:", &["`lights[0].samples` must be in 1..=64, found 0"]);
 }
 
 #[test]
 fn gloss_samples_too_many() {
-    let src = format!(
-        "{CAMERA}[materials.m]\nreflectivity = 0.5\ngloss = {{ radius = 0.1, samples = 65 }}\n"
-    );
-    check(
-        &src,
-        "6:35:",
-        &["`materials.m.gloss.samples` must be in 1..=64, found 65"],
-    );
+    let src = format!("{CAMERA}[materials.m]\nreflectivity = 0.5\ngloss = {{ radius = 0.1, samples = 65 }}\n");
+    check(&src, "6:35:", &["`materials.m.gloss.samples` must be in 1..=64, found 65"]);
 }
 
 #[test]
 fn gloss_unknown_key() {
     let src = format!("{CAMERA}[materials.m]\ngloss = {{ radius = 0.1, sample = 3 }}\n");
-    check(
-        &src,
-        "5:25:",
-        &["unknown key `sample` in `materials.m.gloss`, did you mean `samples`?"],
-    );
+    check(&src, "5:25:", &["unknown key `sample` in `materials.m.gloss`, did you mean `samples`?"]);
 }
 
 #[test]
 fn ior_not_positive() {
     let src = format!("{CAMERA}[materials.glass]\ntransmission = 0.9\nior = 0\n");
-    check(
-        &src,
-        "6:7:",
-        &["`materials.glass.ior` must be > 0, found 0"],
-    );
+    check(&src, "6:7:", &["`materials.glass.ior` must be > 0, found 0"]);
 }
 
 #[test]
 fn negative_colour() {
     let src = format!("{CAMERA}[materials.m]\ncolor = [1, -0.5, 0]\n");
-    check(
-        &src,
-        "5:9:",
-        &["`materials.m.color` must be >= 0 in every component"],
-    );
+    check(&src, "5:9:", &["`materials.m.color` must be >= 0 in every component"]);
 }
 
 #[test]
@@ -323,44 +218,26 @@ fn colour_of_wrong_type() {
     check(
         &src,
         "5:11:",
-        &[
-            "expected a colour (a number or an array of 3 numbers) for `world.ambient`, found a string",
-        ],
+        &["expected a colour (a number or an array of 3 numbers) for `world.ambient`, found a string"],
     );
 }
 
 #[test]
 fn unknown_material_suggests() {
-    let src = format!(
-        "{CAMERA}[materials.blue]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"bleu\"\n"
-    );
-    check(
-        &src,
-        "8:12:",
-        &["unknown material `bleu` for `spheres[0].material`, did you mean `blue`?"],
-    );
+    let src = format!("{CAMERA}[materials.blue]\n[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"bleu\"\n");
+    check(&src, "8:12:", &["unknown material `bleu` for `spheres[0].material`, did you mean `blue`?"]);
 }
 
 #[test]
 fn unknown_material_with_no_materials() {
-    let src = format!(
-        "{CAMERA}[[triangles]]\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nmaterial = \"x\"\n"
-    );
-    check(
-        &src,
-        "6:12:",
-        &["unknown material `x`", "defines no [materials.NAME]"],
-    );
+    let src = format!("{CAMERA}[[triangles]]\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nmaterial = \"x\"\n");
+    check(&src, "6:12:", &["unknown material `x`", "defines no [materials.NAME]"]);
 }
 
 #[test]
 fn unknown_texture() {
     let src = format!("{CAMERA}[materials.m]\ntexture = \"checker\"\n");
-    check(
-        &src,
-        "5:11:",
-        &["unknown texture `checker` for `materials.m.texture`"],
-    );
+    check(&src, "5:11:", &["unknown texture `checker` for `materials.m.texture`"]);
 }
 
 #[test]
@@ -372,21 +249,13 @@ fn blend_without_blend_color() {
 #[test]
 fn blend_color_with_modulate() {
     let src = format!("{CAMERA}[textures.t]\nfile = \"t.png\"\nblend_color = [1, 0, 0]\n");
-    check(
-        &src,
-        "6:15:",
-        &["`textures.t.blend_color` is only used with mode = \"blend\""],
-    );
+    check(&src, "6:15:", &["`textures.t.blend_color` is only used with mode = \"blend\""]);
 }
 
 #[test]
 fn bad_texture_mode() {
     let src = format!("{CAMERA}[textures.t]\nfile = \"t.png\"\nmode = \"add\"\n");
-    check(
-        &src,
-        "6:8:",
-        &["expected \"modulate\" or \"blend\" for `textures.t.mode`, found \"add\""],
-    );
+    check(&src, "6:8:", &["expected \"modulate\" or \"blend\" for `textures.t.mode`, found \"add\""]);
 }
 
 #[test]
@@ -410,11 +279,7 @@ fn missing_mesh_file_names_scene_line_and_path() {
 #[test]
 fn light_type_invalid() {
     let src = format!("{CAMERA}[[lights]]\ntype = \"spot\"\nposition = [0, 5, 0]\n");
-    check(
-        &src,
-        "5:8:",
-        &["expected \"point\" or \"sphere\" for `lights[0].type`, found \"spot\""],
-    );
+    check(&src, "5:8:", &["expected \"point\" or \"sphere\" for `lights[0].type`, found \"spot\""]);
 }
 
 #[test]
@@ -426,21 +291,13 @@ fn light_type_missing() {
 #[test]
 fn light_type_misspelt() {
     let src = format!("{CAMERA}[[lights]]\ntyp = \"point\"\nposition = [0, 5, 0]\n");
-    check(
-        &src,
-        "5:1:",
-        &["unknown key `typ` in [[lights]], did you mean `type`?"],
-    );
+    check(&src, "5:1:", &["unknown key `typ` in [[lights]], did you mean `type`?"]);
 }
 
 #[test]
 fn radius_on_point_light() {
     let src = format!("{CAMERA}[[lights]]\ntype = \"point\"\nposition = [0, 5, 0]\nradius = 1\n");
-    check(
-        &src,
-        "7:1:",
-        &["key `radius` in [[lights]] is only for type = \"sphere\""],
-    );
+    check(&src, "7:1:", &["key `radius` in [[lights]] is only for type = \"sphere\""]);
 }
 
 #[test]
@@ -452,11 +309,7 @@ fn sphere_light_needs_radius() {
 #[test]
 fn lights_as_a_table() {
     let src = format!("{CAMERA}[lights]\ntype = \"point\"\n");
-    check(
-        &src,
-        "4:1:",
-        &["expected an array of tables ([[lights]]) for `lights`, found a table"],
-    );
+    check(&src, "4:1:", &["expected an array of tables ([[lights]]) for `lights`, found a table"]);
 }
 
 #[test]
@@ -465,21 +318,13 @@ fn inline_light_that_is_not_a_table() {
     // `lights` after [camera] belongs to [camera]: an unknown key there.
     check(&src, "4:1:", &["unknown key `lights` in [camera]"]);
     let src = format!("lights = [1]\n{CAMERA}");
-    check(
-        &src,
-        "1:11:",
-        &["expected a table for `lights[0]`, found an integer"],
-    );
+    check(&src, "1:11:", &["expected a table for `lights[0]`, found an integer"]);
 }
 
 #[test]
 fn mesh_scale_zero() {
     let src = format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\nscale = [1, 0, 1]\n");
-    check(
-        &src,
-        "6:9:",
-        &["`meshes[0].scale` must be nonzero in every component"],
-    );
+    check(&src, "6:9:", &["`meshes[0].scale` must be nonzero in every component"]);
 }
 
 #[test]
@@ -502,14 +347,8 @@ fn up_parallel_to_view() {
 
 #[test]
 fn triangle_with_two_vertices() {
-    let src = format!(
-        "{CAMERA}[materials.m]\n[[triangles]]\nvertices = [[0, 0, 0], [1, 0, 0]]\nmaterial = \"m\"\n"
-    );
-    check(
-        &src,
-        "6:12:",
-        &["expected an array of 3 arrays for `triangles[0].vertices`, found 2 elements"],
-    );
+    let src = format!("{CAMERA}[materials.m]\n[[triangles]]\nvertices = [[0, 0, 0], [1, 0, 0]]\nmaterial = \"m\"\n");
+    check(&src, "6:12:", &["expected an array of 3 arrays for `triangles[0].vertices`, found 2 elements"]);
 }
 
 #[test]
@@ -517,37 +356,24 @@ fn triangle_uv_of_wrong_length() {
     let src = format!(
         "{CAMERA}[materials.m]\n[[triangles]]\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nuvs = [[0, 0], [1, 0, 0], [0, 1]]\nmaterial = \"m\"\n"
     );
-    check(
-        &src,
-        "7:16:",
-        &["expected an array of 2 numbers for `triangles[0].uvs[1]`, found 3 elements"],
-    );
+    check(&src, "7:16:", &["expected an array of 2 numbers for `triangles[0].uvs[1]`, found 3 elements"]);
 }
 
 #[test]
 fn obj_face_index_out_of_range_names_obj_line() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("m.obj"),
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 3\nf 1 2 9\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path().join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 3\nf 1 2 9\n").unwrap();
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n")).unwrap();
     let msg = load_scene(&scene).unwrap_err().to_string();
     assert!(msg.contains("m.obj:6:"), "{msg}");
-    assert!(
-        msg.contains("face vertex index 9 out of range in `9`: the file has 3 `v` lines"),
-        "{msg}"
-    );
+    assert!(msg.contains("face vertex index 9 out of range in `9`: the file has 3 `v` lines"), "{msg}");
     assert!(msg.contains("scene.toml:5"), "{msg}");
 }
 
 #[test]
 fn load_scene_reports_missing_scene_file() {
-    let msg = load_scene(Path::new("/nonexistent/dir/scene.toml"))
-        .unwrap_err()
-        .to_string();
+    let msg = load_scene(Path::new("/nonexistent/dir/scene.toml")).unwrap_err().to_string();
     assert!(msg.contains("/nonexistent/dir/scene.toml"), "{msg}");
     assert!(msg.contains("file not found"), "{msg}");
 }

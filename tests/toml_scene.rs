@@ -2,9 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use octoray::formats::{load_scene, texture_io::load_texture, toml_scene};
-use octoray::scene::{
-    Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode,
-};
+use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
 use std::path::{Path, PathBuf};
 
 const CAMERA: &str = "[camera]\neye = [0, 2, 7]\nlook_at = [0, 0, 0]\n";
@@ -34,9 +32,7 @@ fn load_str(src: &str) -> Scene {
 /// A w×h PNG whose texel (x, y) is `f(x, y)`.
 fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-    image::RgbImage::from_fn(w, h, |x, y| image::Rgb(f(x, y)))
-        .save(path)
-        .unwrap();
+    image::RgbImage::from_fn(w, h, |x, y| image::Rgb(f(x, y))).save(path).unwrap();
 }
 
 #[track_caller]
@@ -47,9 +43,7 @@ fn close(a: Vec3, b: Vec3) {
 #[test]
 fn full_scene_parses_into_the_model() {
     let dir = tempfile::tempdir().unwrap();
-    write_png(&dir.path().join("textures/checker.png"), 2, 1, |x, _| {
-        if x == 0 { [255, 0, 0] } else { [0, 0, 255] }
-    });
+    write_png(&dir.path().join("textures/checker.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
     let src = r#"
 [camera]
 eye = [0, 2.5, 7]
@@ -128,15 +122,7 @@ material = "glass"
             height: 200
         }
     );
-    assert_eq!(
-        s.settings,
-        RenderSettings {
-            aa: 3,
-            max_depth: 7,
-            cutoff: 0.01,
-            seed: 42
-        }
-    );
+    assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42 });
     assert_eq!(s.background, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(s.ambient, Vec3::splat(0.5));
     assert_eq!(s.textures.len(), 1);
@@ -154,13 +140,7 @@ material = "glass"
     assert_eq!(red.reflectivity, Vec3::splat(0.3));
     assert_eq!(red.transmission, Vec3::ZERO);
     assert_eq!(red.ior, 1.0);
-    assert_eq!(
-        red.gloss,
-        Gloss {
-            radius: 0.1,
-            samples: 4
-        }
-    );
+    assert_eq!(red.gloss, Gloss { radius: 0.1, samples: 4 });
     assert_eq!(red.texture, Some(0));
     let glass = &s.materials[1];
     assert_eq!(
@@ -176,55 +156,23 @@ material = "glass"
     assert_eq!(
         s.lights,
         vec![
-            Light::Point {
-                position: Vec3::splat(5.0),
-                color: Vec3::new(1.0, 0.5, 0.25)
-            },
-            Light::Sphere {
-                center: Vec3::new(-5.0, 5.0, 5.0),
-                radius: 0.5,
-                color: Vec3::ONE,
-                samples: 4
-            },
+            Light::Point { position: Vec3::splat(5.0), color: Vec3::new(1.0, 0.5, 0.25) },
+            Light::Sphere { center: Vec3::new(-5.0, 5.0, 5.0), radius: 0.5, color: Vec3::ONE, samples: 4 },
         ]
     );
     assert_eq!(s.spheres.len(), 2);
-    assert_eq!(
-        (
-            s.spheres[0].center,
-            s.spheres[0].radius,
-            s.spheres[0].material
-        ),
-        (Vec3::Y, 1.0, 0)
-    );
-    assert_eq!(
-        (
-            s.spheres[1].center,
-            s.spheres[1].radius,
-            s.spheres[1].material
-        ),
-        (Vec3::new(2.0, 1.0, 0.0), 0.5, 1)
-    );
+    assert_eq!((s.spheres[0].center, s.spheres[0].radius, s.spheres[0].material), (Vec3::Y, 1.0, 0));
+    assert_eq!((s.spheres[1].center, s.spheres[1].radius, s.spheres[1].material), (Vec3::new(2.0, 1.0, 0.0), 0.5, 1));
     assert_eq!(s.triangles.len(), 1);
     let tri = s.triangles[0];
     assert_eq!(tri.material, 1);
     assert_eq!(s.vertices.corners(&tri), [Vec3::ZERO, Vec3::X, Vec3::Z]);
     // Normals are normalised.
     assert_eq!(tri.n.map(|i| s.vertices.normals[i as usize]), [Vec3::Y; 3]);
-    assert_eq!(
-        tri.uv.map(|i| s.vertices.uvs[i as usize]),
-        [Vec2::ZERO, Vec2::X, Vec2::Y]
-    );
+    assert_eq!(tri.uv.map(|i| s.vertices.uvs[i as usize]), [Vec2::ZERO, Vec2::X, Vec2::Y]);
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let fx = s.effects();
-    assert!(
-        fx.antialiasing
-            && fx.area_lights
-            && fx.gloss
-            && fx.reflection
-            && fx.refraction
-            && fx.textures
-    );
+    assert!(fx.antialiasing && fx.area_lights && fx.gloss && fx.reflection && fx.refraction && fx.textures);
     assert!(fx.vertex_normals && fx.spheres && fx.triangles);
 }
 
@@ -246,32 +194,12 @@ fn defaults() {
     assert_eq!(s.settings.cutoff, 1.0 / 255.0);
     assert_eq!(s.background, Vec3::ZERO);
     assert_eq!(s.ambient, Vec3::ONE);
-    assert!(
-        s.lights.is_empty()
-            && s.materials.is_empty()
-            && s.spheres.is_empty()
-            && s.triangles.is_empty()
-    );
+    assert!(s.lights.is_empty() && s.materials.is_empty() && s.spheres.is_empty() && s.triangles.is_empty());
 
-    let s = load_str(&format!(
-        "{CAMERA}[materials.m]\n[[lights]]\ntype = \"sphere\"\nposition = [0, 1, 0]\nradius = 0\n"
-    ));
-    assert_eq!(
-        s.materials,
-        vec![Material {
-            name: "m".into(),
-            ..Material::default()
-        }]
-    );
-    assert_eq!(
-        s.lights,
-        vec![Light::Sphere {
-            center: Vec3::Y,
-            radius: 0.0,
-            color: Vec3::ONE,
-            samples: 1
-        }]
-    );
+    let s =
+        load_str(&format!("{CAMERA}[materials.m]\n[[lights]]\ntype = \"sphere\"\nposition = [0, 1, 0]\nradius = 0\n"));
+    assert_eq!(s.materials, vec![Material { name: "m".into(), ..Material::default() }]);
+    assert_eq!(s.lights, vec![Light::Sphere { center: Vec3::Y, radius: 0.0, color: Vec3::ONE, samples: 1 }]);
 }
 
 #[test]
@@ -295,13 +223,7 @@ fn inline_arrays_of_tables() {
         "lights = [{{ type = \"point\", position = [1, 2, 3] }}]\n\
          spheres = [{{ center = [0, 0, 0], radius = 2, material = \"m\" }}]\n{CAMERA}[materials.m]\n"
     ));
-    assert_eq!(
-        s.lights,
-        vec![Light::Point {
-            position: Vec3::new(1.0, 2.0, 3.0),
-            color: Vec3::ONE
-        }]
-    );
+    assert_eq!(s.lights, vec![Light::Point { position: Vec3::new(1.0, 2.0, 3.0), color: Vec3::ONE }]);
     assert_eq!(s.spheres[0].radius, 2.0);
 }
 
@@ -352,10 +274,7 @@ fn mesh_transform_applies_to_positions_and_normals() {
 fn mesh_rotation_order_is_x_then_y_then_z() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n");
-    let s = load_in(
-        dir.path(),
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\nrotate = [90, 90, 0]\n"),
-    );
+    let s = load_in(dir.path(), &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\nrotate = [90, 90, 0]\n"));
     // (1,0,0): Rx(90) -> (1,0,0); Ry(90) -> (0,0,-1).  (0,0,1): Rx(90) -> (0,-1,0); Ry -> (0,-1,0).
     let p = s.vertices.corners(&s.triangles[0]);
     close(p[1], Vec3::new(0.0, 0.0, -1.0));
@@ -388,9 +307,7 @@ fn obj_without_mtl_adds_one_default_material_and_triangulates() {
 #[test]
 fn mtl_materials_and_map_kd() {
     let dir = tempfile::tempdir().unwrap();
-    write_png(&dir.path().join("meshes/wood.png"), 1, 2, |_, y| {
-        if y == 0 { [255, 255, 255] } else { [0, 51, 0] }
-    });
+    write_png(&dir.path().join("meshes/wood.png"), 1, 2, |_, y| if y == 0 { [255, 255, 255] } else { [0, 51, 0] });
     write(
         dir.path(),
         "meshes/m.mtl",
@@ -401,10 +318,7 @@ fn mtl_materials_and_map_kd() {
         "meshes/m.obj",
         "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3\nusemtl plain\nf 1 3 2\no other\nf 2 3 1\n",
     );
-    let s = load_in(
-        dir.path(),
-        &format!("{CAMERA}[[meshes]]\nfile = \"meshes/m.obj\"\n"),
-    );
+    let s = load_in(dir.path(), &format!("{CAMERA}[[meshes]]\nfile = \"meshes/m.obj\"\n"));
     assert_eq!(s.triangles.len(), 3);
     let wood = &s.materials[s.triangles[0].material as usize];
     assert_eq!(wood.name, "wood");
@@ -413,10 +327,7 @@ fn mtl_materials_and_map_kd() {
     assert_eq!(wood.specular, Vec3::new(0.7, 0.8, 0.9));
     assert_eq!(wood.shininess, 32.0);
     assert_eq!(wood.texture, Some(0));
-    assert_eq!(
-        s.textures[0].texels,
-        vec![Vec3::ONE, Vec3::new(0.0, 0.2, 0.0)]
-    );
+    assert_eq!(s.textures[0].texels, vec![Vec3::ONE, Vec3::new(0.0, 0.2, 0.0)]);
     assert_eq!(s.textures[0].mode, TextureMode::Modulate);
     assert!(s.triangles[0].has_uvs());
     let plain = &s.materials[s.triangles[1].material as usize];
@@ -432,16 +343,10 @@ fn mtl_materials_and_map_kd() {
 fn material_override_ignores_mtl() {
     let dir = tempfile::tempdir().unwrap();
     // The MTL file does not even exist: with an override it is not read.
-    write(
-        dir.path(),
-        "m.obj",
-        "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",
-    );
+    write(dir.path(), "m.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n");
     let s = load_in(
         dir.path(),
-        &format!(
-            "{CAMERA}[materials.gold]\ncolor = [1, 0.8, 0]\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"gold\"\n"
-        ),
+        &format!("{CAMERA}[materials.gold]\ncolor = [1, 0.8, 0]\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"gold\"\n"),
     );
     assert_eq!(s.materials.len(), 1);
     assert_eq!(s.triangles[0].material, 0);
@@ -450,16 +355,8 @@ fn material_override_ignores_mtl() {
 #[test]
 fn missing_mtl_without_override_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nmtllib missing.mtl\nf 1 2 3\n",
-    );
-    let path = write(
-        dir.path(),
-        "scene.toml",
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"),
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nmtllib missing.mtl\nf 1 2 3\n");
+    let path = write(dir.path(), "scene.toml", &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"));
     let msg = toml_scene::load(&path).unwrap_err().to_string();
     assert!(msg.contains("m.obj:4:1:"), "{msg}");
     assert!(msg.contains("missing.mtl"), "{msg}");
@@ -470,16 +367,8 @@ fn missing_mtl_without_override_is_an_error() {
 fn missing_map_kd_names_mtl_line() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "m.mtl", "newmtl a\nKd 1 1 1\nmap_Kd nope.png\n");
-    write(
-        dir.path(),
-        "m.obj",
-        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
-    );
-    let path = write(
-        dir.path(),
-        "scene.toml",
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"),
-    );
+    write(dir.path(), "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n");
+    let path = write(dir.path(), "scene.toml", &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"));
     let msg = toml_scene::load(&path).unwrap_err().to_string();
     assert!(msg.contains("m.mtl:3:"), "{msg}");
     assert!(msg.contains("nope.png"), "{msg}");
@@ -489,16 +378,8 @@ fn missing_map_kd_names_mtl_line() {
 #[test]
 fn obj_index_out_of_range_names_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 2//2 3//1\n",
-    );
-    let path = write(
-        dir.path(),
-        "scene.toml",
-        &format!("{CAMERA}\n[[meshes]]\nfile = \"m.obj\"\n"),
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 2//2 3//1\n");
+    let path = write(dir.path(), "scene.toml", &format!("{CAMERA}\n[[meshes]]\nfile = \"m.obj\"\n"));
     let msg = toml_scene::load(&path).unwrap_err().to_string();
     assert!(msg.contains("m.obj:6:8:"), "{msg}");
     assert!(msg.contains("face normal index 2 out of range"), "{msg}");
@@ -517,24 +398,12 @@ fn obj_index_out_of_range_names_line_and_column() {
 #[test]
 fn obj_bad_statement_names_line() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n",
-    );
-    let path = write(
-        dir.path(),
-        "scene.toml",
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"),
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n");
+    let path = write(dir.path(), "scene.toml", &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"));
     let msg = toml_scene::load(&path).unwrap_err().to_string();
     assert!(msg.contains("m.obj:3:"), "{msg}");
 
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n",
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n");
     let msg = toml_scene::load(&path).unwrap_err().to_string();
     assert!(msg.contains("m.obj:3:5:"), "{msg}");
     assert!(msg.contains("not a finite number"), "{msg}");
@@ -543,15 +412,8 @@ fn obj_bad_statement_names_line() {
 #[test]
 fn zero_length_obj_normal_is_kept_as_zero() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nvn 0 0 3\nf 1//1 2//2 3//2\n",
-    );
-    let s = load_in(
-        dir.path(),
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\nscale = [1, 2, 3]\n"),
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nvn 0 0 3\nf 1//1 2//2 3//2\n");
+    let s = load_in(dir.path(), &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\nscale = [1, 2, 3]\n"));
     let t = s.triangles[0];
     let n = t.n.map(|i| s.vertices.normals[i as usize]);
     assert_eq!(n[0], Vec3::ZERO);
@@ -562,31 +424,16 @@ fn zero_length_obj_normal_is_kept_as_zero() {
 #[test]
 fn mixed_normals_in_one_object_are_dropped_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2 4 3\n",
-    );
-    let s = load_in(
-        dir.path(),
-        &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"),
-    );
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2 4 3\n");
+    let s = load_in(dir.path(), &format!("{CAMERA}[[meshes]]\nfile = \"m.obj\"\n"));
     assert_eq!(s.triangles.len(), 2);
     assert!(s.triangles.iter().all(|t| t.n == [NO_INDEX; 3]));
-    assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("normals for some faces only")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(s.warnings.iter().any(|w| w.contains("normals for some faces only")), "{:?}", s.warnings);
 }
 
 #[test]
 fn texture_missing() {
-    let msg = load_texture(Path::new("/nonexistent/t.png"), "t", TextureMode::Modulate)
-        .unwrap_err()
-        .to_string();
+    let msg = load_texture(Path::new("/nonexistent/t.png"), "t", TextureMode::Modulate).unwrap_err().to_string();
     assert_eq!(msg, "/nonexistent/t.png: file not found");
 }
 
@@ -594,9 +441,7 @@ fn texture_missing() {
 fn corrupt_png_is_an_error_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let png = write(dir.path(), "bad.png", "this is not a PNG at all");
-    let msg = load_texture(&png, "bad", TextureMode::Modulate)
-        .unwrap_err()
-        .to_string();
+    let msg = load_texture(&png, "bad", TextureMode::Modulate).unwrap_err().to_string();
     assert!(msg.contains("bad.png:"), "{msg}");
     assert!(msg.contains("cannot decode image"), "{msg}");
 
@@ -605,17 +450,11 @@ fn corrupt_png_is_an_error_naming_the_file() {
     write_png(&good, 8, 8, |x, y| [x as u8, y as u8, 0]);
     let bytes = std::fs::read(&good).unwrap();
     std::fs::write(&png, &bytes[..bytes.len() / 2]).unwrap();
-    let msg = load_texture(&png, "bad", TextureMode::Modulate)
-        .unwrap_err()
-        .to_string();
+    let msg = load_texture(&png, "bad", TextureMode::Modulate).unwrap_err().to_string();
     assert!(msg.contains("bad.png:"), "{msg}");
 
     // Through a scene: the scene line and the texture path.
-    let scene = write(
-        dir.path(),
-        "scene.toml",
-        &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n"),
-    );
+    let scene = write(dir.path(), "scene.toml", &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n"));
     let msg = load_scene(&scene).unwrap_err().to_string();
     assert!(msg.contains("scene.toml:5:8:"), "{msg}");
     assert!(msg.contains("bad.png"), "{msg}");
@@ -625,9 +464,7 @@ fn corrupt_png_is_an_error_naming_the_file() {
 fn jpeg_texture_loads() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.jpg");
-    image::RgbImage::from_pixel(4, 3, image::Rgb([200, 100, 50]))
-        .save(&p)
-        .unwrap();
+    image::RgbImage::from_pixel(4, 3, image::Rgb([200, 100, 50])).save(&p).unwrap();
     let t = load_texture(&p, "t", TextureMode::Modulate).unwrap();
     assert_eq!((t.width, t.height, t.texels.len()), (4, 3, 12));
     close(t.texels[5], Vec3::new(200.0, 100.0, 50.0) / 255.0);
@@ -637,16 +474,8 @@ fn jpeg_texture_loads() {
 #[test]
 fn paths_are_relative_to_the_scene_file() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "scenes/meshes/m.obj",
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    );
-    let scene = write(
-        dir.path(),
-        "scenes/s.toml",
-        &format!("{CAMERA}[[meshes]]\nfile = \"meshes/m.obj\"\n"),
-    );
+    write(dir.path(), "scenes/meshes/m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let scene = write(dir.path(), "scenes/s.toml", &format!("{CAMERA}[[meshes]]\nfile = \"meshes/m.obj\"\n"));
     let s = load_scene(&scene).unwrap();
     assert_eq!(s.triangles.len(), 1);
     assert_eq!(s.source, scene);
@@ -658,8 +487,5 @@ fn parse_takes_source_text() {
     assert_eq!(s.source, PathBuf::from("virtual/scene.toml"));
     let e = toml_scene::parse("[camera]\n", Path::new("virtual/scene.toml")).unwrap_err();
     assert_eq!((e.line, e.col), (Some(1), Some(1)));
-    assert_eq!(
-        e.to_string(),
-        "virtual/scene.toml:1:1: missing key `eye` in [camera]"
-    );
+    assert_eq!(e.to_string(), "virtual/scene.toml:1:1: missing key `eye` in [camera]");
 }

@@ -19,12 +19,7 @@ use std::path::{Path, PathBuf};
 /// uses that material and the MTL files are not read; without it, faces use their MTL
 /// materials (Ka, Kd, Ks, Ns, map_Kd), and faces without one use a `Material::default()`
 /// added once.
-pub fn load_obj(
-    path: &Path,
-    builder: &mut SceneBuilder,
-    transform: Affine3A,
-    material: Option<u32>,
-) -> Result<()> {
+pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let src = read_text(path)?;
     let scan = prescan(&src, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
@@ -62,20 +57,11 @@ pub fn load_obj(
                 mtl_files.borrow_mut().push((full, text.clone()));
                 Ok(r)
             }
-            Err(e) => fail(Error::at(
-                &full,
-                reader.line(),
-                None,
-                format!("bad MTL statement: {e}"),
-            )),
+            Err(e) => fail(Error::at(&full, reader.line(), None, format!("bad MTL statement: {e}"))),
         }
     };
 
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
+    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     let mut reader = LineCounter::new(src.as_bytes());
     let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader)
         .map_err(|e| Error::at(path, reader.line(), None, format!("bad OBJ statement: {e}")))?;
@@ -85,11 +71,7 @@ pub fn load_obj(
     let mtl_files = mtl_files.into_inner();
 
     // MTL material i -> scene material, added on first use.
-    let mtl_materials = if material.is_none() {
-        materials.unwrap_or_default()
-    } else {
-        Vec::new()
-    };
+    let mtl_materials = if material.is_none() { materials.unwrap_or_default() } else { Vec::new() };
     let mut mapped: Vec<Option<u32>> = vec![None; mtl_materials.len()];
     let mut textures: HashMap<PathBuf, u32> = HashMap::new();
     let mut default_material: Option<u32> = None;
@@ -103,15 +85,12 @@ pub fn load_obj(
             (None, Some(id)) if id < mtl_materials.len() => match mapped[id] {
                 Some(m) => m,
                 None => {
-                    let m =
-                        map_material(&mtl_materials[id], &mtl_files, &dir, builder, &mut textures)?;
+                    let m = map_material(&mtl_materials[id], &mtl_files, &dir, builder, &mut textures)?;
                     mapped[id] = Some(m);
                     m
                 }
             },
-            (None, _) => {
-                *default_material.get_or_insert_with(|| builder.add_material(Material::default()))
-            }
+            (None, _) => *default_material.get_or_insert_with(|| builder.add_material(Material::default())),
         };
 
         let nverts = mesh.positions.len() / 3;
@@ -138,10 +117,7 @@ pub fn load_obj(
             if !q.is_finite() {
                 return Err(Error::file(
                     path,
-                    format!(
-                        "vertex ({}, {}, {}) is not finite after the mesh transform",
-                        p[0], p[1], p[2]
-                    ),
+                    format!("vertex ({}, {}, {}) is not finite after the mesh transform", p[0], p[1], p[2]),
                 ));
             }
             p_index.push(builder.add_position(q));
@@ -158,10 +134,7 @@ pub fn load_obj(
             Vec::new()
         };
         let uv_index: Vec<u32> = if has_uvs {
-            mesh.texcoords
-                .chunks_exact(2)
-                .map(|t| builder.add_uv(Vec2::new(t[0], t[1])))
-                .collect()
+            mesh.texcoords.chunks_exact(2).map(|t| builder.add_uv(Vec2::new(t[0], t[1]))).collect()
         } else {
             Vec::new()
         };
@@ -174,16 +147,8 @@ pub fn load_obj(
             }
             let t = Triangle {
                 p: i.map(|k| p_index[k]),
-                n: if has_normals {
-                    i.map(|k| n_index[k])
-                } else {
-                    [NO_INDEX; 3]
-                },
-                uv: if has_uvs {
-                    i.map(|k| uv_index[k])
-                } else {
-                    [NO_INDEX; 3]
-                },
+                n: if has_normals { i.map(|k| n_index[k]) } else { [NO_INDEX; 3] },
+                uv: if has_uvs { i.map(|k| uv_index[k]) } else { [NO_INDEX; 3] },
                 material: mat,
             };
             builder.add_triangle(t);
@@ -222,18 +187,9 @@ fn map_material(
         shininess: m.shininess.unwrap_or(d.shininess),
         ..d
     };
-    for (what, x) in [
-        ("Ka", mat.ambient),
-        ("Kd", mat.diffuse),
-        ("Ks", mat.specular),
-    ] {
+    for (what, x) in [("Ka", mat.ambient), ("Kd", mat.diffuse), ("Ks", mat.specular)] {
         if !x.is_finite() {
-            return Err(mtl_error(
-                mtl_files,
-                &m.name,
-                what,
-                format!("{what} of material `{}` is not finite", m.name),
-            ));
+            return Err(mtl_error(mtl_files, &m.name, what, format!("{what} of material `{}` is not finite", m.name)));
         }
     }
     if !mat.shininess.is_finite() || mat.shininess < 0.0 {
@@ -241,19 +197,12 @@ fn map_material(
             mtl_files,
             &m.name,
             "Ns",
-            format!(
-                "Ns of material `{}` must be a finite number >= 0, found {}",
-                m.name, mat.shininess
-            ),
+            format!("Ns of material `{}` must be a finite number >= 0, found {}", m.name, mat.shininess),
         ));
     }
     if let Some(tex) = &m.diffuse_texture {
         // Options (`-s 1 1 1 file.png`) come before the file name.
-        let file = if tex.starts_with('-') {
-            tex.split_whitespace().last().unwrap_or(tex)
-        } else {
-            tex.as_str()
-        };
+        let file = if tex.starts_with('-') { tex.split_whitespace().last().unwrap_or(tex) } else { tex.as_str() };
         let (mtl_path, _) = find_material_file(mtl_files, &m.name);
         let base = mtl_path.and_then(|p| p.parent()).unwrap_or(obj_dir);
         let full = base.join(file);
@@ -261,12 +210,7 @@ fn map_material(
             Some(&i) => i,
             None => {
                 let t = load_texture(&full, file, TextureMode::Modulate).map_err(|e| {
-                    mtl_error(
-                        mtl_files,
-                        &m.name,
-                        "map_Kd",
-                        format!("cannot load texture `{file}`: {e}"),
-                    )
+                    mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
                 })?;
                 let i = builder.add_texture(t);
                 textures.insert(full, i);
@@ -279,10 +223,7 @@ fn map_material(
 }
 
 /// The MTL file (and its text) that defines material `name`.
-fn find_material_file<'a>(
-    mtl_files: &'a [(PathBuf, String)],
-    name: &str,
-) -> (Option<&'a Path>, Option<&'a str>) {
+fn find_material_file<'a>(mtl_files: &'a [(PathBuf, String)], name: &str) -> (Option<&'a Path>, Option<&'a str>) {
     for (p, text) in mtl_files {
         if text.lines().any(|l| is_newmtl(l, name)) {
             return (Some(p.as_path()), Some(text.as_str()));
@@ -352,12 +293,7 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
     const KEY: [&str; 3] = ["v", "vt", "vn"];
     for (ln, line) in src.lines().enumerate() {
         let ln = ln + 1;
-        let col_of = |word: &str| {
-            line[..word.as_ptr() as usize - line.as_ptr() as usize]
-                .chars()
-                .count()
-                + 1
-        };
+        let col_of = |word: &str| line[..word.as_ptr() as usize - line.as_ptr() as usize].chars().count() + 1;
         let mut words = line.split_whitespace();
         let Some(head) = words.next() else { continue };
         match head {
@@ -387,9 +323,7 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
                         }
                         let bad = |msg: String| Err(Error::at(path, ln, Some(col_of(w)), msg));
                         let Ok(i) = part.parse::<i64>() else {
-                            return bad(format!(
-                                "bad face vertex `{w}`: expected v, v/vt, v//vn or v/vt/vn indices"
-                            ));
+                            return bad(format!("bad face vertex `{w}`: expected v, v/vt, v//vn or v/vt/vn indices"));
                         };
                         let ok = if i > 0 {
                             (i as u64) <= total[k] as u64
@@ -405,10 +339,7 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
                             } else {
                                 format!("{n} `{key}` line{s} precede this face")
                             };
-                            return bad(format!(
-                                "face {} index {i} out of range in `{w}`: {why}",
-                                WHAT[k]
-                            ));
+                            return bad(format!("face {} index {i} out of range in `{w}`: {why}", WHAT[k]));
                         }
                     }
                 }
@@ -434,11 +365,7 @@ impl<'a> LineCounter<'a> {
     fn line(&self) -> usize {
         let done = &self.data[..self.pos];
         let newlines = done.iter().filter(|&&b| b == b'\n').count();
-        if done.last() == Some(&b'\n') {
-            newlines.max(1)
-        } else {
-            newlines + 1
-        }
+        if done.last() == Some(&b'\n') { newlines.max(1) } else { newlines + 1 }
     }
 }
 

@@ -15,38 +15,22 @@ pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Textur
         reader.set_format(format);
     }
     // The content decides where it is recognisable (a JPEG named .png still loads).
-    let reader = reader
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, &e))?;
+    let reader = reader.with_guessed_format().map_err(|e| Error::io(path, &e))?;
     match reader.format() {
         Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
         Some(other) => {
-            return Err(Error::file(
-                path,
-                format!("unsupported image format {other:?}: textures must be PNG or JPEG"),
-            ));
+            return Err(Error::file(path, format!("unsupported image format {other:?}: textures must be PNG or JPEG")));
         }
         None => {
             return Err(Error::file(path, "not a PNG or JPEG image"));
         }
     }
-    let img = reader
-        .decode()
-        .map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
+    let img = reader.decode().map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
     let (width, height) = (img.width(), img.height());
     if width == 0 || height == 0 {
         return Err(Error::file(path, "image has no pixels"));
     }
     let rgb = img.to_rgb32f();
-    let texels = rgb
-        .pixels()
-        .map(|p| Vec3::from_array(p.0).clamp(Vec3::ZERO, Vec3::ONE))
-        .collect();
-    Ok(Texture {
-        name: name.to_string(),
-        width,
-        height,
-        texels,
-        mode,
-    })
+    let texels = rgb.pixels().map(|p| Vec3::from_array(p.0).clamp(Vec3::ZERO, Vec3::ONE)).collect();
+    Ok(Texture { name: name.to_string(), width, height, texels, mode })
 }

@@ -8,8 +8,7 @@
 use crate::error::line_col;
 use crate::formats::{obj, read_text, texture_io};
 use crate::scene::{
-    Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, SceneBuilder, TextureMode,
-    Triangle,
+    Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, SceneBuilder, TextureMode, Triangle,
 };
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3};
@@ -24,17 +23,8 @@ pub fn load(path: &Path) -> Result<Scene> {
     parse(&src, path)
 }
 
-const ROOT_KEYS: &[&str] = &[
-    "camera",
-    "render",
-    "world",
-    "textures",
-    "materials",
-    "lights",
-    "spheres",
-    "triangles",
-    "meshes",
-];
+const ROOT_KEYS: &[&str] =
+    &["camera", "render", "world", "textures", "materials", "lights", "spheres", "triangles", "meshes"];
 const CAMERA_KEYS: &[&str] = &["eye", "look_at", "up", "fov", "width", "height"];
 const RENDER_KEYS: &[&str] = &["aa", "max_depth", "cutoff", "seed"];
 const WORLD_KEYS: &[&str] = &["background", "ambient"];
@@ -66,32 +56,15 @@ const MAX_SAMPLES: i64 = 64;
 pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     let doc = Document::parse(src).map_err(|e| {
         let (line, col) = line_col(src, e.span().map_or(0, |s| s.start));
-        Error::at(
-            path,
-            line,
-            Some(col),
-            format!("TOML syntax error: {}", e.message().trim_end()),
-        )
+        Error::at(path, line, Some(col), format!("TOML syntax error: {}", e.message().trim_end()))
     })?;
-    let cx = Cx {
-        src,
-        path,
-        dir: path.parent().unwrap_or(Path::new("")),
-    };
-    let root = Tbl {
-        t: doc.as_table(),
-        display: "the top level".into(),
-        path: String::new(),
-        loc: None,
-    };
+    let cx = Cx { src, path, dir: path.parent().unwrap_or(Path::new("")) };
+    let root = Tbl { t: doc.as_table(), display: "the top level".into(), path: String::new(), loc: None };
     root.check_keys(&cx, ROOT_KEYS)?;
 
     // [camera]
     let Some(camera) = root.get("camera") else {
-        return Err(Error::file(
-            path,
-            "missing table [camera] (it needs at least `eye` and `look_at`)",
-        ));
+        return Err(Error::file(path, "missing table [camera] (it needs at least `eye` and `look_at`)"));
     };
     let camera = camera.table(&cx, "[camera]")?;
     camera.check_keys(&cx, CAMERA_KEYS)?;
@@ -108,7 +81,9 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             let forward = (look_at - eye).normalize();
             let u = up.normalize_or_zero();
             if u == Vec3::ZERO || forward.cross(u).length_squared() < 1e-12 {
-                return Err(f.err(&cx, "`camera.up` must be nonzero and not parallel to the view direction (look_at - eye)"));
+                return Err(
+                    f.err(&cx, "`camera.up` must be nonzero and not parallel to the view direction (look_at - eye)")
+                );
             }
             up
         }
@@ -127,45 +102,23 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
         Some(f) => {
             let v = f.number(&cx)?;
             if !(v > 0.0 && v < 180.0) {
-                return Err(f.err(
-                    &cx,
-                    format!("`camera.fov` must be in (0, 180) degrees, found {v}"),
-                ));
+                return Err(f.err(&cx, format!("`camera.fov` must be in (0, 180) degrees, found {v}")));
             }
             v
         }
         None => 45.0,
     };
-    let width = camera
-        .get("width")
-        .map_or(Ok(800), |f| f.int_in(&cx, 1, MAX_SIDE))? as u32;
-    let height = camera
-        .get("height")
-        .map_or(Ok(600), |f| f.int_in(&cx, 1, MAX_SIDE))? as u32;
-    let mut b = SceneBuilder::new(
-        path,
-        Camera {
-            eye,
-            look_at,
-            up,
-            vfov_deg: fov,
-            width,
-            height,
-        },
-    );
+    let width = camera.get("width").map_or(Ok(800), |f| f.int_in(&cx, 1, MAX_SIDE))? as u32;
+    let height = camera.get("height").map_or(Ok(600), |f| f.int_in(&cx, 1, MAX_SIDE))? as u32;
+    let mut b = SceneBuilder::new(path, Camera { eye, look_at, up, vfov_deg: fov, width, height });
 
     // [render]
     if let Some(render) = root.get("render") {
         let render = render.table(&cx, "[render]")?;
         render.check_keys(&cx, RENDER_KEYS)?;
         let d = RenderSettings::default();
-        let aa = render
-            .get("aa")
-            .map_or(Ok(d.aa as i64), |f| f.int_in(&cx, 1, MAX_SAMPLES))? as u32;
-        let max_depth = render
-            .get("max_depth")
-            .map_or(Ok(d.max_depth as i64), |f| f.int_in(&cx, 1, 64))?
-            as u32;
+        let aa = render.get("aa").map_or(Ok(d.aa as i64), |f| f.int_in(&cx, 1, MAX_SAMPLES))? as u32;
+        let max_depth = render.get("max_depth").map_or(Ok(d.max_depth as i64), |f| f.int_in(&cx, 1, 64))? as u32;
         let cutoff = match render.get("cutoff") {
             Some(f) => {
                 let v = f.number(&cx)?;
@@ -176,15 +129,8 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             }
             None => d.cutoff,
         };
-        let seed = render
-            .get("seed")
-            .map_or(Ok(d.seed as i64), |f| f.int_in(&cx, 0, i64::MAX))? as u64;
-        b.scene_mut().settings = RenderSettings {
-            aa,
-            max_depth,
-            cutoff,
-            seed,
-        };
+        let seed = render.get("seed").map_or(Ok(d.seed as i64), |f| f.int_in(&cx, 0, i64::MAX))? as u64;
+        b.scene_mut().settings = RenderSettings { aa, max_depth, cutoff, seed };
     }
 
     // [world]
@@ -225,12 +171,18 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 "blend" => match blend {
                     Some(bc) => TextureMode::Blend(bc.colour(&cx)?),
                     None => {
-                        return Err(t.err(&cx, format!("missing key `blend_color` in [textures.{name}] (mode = \"blend\" needs it)")));
+                        return Err(t.err(
+                            &cx,
+                            format!("missing key `blend_color` in [textures.{name}] (mode = \"blend\" needs it)"),
+                        ));
                     }
                 },
                 other => {
                     let f = t.get("mode").expect("mode was read");
-                    return Err(f.err(&cx, format!("expected \"modulate\" or \"blend\" for `textures.{name}.mode`, found \"{other}\"")));
+                    return Err(f.err(
+                        &cx,
+                        format!("expected \"modulate\" or \"blend\" for `textures.{name}.mode`, found \"{other}\""),
+                    ));
                 }
             };
             let tex = texture_io::load_texture(&cx.dir.join(&file), &name, mode)
@@ -281,9 +233,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                     let rf = g.req(&cx, "radius")?;
                     let radius = rf.number(&cx)?;
                     if radius < 0.0 {
-                        return Err(
-                            rf.err(&cx, format!("`{}` must be >= 0, found {radius}", rf.path))
-                        );
+                        return Err(rf.err(&cx, format!("`{}` must be >= 0, found {radius}", rf.path)));
                     }
                     let samples = g.req(&cx, "samples")?.int_in(&cx, 1, MAX_SAMPLES)? as u32;
                     Gloss { radius, samples }
@@ -321,19 +271,18 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 "point" => false,
                 "sphere" => true,
                 other => {
-                    return Err(tf.err(
-                        &cx,
-                        format!(
-                            "expected \"point\" or \"sphere\" for `{}`, found \"{other}\"",
-                            tf.path
-                        ),
-                    ));
+                    return Err(
+                        tf.err(&cx, format!("expected \"point\" or \"sphere\" for `{}`, found \"{other}\"", tf.path))
+                    );
                 }
             };
             if !sphere {
                 for key in ["radius", "samples"] {
                     if let Some(f) = t.get(key) {
-                        return Err(f.key_err(&cx, format!("key `{key}` in [[lights]] is only for type = \"sphere\" (this is a point light)")));
+                        return Err(f.key_err(
+                            &cx,
+                            format!("key `{key}` in [[lights]] is only for type = \"sphere\" (this is a point light)"),
+                        ));
                     }
                 }
             }
@@ -345,16 +294,8 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 if radius < 0.0 {
                     return Err(rf.err(&cx, format!("`{}` must be >= 0, found {radius}", rf.path)));
                 }
-                let samples = t
-                    .get("samples")
-                    .map_or(Ok(1), |f| f.int_in(&cx, 1, MAX_SAMPLES))?
-                    as u32;
-                b.add_light(Light::Sphere {
-                    center: position,
-                    radius,
-                    color,
-                    samples,
-                });
+                let samples = t.get("samples").map_or(Ok(1), |f| f.int_in(&cx, 1, MAX_SAMPLES))? as u32;
+                b.add_light(Light::Sphere { center: position, radius, color, samples });
             } else {
                 b.add_light(Light::Point { position, color });
             }
@@ -371,9 +312,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             if radius <= 0.0 {
                 return Err(rf.err(&cx, format!("`{}` must be > 0, found {radius}", rf.path)));
             }
-            let material =
-                t.req(&cx, "material")?
-                    .lookup(&cx, "material", "materials", &materials)?;
+            let material = t.req(&cx, "material")?.lookup(&cx, "material", "materials", &materials)?;
             b.add_sphere(center, radius, material);
         }
     }
@@ -382,35 +321,22 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     if let Some(all) = root.get("triangles") {
         for t in all.array_of_tables(&cx, "[[triangles]]")? {
             t.check_keys(&cx, TRIANGLE_KEYS)?;
-            let p = t.req(&cx, "vertices")?.triple(&cx, |cx, v, what, loc| {
-                vecn::<3>(cx, v, what, loc).map(Vec3::from_array)
-            })?;
+            let p = t
+                .req(&cx, "vertices")?
+                .triple(&cx, |cx, v, what, loc| vecn::<3>(cx, v, what, loc).map(Vec3::from_array))?;
             let normals = match t.get("normals") {
-                Some(f) => Some(f.triple(&cx, |cx, v, what, loc| {
-                    vecn::<3>(cx, v, what, loc).map(Vec3::from_array)
-                })?),
+                Some(f) => Some(f.triple(&cx, |cx, v, what, loc| vecn::<3>(cx, v, what, loc).map(Vec3::from_array))?),
                 None => None,
             };
             let uvs = match t.get("uvs") {
-                Some(f) => Some(f.triple(&cx, |cx, v, what, loc| {
-                    vecn::<2>(cx, v, what, loc).map(Vec2::from_array)
-                })?),
+                Some(f) => Some(f.triple(&cx, |cx, v, what, loc| vecn::<2>(cx, v, what, loc).map(Vec2::from_array))?),
                 None => None,
             };
-            let material =
-                t.req(&cx, "material")?
-                    .lookup(&cx, "material", "materials", &materials)?;
+            let material = t.req(&cx, "material")?.lookup(&cx, "material", "materials", &materials)?;
             let pi = p.map(|v| b.add_position(v));
-            let ni = normals.map_or([NO_INDEX; 3], |n| {
-                n.map(|v| b.add_normal(normalize_or_keep_zero(v)))
-            });
+            let ni = normals.map_or([NO_INDEX; 3], |n| n.map(|v| b.add_normal(normalize_or_keep_zero(v))));
             let ui = uvs.map_or([NO_INDEX; 3], |u| u.map(|v| b.add_uv(v)));
-            b.add_triangle(Triangle {
-                p: pi,
-                n: ni,
-                uv: ui,
-                material,
-            });
+            b.add_triangle(Triangle { p: pi, n: ni, uv: ui, material });
         }
     }
 
@@ -429,10 +355,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 Some(f) => {
                     let s = f.vec3_or_scalar(&cx, "a number or an array of 3 numbers")?;
                     if s.cmpeq(Vec3::ZERO).any() {
-                        return Err(f.err(
-                            &cx,
-                            format!("`{}` must be nonzero in every component, found {s}", f.path),
-                        ));
+                        return Err(f.err(&cx, format!("`{}` must be nonzero in every component, found {s}", f.path)));
                     }
                     s
                 }
@@ -445,10 +368,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 if e.line.is_some() {
                     // An error inside the OBJ/MTL: it names its own file and line.
                     let (line, _) = file_f.line_col(&cx);
-                    Error {
-                        msg: format!("{} (mesh of {}:{line})", e.msg, path.display()),
-                        ..e
-                    }
+                    Error { msg: format!("{} (mesh of {}:{line})", e.msg, path.display()), ..e }
                 } else {
                     file_f.err(&cx, format!("cannot load mesh file `{file}`: {e}"))
                 }
@@ -471,11 +391,7 @@ pub fn mesh_transform(scale: Vec3, rotate_deg: Vec3, translate: Vec3) -> Affine3
 
 fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
     let len = v.length();
-    if len > 0.0 && len.is_finite() && (v / len).is_finite() {
-        v / len
-    } else {
-        Vec3::ZERO
-    }
+    if len > 0.0 && len.is_finite() && (v / len).is_finite() { v / len } else { Vec3::ZERO }
 }
 
 /// What every reader needs: the source (for spans), the file name and its directory.
@@ -518,11 +434,7 @@ struct Field<'a> {
 
 impl<'a> Tbl<'a> {
     fn child_path(&self, key: &str) -> String {
-        if self.path.is_empty() {
-            key.to_string()
-        } else {
-            format!("{}.{key}", self.path)
-        }
+        if self.path.is_empty() { key.to_string() } else { format!("{}.{key}", self.path) }
     }
 
     fn err(&self, cx: &Cx, msg: impl Into<String>) -> Error {
@@ -539,10 +451,7 @@ impl<'a> Tbl<'a> {
                 Some(s) => format!(", did you mean `{s}`?"),
                 None => format!(" (expected one of {})", list(allowed.iter().copied())),
             };
-            return Err(cx.err(
-                loc,
-                format!("unknown key `{key}` in {}{hint}", self.display),
-            ));
+            return Err(cx.err(loc, format!("unknown key `{key}` in {}{hint}", self.display)));
         }
         Ok(())
     }
@@ -552,23 +461,15 @@ impl<'a> Tbl<'a> {
         if item.is_none() {
             return None;
         }
-        Some(Field {
-            item,
-            key_loc: k.span(),
-            path: self.child_path(key),
-        })
+        Some(Field { item, key_loc: k.span(), path: self.child_path(key) })
     }
 
     fn req(&self, cx: &Cx, key: &str) -> Result<Field<'a>> {
-        self.get(key)
-            .ok_or_else(|| self.err(cx, format!("missing key `{key}` in {}", self.display)))
+        self.get(key).ok_or_else(|| self.err(cx, format!("missing key `{key}` in {}", self.display)))
     }
 
     fn entries(&self) -> Vec<(String, Field<'a>)> {
-        self.t
-            .iter()
-            .filter_map(|(k, _)| self.get(k).map(|f| (k.to_string(), f)))
-            .collect()
+        self.t.iter().filter_map(|(k, _)| self.get(k).map(|f| (k.to_string(), f))).collect()
     }
 }
 
@@ -586,32 +487,15 @@ impl<'a> Field<'a> {
         cx.err(self.key_loc.clone().or_else(|| self.loc()), msg)
     }
     fn type_err(&self, cx: &Cx, expected: &str) -> Error {
-        self.err(
-            cx,
-            format!(
-                "expected {expected} for `{}`, found {}",
-                self.path,
-                item_kind(self.item)
-            ),
-        )
+        self.err(cx, format!("expected {expected} for `{}`, found {}", self.path, item_kind(self.item)))
     }
     fn value(&self, cx: &Cx, expected: &str) -> Result<&'a Value> {
-        self.item
-            .as_value()
-            .ok_or_else(|| self.type_err(cx, expected))
+        self.item.as_value().ok_or_else(|| self.type_err(cx, expected))
     }
 
     fn table(&self, cx: &Cx, display: &str) -> Result<Tbl<'a>> {
-        let t = self
-            .item
-            .as_table_like()
-            .ok_or_else(|| self.type_err(cx, "a table"))?;
-        Ok(Tbl {
-            t,
-            display: display.to_string(),
-            path: self.path.clone(),
-            loc: self.loc(),
-        })
+        let t = self.item.as_table_like().ok_or_else(|| self.type_err(cx, "a table"))?;
+        Ok(Tbl { t, display: display.to_string(), path: self.path.clone(), loc: self.loc() })
     }
 
     /// `[[name]]` tables, or an inline array of inline tables.
@@ -621,29 +505,16 @@ impl<'a> Field<'a> {
             Item::ArrayOfTables(a) => {
                 for (i, t) in a.iter().enumerate() {
                     let loc = t.span().or_else(|| self.loc());
-                    out.push(Tbl {
-                        t,
-                        display: display.to_string(),
-                        path: format!("{}[{i}]", self.path),
-                        loc,
-                    });
+                    out.push(Tbl { t, display: display.to_string(), path: format!("{}[{i}]", self.path), loc });
                 }
             }
             Item::Value(Value::Array(a)) => {
                 for (i, v) in a.iter().enumerate() {
                     let path = format!("{}[{i}]", self.path);
                     let Value::InlineTable(t) = v else {
-                        return Err(cx.err(
-                            v.span(),
-                            format!("expected a table for `{path}`, found {}", value_kind(v)),
-                        ));
+                        return Err(cx.err(v.span(), format!("expected a table for `{path}`, found {}", value_kind(v))));
                     };
-                    out.push(Tbl {
-                        t,
-                        display: display.to_string(),
-                        path,
-                        loc: v.span(),
-                    });
+                    out.push(Tbl { t, display: display.to_string(), path, loc: v.span() });
                 }
             }
             _ => return Err(self.type_err(cx, &format!("an array of tables ({display})"))),
@@ -662,11 +533,7 @@ impl<'a> Field<'a> {
         };
         let i = *i.value();
         if i < lo || i > hi {
-            let range = if hi == i64::MAX {
-                format!(">= {lo}")
-            } else {
-                format!("in {lo}..={hi}")
-            };
+            let range = if hi == i64::MAX { format!(">= {lo}") } else { format!("in {lo}..={hi}") };
             return Err(self.err(cx, format!("`{}` must be {range}, found {i}", self.path)));
         }
         Ok(i)
@@ -686,9 +553,7 @@ impl<'a> Field<'a> {
 
     fn vec3_or_scalar(&self, cx: &Cx, expected: &str) -> Result<Vec3> {
         match self.value(cx, expected)? {
-            v @ (Value::Integer(_) | Value::Float(_)) => {
-                Ok(Vec3::splat(number(cx, v, &self.path, self.loc())?))
-            }
+            v @ (Value::Integer(_) | Value::Float(_)) => Ok(Vec3::splat(number(cx, v, &self.path, self.loc())?)),
             v @ Value::Array(_) => vecn::<3>(cx, v, &self.path, self.loc()).map(Vec3::from_array),
             _ => Err(self.type_err(cx, expected)),
         }
@@ -698,10 +563,7 @@ impl<'a> Field<'a> {
     fn colour(&self, cx: &Cx) -> Result<Vec3> {
         let c = self.vec3_or_scalar(cx, "a colour (a number or an array of 3 numbers)")?;
         if c.min_element() < 0.0 {
-            return Err(self.err(
-                cx,
-                format!("`{}` must be >= 0 in every component, found {c}", self.path),
-            ));
+            return Err(self.err(cx, format!("`{}` must be >= 0 in every component, found {c}", self.path)));
         }
         Ok(c)
     }
@@ -717,37 +579,17 @@ impl<'a> Field<'a> {
             return Err(self.type_err(cx, expected));
         };
         if a.len() != 3 {
-            return Err(self.err(
-                cx,
-                format!(
-                    "expected {expected} for `{}`, found {} elements",
-                    self.path,
-                    a.len()
-                ),
-            ));
+            return Err(self.err(cx, format!("expected {expected} for `{}`, found {} elements", self.path, a.len())));
         }
         let mut out = Vec::with_capacity(3);
         for (i, v) in a.iter().enumerate() {
-            out.push(elem(
-                cx,
-                v,
-                &format!("{}[{i}]", self.path),
-                v.span().or_else(|| self.loc()),
-            )?);
+            out.push(elem(cx, v, &format!("{}[{i}]", self.path), v.span().or_else(|| self.loc()))?);
         }
-        Ok(out
-            .try_into()
-            .unwrap_or_else(|_| unreachable!("three elements")))
+        Ok(out.try_into().unwrap_or_else(|_| unreachable!("three elements")))
     }
 
     /// The index of the material or texture this string names.
-    fn lookup(
-        &self,
-        cx: &Cx,
-        what: &str,
-        table: &str,
-        names: &HashMap<String, u32>,
-    ) -> Result<u32> {
+    fn lookup(&self, cx: &Cx, what: &str, table: &str, names: &HashMap<String, u32>) -> Result<u32> {
         let name = self.string(cx)?;
         if let Some(&i) = names.get(&name) {
             return Ok(i);
@@ -759,10 +601,7 @@ impl<'a> Field<'a> {
             None if known.is_empty() => format!(" (the scene defines no [{table}.NAME])"),
             None => format!(" (defined: {})", list(known.iter().copied())),
         };
-        Err(self.err(
-            cx,
-            format!("unknown {what} `{name}` for `{}`{hint}", self.path),
-        ))
+        Err(self.err(cx, format!("unknown {what} `{name}` for `{}`{hint}", self.path)))
     }
 }
 
@@ -772,51 +611,24 @@ fn number(cx: &Cx, v: &Value, what: &str, loc: Option<Range<usize>>) -> Result<f
         Value::Integer(i) => *i.value() as f64,
         Value::Float(f) => *f.value(),
         _ => {
-            return Err(cx.err(
-                loc,
-                format!("expected a number for `{what}`, found {}", value_kind(v)),
-            ));
+            return Err(cx.err(loc, format!("expected a number for `{what}`, found {}", value_kind(v))));
         }
     };
     let y = x as f32;
     if !y.is_finite() {
-        let shown = if x.is_finite() {
-            format!("{x:e}")
-        } else {
-            x.to_string()
-        };
-        return Err(cx.err(
-            loc,
-            format!("`{what}` must be a finite number, found {shown}"),
-        ));
+        let shown = if x.is_finite() { format!("{x:e}") } else { x.to_string() };
+        return Err(cx.err(loc, format!("`{what}` must be a finite number, found {shown}")));
     }
     Ok(y)
 }
 
-fn vecn<const N: usize>(
-    cx: &Cx,
-    v: &Value,
-    what: &str,
-    loc: Option<Range<usize>>,
-) -> Result<[f32; N]> {
+fn vecn<const N: usize>(cx: &Cx, v: &Value, what: &str, loc: Option<Range<usize>>) -> Result<[f32; N]> {
     let loc = v.span().or(loc);
     let Value::Array(a) = v else {
-        return Err(cx.err(
-            loc,
-            format!(
-                "expected an array of {N} numbers for `{what}`, found {}",
-                value_kind(v)
-            ),
-        ));
+        return Err(cx.err(loc, format!("expected an array of {N} numbers for `{what}`, found {}", value_kind(v))));
     };
     if a.len() != N {
-        return Err(cx.err(
-            loc,
-            format!(
-                "expected an array of {N} numbers for `{what}`, found {} elements",
-                a.len()
-            ),
-        ));
+        return Err(cx.err(loc, format!("expected an array of {N} numbers for `{what}`, found {} elements", a.len())));
     }
     let mut out = [0.0; N];
     for (i, (o, e)) in out.iter_mut().zip(a.iter()).enumerate() {
@@ -856,8 +668,5 @@ fn suggest<'s>(word: &str, candidates: impl Iterator<Item = &'s str>) -> Option<
 }
 
 fn list<'s>(names: impl Iterator<Item = &'s str>) -> String {
-    names
-        .map(|n| format!("`{n}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    names.map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
 }
