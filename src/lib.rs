@@ -17,6 +17,7 @@ pub mod scene;
 pub use error::{Error, Result};
 pub mod accel;
 pub mod geometry;
+pub mod packet;
 pub mod render;
 pub mod sampling;
 pub mod testutil;

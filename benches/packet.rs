@@ -1,0 +1,93 @@
+//! 8 rays against an 8-triangle and an 8-sphere SoA batch (64 tests), beside the scalar loop
+//! doing the same 64 tests.
+//!
+//! cargo bench --bench packet
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use octoray::accel::primitives::TriangleEdges;
+use octoray::geometry::{Ray, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle};
+use octoray::packet::{HitPacket, RayPacket, SphereBatch, TriangleBatch};
+use std::hint::black_box;
+
+fn rays() -> Vec<Ray> {
+    (0..8)
+        .map(|i| {
+            let x = (i % 4) as f32 * 0.5 - 0.75;
+            let y = (i / 4) as f32 * 0.5 - 0.25;
+            Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::new(x, y, 5.0).normalize())
+        })
+        .collect()
+}
+
+fn batches(c: &mut Criterion) {
+    let rs = rays();
+    let tris: Vec<(u32, TriangleEdges)> = (0..8)
+        .map(|i| {
+            let x = i as f32 * 0.25 - 1.0;
+            let (a, b, c) = (Vec3::new(x, -1.0, i as f32 * 0.1), Vec3::new(x + 0.5, -1.0, 0.0), Vec3::new(x, 1.0, 0.0));
+            (i, TriangleEdges { v0: a, e1: b - a, e2: c - a })
+        })
+        .collect();
+    let spheres: Vec<(u32, Vec3, f32)> =
+        (0..8).map(|i| (i, Vec3::new(i as f32 * 0.2 - 0.7, 0.0, i as f32 * 0.3), 0.3)).collect();
+    let tb = TriangleBatch::new(&tris);
+    let sb = SphereBatch::new(&spheres);
+
+    let mut g = c.benchmark_group("8 rays x 8 triangles");
+    g.throughput(Throughput::Elements(64));
+    g.bench_function("packet", |b| {
+        b.iter(|| {
+            let mut p = RayPacket::from_rays(black_box(&rs));
+            let mut h = HitPacket::default();
+            tb.intersect_packet(&mut p, &mut h);
+            h.hit.to_bitmask()
+        })
+    });
+    g.bench_function("scalar", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in black_box(&rs) {
+                let mut r = *r;
+                for (_, t) in &tris {
+                    if let Some(h) = intersect_triangle(&r, t.v0, t.e1, t.e2) {
+                        r.tmax = h.t;
+                        hits += 1;
+                    }
+                }
+            }
+            hits
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("8 rays x 8 spheres");
+    g.throughput(Throughput::Elements(64));
+    g.bench_function("packet", |b| {
+        b.iter(|| {
+            let mut p = RayPacket::from_rays(black_box(&rs));
+            let mut h = HitPacket::default();
+            sb.intersect_packet(&mut p, &mut h);
+            h.hit.to_bitmask()
+        })
+    });
+    g.bench_function("scalar", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in black_box(&rs) {
+                let mut r = *r;
+                for &(_, c, rad) in &spheres {
+                    if let Some(t) = intersect_sphere(&r, c, rad) {
+                        r.tmax = t;
+                        hits += 1;
+                    }
+                }
+            }
+            hits
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, batches);
+criterion_main!(benches);

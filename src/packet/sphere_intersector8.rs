@@ -1,0 +1,87 @@
+//! Ray–sphere intersection for 8 rays at once, in the stable form of Ray Tracing Gems ch. 7.
+//!
+//! Same operations in the same order as `geometry::sphere_intersector`, lane for lane: a lane
+//! hits exactly when the scalar kernel would, with the same t bits.
+
+use super::ray_packet::{HitPacket, RayPacket, Vec3x8};
+use glam::Vec3;
+use wide::f32x8;
+
+/// Up to 8 spheres in SoA form with their primitive ids.
+#[derive(Debug, Clone, Copy)]
+pub struct SphereBatch {
+    pub center: [[f32; 8]; 3],
+    pub radius: [f32; 8],
+    pub prim: [u32; 8],
+    pub len: usize,
+}
+
+impl SphereBatch {
+    pub fn new(spheres: &[(u32, Vec3, f32)]) -> Self {
+        assert!(spheres.len() <= 8, "a batch holds at most 8 spheres");
+        let mut b = SphereBatch { center: [[0.0; 8]; 3], radius: [0.0; 8], prim: [u32::MAX; 8], len: spheres.len() };
+        for (i, (id, c, r)) in spheres.iter().enumerate() {
+            for k in 0..3 {
+                b.center[k][i] = c[k];
+            }
+            b.radius[i] = *r;
+            b.prim[i] = *id;
+        }
+        b
+    }
+
+    #[inline]
+    fn splat_center(&self, i: usize) -> Vec3x8 {
+        Vec3x8 {
+            x: f32x8::splat(self.center[0][i]),
+            y: f32x8::splat(self.center[1][i]),
+            z: f32x8::splat(self.center[2][i]),
+        }
+    }
+
+    #[inline]
+    pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+        for i in 0..self.len {
+            let (mask, t) = intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i]));
+            rays.tmax = mask.select(t, rays.tmax);
+            hits.record(mask, self.prim[i], f32x8::ZERO, f32x8::ZERO);
+        }
+    }
+
+    #[inline]
+    pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
+        for i in 0..self.len {
+            *occluded |= intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i])).0;
+        }
+    }
+}
+
+/// 8 rays against one sphere: (hit mask, t of the nearest root in (tmin, tmax)).
+#[inline]
+pub fn intersect8(r: &RayPacket, center: Vec3x8, radius: f32x8) -> (f32x8, f32x8) {
+    let d = r.dir;
+    let a = d.dot(d);
+    let f = r.origin.sub(center);
+    let b = -f.dot(d);
+    let l = f.add(d.scale(b / a));
+    let r2 = radius * radius;
+    let disc = a * (r2 - l.dot(l));
+    let ok = disc.simd_ge(f32x8::ZERO);
+    let c = f.dot(f) - r2;
+    // b.signum(): ±1 with b's sign (NaN stays NaN through the product below, as in scalar).
+    let sign = f32x8::splat(1.0).copysign(b);
+    let q = b + sign * disc.sqrt();
+    let q_zero = q.simd_eq(f32x8::ZERO);
+    let x = c / q;
+    let y = q / a;
+    let lo = x.simd_le(y).select(x, y);
+    let hi = x.simd_le(y).select(y, x);
+    // q = 0: the ray starts at the centre; roots ±sqrt(r²/a).
+    let tc = (r2 / a).sqrt();
+    let t0 = q_zero.select(-tc, lo);
+    let t1 = q_zero.select(tc, hi);
+    let in0 = t0.simd_gt(r.tmin) & t0.simd_lt(r.tmax);
+    let in1 = t1.simd_gt(r.tmin) & t1.simd_lt(r.tmax);
+    let t = in0.select(t0, t1);
+    (ok & (in0 | in1), t)
+}
