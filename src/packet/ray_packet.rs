@@ -28,19 +28,27 @@ impl Vec3x8 {
         Vec3x8 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
     }
     #[inline]
-    pub fn sub(self, o: Vec3x8) -> Vec3x8 {
-        Vec3x8 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
-    }
-    #[inline]
-    pub fn add(self, o: Vec3x8) -> Vec3x8 {
-        Vec3x8 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
-    }
-    #[inline]
     pub fn scale(self, s: f32x8) -> Vec3x8 {
         Vec3x8 { x: self.x * s, y: self.y * s, z: self.z * s }
     }
     pub fn lane(&self, i: usize) -> Vec3 {
         Vec3::new(self.x.as_array()[i], self.y.as_array()[i], self.z.as_array()[i])
+    }
+}
+
+impl std::ops::Sub for Vec3x8 {
+    type Output = Vec3x8;
+    #[inline]
+    fn sub(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+}
+
+impl std::ops::Add for Vec3x8 {
+    type Output = Vec3x8;
+    #[inline]
+    fn add(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
     }
 }
 

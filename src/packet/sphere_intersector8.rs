@@ -61,9 +61,9 @@ impl SphereBatch {
 pub fn intersect8(r: &RayPacket, center: Vec3x8, radius: f32x8) -> (f32x8, f32x8) {
     let d = r.dir;
     let a = d.dot(d);
-    let f = r.origin.sub(center);
+    let f = r.origin - center;
     let b = -f.dot(d);
-    let l = f.add(d.scale(b / a));
+    let l = f + d.scale(b / a);
     let r2 = radius * radius;
     let disc = a * (r2 - l.dot(l));
     let ok = disc.simd_ge(f32x8::ZERO);

@@ -72,7 +72,7 @@ pub fn intersect8(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8) -> (f32x8, 
     let det = e1.dot(pvec);
     let ok_det = !det.simd_eq(f32x8::ZERO) & det.is_finite();
     let inv_det = f32x8::splat(1.0) / det;
-    let tvec = r.origin.sub(v0);
+    let tvec = r.origin - v0;
     let u = tvec.dot(pvec) * inv_det;
     let ok_u = u.simd_ge(f32x8::ZERO) & u.simd_le(f32x8::splat(1.0));
     let qvec = tvec.cross(e1);
