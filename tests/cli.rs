@@ -54,6 +54,12 @@ fn render_writes_png_and_stats() {
     }
     assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
     assert!(leftovers(dir.path()).is_empty());
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(dir.path().join("out.png")).unwrap().permissions().mode();
+        assert_eq!(mode & 0o044, 0o044, "outputs are readable by others like any file: {mode:o}");
+    }
 }
 
 #[test]

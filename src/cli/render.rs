@@ -208,9 +208,5 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
 
 /// Writes JSON atomically, like images.
 fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::file(path, format!("cannot create: {e}")))?;
-    serde_json::to_writer_pretty(tmp.as_file(), v).map_err(|e| Error::file(path, e.to_string()))?;
-    tmp.persist(path).map_err(|e| Error::file(path, e.error.to_string()))?;
-    Ok(())
+    octoray::formats::write_atomically(path, |w| serde_json::to_writer_pretty(w, v).map_err(std::io::Error::other))
 }

@@ -6,7 +6,7 @@
 use crate::render::Framebuffer;
 use crate::{Error, Result};
 use glam::Vec3;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,24 +30,7 @@ impl ImageFormat {
 /// Writes `fb` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_image(path: &Path, fb: &Framebuffer) -> Result<()> {
     let format = ImageFormat::from_path(path)?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".octoray-")
-        .suffix(".partial")
-        .tempfile_in(dir)
-        .map_err(|e| Error::file(path, format!("cannot create a file in {}: {e}", dir.display())))?;
-    {
-        let mut w = BufWriter::new(tmp.as_file_mut());
-        encode(&mut w, fb, format).map_err(|e| Error::file(path, format!("cannot write image: {e}")))?;
-        w.flush().map_err(|e| Error::io(path, &e))?;
-    }
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, &e))?;
-    tmp.persist(path)
-        .map_err(|e| Error::file(path, format!("cannot move the finished image into place: {}", e.error)))?;
-    Ok(())
+    super::write_atomically(path, |w| encode(w, fb, format))
 }
 
 fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFormat) -> std::io::Result<()> {

@@ -28,3 +28,37 @@ pub fn read_text(path: &Path) -> Result<String> {
     String::from_utf8(bytes)
         .map_err(|e| Error::file(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
 }
+
+/// Writes a file atomically: `write` fills a temporary file in the target's directory, which is
+/// then synced and renamed over the target. A failure at any point leaves the target as it was
+/// (absent, or the old file) and removes the temporary file.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".octoray-").suffix(".partial");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        // Readable by others like any ordinary output (tempfile's default is 0600).
+        builder.permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    let mut tmp = builder
+        .tempfile_in(dir)
+        .map_err(|e| Error::file(path, format!("cannot create a file in {}: {e}", dir.display())))?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        write(&mut w).map_err(|e| Error::file(path, format!("cannot write: {e}")))?;
+        w.flush().map_err(|e| Error::io(path, &e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, &e))?;
+    tmp.persist(path)
+        .map_err(|e| Error::file(path, format!("cannot move the finished file into place: {}", e.error)))?;
+    Ok(())
+}
