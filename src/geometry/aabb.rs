@@ -48,16 +48,19 @@ impl Aabb {
     }
 
     /// Slab test against the interval [tmin, tmax]; returns the entry distance on a hit.
-    /// `inv_dir` is 1/dir with ±inf for zero components. NaN from 0·inf (a ray in a slab's
-    /// plane) is dropped by the min/max order, which keeps such rays inside the slab
-    /// (conservative: never misses a box that contains a hit).
+    /// `inv_dir` is 1/dir with ±inf for zero components. NaN from 0·inf (a ray lying in a
+    /// slab's plane) means the ray is inside that closed slab for every t, so such a slab
+    /// does not constrain the interval (conservative: never misses a box that contains a hit).
     #[inline]
     pub fn intersect(&self, origin: Vec3, inv_dir: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
         let t0 = (self.min - origin) * inv_dir;
         let t1 = (self.max - origin) * inv_dir;
-        let near = t0.min(t1);
-        let far = t0.max(t1);
-        // f32::max/min return the non-NaN operand, so a NaN slab never narrows the interval.
+        // glam's min/max return the second operand when either is NaN, which for a ray in the
+        // min face plane would give ±inf and wrongly narrow the interval: make a NaN slab
+        // (−inf, +inf) explicitly.
+        let flat = t0.is_nan_mask() | t1.is_nan_mask();
+        let near = Vec3::select(flat, Vec3::NEG_INFINITY, t0.min(t1));
+        let far = Vec3::select(flat, Vec3::INFINITY, t0.max(t1));
         let enter = tmin.max(near.x).max(near.y).max(near.z);
         let exit = tmax.min(far.x * SLAB_FAR_SCALE).min(far.y * SLAB_FAR_SCALE).min(far.z * SLAB_FAR_SCALE);
         (enter <= exit).then_some(enter)
