@@ -1,0 +1,251 @@
+//! The BVH answers every query exactly as the brute-force loop does.
+
+use glam::Vec3;
+use octoray::accel::bvh::BuildOptions;
+use octoray::accel::primitives::TriangleEdges;
+use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PrimitiveSet};
+use octoray::geometry::Ray;
+use proptest::prelude::*;
+
+const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
+
+/// Same hit: same primitive and t bit for bit, or a different primitive at exactly the same t.
+fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Option<Hit>) -> Result<(), String> {
+    match (a, b) {
+        (None, None) => Ok(()),
+        (Some(a), Some(b)) if a == b => Ok(()),
+        (Some(a), Some(b)) if a.t == b.t => {
+            // A tie: both primitives really are hit at that t.
+            let ok = |h: Hit| prims.intersect(h.prim, ray).is_some_and(|x| x.t == h.t);
+            if ok(a) && ok(b) { Ok(()) } else { Err(format!("tie at {} not confirmed: {a:?} vs {b:?}", a.t)) }
+        }
+        (a, b) => Err(format!("{ray:?}: bvh {a:?} vs brute force {b:?}")),
+    }
+}
+
+fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+    let brute = BruteForce { prims };
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(prims, opt);
+        for ray in rays {
+            let want = brute.intersect(ray);
+            same_hit(prims, ray, bvh.intersect(ray), want).map_err(|e| format!("{opt:?}: {e}"))?;
+            if bvh.occluded(ray) != brute.occluded(ray) {
+                return Err(format!("{opt:?}: occluded differs for {ray:?}"));
+            }
+            if bvh.occluded(ray) != want.is_some() {
+                return Err(format!("{opt:?}: occluded disagrees with intersect for {ray:?}"));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn vec3(range: f32) -> impl Strategy<Value = Vec3> {
+    prop::array::uniform3(-range..range).prop_map(Vec3::from)
+}
+
+fn radius() -> impl Strategy<Value = f32> {
+    prop_oneof![4 => 0.05f32..2.0, 1 => 1e-4f32..1e-3, 1 => 20.0f32..200.0]
+}
+
+fn edge_scale() -> impl Strategy<Value = f32> {
+    prop_oneof![4 => Just(1.0f32), 1 => Just(1e-3f32), 1 => Just(50.0f32)]
+}
+
+fn sphere() -> impl Strategy<Value = (Vec3, f32)> {
+    (vec3(30.0), radius())
+}
+
+fn triangle() -> impl Strategy<Value = TriangleEdges> {
+    (vec3(30.0), vec3(3.0), vec3(3.0), edge_scale())
+        .prop_filter("non-degenerate", |(_, a, b, s)| (*a * *s).cross(*b * *s).length_squared() > 0.0)
+        .prop_map(|(v0, e1, e2, s)| TriangleEdges { v0, e1: e1 * s, e2: e2 * s })
+}
+
+fn ray() -> impl Strategy<Value = Ray> {
+    let dir = prop_oneof![
+        3 => vec3(1.0).prop_filter("non-zero", |d| d.length() > 1e-3).prop_map(|d| d.normalize()),
+        1 => (0usize..3, any::<bool>()).prop_map(|(a, s)| {
+            let mut d = Vec3::ZERO;
+            d[a] = if s { 1.0 } else { -1.0 };
+            d
+        }),
+    ];
+    let tmax = prop_oneof![2 => Just(f32::INFINITY), 1 => 0.1f32..80.0];
+    (vec3(50.0), dir, tmax, prop_oneof![3 => Just(0.0f32), 1 => 0.0f32..5.0]).prop_map(|(o, d, tmax, tmin)| Ray {
+        origin: o,
+        dir: d,
+        tmin,
+        tmax: tmax.max(tmin),
+    })
+}
+
+/// Rays aimed at the primitives' centres (so that most of them hit), plus the random ones.
+fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
+    let mut out = rays.to_vec();
+    for (i, r) in rays.iter().enumerate() {
+        let p = (i % prims.len().max(1)) as u32;
+        if prims.is_empty() {
+            break;
+        }
+        let c = prims.bounds(p).centroid();
+        let d = c - r.origin;
+        if d.length() > 1e-3 {
+            out.push(Ray::new(r.origin, d.normalize()));
+            out.push(Ray::segment(r.origin, d.normalize(), d.length()));
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn bvh_equals_brute_force(
+        spheres in prop::collection::vec(sphere(), 0..40),
+        triangles in prop::collection::vec(triangle(), 0..60),
+        rays in prop::collection::vec(ray(), 1..60),
+    ) {
+        let prims = PrimitiveSet { spheres, triangles };
+        let rays = aimed(&prims, &rays);
+        if let Err(e) = check(&prims, &rays) {
+            return Err(TestCaseError::fail(e));
+        }
+    }
+}
+
+fn random_rays(n: usize, spread: f32) -> Vec<Ray> {
+    (0..n)
+        .map(|i| {
+            let f = i as f32;
+            let o = Vec3::new((f * 0.77).sin(), (f * 1.31).cos(), (f * 0.53).sin()) * spread;
+            let target = Vec3::new((f * 2.3).cos(), (f * 0.19).sin(), (f * 1.7).cos()) * 2.0;
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect()
+}
+
+#[test]
+fn empty_scene() {
+    let prims = PrimitiveSet::default();
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(&prims, opt);
+        for r in random_rays(50, 10.0) {
+            assert_eq!(bvh.intersect(&r), None);
+            assert!(!bvh.occluded(&r));
+        }
+    }
+}
+
+#[test]
+fn one_primitive() {
+    let rays = random_rays(300, 8.0);
+    check(&PrimitiveSet { spheres: vec![(Vec3::new(0.1, 0.2, 0.3), 1.5)], triangles: vec![] }, &rays).unwrap();
+    let tri =
+        TriangleEdges { v0: Vec3::new(-2.0, -1.0, 0.5), e1: Vec3::new(4.0, 0.0, 0.1), e2: Vec3::new(1.0, 3.0, -0.2) };
+    let prims = PrimitiveSet { spheres: vec![], triangles: vec![tri] };
+    check(&prims, &rays).unwrap();
+    let brute = BruteForce { prims: &prims };
+    assert!(rays.iter().any(|r| brute.intersect(r).is_some()), "no ray hit the triangle: the test is void");
+    // A flat triangle in the plane z = 0 and axis-parallel rays in and across that plane.
+    let flat = TriangleEdges { v0: Vec3::ZERO, e1: Vec3::X, e2: Vec3::Y };
+    let prims = PrimitiveSet { spheres: vec![(Vec3::new(5.0, 0.0, 0.0), 0.5)], triangles: vec![flat] };
+    let mut rays = vec![];
+    for x in [0.0f32, 0.25, 1.0] {
+        rays.push(Ray::new(Vec3::new(x, 0.25, -3.0), Vec3::Z));
+        rays.push(Ray::segment(Vec3::new(x, 0.25, -3.0), Vec3::Z, 10.0));
+        rays.push(Ray::new(Vec3::new(-3.0, x, 0.0), Vec3::X));
+        rays.push(Ray::segment(Vec3::new(-3.0, x, 0.0), Vec3::new(1.0, 0.0, -0.0), 20.0));
+    }
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn tangent_rays_at_the_sphere_box() {
+    // Rays grazing a sphere where it touches its bounding box, a few ulps either side.
+    let (c, r) = (Vec3::new(0.1, 0.3, -0.7), 0.3f32);
+    let mut rays = vec![];
+    for k in -3i32..=3 {
+        let x = f32::from_bits(((c.x + r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::new(Vec3::new(x, c.y, 5.0), -Vec3::Z));
+        let x = f32::from_bits(((c.x - r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::new(Vec3::new(x, c.y, 5.0), -Vec3::Z));
+        let y = f32::from_bits(((c.y + r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::segment(Vec3::new(-5.0, y, c.z), Vec3::X, 10.0));
+    }
+    let prims = PrimitiveSet { spheres: vec![(c, r), (Vec3::new(3.0, 0.0, 0.0), 0.2)], triangles: vec![] };
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn identical_centroids() {
+    // 300 spheres and 200 triangles all centred at one point: no split can separate them.
+    let c = Vec3::new(1.0, -2.0, 0.5);
+    let spheres: Vec<(Vec3, f32)> = (0..300).map(|i| (c, 0.1 + i as f32 * 0.01)).collect();
+    let triangles: Vec<TriangleEdges> = (0..200)
+        .map(|i| {
+            let f = i as f32;
+            let (e1, e2) = (Vec3::new(f.sin(), f.cos(), 0.3), Vec3::new(-f.cos(), 0.2, f.sin()));
+            TriangleEdges { v0: c - (e1 + e2) / 3.0, e1, e2 }
+        })
+        .collect();
+    let prims = PrimitiveSet { spheres, triangles };
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(&prims, opt);
+        assert!(bvh.nodes.len() < 2 * prims.len());
+        assert!(bvh.depth() < 40, "depth {}", bvh.depth());
+    }
+    check(&prims, &random_rays(200, 10.0)).unwrap();
+    // The same with one outlier (the SAH splits it off, then falls back to halving).
+    let mut prims = prims;
+    prims.spheres.push((Vec3::new(20.0, 0.0, 0.0), 1.0));
+    check(&prims, &random_rays(200, 10.0)).unwrap();
+}
+
+#[test]
+fn deep_chain_of_geometric_spheres() {
+    // Geometrically spaced spheres over most of the f32 range make a deep, chain-like tree
+    // (the SAH can only peel a few spheres off per level). Not deep enough to overflow the
+    // 64-entry traversal stack: f32's range bounds such chains at about 40 levels.
+    let n = 120;
+    let spheres: Vec<(Vec3, f32)> = (0..n).map(|i| (Vec3::new(2f32.powi(i), 0.0, 0.0), 2f32.powi(i) * 0.1)).collect();
+    let prims = PrimitiveSet { spheres, triangles: vec![] };
+    for opt in PRESETS {
+        let depth = Bvh::build_with(&prims, opt).depth();
+        assert!(depth > 20, "{opt:?}: depth {depth}");
+    }
+    let mut rays =
+        vec![Ray::new(Vec3::new(-1.0, 0.0, 0.0), Vec3::X), Ray::new(Vec3::new(2f32.powi(n + 1), 1e-3, 0.0), -Vec3::X)];
+    for i in 0..n {
+        let x = 2f32.powi(i);
+        rays.push(Ray::new(Vec3::new(x, 5.0 * x, 0.05 * x), -Vec3::Y));
+        rays.push(Ray::segment(Vec3::new(x * 1.05, -5.0 * x, 0.0), Vec3::Y, 4.0 * x));
+        rays.push(Ray::new(Vec3::new(x * 0.5, x, 0.0), Vec3::new(0.5, -1.0, 0.0).normalize()));
+    }
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn presets_give_identical_hits_on_a_mesh() {
+    let scene = octoray::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::from_scene(&scene);
+    let rays = aimed(&prims, &random_rays(500, 8.0));
+    check(&prims, &rays).unwrap();
+    let hits: Vec<Vec<Option<Hit>>> = PRESETS
+        .iter()
+        .map(|&o| {
+            let bvh = Bvh::build_with(&prims, o);
+            rays.iter().map(|r| bvh.intersect(r)).collect()
+        })
+        .collect();
+    let mut hit_count = 0;
+    for (i, r) in rays.iter().enumerate() {
+        for p in 1..PRESETS.len() {
+            same_hit(&prims, r, hits[p][i], hits[0][i]).unwrap();
+        }
+        hit_count += hits[0][i].is_some() as usize;
+    }
+    assert!(hit_count > rays.len() / 4, "only {hit_count} of {} rays hit", rays.len());
+}
