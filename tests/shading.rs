@@ -210,14 +210,9 @@ fn blend_texture_mixes_every_term_with_the_constant() {
     assert!(d <= 1e-6, "blend differs from the mixed material by {d}");
 }
 
-/// With a black specular or reflectivity, blend still gives Ks' = Kr' = Cc·Ct > 0, and the
-/// per-hit formula of render::scalar uses Ks' and Kr'. Fails: ScalarTracer::trace decides
-/// whether to add the specular term and trace the reflected ray from the untextured material
-/// (`m.specular`, `m.reflects()`, and `m.is_lit()` for the lights), not from the colours after
-/// the texture environment, so a blend texture cannot make a black specular or reflectivity
-/// non-zero (max difference about 0.53 here).
+/// GL_BLEND applies to every coefficient, including black ones: a blend texture with a
+/// non-black constant colour turns on the specular term, the lights and the reflected ray.
 #[test]
-#[ignore = "tracer gates specular/reflection/lighting on the untextured material"]
 fn blend_texture_of_black_specular_and_reflectivity() {
     let ct = Vec3::new(0.9, 0.5, 0.25);
     let cc = Vec3::new(0.2, 0.9, 0.4);

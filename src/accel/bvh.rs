@@ -179,7 +179,7 @@ impl<'a> Bvh<'a> {
             }
         }
         if n == 0 {
-            // An empty scene: one empty leaf whose box nothing hits.
+            // An empty scene: one leaf of no primitives (traversal returns before touching it).
             nodes[0] = BvhNode { min: [f32::INFINITY; 3], first: 0, max: [f32::NEG_INFINITY; 3], count: 0 };
         }
         Bvh { prims, nodes, order }

@@ -125,7 +125,8 @@ impl<A: Aggregate> ScalarTracer<'_, A> {
 
         Self::add(acc, w * self.scene.ambient * c.ambient, stats);
 
-        if m.is_lit() {
+        // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
+        if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
             let shadow_origin = offset_ray_origin(sp.p, sp.ng);
             for (li, light) in self.scene.lights.iter().enumerate() {
                 let n = light.grid_n();
@@ -149,7 +150,7 @@ impl<A: Aggregate> ScalarTracer<'_, A> {
                         continue;
                     }
                     let mut local = c.diffuse * ndotl;
-                    if m.specular.max_element() > 0.0 {
+                    if c.specular.max_element() > 0.0 {
                         let rv = reflect(-l, sp.ns).dot(view);
                         if rv > 0.0 {
                             local += c.specular * rv.powf(m.shininess);
@@ -165,7 +166,7 @@ impl<A: Aggregate> ScalarTracer<'_, A> {
             return;
         }
         let cutoff = self.scene.settings.cutoff;
-        if m.reflects() {
+        if c.reflectivity.max_element() > 0.0 {
             let r = reflect(ray.dir, sp.ns);
             let n = m.gloss.grid_n();
             let t = throughput * c.reflectivity * (1.0 / (n * n) as f32);

@@ -11,9 +11,10 @@ pub fn jittered_cell(k: u32, n: u32, xi: (f32, f32)) -> Vec2 {
     }
     let (i, j) = (k % n, k / n);
     let inv = 1.0 / n as f32;
-    // Clamped below 1 so that rounding never puts a sample on the next cell's edge.
-    let x = ((i as f32 + xi.0) * inv).min(1.0 - f32::EPSILON * 0.5);
-    let y = ((j as f32 + xi.1) * inv).min(1.0 - f32::EPSILON * 0.5);
+    // Clamped below the cell's upper edge: rounding of (i + ξ)/N must never put a sample on the
+    // next cell's edge (or on 1).
+    let x = ((i as f32 + xi.0) * inv).min(((i + 1) as f32 * inv).next_down());
+    let y = ((j as f32 + xi.1) * inv).min(((j + 1) as f32 * inv).next_down());
     Vec2::new(x, y)
 }
 

@@ -1,6 +1,6 @@
 //! The set of effects a scene calls for, found at load: the renderer simulates only these.
 
-use super::Scene;
+use super::{Scene, TextureMode};
 use serde::Serialize;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -31,7 +31,13 @@ impl Effects {
             antialiasing: scene.settings.aa > 1,
             area_lights: scene.lights.iter().any(|l| l.is_area()),
             gloss: mats().any(|m| m.is_glossy()),
-            reflection: mats().any(|m| m.reflects()),
+            // A blend texture with a non-black constant colour can make any material reflect.
+            reflection: mats().any(|m| {
+                m.reflects()
+                    || m.texture.is_some_and(
+                        |t| matches!(scene.textures[t as usize].mode, TextureMode::Blend(cc) if cc.max_element() > 0.0),
+                    )
+            }),
             refraction: mats().any(|m| m.transmits()),
             textures: mats().any(|m| m.texture.is_some()),
             vertex_normals: scene.triangles.iter().any(|t| t.has_normals()),
