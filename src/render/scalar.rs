@@ -198,36 +198,12 @@ impl<A: Aggregate> ScalarTracer<'_, A> {
             } else {
                 let eta = if sp.entering { 1.0 / m.ior } else { m.ior };
                 let ckey = key.child(Branch::Refract);
-                match refract(ray.dir, sp.ns, eta) {
-                    Some(d) => {
-                        let origin = offset_ray_origin(sp.p, -sp.ng);
-                        self.trace(
-                            &Ray::new(origin, d),
-                            ckey,
-                            RayKind::Refraction,
-                            depth + 1,
-                            aa_weight,
-                            t,
-                            acc,
-                            stats,
-                        );
-                    }
-                    None => {
-                        // Total internal reflection: the transmitted share is reflected.
-                        let origin = offset_ray_origin(sp.p, sp.ng);
-                        let d = reflect(ray.dir, sp.ns);
-                        self.trace(
-                            &Ray::new(origin, d),
-                            ckey,
-                            RayKind::Refraction,
-                            depth + 1,
-                            aa_weight,
-                            t,
-                            acc,
-                            stats,
-                        );
-                    }
-                }
+                // Total internal reflection: the transmitted share is reflected instead.
+                let (origin, d) = match refract(ray.dir, sp.ns, eta) {
+                    Some(d) => (offset_ray_origin(sp.p, -sp.ng), d),
+                    None => (offset_ray_origin(sp.p, sp.ng), reflect(ray.dir, sp.ns)),
+                };
+                self.trace(&Ray::new(origin, d), ckey, RayKind::Refraction, depth + 1, aa_weight, t, acc, stats);
             }
         }
     }
