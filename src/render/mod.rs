@@ -4,6 +4,7 @@ pub mod diff;
 pub mod framebuffer;
 pub mod light_sampling;
 pub mod scalar;
+pub mod shading;
 pub mod stats;
 pub mod surface;
 
@@ -17,7 +18,8 @@ use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
 use rayon::prelude::*;
-use scalar::{RayKind, ScalarTracer};
+use scalar::ScalarTracer;
+use shading::{PathRay, RayKind};
 use std::time::Instant;
 
 /// A rectangle of the image, [x0, x1) × [y0, y1) in pixels.
@@ -202,8 +204,14 @@ fn render_tiles<A: Aggregate>(
                         let key = SampleKey::camera(seed, pixel, s);
                         let off = jittered_cell(s, aa, key.uniform2(0));
                         let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
-                        let ray = Ray::new(frame.eye, dir);
-                        tracer.trace(&ray, key, RayKind::Camera, 1, aa_weight, Vec3::ONE, &mut acc, &mut stats);
+                        let pr = PathRay {
+                            ray: Ray::new(frame.eye, dir),
+                            key,
+                            kind: RayKind::Camera,
+                            depth: 1,
+                            throughput: Vec3::ONE,
+                        };
+                        tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                     }
                     px.push(acc);
                 }

@@ -1,78 +1,15 @@
-//! The scalar reference engine: one ray at a time, depth first.
-//!
-//! Every contribution is added to the pixel as (path weight) × (local term), where the path
-//! weight is the AA weight 1/N² times the product of the coefficients and 1/N² factors along
-//! the path; the packet engine accumulates the same terms with the same keys. Per hit:
-//!
-//! ```text
-//! ambient·Ka' + Σ_lights Σ_samples (1/N²)·visible·light·(Kd'·max(0, n·l) + Ks'·max(0, r·v)^shininess)
-//!             + Kr'·reflected + Kt·refracted
-//! ```
-//! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
+//! The scalar reference engine: one ray at a time, depth first. Shadow rays are traced the
+//! moment shading asks for them and secondary rays recursively, so a pixel's contributions are
+//! summed in one fixed order: ambient, each light sample in turn, then each child's subtree.
 
-use super::light_sampling::{gloss_direction, light_point};
+use super::shading::{PathRay, ShadeSink, count_ray, shade};
 use super::stats::TraceStats;
-use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Aggregate, PrimitiveSet};
-use crate::geometry::{Ray, offset_ray_origin};
-use crate::sampling::{Branch, SampleKey};
-use crate::scene::{Material, Scene};
+use crate::geometry::Ray;
+use crate::scene::Scene;
 use glam::Vec3;
 
-/// What kind of ray a traced ray is, for the counters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RayKind {
-    Camera,
-    Reflection,
-    Gloss,
-    Refraction,
-}
-
-/// Mirror reflection of direction d about unit normal n.
-#[inline]
-pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
-    d - n * (2.0 * d.dot(n))
-}
-
-/// Snell refraction of unit direction d through unit normal n (facing d's origin side) with
-/// relative index eta = n_from / n_to; None on total internal reflection.
-#[inline]
-pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
-    let cos_i = -d.dot(n);
-    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
-    if k < 0.0 {
-        return None;
-    }
-    Some((d * eta + n * (eta * cos_i - k.sqrt())).normalize())
-}
-
-/// Material colours after the texture environment at a surface point.
-#[derive(Debug, Clone, Copy)]
-pub struct ShadingColors {
-    pub ambient: Vec3,
-    pub diffuse: Vec3,
-    pub specular: Vec3,
-    pub reflectivity: Vec3,
-}
-
-#[inline]
-pub fn shading_colors(scene: &Scene, m: &Material, sp: &SurfacePoint) -> ShadingColors {
-    match m.texture {
-        None => {
-            ShadingColors { ambient: m.ambient, diffuse: m.diffuse, specular: m.specular, reflectivity: m.reflectivity }
-        }
-        Some(t) => {
-            let tex = &scene.textures[t as usize];
-            let ct = tex.lookup(sp.uv);
-            ShadingColors {
-                ambient: tex.apply(m.ambient, ct),
-                diffuse: tex.apply(m.diffuse, ct),
-                specular: tex.apply(m.specular, ct),
-                reflectivity: tex.apply(m.reflectivity, ct),
-            }
-        }
-    }
-}
+pub use super::shading::{RayKind, ShadingColors, reflect, refract, shading_colors};
 
 pub struct ScalarTracer<'a, A: Aggregate> {
     pub scene: &'a Scene,
@@ -80,131 +17,40 @@ pub struct ScalarTracer<'a, A: Aggregate> {
     pub agg: &'a A,
 }
 
-impl<A: Aggregate> ScalarTracer<'_, A> {
+struct DepthFirst<'t, 'a, A: Aggregate> {
+    tracer: &'t ScalarTracer<'a, A>,
+    aa_weight: f32,
+    acc: &'t mut Vec3,
+    stats: &'t mut TraceStats,
+}
+
+impl<A: Aggregate> ShadeSink for DepthFirst<'_, '_, A> {
     #[inline]
-    fn add(acc: &mut Vec3, c: Vec3, stats: &mut TraceStats) {
-        if c.is_finite() {
-            *acc += c;
-        } else {
-            stats.nonfinite_samples += 1;
+    fn add(&mut self, c: Vec3) {
+        *self.acc += c;
+    }
+    #[inline]
+    fn shadow(&mut self, ray: Ray, c: Vec3) {
+        self.stats.rays.shadow += 1;
+        if !self.tracer.agg.occluded(&ray) {
+            *self.acc += c;
         }
     }
+    #[inline]
+    fn spawn(&mut self, child: PathRay) {
+        self.tracer.trace(&child, self.aa_weight, self.acc, self.stats);
+    }
+}
 
-    /// Traces `ray` and adds its contributions, scaled by `aa_weight`·`throughput`, to `acc`.
-    /// `depth` is 1 for camera rays.
-    #[allow(clippy::too_many_arguments)]
-    pub fn trace(
-        &self,
-        ray: &Ray,
-        key: SampleKey,
-        kind: RayKind,
-        depth: u32,
-        aa_weight: f32,
-        throughput: Vec3,
-        acc: &mut Vec3,
-        stats: &mut TraceStats,
-    ) {
-        match kind {
-            RayKind::Camera => stats.rays.camera += 1,
-            RayKind::Reflection => stats.rays.reflection += 1,
-            RayKind::Gloss => stats.rays.gloss += 1,
-            RayKind::Refraction => stats.rays.refraction += 1,
-        }
-        let w = throughput * aa_weight;
-        let Some(hit) = self.agg.intersect(ray) else {
-            Self::add(acc, w * self.scene.background, stats);
-            return;
-        };
-        if kind == RayKind::Camera {
-            stats.camera_hits += 1;
-        }
-        let sp = surface_point(self.scene, self.prims, &hit, ray);
-        let m = &self.scene.materials[sp.material as usize];
-        let c = shading_colors(self.scene, m, &sp);
-        let view = -ray.dir;
-
-        Self::add(acc, w * self.scene.ambient * c.ambient, stats);
-
-        // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
-        if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
-            let shadow_origin = offset_ray_origin(sp.p, sp.ng);
-            for (li, light) in self.scene.lights.iter().enumerate() {
-                let n = light.grid_n();
-                let weight = light.color() * (1.0 / (n * n) as f32);
-                for k in 0..n * n {
-                    let lkey = key.child(Branch::Light { light: li as u32, sample: k });
-                    let q = light_point(light, k, lkey.uniform2(0), sp.p);
-                    let to_light = q - shadow_origin;
-                    let dist = to_light.length();
-                    if !(dist > 0.0) {
-                        continue;
-                    }
-                    let l = to_light / dist;
-                    let ndotl = sp.ns.dot(l);
-                    // Lights behind the shading normal or under the true surface send no ray.
-                    if ndotl <= 0.0 || sp.ng.dot(l) <= 0.0 {
-                        continue;
-                    }
-                    stats.rays.shadow += 1;
-                    if self.agg.occluded(&Ray::segment(shadow_origin, l, dist)) {
-                        continue;
-                    }
-                    let mut local = c.diffuse * ndotl;
-                    if c.specular.max_element() > 0.0 {
-                        let rv = reflect(-l, sp.ns).dot(view);
-                        if rv > 0.0 {
-                            local += c.specular * rv.powf(m.shininess);
-                        }
-                    }
-                    Self::add(acc, w * weight * local, stats);
-                }
-            }
-        }
-
-        let max_depth = self.scene.settings.max_depth;
-        if depth >= max_depth {
-            return;
-        }
-        let cutoff = self.scene.settings.cutoff;
-        if c.reflectivity.max_element() > 0.0 {
-            let r = reflect(ray.dir, sp.ns);
-            let n = m.gloss.grid_n();
-            let t = throughput * c.reflectivity * (1.0 / (n * n) as f32);
-            if t.max_element() < cutoff {
-                stats.cutoff_rays += (n * n) as u64;
-            } else {
-                let origin = offset_ray_origin(sp.p, sp.ng);
-                for k in 0..n * n {
-                    let (ckey, dir, kind) = if n == 1 {
-                        (key.child(Branch::Reflect), r, RayKind::Reflection)
-                    } else {
-                        let ckey = key.child(Branch::Gloss(k));
-                        let mut d = gloss_direction(r, m.gloss.radius, k, n, ckey.uniform2(0));
-                        // A perturbed direction below the surface is folded back above it.
-                        let below = d.dot(sp.ng);
-                        if below < 0.0 {
-                            d = (d - sp.ng * (2.0 * below)).normalize();
-                        }
-                        (ckey, d, RayKind::Gloss)
-                    };
-                    self.trace(&Ray::new(origin, dir), ckey, kind, depth + 1, aa_weight, t, acc, stats);
-                }
-            }
-        }
-        if m.transmits() {
-            let t = throughput * m.transmission;
-            if t.max_element() < cutoff {
-                stats.cutoff_rays += 1;
-            } else {
-                let eta = if sp.entering { 1.0 / m.ior } else { m.ior };
-                let ckey = key.child(Branch::Refract);
-                // Total internal reflection: the transmitted share is reflected instead.
-                let (origin, d) = match refract(ray.dir, sp.ns, eta) {
-                    Some(d) => (offset_ray_origin(sp.p, -sp.ng), d),
-                    None => (offset_ray_origin(sp.p, sp.ng), reflect(ray.dir, sp.ns)),
-                };
-                self.trace(&Ray::new(origin, d), ckey, RayKind::Refraction, depth + 1, aa_weight, t, acc, stats);
-            }
-        }
+impl<A: Aggregate> ScalarTracer<'_, A> {
+    /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
+    pub fn trace(&self, pr: &PathRay, aa_weight: f32, acc: &mut Vec3, stats: &mut TraceStats) {
+        count_ray(pr.kind, stats);
+        let hit = self.agg.intersect(&pr.ray);
+        // The sink needs `stats` too: shade through a local copy and merge it back.
+        let mut local = TraceStats::default();
+        let mut sink = DepthFirst { tracer: self, aa_weight, acc, stats: &mut local };
+        shade(self.scene, self.prims, pr, hit, aa_weight, &mut sink, stats);
+        *stats += local;
     }
 }
