@@ -3,8 +3,9 @@
 use glam::Vec3;
 use octoray::accel::bvh::BuildOptions;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PrimitiveSet};
+use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PrimitiveSet};
 use octoray::geometry::Ray;
+use octoray::packet::{HitPacket, RayPacket};
 use proptest::prelude::*;
 
 const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
@@ -35,6 +36,42 @@ fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
             }
             if bvh.occluded(ray) != want.is_some() {
                 return Err(format!("{opt:?}: occluded disagrees with intersect for {ray:?}"));
+            }
+        }
+    }
+    check_packets(prims, rays)
+}
+
+/// The packet BVH, as 8-ray packets (all-packet, hybrid, and all-single-ray traversal) and as
+/// single rays, gives brute force's answers.
+fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+    let brute = BruteForce { prims };
+    let mut pbvh = PacketBvh::build(prims);
+    for ray in rays {
+        same_hit(prims, ray, pbvh.intersect1(ray), brute.intersect(ray)).map_err(|e| format!("intersect1: {e}"))?;
+        if pbvh.occluded1(ray) != brute.occluded(ray) {
+            return Err(format!("occluded1 differs for {ray:?}"));
+        }
+    }
+    for threshold in [0, 2, 8] {
+        pbvh.single_ray_threshold = threshold;
+        for chunk in rays.chunks(8) {
+            let mut packet = RayPacket::from_rays(chunk);
+            let mut hits = HitPacket::default();
+            pbvh.intersect8(&mut packet, &mut hits);
+            let occluded = pbvh.occluded8(&RayPacket::from_rays(chunk));
+            for (lane, ray) in chunk.iter().enumerate() {
+                let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
+                    t: packet.tmax.as_array()[lane],
+                    prim: hits.prim[lane],
+                    u: hits.u.as_array()[lane],
+                    v: hits.v.as_array()[lane],
+                });
+                same_hit(prims, ray, got, brute.intersect(ray))
+                    .map_err(|e| format!("intersect8 (threshold {threshold}) lane {lane}: {e}"))?;
+                if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
+                    return Err(format!("occluded8 (threshold {threshold}) lane {lane} differs for {ray:?}"));
+                }
             }
         }
     }

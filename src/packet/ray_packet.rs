@@ -91,6 +91,19 @@ impl RayPacket {
         }
     }
 
+    /// One ray in all 8 lanes (for testing one ray against 8 primitives at once).
+    pub fn splat(r: &Ray) -> Self {
+        let one = f32x8::splat(1.0);
+        let dir = Vec3x8::splat(r.dir);
+        RayPacket {
+            origin: Vec3x8::splat(r.origin),
+            dir,
+            inv_dir: Vec3x8 { x: one / dir.x, y: one / dir.y, z: one / dir.z },
+            tmin: f32x8::splat(r.tmin),
+            tmax: f32x8::splat(r.tmax),
+        }
+    }
+
     /// Lanes still able to hit anything (tmin < tmax).
     #[inline]
     pub fn active(&self) -> f32x8 {

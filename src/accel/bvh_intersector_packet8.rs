@@ -1,0 +1,396 @@
+//! BVH traversal for packets of 8 rays, with a switch to single rays when few stay active.
+//!
+//! The tree is the binned-SAH BVH of [`Bvh`] built with leaves of at most 8 primitives; each
+//! leaf holds one SoA [`TriangleBatch`] and/or one [`SphereBatch`]. A packet tests a node's box
+//! for all its lanes at once and descends while any lane is inside, nearer child first by the
+//! vote of the lanes that enter both. When at most `single_ray_threshold` lanes are left in a
+//! subtree, each of them finishes that subtree alone, testing a leaf's 8 primitives at once
+//! with the ray broadcast across the lanes (Embree's "hybrid" idea on the same tree).
+//!
+//! Guarantees: the leaf kernels are bit-equal to the scalar kernels, so a lane's closest hit
+//! has the t, u, v of the scalar closest hit (the primitive may differ only where two
+//! primitives give exactly the same t); the box test is conservative (it never rejects a box
+//! that contains a hit, including rays lying in a box's face plane).
+
+use super::bvh::{BuildOptions, Bvh, BvhNode};
+use super::{Hit, PrimitiveSet};
+use crate::geometry::Ray;
+use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::packet::ray_packet::Vec3x8;
+use crate::packet::{
+    HitPacket, RayPacket, SphereBatch, TriangleBatch, sphere_intersector8, triangle_intersector_moeller8,
+};
+use wide::f32x8;
+
+const NONE: u32 = u32::MAX;
+
+/// The batches of one leaf (NONE where it has no primitive of that kind).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leaf {
+    pub triangles: u32,
+    pub spheres: u32,
+}
+
+pub struct PacketBvh {
+    /// Topology and boxes of the BVH; a leaf's `first` indexes `leaves`.
+    pub nodes: Vec<BvhNode>,
+    pub leaves: Vec<Leaf>,
+    pub triangle_batches: Vec<TriangleBatch>,
+    pub sphere_batches: Vec<SphereBatch>,
+    /// Subtrees entered by this many active lanes or fewer are traversed one ray at a time.
+    pub single_ray_threshold: u32,
+}
+
+/// BVH build settings for 8-wide leaves.
+pub const PACKET_BUILD: BuildOptions = BuildOptions { bins: 16, max_leaf: 8, traversal_cost: 1.0 };
+
+impl PacketBvh {
+    pub fn build(prims: &PrimitiveSet) -> Self {
+        let bvh = Bvh::build_with(prims, PACKET_BUILD);
+        let n_spheres = prims.spheres.len() as u32;
+        let mut nodes = bvh.nodes.clone();
+        let mut leaves = Vec::new();
+        let mut triangle_batches = Vec::new();
+        let mut sphere_batches = Vec::new();
+        for node in nodes.iter_mut().filter(|n| n.is_leaf()) {
+            let ids = &bvh.order[node.first as usize..(node.first + node.count) as usize];
+            let tris: Vec<_> = ids
+                .iter()
+                .filter(|&&p| p >= n_spheres)
+                .map(|&p| (p, prims.triangles[(p - n_spheres) as usize]))
+                .collect();
+            let sphs: Vec<_> = ids
+                .iter()
+                .filter(|&&p| p < n_spheres)
+                .map(|&p| {
+                    let (c, r) = prims.spheres[p as usize];
+                    (p, c, r)
+                })
+                .collect();
+            let mut leaf = Leaf { triangles: NONE, spheres: NONE };
+            // Leaves hold at most 8 primitives (max_leaf = 8), so each kind fits one batch.
+            for chunk in tris.chunks(8).take(1) {
+                leaf.triangles = triangle_batches.len() as u32;
+                triangle_batches.push(TriangleBatch::new(chunk));
+            }
+            for chunk in sphs.chunks(8).take(1) {
+                leaf.spheres = sphere_batches.len() as u32;
+                sphere_batches.push(SphereBatch::new(chunk));
+            }
+            debug_assert!(tris.len() <= 8 && sphs.len() <= 8);
+            node.first = leaves.len() as u32;
+            leaves.push(leaf);
+        }
+        PacketBvh { nodes, leaves, triangle_batches, sphere_batches, single_ray_threshold: 2 }
+    }
+
+    /// Bytes of nodes, leaf table and batches.
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<BvhNode>()
+            + self.leaves.len() * std::mem::size_of::<Leaf>()
+            + self.triangle_batches.len() * std::mem::size_of::<TriangleBatch>()
+            + self.sphere_batches.len() * std::mem::size_of::<SphereBatch>()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.leaves.is_empty() || (self.triangle_batches.is_empty() && self.sphere_batches.is_empty())
+    }
+
+    /// The 8 lanes against one node's box: (lanes inside, their entry distances).
+    #[inline]
+    fn box8(node: &BvhNode, r: &RayPacket) -> (f32x8, f32x8) {
+        #[inline]
+        fn slab(lo: f32, hi: f32, o: f32x8, inv: f32x8) -> (f32x8, f32x8) {
+            let t0 = (f32x8::splat(lo) - o) * inv;
+            let t1 = (f32x8::splat(hi) - o) * inv;
+            // A NaN slab (ray in the slab's plane, 0·inf) does not constrain the ray.
+            let flat = t0.is_nan() | t1.is_nan();
+            (flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)), flat.select(f32x8::INFINITY, t0.fast_max(t1)))
+        }
+        let (nx, fx) = slab(node.min[0], node.max[0], r.origin.x, r.inv_dir.x);
+        let (ny, fy) = slab(node.min[1], node.max[1], r.origin.y, r.inv_dir.y);
+        let (nz, fz) = slab(node.min[2], node.max[2], r.origin.z, r.inv_dir.z);
+        let s = f32x8::splat(SLAB_FAR_SCALE);
+        let enter = r.tmin.fast_max(nx).fast_max(ny).fast_max(nz);
+        let exit = r.tmax.fast_min(fx * s).fast_min(fy * s).fast_min(fz * s);
+        (enter.simd_le(exit), enter)
+    }
+
+    /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance.
+    pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+        self.traverse(rays, hits, false);
+    }
+
+    /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask.
+    pub fn occluded8(&self, rays: &RayPacket) -> u32 {
+        let mut r = *rays;
+        let mut hits = HitPacket::default();
+        self.traverse(&mut r, &mut hits, true);
+        hits.hit.to_bitmask()
+    }
+
+    fn traverse(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+        if self.is_empty() {
+            return;
+        }
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        let (mut mask, _) = Self::box8(&self.nodes[0], rays);
+        if !mask.any() {
+            return;
+        }
+        loop {
+            let bits = mask.to_bitmask();
+            let n = &self.nodes[node];
+            if bits.count_ones() <= self.single_ray_threshold {
+                for lane in 0..8 {
+                    if bits & (1 << lane) != 0 {
+                        self.single_lane(node, rays, hits, lane, any_hit);
+                    }
+                }
+            } else if n.is_leaf() {
+                self.leaf_packet(&self.leaves[n.first as usize], rays, hits, any_hit);
+            } else {
+                let (a, b) = (n.first as usize, n.first as usize + 1);
+                let (ma, ta) = Self::box8(&self.nodes[a], rays);
+                let (mb, tb) = Self::box8(&self.nodes[b], rays);
+                match (ma.any(), mb.any()) {
+                    (true, true) => {
+                        // Nearer child first, by majority of the lanes that enter both.
+                        let both = ma & mb;
+                        let a_first =
+                            (ta.simd_le(tb) & both).to_bitmask().count_ones() * 2 >= both.to_bitmask().count_ones();
+                        let (near, far, near_mask) = if a_first { (a, b, ma) } else { (b, a, mb) };
+                        if sp < stack.len() {
+                            stack[sp] = far as u32;
+                            sp += 1;
+                        } else {
+                            // Deeper than the stack: finish the far side lane by lane now.
+                            let far_bits = if a_first { mb } else { ma }.to_bitmask();
+                            for lane in 0..8 {
+                                if far_bits & (1 << lane) != 0 {
+                                    self.single_lane(far, rays, hits, lane, any_hit);
+                                }
+                            }
+                        }
+                        node = near;
+                        mask = near_mask;
+                        continue;
+                    }
+                    (true, false) => {
+                        node = a;
+                        mask = ma;
+                        continue;
+                    }
+                    (false, true) => {
+                        node = b;
+                        mask = mb;
+                        continue;
+                    }
+                    (false, false) => {}
+                }
+            }
+            if any_hit {
+                // Occluded lanes are done: deactivate them.
+                rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+            }
+            loop {
+                if sp == 0 || !rays.active().any() {
+                    return;
+                }
+                sp -= 1;
+                node = stack[sp] as usize;
+                let (m, _) = Self::box8(&self.nodes[node], rays);
+                if m.any() {
+                    mask = m;
+                    break;
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn leaf_packet(&self, leaf: &Leaf, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+        if any_hit {
+            let mut occ = hits.hit;
+            if leaf.triangles != NONE {
+                self.triangle_batches[leaf.triangles as usize].occluded_packet(rays, &mut occ);
+            }
+            if leaf.spheres != NONE {
+                self.sphere_batches[leaf.spheres as usize].occluded_packet(rays, &mut occ);
+            }
+            hits.hit = occ;
+        } else {
+            if leaf.triangles != NONE {
+                self.triangle_batches[leaf.triangles as usize].intersect_packet(rays, hits);
+            }
+            if leaf.spheres != NONE {
+                self.sphere_batches[leaf.spheres as usize].intersect_packet(rays, hits);
+            }
+        }
+    }
+
+    /// One lane finishes the subtree under `node` alone; its result goes back into the packet.
+    fn single_lane(&self, node: usize, rays: &mut RayPacket, hits: &mut HitPacket, lane: usize, any_hit: bool) {
+        let ray = Ray {
+            origin: rays.origin.lane(lane),
+            dir: rays.dir.lane(lane),
+            tmin: rays.tmin.as_array()[lane],
+            tmax: rays.tmax.as_array()[lane],
+        };
+        if let Some(h) = self.intersect1_from(node, &ray, any_hit) {
+            let mut t = rays.tmax.to_array();
+            t[lane] = h.t;
+            rays.tmax = f32x8::from(t);
+            let mut lane_mask = [0.0f32; 8];
+            lane_mask[lane] = f32::from_bits(u32::MAX);
+            let m = f32x8::from(lane_mask);
+            hits.record(m, h.prim, f32x8::splat(h.u), f32x8::splat(h.v));
+        }
+    }
+
+    /// Closest hit of a single ray.
+    pub fn intersect1(&self, ray: &Ray) -> Option<Hit> {
+        if self.is_empty() {
+            return None;
+        }
+        self.intersect1_from(0, ray, false)
+    }
+
+    /// Any hit of a single ray.
+    pub fn occluded1(&self, ray: &Ray) -> bool {
+        !self.is_empty() && self.intersect1_from(0, ray, true).is_some()
+    }
+
+    fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        let packet = RayPacket::splat(ray);
+        let inv = crate::geometry::ray::reciprocal(ray.dir);
+        let mut tmax = ray.tmax;
+        let mut best = None;
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        let mut node = root;
+        let hit_box = |n: &BvhNode, tmax: f32| n.aabb().intersect(ray.origin, inv, ray.tmin, tmax);
+        hit_box(&self.nodes[root], tmax)?;
+        loop {
+            let n = &self.nodes[node];
+            if n.is_leaf() {
+                let leaf = &self.leaves[n.first as usize];
+                if leaf.triangles != NONE
+                    && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], &packet, tmax)
+                {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+                if leaf.spheres != NONE
+                    && let Some(h) = spheres1(&self.sphere_batches[leaf.spheres as usize], &packet, tmax)
+                {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+            } else {
+                let (a, b) = (n.first as usize, n.first as usize + 1);
+                match (hit_box(&self.nodes[a], tmax), hit_box(&self.nodes[b], tmax)) {
+                    (Some(ta), Some(tb)) => {
+                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
+                        if sp < stack.len() {
+                            stack[sp] = far as u32;
+                            sp += 1;
+                        } else if let Some(h) = self.intersect1_from(far, &Ray { tmax, ..*ray }, any_hit) {
+                            tmax = h.t;
+                            best = Some(h);
+                            if any_hit {
+                                return best;
+                            }
+                        }
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = b;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                node = stack[sp] as usize;
+                if hit_box(&self.nodes[node], tmax).is_some() {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// The first lane (in batch order) with the smallest t among the hit lanes: the primitive a
+/// sequential loop with a shrinking tmax would keep.
+#[inline]
+fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
+    let bits = mask.to_bitmask();
+    if bits == 0 {
+        return None;
+    }
+    let t = t.to_array();
+    let mut best: Option<usize> = None;
+    for (i, &ti) in t.iter().enumerate() {
+        if bits & (1 << i) != 0 && best.is_none_or(|b| ti < t[b]) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
+#[inline]
+fn triangles1(b: &TriangleBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
+    let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+    let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
+    let (mut mask, t, u, vv) = triangle_intersector_moeller8::intersect8(&r, v(&b.v0), v(&b.e1), v(&b.e2));
+    mask &= lanes_below(b.len);
+    closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })
+}
+
+/// One ray (broadcast in `packet`) against the 8 spheres of a batch at once.
+#[inline]
+fn spheres1(b: &SphereBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
+    let c = Vec3x8 { x: f32x8::from(b.center[0]), y: f32x8::from(b.center[1]), z: f32x8::from(b.center[2]) };
+    let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
+    let (mut mask, t) = sphere_intersector8::intersect8(&r, c, f32x8::from(b.radius));
+    mask &= lanes_below(b.len);
+    closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: 0.0, v: 0.0 })
+}
+
+/// A mask of the first `n` lanes.
+#[inline]
+fn lanes_below(n: usize) -> f32x8 {
+    let mut m = [0.0f32; 8];
+    for x in m.iter_mut().take(n) {
+        *x = f32::from_bits(u32::MAX);
+    }
+    f32x8::from(m)
+}
+
+impl super::Aggregate for PacketBvh {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.intersect1(ray)
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded1(ray)
+    }
+}
