@@ -3,7 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use octoray::formats::image_out::{ImageFormat, write_image};
 use octoray::formats::load_scene;
-use octoray::render::{self, Region, RenderOptions};
+use octoray::render::{self, Engine, Region, RenderOptions};
 use octoray::scene::{Light, Scene};
 use octoray::{Error, Result};
 use std::io::IsTerminal;
@@ -46,9 +46,22 @@ pub struct RenderArgs {
     /// Write a JSON summary: rays per kind, time per phase, Mrays/s, non-finite samples, effects.
     #[arg(long, value_name = "FILE.json")]
     stats: Option<PathBuf>,
+    /// Engine: `packet` (SIMD packets and wavefront stages, the default) or `scalar` (the
+    /// reference, one ray at a time).
+    #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
+    engine: EngineArg,
+    /// Also render with the scalar reference and report how the two images differ.
+    #[arg(long)]
+    check_reference: bool,
     /// No progress bar and no summary.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum EngineArg {
+    Packet,
+    Scalar,
 }
 
 fn check_range(name: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
@@ -133,7 +146,11 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             b.inc(n);
         }
     };
-    let opts = RenderOptions { threads: a.threads, region, ..Default::default() };
+    let engine = match a.engine {
+        EngineArg::Packet => Engine::Packet,
+        EngineArg::Scalar => Engine::Scalar,
+    };
+    let opts = RenderOptions { threads: a.threads, region, engine, ..Default::default() };
     let out = render::render(&scene, &opts, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -149,7 +166,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         let json = serde_json::json!({
             "scene": a.scene.display().to_string(),
             "output": output.display().to_string(),
-            "engine": "scalar",
+            "engine": engine.name(),
             "width": w,
             "height": h,
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),
@@ -202,6 +219,28 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         if st.trace.nonfinite_samples > 0 {
             eprintln!("warning: {} non-finite samples were dropped", st.trace.nonfinite_samples);
         }
+    }
+    if a.check_reference {
+        let reference = if engine == Engine::Scalar { Engine::Packet } else { Engine::Scalar };
+        let other = render::render(&scene, &RenderOptions { engine: reference, ..opts }, &|_| {})?;
+        let d = render::diff::compare(&out.image, &other.image);
+        let q = render::diff::compare_8bit(&out.image, &other.image);
+        println!("{} vs {}:", engine.name(), reference.name());
+        println!("  identical pixels (8-bit)  {:.4}% ({} of {} differ)", 100.0 * (1.0 - q.differing_pixels as f64 / q.pixels.max(1) as f64), q.differing_pixels, q.pixels);
+        println!("  max channel difference    {:.0}/255 (8-bit), {:.3e} (float)", q.max_abs * 255.0, d.max_abs);
+        println!("  float pixels differing    {}", d.differing_pixels);
+        if d.psnr.is_finite() {
+            println!("  PSNR                      {:.2} dB", d.psnr);
+        } else {
+            println!("  PSNR                      inf (identical)");
+        }
+        println!(
+            "  render time               {:.3} s vs {:.3} s ({:.2}x)",
+            st.render_seconds,
+            other.stats.render_seconds,
+            other.stats.render_seconds / st.render_seconds.max(1e-9)
+        );
+        println!("  rays                      {} vs {}", r.total(), other.stats.trace.rays.total());
     }
     Ok(ExitCode::SUCCESS)
 }

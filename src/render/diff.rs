@@ -37,3 +37,17 @@ pub fn compare(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
         pixels: a.pixels.len(),
     }
 }
+
+/// The same figures after both images are quantised to 8 bits as PNG output is.
+pub fn compare_8bit(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
+    let q = |f: &Framebuffer| Framebuffer {
+        width: f.width,
+        height: f.height,
+        pixels: f
+            .pixels
+            .iter()
+            .map(|p| Vec3::new(p.x, p.y, p.z).to_array().map(|c| Framebuffer::to_u8(c) as f32 / 255.0).into())
+            .collect(),
+    };
+    compare(&q(a), &q(b))
+}

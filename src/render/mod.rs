@@ -7,11 +7,12 @@ pub mod scalar;
 pub mod shading;
 pub mod stats;
 pub mod surface;
+pub mod wavefront;
 
 pub use framebuffer::Framebuffer;
 pub use stats::{RayCounts, TraceStats};
 
-use crate::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
+use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::sampling::{SampleKey, jittered_cell};
 use crate::scene::Scene;
@@ -67,6 +68,23 @@ pub enum AccelKind {
     BruteForce,
 }
 
+/// Which engine renders: the SIMD packet engine (default) or the scalar reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    #[default]
+    Packet,
+    Scalar,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Packet => "packet",
+            Engine::Scalar => "scalar",
+        }
+    }
+}
+
 /// The order tiles are handed to the workers (the image must not depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TileOrder {
@@ -84,7 +102,9 @@ pub struct RenderOptions {
     pub region: Option<Region>,
     pub tile_size: u32,
     pub tile_order: TileOrder,
+    /// Acceleration of the scalar engine (the packet engine always uses its packet BVH).
     pub accel: AccelKind,
+    pub engine: Engine,
 }
 
 impl Default for RenderOptions {
@@ -95,6 +115,7 @@ impl Default for RenderOptions {
             tile_size: 16,
             tile_order: TileOrder::RowMajor,
             accel: AccelKind::Bvh,
+            engine: Engine::Packet,
         }
     }
 }
@@ -138,21 +159,56 @@ pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Syn
 fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
     let t0 = Instant::now();
     let prims = PrimitiveSet::from_scene(scene);
-    let bvh = Bvh::build(&prims);
-    let build_seconds = t0.elapsed().as_secs_f64();
-    let mut stats =
-        RenderStats { build_seconds, bvh_nodes: bvh.nodes.len(), bvh_bytes: bvh.memory_bytes(), ..Default::default() };
-    let t1 = Instant::now();
-    let (image, trace) = match opts.accel {
-        AccelKind::Bvh => render_tiles(scene, &prims, &bvh, opts, progress),
-        AccelKind::BruteForce => render_tiles(scene, &prims, &BruteForce { prims: &prims }, opts, progress),
+    let region = opts.region.unwrap_or(Region::full(scene.camera.width, scene.camera.height));
+    let mut stats = RenderStats::default();
+    let tiles = match opts.engine {
+        Engine::Packet => {
+            let bvh = PacketBvh::build(&prims);
+            stats.build_seconds = t0.elapsed().as_secs_f64();
+            stats.bvh_nodes = bvh.nodes.len();
+            stats.bvh_bytes = bvh.memory_bytes();
+            let t1 = Instant::now();
+            let tiles = wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
+            stats.render_seconds = t1.elapsed().as_secs_f64();
+            tiles
+        }
+        Engine::Scalar => {
+            let bvh = Bvh::build(&prims);
+            stats.build_seconds = t0.elapsed().as_secs_f64();
+            stats.bvh_nodes = bvh.nodes.len();
+            stats.bvh_bytes = bvh.memory_bytes();
+            let t1 = Instant::now();
+            let tiles = match opts.accel {
+                AccelKind::Bvh => render_tiles(scene, &prims, &bvh, region, opts, progress),
+                AccelKind::BruteForce => render_tiles(scene, &prims, &BruteForce { prims: &prims }, region, opts, progress),
+            };
+            stats.render_seconds = t1.elapsed().as_secs_f64();
+            tiles
+        }
     };
-    stats.render_seconds = t1.elapsed().as_secs_f64();
+    let (image, trace) = assemble(region, tiles);
     stats.trace = trace;
     RenderOutput { image, stats }
 }
 
-fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> {
+/// Puts finished tiles into one framebuffer and sums their counters.
+fn assemble(region: Region, tiles: Vec<(Region, Vec<Vec3>, TraceStats)>) -> (Framebuffer, TraceStats) {
+    let mut fb = Framebuffer::new(region.width(), region.height());
+    let mut total = TraceStats::default();
+    for (tile, px, stats) in tiles {
+        let mut i = 0;
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                fb.set(x - region.x0, y - region.y0, px[i]);
+                i += 1;
+            }
+        }
+        total += stats;
+    }
+    (fb, total)
+}
+
+pub(crate) fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> {
     let mut out = Vec::new();
     let mut y = region.y0;
     while y < region.y1 {
@@ -181,17 +237,17 @@ fn render_tiles<A: Aggregate>(
     scene: &Scene,
     prims: &PrimitiveSet,
     agg: &A,
+    region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Framebuffer, TraceStats) {
+) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
     let cam = &scene.camera;
-    let region = opts.region.unwrap_or(Region::full(cam.width, cam.height));
     let tracer = ScalarTracer { scene, prims, agg };
     let frame = cam.frame();
     let aa = scene.settings.aa;
     let aa_weight = 1.0 / (aa * aa) as f32;
     let seed = scene.settings.seed;
-    let results: Vec<(Region, Vec<Vec3>, TraceStats)> = tiles(region, opts.tile_size.max(1), opts.tile_order)
+    tiles(region, opts.tile_size.max(1), opts.tile_order)
         .into_par_iter()
         .map(|tile| {
             let mut stats = TraceStats::default();
@@ -219,18 +275,5 @@ fn render_tiles<A: Aggregate>(
             progress((tile.width() * tile.height()) as u64);
             (tile, px, stats)
         })
-        .collect();
-    let mut fb = Framebuffer::new(region.width(), region.height());
-    let mut total = TraceStats::default();
-    for (tile, px, stats) in results {
-        let mut i = 0;
-        for y in tile.y0..tile.y1 {
-            for x in tile.x0..tile.x1 {
-                fb.set(x - region.x0, y - region.y0, px[i]);
-                i += 1;
-            }
-        }
-        total += stats;
-    }
-    (fb, total)
+        .collect()
 }

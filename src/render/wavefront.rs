@@ -1,0 +1,347 @@
+//! The packet engine: wavefront stages over an image tile, with a ray queue per depth and a
+//! shadow-ray queue (the shape of pbrt-v4's wavefront integrator).
+//!
+//! Per tile: the camera stage fills the depth-1 queue with rays from the jittered pixel grid,
+//! a 4×2 pixel block's rays of one sub-sample to a packet. Processing a queue traces it in
+//! packets of 8 (closest hit), then shades every ray with the same [`shade`] the scalar engine
+//! uses: contributions go straight into the tile's framebuffer, shadow rays into the shadow
+//! queue (traced as packets with any-hit early exit), reflection, gloss and refraction rays into
+//! the next depth's queue, a shading point's rays next to each other so packets stay coherent.
+//!
+//! Every queue has a fixed capacity: a full queue is processed before more rays are added
+//! (a full next-depth queue is processed first, depth first), so the memory per worker is
+//! bounded by `QUEUE_CAPACITY × (max depth + 1)` rays, whatever the sample counts. Queues live
+//! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
+//! allocates from the global heap.
+
+use super::shading::{PathRay, RayKind, ShadeSink, count_ray, shade};
+use super::stats::TraceStats;
+use super::{Region, TileOrder, tiles};
+use crate::accel::{Hit, PacketBvh, PrimitiveSet};
+use crate::geometry::Ray;
+use crate::packet::{HitPacket, RayPacket};
+use crate::sampling::{SampleKey, jittered_cell};
+use crate::scene::{CameraFrame, Scene};
+use bumpalo::Bump;
+use bumpalo::collections::Vec as BVec;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Rays per queue before it is processed. Measured: see PERF.md.
+pub const QUEUE_CAPACITY: usize = 1024;
+
+/// Secondary or camera rays of one depth, structure of arrays.
+struct RayQueue<'b> {
+    origin: [BVec<'b, f32>; 3],
+    dir: [BVec<'b, f32>; 3],
+    throughput: [BVec<'b, f32>; 3],
+    /// Index of the pixel in the tile's framebuffer.
+    slot: BVec<'b, u32>,
+    /// The sampling key's pixel, sample and path (the seed is the scene's).
+    key_pixel: BVec<'b, u32>,
+    key_sample: BVec<'b, u32>,
+    key_path: BVec<'b, u64>,
+    kind: BVec<'b, u8>,
+}
+
+fn soa3<'b, T>(bump: &'b Bump, cap: usize) -> [BVec<'b, T>; 3] {
+    [BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump)]
+}
+
+const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
+
+impl<'b> RayQueue<'b> {
+    fn new(bump: &'b Bump, cap: usize) -> Self {
+        RayQueue {
+            origin: soa3(bump, cap),
+            dir: soa3(bump, cap),
+            throughput: soa3(bump, cap),
+            slot: BVec::with_capacity_in(cap, bump),
+            key_pixel: BVec::with_capacity_in(cap, bump),
+            key_sample: BVec::with_capacity_in(cap, bump),
+            key_path: BVec::with_capacity_in(cap, bump),
+            kind: BVec::with_capacity_in(cap, bump),
+        }
+    }
+    fn len(&self) -> usize {
+        self.slot.len()
+    }
+    fn push(&mut self, pr: &PathRay, slot: u32) {
+        for c in 0..3 {
+            self.origin[c].push(pr.ray.origin[c]);
+            self.dir[c].push(pr.ray.dir[c]);
+            self.throughput[c].push(pr.throughput[c]);
+        }
+        self.slot.push(slot);
+        self.key_pixel.push(pr.key.pixel);
+        self.key_sample.push(pr.key.sample);
+        self.key_path.push(pr.key.path);
+        self.kind.push(KINDS.iter().position(|k| *k == pr.kind).unwrap_or(0) as u8);
+    }
+    fn path_ray(&self, i: usize, seed: u64, depth: u32) -> PathRay {
+        let v = |a: &[BVec<'b, f32>; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+        PathRay {
+            ray: Ray::new(v(&self.origin), v(&self.dir)),
+            key: SampleKey { seed, pixel: self.key_pixel[i], sample: self.key_sample[i], path: self.key_path[i] },
+            kind: KINDS[self.kind[i] as usize],
+            depth,
+            throughput: v(&self.throughput),
+        }
+    }
+    fn clear(&mut self) {
+        for c in 0..3 {
+            self.origin[c].clear();
+            self.dir[c].clear();
+            self.throughput[c].clear();
+        }
+        self.slot.clear();
+        self.key_pixel.clear();
+        self.key_sample.clear();
+        self.key_path.clear();
+        self.kind.clear();
+    }
+}
+
+/// Shadow rays and what each adds to its pixel when unoccluded.
+struct ShadowQueue<'b> {
+    origin: [BVec<'b, f32>; 3],
+    dir: [BVec<'b, f32>; 3],
+    tmax: BVec<'b, f32>,
+    contribution: [BVec<'b, f32>; 3],
+    slot: BVec<'b, u32>,
+}
+
+impl<'b> ShadowQueue<'b> {
+    fn new(bump: &'b Bump, cap: usize) -> Self {
+        ShadowQueue {
+            origin: soa3(bump, cap),
+            dir: soa3(bump, cap),
+            tmax: BVec::with_capacity_in(cap, bump),
+            contribution: soa3(bump, cap),
+            slot: BVec::with_capacity_in(cap, bump),
+        }
+    }
+}
+
+/// Packs rays `start..start + 8` (or fewer) of a queue into a packet.
+#[inline]
+fn packet_of(origin: &[BVec<f32>; 3], dir: &[BVec<f32>; 3], tmax: Option<&BVec<f32>>, start: usize, n: usize) -> RayPacket {
+    let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); 8];
+    for (l, r) in rays.iter_mut().enumerate().take(n) {
+        let i = start + l;
+        *r = Ray {
+            origin: Vec3::new(origin[0][i], origin[1][i], origin[2][i]),
+            dir: Vec3::new(dir[0][i], dir[1][i], dir[2][i]),
+            tmin: 0.0,
+            tmax: tmax.map_or(f32::INFINITY, |t| t[i]),
+        };
+    }
+    RayPacket::from_rays(&rays[..n])
+}
+
+struct TileEngine<'a, 'b> {
+    scene: &'a Scene,
+    prims: &'a PrimitiveSet,
+    bvh: &'a PacketBvh,
+    aa_weight: f32,
+    capacity: usize,
+    /// queues[d] holds rays of depth d + 1.
+    queues: BVec<'b, RayQueue<'b>>,
+    shadows: ShadowQueue<'b>,
+    fb: BVec<'b, Vec3>,
+    stats: TraceStats,
+}
+
+/// The sink of one shading call: which pixel and which depth the results belong to.
+struct Sink<'e, 'a, 'b> {
+    engine: &'e mut TileEngine<'a, 'b>,
+    slot: u32,
+    depth: usize,
+}
+
+impl ShadeSink for Sink<'_, '_, '_> {
+    #[inline]
+    fn add(&mut self, c: Vec3) {
+        self.engine.fb[self.slot as usize] += c;
+    }
+    #[inline]
+    fn shadow(&mut self, ray: Ray, c: Vec3) {
+        let e = &mut *self.engine;
+        if e.shadows.slot.len() >= e.capacity {
+            e.flush_shadows();
+        }
+        let q = &mut e.shadows;
+        for k in 0..3 {
+            q.origin[k].push(ray.origin[k]);
+            q.dir[k].push(ray.dir[k]);
+            q.contribution[k].push(c[k]);
+        }
+        q.tmax.push(ray.tmax);
+        q.slot.push(self.slot);
+    }
+    #[inline]
+    fn spawn(&mut self, child: PathRay) {
+        let next = self.depth + 1;
+        if self.engine.queues[next].len() >= self.engine.capacity {
+            self.engine.process(next);
+        }
+        self.engine.queues[next].push(&child, self.slot);
+    }
+}
+
+impl<'a, 'b> TileEngine<'a, 'b> {
+    /// Traces and shades queue `d` (rays of depth d + 1); its children go to queue d + 1.
+    fn process(&mut self, d: usize) {
+        let queue = std::mem::replace(&mut self.queues[d], RayQueue::new(self.fb.bump(), 0));
+        let seed = self.scene.settings.seed;
+        let (scene, prims, aa_weight) = (self.scene, self.prims, self.aa_weight);
+        let n = queue.len();
+        let mut start = 0;
+        while start < n {
+            let lanes = (n - start).min(8);
+            let mut packet = packet_of(&queue.origin, &queue.dir, None, start, lanes);
+            let mut hits = HitPacket::default();
+            self.bvh.intersect8(&mut packet, &mut hits);
+            let hit_bits = hits.hit.to_bitmask();
+            for lane in 0..lanes {
+                let i = start + lane;
+                let pr = queue.path_ray(i, seed, d as u32 + 1);
+                count_ray(pr.kind, &mut self.stats);
+                let hit = (hit_bits & (1 << lane) != 0).then(|| Hit {
+                    t: packet.tmax.as_array()[lane],
+                    prim: hits.prim[lane],
+                    u: hits.u.as_array()[lane],
+                    v: hits.v.as_array()[lane],
+                });
+                let mut st = TraceStats::default();
+                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
+                shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
+                self.stats += st;
+            }
+            start += lanes;
+        }
+        let mut queue = queue;
+        queue.clear();
+        self.queues[d] = queue;
+    }
+
+    fn flush_shadows(&mut self) {
+        let q = &mut self.shadows;
+        let n = q.slot.len();
+        let mut start = 0;
+        while start < n {
+            let lanes = (n - start).min(8);
+            let packet = packet_of(&q.origin, &q.dir, Some(&q.tmax), start, lanes);
+            let occluded = self.bvh.occluded8(&packet);
+            for lane in 0..lanes {
+                if occluded & (1 << lane) == 0 {
+                    let i = start + lane;
+                    let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
+                    self.fb[q.slot[i] as usize] += c;
+                }
+            }
+            start += lanes;
+        }
+        self.stats.rays.shadow += n as u64;
+        for k in 0..3 {
+            q.origin[k].clear();
+            q.dir[k].clear();
+            q.contribution[k].clear();
+        }
+        q.tmax.clear();
+        q.slot.clear();
+    }
+
+    /// Processes every queue, shallowest first (processing one only fills deeper ones).
+    fn drain(&mut self) {
+        for d in 0..self.queues.len() {
+            if self.queues[d].len() > 0 {
+                self.process(d);
+            }
+        }
+        self.flush_shadows();
+    }
+}
+
+/// Renders one tile with the packet engine into `bump`'s memory; returns its pixels.
+fn render_tile(
+    scene: &Scene,
+    prims: &PrimitiveSet,
+    bvh: &PacketBvh,
+    frame: &CameraFrame,
+    tile: Region,
+    capacity: usize,
+    bump: &Bump,
+) -> (Vec<Vec3>, TraceStats) {
+    let aa = scene.settings.aa;
+    let depth = scene.settings.max_depth as usize;
+    let mut queues = BVec::with_capacity_in(depth + 1, bump);
+    for _ in 0..=depth {
+        queues.push(RayQueue::new(bump, capacity));
+    }
+    let (w, h) = (tile.width(), tile.height());
+    let mut fb = BVec::with_capacity_in((w * h) as usize, bump);
+    fb.resize((w * h) as usize, Vec3::ZERO);
+    let mut e = TileEngine {
+        scene,
+        prims,
+        bvh,
+        aa_weight: 1.0 / (aa * aa) as f32,
+        capacity,
+        queues,
+        shadows: ShadowQueue::new(bump, capacity),
+        fb,
+        stats: TraceStats::default(),
+    };
+    let seed = scene.settings.seed;
+    let width = scene.camera.width;
+    // Camera stage: per sub-sample, 4×2 pixel blocks, one packet each.
+    for s in 0..aa * aa {
+        for by in (tile.y0..tile.y1).step_by(2) {
+            for bx in (tile.x0..tile.x1).step_by(4) {
+                if e.queues[0].len() + 8 > capacity {
+                    e.process(0);
+                }
+                for y in by..(by + 2).min(tile.y1) {
+                    for x in bx..(bx + 4).min(tile.x1) {
+                        let key = SampleKey::camera(seed, y * width + x, s);
+                        let off = jittered_cell(s, aa, key.uniform2(0));
+                        let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
+                        let pr = PathRay {
+                            ray: Ray::new(frame.eye, dir),
+                            key,
+                            kind: RayKind::Camera,
+                            depth: 1,
+                            throughput: Vec3::ONE,
+                        };
+                        e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
+                    }
+                }
+            }
+        }
+    }
+    e.drain();
+    (e.fb.to_vec(), e.stats)
+}
+
+/// Renders `region` with the packet engine; returns its framebuffer pixels row by row.
+pub(super) fn render_region(
+    scene: &Scene,
+    prims: &PrimitiveSet,
+    bvh: &PacketBvh,
+    region: Region,
+    tile_size: u32,
+    order: TileOrder,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
+    let frame = scene.camera.frame();
+    tiles(region, tile_size.max(1), order)
+        .into_par_iter()
+        .map_init(Bump::new, |bump, tile| {
+            bump.reset();
+            let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
+            progress((tile.width() * tile.height()) as u64);
+            (tile, out.0, out.1)
+        })
+        .collect()
+}
