@@ -91,3 +91,109 @@ pub fn showcase(width: u32, height: u32) -> Scene {
     b.scene_mut().settings.aa = 2;
     b.finish()
 }
+
+/// A small deterministic generator for random scenes (no external RNG: keyed hashes).
+pub struct SceneRng(u64);
+
+impl SceneRng {
+    pub fn new(seed: u64) -> Self {
+        SceneRng(crate::sampling::key::mix64(seed ^ 0x5EED))
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = crate::sampling::key::mix64(self.0);
+        self.0
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * ((self.next_u64() >> 40) as f32 / (1u64 << 24) as f32)
+    }
+    pub fn below(&mut self, n: u32) -> u32 {
+        (self.next_u64() % n as u64) as u32
+    }
+    pub fn chance(&mut self, p: f32) -> bool {
+        self.range(0.0, 1.0) < p
+    }
+    pub fn vec3(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+    }
+}
+
+/// A random scene using any mix of every effect: spheres, flat and smooth triangles, mesh
+/// spheres, point and sphere lights, mirror, glossy and glass materials, solid-colour
+/// textures in both modes, AA 1 to 3. Same seed, same scene.
+pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
+    use crate::scene::{Texture, TextureMode};
+    let mut r = SceneRng::new(seed);
+    let mut b = builder(width, height);
+    let cam = camera(r.vec3(-1.0, 1.0) + Vec3::new(0.0, 2.5, 7.0), r.vec3(-0.5, 0.5), width, height);
+    *b.scene_mut() = Scene { camera: cam, ..b.scene().clone() };
+    b.scene_mut().background = r.vec3(0.0, 0.5);
+    b.scene_mut().ambient = Vec3::splat(r.range(0.5, 1.0));
+    b.scene_mut().settings.aa = 1 + r.below(3);
+    b.scene_mut().settings.seed = r.next_u64();
+    let n_textures = 1 + r.below(2);
+    for _ in 0..n_textures {
+        let mode = if r.chance(0.5) { TextureMode::Modulate } else { TextureMode::Blend(r.vec3(0.0, 1.0)) };
+        let mut t = Texture::solid(r.vec3(0.2, 1.0), mode);
+        // A 2×2 texture so that bilinear interpolation matters.
+        t.width = 2;
+        t.height = 2;
+        t.texels = (0..4).map(|_| r.vec3(0.0, 1.0)).collect();
+        b.add_texture(t);
+    }
+    let n_materials = 2 + r.below(4);
+    for i in 0..n_materials {
+        let glossy = r.chance(0.3);
+        let m = Material {
+            name: format!("m{i}"),
+            ambient: r.vec3(0.0, 0.2),
+            diffuse: r.vec3(0.0, 0.9),
+            specular: if r.chance(0.6) { Vec3::splat(r.range(0.0, 0.8)) } else { Vec3::ZERO },
+            shininess: r.range(1.0, 60.0),
+            reflectivity: if r.chance(0.5) { Vec3::splat(r.range(0.0, 0.8)) } else { Vec3::ZERO },
+            transmission: if r.chance(0.25) { Vec3::splat(r.range(0.3, 0.95)) } else { Vec3::ZERO },
+            ior: r.range(1.0, 2.0),
+            gloss: if glossy { Gloss { radius: r.range(0.0, 0.3), samples: 1 + r.below(3) } } else { Gloss::NONE },
+            texture: if r.chance(0.3) { Some(r.below(n_textures)) } else { None },
+        };
+        b.add_material(m);
+    }
+    add_floor(&mut b, r.range(3.0, 8.0), 0.0, r.below(n_materials));
+    for _ in 0..r.below(8) {
+        let c = r.vec3(-2.5, 2.5) * Vec3::new(1.0, 0.5, 1.0) + Vec3::new(0.0, 1.0, 0.0);
+        b.add_sphere(c, r.range(0.1, 1.0), r.below(n_materials));
+    }
+    for _ in 0..r.below(6) {
+        let a = r.vec3(-3.0, 3.0) + Vec3::Y * 1.5;
+        let p = [a, a + r.vec3(-1.5, 1.5), a + r.vec3(-1.5, 1.5)];
+        if r.chance(0.5) {
+            b.add_flat_triangle(p, r.below(n_materials));
+        } else {
+            let pi = p.map(|v| b.add_position(v));
+            let ni = [0; 3].map(|_| {
+                let n = r.vec3(-1.0, 1.0).normalize_or_zero();
+                b.add_normal(n)
+            });
+            let ui = [0; 3].map(|_| {
+                let uv = Vec2::new(r.range(-1.0, 2.0), r.range(-1.0, 2.0));
+                b.add_uv(uv)
+            });
+            b.add_triangle(Triangle { p: pi, n: ni, uv: ui, material: r.below(n_materials) });
+        }
+    }
+    if r.chance(0.5) {
+        let c = r.vec3(-2.0, 2.0) + Vec3::Y * 1.0;
+        add_uv_sphere(&mut b, c, r.range(0.3, 1.0), 4 + r.below(6), 6 + r.below(8), r.below(n_materials));
+    }
+    for _ in 0..1 + r.below(3) {
+        let position = r.vec3(-5.0, 5.0) + Vec3::new(0.0, 7.0, 0.0);
+        let color = r.vec3(0.2, 0.8);
+        if r.chance(0.5) {
+            b.add_light(Light::Point { position, color });
+        } else {
+            let radius = if r.chance(0.2) { 0.0 } else { r.range(0.1, 1.5) };
+            b.add_light(Light::Sphere { center: position, radius, color, samples: 1 + r.below(3) });
+        }
+    }
+    b.finish()
+}

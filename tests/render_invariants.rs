@@ -1,7 +1,7 @@
 //! The image is a pure function of the scene and seed: same bits for any thread count, tile
 //! size, tile order, BVH or brute force; a region is exactly the crop of the full image.
 
-use octoray::render::{AccelKind, Region, RenderOptions, TileOrder, render};
+use octoray::render::{AccelKind, Engine, Region, RenderOptions, TileOrder, render};
 use octoray::testutil::showcase;
 
 fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::render::RenderOutput {
@@ -10,16 +10,26 @@ fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::render::R
 
 #[test]
 fn thread_count_tile_size_and_order_do_not_change_a_bit() {
+    for engine in [Engine::Packet, Engine::Scalar] {
+        invariant_under_scheduling(engine);
+    }
+}
+
+fn invariant_under_scheduling(engine: Engine) {
     let scene = showcase(64, 48);
-    let base = run(&scene, RenderOptions { threads: Some(1), ..Default::default() });
+    let base = run(&scene, RenderOptions { threads: Some(1), engine, ..Default::default() });
     for (threads, tile_size, tile_order) in [
         (2, 16, TileOrder::RowMajor),
         (3, 7, TileOrder::Reversed),
         (4, 5, TileOrder::Shuffled(42)),
         (2, 64, TileOrder::Shuffled(7)),
     ] {
-        let other = run(&scene, RenderOptions { threads: Some(threads), tile_size, tile_order, ..Default::default() });
-        assert!(base.image == other.image, "threads {threads}, tile {tile_size}, {tile_order:?} changed the image");
+        let other =
+            run(&scene, RenderOptions { threads: Some(threads), tile_size, tile_order, engine, ..Default::default() });
+        assert!(
+            base.image == other.image,
+            "{engine:?}: threads {threads}, tile {tile_size}, {tile_order:?} changed the image"
+        );
         assert_eq!(base.stats.trace, other.stats.trace);
     }
     assert!(
@@ -30,14 +40,20 @@ fn thread_count_tile_size_and_order_do_not_change_a_bit() {
 
 #[test]
 fn region_is_exactly_the_crop() {
+    for engine in [Engine::Packet, Engine::Scalar] {
+        region_crop(engine);
+    }
+}
+
+fn region_crop(engine: Engine) {
     let scene = showcase(64, 48);
-    let full = run(&scene, RenderOptions::default());
+    let full = run(&scene, RenderOptions { engine, ..Default::default() });
     for r in [
         Region { x0: 0, y0: 0, x1: 1, y1: 1 },
         Region { x0: 13, y0: 7, x1: 51, y1: 30 },
         Region { x0: 60, y0: 40, x1: 64, y1: 48 },
     ] {
-        let part = run(&scene, RenderOptions { region: Some(r), ..Default::default() });
+        let part = run(&scene, RenderOptions { region: Some(r), engine, ..Default::default() });
         assert!(part.image == full.image.crop(r.x0, r.y0, r.x1, r.y1), "region {r:?} differs from the crop");
     }
 }
@@ -45,8 +61,9 @@ fn region_is_exactly_the_crop() {
 #[test]
 fn bvh_renders_the_same_image_as_brute_force() {
     let scene = showcase(40, 30);
-    let bvh = run(&scene, RenderOptions::default());
-    let brute = run(&scene, RenderOptions { accel: AccelKind::BruteForce, ..Default::default() });
+    let bvh = run(&scene, RenderOptions { engine: Engine::Scalar, ..Default::default() });
+    let brute =
+        run(&scene, RenderOptions { engine: Engine::Scalar, accel: AccelKind::BruteForce, ..Default::default() });
     assert!(bvh.image == brute.image);
     assert_eq!(bvh.stats.trace, brute.stats.trace);
 }

@@ -226,7 +226,12 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         let d = render::diff::compare(&out.image, &other.image);
         let q = render::diff::compare_8bit(&out.image, &other.image);
         println!("{} vs {}:", engine.name(), reference.name());
-        println!("  identical pixels (8-bit)  {:.4}% ({} of {} differ)", 100.0 * (1.0 - q.differing_pixels as f64 / q.pixels.max(1) as f64), q.differing_pixels, q.pixels);
+        println!(
+            "  identical pixels (8-bit)  {:.4}% ({} of {} differ)",
+            100.0 * (1.0 - q.differing_pixels as f64 / q.pixels.max(1) as f64),
+            q.differing_pixels,
+            q.pixels
+        );
         println!("  max channel difference    {:.0}/255 (8-bit), {:.3e} (float)", q.max_abs * 255.0, d.max_abs);
         println!("  float pixels differing    {}", d.differing_pixels);
         if d.psnr.is_finite() {

@@ -37,3 +37,30 @@ impl Framebuffer {
         (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
     }
 }
+
+/// A pixel's running sum in fixed point (2⁻⁴⁰ units, i64 per channel). Integer addition is
+/// associative, so the sum does not depend on the order contributions arrive in: the scalar
+/// engine (depth first) and the packet engine (stage by stage) produce the same bits. Each
+/// contribution is rounded to 2⁻⁴⁰ ≈ 9·10⁻¹³, far below f32's resolution near 1; values up to
+/// 2²³ per pixel are exact, larger ones saturate.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PixelSum([i64; 3]);
+
+const FIXED_ONE: f64 = (1u64 << 40) as f64;
+
+impl PixelSum {
+    #[inline]
+    pub fn add(&mut self, c: Vec3) {
+        for (s, v) in self.0.iter_mut().zip([c.x, c.y, c.z]) {
+            *s = s.saturating_add((v as f64 * FIXED_ONE).round() as i64);
+        }
+    }
+    #[inline]
+    pub fn value(&self) -> Vec3 {
+        Vec3::new(
+            (self.0[0] as f64 / FIXED_ONE) as f32,
+            (self.0[1] as f64 / FIXED_ONE) as f32,
+            (self.0[2] as f64 / FIXED_ONE) as f32,
+        )
+    }
+}

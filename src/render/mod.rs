@@ -9,7 +9,7 @@ pub mod stats;
 pub mod surface;
 pub mod wavefront;
 
-pub use framebuffer::Framebuffer;
+pub use framebuffer::{Framebuffer, PixelSum};
 pub use stats::{RayCounts, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
@@ -168,7 +168,8 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.bvh_nodes = bvh.nodes.len();
             stats.bvh_bytes = bvh.memory_bytes();
             let t1 = Instant::now();
-            let tiles = wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
+            let tiles =
+                wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
             stats.render_seconds = t1.elapsed().as_secs_f64();
             tiles
         }
@@ -180,7 +181,9 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             let t1 = Instant::now();
             let tiles = match opts.accel {
                 AccelKind::Bvh => render_tiles(scene, &prims, &bvh, region, opts, progress),
-                AccelKind::BruteForce => render_tiles(scene, &prims, &BruteForce { prims: &prims }, region, opts, progress),
+                AccelKind::BruteForce => {
+                    render_tiles(scene, &prims, &BruteForce { prims: &prims }, region, opts, progress)
+                }
             };
             stats.render_seconds = t1.elapsed().as_secs_f64();
             tiles
@@ -255,7 +258,7 @@ fn render_tiles<A: Aggregate>(
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
                     let pixel = y * cam.width + x;
-                    let mut acc = Vec3::ZERO;
+                    let mut acc = PixelSum::default();
                     for s in 0..aa * aa {
                         let key = SampleKey::camera(seed, pixel, s);
                         let off = jittered_cell(s, aa, key.uniform2(0));
@@ -269,7 +272,7 @@ fn render_tiles<A: Aggregate>(
                         };
                         tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                     }
-                    px.push(acc);
+                    px.push(acc.value());
                 }
             }
             progress((tile.width() * tile.height()) as u64);

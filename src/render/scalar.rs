@@ -1,7 +1,9 @@
 //! The scalar reference engine: one ray at a time, depth first. Shadow rays are traced the
 //! moment shading asks for them and secondary rays recursively, so a pixel's contributions are
-//! summed in one fixed order: ambient, each light sample in turn, then each child's subtree.
+//! produced in one fixed order: ambient, each light sample in turn, then each child's subtree
+//! (the pixel's fixed-point sum makes the order irrelevant to the result).
 
+use super::framebuffer::PixelSum;
 use super::shading::{PathRay, ShadeSink, count_ray, shade};
 use super::stats::TraceStats;
 use crate::accel::{Aggregate, PrimitiveSet};
@@ -20,20 +22,20 @@ pub struct ScalarTracer<'a, A: Aggregate> {
 struct DepthFirst<'t, 'a, A: Aggregate> {
     tracer: &'t ScalarTracer<'a, A>,
     aa_weight: f32,
-    acc: &'t mut Vec3,
+    acc: &'t mut PixelSum,
     stats: &'t mut TraceStats,
 }
 
 impl<A: Aggregate> ShadeSink for DepthFirst<'_, '_, A> {
     #[inline]
     fn add(&mut self, c: Vec3) {
-        *self.acc += c;
+        self.acc.add(c);
     }
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         self.stats.rays.shadow += 1;
         if !self.tracer.agg.occluded(&ray) {
-            *self.acc += c;
+            self.acc.add(c);
         }
     }
     #[inline]
@@ -44,7 +46,7 @@ impl<A: Aggregate> ShadeSink for DepthFirst<'_, '_, A> {
 
 impl<A: Aggregate> ScalarTracer<'_, A> {
     /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
-    pub fn trace(&self, pr: &PathRay, aa_weight: f32, acc: &mut Vec3, stats: &mut TraceStats) {
+    pub fn trace(&self, pr: &PathRay, aa_weight: f32, acc: &mut PixelSum, stats: &mut TraceStats) {
         count_ray(pr.kind, stats);
         let hit = self.agg.intersect(&pr.ray);
         // The sink needs `stats` too: shade through a local copy and merge it back.

@@ -14,6 +14,7 @@
 //! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
 //! allocates from the global heap.
 
+use super::framebuffer::PixelSum;
 use super::shading::{PathRay, RayKind, ShadeSink, count_ray, shade};
 use super::stats::TraceStats;
 use super::{Region, TileOrder, tiles};
@@ -125,7 +126,13 @@ impl<'b> ShadowQueue<'b> {
 
 /// Packs rays `start..start + 8` (or fewer) of a queue into a packet.
 #[inline]
-fn packet_of(origin: &[BVec<f32>; 3], dir: &[BVec<f32>; 3], tmax: Option<&BVec<f32>>, start: usize, n: usize) -> RayPacket {
+fn packet_of(
+    origin: &[BVec<f32>; 3],
+    dir: &[BVec<f32>; 3],
+    tmax: Option<&BVec<f32>>,
+    start: usize,
+    n: usize,
+) -> RayPacket {
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); 8];
     for (l, r) in rays.iter_mut().enumerate().take(n) {
         let i = start + l;
@@ -148,7 +155,7 @@ struct TileEngine<'a, 'b> {
     /// queues[d] holds rays of depth d + 1.
     queues: BVec<'b, RayQueue<'b>>,
     shadows: ShadowQueue<'b>,
-    fb: BVec<'b, Vec3>,
+    fb: BVec<'b, PixelSum>,
     stats: TraceStats,
 }
 
@@ -162,7 +169,7 @@ struct Sink<'e, 'a, 'b> {
 impl ShadeSink for Sink<'_, '_, '_> {
     #[inline]
     fn add(&mut self, c: Vec3) {
-        self.engine.fb[self.slot as usize] += c;
+        self.engine.fb[self.slot as usize].add(c);
     }
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
@@ -237,7 +244,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                 if occluded & (1 << lane) == 0 {
                     let i = start + lane;
                     let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
-                    self.fb[q.slot[i] as usize] += c;
+                    self.fb[q.slot[i] as usize].add(c);
                 }
             }
             start += lanes;
@@ -281,7 +288,7 @@ fn render_tile(
     }
     let (w, h) = (tile.width(), tile.height());
     let mut fb = BVec::with_capacity_in((w * h) as usize, bump);
-    fb.resize((w * h) as usize, Vec3::ZERO);
+    fb.resize((w * h) as usize, PixelSum::default());
     let mut e = TileEngine {
         scene,
         prims,
@@ -321,7 +328,7 @@ fn render_tile(
         }
     }
     e.drain();
-    (e.fb.to_vec(), e.stats)
+    (e.fb.iter().map(PixelSum::value).collect(), e.stats)
 }
 
 /// Renders `region` with the packet engine; returns its framebuffer pixels row by row.

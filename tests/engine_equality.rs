@@ -1,0 +1,77 @@
+//! The packet engine renders the scalar reference's image: for every scene in scenes/ and for
+//! 200 random scenes using every effect, at least 99.9% of 8-bit pixels identical and no
+//! channel off by more than 1/255. The figures are printed; exact equality is the aim.
+
+use octoray::formats::load_scene;
+use octoray::render::diff::{compare, compare_8bit};
+use octoray::render::{Engine, RenderOptions, render};
+use octoray::scene::Scene;
+use octoray::testutil::random_scene;
+use std::path::Path;
+
+struct Agreement {
+    pixels: usize,
+    differing_8bit: usize,
+    max_8bit: f32,
+    max_float: f32,
+}
+
+fn agree(scene: &Scene) -> Agreement {
+    let run = |engine| render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap();
+    let p = run(Engine::Packet);
+    let s = run(Engine::Scalar);
+    assert_eq!(p.stats.trace, s.stats.trace, "{}: both engines trace the same rays", scene.source.display());
+    assert_eq!(p.stats.trace.nonfinite_samples, 0);
+    let q = compare_8bit(&p.image, &s.image);
+    let f = compare(&p.image, &s.image);
+    Agreement { pixels: q.pixels, differing_8bit: q.differing_pixels, max_8bit: q.max_abs, max_float: f.max_abs }
+}
+
+fn check(name: &str, a: &Agreement) {
+    let identical = 1.0 - a.differing_8bit as f64 / a.pixels as f64;
+    println!(
+        "{name}: {:.4}% identical 8-bit pixels, max {:.0}/255, max float difference {:.2e}",
+        100.0 * identical,
+        a.max_8bit * 255.0,
+        a.max_float
+    );
+    assert!(identical >= 0.999, "{name}: only {:.4}% identical", 100.0 * identical);
+    assert!(a.max_8bit <= 1.0 / 255.0 + 1e-6, "{name}: a channel is off by {}/255", a.max_8bit * 255.0);
+}
+
+#[test]
+fn every_scene_in_scenes_renders_the_same_with_both_engines() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if !matches!(path.extension().and_then(|e| e.to_str()), Some("toml" | "nff")) {
+            continue;
+        }
+        let mut scene = load_scene(&path).unwrap();
+        // A quarter of the size in each direction keeps CI quick; same framing.
+        scene.camera.width /= 4;
+        scene.camera.height /= 4;
+        check(&path.display().to_string(), &agree(&scene));
+        seen += 1;
+    }
+    assert!(seen >= 4, "expected the four scenes, found {seen}");
+}
+
+#[test]
+fn two_hundred_random_scenes_render_the_same_with_both_engines() {
+    let (mut pixels, mut differing, mut max) = (0, 0, 0.0f32);
+    for seed in 0..200 {
+        let scene = random_scene(seed, 24, 18);
+        let a = agree(&scene);
+        check(&format!("random scene {seed}"), &a);
+        pixels += a.pixels;
+        differing += a.differing_8bit;
+        max = max.max(a.max_8bit);
+    }
+    println!(
+        "200 random scenes: {differing} of {pixels} 8-bit pixels differ ({:.5}%), max {:.0}/255",
+        100.0 * differing as f64 / pixels as f64,
+        max * 255.0
+    );
+}
