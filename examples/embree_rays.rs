@@ -1,0 +1,418 @@
+//! octoray on the Embree anchor's exactly specified rays (`../shared/anchors/embree/`).
+//!
+//! ```text
+//! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
+//!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--embree-dump DIR]
+//! ```
+//!
+//! `<scene>` is `bunny`, `sphere1m` or `sphereflake` (it picks the camera and light preset),
+//! `<file>` the scene file the anchor reads. The program loads the scene as embree_bench does,
+//! generates the ray sets exactly per the anchor's spec (`examples/support/embree_spec.rs`),
+//! checks their FNV-1a `ray_hash` against the README's published hashes, builds the engine's
+//! acceleration structure (timed: `BUILD`), and times each set with the anchor's rules:
+//! warm-up pass, calibration pass, passes per timing so that every timing lasts at least
+//! `--min-time`, `--reps` timings, median Mrays/s. The timed region covers loading each 32-byte
+//! ray into octoray's `Ray`, tracing it and storing t + primID (or the occlusion flag); ray
+//! generation and build are outside. Work is split into items of 4096 consecutive rays
+//! (rayon over chunks; a 4096-ray chunk starts at a multiple of 8, so primary chunks hold
+//! whole 4×2 tiles).
+//!
+//! Shadow rays are built from octoray's own 1-thread primary hits, so their hash matches the
+//! anchor's only if every primary t is bit-identical to Embree's. `--embree-dump DIR` (the
+//! folder of `embree_bench --dump DIR`) adds the set `shadow_embree` (Embree's exact shadow
+//! rays) and ray-for-ray comparisons (`mismatch_vs_embree`) with Embree's reference hits.
+//!
+//! Output: one `key=value` record per line, as embree_bench: `SCENE`, `VIEW`, `RAYS`,
+//! `RAYSAMPLE`, `BUILD`, `RESULT`.
+//!
+//! Engines: `--engine scalar` (the scalar BVH, `Bvh::intersect` / `Bvh::occluded`). Another
+//! engine implements [`Engine`] and gets an arm in [`make_engine`]; nothing else changes.
+
+#[path = "support/embree_spec.rs"]
+mod embree_spec;
+
+use clap::Parser;
+use embree_spec::{SceneData, SpecRay};
+use glam::Vec3;
+use octoray::accel::primitives::TriangleEdges;
+use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
+use octoray::geometry::Ray;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Rays per work item (the anchor's `--chunk` default).
+const CHUNK: usize = 4096;
+/// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
+const MISS: u32 = u32::MAX;
+
+#[derive(Parser)]
+#[command(about = "octoray on the Embree anchor's ray sets")]
+struct Args {
+    /// bunny | sphere1m | sphereflake
+    scene: String,
+    /// Scene file (.obj mesh, else one `x y z r` sphere per line).
+    file: PathBuf,
+    #[arg(long, default_value = "primary,shadow,incoherent", value_delimiter = ',')]
+    sets: Vec<String>,
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
+    threads: Vec<usize>,
+    /// Minimum seconds per timing.
+    #[arg(long, default_value_t = 0.5)]
+    min_time: f64,
+    /// Timings per combination (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    reps: usize,
+    /// Timed builds after one untimed warm-up build.
+    #[arg(long, default_value_t = 5)]
+    build_reps: usize,
+    /// Tracing engine: scalar.
+    #[arg(long, default_value = "scalar")]
+    engine: String,
+    /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
+    #[arg(long)]
+    embree_dump: Option<PathBuf>,
+}
+
+// ------------------------------------------------------------------------------------------
+// Engines: the pluggable traced function
+// ------------------------------------------------------------------------------------------
+
+/// One tracing engine. Both calls get a chunk of at most [`CHUNK`] consecutive rays (the
+/// chunk starts at a multiple of 8 in the set; only the set's last chunk may have a length
+/// that is not a multiple of 8) and must fill every output slot: t (+inf on a miss) and
+/// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
+/// `tnear < t < tfar` (Embree: `tnear <= t <= tfar`). Converting the [`SpecRay`]s into the
+/// engine's own ray type happens inside these calls: it is part of the timed region.
+trait Engine: Sync {
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
+}
+
+#[inline]
+fn to_ray(r: &SpecRay) -> Ray {
+    Ray { origin: Vec3::new(r[0], r[1], r[2]), dir: Vec3::new(r[4], r[5], r[6]), tmin: r[3], tmax: r[7] }
+}
+
+/// `--engine scalar`: one ray at a time through the binary BVH.
+struct ScalarEngine<'a> {
+    bvh: Bvh<'a>,
+}
+
+impl Engine for ScalarEngine<'_> {
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+            (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
+                Some(h) => (h.t, h.prim),
+                None => (f32::INFINITY, MISS),
+            };
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        for (r, o) in rays.iter().zip(occ) {
+            *o = self.bvh.occluded(&to_ray(r)) as u8;
+        }
+    }
+}
+
+/// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
+/// times). Add new engines here, e.g.
+/// `"packet" => Ok(Box::new(PacketEngine { bvh: Bvh::build(prims) }))`.
+fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine + 'a>, String> {
+    match name {
+        "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
+        _ => Err(format!("unknown --engine {name:?} (known: scalar)")),
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+
+/// octoray's primitives for the anchor's scene: primID = index in the file's list (a scene
+/// holds only spheres or only triangles, so octoray's ids equal Embree's).
+fn primitives(sd: &SceneData) -> PrimitiveSet {
+    let spheres = sd.spheres.iter().map(|s| (Vec3::new(s[0], s[1], s[2]), s[3])).collect();
+    let triangles = sd
+        .tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| Vec3::from(sd.verts[i as usize]));
+            TriangleEdges { v0: a, e1: b - a, e2: c - a }
+        })
+        .collect();
+    PrimitiveSet { spheres, triangles }
+}
+
+/// Results of one pass over a set.
+struct Out {
+    t: Vec<f32>,
+    prim: Vec<u32>,
+    occ: Vec<u8>,
+}
+
+impl Out {
+    fn new(n: usize, occlusion: bool) -> Self {
+        if occlusion {
+            Out { t: Vec::new(), prim: Vec::new(), occ: vec![0; n] }
+        } else {
+            Out { t: vec![0.0; n], prim: vec![0; n], occ: Vec::new() }
+        }
+    }
+}
+
+/// `passes` passes over `rays` on `pool`; returns the wall time in seconds.
+fn run_passes(
+    pool: &rayon::ThreadPool,
+    engine: &dyn Engine,
+    rays: &[SpecRay],
+    occlusion: bool,
+    passes: usize,
+    out: &mut Out,
+) -> f64 {
+    let t0 = Instant::now();
+    pool.install(|| {
+        for _ in 0..passes {
+            if occlusion {
+                rays.par_chunks(CHUNK).zip(out.occ.par_chunks_mut(CHUNK)).for_each(|(r, o)| engine.occluded(r, o));
+            } else {
+                rays.par_chunks(CHUNK)
+                    .zip(out.t.par_chunks_mut(CHUNK))
+                    .zip(out.prim.par_chunks_mut(CHUNK))
+                    .for_each(|((r, t), p)| engine.intersect(r, t, p));
+            }
+        }
+    });
+    t0.elapsed().as_secs_f64()
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Check {
+    hits: usize,
+    sum_t: f64,
+    sum_prim: u64,
+}
+
+/// The anchor's checksums, in ray-index order.
+fn checksum(out: &Out, occlusion: bool) -> Check {
+    if occlusion {
+        return Check { hits: out.occ.iter().map(|&o| o as usize).sum(), sum_t: 0.0, sum_prim: 0 };
+    }
+    let mut c = Check { hits: 0, sum_t: 0.0, sum_prim: 0 };
+    for (&t, &p) in out.t.iter().zip(&out.prim) {
+        if p != MISS {
+            c.hits += 1;
+            c.sum_t += t as f64;
+            c.sum_prim += p as u64;
+        }
+    }
+    c
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn fmt3(a: [f64; 3]) -> String {
+    format!("{:.17e},{:.17e},{:.17e}", a[0], a[1], a[2])
+}
+
+/// Embree's reference results from a dump: (t, primID) per ray, or the occlusion flags.
+enum RefHits {
+    Hits(Vec<(f32, u32)>),
+    Occ(Vec<u8>),
+}
+
+fn read_ref_hits(dir: &Path, scene: &str, set: &str) -> Option<RefHits> {
+    let b = std::fs::read(dir.join(format!("{scene}_{set}_hits.bin"))).ok()?;
+    if set.starts_with("shadow") {
+        return Some(RefHits::Occ(b));
+    }
+    Some(RefHits::Hits(
+        b.chunks_exact(8)
+            .map(|h| (f32::from_le_bytes(h[0..4].try_into().unwrap()), u32::from_le_bytes(h[4..8].try_into().unwrap())))
+            .collect(),
+    ))
+}
+
+/// Rays whose primID / occlusion differs from Embree's, and the largest |Δt| among the others.
+fn compare(out: &Out, r: &RefHits) -> Option<(usize, f64)> {
+    match r {
+        RefHits::Occ(o) if o.len() == out.occ.len() => {
+            Some((o.iter().zip(&out.occ).filter(|(a, b)| (**a != 0) != (**b != 0)).count(), 0.0))
+        }
+        RefHits::Hits(h) if h.len() == out.t.len() => {
+            let (mut m, mut dt) = (0, 0.0f64);
+            for ((&(rt, rp), &t), &p) in h.iter().zip(&out.t).zip(&out.prim) {
+                if rp != p {
+                    m += 1;
+                } else if p != MISS {
+                    dt = dt.max((t as f64 - rt as f64).abs());
+                }
+            }
+            Some((m, dt))
+        }
+        _ => None,
+    }
+}
+
+fn main() {
+    let args = Args::parse();
+    if let Err(e) = run(&args) {
+        eprintln!("embree_rays: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    let preset = embree_spec::preset(&args.scene)
+        .ok_or_else(|| format!("unknown scene {:?} (bunny, sphere1m, sphereflake)", args.scene))?;
+    let name = preset.name;
+    for s in &args.sets {
+        if !["primary", "shadow", "incoherent"].contains(&s.as_str()) {
+            return Err(format!("unknown set {s:?}"));
+        }
+    }
+    let sd = embree_spec::load_scene(&args.file)?;
+    let view = embree_spec::make_view(&sd, preset);
+    println!(
+        "SCENE scene={name} type={} prims={} verts={} bbox_lo={:.9},{:.9},{:.9} bbox_hi={:.9},{:.9},{:.9} D={:.6}",
+        if sd.is_spheres { "spheres" } else { "triangles" },
+        sd.prims(),
+        if sd.is_spheres { sd.spheres.len() } else { sd.verts.len() },
+        sd.lo[0],
+        sd.lo[1],
+        sd.lo[2],
+        sd.hi[0],
+        sd.hi[1],
+        sd.hi[2],
+        view.d
+    );
+    println!(
+        "VIEW scene={name} E={} c={} up={} L={} fov_deg=45 width={} height={}",
+        fmt3(view.eye),
+        fmt3(view.c),
+        fmt3(view.up),
+        fmt3(view.light),
+        embree_spec::W,
+        embree_spec::H
+    );
+
+    let prims = primitives(&sd);
+    // Build timing: one untimed warm-up build, then `build_reps` timed ones; the last is traced.
+    let mut engine = make_engine(&args.engine, &prims)?;
+    let mut bt = Vec::new();
+    for _ in 0..args.build_reps.max(1) {
+        drop(engine);
+        let t0 = Instant::now();
+        engine = make_engine(&args.engine, &prims)?;
+        bt.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    println!(
+        "BUILD scene={name} engine={} build_threads=1 reps={} median_ms={:.3} min_ms={:.3} max_ms={:.3}",
+        args.engine,
+        bt.len(),
+        median(&mut bt),
+        bmin,
+        bmax
+    );
+
+    let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
+    let primary = embree_spec::gen_primary(&view);
+    let want = |s: &str| args.sets.iter().any(|x| x == s);
+    let mut sets: Vec<(&str, Vec<SpecRay>, bool)> = Vec::new();
+    // Shadow rays come from octoray's own 1-thread primary hits (spec (ii)).
+    let mut shadow = Vec::new();
+    if want("shadow") {
+        let mut out = Out::new(primary.len(), false);
+        run_passes(&pool1, engine.as_ref(), &primary, false, 1, &mut out);
+        shadow = embree_spec::gen_shadow(&view, &primary, &out.t, |i| out.prim[i] != MISS);
+    }
+    if want("primary") {
+        sets.push(("primary", primary, false));
+    }
+    if want("shadow") {
+        sets.push(("shadow", shadow, true));
+        if let Some(dir) = &args.embree_dump {
+            let p = dir.join(format!("{name}_shadow_rays.bin"));
+            match embree_spec::read_rays(&p) {
+                Ok(r) => sets.push(("shadow_embree", r, true)),
+                Err(e) => eprintln!("embree_rays: no Embree shadow rays: {e}"),
+            }
+        }
+    }
+    if want("incoherent") {
+        sets.push(("incoherent", embree_spec::gen_incoherent(&sd), false));
+    }
+
+    for (set, rays, occlusion) in &sets {
+        let (set, occlusion) = (*set, *occlusion);
+        let hash = embree_spec::ray_hash(rays);
+        let pub_set = if set == "shadow_embree" { "shadow" } else { set };
+        let published = embree_spec::published(name, pub_set);
+        let check = match published {
+            Some(p) if p.ray_hash == hash => "match",
+            Some(_) if set == "shadow" => "differs(depends_on_hits)",
+            Some(_) => "MISMATCH",
+            None => "n/a",
+        };
+        println!(
+            "RAYS scene={name} set={set} n={} ray_hash={hash:016x} published_hash={} hash_check={check}",
+            rays.len(),
+            published.map_or("-".to_string(), |p| format!("{:016x}", p.ray_hash)),
+        );
+        if let (Some(a), Some(b)) = (rays.first(), rays.last()) {
+            let f = |r: &SpecRay| r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+            println!("RAYSAMPLE scene={name} set={set} first={} last={} (ox,oy,oz,tnear,dx,dy,dz,tfar)", f(a), f(b));
+        }
+        let refs = args.embree_dump.as_ref().and_then(|d| read_ref_hits(d, name, pub_set));
+        for &nt in &args.threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().map_err(|e| e.to_string())?;
+            let mut out = Out::new(rays.len(), occlusion);
+            let e = engine.as_ref();
+            run_passes(&pool, e, rays, occlusion, 1, &mut out);
+            let t1 = run_passes(&pool, e, rays, occlusion, 1, &mut out);
+            let mut passes = ((args.min_time * 1.1 / t1.max(1e-6)).ceil() as usize).max(1);
+            let reps = args.reps.max(1);
+            let mut mr = vec![0.0; reps];
+            let mut tmin = f64::MAX;
+            for _attempt in 0..4 {
+                tmin = f64::MAX;
+                for m in mr.iter_mut() {
+                    let s = run_passes(&pool, e, rays, occlusion, passes, &mut out);
+                    tmin = tmin.min(s);
+                    *m = (rays.len() * passes) as f64 / s * 1e-6;
+                }
+                if tmin >= args.min_time {
+                    break;
+                }
+                passes = (passes as f64 * args.min_time * 1.1 / tmin).ceil() as usize;
+            }
+            let (lo, hi) = mr.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+            let med = median(&mut mr);
+            let c = checksum(&out, occlusion);
+            let mut extra = String::new();
+            if let Some(p) = published {
+                let d_hits = c.hits as i64 - p.hits as i64;
+                extra += &format!(" ref_hits={} d_hits={d_hits}", p.hits);
+                if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
+                    extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
+                }
+            }
+            if let Some((m, dt)) = refs.as_ref().and_then(|r| compare(&out, r)) {
+                extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");
+            }
+            println!(
+                "RESULT scene={name} engine={} set={set} threads={nt} rays={} passes={passes} min_timing_s={tmin:.3} \
+                 mrays_median={med:.3} mrays_min={lo:.3} mrays_max={hi:.3} hits={} sum_t={:.6} sum_prim={}{extra}",
+                args.engine,
+                rays.len(),
+                c.hits,
+                c.sum_t,
+                c.sum_prim
+            );
+        }
+    }
+    Ok(())
+}
