@@ -4,6 +4,9 @@
 //! prints (embree_bench's `RAYSAMPLE` lines). The scene files live in `../shared`, beside the
 //! repository; without them the scene tests print a note and pass.
 
+// The README's %.17g values, kept digit for digit.
+#![allow(clippy::excessive_precision)]
+
 #[path = "../examples/support/embree_spec.rs"]
 mod embree_spec;
 

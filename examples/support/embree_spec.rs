@@ -8,7 +8,8 @@
 //! (round-to-nearest-even). Shared by `examples/embree_rays.rs` and `tests/embree_spec.rs`
 //! through `#[path]`, so that it stays out of the library.
 
-#![allow(dead_code)] // each includer uses a different subset
+// Each includer uses a different subset; the spec's per-component formulas read best indexed.
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use std::path::Path;
 
