@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
 //!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--embree-dump DIR]
+//!     [--dump DIR]
 //! ```
 //!
 //! `<scene>` is `bunny`, `sphere1m` or `sphereflake` (it picks the camera and light preset),
@@ -72,6 +73,10 @@ struct Args {
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
+    /// Write octoray's rays and hits here, in the anchor's dump format (`<scene>_<set>_rays.bin`,
+    /// `<scene>_<set>_hits.bin`), for ray-for-ray comparisons.
+    #[arg(long)]
+    dump: Option<PathBuf>,
 }
 
 // ------------------------------------------------------------------------------------------
@@ -256,6 +261,22 @@ fn compare(out: &Out, r: &RefHits) -> Option<(usize, f64)> {
     }
 }
 
+/// Rays and results in the anchor's dump format.
+fn write_dump(dir: &Path, scene: &str, set: &str, rays: &[SpecRay], out: &Out, occlusion: bool) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let rb: Vec<u8> = rays.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+    let hb: Vec<u8> = if occlusion {
+        out.occ.clone()
+    } else {
+        out.t.iter().zip(&out.prim).flat_map(|(t, p)| t.to_le_bytes().into_iter().chain(p.to_le_bytes())).collect()
+    };
+    for (what, b) in [("rays", rb), ("hits", hb)] {
+        let p = dir.join(format!("{scene}_{set}_{what}.bin"));
+        std::fs::write(&p, b).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    Ok(())
+}
+
 fn main() {
     let args = Args::parse();
     if let Err(e) = run(&args) {
@@ -399,6 +420,9 @@ fn run(args: &Args) -> Result<(), String> {
                 if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
                     extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
                 }
+            }
+            if let Some(dir) = &args.dump {
+                write_dump(dir, name, set, rays, &out, occlusion)?;
             }
             if let Some((m, dt)) = refs.as_ref().and_then(|r| compare(&out, r)) {
                 extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");

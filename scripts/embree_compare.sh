@@ -169,8 +169,7 @@ for s in scenes:
                   % (s, label, e['api'], e['threads'], em, om, om / em if em else float('nan'),
                      e['hits'], o['hits'], rel, hc, mm))
 print()
-print('ratio = octoray / Embree (median Mrays/s of %s timings each, same run, one scene after the other).'
-      % 'the')
+print('ratio = octoray / Embree, each the median Mrays/s of its timings (same run; per scene Embree, then octoray).')
 print('hits: rays with a hit (shadow: occluded); Embree\'s from that API\'s own results.'
       ' sum_t rel. diff = (octoray − Embree) / Embree.')
 print('"shadow" rows trace each tracer\'s own shadow set (built from its own primary hits, spec (ii)),'
