@@ -36,7 +36,8 @@ use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
+use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
+use octoray::packet::{HitPacket, RayPacket};
 use octoray::geometry::Ray;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -120,13 +121,68 @@ impl Engine for ScalarEngine<'_> {
     }
 }
 
+/// `--engine packet`: packets of 8 consecutive rays through the packet BVH (hybrid: lanes
+/// finish alone once few stay active); `--engine single`: one ray at a time through the same
+/// packet BVH, each leaf's 8 primitives tested at once.
+struct PacketEngine {
+    bvh: PacketBvh,
+    single: bool,
+}
+
+impl Engine for PacketEngine {
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        if self.single {
+            for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+                (*t, *p) = match self.bvh.intersect1(&to_ray(r)) {
+                    Some(h) => (h.t, h.prim),
+                    None => (f32::INFINITY, MISS),
+                };
+            }
+            return;
+        }
+        for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
+            let mut batch = [Ray::new(Vec3::ZERO, Vec3::X); 8];
+            for (b, r) in batch.iter_mut().zip(rs) {
+                *b = to_ray(r);
+            }
+            let mut packet = RayPacket::from_rays(&batch[..rs.len()]);
+            let mut hits = HitPacket::default();
+            self.bvh.intersect8(&mut packet, &mut hits);
+            let bits = hits.hit.to_bitmask();
+            for (lane, (t, p)) in ts.iter_mut().zip(ps.iter_mut()).enumerate() {
+                (*t, *p) =
+                    if bits & (1 << lane) != 0 { (packet.tmax.as_array()[lane], hits.prim[lane]) } else { (f32::INFINITY, MISS) };
+            }
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        if self.single {
+            for (r, o) in rays.iter().zip(occ) {
+                *o = self.bvh.occluded1(&to_ray(r)) as u8;
+            }
+            return;
+        }
+        for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
+            let mut batch = [Ray::new(Vec3::ZERO, Vec3::X); 8];
+            for (b, r) in batch.iter_mut().zip(rs) {
+                *b = to_ray(r);
+            }
+            let bits = self.bvh.occluded8(&RayPacket::from_rays(&batch[..rs.len()]));
+            for (lane, o) in os.iter_mut().enumerate() {
+                *o = (bits >> lane & 1) as u8;
+            }
+        }
+    }
+}
+
 /// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
-/// times). Add new engines here, e.g.
-/// `"packet" => Ok(Box::new(PacketEngine { bvh: Bvh::build(prims) }))`.
+/// times).
 fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine + 'a>, String> {
     match name {
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
-        _ => Err(format!("unknown --engine {name:?} (known: scalar)")),
+        "packet" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: false })),
+        "single" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: true })),
+        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, single)")),
     }
 }
 
