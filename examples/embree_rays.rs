@@ -37,8 +37,8 @@ use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray::packet::{HitPacket, RayPacket};
 use octoray::geometry::Ray;
+use octoray::packet::{HitPacket, RayPacket};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -150,8 +150,11 @@ impl Engine for PacketEngine {
             self.bvh.intersect8(&mut packet, &mut hits);
             let bits = hits.hit.to_bitmask();
             for (lane, (t, p)) in ts.iter_mut().zip(ps.iter_mut()).enumerate() {
-                (*t, *p) =
-                    if bits & (1 << lane) != 0 { (packet.tmax.as_array()[lane], hits.prim[lane]) } else { (f32::INFINITY, MISS) };
+                (*t, *p) = if bits & (1 << lane) != 0 {
+                    (packet.tmax.as_array()[lane], hits.prim[lane])
+                } else {
+                    (f32::INFINITY, MISS)
+                };
             }
         }
     }

@@ -49,6 +49,8 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
     let mut pbvh = PacketBvh::build(prims);
     for ray in rays {
         same_hit(prims, ray, pbvh.intersect1(ray), brute.intersect(ray)).map_err(|e| format!("intersect1: {e}"))?;
+        same_hit(prims, ray, pbvh.intersect1_binary(ray), brute.intersect(ray))
+            .map_err(|e| format!("intersect1_binary: {e}"))?;
         if pbvh.occluded1(ray) != brute.occluded(ray) {
             return Err(format!("occluded1 differs for {ray:?}"));
         }
@@ -56,11 +58,22 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
     for threshold in [0, 2, 8] {
         pbvh.single_ray_threshold = threshold;
         for chunk in rays.chunks(8) {
+            let mut forced = RayPacket::from_rays(chunk);
+            let mut forced_hits = HitPacket::default();
+            pbvh.intersect8_packet(&mut forced, &mut forced_hits);
             let mut packet = RayPacket::from_rays(chunk);
             let mut hits = HitPacket::default();
             pbvh.intersect8(&mut packet, &mut hits);
             let occluded = pbvh.occluded8(&RayPacket::from_rays(chunk));
             for (lane, ray) in chunk.iter().enumerate() {
+                let forced_hit = (forced_hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
+                    t: forced.tmax.as_array()[lane],
+                    prim: forced_hits.prim[lane],
+                    u: forced_hits.u.as_array()[lane],
+                    v: forced_hits.v.as_array()[lane],
+                });
+                same_hit(prims, ray, forced_hit, brute.intersect(ray))
+                    .map_err(|e| format!("packet traversal (threshold {threshold}) lane {lane}: {e}"))?;
                 let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
                     t: packet.tmax.as_array()[lane],
                     prim: hits.prim[lane],

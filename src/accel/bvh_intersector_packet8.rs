@@ -13,6 +13,7 @@
 //! that contains a hit, including rays lying in a box's face plane).
 
 use super::bvh::{BuildOptions, Bvh, BvhNode};
+use super::bvh8::Bvh8;
 use super::{Hit, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
@@ -39,6 +40,8 @@ pub struct PacketBvh {
     pub sphere_batches: Vec<SphereBatch>,
     /// Subtrees entered by this many active lanes or fewer are traversed one ray at a time.
     pub single_ray_threshold: u32,
+    /// The same tree collapsed to 8-wide nodes, for single rays.
+    pub bvh8: Bvh8,
 }
 
 /// BVH build settings for 8-wide leaves.
@@ -81,7 +84,16 @@ impl PacketBvh {
             node.first = leaves.len() as u32;
             leaves.push(leaf);
         }
-        PacketBvh { nodes, leaves, triangle_batches, sphere_batches, single_ray_threshold: 2 }
+        let mut p = PacketBvh {
+            nodes,
+            leaves,
+            triangle_batches,
+            sphere_batches,
+            single_ray_threshold: 2,
+            bvh8: Bvh8 { nodes: Vec::new(), root: u32::MAX },
+        };
+        p.bvh8 = Bvh8::from_binary(&p);
+        p
     }
 
     /// Bytes of nodes, leaf table and batches.
@@ -90,6 +102,7 @@ impl PacketBvh {
             + self.leaves.len() * std::mem::size_of::<Leaf>()
             + self.triangle_batches.len() * std::mem::size_of::<TriangleBatch>()
             + self.sphere_batches.len() * std::mem::size_of::<SphereBatch>()
+            + self.bvh8.memory_bytes()
     }
 
     fn is_empty(&self) -> bool {
@@ -116,17 +129,58 @@ impl PacketBvh {
         (enter.simd_le(exit), enter)
     }
 
-    /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance.
+    /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance. Coherent
+    /// packets (every active lane's direction in the same octant) traverse together; others
+    /// send each lane through the 8-wide tree alone, which is faster for scattered rays.
     pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+        if self.is_empty() {
+            return;
+        }
+        if Self::coherent(rays) {
+            self.traverse(rays, hits, false);
+        } else {
+            for lane in 0..8 {
+                if rays.active().to_bitmask() & (1 << lane) != 0 {
+                    self.single_lane(0, rays, hits, lane, false);
+                }
+            }
+        }
+    }
+
+    /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask (coherent
+    /// packets together, others lane by lane, as [`intersect8`](Self::intersect8)).
+    pub fn occluded8(&self, rays: &RayPacket) -> u32 {
+        if self.is_empty() {
+            return 0;
+        }
+        let mut r = *rays;
+        let mut hits = HitPacket::default();
+        if Self::coherent(rays) {
+            self.traverse(&mut r, &mut hits, true);
+        } else {
+            for lane in 0..8 {
+                if r.active().to_bitmask() & (1 << lane) != 0 {
+                    self.single_lane(0, &mut r, &mut hits, lane, true);
+                }
+            }
+        }
+        hits.hit.to_bitmask()
+    }
+
+    /// Packet traversal only (no coherence test), for measurements.
+    pub fn intersect8_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
         self.traverse(rays, hits, false);
     }
 
-    /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask.
-    pub fn occluded8(&self, rays: &RayPacket) -> u32 {
-        let mut r = *rays;
-        let mut hits = HitPacket::default();
-        self.traverse(&mut r, &mut hits, true);
-        hits.hit.to_bitmask()
+    /// True when the active lanes' directions all lie in one octant.
+    #[inline]
+    pub fn coherent(rays: &RayPacket) -> bool {
+        let active = rays.active().to_bitmask();
+        let same = |c: f32x8| {
+            let neg = c.to_bitmask() & active; // sign bits
+            neg == 0 || neg == active
+        };
+        same(rays.dir.x) && same(rays.dir.y) && same(rays.dir.z)
     }
 
     fn traverse(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
@@ -239,7 +293,12 @@ impl PacketBvh {
             tmin: rays.tmin.as_array()[lane],
             tmax: rays.tmax.as_array()[lane],
         };
-        if let Some(h) = self.intersect1_from(node, &ray, any_hit) {
+        let found = if node == 0 {
+            self.bvh8.intersect(self, &ray, any_hit)
+        } else {
+            self.intersect1_from(node, &ray, any_hit)
+        };
+        if let Some(h) = found {
             let mut t = rays.tmax.to_array();
             t[lane] = h.t;
             rays.tmax = f32x8::from(t);
@@ -250,17 +309,43 @@ impl PacketBvh {
         }
     }
 
-    /// Closest hit of a single ray.
+    /// Closest hit of a single ray (through the 8-wide tree).
     pub fn intersect1(&self, ray: &Ray) -> Option<Hit> {
+        if self.is_empty() {
+            return None;
+        }
+        self.bvh8.intersect(self, ray, false)
+    }
+
+    /// Any hit of a single ray (through the 8-wide tree).
+    pub fn occluded1(&self, ray: &Ray) -> bool {
+        !self.is_empty() && self.bvh8.intersect(self, ray, true).is_some()
+    }
+
+    /// Closest hit of a single ray through the binary tree (for comparisons).
+    pub fn intersect1_binary(&self, ray: &Ray) -> Option<Hit> {
         if self.is_empty() {
             return None;
         }
         self.intersect1_from(0, ray, false)
     }
 
-    /// Any hit of a single ray.
-    pub fn occluded1(&self, ray: &Ray) -> bool {
-        !self.is_empty() && self.intersect1_from(0, ray, true).is_some()
+    /// One ray (broadcast in `packet`) against a leaf's batches; hits closer than `tmax`.
+    #[inline]
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, mut tmax: f32) -> Option<Hit> {
+        let mut best = None;
+        if leaf.triangles != NONE
+            && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, tmax)
+        {
+            tmax = h.t;
+            best = Some(h);
+        }
+        if leaf.spheres != NONE
+            && let Some(h) = spheres1(&self.sphere_batches[leaf.spheres as usize], packet, tmax)
+        {
+            best = Some(h);
+        }
+        best
     }
 
     fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {

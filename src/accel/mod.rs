@@ -3,6 +3,7 @@
 
 pub mod brute_force;
 pub mod bvh;
+pub mod bvh8;
 pub mod bvh_intersector_packet8;
 pub mod primitives;
 

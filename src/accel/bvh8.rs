@@ -1,0 +1,170 @@
+//! An 8-wide BVH for single rays: each node holds its children's boxes as SoA f32x8 lanes, so
+//! one ray tests all 8 child boxes with a handful of SIMD instructions (Embree's BVH8 idea).
+//!
+//! Built by collapsing the binary SAH BVH of [`PacketBvh`](super::PacketBvh): a node keeps
+//! opening its largest-area inner child until it has 8 children. Leaves are the binary tree's
+//! leaves, with the same 8-wide primitive batches, so a ray's closest hit is bit-identical to
+//! the other traversals' (up to ties at exactly equal t). The child box test is conservative,
+//! NaN from rays lying in a slab's plane included.
+
+use super::Hit;
+use super::bvh::BvhNode;
+use super::bvh_intersector_packet8::{Leaf, PacketBvh};
+use crate::geometry::Ray;
+use crate::geometry::aabb::SLAB_FAR_SCALE;
+use wide::f32x8;
+
+/// Child reference: an inner node index, or `LEAF_BIT | leaf index`; `EMPTY` for no child.
+const LEAF_BIT: u32 = 1 << 31;
+const EMPTY: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+pub struct Bvh8Node {
+    /// Child boxes, SoA: lo[axis][child], hi[axis][child]. Empty slots hold a box at +inf.
+    pub lo: [[f32; 8]; 3],
+    pub hi: [[f32; 8]; 3],
+    pub child: [u32; 8],
+}
+
+pub struct Bvh8 {
+    pub nodes: Vec<Bvh8Node>,
+    /// The root's own child reference (a leaf for tiny scenes).
+    pub root: u32,
+}
+
+impl Bvh8 {
+    /// Collapses the binary tree of `pbvh` into 8-wide nodes.
+    pub fn from_binary(pbvh: &PacketBvh) -> Self {
+        let bin = &pbvh.nodes;
+        let mut nodes = Vec::new();
+        if pbvh.leaves.is_empty() {
+            return Bvh8 { nodes, root: EMPTY };
+        }
+        if bin[0].is_leaf() {
+            return Bvh8 { nodes, root: LEAF_BIT | bin[0].first };
+        }
+        fn collapse(bin: &[BvhNode], root: usize, nodes: &mut Vec<Bvh8Node>) -> u32 {
+            let area = |i: usize| bin[i].aabb().area();
+            let mut kids: Vec<usize> = vec![bin[root].first as usize, bin[root].first as usize + 1];
+            while kids.len() < 8 {
+                // Open the inner child of largest surface area.
+                let Some((pos, _)) = kids
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, k)| !bin[**k].is_leaf())
+                    .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)))
+                else {
+                    break;
+                };
+                let k = kids.swap_remove(pos);
+                kids.push(bin[k].first as usize);
+                kids.push(bin[k].first as usize + 1);
+            }
+            let me = nodes.len();
+            // Empty slots: a box at +inf in every axis, which no finite ray enters.
+            nodes.push(Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] });
+            for (slot, &k) in kids.iter().enumerate() {
+                let b = &bin[k];
+                let child = if b.is_leaf() { LEAF_BIT | b.first } else { collapse(bin, k, nodes) };
+                let n = &mut nodes[me];
+                for a in 0..3 {
+                    n.lo[a][slot] = b.min[a];
+                    n.hi[a][slot] = b.max[a];
+                }
+                n.child[slot] = child;
+            }
+            me as u32
+        }
+        let root = collapse(bin, 0, &mut nodes);
+        Bvh8 { nodes, root }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<Bvh8Node>()
+    }
+
+    /// Closest hit (or, with `any_hit`, the first hit found) of one ray.
+    pub fn intersect(&self, pbvh: &PacketBvh, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        if self.root == EMPTY {
+            return None;
+        }
+        self.intersect_from(pbvh, self.root, ray, any_hit)
+    }
+
+    fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        let packet = crate::packet::RayPacket::splat(ray);
+        let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
+        let inv = packet.inv_dir;
+        let inv = [inv.x, inv.y, inv.z];
+        let tmin = f32x8::splat(ray.tmin);
+        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        let mut tmax = ray.tmax;
+        let mut best: Option<Hit> = None;
+        // Stack of (child reference, entry distance).
+        let mut stack = [(0u32, 0.0f32); 8 * 32];
+        let mut sp = 0usize;
+        stack[0] = (root, ray.tmin);
+        sp += 1;
+        while sp > 0 {
+            sp -= 1;
+            let (r, tnear) = stack[sp];
+            if tnear > tmax {
+                continue;
+            }
+            if r & LEAF_BIT != 0 {
+                let leaf: &Leaf = &pbvh.leaves[(r & !LEAF_BIT) as usize];
+                if let Some(h) = pbvh.leaf1(leaf, &packet, tmax) {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+                continue;
+            }
+            let n = &self.nodes[r as usize];
+            let mut enter = tmin;
+            let mut exit = f32x8::splat(tmax);
+            for a in 0..3 {
+                let t0 = (f32x8::from(n.lo[a]) - o[a]) * inv[a];
+                let t1 = (f32x8::from(n.hi[a]) - o[a]) * inv[a];
+                // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
+                let flat = t0.is_nan() | t1.is_nan();
+                enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+                exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+            }
+            let mut bits = enter.simd_le(exit).to_bitmask();
+            if bits == 0 {
+                continue;
+            }
+            let tn = enter.to_array();
+            // Push the hit children farthest first, so the nearest is popped next.
+            let mut order = [(0.0f32, 0u32); 8];
+            let mut k = 0;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if n.child[i] != EMPTY {
+                    order[k] = (tn[i], n.child[i]);
+                    k += 1;
+                }
+            }
+            let order = &mut order[..k];
+            order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            for &(t, c) in order.iter() {
+                if sp < stack.len() {
+                    stack[sp] = (c, t);
+                    sp += 1;
+                } else if let Some(h) = self.intersect_from(pbvh, c, &Ray { tmax, ..*ray }, any_hit) {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+            }
+        }
+        best
+    }
+}
