@@ -14,6 +14,7 @@ pub struct SurfacePoint {
     pub ng: Vec3,
     /// Unit shading normal (interpolated vertex normal, else ng) on the same side.
     pub ns: Vec3,
+    /// Texture coordinates; (0, 0) when the material has no texture (not computed).
     pub uv: Vec2,
     pub material: u32,
     /// True when the ray arrived on the outside (against the outward geometric normal).
@@ -39,7 +40,9 @@ pub fn surface_point(scene: &Scene, prims: &PrimitiveSet, hit: &Hit, ray: &Ray) 
         let len = d.length();
         let n = if len > 0.0 { d / len } else { Vec3::Z };
         let p = s.center + n * s.radius;
-        (p, n, n, sphere_uv(n), s.material)
+        // Texture coordinates only where a texture will read them (atan2 and asin are dear).
+        let uv = if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n) } else { Vec2::ZERO };
+        (p, n, n, uv, s.material)
     } else {
         let t = &scene.triangles[i - prims.spheres.len()];
         let e = &prims.triangles[i - prims.spheres.len()];
@@ -56,7 +59,9 @@ pub fn surface_point(scene: &Scene, prims: &PrimitiveSet, hit: &Hit, ray: &Ray) 
         } else {
             ng
         };
-        let uv = if t.has_uvs() {
+        let uv = if scene.materials[t.material as usize].texture.is_none() {
+            Vec2::ZERO
+        } else if t.has_uvs() {
             let vt = &scene.vertices.uvs;
             vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
         } else {
