@@ -93,6 +93,8 @@ struct Args {
 trait Engine: Sync {
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
     fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
+    /// Bytes of the acceleration structure and its primitive batches.
+    fn bytes(&self) -> usize;
 }
 
 #[inline]
@@ -106,6 +108,11 @@ struct ScalarEngine<'a> {
 }
 
 impl Engine for ScalarEngine<'_> {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+            + self.bvh.prims.triangles.len() * std::mem::size_of::<TriangleEdges>()
+            + self.bvh.prims.spheres.len() * 16
+    }
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         for ((r, t), p) in rays.iter().zip(t).zip(prim) {
             (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
@@ -130,6 +137,9 @@ struct PacketEngine {
 }
 
 impl Engine for PacketEngine {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         if self.single {
             for ((r, t), p) in rays.iter().zip(t).zip(prim) {
@@ -397,6 +407,13 @@ fn run(args: &Args) -> Result<(), String> {
         bmin,
         bmax
     );
+    let bytes = engine.bytes();
+    println!(
+        "MEMORY scene={name} engine={} accel_bytes={bytes} bytes_per_prim={:.1} peak_rss_kb={}",
+        args.engine,
+        bytes as f64 / prims.len().max(1) as f64,
+        peak_rss_kb()
+    );
 
     let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
     let primary = embree_spec::gen_primary(&view);
@@ -498,4 +515,14 @@ fn run(args: &Args) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Peak resident set of this process so far (VmHWM), in KiB; 0 where /proc is unavailable.
+fn peak_rss_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
 }

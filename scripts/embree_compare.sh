@@ -11,7 +11,7 @@
 # prints a markdown table (also written to OUT/compare/table.md; the raw logs are beside it).
 #
 # Env knobs: SCENES="bunny sphereflake sphere1m"  THREADS=1,2  SETS=primary,shadow,incoherent
-#            MIN_TIME=0.5  REPS=5 (anchor defaults)  ENGINE=scalar  APIS=1,8
+#            MIN_TIME=0.5  REPS=5 (anchor defaults)  ENGINE=packet  APIS=1,8
 #            BUILD_REPS=5 (octoray builds per scene after a warm-up build)
 #            KEEP_DUMPS=0 (1: keep Embree's primary/incoherent ray dumps, 32 MB each)
 set -euo pipefail
@@ -33,7 +33,7 @@ THREADS=${THREADS:-1,2}
 SETS=${SETS:-primary,shadow,incoherent}
 MIN_TIME=${MIN_TIME:-0.5}
 REPS=${REPS:-5}
-ENGINE=${ENGINE:-scalar}
+ENGINE=${ENGINE:-packet}
 APIS=${APIS:-1,8}
 BUILD_REPS=${BUILD_REPS:-5}
 KEEP_DUMPS=${KEEP_DUMPS:-0}

@@ -40,12 +40,19 @@ pub struct BuildOptions {
     pub max_leaf: usize,
     /// Cost of one traversal step relative to one primitive test.
     pub traversal_cost: f32,
+    /// Primitives tested together by one SIMD leaf test (1: one at a time). The SAH then
+    /// charges a leaf of n primitives ceil(n / leaf_batch) · batch_cost instead of n.
+    pub leaf_batch: usize,
+    pub batch_cost: f32,
 }
 
 impl BuildOptions {
-    pub const FAST: BuildOptions = BuildOptions { bins: 8, max_leaf: 8, traversal_cost: 1.0 };
-    pub const MEDIUM: BuildOptions = BuildOptions { bins: 16, max_leaf: 4, traversal_cost: 1.0 };
-    pub const HIGH: BuildOptions = BuildOptions { bins: 32, max_leaf: 4, traversal_cost: 1.0 };
+    pub const FAST: BuildOptions =
+        BuildOptions { bins: 8, max_leaf: 8, traversal_cost: 1.0, leaf_batch: 1, batch_cost: 1.0 };
+    pub const MEDIUM: BuildOptions =
+        BuildOptions { bins: 16, max_leaf: 4, traversal_cost: 1.0, leaf_batch: 1, batch_cost: 1.0 };
+    pub const HIGH: BuildOptions =
+        BuildOptions { bins: 32, max_leaf: 4, traversal_cost: 1.0, leaf_batch: 1, batch_cost: 1.0 };
 }
 
 impl Default for BuildOptions {
@@ -84,6 +91,7 @@ impl<'a> Bvh<'a> {
         let mut bins = vec![Bin { bounds: Aabb::EMPTY, count: 0 }; opt.bins];
         let mut right_area = vec![0.0f32; opt.bins];
         let mut right_count = vec![0usize; opt.bins];
+        let leaf_cost_of = |n: usize| n.div_ceil(opt.leaf_batch.max(1)) as f32 * opt.batch_cost;
         while let Some((node, begin, end)) = work.pop() {
             let ids = &mut order[begin..end];
             let bounds = ids.iter().fold(Aabb::EMPTY, |b, &p| b.union(boxes[p as usize]));
@@ -130,14 +138,14 @@ impl<'a> Bvh<'a> {
                     if cnt == 0 || right_count[i] == 0 {
                         continue;
                     }
-                    let cost = acc.area() * cnt as f32 + right_area[i] * right_count[i] as f32;
+                    let cost = acc.area() * leaf_cost_of(cnt) + right_area[i] * leaf_cost_of(right_count[i]);
                     if best.is_none_or(|(c, _, _)| cost < c) {
                         best = Some((cost, axis, i));
                     }
                 }
             }
             let area = bounds.area();
-            let leaf_cost = count as f32;
+            let leaf_cost = leaf_cost_of(count);
             let split = match best {
                 Some((cost, axis, bin)) => {
                     let split_cost = opt.traversal_cost + if area > 0.0 { cost / area } else { 0.0 };

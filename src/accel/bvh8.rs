@@ -14,7 +14,7 @@ use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use wide::f32x8;
 
-/// Child reference: an inner node index, or `LEAF_BIT | leaf index`; `EMPTY` for no child.
+/// Child reference: an inner node index, or `LEAF_BIT | binary leaf node`; `EMPTY` for none.
 const LEAF_BIT: u32 = 1 << 31;
 const EMPTY: u32 = u32::MAX;
 
@@ -38,11 +38,11 @@ impl Bvh8 {
     pub fn from_binary(pbvh: &PacketBvh) -> Self {
         let bin = &pbvh.nodes;
         let mut nodes = Vec::new();
-        if pbvh.leaves.is_empty() {
+        if pbvh.triangle_batches.is_empty() && pbvh.sphere_batches.is_empty() {
             return Bvh8 { nodes, root: EMPTY };
         }
         if bin[0].is_leaf() {
-            return Bvh8 { nodes, root: LEAF_BIT | bin[0].first };
+            return Bvh8 { nodes, root: LEAF_BIT };
         }
         fn collapse(bin: &[BvhNode], root: usize, nodes: &mut Vec<Bvh8Node>) -> u32 {
             let area = |i: usize| bin[i].aabb().area();
@@ -66,7 +66,7 @@ impl Bvh8 {
             nodes.push(Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] });
             for (slot, &k) in kids.iter().enumerate() {
                 let b = &bin[k];
-                let child = if b.is_leaf() { LEAF_BIT | b.first } else { collapse(bin, k, nodes) };
+                let child = if b.is_leaf() { LEAF_BIT | k as u32 } else { collapse(bin, k, nodes) };
                 let n = &mut nodes[me];
                 for a in 0..3 {
                     n.lo[a][slot] = b.min[a];
@@ -113,7 +113,7 @@ impl Bvh8 {
                 continue;
             }
             if r & LEAF_BIT != 0 {
-                let leaf: &Leaf = &pbvh.leaves[(r & !LEAF_BIT) as usize];
+                let leaf = &Leaf::of(&pbvh.nodes[(r & !LEAF_BIT) as usize]);
                 if let Some(h) = pbvh.leaf1(leaf, &packet, tmax) {
                     tmax = h.t;
                     best = Some(h);

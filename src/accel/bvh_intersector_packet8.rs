@@ -25,17 +25,25 @@ use wide::f32x8;
 
 const NONE: u32 = u32::MAX;
 
-/// The batches of one leaf (NONE where it has no primitive of that kind).
+/// The batches of one leaf (NONE where it has no primitive of that kind), decoded from its
+/// node: `first` is the triangle batch, `count` the sphere batch + 1 (u32::MAX for none), so a
+/// leaf costs no more than its node.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leaf {
     pub triangles: u32,
     pub spheres: u32,
 }
 
+impl Leaf {
+    #[inline]
+    pub fn of(node: &BvhNode) -> Leaf {
+        Leaf { triangles: node.first, spheres: if node.count == NONE { NONE } else { node.count - 1 } }
+    }
+}
+
 pub struct PacketBvh {
-    /// Topology and boxes of the BVH; a leaf's `first` indexes `leaves`.
+    /// Topology and boxes of the BVH; leaves encode their batches (see [`Leaf`]).
     pub nodes: Vec<BvhNode>,
-    pub leaves: Vec<Leaf>,
     pub triangle_batches: Vec<TriangleBatch>,
     pub sphere_batches: Vec<SphereBatch>,
     /// Subtrees entered by this many active lanes or fewer are traversed one ray at a time.
@@ -45,14 +53,17 @@ pub struct PacketBvh {
 }
 
 /// BVH build settings for 8-wide leaves.
-pub const PACKET_BUILD: BuildOptions = BuildOptions { bins: 16, max_leaf: 8, traversal_cost: 1.0 };
+pub const PACKET_BUILD: BuildOptions =
+    BuildOptions { bins: 16, max_leaf: 8, traversal_cost: 1.0, leaf_batch: 8, batch_cost: BATCH_COST };
+
+/// SAH cost of testing one 8-wide leaf batch, relative to a traversal step. Measured: PERF.md.
+pub const BATCH_COST: f32 = 2.0;
 
 impl PacketBvh {
     pub fn build(prims: &PrimitiveSet) -> Self {
         let bvh = Bvh::build_with(prims, PACKET_BUILD);
         let n_spheres = prims.spheres.len() as u32;
         let mut nodes = bvh.nodes.clone();
-        let mut leaves = Vec::new();
         let mut triangle_batches = Vec::new();
         let mut sphere_batches = Vec::new();
         for node in nodes.iter_mut().filter(|n| n.is_leaf()) {
@@ -81,12 +92,11 @@ impl PacketBvh {
                 sphere_batches.push(SphereBatch::new(chunk));
             }
             debug_assert!(tris.len() <= 8 && sphs.len() <= 8);
-            node.first = leaves.len() as u32;
-            leaves.push(leaf);
+            node.first = leaf.triangles;
+            node.count = if leaf.spheres == NONE { NONE } else { leaf.spheres + 1 };
         }
         let mut p = PacketBvh {
             nodes,
-            leaves,
             triangle_batches,
             sphere_batches,
             single_ray_threshold: 2,
@@ -99,14 +109,13 @@ impl PacketBvh {
     /// Bytes of nodes, leaf table and batches.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<BvhNode>()
-            + self.leaves.len() * std::mem::size_of::<Leaf>()
             + self.triangle_batches.len() * std::mem::size_of::<TriangleBatch>()
             + self.sphere_batches.len() * std::mem::size_of::<SphereBatch>()
             + self.bvh8.memory_bytes()
     }
 
     fn is_empty(&self) -> bool {
-        self.leaves.is_empty() || (self.triangle_batches.is_empty() && self.sphere_batches.is_empty())
+        self.triangle_batches.is_empty() && self.sphere_batches.is_empty()
     }
 
     /// The 8 lanes against one node's box: (lanes inside, their entry distances).
@@ -204,7 +213,7 @@ impl PacketBvh {
                     }
                 }
             } else if n.is_leaf() {
-                self.leaf_packet(&self.leaves[n.first as usize], rays, hits, any_hit);
+                self.leaf_packet(&Leaf::of(n), rays, hits, any_hit);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let (ma, ta) = Self::box8(&self.nodes[a], rays);
@@ -361,7 +370,7 @@ impl PacketBvh {
         loop {
             let n = &self.nodes[node];
             if n.is_leaf() {
-                let leaf = &self.leaves[n.first as usize];
+                let leaf = &Leaf::of(n);
                 if leaf.triangles != NONE
                     && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], &packet, tmax)
                 {
@@ -447,7 +456,7 @@ fn triangles1(b: &TriangleBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
     let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
     let (mut mask, t, u, vv) = triangle_intersector_moeller8::intersect8(&r, v(&b.v0), v(&b.e1), v(&b.e2));
-    mask &= lanes_below(b.len);
+    mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })
 }
 
@@ -457,7 +466,7 @@ fn spheres1(b: &SphereBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
     let c = Vec3x8 { x: f32x8::from(b.center[0]), y: f32x8::from(b.center[1]), z: f32x8::from(b.center[2]) };
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
     let (mut mask, t) = sphere_intersector8::intersect8(&r, c, f32x8::from(b.radius));
-    mask &= lanes_below(b.len);
+    mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: 0.0, v: 0.0 })
 }
 

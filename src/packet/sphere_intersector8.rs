@@ -13,13 +13,14 @@ pub struct SphereBatch {
     pub center: [[f32; 8]; 3],
     pub radius: [f32; 8],
     pub prim: [u32; 8],
-    pub len: usize,
+    pub len: u32,
 }
 
 impl SphereBatch {
     pub fn new(spheres: &[(u32, Vec3, f32)]) -> Self {
         assert!(spheres.len() <= 8, "a batch holds at most 8 spheres");
-        let mut b = SphereBatch { center: [[0.0; 8]; 3], radius: [0.0; 8], prim: [u32::MAX; 8], len: spheres.len() };
+        let mut b =
+            SphereBatch { center: [[0.0; 8]; 3], radius: [0.0; 8], prim: [u32::MAX; 8], len: spheres.len() as u32 };
         for (i, (id, c, r)) in spheres.iter().enumerate() {
             for k in 0..3 {
                 b.center[k][i] = c[k];
@@ -41,7 +42,7 @@ impl SphereBatch {
 
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
-        for i in 0..self.len {
+        for i in 0..self.len as usize {
             let (mask, t) = intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i]));
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], f32x8::ZERO, f32x8::ZERO);
@@ -50,7 +51,7 @@ impl SphereBatch {
 
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
-        for i in 0..self.len {
+        for i in 0..self.len as usize {
             *occluded |= intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i])).0;
         }
     }

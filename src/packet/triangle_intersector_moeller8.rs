@@ -15,7 +15,7 @@ pub struct TriangleBatch {
     pub e1: [[f32; 8]; 3],
     pub e2: [[f32; 8]; 3],
     pub prim: [u32; 8],
-    pub len: usize,
+    pub len: u32,
 }
 
 impl TriangleBatch {
@@ -26,7 +26,7 @@ impl TriangleBatch {
             e1: [[0.0; 8]; 3],
             e2: [[0.0; 8]; 3],
             prim: [u32::MAX; 8],
-            len: tris.len(),
+            len: tris.len() as u32,
         };
         for (i, (id, t)) in tris.iter().enumerate() {
             for c in 0..3 {
@@ -47,7 +47,7 @@ impl TriangleBatch {
     /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
-        for i in 0..self.len {
+        for i in 0..self.len as usize {
             let (v0, e1, e2) = (Self::splat(&self.v0, i), Self::splat(&self.e1, i), Self::splat(&self.e2, i));
             let (mask, t, u, v) = intersect8(rays, v0, e1, e2);
             rays.tmax = mask.select(t, rays.tmax);
@@ -58,7 +58,7 @@ impl TriangleBatch {
     /// Shadow rays: lanes of `occluded` become set when any triangle lies within (tmin, tmax).
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
-        for i in 0..self.len {
+        for i in 0..self.len as usize {
             let (v0, e1, e2) = (Self::splat(&self.v0, i), Self::splat(&self.e1, i), Self::splat(&self.e2, i));
             *occluded |= intersect8(rays, v0, e1, e2).0;
         }
