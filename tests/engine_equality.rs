@@ -75,3 +75,36 @@ fn two_hundred_random_scenes_render_the_same_with_both_engines() {
         max * 255.0
     );
 }
+
+#[test]
+fn queues_stay_bounded_whatever_the_sample_counts() {
+    use octoray::render::wavefront::{QUEUE_CAPACITY, arena_bound};
+    // 8×8 AA, 8×8 sphere-light samples and 8×8 gloss: 64 camera rays per pixel, 64 shadow rays
+    // per light per hit, 64 gloss rays per glossy hit.
+    let mut scene = octoray::testutil::showcase(32, 32);
+    scene.settings.aa = 8;
+    for l in &mut scene.lights {
+        if let octoray::scene::Light::Sphere { samples, .. } = l {
+            *samples = 8;
+        }
+    }
+    for m in &mut scene.materials {
+        m.gloss.samples = 8;
+    }
+    let out = render(&scene, &RenderOptions { tile_size: 16, ..Default::default() }, &|_| {}).unwrap();
+    let q = out.stats.queues;
+    let bound = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, 16 * 16);
+    println!(
+        "{} rays traced; peak queue {} rays (capacity {QUEUE_CAPACITY}); arena {} bytes (bound {bound})",
+        out.stats.trace.rays.total(),
+        q.peak_queue_rays,
+        q.arena_bytes
+    );
+    assert!(out.stats.trace.rays.gloss > 0 && out.stats.trace.rays.shadow > 0);
+    assert!(q.peak_queue_rays <= QUEUE_CAPACITY, "a queue grew to {}", q.peak_queue_rays);
+    // The arena starts as one chunk of `bound` bytes (rounded up by bumpalo): it never grew.
+    let first_chunk = bumpalo::Bump::with_capacity(bound).allocated_bytes();
+    assert!(q.arena_bytes <= first_chunk, "arena grew to {} bytes past its {first_chunk}-byte chunk", q.arena_bytes);
+    // The tile's rays far outnumber what the queues hold at once.
+    assert!(out.stats.trace.rays.total() as usize > 16 * QUEUE_CAPACITY);
+}

@@ -190,6 +190,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             },
             "mrays_per_second": st.mrays_per_second(),
             "bvh": { "nodes": st.bvh_nodes, "bytes": st.bvh_bytes },
+            "queues": { "peak_rays": st.queues.peak_queue_rays, "arena_bytes": st.queues.arena_bytes },
             "primitives": { "spheres": scene.spheres.len(), "triangles": scene.triangles.len() },
             "effects": scene.effects().names(),
         });

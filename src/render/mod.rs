@@ -127,6 +127,8 @@ pub struct RenderStats {
     pub render_seconds: f64,
     pub bvh_nodes: usize,
     pub bvh_bytes: usize,
+    /// Packet engine: the largest queue and arena any worker needed for a tile.
+    pub queues: wavefront::QueueMemory,
 }
 
 impl RenderStats {
@@ -168,9 +170,10 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.bvh_nodes = bvh.nodes.len();
             stats.bvh_bytes = bvh.memory_bytes();
             let t1 = Instant::now();
-            let tiles =
+            let (tiles, queues) =
                 wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
             stats.render_seconds = t1.elapsed().as_secs_f64();
+            stats.queues = queues;
             tiles
         }
         Engine::Scalar => {

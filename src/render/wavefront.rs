@@ -157,6 +157,8 @@ struct TileEngine<'a, 'b> {
     shadows: ShadowQueue<'b>,
     fb: BVec<'b, PixelSum>,
     stats: TraceStats,
+    /// Longest any queue of this tile got (rays).
+    peak_queue: usize,
 }
 
 /// The sink of one shading call: which pixel and which depth the results belong to.
@@ -185,6 +187,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
         }
         q.tmax.push(ray.tmax);
         q.slot.push(self.slot);
+        e.peak_queue = e.peak_queue.max(q.slot.len());
     }
     #[inline]
     fn spawn(&mut self, child: PathRay) {
@@ -192,7 +195,9 @@ impl ShadeSink for Sink<'_, '_, '_> {
         if self.engine.queues[next].len() >= self.engine.capacity {
             self.engine.process(next);
         }
-        self.engine.queues[next].push(&child, self.slot);
+        let q = &mut self.engine.queues[next];
+        q.push(&child, self.slot);
+        self.engine.peak_queue = self.engine.peak_queue.max(q.len());
     }
 }
 
@@ -279,7 +284,7 @@ fn render_tile(
     tile: Region,
     capacity: usize,
     bump: &Bump,
-) -> (Vec<Vec3>, TraceStats) {
+) -> (Vec<Vec3>, TraceStats, QueueMemory) {
     let aa = scene.settings.aa;
     let depth = scene.settings.max_depth as usize;
     let mut queues = BVec::with_capacity_in(depth + 1, bump);
@@ -299,6 +304,7 @@ fn render_tile(
         shadows: ShadowQueue::new(bump, capacity),
         fb,
         stats: TraceStats::default(),
+        peak_queue: 0,
     };
     let seed = scene.settings.seed;
     let width = scene.camera.width;
@@ -322,13 +328,41 @@ fn render_tile(
                             throughput: Vec3::ONE,
                         };
                         e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
+                        e.peak_queue = e.peak_queue.max(e.queues[0].len());
                     }
                 }
             }
         }
     }
     e.drain();
-    (e.fb.iter().map(PixelSum::value).collect(), e.stats)
+    let memory = QueueMemory { peak_queue_rays: e.peak_queue, arena_bytes: bump.allocated_bytes() };
+    (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory)
+}
+
+/// What one worker's queues used for a tile.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct QueueMemory {
+    /// Longest any queue got (at most [`QUEUE_CAPACITY`]).
+    pub peak_queue_rays: usize,
+    /// Bytes the worker's arena held for the tile: queues and the tile's pixel sums.
+    pub arena_bytes: usize,
+}
+
+impl QueueMemory {
+    pub fn max(self, o: QueueMemory) -> QueueMemory {
+        QueueMemory {
+            peak_queue_rays: self.peak_queue_rays.max(o.peak_queue_rays),
+            arena_bytes: self.arena_bytes.max(o.arena_bytes),
+        }
+    }
+}
+
+/// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
+/// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
+pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
+    let ray = 9 * 4 + 3 * 4 + 8 + 1; // origin, dir, throughput; slot, key pixel, key sample; path; kind
+    let shadow = 10 * 4 + 4; // origin, dir, tmax, contribution; slot
+    (max_depth as usize + 1) * capacity * ray + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
 
 /// Renders `region` with the packet engine; returns its framebuffer pixels row by row.
@@ -340,15 +374,20 @@ pub(super) fn render_region(
     tile_size: u32,
     order: TileOrder,
     progress: &(dyn Fn(u64) + Sync),
-) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
+) -> (Vec<(Region, Vec<Vec3>, TraceStats)>, QueueMemory) {
     let frame = scene.camera.frame();
-    tiles(region, tile_size.max(1), order)
+    // One chunk big enough for the worst tile: the arena never grows after the first tile.
+    let ts = tile_size.max(1) as usize;
+    let capacity = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, ts * ts);
+    let done: Vec<_> = tiles(region, tile_size.max(1), order)
         .into_par_iter()
-        .map_init(Bump::new, |bump, tile| {
+        .map_init(|| Bump::with_capacity(capacity), |bump, tile| {
             bump.reset();
             let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
             progress((tile.width() * tile.height()) as u64);
-            (tile, out.0, out.1)
+            (tile, out.0, out.1, out.2)
         })
-        .collect()
+        .collect();
+    let memory = done.iter().fold(QueueMemory::default(), |m, d| m.max(d.3));
+    (done.into_iter().map(|(t, px, st, _)| (t, px, st)).collect(), memory)
 }
