@@ -161,3 +161,24 @@ fn info_lists_scene_contents_and_effects() {
     assert!(t.contains("effects     reflection spheres triangles"), "{t}");
     assert!(t.contains("bounds"), "{t}");
 }
+
+#[test]
+fn check_reference_reports_identical_engines() {
+    let (dir, _) = setup();
+    let o = octoray(&["render", "ball.nff", "-o", "p.png", "-q", "--aa", "2", "--check-reference"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(t.contains("packet vs scalar"), "{t}");
+    assert!(t.contains("identical pixels (8-bit)  100.0000% (0 of 768 differ)"), "{t}");
+    assert!(t.contains("float pixels differing    0"), "{t}");
+    // And the scalar engine alone writes the same image.
+    assert!(
+        octoray(&["render", "ball.nff", "-o", "s.png", "-q", "--aa", "2", "--engine", "scalar"], dir.path())
+            .status
+            .success()
+    );
+    let o = octoray(&["diff", "p.png", "s.png"], dir.path());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("differing pixels  0 "));
+    let o = octoray(&["render", "ball.nff", "--engine", "gpu"], dir.path());
+    assert!(!o.status.success() && stderr(&o).contains("invalid value 'gpu'"), "{}", stderr(&o));
+}

@@ -381,12 +381,15 @@ pub(super) fn render_region(
     let capacity = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, ts * ts);
     let done: Vec<_> = tiles(region, tile_size.max(1), order)
         .into_par_iter()
-        .map_init(|| Bump::with_capacity(capacity), |bump, tile| {
-            bump.reset();
-            let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
-            progress((tile.width() * tile.height()) as u64);
-            (tile, out.0, out.1, out.2)
-        })
+        .map_init(
+            || Bump::with_capacity(capacity),
+            |bump, tile| {
+                bump.reset();
+                let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
+                progress((tile.width() * tile.height()) as u64);
+                (tile, out.0, out.1, out.2)
+            },
+        )
         .collect();
     let memory = done.iter().fold(QueueMemory::default(), |m, d| m.max(d.3));
     (done.into_iter().map(|(t, px, st, _)| (t, px, st)).collect(), memory)
