@@ -13,14 +13,11 @@ pub use framebuffer::{Framebuffer, PixelSum};
 pub use stats::{RayCounts, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
-use crate::geometry::Ray;
-use crate::sampling::{SampleKey, jittered_cell};
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
 use rayon::prelude::*;
 use scalar::ScalarTracer;
-use shading::{PathRay, RayKind};
 use std::time::Instant;
 
 /// A rectangle of the image, [x0, x1) × [y0, y1) in pixels.
@@ -260,19 +257,9 @@ fn render_tiles<A: Aggregate>(
             let mut px = Vec::with_capacity((tile.width() * tile.height()) as usize);
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
-                    let pixel = y * cam.width + x;
                     let mut acc = PixelSum::default();
                     for s in 0..aa * aa {
-                        let key = SampleKey::camera(seed, pixel, s);
-                        let off = jittered_cell(s, aa, key.uniform2(0));
-                        let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
-                        let pr = PathRay {
-                            ray: Ray::new(frame.eye, dir),
-                            key,
-                            kind: RayKind::Camera,
-                            depth: 1,
-                            throughput: Vec3::ONE,
-                        };
+                        let pr = shading::camera_ray(&frame, seed, cam.width, x, y, s, aa);
                         tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                     }
                     px.push(acc.value());

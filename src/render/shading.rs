@@ -16,8 +16,8 @@ use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, offset_ray_origin};
-use crate::sampling::{Branch, SampleKey};
-use crate::scene::{Material, Scene};
+use crate::sampling::{Branch, SampleKey, jittered_cell};
+use crate::scene::{CameraFrame, Material, Scene};
 use glam::Vec3;
 
 /// What kind of ray a traced ray is, for the counters.
@@ -85,6 +85,16 @@ pub struct PathRay {
     pub depth: u32,
     /// Product of the coefficients and 1/N² factors from the camera to this ray.
     pub throughput: Vec3,
+}
+
+/// Camera ray of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y) in an image `width`
+/// pixels wide: the one definition both engines use, so their camera rays are the same bits.
+#[inline]
+pub fn camera_ray(frame: &CameraFrame, seed: u64, width: u32, x: u32, y: u32, s: u32, aa: u32) -> PathRay {
+    let key = SampleKey::camera(seed, y * width + x, s);
+    let off = jittered_cell(s, aa, key.uniform2(0));
+    let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
+    PathRay { ray: Ray::new(frame.eye, dir), key, kind: RayKind::Camera, depth: 1, throughput: Vec3::ONE }
 }
 
 /// Where shading puts its results; each engine implements it.

@@ -15,13 +15,13 @@
 //! allocates from the global heap.
 
 use super::framebuffer::PixelSum;
-use super::shading::{PathRay, RayKind, ShadeSink, count_ray, shade};
+use super::shading::{PathRay, RayKind, ShadeSink, camera_ray, count_ray, shade};
 use super::stats::TraceStats;
 use super::{Region, TileOrder, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::packet::{HitPacket, RayPacket};
-use crate::sampling::{SampleKey, jittered_cell};
+use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
 use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
@@ -317,16 +317,7 @@ fn render_tile(
                 }
                 for y in by..(by + 2).min(tile.y1) {
                     for x in bx..(bx + 4).min(tile.x1) {
-                        let key = SampleKey::camera(seed, y * width + x, s);
-                        let off = jittered_cell(s, aa, key.uniform2(0));
-                        let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
-                        let pr = PathRay {
-                            ray: Ray::new(frame.eye, dir),
-                            key,
-                            kind: RayKind::Camera,
-                            depth: 1,
-                            throughput: Vec3::ONE,
-                        };
+                        let pr = camera_ray(frame, seed, width, x, y, s, aa);
                         e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
                         e.peak_queue = e.peak_queue.max(e.queues[0].len());
                     }
