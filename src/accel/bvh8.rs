@@ -14,8 +14,37 @@ use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use wide::f32x8;
 
-/// Child reference: an inner node index, or `LEAF_BIT | binary leaf node`; `EMPTY` for none.
+/// Child reference: an inner node index, or a leaf: `LEAF_BIT | kind | index`, where the kind
+/// says what the index is (a triangle batch, a sphere batch, or for a leaf holding both the
+/// binary leaf node), so the common single-kind leaf costs no extra memory access.
+/// `EMPTY` for no child.
 const LEAF_BIT: u32 = 1 << 31;
+const SPHERES_ONLY: u32 = 1 << 30;
+const MIXED: u32 = 1 << 29;
+const INDEX: u32 = MIXED - 1;
+
+/// The child reference of the binary leaf node `k`.
+fn leaf_ref(bin: &[BvhNode], k: usize) -> u32 {
+    let leaf = Leaf::of(&bin[k]);
+    match (leaf.triangles != u32::MAX, leaf.spheres != u32::MAX) {
+        (true, false) => LEAF_BIT | leaf.triangles,
+        (false, true) => LEAF_BIT | SPHERES_ONLY | leaf.spheres,
+        _ => LEAF_BIT | MIXED | k as u32,
+    }
+}
+
+/// The batches a leaf reference names.
+#[inline]
+fn leaf_of(pbvh: &PacketBvh, r: u32) -> Leaf {
+    let i = r & INDEX;
+    if r & MIXED != 0 {
+        Leaf::of(&pbvh.nodes[i as usize])
+    } else if r & SPHERES_ONLY != 0 {
+        Leaf { triangles: u32::MAX, spheres: i }
+    } else {
+        Leaf { triangles: i, spheres: u32::MAX }
+    }
+}
 const EMPTY: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy)]
@@ -42,7 +71,7 @@ impl Bvh8 {
             return Bvh8 { nodes, root: EMPTY };
         }
         if bin[0].is_leaf() {
-            return Bvh8 { nodes, root: LEAF_BIT };
+            return Bvh8 { nodes, root: leaf_ref(bin, 0) };
         }
         fn collapse(bin: &[BvhNode], root: usize, nodes: &mut Vec<Bvh8Node>) -> u32 {
             let area = |i: usize| bin[i].aabb().area();
@@ -66,7 +95,7 @@ impl Bvh8 {
             nodes.push(Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] });
             for (slot, &k) in kids.iter().enumerate() {
                 let b = &bin[k];
-                let child = if b.is_leaf() { LEAF_BIT | k as u32 } else { collapse(bin, k, nodes) };
+                let child = if b.is_leaf() { leaf_ref(bin, k) } else { collapse(bin, k, nodes) };
                 let n = &mut nodes[me];
                 for a in 0..3 {
                     n.lo[a][slot] = b.min[a];
@@ -93,10 +122,21 @@ impl Bvh8 {
     }
 
     fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        // A zero direction component makes 0·inf = NaN possible in the slab test; only such
+        // rays pay for the NaN guard.
+        if ray.dir.cmpeq(glam::Vec3::ZERO).any() {
+            self.traverse::<true>(pbvh, root, ray, any_hit)
+        } else {
+            self.traverse::<false>(pbvh, root, ray, any_hit)
+        }
+    }
+
+    fn traverse<const GUARD: bool>(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = crate::packet::RayPacket::splat(ray);
         let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
         let inv = packet.inv_dir;
         let inv = [inv.x, inv.y, inv.z];
+        let neg = [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0];
         let tmin = f32x8::splat(ray.tmin);
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
         let mut tmax = ray.tmax;
@@ -113,7 +153,7 @@ impl Bvh8 {
                 continue;
             }
             if r & LEAF_BIT != 0 {
-                let leaf = &Leaf::of(&pbvh.nodes[(r & !LEAF_BIT) as usize]);
+                let leaf = &leaf_of(pbvh, r);
                 if let Some(h) = pbvh.leaf1(leaf, &packet, tmax) {
                     tmax = h.t;
                     best = Some(h);
@@ -127,12 +167,19 @@ impl Bvh8 {
             let mut enter = tmin;
             let mut exit = f32x8::splat(tmax);
             for a in 0..3 {
-                let t0 = (f32x8::from(n.lo[a]) - o[a]) * inv[a];
-                let t1 = (f32x8::from(n.hi[a]) - o[a]) * inv[a];
-                // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
-                let flat = t0.is_nan() | t1.is_nan();
-                enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
-                exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+                if GUARD {
+                    let t0 = (f32x8::from(n.lo[a]) - o[a]) * inv[a];
+                    let t1 = (f32x8::from(n.hi[a]) - o[a]) * inv[a];
+                    // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
+                    let flat = t0.is_nan() | t1.is_nan();
+                    enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+                    exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+                } else {
+                    // Near and far planes chosen once per ray from the direction's signs.
+                    let (near, far) = if neg[a] { (&n.hi[a], &n.lo[a]) } else { (&n.lo[a], &n.hi[a]) };
+                    enter = enter.fast_max((f32x8::from(*near) - o[a]) * inv[a]);
+                    exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv[a] * far_scale);
+                }
             }
             let mut bits = enter.simd_le(exit).to_bitmask();
             if bits == 0 {
@@ -151,8 +198,16 @@ impl Bvh8 {
                 }
             }
             let order = &mut order[..k];
-            order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            // Insertion sort, farthest first: at most 8 entries, usually 1 to 3.
+            for i in 1..order.len() {
+                let mut j = i;
+                while j > 0 && order[j - 1].0 < order[j].0 {
+                    order.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
             for &(t, c) in order.iter() {
+                prefetch(self, pbvh, c);
                 if sp < stack.len() {
                     stack[sp] = (c, t);
                     sp += 1;
@@ -166,5 +221,29 @@ impl Bvh8 {
             }
         }
         best
+    }
+}
+
+/// Starts loading a child's node (or its leaf's first batch) while the current node finishes:
+/// large trees miss the cache on most node visits.
+#[inline(always)]
+fn prefetch(bvh: &Bvh8, pbvh: &PacketBvh, r: u32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p: *const i8 = if r & LEAF_BIT == 0 {
+            bvh.nodes.as_ptr().wrapping_add(r as usize) as *const i8
+        } else if r & (MIXED | SPHERES_ONLY) == 0 {
+            pbvh.triangle_batches.as_ptr().wrapping_add((r & INDEX) as usize) as *const i8
+        } else {
+            return;
+        };
+        // SAFETY: prefetching is a hint; it never faults, whatever the address.
+        unsafe {
+            _mm_prefetch(p, _MM_HINT_T0);
+            _mm_prefetch(p.wrapping_add(64), _MM_HINT_T0);
+            _mm_prefetch(p.wrapping_add(128), _MM_HINT_T0);
+            _mm_prefetch(p.wrapping_add(192), _MM_HINT_T0);
+        }
     }
 }
