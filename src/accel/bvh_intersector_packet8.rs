@@ -225,6 +225,8 @@ impl PacketBvh {
                         let a_first =
                             (ta.simd_le(tb) & both).to_bitmask().count_ones() * 2 >= both.to_bitmask().count_ones();
                         let (near, far, near_mask) = if a_first { (a, b, ma) } else { (b, a, mb) };
+                        self.prefetch(near);
+                        self.prefetch(far);
                         if sp < stack.len() {
                             stack[sp] = far as u32;
                             sp += 1;
@@ -242,11 +244,13 @@ impl PacketBvh {
                         continue;
                     }
                     (true, false) => {
+                        self.prefetch(a);
                         node = a;
                         mask = ma;
                         continue;
                     }
                     (false, true) => {
+                        self.prefetch(b);
                         node = b;
                         mask = mb;
                         continue;
@@ -337,6 +341,32 @@ impl PacketBvh {
             return None;
         }
         self.intersect1_from(0, ray, false)
+    }
+
+    /// Starts loading what visiting `node` will read next: its children's boxes (adjacent, one
+    /// cache line) or its leaf's triangle batch. Large trees miss the cache on most visits.
+    #[inline(always)]
+    fn prefetch(&self, node: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let n = &self.nodes[node];
+            let p: *const i8 = if !n.is_leaf() {
+                self.nodes.as_ptr().wrapping_add(n.first as usize) as *const i8
+            } else if n.first != NONE {
+                self.triangle_batches.as_ptr().wrapping_add(n.first as usize) as *const i8
+            } else {
+                return;
+            };
+            // SAFETY: prefetching is a hint; it never faults, whatever the address.
+            unsafe {
+                _mm_prefetch(p, _MM_HINT_T0);
+                _mm_prefetch(p.wrapping_add(64), _MM_HINT_T0);
+                _mm_prefetch(p.wrapping_add(128), _MM_HINT_T0);
+                _mm_prefetch(p.wrapping_add(192), _MM_HINT_T0);
+                _mm_prefetch(p.wrapping_add(256), _MM_HINT_T0);
+            }
+        }
     }
 
     /// One ray (broadcast in `packet`) against a leaf's batches; hits closer than `tmax`.
