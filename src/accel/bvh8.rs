@@ -224,26 +224,13 @@ impl Bvh8 {
     }
 }
 
-/// Starts loading a child's node (or its leaf's first batch) while the current node finishes:
-/// large trees miss the cache on most node visits.
+/// Starts loading a child's node (or its leaf's triangle batch) while the current node
+/// finishes.
 #[inline(always)]
 fn prefetch(bvh: &Bvh8, pbvh: &PacketBvh, r: u32) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p: *const i8 = if r & LEAF_BIT == 0 {
-            bvh.nodes.as_ptr().wrapping_add(r as usize) as *const i8
-        } else if r & (MIXED | SPHERES_ONLY) == 0 {
-            pbvh.triangle_batches.as_ptr().wrapping_add((r & INDEX) as usize) as *const i8
-        } else {
-            return;
-        };
-        // SAFETY: prefetching is a hint; it never faults, whatever the address.
-        unsafe {
-            _mm_prefetch(p, _MM_HINT_T0);
-            _mm_prefetch(p.wrapping_add(64), _MM_HINT_T0);
-            _mm_prefetch(p.wrapping_add(128), _MM_HINT_T0);
-            _mm_prefetch(p.wrapping_add(192), _MM_HINT_T0);
-        }
+    if r & LEAF_BIT == 0 {
+        super::prefetch_lines(bvh.nodes.as_ptr().wrapping_add(r as usize), 4);
+    } else if r & (MIXED | SPHERES_ONLY) == 0 {
+        super::prefetch_lines(pbvh.triangle_batches.as_ptr().wrapping_add((r & INDEX) as usize), 4);
     }
 }

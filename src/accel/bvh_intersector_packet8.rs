@@ -344,28 +344,15 @@ impl PacketBvh {
     }
 
     /// Starts loading what visiting `node` will read next: its children's boxes (adjacent, one
-    /// cache line) or its leaf's triangle batch. Large trees miss the cache on most visits.
+    /// or two cache lines) or its leaf's triangle batch.
     #[inline(always)]
     fn prefetch(&self, node: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let n = &self.nodes[node];
-            let p: *const i8 = if !n.is_leaf() {
-                self.nodes.as_ptr().wrapping_add(n.first as usize) as *const i8
-            } else if n.first != NONE {
-                self.triangle_batches.as_ptr().wrapping_add(n.first as usize) as *const i8
-            } else {
-                return;
-            };
-            // SAFETY: prefetching is a hint; it never faults, whatever the address.
-            unsafe {
-                _mm_prefetch(p, _MM_HINT_T0);
-                _mm_prefetch(p.wrapping_add(64), _MM_HINT_T0);
-                _mm_prefetch(p.wrapping_add(128), _MM_HINT_T0);
-                _mm_prefetch(p.wrapping_add(192), _MM_HINT_T0);
-                _mm_prefetch(p.wrapping_add(256), _MM_HINT_T0);
-            }
+        let n = &self.nodes[node];
+        if !n.is_leaf() {
+            // Two lines: the pair of 32-byte children need not be 64-byte aligned.
+            super::prefetch_lines(self.nodes.as_ptr().wrapping_add(n.first as usize), 2);
+        } else if n.first != NONE {
+            super::prefetch_lines(self.triangle_batches.as_ptr().wrapping_add(n.first as usize), 5);
         }
     }
 

@@ -19,3 +19,21 @@ pub trait Aggregate: Sync {
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
     fn occluded(&self, ray: &Ray) -> bool;
 }
+
+/// Asks the CPU to start loading `lines` cache lines from `p` (a hint: it never faults).
+/// Large trees miss the cache on most node visits; traversals call this for what they will
+/// read next.
+#[inline(always)]
+pub(crate) fn prefetch_lines<T>(p: *const T, lines: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = p as *const i8;
+        for i in 0..lines {
+            // SAFETY: prefetching is a hint; it never faults, whatever the address.
+            unsafe { _mm_prefetch(p.wrapping_add(64 * i), _MM_HINT_T0) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, lines);
+}
