@@ -188,6 +188,66 @@ impl Engine for PacketEngine {
     }
 }
 
+/// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,
+/// then by the Morton code of the origin (in the scene's bounds), so that packets of
+/// scattered rays become coherent; the sort and the scatter back are timed with the tracing.
+struct SortedEngine {
+    inner: PacketEngine,
+    lo: Vec3,
+    scale: Vec3,
+}
+
+/// Spreads the low 10 bits of x to every third bit (for 30-bit Morton codes).
+fn spread10(mut x: u32) -> u32 {
+    x &= 0x3ff;
+    x = (x | (x << 16)) & 0x030000ff;
+    x = (x | (x << 8)) & 0x0300f00f;
+    x = (x | (x << 4)) & 0x030c30c3;
+    (x | (x << 2)) & 0x09249249
+}
+
+impl SortedEngine {
+    fn key(&self, r: &SpecRay) -> u64 {
+        let oct = ((r[4] < 0.0) as u64) | ((r[5] < 0.0) as u64) << 1 | ((r[6] < 0.0) as u64) << 2;
+        let q = |v: f32, lo: f32, s: f32| ((v - lo) * s).clamp(0.0, 1023.0) as u32;
+        let m = spread10(q(r[0], self.lo.x, self.scale.x))
+            | spread10(q(r[1], self.lo.y, self.scale.y)) << 1
+            | spread10(q(r[2], self.lo.z, self.scale.z)) << 2;
+        oct << 32 | m as u64
+    }
+    fn sorted(&self, rays: &[SpecRay]) -> (Vec<u32>, Vec<SpecRay>) {
+        let mut idx: Vec<(u64, u32)> = rays.iter().enumerate().map(|(i, r)| (self.key(r), i as u32)).collect();
+        idx.sort_unstable();
+        let order: Vec<u32> = idx.iter().map(|x| x.1).collect();
+        let sorted = order.iter().map(|&i| rays[i as usize]).collect();
+        (order, sorted)
+    }
+}
+
+impl Engine for SortedEngine {
+    fn bytes(&self) -> usize {
+        self.inner.bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut st = vec![0.0; rays.len()];
+        let mut sp = vec![0u32; rays.len()];
+        self.inner.intersect(&sorted, &mut st, &mut sp);
+        for (k, &i) in order.iter().enumerate() {
+            t[i as usize] = st[k];
+            prim[i as usize] = sp[k];
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut so = vec![0u8; rays.len()];
+        self.inner.occluded(&sorted, &mut so);
+        for (k, &i) in order.iter().enumerate() {
+            occ[i as usize] = so[k];
+        }
+    }
+}
+
 /// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
 /// times).
 fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine + 'a>, String> {
@@ -195,7 +255,16 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
         "packet" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: false })),
         "single" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: true })),
-        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, single)")),
+        "sorted" => {
+            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
+            let ext = bounds.extent().max(Vec3::splat(1e-6));
+            Ok(Box::new(SortedEngine {
+                inner: PacketEngine { bvh: PacketBvh::build(prims), single: false },
+                lo: bounds.min,
+                scale: Vec3::splat(1023.0) / ext,
+            }))
+        }
+        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, single, sorted)")),
     }
 }
 
