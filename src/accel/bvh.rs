@@ -214,80 +214,8 @@ impl<'a> Bvh<'a> {
         if self.prims.is_empty() {
             return None;
         }
-        let inv = reciprocal(ray.dir);
-        let mut r = *ray;
-        let mut best = None;
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        let mut node = 0usize;
-        self.nodes[0].aabb().intersect(r.origin, inv, r.tmin, r.tmax)?;
-        loop {
-            let n = &self.nodes[node];
-            if n.is_leaf() {
-                for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
-                    if let Some(h) = self.prims.intersect(p, &r) {
-                        r.tmax = h.t;
-                        best = Some(h);
-                        if any_hit {
-                            return best;
-                        }
-                    }
-                }
-            } else {
-                let (a, b) = (n.first as usize, n.first as usize + 1);
-                let ta = self.nodes[a].aabb().intersect(r.origin, inv, r.tmin, r.tmax);
-                let tb = self.nodes[b].aabb().intersect(r.origin, inv, r.tmin, r.tmax);
-                match (ta, tb) {
-                    (Some(ta), Some(tb)) => {
-                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
-                        if sp < stack.len() {
-                            stack[sp] = far as u32;
-                            sp += 1;
-                            node = near;
-                            continue;
-                        }
-                        // Deeper than the stack (pathological input): finish the far side by
-                        // recursion instead of dropping it.
-                        if let Some(h) = self.subtree(far, &r, inv, any_hit) {
-                            r.tmax = h.t;
-                            best = Some(h);
-                            if any_hit {
-                                return best;
-                            }
-                        }
-                        node = near;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        node = a;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        node = b;
-                        continue;
-                    }
-                    (None, None) => {}
-                }
-            }
-            // Pop the next node still in reach.
-            loop {
-                if sp == 0 {
-                    return best;
-                }
-                sp -= 1;
-                node = stack[sp] as usize;
-                if self.nodes[node].aabb().intersect(r.origin, inv, r.tmin, r.tmax).is_some() {
-                    break;
-                }
-            }
-        }
-    }
-
-    fn subtree(&self, node: usize, ray: &Ray, inv: Vec3, any_hit: bool) -> Option<Hit> {
-        let n = &self.nodes[node];
-        n.aabb().intersect(ray.origin, inv, ray.tmin, ray.tmax)?;
-        if n.is_leaf() {
-            let mut r = *ray;
+        traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
+            let mut r = *r;
             let mut best = None;
             for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
                 if let Some(h) = self.prims.intersect(p, &r) {
@@ -298,17 +226,79 @@ impl<'a> Bvh<'a> {
                     }
                 }
             }
-            return best;
+            best
+        })
+    }
+}
+
+/// Depth-first traversal of a binary tree of [`BvhNode`]s from `root`, nearer child first, for
+/// one ray: the closest hit, or with `any_hit` the first found. `leaf` tests a leaf against the
+/// ray (whose tmax is the closest hit so far) and returns its closest hit below that tmax. Both
+/// the scalar reference's BVH and the packet BVH's single-ray path run on this.
+pub(crate) fn traverse_binary<F>(nodes: &[BvhNode], root: usize, ray: &Ray, any_hit: bool, leaf: &mut F) -> Option<Hit>
+where
+    F: FnMut(&BvhNode, &Ray) -> Option<Hit>,
+{
+    let inv = reciprocal(ray.dir);
+    let mut r = *ray;
+    let mut best = None;
+    let mut stack = [0u32; 64];
+    let mut sp = 0usize;
+    let mut node = root;
+    let hit_box = |n: &BvhNode, r: &Ray| n.aabb().intersect(r.origin, inv, r.tmin, r.tmax);
+    hit_box(&nodes[root], &r)?;
+    loop {
+        let n = &nodes[node];
+        if n.is_leaf() {
+            if let Some(h) = leaf(n, &r) {
+                r.tmax = h.t;
+                best = Some(h);
+                if any_hit {
+                    return best;
+                }
+            }
+        } else {
+            let (a, b) = (n.first as usize, n.first as usize + 1);
+            match (hit_box(&nodes[a], &r), hit_box(&nodes[b], &r)) {
+                (Some(ta), Some(tb)) => {
+                    let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
+                    if sp < stack.len() {
+                        stack[sp] = far as u32;
+                        sp += 1;
+                    } else if let Some(h) = traverse_binary(nodes, far, &r, any_hit, leaf) {
+                        // Deeper than the stack (pathological input): finish the far side by
+                        // recursion instead of dropping it.
+                        r.tmax = h.t;
+                        best = Some(h);
+                        if any_hit {
+                            return best;
+                        }
+                    }
+                    node = near;
+                    continue;
+                }
+                (Some(_), None) => {
+                    node = a;
+                    continue;
+                }
+                (None, Some(_)) => {
+                    node = b;
+                    continue;
+                }
+                (None, None) => {}
+            }
         }
-        let left = self.subtree(n.first as usize, ray, inv, any_hit);
-        if any_hit && left.is_some() {
-            return left;
+        // Pop the next node still in reach.
+        loop {
+            if sp == 0 {
+                return best;
+            }
+            sp -= 1;
+            node = stack[sp] as usize;
+            if hit_box(&nodes[node], &r).is_some() {
+                break;
+            }
         }
-        let mut r = *ray;
-        if let Some(h) = left {
-            r.tmax = h.t;
-        }
-        self.subtree(n.first as usize + 1, &r, inv, any_hit).or(left)
     }
 }
 

@@ -12,7 +12,7 @@
 //! primitives give exactly the same t); the box test is conservative (it never rejects a box
 //! that contains a hit, including rays lying in a box's face plane).
 
-use super::bvh::{BuildOptions, Bvh, BvhNode};
+use super::bvh::{BuildOptions, Bvh, BvhNode, traverse_binary};
 use super::bvh8::Bvh8;
 use super::{Hit, PrimitiveSet};
 use crate::geometry::Ray;
@@ -82,16 +82,16 @@ impl PacketBvh {
                 })
                 .collect();
             let mut leaf = Leaf { triangles: NONE, spheres: NONE };
-            // Leaves hold at most 8 primitives (max_leaf = 8), so each kind fits one batch.
-            for chunk in tris.chunks(8).take(1) {
+            // Leaves hold at most 8 primitives (max_leaf = 8), so each kind fits one batch
+            // (the batch constructors assert it).
+            if !tris.is_empty() {
                 leaf.triangles = triangle_batches.len() as u32;
-                triangle_batches.push(TriangleBatch::new(chunk));
+                triangle_batches.push(TriangleBatch::new(&tris));
             }
-            for chunk in sphs.chunks(8).take(1) {
+            if !sphs.is_empty() {
                 leaf.spheres = sphere_batches.len() as u32;
-                sphere_batches.push(SphereBatch::new(chunk));
+                sphere_batches.push(SphereBatch::new(&sphs));
             }
-            debug_assert!(tris.len() <= 8 && sphs.len() <= 8);
             node.first = leaf.triangles;
             node.count = if leaf.spheres == NONE { NONE } else { leaf.spheres + 1 };
         }
@@ -148,10 +148,9 @@ impl PacketBvh {
         if Self::coherent(rays) {
             self.traverse(rays, hits, false);
         } else {
-            for lane in 0..8 {
-                if rays.active().to_bitmask() & (1 << lane) != 0 {
-                    self.single_lane(0, rays, hits, lane, false);
-                }
+            let active = rays.active().to_bitmask();
+            for lane in (0..8).filter(|l| active & (1 << l) != 0) {
+                self.single_lane(0, rays, hits, lane, false);
             }
         }
     }
@@ -167,10 +166,9 @@ impl PacketBvh {
         if Self::coherent(rays) {
             self.traverse(&mut r, &mut hits, true);
         } else {
-            for lane in 0..8 {
-                if r.active().to_bitmask() & (1 << lane) != 0 {
-                    self.single_lane(0, &mut r, &mut hits, lane, true);
-                }
+            let active = r.active().to_bitmask();
+            for lane in (0..8).filter(|l| active & (1 << l) != 0) {
+                self.single_lane(0, &mut r, &mut hits, lane, true);
             }
         }
         hits.hit.to_bitmask()
@@ -376,76 +374,9 @@ impl PacketBvh {
 
     fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = RayPacket::splat(ray);
-        let inv = crate::geometry::ray::reciprocal(ray.dir);
-        let mut tmax = ray.tmax;
-        let mut best = None;
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        let mut node = root;
-        let hit_box = |n: &BvhNode, tmax: f32| n.aabb().intersect(ray.origin, inv, ray.tmin, tmax);
-        hit_box(&self.nodes[root], tmax)?;
-        loop {
-            let n = &self.nodes[node];
-            if n.is_leaf() {
-                let leaf = &Leaf::of(n);
-                if leaf.triangles != NONE
-                    && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], &packet, tmax)
-                {
-                    tmax = h.t;
-                    best = Some(h);
-                    if any_hit {
-                        return best;
-                    }
-                }
-                if leaf.spheres != NONE
-                    && let Some(h) = spheres1(&self.sphere_batches[leaf.spheres as usize], &packet, tmax)
-                {
-                    tmax = h.t;
-                    best = Some(h);
-                    if any_hit {
-                        return best;
-                    }
-                }
-            } else {
-                let (a, b) = (n.first as usize, n.first as usize + 1);
-                match (hit_box(&self.nodes[a], tmax), hit_box(&self.nodes[b], tmax)) {
-                    (Some(ta), Some(tb)) => {
-                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
-                        if sp < stack.len() {
-                            stack[sp] = far as u32;
-                            sp += 1;
-                        } else if let Some(h) = self.intersect1_from(far, &Ray { tmax, ..*ray }, any_hit) {
-                            tmax = h.t;
-                            best = Some(h);
-                            if any_hit {
-                                return best;
-                            }
-                        }
-                        node = near;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        node = a;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        node = b;
-                        continue;
-                    }
-                    (None, None) => {}
-                }
-            }
-            loop {
-                if sp == 0 {
-                    return best;
-                }
-                sp -= 1;
-                node = stack[sp] as usize;
-                if hit_box(&self.nodes[node], tmax).is_some() {
-                    break;
-                }
-            }
-        }
+        traverse_binary(&self.nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
+            self.leaf1(&Leaf::of(n), &packet, r.tmax)
+        })
     }
 }
 

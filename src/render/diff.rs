@@ -46,7 +46,7 @@ pub fn compare_8bit(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
         pixels: f
             .pixels
             .iter()
-            .map(|p| Vec3::new(p.x, p.y, p.z).to_array().map(|c| Framebuffer::to_u8(c) as f32 / 255.0).into())
+            .map(|p| Vec3::from(p.to_array().map(|c| Framebuffer::to_u8(c) as f32 / 255.0)))
             .collect(),
     };
     compare(&q(a), &q(b))
