@@ -36,7 +36,7 @@ use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
+use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
 use octoray::geometry::Ray;
 use octoray::packet::{HitPacket, RayPacket};
 use rayon::prelude::*;
@@ -68,9 +68,13 @@ struct Args {
     /// Timed builds after one untimed warm-up build.
     #[arg(long, default_value_t = 5)]
     build_reps: usize,
-    /// Tracing engine: scalar.
+    /// Tracing engine: scalar | packet | packet-binary | single | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
+    /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a
+    /// time (the hybrid switch-over; default: the engine's own).
+    #[arg(long)]
+    single_below: Option<u32>,
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
@@ -250,21 +254,34 @@ impl Engine for SortedEngine {
 
 /// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
 /// times).
-fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine + 'a>, String> {
+fn make_engine<'a>(
+    name: &str,
+    prims: &'a PrimitiveSet,
+    single_below: Option<u32>,
+) -> Result<Box<dyn Engine + 'a>, String> {
+    let packet_bvh = |tree: PacketTree| {
+        let mut bvh = PacketBvh::build(prims);
+        bvh.packet_tree = tree;
+        if let Some(n) = single_below {
+            bvh.single_ray_threshold = n;
+        }
+        bvh
+    };
     match name {
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
-        "packet" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: false })),
-        "single" => Ok(Box::new(PacketEngine { bvh: PacketBvh::build(prims), single: true })),
+        "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: false })),
+        "packet-binary" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Binary), single: false })),
+        "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: true })),
         "sorted" => {
             let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
             let ext = bounds.extent().max(Vec3::splat(1e-6));
             Ok(Box::new(SortedEngine {
-                inner: PacketEngine { bvh: PacketBvh::build(prims), single: false },
+                inner: PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: false },
                 lo: bounds.min,
                 scale: Vec3::splat(1023.0) / ext,
             }))
         }
-        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, single, sorted)")),
+        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, packet-binary, single, sorted)")),
     }
 }
 
@@ -459,12 +476,12 @@ fn run(args: &Args) -> Result<(), String> {
 
     let prims = primitives(&sd);
     // Build timing: one untimed warm-up build, then `build_reps` timed ones; the last is traced.
-    let mut engine = make_engine(&args.engine, &prims)?;
+    let mut engine = make_engine(&args.engine, &prims, args.single_below)?;
     let mut bt = Vec::new();
     for _ in 0..args.build_reps.max(1) {
         drop(engine);
         let t0 = Instant::now();
-        engine = make_engine(&args.engine, &prims)?;
+        engine = make_engine(&args.engine, &prims, args.single_below)?;
         bt.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));

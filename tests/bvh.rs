@@ -3,7 +3,7 @@
 use glam::Vec3;
 use octoray::accel::bvh::BuildOptions;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PrimitiveSet};
+use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PacketTree, PrimitiveSet};
 use octoray::geometry::Ray;
 use octoray::packet::{HitPacket, RayPacket};
 use proptest::prelude::*;
@@ -55,9 +55,14 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
             return Err(format!("occluded1 differs for {ray:?}"));
         }
     }
-    for threshold in [0, 2, 8] {
+    for (tree, threshold) in [PacketTree::Binary, PacketTree::Wide].into_iter().flat_map(|t| [(t, 0), (t, 2), (t, 8)]) {
+        pbvh.packet_tree = tree;
         pbvh.single_ray_threshold = threshold;
-        for chunk in rays.chunks(8) {
+        // As given (mostly mixed octants), and grouped by octant so packets are coherent and
+        // take the octant-ordered slab test.
+        let mut by_octant = rays.to_vec();
+        by_octant.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
+        for chunk in rays.chunks(8).chain(by_octant.chunks(8)) {
             let mut forced = RayPacket::from_rays(chunk);
             let mut forced_hits = HitPacket::default();
             pbvh.intersect8_packet(&mut forced, &mut forced_hits);
@@ -73,7 +78,7 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     v: forced_hits.v.as_array()[lane],
                 });
                 same_hit(prims, ray, forced_hit, brute.intersect(ray))
-                    .map_err(|e| format!("packet traversal (threshold {threshold}) lane {lane}: {e}"))?;
+                    .map_err(|e| format!("packet traversal ({tree:?}, threshold {threshold}) lane {lane}: {e}"))?;
                 let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
                     t: packet.tmax.as_array()[lane],
                     prim: hits.prim[lane],
@@ -81,9 +86,9 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     v: hits.v.as_array()[lane],
                 });
                 same_hit(prims, ray, got, brute.intersect(ray))
-                    .map_err(|e| format!("intersect8 (threshold {threshold}) lane {lane}: {e}"))?;
+                    .map_err(|e| format!("intersect8 ({tree:?}, threshold {threshold}) lane {lane}: {e}"))?;
                 if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
-                    return Err(format!("occluded8 (threshold {threshold}) lane {lane} differs for {ray:?}"));
+                    return Err(format!("occluded8 ({tree:?}, threshold {threshold}) lane {lane} differs for {ray:?}"));
                 }
             }
         }

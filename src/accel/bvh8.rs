@@ -12,13 +12,14 @@ use super::bvh::BvhNode;
 use super::bvh_intersector_packet8::{Leaf, PacketBvh};
 use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
+use std::mem::MaybeUninit;
 use wide::f32x8;
 
 /// Child reference: an inner node index, or a leaf: `LEAF_BIT | kind | index`, where the kind
 /// says what the index is (a triangle batch, a sphere batch, or for a leaf holding both the
 /// binary leaf node), so the common single-kind leaf costs no extra memory access.
 /// `EMPTY` for no child.
-const LEAF_BIT: u32 = 1 << 31;
+pub(super) const LEAF_BIT: u32 = 1 << 31;
 const SPHERES_ONLY: u32 = 1 << 30;
 const MIXED: u32 = 1 << 29;
 const INDEX: u32 = MIXED - 1;
@@ -35,7 +36,7 @@ fn leaf_ref(bin: &[BvhNode], k: usize) -> u32 {
 
 /// The batches a leaf reference names.
 #[inline]
-fn leaf_of(pbvh: &PacketBvh, r: u32) -> Leaf {
+pub(super) fn leaf_of(pbvh: &PacketBvh, r: u32) -> Leaf {
     let i = r & INDEX;
     if r & MIXED != 0 {
         Leaf::of(&pbvh.nodes[i as usize])
@@ -45,7 +46,7 @@ fn leaf_of(pbvh: &PacketBvh, r: u32) -> Leaf {
         Leaf { triangles: i, spheres: u32::MAX }
     }
 }
-const EMPTY: u32 = u32::MAX;
+pub(super) const EMPTY: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
@@ -121,7 +122,7 @@ impl Bvh8 {
         self.intersect_from(pbvh, self.root, ray, any_hit)
     }
 
-    fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+    pub(super) fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         // A zero direction component makes 0·inf = NaN possible in the slab test; only such
         // rays pay for the NaN guard.
         if ray.dir.cmpeq(glam::Vec3::ZERO).any() {
@@ -142,13 +143,14 @@ impl Bvh8 {
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
         // Stack of (child reference, entry distance).
-        let mut stack = [(0u32, 0.0f32); 8 * 32];
-        let mut sp = 0usize;
-        stack[0] = (root, ray.tmin);
-        sp += 1;
+        // Uninitialised: clearing it cost a few percent per ray.
+        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; 8 * 32];
+        stack[0].write((root, ray.tmin));
+        let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let (r, tnear) = stack[sp];
+            // SAFETY: every entry below `sp` was written before `sp` passed it.
+            let (r, tnear) = unsafe { stack[sp].assume_init_read() };
             if tnear > tmax {
                 continue;
             }
@@ -207,9 +209,9 @@ impl Bvh8 {
                 }
             }
             for &(t, c) in order.iter() {
-                prefetch(self, pbvh, c);
+                self.prefetch_child(pbvh, c);
                 if sp < stack.len() {
-                    stack[sp] = (c, t);
+                    stack[sp].write((c, t));
                     sp += 1;
                 } else if let Some(h) = self.intersect_from(pbvh, c, &Ray { tmax, ..*ray }, any_hit) {
                     tmax = h.t;
@@ -224,13 +226,15 @@ impl Bvh8 {
     }
 }
 
-/// Starts loading a child's node (or its leaf's triangle batch) while the current node
-/// finishes.
-#[inline(always)]
-fn prefetch(bvh: &Bvh8, pbvh: &PacketBvh, r: u32) {
-    if r & LEAF_BIT == 0 {
-        super::prefetch_lines(bvh.nodes.as_ptr().wrapping_add(r as usize), 4);
-    } else if r & (MIXED | SPHERES_ONLY) == 0 {
-        super::prefetch_lines(pbvh.triangle_batches.as_ptr().wrapping_add((r & INDEX) as usize), 4);
+impl Bvh8 {
+    /// Starts loading a child's node (or its leaf's triangle batch) while the current node
+    /// finishes.
+    #[inline(always)]
+    pub(super) fn prefetch_child(&self, pbvh: &PacketBvh, r: u32) {
+        if r & LEAF_BIT == 0 {
+            super::prefetch_lines(self.nodes.as_ptr().wrapping_add(r as usize), 4);
+        } else if r & (MIXED | SPHERES_ONLY) == 0 {
+            super::prefetch_lines(pbvh.triangle_batches.as_ptr().wrapping_add((r & INDEX) as usize), 4);
+        }
     }
 }

@@ -50,6 +50,16 @@ pub struct PacketBvh {
     pub single_ray_threshold: u32,
     /// The same tree collapsed to 8-wide nodes, for single rays.
     pub bvh8: Bvh8,
+    /// Which tree coherent packets traverse.
+    pub packet_tree: PacketTree,
+}
+
+/// The tree a coherent packet walks: the binary tree (2 child boxes per step) or the 8-wide
+/// one (8 child boxes per step, a third of the steps). Measured: PERF.md §5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PacketTree {
+    Binary,
+    Wide,
 }
 
 /// BVH build settings for 8-wide leaves.
@@ -101,6 +111,7 @@ impl PacketBvh {
             sphere_batches,
             single_ray_threshold: 2,
             bvh8: Bvh8 { nodes: Vec::new(), root: u32::MAX },
+            packet_tree: PacketTree::Wide,
         };
         p.bvh8 = Bvh8::from_binary(&p);
         p
@@ -146,7 +157,7 @@ impl PacketBvh {
             return;
         }
         if Self::coherent(rays) {
-            self.traverse(rays, hits, false);
+            self.traverse_coherent(rays, hits, false);
         } else {
             let active = rays.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -164,7 +175,7 @@ impl PacketBvh {
         let mut r = *rays;
         let mut hits = HitPacket::default();
         if Self::coherent(rays) {
-            self.traverse(&mut r, &mut hits, true);
+            self.traverse_coherent(&mut r, &mut hits, true);
         } else {
             let active = r.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -176,7 +187,15 @@ impl PacketBvh {
 
     /// Packet traversal only (no coherence test), for measurements.
     pub fn intersect8_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
-        self.traverse(rays, hits, false);
+        self.traverse_coherent(rays, hits, false);
+    }
+
+    #[inline]
+    fn traverse_coherent(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+        match self.packet_tree {
+            PacketTree::Binary => self.traverse(rays, hits, any_hit),
+            PacketTree::Wide => self.bvh8.traverse_packet(self, rays, hits, any_hit),
+        }
     }
 
     /// True when the active lanes' directions all lie in one octant.
@@ -276,7 +295,7 @@ impl PacketBvh {
     }
 
     #[inline]
-    fn leaf_packet(&self, leaf: &Leaf, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    pub(super) fn leaf_packet(&self, leaf: &Leaf, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
@@ -296,19 +315,33 @@ impl PacketBvh {
         }
     }
 
-    /// One lane finishes the subtree under `node` alone; its result goes back into the packet.
+    /// One lane finishes the subtree under binary `node` alone; its result goes back into the
+    /// packet.
     fn single_lane(&self, node: usize, rays: &mut RayPacket, hits: &mut HitPacket, lane: usize, any_hit: bool) {
-        let ray = Ray {
-            origin: rays.origin.lane(lane),
-            dir: rays.dir.lane(lane),
-            tmin: rays.tmin.as_array()[lane],
-            tmax: rays.tmax.as_array()[lane],
-        };
+        let ray = lane_ray(rays, lane);
         let found = if node == 0 {
             self.bvh8.intersect(self, &ray, any_hit)
         } else {
             self.intersect1_from(node, &ray, any_hit)
         };
+        Self::lane_result(rays, hits, lane, found);
+    }
+
+    /// One lane finishes the subtree under the 8-wide tree's child reference `r` alone.
+    pub(super) fn single_lane_wide(
+        &self,
+        r: u32,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        lane: usize,
+        any_hit: bool,
+    ) {
+        let found = self.bvh8.intersect_from(self, r, &lane_ray(rays, lane), any_hit);
+        Self::lane_result(rays, hits, lane, found);
+    }
+
+    #[inline]
+    fn lane_result(rays: &mut RayPacket, hits: &mut HitPacket, lane: usize, found: Option<Hit>) {
         if let Some(h) = found {
             let mut t = rays.tmax.to_array();
             t[lane] = h.t;
@@ -377,6 +410,17 @@ impl PacketBvh {
         traverse_binary(&self.nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
             self.leaf1(&Leaf::of(n), &packet, r.tmax)
         })
+    }
+}
+
+/// Lane `lane` of a packet as a single ray.
+#[inline]
+fn lane_ray(rays: &RayPacket, lane: usize) -> Ray {
+    Ray {
+        origin: rays.origin.lane(lane),
+        dir: rays.dir.lane(lane),
+        tmin: rays.tmin.as_array()[lane],
+        tmax: rays.tmax.as_array()[lane],
     }
 }
 

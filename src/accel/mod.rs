@@ -4,12 +4,13 @@
 pub mod brute_force;
 pub mod bvh;
 pub mod bvh8;
+pub mod bvh8_intersector_packet8;
 pub mod bvh_intersector_packet8;
 pub mod primitives;
 
 pub use brute_force::BruteForce;
 pub use bvh::{Bvh, BvhNode};
-pub use bvh_intersector_packet8::PacketBvh;
+pub use bvh_intersector_packet8::{PacketBvh, PacketTree};
 pub use primitives::{Hit, PrimitiveSet};
 
 use crate::geometry::Ray;

@@ -1,0 +1,154 @@
+//! Packet traversal of the 8-wide BVH: 8 coherent rays against a node's 8 child boxes
+//! (Embree's `bvh_intersector_hybrid8` shape on our [`Bvh8`]).
+//!
+//! At each node every child box is tested for all 8 lanes at once; the children some lane
+//! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
+//! last so it is popped next. A popped entry is re-checked against the lanes' current tmax, so
+//! subtrees behind a closer hit are skipped lane by lane. When at most `single_ray_threshold`
+//! lanes still want a subtree, each finishes it alone through the single-ray BVH8 traversal.
+//!
+//! Guarantees: the same leaves and leaf kernels as every other traversal (bit-equal to the
+//! scalar kernels), so each lane's closest hit has the scalar t, u, v; the child box test is
+//! conservative (rays lying in a box's face plane included: those packets take the NaN-guarded
+//! slab test). Fastest for packets whose active lanes share a direction octant; others take the
+//! order-free slab test and stay correct.
+
+use super::bvh_intersector_packet8::PacketBvh;
+use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of};
+use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::packet::{HitPacket, RayPacket};
+use std::mem::MaybeUninit;
+use wide::f32x8;
+
+/// Stack entries: up to 7 siblings per level; deeper than this, the lanes finish alone.
+const STACK: usize = 256;
+
+impl Bvh8 {
+    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a coherent packet.
+    pub fn traverse_packet(&self, pbvh: &PacketBvh, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+        if self.root == EMPTY {
+            return;
+        }
+        let active = rays.active();
+        let bits = active.to_bitmask();
+        if bits == 0 {
+            return;
+        }
+        // Coherent packets: one octant, read from the first active lane. Packets with lanes in
+        // other octants, or with a zero direction component (0·inf = NaN possible), take the
+        // order-free, NaN-guarded slab test.
+        let d0 = rays.dir.lane(bits.trailing_zeros() as usize);
+        let neg = [d0.x < 0.0, d0.y < 0.0, d0.z < 0.0];
+        let zero = f32x8::ZERO;
+        let flat = (rays.dir.x.simd_eq(zero) | rays.dir.y.simd_eq(zero) | rays.dir.z.simd_eq(zero)) & active;
+        if flat.any() || !PacketBvh::coherent(rays) {
+            self.traverse_packet_with::<true>(pbvh, rays, hits, any_hit, neg);
+        } else {
+            self.traverse_packet_with::<false>(pbvh, rays, hits, any_hit, neg);
+        }
+    }
+
+    fn traverse_packet_with<const GUARD: bool>(
+        &self,
+        pbvh: &PacketBvh,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        any_hit: bool,
+        neg: [bool; 3],
+    ) {
+        let o = [rays.origin.x, rays.origin.y, rays.origin.z];
+        let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
+        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        // Uninitialised: clearing 256 entries per packet cost more than the traversal itself.
+        let mut stack = [const { MaybeUninit::<(u32, f32x8)>::uninit() }; STACK];
+        stack[0].write((self.root, rays.active().select(rays.tmin, f32x8::INFINITY)));
+        let mut sp = 1usize;
+        // Children are ordered by one lane's entry distance (a horizontal minimum over the
+        // lanes cost 15% of the traversal): the first lane active at the start.
+        let lead = rays.active().to_bitmask().trailing_zeros() as usize;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: every entry below `sp` was written before `sp` passed it.
+            let (r, tnear) = unsafe { stack[sp].assume_init_read() };
+            // Lanes that entered this subtree and have not found anything closer since.
+            let want = tnear.simd_le(rays.tmax);
+            let want_bits = want.to_bitmask();
+            if want_bits == 0 {
+                continue;
+            }
+            if want_bits.count_ones() <= pbvh.single_ray_threshold {
+                for lane in (0..8).filter(|l| want_bits & (1 << l) != 0) {
+                    pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
+                }
+            } else if r & LEAF_BIT != 0 {
+                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, any_hit);
+            } else {
+                let n = &self.nodes[r as usize];
+                // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.
+                let mut order = [(0.0f32, 0u32, 0usize); 8];
+                let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
+                let mut k = 0;
+                for (i, (&child, slot)) in n.child.iter().zip(entry.iter_mut()).enumerate() {
+                    if child == EMPTY {
+                        break; // Slots are filled from the front.
+                    }
+                    let mut enter = rays.tmin;
+                    let mut exit = rays.tmax;
+                    for a in 0..3 {
+                        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
+                        if GUARD {
+                            let t0 = (lo - o[a]) * inv[a];
+                            let t1 = (hi - o[a]) * inv[a];
+                            // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
+                            let nan = t0.is_nan() | t1.is_nan();
+                            enter = enter.fast_max(nan.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+                            exit = exit.fast_min(nan.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+                        } else {
+                            let (near, far) = if neg[a] { (hi, lo) } else { (lo, hi) };
+                            enter = enter.fast_max((near - o[a]) * inv[a]);
+                            exit = exit.fast_min((far - o[a]) * inv[a] * far_scale);
+                        }
+                    }
+                    let inside = enter.simd_le(exit);
+                    if inside.any() {
+                        let t = inside.select(enter, f32x8::INFINITY);
+                        slot.write(t);
+                        order[k] = (t.as_array()[lead], child, i);
+                        k += 1;
+                    }
+                }
+                let order = &mut order[..k];
+                // Insertion sort, farthest first: at most 8 entries, usually 1 to 3.
+                for i in 1..order.len() {
+                    let mut j = i;
+                    while j > 0 && order[j - 1].0 < order[j].0 {
+                        order.swap(j - 1, j);
+                        j -= 1;
+                    }
+                }
+                for &(_, c, i) in order.iter() {
+                    // SAFETY: `order` names only slots whose entry vector was written above.
+                    let t = unsafe { entry[i].assume_init_read() };
+                    self.prefetch_child(pbvh, c);
+                    if sp < STACK {
+                        stack[sp].write((c, t));
+                        sp += 1;
+                    } else {
+                        let lanes = t.simd_le(rays.tmax).to_bitmask();
+                        for lane in (0..8).filter(|l| lanes & (1 << l) != 0) {
+                            pbvh.single_lane_wide(c, rays, hits, lane, any_hit);
+                        }
+                    }
+                }
+                continue;
+            }
+            if any_hit {
+                // Occluded lanes are done: deactivate them.
+                rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+                if !rays.active().any() {
+                    return;
+                }
+            }
+        }
+    }
+}
