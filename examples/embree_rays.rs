@@ -35,6 +35,8 @@ mod embree_spec;
 use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
+use octoray::accel::bvh::BuildOptions;
+use octoray::accel::bvh_intersector_packet8::PACKET_BUILD;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
 use octoray::geometry::Ray;
@@ -75,6 +77,9 @@ struct Args {
     /// time (the hybrid switch-over; default: the engine's own).
     #[arg(long)]
     single_below: Option<u32>,
+    /// Packet engines: most primitives per BVH leaf (1 to 8; default 8, one full batch).
+    #[arg(long)]
+    max_leaf: Option<u32>,
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
@@ -254,15 +259,12 @@ impl Engine for SortedEngine {
 
 /// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
 /// times).
-fn make_engine<'a>(
-    name: &str,
-    prims: &'a PrimitiveSet,
-    single_below: Option<u32>,
-) -> Result<Box<dyn Engine + 'a>, String> {
+fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
     let packet_bvh = |tree: PacketTree| {
-        let mut bvh = PacketBvh::build(prims);
+        let max_leaf = args.max_leaf.map_or(PACKET_BUILD.max_leaf, |n| n as usize);
+        let mut bvh = PacketBvh::build_with(prims, BuildOptions { max_leaf, ..PACKET_BUILD });
         bvh.packet_tree = tree;
-        if let Some(n) = single_below {
+        if let Some(n) = args.single_below {
             bvh.single_ray_threshold = n;
         }
         bvh
@@ -476,12 +478,12 @@ fn run(args: &Args) -> Result<(), String> {
 
     let prims = primitives(&sd);
     // Build timing: one untimed warm-up build, then `build_reps` timed ones; the last is traced.
-    let mut engine = make_engine(&args.engine, &prims, args.single_below)?;
+    let mut engine = make_engine(&args.engine, &prims, args)?;
     let mut bt = Vec::new();
     for _ in 0..args.build_reps.max(1) {
         drop(engine);
         let t0 = Instant::now();
-        engine = make_engine(&args.engine, &prims, args.single_below)?;
+        engine = make_engine(&args.engine, &prims, args)?;
         bt.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));

@@ -127,6 +127,8 @@ fn bad_command_line_values_are_errors() {
         (&["render", "ball.nff", "--region", "10,10,5,20"], "--region `10,10,5,20`"),
         (&["render", "ball.nff", "--region", "0,0,33,10"], "x1 <= 32"),
         (&["render", "ball.nff", "--threads", "0"], "--threads 0"),
+        (&["render", "ball.nff", "--tile-size", "0"], "--tile-size"),
+        (&["render", "ball.nff", "--queue-capacity", "4"], "--queue-capacity"),
         (&["render", "missing.nff"], "missing.nff: file not found"),
         (&["render", "ball.obj"], "expected a .toml or .nff file"),
         (&["diff", "nope.png", "nope2.png"], "nope.png: file not found"),

@@ -18,17 +18,24 @@ fn thread_count_tile_size_and_order_do_not_change_a_bit() {
 fn invariant_under_scheduling(engine: Engine) {
     let scene = showcase(64, 48);
     let base = run(&scene, RenderOptions { threads: Some(1), engine, ..Default::default() });
-    for (threads, tile_size, tile_order) in [
-        (2, 16, TileOrder::RowMajor),
-        (3, 7, TileOrder::Reversed),
-        (4, 5, TileOrder::Shuffled(42)),
-        (2, 64, TileOrder::Shuffled(7)),
+    for (threads, tile_size, tile_order, queue_capacity) in [
+        (2, 16, TileOrder::RowMajor, 1024),
+        (3, 7, TileOrder::Reversed, 8),
+        (4, 5, TileOrder::Shuffled(42), 100),
+        (2, 64, TileOrder::Shuffled(7), 4096),
     ] {
-        let other =
-            run(&scene, RenderOptions { threads: Some(threads), tile_size, tile_order, engine, ..Default::default() });
+        let opts = RenderOptions {
+            threads: Some(threads),
+            tile_size,
+            tile_order,
+            queue_capacity,
+            engine,
+            ..Default::default()
+        };
+        let other = run(&scene, opts);
         assert!(
             base.image == other.image,
-            "{engine:?}: threads {threads}, tile {tile_size}, {tile_order:?} changed the image"
+            "{engine:?}: threads {threads}, tile {tile_size}, {tile_order:?}, queues of {queue_capacity} changed the image"
         );
         assert_eq!(base.stats.trace, other.stats.trace);
     }

@@ -71,7 +71,14 @@ pub const BATCH_COST: f32 = 2.0;
 
 impl PacketBvh {
     pub fn build(prims: &PrimitiveSet) -> Self {
-        let bvh = Bvh::build_with(prims, PACKET_BUILD);
+        Self::build_with(prims, PACKET_BUILD)
+    }
+
+    /// Builds with other SAH settings (for measurements); leaves still hold at most 8
+    /// primitives, one batch of each kind.
+    pub fn build_with(prims: &PrimitiveSet, opts: BuildOptions) -> Self {
+        let opts = BuildOptions { max_leaf: opts.max_leaf.clamp(1, 8), ..opts };
+        let bvh = Bvh::build_with(prims, opts);
         let n_spheres = prims.spheres.len() as u32;
         let mut nodes = bvh.nodes.clone();
         let mut triangle_batches = Vec::new();

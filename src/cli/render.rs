@@ -43,6 +43,13 @@ pub struct RenderArgs {
     /// Render only the pixels x0 <= x < x1, y0 <= y < y1: exactly that crop of the full image.
     #[arg(long, value_name = "x0,y0,x1,y1")]
     region: Option<String>,
+    /// Tile edge in pixels: the unit of work per thread (the image does not depend on it).
+    #[arg(long, default_value_t = RenderOptions::default().tile_size, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    tile_size: u32,
+    /// Packet engine: rays per stage queue before it is traced (at least 8; the image does not
+    /// depend on it, the arena per worker grows with it).
+    #[arg(long, default_value_t = RenderOptions::default().queue_capacity as u32, value_parser = clap::value_parser!(u32).range(8..=1_048_576))]
+    queue_capacity: u32,
     /// Write a JSON summary: rays per kind, time per phase, Mrays/s, non-finite samples, effects.
     #[arg(long, value_name = "FILE.json")]
     stats: Option<PathBuf>,
@@ -150,7 +157,14 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         EngineArg::Packet => Engine::Packet,
         EngineArg::Scalar => Engine::Scalar,
     };
-    let opts = RenderOptions { threads: a.threads, region, engine, ..Default::default() };
+    let opts = RenderOptions {
+        threads: a.threads,
+        region,
+        engine,
+        tile_size: a.tile_size,
+        queue_capacity: a.queue_capacity as usize,
+        ..Default::default()
+    };
     let out = render::render(&scene, &opts, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();

@@ -99,6 +99,8 @@ pub struct RenderOptions {
     pub region: Option<Region>,
     pub tile_size: u32,
     pub tile_order: TileOrder,
+    /// Packet engine: rays each stage queue holds before it is traced (at least 8).
+    pub queue_capacity: usize,
     /// Acceleration of the scalar engine (the packet engine always uses its packet BVH).
     pub accel: AccelKind,
     pub engine: Engine,
@@ -111,6 +113,7 @@ impl Default for RenderOptions {
             region: None,
             tile_size: 16,
             tile_order: TileOrder::RowMajor,
+            queue_capacity: wavefront::QUEUE_CAPACITY,
             accel: AccelKind::Bvh,
             engine: Engine::Packet,
         }
@@ -167,8 +170,7 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.bvh_nodes = bvh.nodes.len();
             stats.bvh_bytes = bvh.memory_bytes();
             let t1 = Instant::now();
-            let (tiles, queues) =
-                wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
+            let (tiles, queues) = wavefront::render_region(scene, &prims, &bvh, region, opts, progress);
             stats.render_seconds = t1.elapsed().as_secs_f64();
             stats.queues = queues;
             tiles

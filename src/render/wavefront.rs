@@ -17,7 +17,7 @@
 use super::framebuffer::PixelSum;
 use super::shading::{PathRay, RayKind, ShadeSink, camera_ray, count_ray, shade};
 use super::stats::TraceStats;
-use super::{Region, TileOrder, tiles};
+use super::{Region, RenderOptions, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::packet::{HitPacket, RayPacket};
@@ -362,21 +362,22 @@ pub(super) fn render_region(
     prims: &PrimitiveSet,
     bvh: &PacketBvh,
     region: Region,
-    tile_size: u32,
-    order: TileOrder,
+    opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Vec<(Region, Vec<Vec3>, TraceStats)>, QueueMemory) {
     let frame = scene.camera.frame();
+    // The camera stage adds 8 rays at a time, so a queue holds at least that.
+    let queue = opts.queue_capacity.max(8);
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
-    let ts = tile_size.max(1) as usize;
-    let capacity = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, ts * ts);
-    let done: Vec<_> = tiles(region, tile_size.max(1), order)
+    let ts = opts.tile_size.max(1) as usize;
+    let capacity = arena_bound(scene.settings.max_depth, queue, ts * ts);
+    let done: Vec<_> = tiles(region, opts.tile_size.max(1), opts.tile_order)
         .into_par_iter()
         .map_init(
             || Bump::with_capacity(capacity),
             |bump, tile| {
                 bump.reset();
-                let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
+                let out = render_tile(scene, prims, bvh, &frame, tile, queue, bump);
                 progress((tile.width() * tile.height()) as u64);
                 (tile, out.0, out.1, out.2)
             },
