@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
-//!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--embree-dump DIR]
+//!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--build-threads N]
+//!     [--embree-dump DIR]
 //!     [--dump DIR]
 //! ```
 //!
@@ -70,6 +71,9 @@ struct Args {
     /// Timed builds after one untimed warm-up build.
     #[arg(long, default_value_t = 5)]
     build_reps: usize,
+    /// Threads of the BVH build (the tree does not depend on it).
+    #[arg(long, default_value_t = 1)]
+    build_threads: usize,
     /// Tracing engine: scalar | packet | packet-binary | single | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
@@ -99,7 +103,7 @@ struct Args {
 /// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
 /// `tnear < t < tfar` (Embree: `tnear <= t <= tfar`). Converting the [`SpecRay`]s into the
 /// engine's own ray type happens inside these calls: it is part of the timed region.
-trait Engine: Sync {
+trait Engine: Sync + Send {
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
     fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
     /// Bytes of the acceleration structure and its primitive batches.
@@ -477,19 +481,23 @@ fn run(args: &Args) -> Result<(), String> {
     );
 
     let prims = primitives(&sd);
-    // Build timing: one untimed warm-up build, then `build_reps` timed ones; the last is traced.
-    let mut engine = make_engine(&args.engine, &prims, args)?;
+    // Build timing: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
+    // `build_threads`); the last is traced.
+    let build_pool =
+        rayon::ThreadPoolBuilder::new().num_threads(args.build_threads).build().map_err(|e| e.to_string())?;
+    let mut engine = build_pool.install(|| make_engine(&args.engine, &prims, args))?;
     let mut bt = Vec::new();
     for _ in 0..args.build_reps.max(1) {
         drop(engine);
         let t0 = Instant::now();
-        engine = make_engine(&args.engine, &prims, args)?;
+        engine = build_pool.install(|| make_engine(&args.engine, &prims, args))?;
         bt.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
     println!(
-        "BUILD scene={name} engine={} build_threads=1 reps={} median_ms={:.3} min_ms={:.3} max_ms={:.3}",
+        "BUILD scene={name} engine={} build_threads={} reps={} median_ms={:.3} min_ms={:.3} max_ms={:.3}",
         args.engine,
+        args.build_threads,
         bt.len(),
         median(&mut bt),
         bmin,

@@ -304,3 +304,34 @@ fn presets_give_identical_hits_on_a_mesh() {
     }
     assert!(hit_count > rays.len() / 4, "only {hit_count} of {} rays hit", rays.len());
 }
+
+#[test]
+fn parallel_build_is_independent_of_the_thread_count() {
+    // A mesh far above the size at which the build splits into parallel tasks, plus spheres.
+    let mut b = octoray::testutil::builder(8, 8);
+    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 120, 160, m);
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::new(3.0, 0.5, -1.0), 0.5, 40, 60, m);
+    let mut rng = octoray::testutil::SceneRng::new(5);
+    for _ in 0..3000 {
+        b.add_sphere(rng.vec3(-5.0, 5.0), 0.05, m);
+    }
+    let scene = b.scene();
+    let prims = PrimitiveSet::from_scene(scene);
+    assert!(prims.len() > 40_000);
+    let in_pool = |threads: usize, opt: BuildOptions| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let bvh = Bvh::build_with(&prims, opt);
+            (bvh.nodes.clone(), bvh.order.clone())
+        })
+    };
+    for opt in PRESETS.into_iter().chain([octoray::accel::bvh_intersector_packet8::PACKET_BUILD]) {
+        let one = in_pool(1, opt);
+        for threads in [2, 5] {
+            let many = in_pool(threads, opt);
+            assert!(one == many, "{opt:?}: the tree built on {threads} threads differs from the 1-thread tree");
+        }
+    }
+    check(&prims, &aimed(&prims, &random_rays(300, 4.0))).unwrap();
+}

@@ -8,6 +8,7 @@
 use super::{Aggregate, Hit, PrimitiveSet};
 use crate::geometry::{Aabb, Ray, ray::reciprocal};
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// One node: its box, and either (first primitive, count > 0) for a leaf or (left child, 0)
 /// for an inner node whose right child is left + 1.
@@ -81,111 +82,14 @@ impl<'a> Bvh<'a> {
 
     pub fn build_with(prims: &'a PrimitiveSet, opt: BuildOptions) -> Self {
         let n = prims.len();
-        let boxes: Vec<Aabb> = (0..n as u32).map(|p| prims.bounds(p)).collect();
-        let centroids: Vec<Vec3> = boxes.iter().map(|b| b.centroid()).collect();
+        let boxes: Vec<Aabb> = (0..n as u32).into_par_iter().map(|p| prims.bounds(p)).collect();
+        let centroids: Vec<Vec3> = boxes.par_iter().map(|b| b.centroid()).collect();
         let mut order: Vec<u32> = (0..n as u32).collect();
+        let ctx = Builder { opt, boxes: &boxes, centroids: &centroids };
+        let part = ctx.build_part(&mut order, 0);
         let mut nodes = Vec::with_capacity(2 * n.max(1));
-        nodes.push(BvhNode { min: [0.0; 3], first: 0, max: [0.0; 3], count: 0 });
-        // (node index, begin, end) still to be built.
-        let mut work = vec![(0usize, 0usize, n)];
-        let mut bins = vec![Bin { bounds: Aabb::EMPTY, count: 0 }; opt.bins];
-        let mut right_area = vec![0.0f32; opt.bins];
-        let mut right_count = vec![0usize; opt.bins];
-        let leaf_cost_of = |n: usize| n.div_ceil(opt.leaf_batch.max(1)) as f32 * opt.batch_cost;
-        while let Some((node, begin, end)) = work.pop() {
-            let ids = &mut order[begin..end];
-            let bounds = ids.iter().fold(Aabb::EMPTY, |b, &p| b.union(boxes[p as usize]));
-            let cbounds = ids.iter().fold(Aabb::EMPTY, |b, &p| b.grow(centroids[p as usize]));
-            let count = end - begin;
-            let make_leaf = |nodes: &mut Vec<BvhNode>| {
-                nodes[node] = BvhNode {
-                    min: bounds.min.into(),
-                    first: begin as u32,
-                    max: bounds.max.into(),
-                    count: count as u32,
-                };
-            };
-            if count <= 1 {
-                make_leaf(&mut nodes);
-                continue;
-            }
-            // Best binned SAH split over the three axes.
-            let extent = cbounds.extent();
-            let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
-            for axis in 0..3 {
-                if !(extent[axis] > 0.0) {
-                    continue;
-                }
-                let scale = opt.bins as f32 / extent[axis];
-                let bin_of = |c: Vec3| (((c[axis] - cbounds.min[axis]) * scale) as usize).min(opt.bins - 1);
-                bins.iter_mut().for_each(|b| *b = Bin { bounds: Aabb::EMPTY, count: 0 });
-                for &p in ids.iter() {
-                    let b = &mut bins[bin_of(centroids[p as usize])];
-                    b.bounds = b.bounds.union(boxes[p as usize]);
-                    b.count += 1;
-                }
-                let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-                for i in (1..opt.bins).rev() {
-                    acc = acc.union(bins[i].bounds);
-                    cnt += bins[i].count;
-                    right_area[i] = acc.area();
-                    right_count[i] = cnt;
-                }
-                let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-                for i in 1..opt.bins {
-                    acc = acc.union(bins[i - 1].bounds);
-                    cnt += bins[i - 1].count;
-                    if cnt == 0 || right_count[i] == 0 {
-                        continue;
-                    }
-                    let cost = acc.area() * leaf_cost_of(cnt) + right_area[i] * leaf_cost_of(right_count[i]);
-                    if best.is_none_or(|(c, _, _)| cost < c) {
-                        best = Some((cost, axis, i));
-                    }
-                }
-            }
-            let area = bounds.area();
-            let leaf_cost = leaf_cost_of(count);
-            let split = match best {
-                Some((cost, axis, bin)) => {
-                    let split_cost = opt.traversal_cost + if area > 0.0 { cost / area } else { 0.0 };
-                    if split_cost >= leaf_cost && count <= opt.max_leaf {
-                        None
-                    } else {
-                        let scale = opt.bins as f32 / extent[axis];
-                        let mut i = 0;
-                        let mut j = ids.len();
-                        // Partition in place: bins < `bin` to the left.
-                        while i < j {
-                            let c = centroids[ids[i] as usize];
-                            let b = (((c[axis] - cbounds.min[axis]) * scale) as usize).min(opt.bins - 1);
-                            if b < bin {
-                                i += 1;
-                            } else {
-                                j -= 1;
-                                ids.swap(i, j);
-                            }
-                        }
-                        Some(i)
-                    }
-                }
-                // All centroids coincide: leaf if small enough, else split the list in half.
-                None if count <= opt.max_leaf => None,
-                None => Some(count / 2),
-            };
-            match split {
-                None => make_leaf(&mut nodes),
-                Some(mid) => {
-                    let left = nodes.len();
-                    nodes.push(BvhNode { min: [0.0; 3], first: 0, max: [0.0; 3], count: 0 });
-                    nodes.push(BvhNode { min: [0.0; 3], first: 0, max: [0.0; 3], count: 0 });
-                    nodes[node] =
-                        BvhNode { min: bounds.min.into(), first: left as u32, max: bounds.max.into(), count: 0 };
-                    work.push((left + 1, begin + mid, end));
-                    work.push((left, begin, begin + mid));
-                }
-            }
-        }
+        nodes.push(EMPTY_NODE);
+        part.emit(&mut nodes, 0);
         if n == 0 {
             // An empty scene: one leaf of no primitives (traversal returns before touching it).
             nodes[0] = BvhNode { min: [f32::INFINITY; 3], first: 0, max: [f32::NEG_INFINITY; 3], count: 0 };
@@ -229,6 +133,192 @@ impl<'a> Bvh<'a> {
             best
         })
     }
+}
+
+const EMPTY_NODE: BvhNode = BvhNode { min: [0.0; 3], first: 0, max: [0.0; 3], count: 0 };
+
+/// Ranges of at least this many primitives split into two tasks (rayon::join); smaller ones
+/// build sequentially. The tree does not depend on it, nor on the thread count.
+const PARALLEL_RANGE: usize = 4096;
+
+/// What a build step decided for a range of primitives.
+enum Split {
+    Leaf,
+    At(usize),
+}
+
+/// A subtree under construction: one built sequentially (nodes with subtree-relative child
+/// indices, its root at 0), or a node whose two halves were built as separate tasks.
+enum Part {
+    Local(Vec<BvhNode>),
+    Inner { node: BvhNode, left: Box<Part>, right: Box<Part> },
+}
+
+impl Part {
+    /// Writes this subtree with its root at `slot`, children pairs appended depth first (the
+    /// layout a sequential build produces).
+    fn emit(self, nodes: &mut Vec<BvhNode>, slot: usize) {
+        match self {
+            Part::Local(local) => {
+                // Local node k >= 1 lands at base + k - 1.
+                let base = nodes.len();
+                let place = |mut n: BvhNode| {
+                    if !n.is_leaf() && n.first != 0 {
+                        n.first = (base + n.first as usize - 1) as u32;
+                    }
+                    n
+                };
+                nodes[slot] = place(local[0]);
+                nodes.extend(local[1..].iter().map(|&n| place(n)));
+            }
+            Part::Inner { node, left, right } => {
+                let pair = nodes.len();
+                nodes.push(EMPTY_NODE);
+                nodes.push(EMPTY_NODE);
+                nodes[slot] = BvhNode { first: pair as u32, count: 0, ..node };
+                left.emit(nodes, pair);
+                right.emit(nodes, pair + 1);
+            }
+        }
+    }
+}
+
+struct Builder<'b> {
+    opt: BuildOptions,
+    boxes: &'b [Aabb],
+    centroids: &'b [Vec3],
+}
+
+impl Builder<'_> {
+    fn leaf_cost(&self, n: usize) -> f32 {
+        n.div_ceil(self.opt.leaf_batch.max(1)) as f32 * self.opt.batch_cost
+    }
+
+    /// The subtree over `ids` (which start at position `offset` of the leaf order): large
+    /// ranges split into parallel tasks, small ones build sequentially.
+    fn build_part(&self, ids: &mut [u32], offset: usize) -> Part {
+        if ids.len() < PARALLEL_RANGE {
+            return Part::Local(self.build_local(ids, offset));
+        }
+        let (bounds, split) = self.split(ids);
+        match split {
+            Split::Leaf => Part::Local(vec![leaf_node(bounds, offset, ids.len())]),
+            Split::At(mid) => {
+                let (l, r) = ids.split_at_mut(mid);
+                let (left, right) = rayon::join(|| self.build_part(l, offset), || self.build_part(r, offset + mid));
+                let node = BvhNode { min: bounds.min.into(), first: 0, max: bounds.max.into(), count: 0 };
+                Part::Inner { node, left: Box::new(left), right: Box::new(right) }
+            }
+        }
+    }
+
+    /// The subtree over `ids`, built with a work stack; child indices relative to its root.
+    fn build_local(&self, ids: &mut [u32], offset: usize) -> Vec<BvhNode> {
+        let mut nodes = vec![EMPTY_NODE];
+        // (node index, begin, end) still to be built, relative to `ids`.
+        let mut work = vec![(0usize, 0usize, ids.len())];
+        while let Some((node, begin, end)) = work.pop() {
+            let (bounds, split) = self.split(&mut ids[begin..end]);
+            match split {
+                Split::Leaf => nodes[node] = leaf_node(bounds, offset + begin, end - begin),
+                Split::At(mid) => {
+                    let left = nodes.len();
+                    nodes.push(EMPTY_NODE);
+                    nodes.push(EMPTY_NODE);
+                    nodes[node] =
+                        BvhNode { min: bounds.min.into(), first: left as u32, max: bounds.max.into(), count: 0 };
+                    work.push((left + 1, begin + mid, end));
+                    work.push((left, begin, begin + mid));
+                }
+            }
+        }
+        nodes
+    }
+
+    /// The box of `ids` and the best binned SAH split, partitioning `ids` in place for it.
+    fn split(&self, ids: &mut [u32]) -> (Aabb, Split) {
+        let opt = &self.opt;
+        let (bounds, cbounds) = ids.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), &p| {
+            (b.union(self.boxes[p as usize]), c.grow(self.centroids[p as usize]))
+        });
+        let count = ids.len();
+        if count <= 1 {
+            return (bounds, Split::Leaf);
+        }
+        let extent = cbounds.extent();
+        let nb = opt.bins;
+        let scale =
+            Vec3::from_array(std::array::from_fn(|a| if extent[a] > 0.0 { nb as f32 / extent[a] } else { 0.0 }));
+        let bin_of = |c: Vec3, axis: usize| (((c[axis] - cbounds.min[axis]) * scale[axis]) as usize).min(nb - 1);
+        // All three axes binned in one pass over the primitives.
+        let mut bins = vec![Bin { bounds: Aabb::EMPTY, count: 0 }; 3 * nb];
+        for &p in ids.iter() {
+            let (c, b) = (self.centroids[p as usize], self.boxes[p as usize]);
+            for axis in 0..3 {
+                let bin = &mut bins[axis * nb + bin_of(c, axis)];
+                bin.bounds = bin.bounds.union(b);
+                bin.count += 1;
+            }
+        }
+        let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
+        let mut right_area = vec![0.0f32; nb];
+        let mut right_count = vec![0usize; nb];
+        for axis in 0..3 {
+            if !(extent[axis] > 0.0) {
+                continue;
+            }
+            let bins = &bins[axis * nb..(axis + 1) * nb];
+            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+            for i in (1..nb).rev() {
+                acc = acc.union(bins[i].bounds);
+                cnt += bins[i].count;
+                right_area[i] = acc.area();
+                right_count[i] = cnt;
+            }
+            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+            for i in 1..nb {
+                acc = acc.union(bins[i - 1].bounds);
+                cnt += bins[i - 1].count;
+                if cnt == 0 || right_count[i] == 0 {
+                    continue;
+                }
+                let cost = acc.area() * self.leaf_cost(cnt) + right_area[i] * self.leaf_cost(right_count[i]);
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, axis, i));
+                }
+            }
+        }
+        let area = bounds.area();
+        let split = match best {
+            Some((cost, axis, bin)) => {
+                let split_cost = opt.traversal_cost + if area > 0.0 { cost / area } else { 0.0 };
+                if split_cost >= self.leaf_cost(count) && count <= opt.max_leaf {
+                    Split::Leaf
+                } else {
+                    let mut i = 0;
+                    let mut j = ids.len();
+                    // Partition in place: bins < `bin` to the left.
+                    while i < j {
+                        if bin_of(self.centroids[ids[i] as usize], axis) < bin {
+                            i += 1;
+                        } else {
+                            j -= 1;
+                            ids.swap(i, j);
+                        }
+                    }
+                    Split::At(i)
+                }
+            }
+            // All centroids coincide: leaf if small enough, else split the list in half.
+            None if count <= opt.max_leaf => Split::Leaf,
+            None => Split::At(count / 2),
+        };
+        (bounds, split)
+    }
+}
+
+fn leaf_node(bounds: Aabb, first: usize, count: usize) -> BvhNode {
+    BvhNode { min: bounds.min.into(), first: first as u32, max: bounds.max.into(), count: count as u32 }
 }
 
 /// Depth-first traversal of a binary tree of [`BvhNode`]s from `root`, nearer child first, for
