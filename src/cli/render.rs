@@ -3,7 +3,8 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use octoray::formats::image_out::{ImageFormat, write_image};
 use octoray::formats::load_scene;
-use octoray::render::{self, Engine, Region, RenderOptions};
+use octoray::render::{self, Engine, Region, RenderOptions, StageTimes};
+use octoray::sampling::SamplePattern;
 use octoray::scene::{Light, Scene};
 use octoray::{Error, Result};
 use std::io::IsTerminal;
@@ -50,12 +51,33 @@ pub struct RenderArgs {
     /// reference, one ray at a time).
     #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
     engine: EngineArg,
+    /// Sampling pattern of pixels, sphere lights and gloss: `jittered` (the default), `uniform`
+    /// (independent random points) or `regular` (cell centres), for experiments.
+    #[arg(long, value_enum)]
+    pub(crate) pattern: Option<PatternArg>,
     /// Also render with the scalar reference and report how the two images differ.
     #[arg(long)]
     check_reference: bool,
     /// No progress bar and no summary.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum PatternArg {
+    Jittered,
+    Uniform,
+    Regular,
+}
+
+impl PatternArg {
+    pub(crate) fn pattern(self) -> SamplePattern {
+        match self {
+            PatternArg::Jittered => SamplePattern::Jittered,
+            PatternArg::Uniform => SamplePattern::Uniform,
+            PatternArg::Regular => SamplePattern::Regular,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -101,6 +123,9 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) -> Result<()> {
     }
     if let Some(s) = a.seed {
         scene.settings.seed = s;
+    }
+    if let Some(p) = a.pattern {
+        scene.settings.pattern = p.pattern();
     }
     Ok(())
 }
@@ -176,6 +201,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
                 "max_depth": scene.settings.max_depth,
                 "cutoff": scene.settings.cutoff,
                 "seed": scene.settings.seed,
+                "pattern": scene.settings.pattern.name(),
             },
             "rays": {
                 "camera": r.camera, "shadow": r.shadow, "reflection": r.reflection,
@@ -188,9 +214,14 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
                 "load": load_seconds, "build": st.build_seconds, "render": st.render_seconds,
                 "write": write_seconds, "total": total_seconds,
             },
+            "stage_seconds": stage_json(&st.stages),
             "mrays_per_second": st.mrays_per_second(),
             "bvh": { "nodes": st.bvh_nodes, "bytes": st.bvh_bytes },
-            "queues": { "peak_rays": st.queues.peak_queue_rays, "arena_bytes": st.queues.arena_bytes },
+            "queues": {
+                "peak_rays": st.queues.peak_queue_rays,
+                "arena_bytes": st.queues.arena_bytes,
+                "ray_queues": st.queues.ray_queues,
+            },
             "primitives": { "spheres": scene.spheres.len(), "triangles": scene.triangles.len() },
             "effects": scene.effects().names(),
         });
@@ -217,6 +248,9 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             r.refraction,
             st.mrays_per_second()
         );
+        if let Some(line) = stage_summary(&st.stages) {
+            eprintln!("{line}");
+        }
         if st.trace.nonfinite_samples > 0 {
             eprintln!("warning: {} non-finite samples were dropped", st.trace.nonfinite_samples);
         }
@@ -254,4 +288,28 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
 /// Writes JSON atomically, like images.
 fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
     octoray::formats::write_atomically(path, |w| serde_json::to_writer_pretty(w, v).map_err(std::io::Error::other))
+}
+
+/// Seconds per stage as JSON, summed over workers (all 0 for the scalar engine).
+pub(crate) fn stage_json(t: &StageTimes) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (name, v) in StageTimes::NAMES.iter().zip(t.as_array()) {
+        m.insert((*name).to_string(), v.into());
+    }
+    m.insert("total".into(), t.total().into());
+    serde_json::Value::Object(m)
+}
+
+/// "stages (worker-seconds): camera 0.01 (1%), ..." or None when the engine has no stages.
+pub(crate) fn stage_summary(t: &StageTimes) -> Option<String> {
+    let total = t.total();
+    if total <= 0.0 {
+        return None;
+    }
+    let parts: Vec<String> = StageTimes::NAMES
+        .iter()
+        .zip(t.as_array())
+        .map(|(n, v)| format!("{} {:.3} ({:.0}%)", n.replace('_', " "), v, 100.0 * v / total))
+        .collect();
+    Some(format!("stages (worker-seconds): {}", parts.join(", ")))
 }

@@ -1,13 +1,20 @@
 //! Points on lights: a point light is itself; a sphere light is the disk of its radius facing
-//! the shaded point, sampled on an N×N jittered grid mapped concentrically onto the disk.
+//! the shaded point, sampled on an N×N grid (jittered by default, see [`SamplePattern`]) mapped
+//! concentrically onto the disk.
 
-use crate::sampling::{concentric_disk, jittered_cell};
+use crate::sampling::{SamplePattern, concentric_disk};
 use crate::scene::Light;
 use glam::Vec3;
 
-/// Sample k of the light's N×N grid as seen from `p`, with jitter `xi`.
+/// Sample k of the light's N×N jittered grid as seen from `p`, with jitter `xi`.
 #[inline]
 pub fn light_point(light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
+    light_point_in(SamplePattern::Jittered, light, k, xi, p)
+}
+
+/// Sample k of the light's N×N grid of `pattern` as seen from `p`, with random numbers `xi`.
+#[inline]
+pub fn light_point_in(pattern: SamplePattern, light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
     match *light {
         Light::Point { position, .. } => position,
         Light::Sphere { center, radius, .. } => {
@@ -17,7 +24,7 @@ pub fn light_point(light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
             }
             let axis = (center - p).normalize_or_zero();
             let (u, v) = if axis == Vec3::ZERO { (Vec3::X, Vec3::Y) } else { axis.any_orthonormal_pair() };
-            let d = concentric_disk(jittered_cell(k, n, xi));
+            let d = concentric_disk(pattern.point(k, n, xi));
             center + (u * d.x + v * d.y) * radius
         }
     }
@@ -27,11 +34,17 @@ pub fn light_point(light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
 /// grid on the square [−radius, radius]² (in units of |r|) perpendicular to r.
 #[inline]
 pub fn gloss_direction(r: Vec3, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> Vec3 {
+    gloss_direction_in(SamplePattern::Jittered, r, radius, k, n, xi)
+}
+
+/// [`gloss_direction`] with the grid of `pattern`.
+#[inline]
+pub fn gloss_direction_in(pattern: SamplePattern, r: Vec3, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> Vec3 {
     if n == 1 {
         return r;
     }
     let (u, v) = r.normalize().any_orthonormal_pair();
-    let c = jittered_cell(k, n, xi) * 2.0 - 1.0;
+    let c = pattern.point(k, n, xi) * 2.0 - 1.0;
     let len = r.length();
     (r + (u * c.x + v * c.y) * (radius * len)).normalize()
 }

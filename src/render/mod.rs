@@ -10,7 +10,7 @@ pub mod surface;
 pub mod wavefront;
 
 pub use framebuffer::{Framebuffer, PixelSum};
-pub use stats::{RayCounts, TraceStats};
+pub use stats::{RayCounts, Stage, StageTimes, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
 use crate::scene::Scene;
@@ -126,6 +126,8 @@ pub struct RenderStats {
     pub bvh_bytes: usize,
     /// Packet engine: the largest queue and arena any worker needed for a tile.
     pub queues: wavefront::QueueMemory,
+    /// Packet engine: seconds per stage, summed over workers (0 for the scalar engine).
+    pub stages: StageTimes,
 }
 
 impl RenderStats {
@@ -167,10 +169,11 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.bvh_nodes = bvh.nodes.len();
             stats.bvh_bytes = bvh.memory_bytes();
             let t1 = Instant::now();
-            let (tiles, queues) =
+            let (tiles, queues, stages) =
                 wavefront::render_region(scene, &prims, &bvh, region, opts.tile_size, opts.tile_order, progress);
             stats.render_seconds = t1.elapsed().as_secs_f64();
             stats.queues = queues;
+            stats.stages = stages;
             tiles
         }
         Engine::Scalar => {
@@ -259,7 +262,7 @@ fn render_tiles<A: Aggregate>(
                 for x in tile.x0..tile.x1 {
                     let mut acc = PixelSum::default();
                     for s in 0..aa * aa {
-                        let pr = shading::camera_ray(&frame, seed, cam.width, x, y, s, aa);
+                        let pr = shading::camera_ray(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
                         tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                     }
                     px.push(acc.value());

@@ -11,12 +11,12 @@
 //! ```
 //! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
 
-use super::light_sampling::{gloss_direction, light_point};
+use super::light_sampling::{gloss_direction_in, light_point_in};
 use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, offset_ray_origin};
-use crate::sampling::{Branch, SampleKey, jittered_cell};
+use crate::sampling::{Branch, SampleKey, SamplePattern};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::Vec3;
 
@@ -90,9 +90,19 @@ pub struct PathRay {
 /// Camera ray of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y) in an image `width`
 /// pixels wide: the one definition both engines use, so their camera rays are the same bits.
 #[inline]
-pub fn camera_ray(frame: &CameraFrame, seed: u64, width: u32, x: u32, y: u32, s: u32, aa: u32) -> PathRay {
+#[allow(clippy::too_many_arguments)]
+pub fn camera_ray(
+    frame: &CameraFrame,
+    seed: u64,
+    width: u32,
+    x: u32,
+    y: u32,
+    s: u32,
+    aa: u32,
+    pattern: SamplePattern,
+) -> PathRay {
     let key = SampleKey::camera(seed, y * width + x, s);
-    let off = jittered_cell(s, aa, key.uniform2(0));
+    let off = pattern.point(s, aa, key.uniform2(0));
     let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
     PathRay { ray: Ray::new(frame.eye, dir), key, kind: RayKind::Camera, depth: 1, throughput: Vec3::ONE }
 }
@@ -153,6 +163,7 @@ pub fn shade<S: ShadeSink>(
     let m = &scene.materials[sp.material as usize];
     let c = shading_colors(scene, m, &sp);
     let view = -ray.dir;
+    let pattern = scene.settings.pattern;
 
     add_checked(sink, w * scene.ambient * c.ambient, stats);
 
@@ -160,11 +171,20 @@ pub fn shade<S: ShadeSink>(
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
         let shadow_origin = offset_ray_origin(sp.p, sp.ng);
         for (li, light) in scene.lights.iter().enumerate() {
+            // A black light adds nothing: no shadow rays.
+            if light.color().max_element() <= 0.0 {
+                continue;
+            }
             let n = light.grid_n();
             let weight = light.color() * (1.0 / (n * n) as f32);
             for k in 0..n * n {
-                let lkey = key.child(Branch::Light { light: li as u32, sample: k });
-                let q = light_point(light, k, lkey.uniform2(0), sp.p);
+                // Only a random pattern on an area light reads the key (point lights: no hashing).
+                let xi = if pattern.is_random(n) {
+                    key.child(Branch::Light { light: li as u32, sample: k }).uniform2(0)
+                } else {
+                    (0.5, 0.5)
+                };
+                let q = light_point_in(pattern, light, k, xi, sp.p);
                 let to_light = q - shadow_origin;
                 let dist = to_light.length();
                 if !(dist > 0.0) {
@@ -210,7 +230,7 @@ pub fn shade<S: ShadeSink>(
                     (key.child(Branch::Reflect), r, RayKind::Reflection)
                 } else {
                     let ckey = key.child(Branch::Gloss(k));
-                    let mut d = gloss_direction(r, m.gloss.radius, k, n, ckey.uniform2(0));
+                    let mut d = gloss_direction_in(pattern, r, m.gloss.radius, k, n, ckey.uniform2(0));
                     // A perturbed direction below the surface is folded back above it.
                     let below = d.dot(sp.ng);
                     if below < 0.0 {

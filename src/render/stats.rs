@@ -40,3 +40,61 @@ impl std::ops::AddAssign for TraceStats {
         self.cutoff_rays += o.cutoff_rays;
     }
 }
+
+/// The stages of the packet engine, in the order a ray meets them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Generating camera rays into the first queue.
+    Camera,
+    /// Tracing camera rays to their closest hit.
+    ClosestHit,
+    /// Shading every hit (all depths): contributions, shadow and secondary rays queued.
+    Shading,
+    /// Tracing shadow rays (any hit).
+    Shadow,
+    /// Tracing reflection, gloss and refraction rays to their closest hit.
+    Secondary,
+}
+
+/// Seconds spent in each stage, summed over workers (so they add up to about threads × the
+/// render's wall time). The packet engine times each stage once per queue it processes; the
+/// scalar engine, depth first, has no stages and leaves these at 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    pub camera: f64,
+    pub closest_hit: f64,
+    pub shading: f64,
+    pub shadow: f64,
+    pub secondary: f64,
+}
+
+impl StageTimes {
+    pub const NAMES: [&'static str; 5] = ["camera", "closest_hit", "shading", "shadow", "secondary"];
+
+    pub fn get_mut(&mut self, s: Stage) -> &mut f64 {
+        match s {
+            Stage::Camera => &mut self.camera,
+            Stage::ClosestHit => &mut self.closest_hit,
+            Stage::Shading => &mut self.shading,
+            Stage::Shadow => &mut self.shadow,
+            Stage::Secondary => &mut self.secondary,
+        }
+    }
+    /// The five times in the order of [`StageTimes::NAMES`].
+    pub fn as_array(&self) -> [f64; 5] {
+        [self.camera, self.closest_hit, self.shading, self.shadow, self.secondary]
+    }
+    pub fn total(&self) -> f64 {
+        self.as_array().iter().sum()
+    }
+}
+
+impl std::ops::AddAssign for StageTimes {
+    fn add_assign(&mut self, o: StageTimes) {
+        self.camera += o.camera;
+        self.closest_hit += o.closest_hit;
+        self.shading += o.shading;
+        self.shadow += o.shadow;
+        self.secondary += o.secondary;
+    }
+}

@@ -8,6 +8,12 @@
 //! queue (traced as packets with any-hit early exit), reflection, gloss and refraction rays into
 //! the next depth's queue, a shading point's rays next to each other so packets stay coherent.
 //!
+//! Stages are built only when a tile needs them: the queue of depth d + 1 is made the first time
+//! a ray of that depth is spawned, so a scene without reflective or transmissive materials has
+//! one ray queue (and no secondary stage) per worker. Each stage is timed once per queue it
+//! processes (not per ray), nested stages subtracted from the stage that triggered them: see
+//! [`StageClock`].
+//!
 //! Every queue has a fixed capacity: a full queue is processed before more rays are added
 //! (a full next-depth queue is processed first, depth first), so the memory per worker is
 //! bounded by `QUEUE_CAPACITY × (max depth + 1)` rays, whatever the sample counts. Queues live
@@ -16,7 +22,7 @@
 
 use super::framebuffer::PixelSum;
 use super::shading::{PathRay, RayKind, ShadeSink, camera_ray, count_ray, shade};
-use super::stats::TraceStats;
+use super::stats::{Stage, StageTimes, TraceStats};
 use super::{Region, TileOrder, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
@@ -27,6 +33,7 @@ use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use glam::Vec3;
 use rayon::prelude::*;
+use std::time::Instant;
 
 /// Rays per queue before it is processed. Measured: see PERF.md.
 pub const QUEUE_CAPACITY: usize = 1024;
@@ -43,7 +50,12 @@ struct RayQueue<'b> {
     key_sample: BVec<'b, u32>,
     key_path: BVec<'b, u64>,
     kind: BVec<'b, u8>,
+    /// Closest hits of the rays, filled by the closest-hit stage (prim = [`NO_HIT`]: none).
+    hits: BVec<'b, Hit>,
 }
+
+/// The primitive id of a ray that hit nothing.
+const NO_HIT: u32 = u32::MAX;
 
 fn soa3<'b, T>(bump: &'b Bump, cap: usize) -> [BVec<'b, T>; 3] {
     [BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump)]
@@ -62,6 +74,7 @@ impl<'b> RayQueue<'b> {
             key_sample: BVec::with_capacity_in(cap, bump),
             key_path: BVec::with_capacity_in(cap, bump),
             kind: BVec::with_capacity_in(cap, bump),
+            hits: BVec::with_capacity_in(cap, bump),
         }
     }
     fn len(&self) -> usize {
@@ -100,6 +113,7 @@ impl<'b> RayQueue<'b> {
         self.key_sample.clear();
         self.key_path.clear();
         self.kind.clear();
+        self.hits.clear();
     }
 }
 
@@ -146,6 +160,29 @@ fn packet_of(
     RayPacket::from_rays(&rays[..n])
 }
 
+/// Seconds per stage of one worker. A stage's time excludes the stages it triggers (a full
+/// shadow queue flushed from shading counts as shadow time, not shading time): each timed
+/// section subtracts what was attributed to any stage while it ran.
+#[derive(Default)]
+struct StageClock {
+    times: StageTimes,
+    /// Seconds attributed to any stage so far.
+    attributed: f64,
+}
+
+impl StageClock {
+    #[inline]
+    fn start(&self) -> (Instant, f64) {
+        (Instant::now(), self.attributed)
+    }
+    #[inline]
+    fn stop(&mut self, stage: Stage, (t0, before): (Instant, f64)) {
+        let own = t0.elapsed().as_secs_f64() - (self.attributed - before);
+        *self.times.get_mut(stage) += own;
+        self.attributed += own;
+    }
+}
+
 struct TileEngine<'a, 'b> {
     scene: &'a Scene,
     prims: &'a PrimitiveSet,
@@ -159,6 +196,8 @@ struct TileEngine<'a, 'b> {
     stats: TraceStats,
     /// Longest any queue of this tile got (rays).
     peak_queue: usize,
+    clock: StageClock,
+    bump: &'b Bump,
 }
 
 /// The sink of one shading call: which pixel and which depth the results belong to.
@@ -192,6 +231,11 @@ impl ShadeSink for Sink<'_, '_, '_> {
     #[inline]
     fn spawn(&mut self, child: PathRay) {
         let next = self.depth + 1;
+        // The next depth's stage is built the first time a ray of that depth appears.
+        while self.engine.queues.len() <= next {
+            let q = RayQueue::new(self.engine.bump, self.engine.capacity);
+            self.engine.queues.push(q);
+        }
         if self.engine.queues[next].len() >= self.engine.capacity {
             self.engine.process(next);
         }
@@ -204,10 +248,13 @@ impl ShadeSink for Sink<'_, '_, '_> {
 impl<'a, 'b> TileEngine<'a, 'b> {
     /// Traces and shades queue `d` (rays of depth d + 1); its children go to queue d + 1.
     fn process(&mut self, d: usize) {
-        let queue = std::mem::replace(&mut self.queues[d], RayQueue::new(self.fb.bump(), 0));
+        let mut queue = std::mem::replace(&mut self.queues[d], RayQueue::new(self.bump, 0));
         let seed = self.scene.settings.seed;
         let (scene, prims, aa_weight) = (self.scene, self.prims, self.aa_weight);
         let n = queue.len();
+
+        // Closest hit: the whole queue in packets of 8.
+        let timer = self.clock.start();
         let mut start = 0;
         while start < n {
             let lanes = (n - start).min(8);
@@ -216,28 +263,37 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             self.bvh.intersect8(&mut packet, &mut hits);
             let hit_bits = hits.hit.to_bitmask();
             for lane in 0..lanes {
-                let i = start + lane;
-                let pr = queue.path_ray(i, seed, d as u32 + 1);
-                count_ray(pr.kind, &mut self.stats);
-                let hit = (hit_bits & (1 << lane) != 0).then(|| Hit {
+                let hit = hit_bits & (1 << lane) != 0;
+                queue.hits.push(Hit {
                     t: packet.tmax.as_array()[lane],
-                    prim: hits.prim[lane],
+                    prim: if hit { hits.prim[lane] } else { NO_HIT },
                     u: hits.u.as_array()[lane],
                     v: hits.v.as_array()[lane],
                 });
-                let mut st = TraceStats::default();
-                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
-                shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
-                self.stats += st;
             }
             start += lanes;
         }
-        let mut queue = queue;
+        self.clock.stop(if d == 0 { Stage::ClosestHit } else { Stage::Secondary }, timer);
+
+        // Shading: every ray of the queue with its hit.
+        let timer = self.clock.start();
+        for i in 0..n {
+            let pr = queue.path_ray(i, seed, d as u32 + 1);
+            count_ray(pr.kind, &mut self.stats);
+            let h = queue.hits[i];
+            let hit = (h.prim != NO_HIT).then_some(h);
+            let mut st = TraceStats::default();
+            let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
+            shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
+            self.stats += st;
+        }
+        self.clock.stop(Stage::Shading, timer);
         queue.clear();
         self.queues[d] = queue;
     }
 
     fn flush_shadows(&mut self) {
+        let timer = self.clock.start();
         let q = &mut self.shadows;
         let n = q.slot.len();
         let mut start = 0;
@@ -262,14 +318,18 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
         q.tmax.clear();
         q.slot.clear();
+        self.clock.stop(Stage::Shadow, timer);
     }
 
     /// Processes every queue, shallowest first (processing one only fills deeper ones).
     fn drain(&mut self) {
-        for d in 0..self.queues.len() {
+        // Processing queue d may build queue d + 1: read the length each time.
+        let mut d = 0;
+        while d < self.queues.len() {
             if self.queues[d].len() > 0 {
                 self.process(d);
             }
+            d += 1;
         }
         self.flush_shadows();
     }
@@ -284,13 +344,12 @@ fn render_tile(
     tile: Region,
     capacity: usize,
     bump: &Bump,
-) -> (Vec<Vec3>, TraceStats, QueueMemory) {
+) -> (Vec<Vec3>, TraceStats, QueueMemory, StageTimes) {
     let aa = scene.settings.aa;
     let depth = scene.settings.max_depth as usize;
+    // Only the camera rays' queue now; deeper ones are made when a ray is spawned into them.
     let mut queues = BVec::with_capacity_in(depth + 1, bump);
-    for _ in 0..=depth {
-        queues.push(RayQueue::new(bump, capacity));
-    }
+    queues.push(RayQueue::new(bump, capacity));
     let (w, h) = (tile.width(), tile.height());
     let mut fb = BVec::with_capacity_in((w * h) as usize, bump);
     fb.resize((w * h) as usize, PixelSum::default());
@@ -305,10 +364,13 @@ fn render_tile(
         fb,
         stats: TraceStats::default(),
         peak_queue: 0,
+        clock: StageClock::default(),
+        bump,
     };
     let seed = scene.settings.seed;
     let width = scene.camera.width;
     // Camera stage: per sub-sample, 4×2 pixel blocks, one packet each.
+    let timer = e.clock.start();
     for s in 0..aa * aa {
         for by in (tile.y0..tile.y1).step_by(2) {
             for bx in (tile.x0..tile.x1).step_by(4) {
@@ -317,7 +379,7 @@ fn render_tile(
                 }
                 for y in by..(by + 2).min(tile.y1) {
                     for x in bx..(bx + 4).min(tile.x1) {
-                        let pr = camera_ray(frame, seed, width, x, y, s, aa);
+                        let pr = camera_ray(frame, seed, width, x, y, s, aa, scene.settings.pattern);
                         e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
                         e.peak_queue = e.peak_queue.max(e.queues[0].len());
                     }
@@ -325,9 +387,11 @@ fn render_tile(
             }
         }
     }
+    e.clock.stop(Stage::Camera, timer);
     e.drain();
-    let memory = QueueMemory { peak_queue_rays: e.peak_queue, arena_bytes: bump.allocated_bytes() };
-    (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory)
+    let memory =
+        QueueMemory { peak_queue_rays: e.peak_queue, arena_bytes: bump.allocated_bytes(), ray_queues: e.queues.len() };
+    (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory, e.clock.times)
 }
 
 /// What one worker's queues used for a tile.
@@ -337,6 +401,8 @@ pub struct QueueMemory {
     pub peak_queue_rays: usize,
     /// Bytes the worker's arena held for the tile: queues and the tile's pixel sums.
     pub arena_bytes: usize,
+    /// Ray queues (depths) a tile built: 1 when no secondary ray was spawned.
+    pub ray_queues: usize,
 }
 
 impl QueueMemory {
@@ -344,6 +410,7 @@ impl QueueMemory {
         QueueMemory {
             peak_queue_rays: self.peak_queue_rays.max(o.peak_queue_rays),
             arena_bytes: self.arena_bytes.max(o.arena_bytes),
+            ray_queues: self.ray_queues.max(o.ray_queues),
         }
     }
 }
@@ -351,7 +418,8 @@ impl QueueMemory {
 /// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
 /// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
 pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
-    let ray = 9 * 4 + 3 * 4 + 8 + 1; // origin, dir, throughput; slot, key pixel, key sample; path; kind
+    // origin, dir, throughput; slot, key pixel, key sample; path; kind; closest hit
+    let ray = 9 * 4 + 3 * 4 + 8 + 1 + std::mem::size_of::<Hit>();
     let shadow = 10 * 4 + 4; // origin, dir, tmax, contribution; slot
     (max_depth as usize + 1) * capacity * ray + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
@@ -365,7 +433,7 @@ pub(super) fn render_region(
     tile_size: u32,
     order: TileOrder,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Vec<(Region, Vec<Vec3>, TraceStats)>, QueueMemory) {
+) -> (Vec<(Region, Vec<Vec3>, TraceStats)>, QueueMemory, StageTimes) {
     let frame = scene.camera.frame();
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = tile_size.max(1) as usize;
@@ -378,10 +446,14 @@ pub(super) fn render_region(
                 bump.reset();
                 let out = render_tile(scene, prims, bvh, &frame, tile, QUEUE_CAPACITY, bump);
                 progress((tile.width() * tile.height()) as u64);
-                (tile, out.0, out.1, out.2)
+                (tile, out.0, out.1, out.2, out.3)
             },
         )
         .collect();
     let memory = done.iter().fold(QueueMemory::default(), |m, d| m.max(d.3));
-    (done.into_iter().map(|(t, px, st, _)| (t, px, st)).collect(), memory)
+    let mut times = StageTimes::default();
+    for d in &done {
+        times += d.4;
+    }
+    (done.into_iter().map(|(t, px, st, _, _)| (t, px, st)).collect(), memory, times)
 }

@@ -3,6 +3,8 @@
 
 pub mod jitter;
 pub mod key;
+pub mod pattern;
 
 pub use jitter::{concentric_disk, jittered_cell};
 pub use key::{Branch, SampleKey};
+pub use pattern::SamplePattern;

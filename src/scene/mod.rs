@@ -17,6 +17,7 @@ pub use material::{Gloss, Material};
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
 pub use texture::{Texture, TextureMode};
 
+use crate::sampling::SamplePattern;
 use glam::{Vec2, Vec3};
 use std::path::PathBuf;
 
@@ -32,11 +33,13 @@ pub struct RenderSettings {
     /// by more than one level.
     pub cutoff: f32,
     pub seed: u64,
+    /// Where the N×N samples of pixels, sphere lights and gloss go (jittered by default).
+    pub pattern: SamplePattern,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0 }
+        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0, pattern: SamplePattern::Jittered }
     }
 }
 

@@ -1,0 +1,64 @@
+//! Where the N×N samples of a pixel, a sphere light or a gloss lobe go in [0, 1)²: the
+//! jittered grid (the default), uniform random points, or the regular grid of cell centres.
+//!
+//! Every pattern is a pure function of (k, N, ξ) with ξ the key's `uniform2(0)`, so switching
+//! patterns keeps images independent of threads, tiles and engine. `Jittered` is exactly
+//! [`jittered_cell`], so the default path's bits do not change. For every pattern N = 1 is the
+//! centre: one sample is the pixel centre, the light's centre, the mirror direction.
+//!
+//! For an integrand with a discontinuity (an edge, a shadow boundary) the error of N² samples
+//! falls as N^-2 (samples^-1) for uniform random points, as about N^-3 (samples^-1.5) for the
+//! jittered grid (stratification keeps the variance of each cell), and the regular grid is
+//! deterministic: no noise but aliasing, visible as bands of N+1 levels (Mitchell 1987,
+//! Shirley 1991).
+
+use super::jitter::jittered_cell;
+use glam::Vec2;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub enum SamplePattern {
+    /// One uniform point in each of the N×N cells.
+    #[default]
+    Jittered,
+    /// N² independent uniform points on the whole square.
+    Uniform,
+    /// The centres of the N×N cells (no randomness).
+    Regular,
+}
+
+impl SamplePattern {
+    pub const ALL: [SamplePattern; 3] = [SamplePattern::Jittered, SamplePattern::Uniform, SamplePattern::Regular];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplePattern::Jittered => "jittered",
+            SamplePattern::Uniform => "uniform",
+            SamplePattern::Regular => "regular",
+        }
+    }
+
+    /// Parses a pattern's name (`jittered`, `uniform`, `regular`).
+    pub fn parse(s: &str) -> Option<SamplePattern> {
+        SamplePattern::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// Sample k (k = j·N + i) of N² on [0, 1)², from the key's numbers `xi`.
+    #[inline]
+    pub fn point(self, k: u32, n: u32, xi: (f32, f32)) -> Vec2 {
+        match self {
+            SamplePattern::Jittered => jittered_cell(k, n, xi),
+            _ if n == 1 => Vec2::splat(0.5),
+            SamplePattern::Uniform => Vec2::new(xi.0, xi.1),
+            SamplePattern::Regular => {
+                let (i, j) = (k % n, k / n);
+                Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32)
+            }
+        }
+    }
+
+    /// True when the pattern reads the key's numbers (the caller can skip hashing otherwise).
+    #[inline]
+    pub fn is_random(self, n: u32) -> bool {
+        n > 1 && self != SamplePattern::Regular
+    }
+}
