@@ -177,7 +177,7 @@ impl StageClock {
     }
     #[inline]
     fn stop(&mut self, stage: Stage, (t0, before): (Instant, f64)) {
-        let own = t0.elapsed().as_secs_f64() - (self.attributed - before);
+        let own = (t0.elapsed().as_secs_f64() - (self.attributed - before)).max(0.0);
         *self.times.get_mut(stage) += own;
         self.attributed += own;
     }

@@ -7,7 +7,8 @@ use serde::Serialize;
 pub struct Effects {
     /// aa above 1.
     pub antialiasing: bool,
-    /// At least one sphere light with radius > 0 and more than one sample.
+    /// At least one sphere light with radius > 0, more than one sample and a colour (a black
+    /// light sends no rays).
     pub area_lights: bool,
     /// At least one reflective material with gloss radius > 0 and samples > 1.
     pub gloss: bool,
@@ -29,7 +30,7 @@ impl Effects {
         let mats = || scene.materials.iter().zip(&used).filter(|(_, u)| **u).map(|(m, _)| m);
         Effects {
             antialiasing: scene.settings.aa > 1,
-            area_lights: scene.lights.iter().any(|l| l.is_area()),
+            area_lights: scene.lights.iter().any(|l| l.is_area() && l.color().max_element() > 0.0),
             gloss: mats().any(|m| m.is_glossy()),
             // A blend texture with a non-black constant colour can make any material reflect.
             reflection: mats().any(|m| {
