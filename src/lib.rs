@@ -5,7 +5,8 @@
 //! * [`geometry`]: rays, boxes and the scalar intersection kernels;
 //! * [`accel`]: the BVH over all primitives (and the brute-force loop it is tested against);
 //! * [`sampling`]: deterministic keyed random numbers and the jittered grids;
-//! * [`render`]: the scalar reference engine, tiles, framebuffer and statistics.
+//! * [`render`]: the scalar reference engine, tiles, framebuffer and statistics;
+//! * [`sweep`]: accuracy against time over sample counts, and its plots.
 
 // `!(x > 0.0)` is how the kernels say "not positive, or NaN": deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -20,4 +21,5 @@ pub mod geometry;
 pub mod packet;
 pub mod render;
 pub mod sampling;
+pub mod sweep;
 pub mod testutil;

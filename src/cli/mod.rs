@@ -1,8 +1,9 @@
-//! Argument parsing and the three subcommands.
+//! Argument parsing and the subcommands.
 
 mod diff;
 mod info;
 mod render;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -23,6 +24,9 @@ enum Command {
     Info { scene: PathBuf },
     /// Compare two images: mean and max difference, PSNR, differing pixels.
     Diff(diff::DiffArgs),
+    /// Accuracy against time: render at several sample counts of one effect, measure time, rays
+    /// and error against a high-sample reference; write a CSV and log-log plots.
+    Sweep(sweep::SweepArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -31,6 +35,7 @@ pub fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Info { scene } => info::run(&scene),
         Command::Diff(args) => diff::run(args),
+        Command::Sweep(args) => sweep::run(args),
     };
     match result {
         Ok(code) => code,

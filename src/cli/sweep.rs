@@ -1,0 +1,162 @@
+//! `octoray sweep SCENE --vary aa|light|gloss --values 1,2,3,4,6,8 [--reference N] [-o DIR]`:
+//! accuracy against time for one effect's sample count (see `octoray::sweep`).
+
+use octoray::formats::image_out::write_image;
+use octoray::formats::load_scene;
+use octoray::sampling::SamplePattern;
+use octoray::sweep::{self, SweepConfig, Vary};
+use octoray::{Error, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Scene file (.toml or .nff).
+    scene: PathBuf,
+    /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light) or
+    /// `gloss` (every glossy material).
+    #[arg(long)]
+    vary: String,
+    /// The values of N, comma-separated (1 to 64).
+    #[arg(long, default_value = "1,2,3,4,6,8")]
+    values: String,
+    /// N of the reference render (jittered grid).
+    #[arg(long, default_value_t = 16)]
+    reference: u32,
+    /// Output folder for the CSV and the plots (made if missing).
+    #[arg(short, long, default_value = "sweep")]
+    output: PathBuf,
+    /// Sampling patterns to sweep, comma-separated: `jittered`, `uniform`, `regular`, or `all`.
+    #[arg(long, default_value = "jittered")]
+    pattern: String,
+    /// Image size WxH (default: the scene's).
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// Renders per setting; the shortest time is kept.
+    #[arg(long, default_value_t = 1)]
+    repeat: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Also write every render (and the reference) as PNG into the output folder.
+    #[arg(long)]
+    save_images: bool,
+}
+
+/// Parses `WxH` (each 1 to 32768).
+pub(crate) fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let bad = || Error::msg(format!("--size `{s}`: expected WxH, e.g. 320x240 (each 1 to 32768)"));
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(1..=32768).contains(&w) || !(1..=32768).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+fn parse_patterns(s: &str) -> Result<Vec<SamplePattern>> {
+    if s.trim() == "all" {
+        return Ok(SamplePattern::ALL.to_vec());
+    }
+    let mut v = Vec::new();
+    for p in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let p = SamplePattern::parse(p).ok_or_else(|| {
+            Error::msg(format!("--pattern `{p}`: expected `jittered`, `uniform`, `regular` or `all`"))
+        })?;
+        if !v.contains(&p) {
+            v.push(p);
+        }
+    }
+    if v.is_empty() {
+        return Err(Error::msg("--pattern: no pattern given"));
+    }
+    Ok(v)
+}
+
+pub fn run(a: SweepArgs) -> Result<ExitCode> {
+    let vary = Vary::parse(a.vary.trim())?;
+    let values = sweep::parse_values(&a.values)?;
+    if !(1..=64).contains(&a.reference) {
+        return Err(Error::msg(format!("--reference {}: expected a whole number from 1 to 64", a.reference)));
+    }
+    if a.threads == Some(0) {
+        return Err(Error::msg("--threads 0: expected at least 1"));
+    }
+    if a.repeat == 0 {
+        return Err(Error::msg("--repeat 0: expected at least 1"));
+    }
+    let patterns = parse_patterns(&a.pattern)?;
+    let size = a.size.as_deref().map(parse_size).transpose()?;
+    let mut scene = load_scene(&a.scene)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", a.scene.display());
+    }
+    if let Some((w, h)) = size {
+        scene.camera.width = w;
+        scene.camera.height = h;
+    }
+    std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, &e))?;
+    let name = a.scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
+    let cfg = SweepConfig {
+        vary,
+        values,
+        reference: a.reference,
+        patterns,
+        repeat: a.repeat,
+        threads: a.threads,
+        engine: octoray::render::Engine::Packet,
+    };
+    let s = sweep::run(&scene, &cfg, &mut |line| eprintln!("{line}"))?;
+
+    let base = a.output.join(format!("{name}_{}", vary.name()));
+    let csv_path = base.with_extension("csv");
+    let csv = s.csv(&name, vary);
+    octoray::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
+    let time_png = PathBuf::from(format!("{}_time.png", base.display()));
+    s.time_plot(&name, vary).write_png(&time_png)?;
+    let samples_png = PathBuf::from(format!("{}_samples.png", base.display()));
+    s.samples_plot(&name, vary).write_png(&samples_png)?;
+    if a.save_images {
+        write_image(&PathBuf::from(format!("{}_reference.png", base.display())), &s.reference)?;
+        for (r, img) in s.rows.iter().zip(&s.images) {
+            write_image(&PathBuf::from(format!("{}_{}_{}.png", base.display(), r.pattern.name(), r.value)), img)?;
+        }
+    }
+
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    println!(
+        "{name} {w}x{h}: vary {} against a {}x{} jittered reference ({:.3} s); effect region {} of {} pixels ({:.1}%)",
+        vary.name(),
+        a.reference,
+        a.reference,
+        s.reference_seconds,
+        s.region_pixels,
+        s.pixels,
+        100.0 * s.region_pixels as f64 / s.pixels.max(1) as f64
+    );
+    println!(
+        "| pattern | N | samples | seconds | rays | region RMSE | region PSNR (dB) | image RMSE | image PSNR (dB) | low-pass / RMSE |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &s.rows {
+        println!(
+            "| {} | {} | {} | {:.3} | {} | {:.5} | {:.2} | {:.5} | {:.2} | {:.2} |",
+            r.pattern.name(),
+            r.value,
+            r.samples,
+            r.seconds,
+            r.rays.total(),
+            r.region.rmse,
+            r.region.psnr,
+            r.image.rmse,
+            r.image.psnr,
+            r.region_lowpass_rmse / r.region.rmse
+        );
+    }
+    for (p, slope) in s.slopes() {
+        println!("slope of log(region RMSE) vs log(samples), N > 1, {}: {slope:.3}", p.name());
+    }
+    println!("wrote {}, {}, {}", csv_path.display(), time_png.display(), samples_png.display());
+    Ok(ExitCode::SUCCESS)
+}
