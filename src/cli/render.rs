@@ -55,6 +55,16 @@ pub struct RenderArgs {
     /// (independent random points) or `regular` (cell centres), for experiments.
     #[arg(long, value_enum)]
     pub(crate) pattern: Option<PatternArg>,
+    /// Pick the smallest sample counts (AA, light, gloss) whose low-resolution preview reaches
+    /// this PSNR in dB against a high-sample preview reference, report them, render with them.
+    #[arg(long, value_name = "DB", conflicts_with_all = ["aa", "light_samples", "gloss_samples"])]
+    target_psnr: Option<f64>,
+    /// Width of the --target-psnr preview (same framing).
+    #[arg(long, default_value_t = 160, requires = "target_psnr")]
+    preview_width: u32,
+    /// N of every effect in the --target-psnr preview reference.
+    #[arg(long, default_value_t = 8, requires = "target_psnr")]
+    preview_reference: u32,
     /// Also render with the scalar reference and report how the two images differ.
     #[arg(long)]
     check_reference: bool,
@@ -151,6 +161,28 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
     apply_overrides(&mut scene, &a)?;
+    let choice = match a.target_psnr {
+        Some(p) => {
+            check_range("preview-width", a.preview_width, 1, 32768)?;
+            check_range("preview-reference", a.preview_reference, 1, 64)?;
+            let c = octoray::sweep::choose_samples(&scene, p, a.preview_width, a.preview_reference, a.threads)?;
+            let picked: Vec<String> = c.settings.iter().map(|(n, v)| format!("{n} {v}")).collect();
+            let verdict = if c.reached { "reaches" } else { "does not reach (at the reference's counts)" };
+            eprintln!(
+                "target PSNR {p} dB: {} (a {}x{} preview {verdict} it: {:.2} dB against a {}x{} reference, {} preview renders)",
+                picked.join(", "),
+                c.preview_width,
+                c.preview_height,
+                c.psnr,
+                a.preview_reference,
+                a.preview_reference,
+                c.preview_renders
+            );
+            c.apply(&mut scene);
+            Some(c)
+        }
+        None => None,
+    };
     let (w, h) = (scene.camera.width, scene.camera.height);
     let region = a.region.as_deref().map(|r| Region::parse(r, w, h)).transpose()?;
     let load_seconds = t_start.elapsed().as_secs_f64();
@@ -224,6 +256,13 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             },
             "primitives": { "spheres": scene.spheres.len(), "triangles": scene.triangles.len() },
             "effects": scene.effects().names(),
+            "target_psnr": choice.as_ref().map(|c| serde_json::json!({
+                "target_db": a.target_psnr,
+                "settings": c.settings.iter().map(|(n, v)| (n.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+                "preview_psnr_db": c.psnr,
+                "reached": c.reached,
+                "preview": [c.preview_width, c.preview_height],
+            })),
         });
         write_json(path, &json)?;
     }

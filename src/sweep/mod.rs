@@ -427,3 +427,118 @@ impl Sweep {
         }
     }
 }
+
+/// The sample counts `render --target-psnr` picked, and what they reached on the preview.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SampleChoice {
+    /// N per effect that the scene has (AA always; light and gloss when they apply).
+    pub settings: Vec<(&'static str, u32)>,
+    /// PSNR of the preview at these settings against the preview reference (dB).
+    pub psnr: f64,
+    pub reached: bool,
+    pub preview_width: u32,
+    pub preview_height: u32,
+    pub preview_renders: u32,
+}
+
+impl SampleChoice {
+    /// Applies the chosen counts to `scene`.
+    pub fn apply(&self, scene: &mut Scene) {
+        for &(name, n) in &self.settings {
+            let v = Vary::parse(name).expect("a sweep name");
+            v.apply(scene, n);
+        }
+    }
+}
+
+/// The N a search steps through.
+const LADDER: [u32; 10] = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16];
+
+/// `scene` at a preview size: `width` pixels wide (or the scene's width if smaller), same framing.
+pub fn preview_of(scene: &Scene, width: u32) -> Scene {
+    let mut s = scene.clone();
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    if w > width {
+        s.camera.width = width;
+        s.camera.height = ((h as u64 * width as u64 + w as u64 / 2) / w as u64).max(1) as u32;
+    }
+    s
+}
+
+/// Picks small sample counts that reach `target_psnr` (dB, over the whole image) on a preview
+/// `preview_width` pixels wide, against a preview reference with every effect at N =
+/// `reference` (jittered). Greedy: from N = 1 for every effect the scene has (AA, sphere-light
+/// samples, gloss samples), it repeatedly takes the one step up the ladder 1, 2, 3, 4, 5, 6, 8,
+/// 10, 12, 16 (not past `reference`) that gains the most PSNR per added ray, until the target
+/// is reached; rays, not seconds, so the choice is deterministic. With every effect at the
+/// reference the preview equals the reference, so the search always ends.
+pub fn choose_samples(
+    scene: &Scene,
+    target_psnr: f64,
+    preview_width: u32,
+    reference: u32,
+    threads: Option<usize>,
+) -> Result<SampleChoice> {
+    if !(target_psnr.is_finite() && target_psnr > 0.0) {
+        return Err(Error::msg(format!("--target-psnr {target_psnr}: expected a positive number of dB, e.g. 40")));
+    }
+    let preview = preview_of(scene, preview_width.max(1));
+    let dims: Vec<Vary> = [Vary::Aa, Vary::Light, Vary::Gloss].into_iter().filter(|v| v.applies_to(scene)).collect();
+    let cfg = SweepConfig {
+        vary: Vary::Aa,
+        values: vec![1],
+        reference,
+        patterns: vec![preview.settings.pattern],
+        repeat: 1,
+        threads,
+        engine: Engine::Packet,
+    };
+    let at = |ns: &[u32], pattern: SamplePattern| {
+        let mut s = preview.clone();
+        for (v, n) in dims.iter().zip(ns) {
+            v.apply(&mut s, *n);
+        }
+        s.settings.pattern = pattern;
+        s
+    };
+    let mut renders = 0;
+    let mut eval = |ns: &[u32], reference_img: Option<&Framebuffer>| -> Result<(Framebuffer, f64, u64)> {
+        renders += 1;
+        let pattern = if reference_img.is_none() { SamplePattern::Jittered } else { preview.settings.pattern };
+        let (img, _, rays, _) = render_once(&at(ns, pattern), &cfg)?;
+        let psnr = reference_img.map_or(f64::INFINITY, |r| error(&img, r, None).psnr);
+        Ok((img, psnr, rays.total()))
+    };
+    let top = reference.clamp(1, 64);
+    let (reference_img, ..) = eval(&vec![top; dims.len()], None)?;
+    let mut cur = vec![1u32; dims.len()];
+    let (_, mut psnr, mut rays) = eval(&cur, Some(&reference_img))?;
+    let next = |n: u32| LADDER.iter().copied().find(|&m| m > n).unwrap_or(top).min(top);
+    while psnr < target_psnr {
+        let mut best: Option<(f64, Vec<u32>, f64, u64)> = None;
+        for d in 0..dims.len() {
+            if cur[d] >= top {
+                continue;
+            }
+            let mut cand = cur.clone();
+            cand[d] = next(cur[d]).max(cur[d] + 1).min(top);
+            let (_, p, r) = eval(&cand, Some(&reference_img))?;
+            let score = (p - psnr) / (r.saturating_sub(rays).max(1) as f64);
+            if best.as_ref().is_none_or(|b| score > b.0) {
+                best = Some((score, cand, p, r));
+            }
+        }
+        match best {
+            Some((_, cand, p, r)) => (cur, psnr, rays) = (cand, p, r),
+            None => break,
+        }
+    }
+    Ok(SampleChoice {
+        settings: dims.iter().map(|v| v.name()).zip(cur).collect(),
+        psnr,
+        reached: psnr >= target_psnr,
+        preview_width: preview.camera.width,
+        preview_height: preview.camera.height,
+        preview_renders: renders,
+    })
+}
