@@ -178,7 +178,8 @@ fn sweep_library_fits_slopes_and_measures_regions() {
     let pts: Vec<(f64, f64)> = [1.0, 4.0, 9.0, 16.0].iter().map(|&x: &f64| (x, 3.0 * x.powf(-0.75))).collect();
     assert!((fit_slope(&pts) + 0.75).abs() < 1e-12);
     assert!(fit_slope(&pts[..1]).is_nan());
-    let scene = load_scene(&setup().path().join("tiny.toml")).unwrap();
+    // No gloss and aa 1: the light is the only sampled effect (the pattern applies to all).
+    let scene = load_scene(&setup().path().join("plain.toml")).unwrap();
     let cfg = sweep::SweepConfig {
         vary: Vary::Light,
         values: vec![1, 3],
