@@ -124,12 +124,8 @@ fn declared_effects_with_zero_weight_trace_nothing_and_change_nothing() {
     // The same scene declaring gloss without reflectivity, an index of refraction without
     // transmission, a radius-0 sphere light with 8×8 samples, a black sphere light, gloss of
     // radius 0 with 5×5 samples on the floor's mirror.
-    let mut zero = mirror_scene(Material {
-        gloss: Gloss { radius: 0.2, samples: 4 },
-        ior: 1.5,
-        transmission: Vec3::ZERO,
-        ..ball
-    });
+    let mut zero =
+        mirror_scene(Material { gloss: Gloss { radius: 0.2, samples: 4 }, ior: 1.5, transmission: Vec3::ZERO, ..ball });
     zero.materials[0].gloss = Gloss { radius: 0.0, samples: 5 };
     zero.lights[0] = match zero.lights[0] {
         Light::Point { position, color } => Light::Sphere { center: position, radius: 0.0, color, samples: 8 },

@@ -228,7 +228,18 @@ fn target_psnr_picks_counts_that_reach_it_on_the_preview() {
 fn render_target_psnr_reports_its_choice() {
     let dir = setup();
     let o = octoray(
-        &["render", "tiny.toml", "--target-psnr", "30", "--preview-width", "20", "--preview-reference", "4", "-o", "t.png"],
+        &[
+            "render",
+            "tiny.toml",
+            "--target-psnr",
+            "30",
+            "--preview-width",
+            "20",
+            "--preview-reference",
+            "4",
+            "-o",
+            "t.png",
+        ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));

@@ -38,6 +38,19 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Pixel samples N×N for every render when AA is not what varies (default: the scene's).
+    /// The pattern applies to every sampled effect, so a pattern comparison of light or gloss
+    /// wants `--aa 1` (the pixel centre, the same for every pattern).
+    #[arg(long)]
+    aa: Option<u32>,
+    /// Longest ray path for every render (default: the scene's).
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Throughput cutoff for every render (default: the scene's). The cutoff compares each
+    /// split ray's weight, kr/N² for gloss: a gloss sweep needs `--cutoff 0` (with a small
+    /// `--max-depth`) so that every N traces the same paths.
+    #[arg(long)]
+    cutoff: Option<f32>,
     /// Also write every render (and the reference) as PNG into the output folder.
     #[arg(long)]
     save_images: bool,
@@ -95,6 +108,38 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     if let Some((w, h)) = size {
         scene.camera.width = w;
         scene.camera.height = h;
+    }
+    if let Some(n) = a.aa {
+        if !(1..=64).contains(&n) || vary == Vary::Aa {
+            return Err(Error::msg(format!("--aa {n}: expected 1 to 64, and not with --vary aa")));
+        }
+        scene.settings.aa = n;
+    }
+    if let Some(d) = a.max_depth {
+        if !(1..=64).contains(&d) {
+            return Err(Error::msg(format!("--max-depth {d}: expected a whole number from 1 to 64")));
+        }
+        scene.settings.max_depth = d;
+    }
+    if let Some(c) = a.cutoff {
+        if !(0.0..1.0).contains(&c) {
+            return Err(Error::msg(format!("--cutoff {c}: expected a number in [0, 1)")));
+        }
+        scene.settings.cutoff = c;
+    }
+    if vary == Vary::Gloss && scene.settings.max_depth > 1 {
+        let n2 = (a.reference * a.reference) as f32;
+        let used = scene.used_materials();
+        let cut = scene.materials.iter().zip(&used).any(|(m, u)| {
+            *u && m.reflects() && m.gloss.radius > 0.0 && m.reflectivity.max_element() / n2 < scene.settings.cutoff
+        });
+        if cut {
+            eprintln!(
+                "warning: at N = {} a gloss ray's weight kr/N² is below the cutoff {}: the reference would trace no \
+                 gloss rays; use --cutoff 0 (and a small --max-depth)",
+                a.reference, scene.settings.cutoff
+            );
+        }
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, &e))?;
     let name = a.scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();

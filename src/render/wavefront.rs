@@ -424,6 +424,9 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize
     (max_depth as usize + 1) * capacity * ray + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
 
+/// Finished tiles: each tile's region, pixels row by row and counters.
+pub(super) type RenderedTiles = Vec<(Region, Vec<Vec3>, TraceStats)>;
+
 /// Renders `region` with the packet engine; returns its framebuffer pixels row by row.
 pub(super) fn render_region(
     scene: &Scene,
@@ -433,7 +436,7 @@ pub(super) fn render_region(
     tile_size: u32,
     order: TileOrder,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Vec<(Region, Vec<Vec3>, TraceStats)>, QueueMemory, StageTimes) {
+) -> (RenderedTiles, QueueMemory, StageTimes) {
     let frame = scene.camera.frame();
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = tile_size.max(1) as usize;

@@ -75,20 +75,18 @@ impl Vary {
         let used = scene.used_materials();
         match self {
             Vary::Aa => true,
-            Vary::Light => scene
-                .lights
-                .iter()
-                .any(|l| matches!(l, Light::Sphere { radius, color, .. } if *radius > 0.0 && color.max_element() > 0.0)),
-            Vary::Gloss => {
-                scene.materials.iter().zip(&used).any(|(m, u)| *u && m.reflects() && m.gloss.radius > 0.0)
-            }
+            Vary::Light => scene.lights.iter().any(
+                |l| matches!(l, Light::Sphere { radius, color, .. } if *radius > 0.0 && color.max_element() > 0.0),
+            ),
+            Vary::Gloss => scene.materials.iter().zip(&used).any(|(m, u)| *u && m.reflects() && m.gloss.radius > 0.0),
         }
     }
 }
 
 /// Parses a comma-separated list of sample counts N (1 to 64), e.g. `1,2,3,4,6,8`.
 pub fn parse_values(s: &str) -> Result<Vec<u32>> {
-    let bad = |what: &str| Error::msg(format!("--values `{s}`: {what}; expected whole numbers from 1 to 64, e.g. 1,2,4,8"));
+    let bad =
+        |what: &str| Error::msg(format!("--values `{s}`: {what}; expected whole numbers from 1 to 64, e.g. 1,2,4,8"));
     let items: Vec<&str> = s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect();
     if items.is_empty() {
         return Err(bad("no values"));
@@ -140,8 +138,7 @@ pub fn error(img: &Framebuffer, reference: &Framebuffer, mask: Option<&[bool]>) 
 pub fn lowpass_error(img: &Framebuffer, reference: &Framebuffer, mask: &[bool]) -> f64 {
     let (w, h) = (img.width as i64, img.height as i64);
     let clamp = |v: glam::Vec3| v.clamp(glam::Vec3::ZERO, glam::Vec3::ONE).as_dvec3();
-    let diff: Vec<glam::DVec3> =
-        img.pixels.iter().zip(&reference.pixels).map(|(p, q)| clamp(*p) - clamp(*q)).collect();
+    let diff: Vec<glam::DVec3> = img.pixels.iter().zip(&reference.pixels).map(|(p, q)| clamp(*p) - clamp(*q)).collect();
     let (mut sq, mut n) = (0.0f64, 0usize);
     for y in 0..h {
         for x in 0..w {
