@@ -6,7 +6,7 @@
 //! uses the conservative slab test of [`Aabb::intersect`], so no box containing a hit is missed.
 
 use super::{Aggregate, Hit, PrimitiveSet};
-use crate::geometry::{Aabb, Ray, ray::reciprocal};
+use crate::geometry::{Aabb, Ray, Real, ray::reciprocal};
 use glam::Vec3;
 
 /// One node: its box, and either (first primitive, count > 0) for a leaf or (left child, 0)
@@ -61,8 +61,9 @@ impl Default for BuildOptions {
     }
 }
 
-pub struct Bvh<'a> {
-    pub prims: &'a PrimitiveSet,
+/// Nodes and boxes are f32 whatever R; the leaves test R primitives (see [`Real`]).
+pub struct Bvh<'a, R: Real = f32> {
+    pub prims: &'a PrimitiveSet<R>,
     pub nodes: Vec<BvhNode>,
     /// Primitive ids in leaf order.
     pub order: Vec<u32>,
@@ -74,12 +75,12 @@ struct Bin {
     count: usize,
 }
 
-impl<'a> Bvh<'a> {
-    pub fn build(prims: &'a PrimitiveSet) -> Self {
+impl<'a, R: Real> Bvh<'a, R> {
+    pub fn build(prims: &'a PrimitiveSet<R>) -> Self {
         Self::build_with(prims, BuildOptions::default())
     }
 
-    pub fn build_with(prims: &'a PrimitiveSet, opt: BuildOptions) -> Self {
+    pub fn build_with(prims: &'a PrimitiveSet<R>, opt: BuildOptions) -> Self {
         let n = prims.len();
         let boxes: Vec<Aabb> = (0..n as u32).map(|p| prims.bounds(p)).collect();
         let centroids: Vec<Vec3> = boxes.iter().map(|b| b.centroid()).collect();
@@ -210,11 +211,11 @@ impl<'a> Bvh<'a> {
     }
 
     #[inline]
-    fn traverse(&self, ray: &Ray, any_hit: bool) -> Option<Hit> {
+    fn traverse(&self, ray: &Ray<R>, any_hit: bool) -> Option<Hit<R>> {
         if self.prims.is_empty() {
             return None;
         }
-        traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
+        traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>| {
             let mut r = *r;
             let mut best = None;
             for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
@@ -235,9 +236,15 @@ impl<'a> Bvh<'a> {
 /// one ray: the closest hit, or with `any_hit` the first found. `leaf` tests a leaf against the
 /// ray (whose tmax is the closest hit so far) and returns its closest hit below that tmax. Both
 /// the scalar reference's BVH and the packet BVH's single-ray path run on this.
-pub(crate) fn traverse_binary<F>(nodes: &[BvhNode], root: usize, ray: &Ray, any_hit: bool, leaf: &mut F) -> Option<Hit>
+pub(crate) fn traverse_binary<R: Real, F>(
+    nodes: &[BvhNode],
+    root: usize,
+    ray: &Ray<R>,
+    any_hit: bool,
+    leaf: &mut F,
+) -> Option<Hit<R>>
 where
-    F: FnMut(&BvhNode, &Ray) -> Option<Hit>,
+    F: FnMut(&BvhNode, &Ray<R>) -> Option<Hit<R>>,
 {
     let inv = reciprocal(ray.dir);
     let mut r = *ray;
@@ -245,7 +252,7 @@ where
     let mut stack = [0u32; 64];
     let mut sp = 0usize;
     let mut node = root;
-    let hit_box = |n: &BvhNode, r: &Ray| n.aabb().intersect(r.origin, inv, r.tmin, r.tmax);
+    let hit_box = |n: &BvhNode, r: &Ray<R>| n.aabb().intersect(r.origin, inv, r.tmin, r.tmax);
     hit_box(&nodes[root], &r)?;
     loop {
         let n = &nodes[node];
@@ -302,11 +309,11 @@ where
     }
 }
 
-impl Aggregate for Bvh<'_> {
-    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+impl<R: Real> Aggregate<R> for Bvh<'_, R> {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         self.traverse(ray, false)
     }
-    fn occluded(&self, ray: &Ray) -> bool {
+    fn occluded(&self, ray: &Ray<R>) -> bool {
         self.traverse(ray, true).is_some()
     }
 }

@@ -12,12 +12,13 @@ pub use bvh::{Bvh, BvhNode};
 pub use bvh_intersector_packet8::PacketBvh;
 pub use primitives::{Hit, PrimitiveSet};
 
-use crate::geometry::Ray;
+use crate::geometry::{Ray, Real};
 
-/// Anything that answers closest-hit and any-hit queries over a [`PrimitiveSet`].
-pub trait Aggregate: Sync {
-    fn intersect(&self, ray: &Ray) -> Option<Hit>;
-    fn occluded(&self, ray: &Ray) -> bool;
+/// Anything that answers closest-hit and any-hit queries over a [`PrimitiveSet`], for rays in
+/// precision R.
+pub trait Aggregate<R: Real = f32>: Sync {
+    fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>>;
+    fn occluded(&self, ray: &Ray<R>) -> bool;
 }
 
 /// Asks the CPU to start loading `lines` cache lines from `p` (a hint: it never faults).

@@ -41,6 +41,11 @@ pub fn run(args: DiffArgs) -> Result<ExitCode> {
     println!("mean |difference| {:.6} ({:.3}/255)", d.mean_abs, d.mean_abs * 255.0);
     println!("max |difference|  {:.6} ({:.3}/255)", d.max_abs, d.max_abs * 255.0);
     println!("RMSE              {:.6}", d.rmse);
+    println!(
+        "off by > 1/255    {} pixels ({:.4}%)",
+        d.pixels_over_1_255,
+        100.0 * d.pixels_over_1_255 as f64 / d.pixels.max(1) as f64
+    );
     if d.psnr.is_finite() {
         println!("PSNR              {:.2} dB", d.psnr);
     } else {

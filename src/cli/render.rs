@@ -46,11 +46,12 @@ pub struct RenderArgs {
     /// Write a JSON summary: rays per kind, time per phase, Mrays/s, non-finite samples, effects.
     #[arg(long, value_name = "FILE.json")]
     stats: Option<PathBuf>,
-    /// Engine: `packet` (SIMD packets and wavefront stages, the default) or `scalar` (the
-    /// reference, one ray at a time).
+    /// Engine: `packet` (SIMD packets and wavefront stages, the default), `scalar` (the
+    /// reference, one ray at a time) or `scalar64` (the reference in double precision).
     #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
     engine: EngineArg,
-    /// Also render with the scalar reference and report how the two images differ.
+    /// Also render with the scalar reference and report how the two images differ (for
+    /// `scalar` the other is `packet`; for `scalar64` it is the f32 `scalar`).
     #[arg(long)]
     check_reference: bool,
     /// No progress bar and no summary.
@@ -62,6 +63,7 @@ pub struct RenderArgs {
 enum EngineArg {
     Packet,
     Scalar,
+    Scalar64,
 }
 
 fn check_range(name: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
@@ -149,6 +151,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let engine = match a.engine {
         EngineArg::Packet => Engine::Packet,
         EngineArg::Scalar => Engine::Scalar,
+        EngineArg::Scalar64 => Engine::Scalar64,
     };
     let opts = RenderOptions { threads: a.threads, region, engine, ..Default::default() };
     let out = render::render(&scene, &opts, &progress)?;
@@ -184,6 +187,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             "camera_hits": st.trace.camera_hits,
             "cutoff_rays": st.trace.cutoff_rays,
             "nonfinite_samples": st.trace.nonfinite_samples,
+            "self_hits": st.trace.self_hits,
             "seconds": {
                 "load": load_seconds, "build": st.build_seconds, "render": st.render_seconds,
                 "write": write_seconds, "total": total_seconds,
@@ -220,6 +224,9 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         if st.trace.nonfinite_samples > 0 {
             eprintln!("warning: {} non-finite samples were dropped", st.trace.nonfinite_samples);
         }
+        if st.trace.self_hits > 0 {
+            eprintln!("warning: {} secondary rays hit their own surface (self-intersection)", st.trace.self_hits);
+        }
     }
     if a.check_reference {
         let reference = if engine == Engine::Scalar { Engine::Packet } else { Engine::Scalar };
@@ -235,6 +242,12 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         );
         println!("  max channel difference    {:.0}/255 (8-bit), {:.3e} (float)", q.max_abs * 255.0, d.max_abs);
         println!("  float pixels differing    {}", d.differing_pixels);
+        println!("  RMSE                      {:.3e}", d.rmse);
+        println!(
+            "  pixels off by > 1/255     {:.4}% ({})",
+            100.0 * d.pixels_over_1_255 as f64 / d.pixels.max(1) as f64,
+            d.pixels_over_1_255
+        );
         if d.psnr.is_finite() {
             println!("  PSNR                      {:.2} dB", d.psnr);
         } else {

@@ -1,5 +1,6 @@
 //! Axis-aligned bounding boxes and the conservative slab test.
 
+use super::real::{Real, RealVec3};
 use glam::Vec3;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -10,7 +11,8 @@ pub struct Aabb {
 
 /// 1 + 2γ(3) with γ(n) = nε/(1−nε): scaling the far slab distance by this makes the slab test
 /// conservative under f32 rounding (pbrt-v4, "Robust Ray–Bounds Intersections").
-pub const SLAB_FAR_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+/// (The f32 value of [`Real::SLAB_FAR_SCALE`].)
+pub const SLAB_FAR_SCALE: f32 = <f32 as Real>::SLAB_FAR_SCALE;
 
 impl Aabb {
     pub const EMPTY: Aabb = Aabb { min: Vec3::INFINITY, max: Vec3::NEG_INFINITY };
@@ -51,18 +53,16 @@ impl Aabb {
     /// `inv_dir` is 1/dir with ±inf for zero components. NaN from 0·inf (a ray lying in a
     /// slab's plane) means the ray is inside that closed slab for every t, so such a slab
     /// does not constrain the interval (conservative: never misses a box that contains a hit).
+    /// Runs in the ray's precision; the box's f32 corners convert to f64 exactly.
     #[inline]
-    pub fn intersect(&self, origin: Vec3, inv_dir: Vec3, tmin: f32, tmax: f32) -> Option<f32> {
-        let t0 = (self.min - origin) * inv_dir;
-        let t1 = (self.max - origin) * inv_dir;
-        // glam's min/max return the second operand when either is NaN, which for a ray in the
-        // min face plane would give ±inf and wrongly narrow the interval: make a NaN slab
-        // (−inf, +inf) explicitly.
-        let flat = t0.is_nan_mask() | t1.is_nan_mask();
-        let near = Vec3::select(flat, Vec3::NEG_INFINITY, t0.min(t1));
-        let far = Vec3::select(flat, Vec3::INFINITY, t0.max(t1));
-        let enter = tmin.max(near.x).max(near.y).max(near.z);
-        let exit = tmax.min(far.x * SLAB_FAR_SCALE).min(far.y * SLAB_FAR_SCALE).min(far.z * SLAB_FAR_SCALE);
+    pub fn intersect<R: Real>(&self, origin: R::V3, inv_dir: R::V3, tmin: R, tmax: R) -> Option<R> {
+        let t0 = (R::V3::from_vec3(self.min) - origin) * inv_dir;
+        let t1 = (R::V3::from_vec3(self.max) - origin) * inv_dir;
+        let (near, far) = R::V3::slab(t0, t1);
+        let (near, far) = (near.to_array(), far.to_array());
+        let enter = tmin.max(near[0]).max(near[1]).max(near[2]);
+        let s = R::SLAB_FAR_SCALE;
+        let exit = tmax.min(far[0] * s).min(far[1] * s).min(far[2] * s);
         (enter <= exit).then_some(enter)
     }
 }

@@ -5,23 +5,32 @@
 //! Gems ch. 6: move the point along the geometric normal by a fixed number of ULPs of each
 //! coordinate (integer arithmetic on the float bits); near the origin, where ULPs vanish, by a
 //! small absolute amount instead.
+//!
+//! The same rule serves f32 and f64 ([`Real::offset_coordinate`]): the hit point's error is a
+//! fixed number of ULPs of its coordinates whatever the float, so the step is INT_SCALE ULPs of
+//! each (on the i32 or i64 bits); the absolute step near the origin is FLOAT_SCALE for f32 and
+//! FLOAT_SCALE·2⁻²⁹ (the ratio of the epsilons) for f64.
 
-use glam::Vec3;
+use super::real::{Real, RealVec3};
 
-const ORIGIN: f32 = 1.0 / 32.0;
-const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-const INT_SCALE: f32 = 256.0;
+/// Below this magnitude a coordinate moves by an absolute amount.
+pub(crate) const ORIGIN: f32 = 1.0 / 32.0;
+/// The absolute step near the origin (f32).
+pub(crate) const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+/// ULPs of the coordinate per unit of the normal component.
+pub(crate) const INT_SCALE: f32 = 256.0;
 
 /// `p` moved off the surface to the side of `n` (n need not be normalised, but should be near
 /// unit length).
 #[inline]
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    #[inline]
-    fn one(p: f32, n: f32) -> f32 {
-        let of_i = (INT_SCALE * n) as i32;
-        let bits = p.to_bits() as i32;
-        let moved = f32::from_bits(bits.wrapping_add(if p < 0.0 { -of_i } else { of_i }) as u32);
-        if p.abs() < ORIGIN { p + FLOAT_SCALE * n } else { moved }
-    }
-    Vec3::new(one(p.x, n.x), one(p.y, n.y), one(p.z, n.z))
+pub fn offset_ray_origin<R: Real<V3 = V>, V: RealVec3<R>>(p: V, n: V) -> V {
+    let (p, n) = (p.to_array(), n.to_array());
+    V::new(R::offset_coordinate(p[0], n[0]), R::offset_coordinate(p[1], n[1]), R::offset_coordinate(p[2], n[2]))
+}
+
+/// The fixed-epsilon alternative Wächter–Binder replaces: `p + eps·n`. Kept for comparison
+/// (PERF.md section 7) and tests; the renderer never uses it.
+#[inline]
+pub fn offset_ray_origin_fixed<R: Real<V3 = V>, V: RealVec3<R>>(p: V, n: V, eps: R) -> V {
+    p + n * eps
 }

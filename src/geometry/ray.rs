@@ -1,26 +1,36 @@
-//! A ray with its parametric interval (tmin, tmax).
+//! A ray with its parametric interval (tmin, tmax), in f32 (the renderer) or f64 (the
+//! reference, see [`Real`]).
 
+use super::real::{Real, RealVec3};
 use glam::Vec3;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ray {
-    pub origin: Vec3,
+pub struct Ray<R: Real = f32> {
+    pub origin: R::V3,
     /// Unit length for every ray the renderer makes (t is then a distance); the kernels accept
     /// any non-zero direction.
-    pub dir: Vec3,
-    pub tmin: f32,
-    pub tmax: f32,
+    pub dir: R::V3,
+    pub tmin: R,
+    pub tmax: R,
 }
 
-impl Ray {
+impl Ray<f32> {
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
         Ray { origin, dir, tmin: 0.0, tmax: f32::INFINITY }
     }
     pub fn segment(origin: Vec3, dir: Vec3, tmax: f32) -> Self {
         Ray { origin, dir, tmin: 0.0, tmax }
     }
+}
+
+impl<R: Real> Ray<R> {
+    /// The ray from `origin` along `dir` over (0, tmax), in any precision.
     #[inline]
-    pub fn at(&self, t: f32) -> Vec3 {
+    pub fn up_to(origin: R::V3, dir: R::V3, tmax: R) -> Self {
+        Ray { origin, dir, tmin: R::ZERO, tmax }
+    }
+    #[inline]
+    pub fn at(&self, t: R) -> R::V3 {
         self.origin + self.dir * t
     }
 }
@@ -28,6 +38,6 @@ impl Ray {
 /// Reciprocal direction for slab tests. A zero component becomes ±inf (the sign of the zero
 /// kept), so axis-parallel rays need no special case.
 #[inline]
-pub fn reciprocal(dir: Vec3) -> Vec3 {
-    Vec3::ONE / dir
+pub fn reciprocal<R: Real<V3 = V>, V: RealVec3<R>>(dir: V) -> V {
+    dir.recip()
 }

@@ -6,10 +6,10 @@
 //! from c/q (no cancellation in −b ± √Δ). Returns the nearest root in (tmin, tmax).
 
 use super::Ray;
-use glam::Vec3;
+use super::real::{Real, RealVec3};
 
 #[inline]
-pub fn intersect_sphere(ray: &Ray, center: Vec3, radius: f32) -> Option<f32> {
+pub fn intersect_sphere<R: Real>(ray: &Ray<R>, center: R::V3, radius: R) -> Option<R> {
     let d = ray.dir;
     let a = d.dot(d);
     let f = ray.origin - center;
@@ -18,12 +18,12 @@ pub fn intersect_sphere(ray: &Ray, center: Vec3, radius: f32) -> Option<f32> {
     let l = f + d * (b / a);
     let r2 = radius * radius;
     let disc = a * (r2 - l.dot(l));
-    if !(disc >= 0.0) {
+    if !(disc >= R::ZERO) {
         return None;
     }
     let c = f.dot(f) - r2;
     let q = b + b.signum() * disc.sqrt();
-    let (t0, t1) = if q == 0.0 {
+    let (t0, t1) = if q == R::ZERO {
         // Ray through the centre from the centre itself: roots ±r/|d|.
         let t = (r2 / a).sqrt();
         (-t, t)

@@ -6,31 +6,31 @@
 //! (det = 0) and non-finite results miss.
 
 use super::Ray;
-use glam::Vec3;
+use super::real::{Real, RealVec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TriangleHit {
-    pub t: f32,
-    pub u: f32,
-    pub v: f32,
+pub struct TriangleHit<R: Real = f32> {
+    pub t: R,
+    pub u: R,
+    pub v: R,
 }
 
 #[inline]
-pub fn intersect_triangle(ray: &Ray, v0: Vec3, e1: Vec3, e2: Vec3) -> Option<TriangleHit> {
+pub fn intersect_triangle<R: Real>(ray: &Ray<R>, v0: R::V3, e1: R::V3, e2: R::V3) -> Option<TriangleHit<R>> {
     let pvec = ray.dir.cross(e2);
     let det = e1.dot(pvec);
-    if det == 0.0 || !det.is_finite() {
+    if det == R::ZERO || !det.is_finite() {
         return None;
     }
-    let inv_det = 1.0 / det;
+    let inv_det = R::ONE / det;
     let tvec = ray.origin - v0;
     let u = tvec.dot(pvec) * inv_det;
-    if !(0.0..=1.0).contains(&u) {
+    if !(u >= R::ZERO && u <= R::ONE) {
         return None;
     }
     let qvec = tvec.cross(e1);
     let v = ray.dir.dot(qvec) * inv_det;
-    if !(v >= 0.0 && u + v <= 1.0) {
+    if !(v >= R::ZERO && u + v <= R::ONE) {
         return None;
     }
     let t = e2.dot(qvec) * inv_det;

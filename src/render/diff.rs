@@ -12,17 +12,20 @@ pub struct ImageDiff {
     /// Peak signal-to-noise ratio for a peak of 1.0; infinite for equal images.
     pub psnr: f64,
     pub differing_pixels: usize,
+    /// Pixels whose largest channel difference exceeds 1/255 (visible in 8-bit output).
+    pub pixels_over_1_255: usize,
     pub pixels: usize,
 }
 
 pub fn compare(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
-    let (mut sum, mut sq, mut max, mut differing) = (0.0f64, 0.0f64, 0.0f32, 0usize);
+    let (mut sum, mut sq, mut max, mut differing, mut over) = (0.0f64, 0.0f64, 0.0f32, 0usize, 0usize);
     for (p, q) in a.pixels.iter().zip(&b.pixels) {
         let d = (*p - *q).abs();
         if d != Vec3::ZERO {
             differing += 1;
         }
         max = max.max(d.max_element());
+        over += (d.max_element() > 1.0 / 255.0) as usize;
         sum += (d.x + d.y + d.z) as f64;
         sq += (d.x * d.x + d.y * d.y + d.z * d.z) as f64;
     }
@@ -34,6 +37,7 @@ pub fn compare(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
         rmse: mse.sqrt(),
         psnr: if mse > 0.0 { -10.0 * mse.log10() } else { f64::INFINITY },
         differing_pixels: differing,
+        pixels_over_1_255: over,
         pixels: a.pixels.len(),
     }
 }

@@ -1,5 +1,6 @@
 //! Linear RGB pixels of a rendered image (or region), row-major, top row first.
 
+use crate::geometry::{Real, RealVec3};
 use glam::Vec3;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -50,9 +51,9 @@ const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
 impl PixelSum {
     #[inline]
-    pub fn add(&mut self, c: Vec3) {
-        for (s, v) in self.0.iter_mut().zip([c.x, c.y, c.z]) {
-            *s = s.saturating_add((v as f64 * FIXED_ONE).round() as i64);
+    pub fn add<R: Real<V3 = V>, V: RealVec3<R>>(&mut self, c: V) {
+        for (s, v) in self.0.iter_mut().zip(c.to_array()) {
+            *s = s.saturating_add((v.to_f64() * FIXED_ONE).round() as i64);
         }
     }
     #[inline]

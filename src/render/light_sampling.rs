@@ -3,22 +3,28 @@
 
 use crate::sampling::{concentric_disk, jittered_cell};
 use crate::scene::Light;
-use glam::Vec3;
+use crate::geometry::{Real, RealVec3};
 
-/// Sample k of the light's N×N grid as seen from `p`, with jitter `xi`.
+/// Sample k of the light's N×N grid as seen from `p`, with jitter `xi`, in p's precision (the
+/// disk sample itself is made in f32 and converted, so both precisions sample the same points).
 #[inline]
-pub fn light_point(light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
+pub fn light_point<R: Real<V3 = V>, V: RealVec3<R>>(light: &Light, k: u32, xi: (f32, f32), p: V) -> V {
     match *light {
-        Light::Point { position, .. } => position,
+        Light::Point { position, .. } => V::from_vec3(position),
         Light::Sphere { center, radius, .. } => {
+            let center = V::from_vec3(center);
             let n = light.grid_n();
             if n == 1 {
                 return center;
             }
             let axis = (center - p).normalize_or_zero();
-            let (u, v) = if axis == Vec3::ZERO { (Vec3::X, Vec3::Y) } else { axis.any_orthonormal_pair() };
+            let (u, v) = if axis == V::ZERO {
+                (V::new(R::ONE, R::ZERO, R::ZERO), V::new(R::ZERO, R::ONE, R::ZERO))
+            } else {
+                axis.any_orthonormal_pair()
+            };
             let d = concentric_disk(jittered_cell(k, n, xi));
-            center + (u * d.x + v * d.y) * radius
+            center + (u * R::from_f32(d.x) + v * R::from_f32(d.y)) * R::from_f32(radius)
         }
     }
 }
@@ -26,12 +32,12 @@ pub fn light_point(light: &Light, k: u32, xi: (f32, f32), p: Vec3) -> Vec3 {
 /// The mirror direction r perturbed for gloss sample k of an N×N grid: a point of the jittered
 /// grid on the square [−radius, radius]² (in units of |r|) perpendicular to r.
 #[inline]
-pub fn gloss_direction(r: Vec3, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> Vec3 {
+pub fn gloss_direction<R: Real<V3 = V>, V: RealVec3<R>>(r: V, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> V {
     if n == 1 {
         return r;
     }
     let (u, v) = r.normalize().any_orthonormal_pair();
     let c = jittered_cell(k, n, xi) * 2.0 - 1.0;
     let len = r.length();
-    (r + (u * c.x + v * c.y) * (radius * len)).normalize()
+    (r + (u * R::from_f32(c.x) + v * R::from_f32(c.y)) * (R::from_f32(radius) * len)).normalize()
 }

@@ -13,6 +13,7 @@ pub use framebuffer::{Framebuffer, PixelSum};
 pub use stats::{RayCounts, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
+use crate::geometry::Real;
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -65,12 +66,16 @@ pub enum AccelKind {
     BruteForce,
 }
 
-/// Which engine renders: the SIMD packet engine (default) or the scalar reference.
+/// Which engine renders: the SIMD packet engine (default), the scalar reference, or the scalar
+/// reference in double precision (what f32 costs: PERF.md section 7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Engine {
     #[default]
     Packet,
     Scalar,
+    /// The scalar engine instantiated for f64: primitives, rays, traversal and shading in
+    /// double precision (BVH boxes stay f32, rounded outward; samples are the same f32 ones).
+    Scalar64,
 }
 
 impl Engine {
@@ -78,6 +83,7 @@ impl Engine {
         match self {
             Engine::Packet => "packet",
             Engine::Scalar => "scalar",
+            Engine::Scalar64 => "scalar64",
         }
     }
 }
@@ -157,11 +163,11 @@ pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Syn
 
 fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
     let t0 = Instant::now();
-    let prims = PrimitiveSet::from_scene(scene);
     let region = opts.region.unwrap_or(Region::full(scene.camera.width, scene.camera.height));
     let mut stats = RenderStats::default();
     let tiles = match opts.engine {
         Engine::Packet => {
+            let prims = PrimitiveSet::from_scene(scene);
             let bvh = PacketBvh::build(&prims);
             stats.build_seconds = t0.elapsed().as_secs_f64();
             stats.bvh_nodes = bvh.nodes.len();
@@ -173,25 +179,35 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.queues = queues;
             tiles
         }
-        Engine::Scalar => {
-            let bvh = Bvh::build(&prims);
-            stats.build_seconds = t0.elapsed().as_secs_f64();
-            stats.bvh_nodes = bvh.nodes.len();
-            stats.bvh_bytes = bvh.memory_bytes();
-            let t1 = Instant::now();
-            let tiles = match opts.accel {
-                AccelKind::Bvh => render_tiles(scene, &prims, &bvh, region, opts, progress),
-                AccelKind::BruteForce => {
-                    render_tiles(scene, &prims, &BruteForce { prims: &prims }, region, opts, progress)
-                }
-            };
-            stats.render_seconds = t1.elapsed().as_secs_f64();
-            tiles
-        }
+        Engine::Scalar => render_scalar(scene, &PrimitiveSet::<f32>::from_scene_in(scene), region, opts, progress, t0, &mut stats),
+        Engine::Scalar64 => render_scalar(scene, &PrimitiveSet::<f64>::from_scene_in(scene), region, opts, progress, t0, &mut stats),
     };
     let (image, trace) = assemble(region, tiles);
     stats.trace = trace;
     RenderOutput { image, stats }
+}
+
+/// The scalar engine in precision R: its BVH (or brute force), then the tiles.
+fn render_scalar<R: Real>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    region: Region,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    t0: Instant,
+    stats: &mut RenderStats,
+) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
+    let bvh = Bvh::build(prims);
+    stats.build_seconds = t0.elapsed().as_secs_f64();
+    stats.bvh_nodes = bvh.nodes.len();
+    stats.bvh_bytes = bvh.memory_bytes();
+    let t1 = Instant::now();
+    let tiles = match opts.accel {
+        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress),
+        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress),
+    };
+    stats.render_seconds = t1.elapsed().as_secs_f64();
+    tiles
 }
 
 /// Puts finished tiles into one framebuffer and sums their counters.
@@ -236,9 +252,9 @@ pub(crate) fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> 
     out
 }
 
-fn render_tiles<A: Aggregate>(
+fn render_tiles<R: Real, A: Aggregate<R>>(
     scene: &Scene,
-    prims: &PrimitiveSet,
+    prims: &PrimitiveSet<R>,
     agg: &A,
     region: Region,
     opts: &RenderOptions,
@@ -248,7 +264,7 @@ fn render_tiles<A: Aggregate>(
     let tracer = ScalarTracer { scene, prims, agg };
     let frame = cam.frame();
     let aa = scene.settings.aa;
-    let aa_weight = 1.0 / (aa * aa) as f32;
+    let aa_weight = R::ONE / R::from_u32(aa * aa);
     let seed = scene.settings.seed;
     tiles(region, opts.tile_size.max(1), opts.tile_order)
         .into_par_iter()
@@ -259,7 +275,7 @@ fn render_tiles<A: Aggregate>(
                 for x in tile.x0..tile.x1 {
                     let mut acc = PixelSum::default();
                     for s in 0..aa * aa {
-                        let pr = shading::camera_ray(&frame, seed, cam.width, x, y, s, aa);
+                        let pr = shading::camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa);
                         tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                     }
                     px.push(acc.value());

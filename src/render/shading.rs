@@ -15,7 +15,7 @@ use super::light_sampling::{gloss_direction, light_point};
 use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
-use crate::geometry::{Ray, offset_ray_origin};
+use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::sampling::{Branch, SampleKey, jittered_cell};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::Vec3;
@@ -31,17 +31,17 @@ pub enum RayKind {
 
 /// Mirror reflection of direction d about unit normal n.
 #[inline]
-pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
-    d - n * (2.0 * d.dot(n))
+pub fn reflect<R: Real<V3 = V>, V: RealVec3<R>>(d: V, n: V) -> V {
+    d - n * (R::from_f32(2.0) * d.dot(n))
 }
 
 /// Snell refraction of unit direction d through unit normal n (facing d's origin side) with
 /// relative index eta = n_from / n_to; None on total internal reflection.
 #[inline]
-pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+pub fn refract<R: Real<V3 = V>, V: RealVec3<R>>(d: V, n: V, eta: R) -> Option<V> {
     let cos_i = -d.dot(n);
-    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
-    if k < 0.0 {
+    let k = R::ONE - eta * eta * (R::ONE - cos_i * cos_i);
+    if k < R::ZERO {
         return None;
     }
     Some((d * eta + n * (eta * cos_i - k.sqrt())).normalize())
@@ -57,7 +57,7 @@ pub struct ShadingColors {
 }
 
 #[inline]
-pub fn shading_colors(scene: &Scene, m: &Material, sp: &SurfacePoint) -> ShadingColors {
+pub fn shading_colors<R: Real>(scene: &Scene, m: &Material, sp: &SurfacePoint<R>) -> ShadingColors {
     match m.texture {
         None => {
             ShadingColors { ambient: m.ambient, diffuse: m.diffuse, specular: m.specular, reflectivity: m.reflectivity }
@@ -77,39 +77,45 @@ pub fn shading_colors(scene: &Scene, m: &Material, sp: &SurfacePoint) -> Shading
 
 /// A ray waiting to be traced, with everything its shading will need.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathRay {
-    pub ray: Ray,
+pub struct PathRay<R: Real = f32> {
+    pub ray: Ray<R>,
     pub key: SampleKey,
     pub kind: RayKind,
     /// 1 for camera rays.
     pub depth: u32,
     /// Product of the coefficients and 1/N² factors from the camera to this ray.
-    pub throughput: Vec3,
+    pub throughput: R::V3,
 }
 
 /// Camera ray of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y) in an image `width`
 /// pixels wide: the one definition both engines use, so their camera rays are the same bits.
+/// In precision R: the jitter is made in f32 (both precisions sample the same positions), the
+/// pixel position and direction in R.
 #[inline]
-pub fn camera_ray(frame: &CameraFrame, seed: u64, width: u32, x: u32, y: u32, s: u32, aa: u32) -> PathRay {
+pub fn camera_ray<R: Real>(frame: &CameraFrame, seed: u64, width: u32, x: u32, y: u32, s: u32, aa: u32) -> PathRay<R> {
     let key = SampleKey::camera(seed, y * width + x, s);
     let off = jittered_cell(s, aa, key.uniform2(0));
-    let dir = frame.direction(x as f32 + off.x, y as f32 + off.y).normalize();
-    PathRay { ray: Ray::new(frame.eye, dir), key, kind: RayKind::Camera, depth: 1, throughput: Vec3::ONE }
+    let dir = frame
+        .direction_in(R::from_u32(x) + R::from_f32(off.x), R::from_u32(y) + R::from_f32(off.y))
+        .normalize();
+    let ray = Ray::up_to(R::V3::from_vec3(frame.eye), dir, R::INFINITY);
+    PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE }
 }
 
-/// Where shading puts its results; each engine implements it.
-pub trait ShadeSink {
+/// Where shading puts its results; each engine implements it (the scalar engine in f32 and
+/// f64, the packet engine in f32).
+pub trait ShadeSink<R: Real = f32> {
     /// A finite contribution to the pixel, added now.
-    fn add(&mut self, c: Vec3);
+    fn add(&mut self, c: R::V3);
     /// A shadow ray: `c` is added to the pixel if nothing lies on `ray` within its tmax.
-    fn shadow(&mut self, ray: Ray, c: Vec3);
+    fn shadow(&mut self, ray: Ray<R>, c: R::V3);
     /// A secondary ray to trace.
-    fn spawn(&mut self, child: PathRay);
+    fn spawn(&mut self, child: PathRay<R>);
 }
 
 /// Adds `c` to the sink, or counts it as non-finite and drops it.
 #[inline]
-fn add_checked<S: ShadeSink>(sink: &mut S, c: Vec3, stats: &mut TraceStats) {
+fn add_checked<R: Real, S: ShadeSink<R>>(sink: &mut S, c: R::V3, stats: &mut TraceStats) {
     if c.is_finite() {
         sink.add(c);
     } else {
@@ -128,22 +134,43 @@ pub fn count_ray(kind: RayKind, stats: &mut TraceStats) {
     }
 }
 
-/// Shades the result of tracing `pr`: `hit` is its closest hit, or None when it escaped.
+/// How far from its origin a secondary ray's hit on the primitive it leaves counts as a self
+/// hit, in units of ε·max(|origin|∞, 1): 1024 ULPs, four times the Wächter–Binder step (see
+/// [`crate::geometry::offset`]), so it catches any re-hit the offset should have cleared. A
+/// secondary ray cannot legitimately re-hit its own primitive that close: a triangle is flat,
+/// and a ray leaving a sphere on either side meets it again only after a chord of 2r·cos θ.
+pub const SELF_HIT_ULPS: f32 = 1024.0;
+
+/// True when `ray`, leaving primitive `prim`, hits `prim` itself within [`SELF_HIT_ULPS`] of its
+/// origin (self-intersection: what shows as shadow acne). One primitive test per ray.
 #[inline]
-pub fn shade<S: ShadeSink>(
+pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>) -> bool {
+    let o = ray.origin.to_array();
+    let scale = o[0].abs().max(o[1].abs()).max(o[2].abs()).max(R::ONE);
+    let limit = R::from_f32(SELF_HIT_ULPS) * R::EPSILON * scale;
+    let near = Ray { tmax: ray.tmax.min(limit), ..*ray };
+    prims.intersect(prim, &near).is_some()
+}
+
+/// Shades the result of tracing `pr`: `hit` is its closest hit, or None when it escaped. The
+/// same code in f32 (both engines) and f64 (the scalar reference in double precision); the
+/// scene's f32 colours and the f32 samples convert exactly.
+#[inline]
+pub fn shade<R: Real, S: ShadeSink<R>>(
     scene: &Scene,
-    prims: &PrimitiveSet,
-    pr: &PathRay,
-    hit: Option<Hit>,
-    aa_weight: f32,
+    prims: &PrimitiveSet<R>,
+    pr: &PathRay<R>,
+    hit: Option<Hit<R>>,
+    aa_weight: R,
     sink: &mut S,
     stats: &mut TraceStats,
 ) {
+    let col = R::V3::from_vec3;
     let ray = &pr.ray;
     let (key, depth, throughput) = (pr.key, pr.depth, pr.throughput);
     let w = throughput * aa_weight;
     let Some(hit) = hit else {
-        add_checked(sink, w * scene.background, stats);
+        add_checked(sink, w * col(scene.background), stats);
         return;
     };
     if pr.kind == RayKind::Camera {
@@ -152,40 +179,43 @@ pub fn shade<S: ShadeSink>(
     let sp = surface_point(scene, prims, &hit, ray);
     let m = &scene.materials[sp.material as usize];
     let c = shading_colors(scene, m, &sp);
+    let (diffuse, specular) = (col(c.diffuse), col(c.specular));
     let view = -ray.dir;
 
-    add_checked(sink, w * scene.ambient * c.ambient, stats);
+    add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
 
     // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
         let shadow_origin = offset_ray_origin(sp.p, sp.ng);
         for (li, light) in scene.lights.iter().enumerate() {
             let n = light.grid_n();
-            let weight = light.color() * (1.0 / (n * n) as f32);
+            let weight = col(light.color()) * (R::ONE / R::from_u32(n * n));
             for k in 0..n * n {
                 let lkey = key.child(Branch::Light { light: li as u32, sample: k });
                 let q = light_point(light, k, lkey.uniform2(0), sp.p);
                 let to_light = q - shadow_origin;
                 let dist = to_light.length();
-                if !(dist > 0.0) {
+                if !(dist > R::ZERO) {
                     continue;
                 }
                 let l = to_light / dist;
                 let ndotl = sp.ns.dot(l);
                 // Lights behind the shading normal or under the true surface send no ray.
-                if ndotl <= 0.0 || sp.ng.dot(l) <= 0.0 {
+                if ndotl <= R::ZERO || sp.ng.dot(l) <= R::ZERO {
                     continue;
                 }
-                let mut local = c.diffuse * ndotl;
+                let mut local = diffuse * ndotl;
                 if c.specular.max_element() > 0.0 {
                     let rv = reflect(-l, sp.ns).dot(view);
-                    if rv > 0.0 {
-                        local += c.specular * rv.powf(m.shininess);
+                    if rv > R::ZERO {
+                        local += specular * rv.powf(R::from_f32(m.shininess));
                     }
                 }
                 let contribution = w * weight * local;
                 if contribution.is_finite() {
-                    sink.shadow(Ray::segment(shadow_origin, l, dist), contribution);
+                    let shadow = Ray::up_to(shadow_origin, l, dist);
+                    stats.self_hits += self_hit(prims, hit.prim, &shadow) as u64;
+                    sink.shadow(shadow, contribution);
                 } else {
                     stats.nonfinite_samples += 1;
                 }
@@ -196,11 +226,11 @@ pub fn shade<S: ShadeSink>(
     if depth >= scene.settings.max_depth {
         return;
     }
-    let cutoff = scene.settings.cutoff;
+    let cutoff = R::from_f32(scene.settings.cutoff);
     if c.reflectivity.max_element() > 0.0 {
         let r = reflect(ray.dir, sp.ns);
         let n = m.gloss.grid_n();
-        let t = throughput * c.reflectivity * (1.0 / (n * n) as f32);
+        let t = throughput * col(c.reflectivity) * (R::ONE / R::from_u32(n * n));
         if t.max_element() < cutoff {
             stats.cutoff_rays += (n * n) as u64;
         } else {
@@ -213,34 +243,33 @@ pub fn shade<S: ShadeSink>(
                     let mut d = gloss_direction(r, m.gloss.radius, k, n, ckey.uniform2(0));
                     // A perturbed direction below the surface is folded back above it.
                     let below = d.dot(sp.ng);
-                    if below < 0.0 {
-                        d = (d - sp.ng * (2.0 * below)).normalize();
+                    if below < R::ZERO {
+                        d = (d - sp.ng * (R::from_f32(2.0) * below)).normalize();
                     }
                     (ckey, d, RayKind::Gloss)
                 };
-                sink.spawn(PathRay { ray: Ray::new(origin, dir), key: ckey, kind, depth: depth + 1, throughput: t });
+                let ray = Ray::up_to(origin, dir, R::INFINITY);
+                stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t });
             }
         }
     }
     if m.transmits() {
-        let t = throughput * m.transmission;
+        let t = throughput * col(m.transmission);
         if t.max_element() < cutoff {
             stats.cutoff_rays += 1;
         } else {
-            let eta = if sp.entering { 1.0 / m.ior } else { m.ior };
+            let ior = R::from_f32(m.ior);
+            let eta = if sp.entering { R::ONE / ior } else { ior };
             // Total internal reflection: the transmitted share is reflected instead.
             let (origin, d) = match refract(ray.dir, sp.ns, eta) {
                 Some(d) => (offset_ray_origin(sp.p, -sp.ng), d),
                 None => (offset_ray_origin(sp.p, sp.ng), reflect(ray.dir, sp.ns)),
             };
             let key = key.child(Branch::Refract);
-            sink.spawn(PathRay {
-                ray: Ray::new(origin, d),
-                key,
-                kind: RayKind::Refraction,
-                depth: depth + 1,
-                throughput: t,
-            });
+            let ray = Ray::up_to(origin, d, R::INFINITY);
+            stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+            sink.spawn(PathRay { ray, key, kind: RayKind::Refraction, depth: depth + 1, throughput: t });
         }
     }
 }

@@ -26,6 +26,9 @@ pub struct TraceStats {
     pub nonfinite_samples: u64,
     /// Secondary rays not traced because their throughput fell below the cutoff.
     pub cutoff_rays: u64,
+    /// Secondary rays (shadow, reflection, gloss, refraction) that hit the primitive they leave
+    /// within a few ULPs of their origin: self-intersection, shadow acne (should be 0).
+    pub self_hits: u64,
 }
 
 impl std::ops::AddAssign for TraceStats {
@@ -38,5 +41,6 @@ impl std::ops::AddAssign for TraceStats {
         self.camera_hits += o.camera_hits;
         self.nonfinite_samples += o.nonfinite_samples;
         self.cutoff_rays += o.cutoff_rays;
+        self.self_hits += o.self_hits;
     }
 }

@@ -2,18 +2,18 @@
 //! ray, texture coordinates and material. Shared by every engine.
 
 use crate::accel::{Hit, PrimitiveSet};
-use crate::geometry::Ray;
+use crate::geometry::{Ray, Real, RealVec3};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfacePoint {
+pub struct SurfacePoint<R: Real = f32> {
     /// Hit position, rebuilt from the primitive (not o + t·d) for accuracy.
-    pub p: Vec3,
+    pub p: R::V3,
     /// Unit geometric normal on the side the ray came from.
-    pub ng: Vec3,
+    pub ng: R::V3,
     /// Unit shading normal (interpolated vertex normal, else ng) on the same side.
-    pub ns: Vec3,
+    pub ns: R::V3,
     /// Texture coordinates; (0, 0) when the material has no texture (not computed).
     pub uv: Vec2,
     pub material: u32,
@@ -30,52 +30,58 @@ pub fn sphere_uv(n: Vec3) -> Vec2 {
     Vec2::new(u.clamp(0.0, 1.0), v)
 }
 
-pub fn surface_point(scene: &Scene, prims: &PrimitiveSet, hit: &Hit, ray: &Ray) -> SurfacePoint {
+/// The surface point of `hit` in the ray's precision (texture coordinates in f32: they only
+/// index textures).
+pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<R>, ray: &Ray<R>) -> SurfacePoint<R> {
     let i = hit.prim as usize;
     let (p, outward, shading, uv, material) = if i < prims.spheres.len() {
         let s = &scene.spheres[i];
+        let (center, radius) = prims.spheres[i];
         let q = ray.at(hit.t);
         // Reproject onto the sphere: removes the error of o + t·d along the ray.
-        let d = q - s.center;
+        let d = q - center;
         let len = d.length();
-        let n = if len > 0.0 { d / len } else { Vec3::Z };
-        let p = s.center + n * s.radius;
+        let n = if len > R::ZERO { d / len } else { R::V3::Z };
+        let p = center + n * radius;
         // Texture coordinates only where a texture will read them (atan2 and asin are dear).
-        let uv = if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n) } else { Vec2::ZERO };
+        let uv = if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
         (p, n, n, uv, s.material)
     } else {
         let t = &scene.triangles[i - prims.spheres.len()];
         let e = &prims.triangles[i - prims.spheres.len()];
         let (u, v) = (hit.u, hit.v);
-        let w = 1.0 - u - v;
+        let w = R::ONE - u - v;
         let p = e.v0 + e.e1 * u + e.e2 * v;
         let ng = e.e1.cross(e.e2).normalize_or_zero();
         let ns = if t.has_normals() {
-            let vn = &scene.vertices.normals;
-            let n = vn[t.n[0] as usize] * w + vn[t.n[1] as usize] * u + vn[t.n[2] as usize] * v;
+            let vn = |k: usize| R::V3::from_vec3(scene.vertices.normals[t.n[k] as usize]);
+            let n = vn(0) * w + vn(1) * u + vn(2) * v;
             let n = n.normalize_or_zero();
             // Zero-length or cancelling vertex normals: fall back to the geometric normal.
-            if n == Vec3::ZERO { ng } else { n }
+            if n == R::V3::ZERO { ng } else { n }
         } else {
             ng
         };
         let uv = if scene.materials[t.material as usize].texture.is_none() {
             Vec2::ZERO
-        } else if t.has_uvs() {
-            let vt = &scene.vertices.uvs;
-            vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
         } else {
-            Vec2::new(u, v)
+            let (u, v, w) = (u.to_f32(), v.to_f32(), w.to_f32());
+            if t.has_uvs() {
+                let vt = &scene.vertices.uvs;
+                vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
+            } else {
+                Vec2::new(u, v)
+            }
         };
         (p, ng, ns, uv, t.material)
     };
-    let entering = ray.dir.dot(outward) <= 0.0;
-    let flip = if entering { 1.0 } else { -1.0 };
+    let entering = ray.dir.dot(outward) <= R::ZERO;
+    let flip = if entering { R::ONE } else { -R::ONE };
     let ng = outward * flip;
     let mut ns = shading * flip;
     // An interpolated normal may lean past the horizon of the true surface: keep it on the
     // ray's side so shading and secondary rays stay consistent.
-    if ns.dot(ng) < 0.0 {
+    if ns.dot(ng) < R::ZERO {
         ns = ng;
     }
     SurfacePoint { p, ng, ns, uv, material, entering }

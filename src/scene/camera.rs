@@ -1,5 +1,6 @@
 //! Pinhole camera: eye, look-at point, up vector and vertical field of view.
 
+use crate::geometry::{Real, RealVec3};
 use glam::Vec3;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -51,8 +52,15 @@ impl CameraFrame {
     /// corner of the image, (width, height) the bottom-right.
     #[inline]
     pub fn direction(&self, x: f32, y: f32) -> Vec3 {
-        let sx = 2.0 * x / self.width as f32 - 1.0;
-        let sy = 1.0 - 2.0 * y / self.height as f32;
-        self.forward + self.right * sx + self.up * sy
+        self.direction_in(x, y)
+    }
+    /// [`Self::direction`] computed in precision R (the frame's f32 vectors converted exactly).
+    #[inline]
+    pub fn direction_in<R: Real>(&self, x: R, y: R) -> R::V3 {
+        let two = R::from_f32(2.0);
+        let sx = two * x / R::from_u32(self.width) - R::ONE;
+        let sy = R::ONE - two * y / R::from_u32(self.height);
+        let v = R::V3::from_vec3;
+        v(self.forward) + v(self.right) * sx + v(self.up) * sy
     }
 }
