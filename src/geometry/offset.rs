@@ -6,10 +6,10 @@
 //! coordinate (integer arithmetic on the float bits); near the origin, where ULPs vanish, by a
 //! small absolute amount instead.
 //!
-//! The same rule serves f32 and f64 ([`Real::offset_coordinate`]): the hit point's error is a
-//! fixed number of ULPs of its coordinates whatever the float, so the step is INT_SCALE ULPs of
-//! each (on the i32 or i64 bits); the absolute step near the origin is FLOAT_SCALE for f32 and
-//! FLOAT_SCALE·2⁻²⁹ (the ratio of the epsilons) for f64.
+//! The same rule serves f32 and f64 ([`Real::offset_coordinate`]), on the i32 or i64 bits of
+//! each coordinate. f32 uses Wächter–Binder's constants; f64 the same steps scaled by 2⁻¹⁶
+//! (2²¹ f64 ULPs, and 2⁻³² near the origin): f64's 29 extra bits buy a step 2¹⁶ times smaller
+//! with 2¹³ to spare (see geometry/real.rs for the reasoning).
 
 use super::real::{Real, RealVec3};
 

@@ -58,6 +58,12 @@ pub trait Real:
     /// One coordinate `p` of a hit point moved off the surface along normal component `n`
     /// (Wächter–Binder, see [`crate::geometry::offset`]).
     fn offset_coordinate(p: Self, n: Self) -> Self;
+    /// How far [`Real::offset_coordinate`] moves coordinate `p` for a unit normal component.
+    #[inline]
+    fn offset_step(p: Self) -> Self {
+        let a = p.abs();
+        Self::offset_coordinate(a, Self::ONE) - a
+    }
 }
 
 /// The vector operations the generic code uses (all of them glam's own).
@@ -101,15 +107,14 @@ pub trait RealVec3<R>:
 }
 
 macro_rules! real_impl {
-    ($f:ty, $v:ty, $i:ty, $u:ty, $name:literal, $float_scale:expr) => {
+    ($f:ty, $v:ty, $i:ty, $u:ty, $name:literal, $int_scale:expr, $float_scale:expr) => {
         impl Real for $f {
             type V3 = $v;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const INFINITY: Self = <$f>::INFINITY;
             const EPSILON: Self = <$f>::EPSILON;
-            const SLAB_FAR_SCALE: Self =
-                1.0 + 2.0 * (3.0 * <$f>::EPSILON * 0.5) / (1.0 - 3.0 * <$f>::EPSILON * 0.5);
+            const SLAB_FAR_SCALE: Self = 1.0 + 2.0 * (3.0 * <$f>::EPSILON * 0.5) / (1.0 - 3.0 * <$f>::EPSILON * 0.5);
             const NAME: &'static str = $name;
 
             #[inline(always)]
@@ -168,8 +173,8 @@ macro_rules! real_impl {
             }
             #[inline(always)]
             fn offset_coordinate(p: Self, n: Self) -> Self {
-                use crate::geometry::offset::{INT_SCALE, ORIGIN};
-                let of_i = (INT_SCALE as $f * n) as $i;
+                use crate::geometry::offset::ORIGIN;
+                let of_i = ($int_scale * n) as $i;
                 let bits = p.to_bits() as $i;
                 let moved = <$f>::from_bits(bits.wrapping_add(if p < 0.0 { -of_i } else { of_i }) as $u);
                 if p.abs() < ORIGIN as $f { p + $float_scale * n } else { moved }
@@ -252,15 +257,19 @@ macro_rules! real_impl {
     };
 }
 
-// The near-origin step of the offset is an absolute amount standing in for "a few ULPs" where
-// ULPs vanish; for f64 it is the f32 one scaled by the ratio of the two epsilons (2⁻²⁹), so it
-// keeps the same size relative to the f64 error of the hit point.
-real_impl!(f32, Vec3, i32, u32, "f32", crate::geometry::offset::FLOAT_SCALE);
+// The offset's steps (see crate::geometry::offset). f32: Wächter–Binder's own, 256 ULPs and
+// 2⁻¹⁶ near the origin. f64 has 29 more mantissa bits: its steps are the f32 ones scaled by
+// 2⁻¹⁶ (2²¹ f64 ULPs, i.e. 2⁻³¹ of the coordinate against f32's 2⁻¹⁵; 2⁻³² near the origin),
+// so the f64 image is not limited by its offset, and the 13 bits left over are margin for hit
+// points whose error is set by a larger magnitude than their own (a sphere's centre far from
+// its surface: a ground sphere of radius 1e6 under a point near the origin, scenes/hard).
+real_impl!(f32, Vec3, i32, u32, "f32", crate::geometry::offset::INT_SCALE, crate::geometry::offset::FLOAT_SCALE);
 real_impl!(
     f64,
     DVec3,
     i64,
     u64,
     "f64",
-    crate::geometry::offset::FLOAT_SCALE as f64 * (f64::EPSILON / f32::EPSILON as f64)
+    crate::geometry::offset::INT_SCALE as f64 * 8192.0,
+    crate::geometry::offset::FLOAT_SCALE as f64 / 65536.0
 );

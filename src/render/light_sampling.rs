@@ -1,9 +1,9 @@
 //! Points on lights: a point light is itself; a sphere light is the disk of its radius facing
 //! the shaded point, sampled on an N×N jittered grid mapped concentrically onto the disk.
 
+use crate::geometry::{Real, RealVec3};
 use crate::sampling::{concentric_disk, jittered_cell};
 use crate::scene::Light;
-use crate::geometry::{Real, RealVec3};
 
 /// Sample k of the light's N×N grid as seen from `p`, with jitter `xi`, in p's precision (the
 /// disk sample itself is made in f32 and converted, so both precisions sample the same points).

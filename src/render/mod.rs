@@ -179,8 +179,12 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.queues = queues;
             tiles
         }
-        Engine::Scalar => render_scalar(scene, &PrimitiveSet::<f32>::from_scene_in(scene), region, opts, progress, t0, &mut stats),
-        Engine::Scalar64 => render_scalar(scene, &PrimitiveSet::<f64>::from_scene_in(scene), region, opts, progress, t0, &mut stats),
+        Engine::Scalar => {
+            render_scalar(scene, &PrimitiveSet::<f32>::from_scene_in(scene), region, opts, progress, t0, &mut stats)
+        }
+        Engine::Scalar64 => {
+            render_scalar(scene, &PrimitiveSet::<f64>::from_scene_in(scene), region, opts, progress, t0, &mut stats)
+        }
     };
     let (image, trace) = assemble(region, tiles);
     stats.trace = trace;

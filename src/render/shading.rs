@@ -95,9 +95,7 @@ pub struct PathRay<R: Real = f32> {
 pub fn camera_ray<R: Real>(frame: &CameraFrame, seed: u64, width: u32, x: u32, y: u32, s: u32, aa: u32) -> PathRay<R> {
     let key = SampleKey::camera(seed, y * width + x, s);
     let off = jittered_cell(s, aa, key.uniform2(0));
-    let dir = frame
-        .direction_in(R::from_u32(x) + R::from_f32(off.x), R::from_u32(y) + R::from_f32(off.y))
-        .normalize();
+    let dir = frame.direction_in(R::from_u32(x) + R::from_f32(off.x), R::from_u32(y) + R::from_f32(off.y)).normalize();
     let ray = Ray::up_to(R::V3::from_vec3(frame.eye), dir, R::INFINITY);
     PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE }
 }
@@ -134,21 +132,22 @@ pub fn count_ray(kind: RayKind, stats: &mut TraceStats) {
     }
 }
 
-/// How far from its origin a secondary ray's hit on the primitive it leaves counts as a self
-/// hit, in units of ε·max(|origin|∞, 1): 1024 ULPs, four times the Wächter–Binder step (see
-/// [`crate::geometry::offset`]), so it catches any re-hit the offset should have cleared. A
-/// secondary ray cannot legitimately re-hit its own primitive that close: a triangle is flat,
-/// and a ray leaving a sphere on either side meets it again only after a chord of 2r·cos θ.
-pub const SELF_HIT_ULPS: f32 = 1024.0;
+/// A secondary ray's hit on the primitive it leaves counts as a self hit when it lies closer to
+/// the ray's origin than this many offset steps (the distance [`offset_ray_origin`] moves the
+/// origin's largest coordinate: 256 ULPs of it, or the absolute step near the origin). The
+/// offset exists to clear such hits; a legitimate re-hit of one's own primitive cannot come
+/// that close: a triangle is flat, and a ray leaving a sphere on either side meets it again
+/// only after a chord of 2r·cos θ (unless the sphere itself is as small as the offset).
+pub const SELF_HIT_STEPS: f32 = 2.0;
 
-/// True when `ray`, leaving primitive `prim`, hits `prim` itself within [`SELF_HIT_ULPS`] of its
-/// origin (self-intersection: what shows as shadow acne). One primitive test per ray.
+/// True when `ray`, leaving primitive `prim`, hits `prim` itself within [`SELF_HIT_STEPS`]
+/// offset steps of its origin (self-intersection: what shows as shadow acne). One primitive
+/// test per secondary ray.
 #[inline]
 pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>) -> bool {
     let o = ray.origin.to_array();
-    let scale = o[0].abs().max(o[1].abs()).max(o[2].abs()).max(R::ONE);
-    let limit = R::from_f32(SELF_HIT_ULPS) * R::EPSILON * scale;
-    let near = Ray { tmax: ray.tmax.min(limit), ..*ray };
+    let step = R::offset_step(o[0]).max(R::offset_step(o[1])).max(R::offset_step(o[2]));
+    let near = Ray { tmax: ray.tmax.min(R::from_f32(SELF_HIT_STEPS) * step), ..*ray };
     prims.intersect(prim, &near).is_some()
 }
 

@@ -44,7 +44,8 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
         let n = if len > R::ZERO { d / len } else { R::V3::Z };
         let p = center + n * radius;
         // Texture coordinates only where a texture will read them (atan2 and asin are dear).
-        let uv = if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
+        let uv =
+            if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
         (p, n, n, uv, s.material)
     } else {
         let t = &scene.triangles[i - prims.spheres.len()];
