@@ -15,8 +15,11 @@ use octoray::testutil::{add_floor, add_uv_sphere, builder, camera, material};
 
 const ENGINES: [Engine; 3] = [Engine::Packet, Engine::Scalar, Engine::Scalar64];
 
+/// Renders with the self-hit counter on.
 fn run(scene: &Scene, engine: Engine) -> RenderOutput {
-    render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()
+    let mut scene = scene.clone();
+    scene.settings.count_self_hits = true;
+    render(&scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()
 }
 
 fn assert_clean(out: &RenderOutput, what: &str) {
@@ -199,7 +202,9 @@ fn refraction_path<R: Real>(scene: &Scene, ray: Ray<R>, max: usize) -> Vec<(Ray<
         let Some(hit) = hit else { break };
         let mut rec = Record::<R>::default();
         let mut stats = TraceStats::default();
-        shade(scene, &prims, &pr, Some(hit), R::ONE, &mut rec, &mut stats);
+        let mut scene = scene.clone();
+        scene.settings.count_self_hits = true;
+        shade(&scene, &prims, &pr, Some(hit), R::ONE, &mut rec, &mut stats);
         assert_eq!(stats.self_hits, 0);
         match rec.spawned.into_iter().find(|c| c.kind == RayKind::Refraction) {
             Some(c) => pr = c,

@@ -122,7 +122,7 @@ material = "glass"
             height: 200
         }
     );
-    assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42 });
+    assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42, ..Default::default() });
     assert_eq!(s.background, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(s.ambient, Vec3::splat(0.5));
     assert_eq!(s.textures.len(), 1);

@@ -50,6 +50,10 @@ pub struct RenderArgs {
     /// reference, one ray at a time) or `scalar64` (the reference in double precision).
     #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
     engine: EngineArg,
+    /// Count secondary rays that hit their own surface (self-intersection; reported in the
+    /// summary and `--stats`; costs one primitive test per secondary ray).
+    #[arg(long)]
+    self_hits: bool,
     /// Also render with the scalar reference and report how the two images differ (for
     /// `scalar` the other is `packet`; for `scalar64` it is the f32 `scalar`).
     #[arg(long)]
@@ -104,6 +108,7 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) -> Result<()> {
     if let Some(s) = a.seed {
         scene.settings.seed = s;
     }
+    scene.settings.count_self_hits = a.self_hits;
     Ok(())
 }
 
@@ -187,7 +192,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             "camera_hits": st.trace.camera_hits,
             "cutoff_rays": st.trace.cutoff_rays,
             "nonfinite_samples": st.trace.nonfinite_samples,
-            "self_hits": st.trace.self_hits,
+            "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
             "seconds": {
                 "load": load_seconds, "build": st.build_seconds, "render": st.render_seconds,
                 "write": write_seconds, "total": total_seconds,

@@ -130,7 +130,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             None => d.cutoff,
         };
         let seed = render.get("seed").map_or(Ok(d.seed as i64), |f| f.int_in(&cx, 0, i64::MAX))? as u64;
-        b.scene_mut().settings = RenderSettings { aa, max_depth, cutoff, seed };
+        b.scene_mut().settings = RenderSettings { aa, max_depth, cutoff, seed, ..RenderSettings::default() };
     }
 
     // [world]

@@ -165,6 +165,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     stats: &mut TraceStats,
 ) {
     let col = R::V3::from_vec3;
+    let count_self_hits = scene.settings.count_self_hits;
     let ray = &pr.ray;
     let (key, depth, throughput) = (pr.key, pr.depth, pr.throughput);
     let w = throughput * aa_weight;
@@ -213,7 +214,9 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 let contribution = w * weight * local;
                 if contribution.is_finite() {
                     let shadow = Ray::up_to(shadow_origin, l, dist);
-                    stats.self_hits += self_hit(prims, hit.prim, &shadow) as u64;
+                    if count_self_hits {
+                        stats.self_hits += self_hit(prims, hit.prim, &shadow) as u64;
+                    }
                     sink.shadow(shadow, contribution);
                 } else {
                     stats.nonfinite_samples += 1;
@@ -248,7 +251,9 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                     (ckey, d, RayKind::Gloss)
                 };
                 let ray = Ray::up_to(origin, dir, R::INFINITY);
-                stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                if count_self_hits {
+                    stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                }
                 sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t });
             }
         }
@@ -267,7 +272,9 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             };
             let key = key.child(Branch::Refract);
             let ray = Ray::up_to(origin, d, R::INFINITY);
-            stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+            if count_self_hits {
+                    stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                }
             sink.spawn(PathRay { ray, key, kind: RayKind::Refraction, depth: depth + 1, throughput: t });
         }
     }

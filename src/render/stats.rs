@@ -27,7 +27,8 @@ pub struct TraceStats {
     /// Secondary rays not traced because their throughput fell below the cutoff.
     pub cutoff_rays: u64,
     /// Secondary rays (shadow, reflection, gloss, refraction) that hit the primitive they leave
-    /// within a few ULPs of their origin: self-intersection, shadow acne (should be 0).
+    /// within two offset steps of their origin: self-intersection, shadow acne (should be 0).
+    /// Counted only with `RenderSettings::count_self_hits`.
     pub self_hits: u64,
 }
 

@@ -32,11 +32,14 @@ pub struct RenderSettings {
     /// by more than one level.
     pub cutoff: f32,
     pub seed: u64,
+    /// Count secondary rays that hit their own surface (`TraceStats::self_hits`; one primitive
+    /// test per secondary ray, so off unless asked for: `octoray render --self-hits`, tests).
+    pub count_self_hits: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0 }
+        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0, count_self_hits: false }
     }
 }
 
