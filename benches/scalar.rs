@@ -6,7 +6,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
 use octoray::formats::load_scene;
-use octoray::geometry::{Ray, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle};
+use octoray::geometry::offset::offset_ray_origin_fixed;
+use octoray::geometry::{
+    Ray, offset_ray_origin, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle,
+};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -81,5 +84,26 @@ fn traversal(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels, traversal);
+/// The cost of the self-intersection offset: Wächter–Binder (integer ULP steps, a branch per
+/// coordinate) against a fixed epsilon along the normal (PERF.md section 7).
+fn offsets(c: &mut Criterion) {
+    let pts: Vec<(Vec3, Vec3)> = (0..1024)
+        .map(|i| {
+            let t = i as f32 * 0.37;
+            let p = Vec3::new(t.sin() * 3.0, (t * 0.7).cos() * 0.01, t * 0.01 - 4.0);
+            (p, Vec3::new(t.cos(), 0.5, t.sin()).normalize())
+        })
+        .collect();
+    let mut g = c.benchmark_group("offset");
+    g.throughput(Throughput::Elements(pts.len() as u64));
+    g.bench_function("wachter-binder f32", |b| {
+        b.iter(|| pts.iter().fold(Vec3::ZERO, |acc, &(p, n)| acc + offset_ray_origin(black_box(p), n)))
+    });
+    g.bench_function("fixed epsilon f32", |b| {
+        b.iter(|| pts.iter().fold(Vec3::ZERO, |acc, &(p, n)| acc + offset_ray_origin_fixed(black_box(p), n, 1e-4)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kernels, traversal, offsets);
 criterion_main!(benches);

@@ -272,7 +272,7 @@ fn slab_path<R: Real>(scene: &Scene, tilt: f32, thickness: f32) {
     let predicted = thickness as f64 * (ti - tt).sin() / tt.cos();
     let shift = line_distance(&out, ray.origin);
     // Each of the two faces moves its ray's origin by up to one offset step (at most 1.5e-5
-    // for f32 near the origin, 2.3e-10 for f64), which moves the ray's line by as much.
+    // for f32 near the origin, 3.7e-9 for f64), which moves the ray's line by as much.
     let step = R::offset_step(R::ZERO).to_f64();
     let tolerance = 2.0 * step + 1e-3 * predicted;
     println!("{}: sideways shift {shift:e}, Snell {predicted:e}, tolerance {tolerance:e}", R::NAME);

@@ -7,9 +7,8 @@
 //! small absolute amount instead.
 //!
 //! The same rule serves f32 and f64 ([`Real::offset_coordinate`]), on the i32 or i64 bits of
-//! each coordinate. f32 uses Wächter–Binder's constants; f64 the same steps scaled by 2⁻¹⁶
-//! (2²¹ f64 ULPs, and 2⁻³² near the origin): f64's 29 extra bits buy a step 2¹⁶ times smaller
-//! with 2¹³ to spare (see geometry/real.rs for the reasoning).
+//! each coordinate. f32 uses Wächter–Binder's constants; f64 2²¹ ULPs (the f32 step scaled by
+//! 2⁻¹⁶) and 2⁻²⁸ near the origin (see geometry/real.rs for the reasoning).
 
 use super::real::{Real, RealVec3};
 

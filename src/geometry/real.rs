@@ -258,11 +258,12 @@ macro_rules! real_impl {
 }
 
 // The offset's steps (see crate::geometry::offset). f32: Wächter–Binder's own, 256 ULPs and
-// 2⁻¹⁶ near the origin. f64 has 29 more mantissa bits: its steps are the f32 ones scaled by
-// 2⁻¹⁶ (2²¹ f64 ULPs, i.e. 2⁻³¹ of the coordinate against f32's 2⁻¹⁵; 2⁻³² near the origin),
-// so the f64 image is not limited by its offset, and the 13 bits left over are margin for hit
-// points whose error is set by a larger magnitude than their own (a sphere's centre far from
-// its surface: a ground sphere of radius 1e6 under a point near the origin, scenes/hard).
+// 2⁻¹⁶ near the origin. f64 has 29 more mantissa bits: its ULP step is the f32 one scaled by
+// 2⁻¹⁶ (2²¹ f64 ULPs, i.e. 2⁻³¹ of the coordinate against f32's 2⁻¹⁵), so the f64 image is
+// not limited by its offset, with 2¹³ to spare. Near the origin a hit point's error is set by
+// larger magnitudes than its own (the centre of a ground sphere of radius 1e6 under a point
+// near the origin gives errors of ~1e-10: scenes/hard/tiny_far.toml), so the absolute step is
+// scaled by 2⁻¹² only: 2⁻²⁸ ≈ 3.7e-9, still 4e-5 of a 1e-4-sized object.
 real_impl!(f32, Vec3, i32, u32, "f32", crate::geometry::offset::INT_SCALE, crate::geometry::offset::FLOAT_SCALE);
 real_impl!(
     f64,
@@ -271,5 +272,5 @@ real_impl!(
     u64,
     "f64",
     crate::geometry::offset::INT_SCALE as f64 * 8192.0,
-    crate::geometry::offset::FLOAT_SCALE as f64 / 65536.0
+    crate::geometry::offset::FLOAT_SCALE as f64 / 4096.0
 );

@@ -273,8 +273,8 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             let key = key.child(Branch::Refract);
             let ray = Ray::up_to(origin, d, R::INFINITY);
             if count_self_hits {
-                    stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
-                }
+                stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+            }
             sink.spawn(PathRay { ray, key, kind: RayKind::Refraction, depth: depth + 1, throughput: t });
         }
     }
