@@ -35,11 +35,21 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Where the N×N samples of pixels, sphere lights and gloss go (jittered by default).
     pub pattern: SamplePattern,
+    /// Count secondary rays that hit their own surface (`TraceStats::self_hits`; one primitive
+    /// test per secondary ray, so off unless asked for: `octoray render --self-hits`, tests).
+    pub count_self_hits: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { aa: 1, max_depth: 5, cutoff: 1.0 / 255.0, seed: 0, pattern: SamplePattern::Jittered }
+        RenderSettings {
+            aa: 1,
+            max_depth: 5,
+            cutoff: 1.0 / 255.0,
+            seed: 0,
+            pattern: SamplePattern::Jittered,
+            count_self_hits: false,
+        }
     }
 }
 
