@@ -193,8 +193,14 @@ impl<R: Real> ShadeSink<R> for Record<R> {
 fn refraction_path<R: Real>(scene: &Scene, ray: Ray<R>, max: usize) -> Vec<(Ray<R>, Option<u32>)> {
     let prims = PrimitiveSet::<R>::from_scene_in(scene);
     let bvh = Bvh::build(&prims);
-    let mut pr =
-        PathRay { ray, key: SampleKey::camera(0, 0, 0), kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE };
+    let mut pr = PathRay {
+        ray,
+        key: SampleKey::camera(0, 0, 0),
+        kind: RayKind::Camera,
+        depth: 1,
+        throughput: R::V3::ONE,
+        split: R::ONE,
+    };
     let mut path = Vec::new();
     for _ in 0..max {
         let hit = bvh.intersect(&pr.ray);

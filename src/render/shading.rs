@@ -85,6 +85,10 @@ pub struct PathRay<R: Real = f32> {
     pub depth: u32,
     /// Product of the coefficients and 1/N² factors from the camera to this ray.
     pub throughput: R::V3,
+    /// Product of the 1/N² sample splits (gloss) in `throughput`: throughput / split is the
+    /// product of the material coefficients alone, what the cutoff compares, so a glossy lobe
+    /// is traced or cut as a whole whatever its sample count.
+    pub split: R,
 }
 
 /// Camera ray of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y) in an image `width`
@@ -107,7 +111,7 @@ pub fn camera_ray<R: Real>(
     let off = pattern.point(s, aa, key.uniform2(0));
     let dir = frame.direction_in(R::from_u32(x) + R::from_f32(off.x), R::from_u32(y) + R::from_f32(off.y)).normalize();
     let ray = Ray::up_to(R::V3::from_vec3(frame.eye), dir, R::INFINITY);
-    PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE }
+    PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE, split: R::ONE }
 }
 
 /// Where shading puts its results; each engine implements it (the scalar engine in f32 and
@@ -252,8 +256,10 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     if c.reflectivity.max_element() > 0.0 {
         let r = reflect(ray.dir, sp.ns);
         let n = m.gloss.grid_n();
+        let split = pr.split * (R::ONE / R::from_u32(n * n));
         let t = throughput * col(c.reflectivity) * (R::ONE / R::from_u32(n * n));
-        if t.max_element() < cutoff {
+        // The lobe's coefficients without this or any earlier sample split.
+        if (throughput * col(c.reflectivity) * (R::ONE / pr.split)).max_element() < cutoff {
             stats.cutoff_rays += (n * n) as u64;
         } else {
             let origin = offset_ray_origin(sp.p, sp.ng);
@@ -274,13 +280,13 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 if count_self_hits {
                     stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
                 }
-                sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t });
+                sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t, split });
             }
         }
     }
     if m.transmits() {
         let t = throughput * col(m.transmission);
-        if t.max_element() < cutoff {
+        if (t * (R::ONE / pr.split)).max_element() < cutoff {
             stats.cutoff_rays += 1;
         } else {
             let ior = R::from_f32(m.ior);
@@ -295,7 +301,14 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             if count_self_hits {
                 stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
             }
-            sink.spawn(PathRay { ray, key, kind: RayKind::Refraction, depth: depth + 1, throughput: t });
+            sink.spawn(PathRay {
+                ray,
+                key,
+                kind: RayKind::Refraction,
+                depth: depth + 1,
+                throughput: t,
+                split: pr.split,
+            });
         }
     }
 }

@@ -43,6 +43,7 @@ struct RayQueue<'b> {
     origin: [BVec<'b, f32>; 3],
     dir: [BVec<'b, f32>; 3],
     throughput: [BVec<'b, f32>; 3],
+    split: BVec<'b, f32>,
     /// Index of the pixel in the tile's framebuffer.
     slot: BVec<'b, u32>,
     /// The sampling key's pixel, sample and path (the seed is the scene's).
@@ -69,6 +70,7 @@ impl<'b> RayQueue<'b> {
             origin: soa3(bump, cap),
             dir: soa3(bump, cap),
             throughput: soa3(bump, cap),
+            split: BVec::with_capacity_in(cap, bump),
             slot: BVec::with_capacity_in(cap, bump),
             key_pixel: BVec::with_capacity_in(cap, bump),
             key_sample: BVec::with_capacity_in(cap, bump),
@@ -86,6 +88,7 @@ impl<'b> RayQueue<'b> {
             self.dir[c].push(pr.ray.dir[c]);
             self.throughput[c].push(pr.throughput[c]);
         }
+        self.split.push(pr.split);
         self.slot.push(slot);
         self.key_pixel.push(pr.key.pixel);
         self.key_sample.push(pr.key.sample);
@@ -100,6 +103,7 @@ impl<'b> RayQueue<'b> {
             kind: KINDS[self.kind[i] as usize],
             depth,
             throughput: v(&self.throughput),
+            split: self.split[i],
         }
     }
     fn clear(&mut self) {
@@ -108,6 +112,7 @@ impl<'b> RayQueue<'b> {
             self.dir[c].clear();
             self.throughput[c].clear();
         }
+        self.split.clear();
         self.slot.clear();
         self.key_pixel.clear();
         self.key_sample.clear();
@@ -418,8 +423,8 @@ impl QueueMemory {
 /// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
 /// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
 pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
-    // origin, dir, throughput; slot, key pixel, key sample; path; kind; closest hit
-    let ray = 9 * 4 + 3 * 4 + 8 + 1 + std::mem::size_of::<Hit>();
+    // origin, dir, throughput, split; slot, key pixel, key sample; path; kind; closest hit
+    let ray = 10 * 4 + 3 * 4 + 8 + 1 + std::mem::size_of::<Hit>();
     let shadow = 10 * 4 + 4; // origin, dir, tmax, contribution; slot
     (max_depth as usize + 1) * capacity * ray + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
