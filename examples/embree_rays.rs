@@ -37,7 +37,7 @@ use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray::geometry::Ray;
+use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::{HitPacket, RayPacket};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -71,6 +71,9 @@ struct Args {
     /// Tracing engine: scalar.
     #[arg(long, default_value = "scalar")]
     engine: String,
+    /// Ray–triangle test: watertight (the default) or moeller.
+    #[arg(long, default_value = "watertight")]
+    triangle_test: String,
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
@@ -272,17 +275,10 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet) -> Result<Box<dyn Engine
 
 /// octoray's primitives for the anchor's scene: primID = index in the file's list (a scene
 /// holds only spheres or only triangles, so octoray's ids equal Embree's).
-fn primitives(sd: &SceneData) -> PrimitiveSet {
+fn primitives(sd: &SceneData, test: TriangleTest) -> PrimitiveSet {
     let spheres = sd.spheres.iter().map(|s| (Vec3::new(s[0], s[1], s[2]), s[3])).collect();
-    let triangles = sd
-        .tris
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| Vec3::from(sd.verts[i as usize]));
-            TriangleEdges { v0: a, e1: b - a, e2: c - a }
-        })
-        .collect();
-    PrimitiveSet { spheres, triangles }
+    let corners = sd.tris.iter().map(|t| t.map(|i| Vec3::from(sd.verts[i as usize]))).collect();
+    PrimitiveSet::from_corners(spheres, corners, test)
 }
 
 /// Results of one pass over a set.
@@ -457,7 +453,12 @@ fn run(args: &Args) -> Result<(), String> {
         embree_spec::H
     );
 
-    let prims = primitives(&sd);
+    let test = match args.triangle_test.as_str() {
+        "moeller" => TriangleTest::Moeller,
+        "watertight" => TriangleTest::Watertight,
+        other => return Err(format!("unknown --triangle-test {other:?} (known: moeller, watertight)")),
+    };
+    let prims = primitives(&sd, test);
     // Build timing: one untimed warm-up build, then `build_reps` timed ones; the last is traced.
     let mut engine = make_engine(&args.engine, &prims)?;
     let mut bt = Vec::new();

@@ -4,7 +4,7 @@ use glam::Vec3;
 use octoray::accel::bvh::BuildOptions;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PrimitiveSet};
-use octoray::geometry::Ray;
+use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::{HitPacket, RayPacket};
 use proptest::prelude::*;
 
@@ -158,7 +158,7 @@ proptest! {
         triangles in prop::collection::vec(triangle(), 0..60),
         rays in prop::collection::vec(ray(), 1..60),
     ) {
-        let prims = PrimitiveSet { spheres, triangles };
+        let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::default());
         let rays = aimed(&prims, &rays);
         if let Err(e) = check(&prims, &rays) {
             return Err(TestCaseError::fail(e));
@@ -192,16 +192,17 @@ fn empty_scene() {
 #[test]
 fn one_primitive() {
     let rays = random_rays(300, 8.0);
-    check(&PrimitiveSet { spheres: vec![(Vec3::new(0.1, 0.2, 0.3), 1.5)], triangles: vec![] }, &rays).unwrap();
+    check(&PrimitiveSet::from_edges(vec![(Vec3::new(0.1, 0.2, 0.3), 1.5)], vec![], TriangleTest::default()), &rays)
+        .unwrap();
     let tri =
         TriangleEdges { v0: Vec3::new(-2.0, -1.0, 0.5), e1: Vec3::new(4.0, 0.0, 0.1), e2: Vec3::new(1.0, 3.0, -0.2) };
-    let prims = PrimitiveSet { spheres: vec![], triangles: vec![tri] };
+    let prims = PrimitiveSet::from_edges(vec![], vec![tri], TriangleTest::default());
     check(&prims, &rays).unwrap();
     let brute = BruteForce { prims: &prims };
     assert!(rays.iter().any(|r| brute.intersect(r).is_some()), "no ray hit the triangle: the test is void");
     // A flat triangle in the plane z = 0 and axis-parallel rays in and across that plane.
     let flat = TriangleEdges { v0: Vec3::ZERO, e1: Vec3::X, e2: Vec3::Y };
-    let prims = PrimitiveSet { spheres: vec![(Vec3::new(5.0, 0.0, 0.0), 0.5)], triangles: vec![flat] };
+    let prims = PrimitiveSet::from_edges(vec![(Vec3::new(5.0, 0.0, 0.0), 0.5)], vec![flat], TriangleTest::default());
     let mut rays = vec![];
     for x in [0.0f32, 0.25, 1.0] {
         rays.push(Ray::new(Vec3::new(x, 0.25, -3.0), Vec3::Z));
@@ -225,7 +226,8 @@ fn tangent_rays_at_the_sphere_box() {
         let y = f32::from_bits(((c.y + r).to_bits() as i32 + k) as u32);
         rays.push(Ray::segment(Vec3::new(-5.0, y, c.z), Vec3::X, 10.0));
     }
-    let prims = PrimitiveSet { spheres: vec![(c, r), (Vec3::new(3.0, 0.0, 0.0), 0.2)], triangles: vec![] };
+    let prims =
+        PrimitiveSet::from_edges(vec![(c, r), (Vec3::new(3.0, 0.0, 0.0), 0.2)], vec![], TriangleTest::default());
     check(&prims, &rays).unwrap();
 }
 
@@ -241,7 +243,7 @@ fn identical_centroids() {
             TriangleEdges { v0: c - (e1 + e2) / 3.0, e1, e2 }
         })
         .collect();
-    let prims = PrimitiveSet { spheres, triangles };
+    let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::default());
     for opt in PRESETS {
         let bvh = Bvh::build_with(&prims, opt);
         assert!(bvh.nodes.len() < 2 * prims.len());
@@ -261,7 +263,7 @@ fn deep_chain_of_geometric_spheres() {
     // 64-entry traversal stack: f32's range bounds such chains at about 40 levels.
     let n = 120;
     let spheres: Vec<(Vec3, f32)> = (0..n).map(|i| (Vec3::new(2f32.powi(i), 0.0, 0.0), 2f32.powi(i) * 0.1)).collect();
-    let prims = PrimitiveSet { spheres, triangles: vec![] };
+    let prims = PrimitiveSet::from_edges(spheres, vec![], TriangleTest::default());
     for opt in PRESETS {
         let depth = Bvh::build_with(&prims, opt).depth();
         assert!(depth > 20, "{opt:?}: depth {depth}");

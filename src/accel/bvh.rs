@@ -6,7 +6,7 @@
 //! uses the conservative slab test of [`Aabb::intersect`], so no box containing a hit is missed.
 
 use super::{Aggregate, Hit, PrimitiveSet};
-use crate::geometry::{Aabb, Ray, ray::reciprocal};
+use crate::geometry::{Aabb, Ray, ray::reciprocal, triangle_intersector_watertight::ShearedRay};
 use glam::Vec3;
 
 /// One node: its box, and either (first primitive, count > 0) for a leaf or (left child, 0)
@@ -214,11 +214,12 @@ impl<'a> Bvh<'a> {
         if self.prims.is_empty() {
             return None;
         }
+        let sheared = ShearedRay::new(ray);
         traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
             let mut r = *r;
             let mut best = None;
             for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
-                if let Some(h) = self.prims.intersect(p, &r) {
+                if let Some(h) = self.prims.intersect_with(p, &r, &sheared) {
                     r.tmax = h.t;
                     best = Some(h);
                     if any_hit {

@@ -15,9 +15,11 @@
 use super::bvh::{BuildOptions, Bvh, BvhNode, traverse_binary};
 use super::bvh8::Bvh8;
 use super::{Hit, PrimitiveSet};
-use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::geometry::triangle_intersector_watertight::ShearedRay;
+use crate::geometry::{Ray, TriangleTest};
 use crate::packet::ray_packet::Vec3x8;
+use crate::packet::triangle_intersector_watertight8::{self, ShearedRays8};
 use crate::packet::{
     HitPacket, RayPacket, SphereBatch, TriangleBatch, sphere_intersector8, triangle_intersector_moeller8,
 };
@@ -68,11 +70,7 @@ impl PacketBvh {
         let mut sphere_batches = Vec::new();
         for node in nodes.iter_mut().filter(|n| n.is_leaf()) {
             let ids = &bvh.order[node.first as usize..(node.first + node.count) as usize];
-            let tris: Vec<_> = ids
-                .iter()
-                .filter(|&&p| p >= n_spheres)
-                .map(|&p| (p, prims.triangles[(p - n_spheres) as usize]))
-                .collect();
+            let tris: Vec<u32> = ids.iter().copied().filter(|&p| p >= n_spheres).collect();
             let sphs: Vec<_> = ids
                 .iter()
                 .filter(|&&p| p < n_spheres)
@@ -86,7 +84,15 @@ impl PacketBvh {
             // (the batch constructors assert it).
             if !tris.is_empty() {
                 leaf.triangles = triangle_batches.len() as u32;
-                triangle_batches.push(TriangleBatch::new(&tris));
+                let j = |p: u32| (p - n_spheres) as usize;
+                triangle_batches.push(match prims.triangle_test {
+                    TriangleTest::Moeller => {
+                        TriangleBatch::new(&tris.iter().map(|&p| (p, prims.triangles[j(p)])).collect::<Vec<_>>())
+                    }
+                    TriangleTest::Watertight => TriangleBatch::new_watertight(
+                        &tris.iter().map(|&p| (p, prims.corners[j(p)])).collect::<Vec<_>>(),
+                    ),
+                });
             }
             if !sphs.is_empty() {
                 leaf.spheres = sphere_batches.len() as u32;
@@ -401,9 +407,17 @@ fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
 /// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
 #[inline]
 fn triangles1(b: &TriangleBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
-    let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
-    let (mut mask, t, u, vv) = triangle_intersector_moeller8::intersect8(&r, v(&b.v0), v(&b.e1), v(&b.e2));
+    let (p0, p1, p2) = b.lanes();
+    let (mut mask, t, u, vv) = match b.test {
+        TriangleTest::Moeller => triangle_intersector_moeller8::intersect8(&r, p0, p1, p2),
+        TriangleTest::Watertight => {
+            // The packet is one ray broadcast: its scalar shear, broadcast, is every lane's.
+            let ray = Ray { origin: r.origin.lane(0), dir: r.dir.lane(0), tmin: 0.0, tmax: 0.0 };
+            let s = ShearedRays8::splat(&ShearedRay::new(&ray));
+            triangle_intersector_watertight8::intersect8(&s, r.tmin, r.tmax, p0, p1, p2)
+        }
+    };
     mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })
 }

@@ -3,6 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use octoray::formats::image_out::{ImageFormat, write_image};
 use octoray::formats::load_scene;
+use octoray::geometry::TriangleTest;
 use octoray::render::{self, Engine, Region, RenderOptions};
 use octoray::scene::{Light, Scene};
 use octoray::{Error, Result};
@@ -50,12 +51,23 @@ pub struct RenderArgs {
     /// reference, one ray at a time).
     #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
     engine: EngineArg,
+    /// Ray–triangle test of both engines: `watertight` (Woop–Benthin–Wald: no ray slips
+    /// between triangles that share an edge or vertex; the default) or `moeller`
+    /// (Möller–Trumbore, slightly faster, can leak at shared edges and vertices).
+    #[arg(long, value_enum, default_value_t = TriangleTestArg::Watertight)]
+    triangle_test: TriangleTestArg,
     /// Also render with the scalar reference and report how the two images differ.
     #[arg(long)]
     check_reference: bool,
     /// No progress bar and no summary.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TriangleTestArg {
+    Moeller,
+    Watertight,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -150,7 +162,11 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         EngineArg::Packet => Engine::Packet,
         EngineArg::Scalar => Engine::Scalar,
     };
-    let opts = RenderOptions { threads: a.threads, region, engine, ..Default::default() };
+    let triangle_test = match a.triangle_test {
+        TriangleTestArg::Moeller => TriangleTest::Moeller,
+        TriangleTestArg::Watertight => TriangleTest::Watertight,
+    };
+    let opts = RenderOptions { threads: a.threads, region, engine, triangle_test, ..Default::default() };
     let out = render::render(&scene, &opts, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -167,6 +183,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             "scene": a.scene.display().to_string(),
             "output": output.display().to_string(),
             "engine": engine.name(),
+            "triangle_test": triangle_test.name(),
             "width": w,
             "height": h,
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),

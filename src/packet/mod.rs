@@ -8,6 +8,7 @@
 pub mod ray_packet;
 pub mod sphere_intersector8;
 pub mod triangle_intersector_moeller8;
+pub mod triangle_intersector_watertight8;
 
 pub use ray_packet::{HitPacket, RayPacket};
 pub use sphere_intersector8::SphereBatch;

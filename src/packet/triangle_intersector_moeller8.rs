@@ -1,38 +1,56 @@
-//! Möller–Trumbore for 8 rays at once, against single triangles and SoA batches of 8.
+//! Möller–Trumbore for 8 rays at once, against single triangles and SoA batches of 8 (a batch
+//! may instead hold corners for the watertight test, `triangle_intersector_watertight8`).
 //!
 //! Same algorithm and operation order as `geometry::triangle_intersector_moeller`, lane for
 //! lane: a lane hits exactly when the scalar kernel would, with the same t, u and v bits.
 
 use super::ray_packet::{HitPacket, RayPacket, Vec3x8};
+use super::triangle_intersector_watertight8::{self, ShearedRays8};
 use crate::accel::primitives::TriangleEdges;
+use crate::geometry::TriangleTest;
+use glam::Vec3;
 use wide::f32x8;
 
-/// Up to 8 triangles in SoA form (v0, e1, e2 per lane) with their primitive ids; unused lanes
-/// hold a degenerate triangle (det = 0) that never hits.
+/// Up to 8 triangles in SoA form with their primitive ids, in the form their test needs:
+/// Möller–Trumbore: `p0, p1, p2` = v0, e1, e2; watertight: the corners v0, v1, v2. Unused
+/// lanes hold a degenerate triangle at the origin that never hits (det = 0 in both tests).
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleBatch {
-    pub v0: [[f32; 8]; 3],
-    pub e1: [[f32; 8]; 3],
-    pub e2: [[f32; 8]; 3],
+    pub p0: [[f32; 8]; 3],
+    pub p1: [[f32; 8]; 3],
+    pub p2: [[f32; 8]; 3],
     pub prim: [u32; 8],
     pub len: u32,
+    pub test: TriangleTest,
 }
 
 impl TriangleBatch {
+    /// A Möller–Trumbore batch.
     pub fn new(tris: &[(u32, TriangleEdges)]) -> Self {
+        let v: Vec<(u32, [Vec3; 3])> = tris.iter().map(|(id, t)| (*id, [t.v0, t.e1, t.e2])).collect();
+        Self::with_vectors(&v, TriangleTest::Moeller)
+    }
+
+    /// A watertight batch of triangles given by their corners.
+    pub fn new_watertight(tris: &[(u32, [Vec3; 3])]) -> Self {
+        Self::with_vectors(tris, TriangleTest::Watertight)
+    }
+
+    fn with_vectors(tris: &[(u32, [Vec3; 3])], test: TriangleTest) -> Self {
         assert!(tris.len() <= 8, "a batch holds at most 8 triangles");
         let mut b = TriangleBatch {
-            v0: [[0.0; 8]; 3],
-            e1: [[0.0; 8]; 3],
-            e2: [[0.0; 8]; 3],
+            p0: [[0.0; 8]; 3],
+            p1: [[0.0; 8]; 3],
+            p2: [[0.0; 8]; 3],
             prim: [u32::MAX; 8],
             len: tris.len() as u32,
+            test,
         };
-        for (i, (id, t)) in tris.iter().enumerate() {
+        for (i, (id, [p0, p1, p2])) in tris.iter().enumerate() {
             for c in 0..3 {
-                b.v0[c][i] = t.v0[c];
-                b.e1[c][i] = t.e1[c];
-                b.e2[c][i] = t.e2[c];
+                b.p0[c][i] = p0[c];
+                b.p1[c][i] = p1[c];
+                b.p2[c][i] = p2[c];
             }
             b.prim[i] = *id;
         }
@@ -44,12 +62,23 @@ impl TriangleBatch {
         Vec3x8 { x: f32x8::splat(a[0][i]), y: f32x8::splat(a[1][i]), z: f32x8::splat(a[2][i]) }
     }
 
+    /// The three stored vectors of every lane.
+    #[inline]
+    pub fn lanes(&self) -> (Vec3x8, Vec3x8, Vec3x8) {
+        let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+        (v(&self.p0), v(&self.p1), v(&self.p2))
+    }
+
     /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+        let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
         for i in 0..self.len as usize {
-            let (v0, e1, e2) = (Self::splat(&self.v0, i), Self::splat(&self.e1, i), Self::splat(&self.e2, i));
-            let (mask, t, u, v) = intersect8(rays, v0, e1, e2);
+            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
+            let (mask, t, u, v) = match &sheared {
+                None => intersect8(rays, p0, p1, p2),
+                Some(s) => triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2),
+            };
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], u, v);
         }
@@ -58,9 +87,13 @@ impl TriangleBatch {
     /// Shadow rays: lanes of `occluded` become set when any triangle lies within (tmin, tmax).
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
+        let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
         for i in 0..self.len as usize {
-            let (v0, e1, e2) = (Self::splat(&self.v0, i), Self::splat(&self.e1, i), Self::splat(&self.e2, i));
-            *occluded |= intersect8(rays, v0, e1, e2).0;
+            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
+            *occluded |= match &sheared {
+                None => intersect8(rays, p0, p1, p2).0,
+                Some(s) => triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2).0,
+            };
         }
     }
 }

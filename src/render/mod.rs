@@ -13,6 +13,7 @@ pub use framebuffer::{Framebuffer, PixelSum};
 pub use stats::{RayCounts, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
+use crate::geometry::TriangleTest;
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -102,6 +103,8 @@ pub struct RenderOptions {
     /// Acceleration of the scalar engine (the packet engine always uses its packet BVH).
     pub accel: AccelKind,
     pub engine: Engine,
+    /// Ray–triangle test of both engines' aggregates.
+    pub triangle_test: TriangleTest,
 }
 
 impl Default for RenderOptions {
@@ -113,6 +116,7 @@ impl Default for RenderOptions {
             tile_order: TileOrder::RowMajor,
             accel: AccelKind::Bvh,
             engine: Engine::Packet,
+            triangle_test: TriangleTest::default(),
         }
     }
 }
@@ -157,7 +161,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Syn
 
 fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
     let t0 = Instant::now();
-    let prims = PrimitiveSet::from_scene(scene);
+    let prims = PrimitiveSet::from_scene_with(scene, opts.triangle_test);
     let region = opts.region.unwrap_or(Region::full(scene.camera.width, scene.camera.height));
     let mut stats = RenderStats::default();
     let tiles = match opts.engine {
