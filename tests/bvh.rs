@@ -157,8 +157,10 @@ proptest! {
         spheres in prop::collection::vec(sphere(), 0..40),
         triangles in prop::collection::vec(triangle(), 0..60),
         rays in prop::collection::vec(ray(), 1..60),
+        watertight in any::<bool>(),
     ) {
-        let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::default());
+        let test = if watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
+        let prims = PrimitiveSet::from_edges(spheres, triangles, test);
         let rays = aimed(&prims, &rays);
         if let Err(e) = check(&prims, &rays) {
             return Err(TestCaseError::fail(e));

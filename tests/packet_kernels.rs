@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 use octoray::accel::primitives::TriangleEdges;
+use octoray::geometry::triangle_intersector_watertight::intersect_triangle_watertight;
 use octoray::geometry::{Ray, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle};
 use octoray::packet::{HitPacket, RayPacket, SphereBatch, TriangleBatch};
 use proptest::prelude::*;
@@ -98,6 +99,44 @@ proptest! {
         }
     }
 
+    /// The watertight batch, with some rays aimed exactly at a vertex or an edge midpoint of
+    /// the batch (where the f32 edge functions can come out exactly 0 and the f64 fallback
+    /// runs for those lanes only) and packets of one ray broadcast (the shared-axis path).
+    #[test]
+    fn watertight_batch_equals_scalar(
+        rays in prop::collection::vec((ray(), 0usize..24), 1..=8),
+        tris in prop::collection::vec((v3(), v3(), v3()), 1..=8),
+        broadcast in any::<bool>(),
+    ) {
+        let corners: Vec<(u32, [Vec3; 3])> =
+            tris.iter().enumerate().map(|(i, &(a, b, c))| (100 + i as u32, [a, b, c])).collect();
+        let mut rays: Vec<Ray> = rays.iter().map(|&(r, k)| {
+            // k < 8: aimed at a vertex; 8..16: at an edge midpoint; else as drawn.
+            let [a, b, c] = corners[k % corners.len()].1;
+            let target = match k / 8 { 0 => [a, b, c][k % 3], 1 => ([a, b, c][k % 3] + [b, c, a][k % 3]) * 0.5, _ => return r };
+            let d = target - r.origin;
+            if d.length() < 1e-3 { r } else { Ray { dir: d.normalize(), ..r } }
+        }).collect();
+        if broadcast {
+            rays = vec![rays[0]; 8];
+        }
+        let batch = TriangleBatch::new_watertight(&corners);
+        let mut packet = RayPacket::from_rays(&rays);
+        let mut hits = HitPacket::default();
+        batch.intersect_packet(&mut packet, &mut hits);
+        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, corners.len(), |r, i| {
+            let [a, b, c] = corners[i].1;
+            intersect_triangle_watertight(r, a, b, c).map(|h| (h.t, h.u, h.v))
+        })).collect();
+        let ids: Vec<u32> = corners.iter().map(|e| e.0).collect();
+        check_lanes(&rays, &packet, &hits, &expect, &ids);
+        let mut occ = wide::f32x8::ZERO;
+        batch.occluded_packet(&RayPacket::from_rays(&rays), &mut occ);
+        for (lane, e) in expect.iter().enumerate() {
+            prop_assert_eq!(occ.to_bitmask() & (1 << lane) != 0, e.is_some());
+        }
+    }
+
     #[test]
     fn sphere_batch_equals_scalar(rays in prop::collection::vec(ray(), 1..=8), spheres in prop::collection::vec((v3(), 0.01f32..2.0), 1..=8)) {
         let list: Vec<(u32, Vec3, f32)> = spheres.iter().enumerate().map(|(i, &(c, r))| (7 + i as u32, c, r)).collect();
@@ -128,6 +167,20 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
     let expect: Vec<_> =
         rays.iter().map(|r| intersect_triangle(r, e.v0, e.e1, e.e2).map(|h| (0, h.t, h.u, h.v))).collect();
     check_lanes(&rays, &packet, &hits, &expect, &[0]);
+    // The watertight batch on the same rays, and on axis-parallel rays through the triangle's
+    // vertices and edges, where edge functions are exactly 0 in f32 (the f64 fallback lanes).
+    let axis: Vec<Ray> = targets.iter().map(|&t| Ray::new(t - Vec3::Z * 2.0, Vec3::Z)).collect();
+    for rays in [&rays, &axis] {
+        let mut packet = RayPacket::from_rays(rays);
+        let mut hits = HitPacket::default();
+        TriangleBatch::new_watertight(&[(0, [a, b, c])]).intersect_packet(&mut packet, &mut hits);
+        let expect: Vec<_> =
+            rays.iter().map(|r| intersect_triangle_watertight(r, a, b, c).map(|h| (0, h.t, h.u, h.v))).collect();
+        if std::ptr::eq(rays, &axis) {
+            assert!(expect.iter().all(Option::is_some), "axis rays exactly through the closed triangle: {expect:?}");
+        }
+        check_lanes(rays, &packet, &hits, &expect, &[0]);
+    }
 
     let center = Vec3::new(0.5, -0.25, 2.0);
     let rays: Vec<Ray> = (0..8)

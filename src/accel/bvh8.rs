@@ -122,9 +122,10 @@ impl Bvh8 {
     }
 
     fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
-        // A zero direction component makes 0·inf = NaN possible in the slab test; only such
-        // rays pay for the NaN guard.
-        if ray.dir.cmpeq(glam::Vec3::ZERO).any() {
+        // An infinite reciprocal (a zero direction component, or one so small that 1/d
+        // overflows) makes 0·inf = NaN possible in the slab test; only such rays pay for the
+        // NaN guard.
+        if !crate::geometry::ray::reciprocal(ray.dir).is_finite() {
             self.traverse::<true>(pbvh, root, ray, any_hit)
         } else {
             self.traverse::<false>(pbvh, root, ray, any_hit)
