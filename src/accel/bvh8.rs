@@ -12,6 +12,8 @@ use super::bvh::BvhNode;
 use super::bvh_intersector_packet8::{Leaf, PacketBvh};
 use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::geometry::triangle_intersector_watertight::ShearedRay;
+use crate::packet::triangle_intersector_watertight8::ShearedRays8;
 use wide::f32x8;
 
 /// Child reference: an inner node index, or a leaf: `LEAF_BIT | kind | index`, where the kind
@@ -134,6 +136,7 @@ impl Bvh8 {
 
     fn traverse<const GUARD: bool>(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = crate::packet::RayPacket::splat(ray);
+        let sheared = ShearedRays8::splat(&ShearedRay::new(ray));
         let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
         let inv = packet.inv_dir;
         let inv = [inv.x, inv.y, inv.z];
@@ -155,7 +158,7 @@ impl Bvh8 {
             }
             if r & LEAF_BIT != 0 {
                 let leaf = &leaf_of(pbvh, r);
-                if let Some(h) = pbvh.leaf1(leaf, &packet, tmax) {
+                if let Some(h) = pbvh.leaf1(leaf, &packet, &sheared, tmax) {
                     tmax = h.t;
                     best = Some(h);
                     if any_hit {

@@ -200,6 +200,8 @@ impl PacketBvh {
         if self.is_empty() {
             return;
         }
+        // The watertight test's per-ray shear, once per packet (origins and directions stay).
+        let sheared = ShearedRays8::new(rays);
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
         let mut node = 0usize;
@@ -217,7 +219,7 @@ impl PacketBvh {
                     }
                 }
             } else if n.is_leaf() {
-                self.leaf_packet(&Leaf::of(n), rays, hits, any_hit);
+                self.leaf_packet(&Leaf::of(n), rays, hits, &sheared, any_hit);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let (ma, ta) = Self::box8(&self.nodes[a], rays);
@@ -282,11 +284,18 @@ impl PacketBvh {
     }
 
     #[inline]
-    fn leaf_packet(&self, leaf: &Leaf, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    fn leaf_packet(
+        &self,
+        leaf: &Leaf,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: &ShearedRays8,
+        any_hit: bool,
+    ) {
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].occluded_packet(rays, &mut occ);
+                self.triangle_batches[leaf.triangles as usize].occluded_packet_with(rays, &mut occ, Some(sheared));
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].occluded_packet(rays, &mut occ);
@@ -294,7 +303,7 @@ impl PacketBvh {
             hits.hit = occ;
         } else {
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].intersect_packet(rays, hits);
+                self.triangle_batches[leaf.triangles as usize].intersect_packet_with(rays, hits, Some(sheared));
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].intersect_packet(rays, hits);
@@ -360,12 +369,13 @@ impl PacketBvh {
         }
     }
 
-    /// One ray (broadcast in `packet`) against a leaf's batches; hits closer than `tmax`.
+    /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
+    /// [`ShearedRays8::splat`]) against a leaf's batches; hits closer than `tmax`.
     #[inline]
-    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, mut tmax: f32) -> Option<Hit> {
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: &ShearedRays8, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
         if leaf.triangles != NONE
-            && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, tmax)
+            && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, sheared, tmax)
         {
             tmax = h.t;
             best = Some(h);
@@ -380,8 +390,9 @@ impl PacketBvh {
 
     fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = RayPacket::splat(ray);
+        let sheared = ShearedRays8::splat(&ShearedRay::new(ray));
         traverse_binary(&self.nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
-            self.leaf1(&Leaf::of(n), &packet, r.tmax)
+            self.leaf1(&Leaf::of(n), &packet, &sheared, r.tmax)
         })
     }
 }
@@ -406,17 +417,12 @@ fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
 
 /// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
 #[inline]
-fn triangles1(b: &TriangleBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
+fn triangles1(b: &TriangleBatch, packet: &RayPacket, sheared: &ShearedRays8, tmax: f32) -> Option<Hit> {
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
     let (p0, p1, p2) = b.lanes();
     let (mut mask, t, u, vv) = match b.test {
         TriangleTest::Moeller => triangle_intersector_moeller8::intersect8(&r, p0, p1, p2),
-        TriangleTest::Watertight => {
-            // The packet is one ray broadcast: its scalar shear, broadcast, is every lane's.
-            let ray = Ray { origin: r.origin.lane(0), dir: r.dir.lane(0), tmin: 0.0, tmax: 0.0 };
-            let s = ShearedRays8::splat(&ShearedRay::new(&ray));
-            triangle_intersector_watertight8::intersect8(&s, r.tmin, r.tmax, p0, p1, p2)
-        }
+        TriangleTest::Watertight => triangle_intersector_watertight8::intersect8(sheared, r.tmin, r.tmax, p0, p1, p2),
     };
     mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })

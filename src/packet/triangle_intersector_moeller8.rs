@@ -73,11 +73,21 @@ impl TriangleBatch {
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
+        self.intersect_packet_with(rays, hits, sheared.as_ref());
+    }
+
+    /// [`intersect_packet`](Self::intersect_packet) with the packet's watertight shear
+    /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches).
+    #[inline]
+    pub fn intersect_packet_with(&self, rays: &mut RayPacket, hits: &mut HitPacket, sheared: Option<&ShearedRays8>) {
         for i in 0..self.len as usize {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
-            let (mask, t, u, v) = match &sheared {
-                None => intersect8(rays, p0, p1, p2),
-                Some(s) => triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2),
+            let (mask, t, u, v) = match (self.test, sheared) {
+                (TriangleTest::Watertight, Some(s)) => {
+                    triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
+                }
+                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
+                (TriangleTest::Moeller, _) => intersect8(rays, p0, p1, p2),
             };
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], u, v);
@@ -88,11 +98,20 @@ impl TriangleBatch {
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
+        self.occluded_packet_with(rays, occluded, sheared.as_ref());
+    }
+
+    /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller.
+    #[inline]
+    pub fn occluded_packet_with(&self, rays: &RayPacket, occluded: &mut f32x8, sheared: Option<&ShearedRays8>) {
         for i in 0..self.len as usize {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
-            *occluded |= match &sheared {
-                None => intersect8(rays, p0, p1, p2).0,
-                Some(s) => triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2).0,
+            *occluded |= match (self.test, sheared) {
+                (TriangleTest::Watertight, Some(s)) => {
+                    triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2).0
+                }
+                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
+                (TriangleTest::Moeller, _) => intersect8(rays, p0, p1, p2).0,
             };
         }
     }
