@@ -197,12 +197,17 @@ fn degenerate_triangles_never_hit_or_return_nan() {
     }
 }
 
-/// Fails: for a collinear triangle whose edges are not axis-aligned, det = e1·(d×e2) rounds to
-/// a tiny non-zero value and rays through the segment report a hit (e.g. t = 2, u = 0.25,
-/// v = 0.5). Scenes never contain such triangles (SceneBuilder drops every triangle whose
-/// (b−a)×(c−a) is zero, the same edges the kernel gets), see the test below.
+/// Fails, and cannot pass for either triangle test without breaking watertightness: for a
+/// collinear triangle whose edges are not axis-aligned, Möller–Trumbore's det = e1·(d×e2)
+/// rounds to a tiny non-zero value and rays through the segment report a hit (e.g. t = 2,
+/// u = 0.25, v = 0.5). The watertight test (Woop et al.) also reports such rays, with t within
+/// the segment's depth span (tests/degenerate.rs), and it has to: rejecting zero-area triangles
+/// reopens closed meshes far from the origin, where rounding makes many triangles degenerate
+/// (4 and 12 escapes in 5·10^5 rays on the meshes of tests/watertight.rs). Scenes never contain
+/// such triangles (SceneBuilder drops every triangle whose (b−a)×(c−a) is zero, the same edges
+/// the kernel gets), see the test below.
 #[test]
-#[ignore = "known kernel limitation: Möller–Trumbore hits collinear triangles through rounding"]
+#[ignore = "zero-area triangles are hit through rounding; rejecting them would break watertight meshes"]
 fn degenerate_collinear_triangle_never_hits() {
     for (v0, e1, e2) in COLLINEAR {
         for ray in degenerate_rays(v0, e1) {

@@ -14,11 +14,10 @@
 //! exact sign of the orientation of the sheared points. Both orientations hit (no culling); zero
 //! edge functions count as inside (a ray through an edge hits both neighbours, at the same t).
 //!
-//! Unlike Möller–Trumbore, a zero-area (collinear) triangle is not a hazard: its rounded,
-//! sheared image is a sliver whose hits interpolate depths of collinear points, so any hit
-//! lies on the segment (t is right); such triangles must stay in a closed mesh, since after
-//! rounding far from the origin many triangles of a fine mesh are degenerate and the slivers
-//! close the surface.
+//! Zero-area (collinear) triangles are not rejected: their rounded, sheared image is a sliver
+//! that a ray through the segment may hit, t then lying between the depths of its corners. A
+//! closed mesh needs them: far from the origin, rounding to f32 makes many triangles of a fine
+//! mesh degenerate, and the slivers close the surface (tests/watertight.rs, tests/degenerate.rs).
 //!
 //! Returns t in (tmin, tmax) and the barycentrics (u, v) of v1 and v2 (hit = v0 + u·(v1 − v0) +
 //! v·(v2 − v0)), as the Möller–Trumbore kernel does.
