@@ -53,12 +53,28 @@ fn render_writes_png_and_stats() {
         assert!(s["seconds"][k].as_f64().unwrap() >= 0.0);
     }
     assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
+    assert_eq!(s["triangle_test"], "watertight");
     assert!(leftovers(dir.path()).is_empty());
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
         let mode = std::fs::metadata(dir.path().join("out.png")).unwrap().permissions().mode();
         assert_eq!(mode & 0o044, 0o044, "outputs are readable by others like any file: {mode:o}");
+    }
+}
+
+#[test]
+fn triangle_test_flag_is_reported_in_the_stats() {
+    let (dir, _) = setup();
+    for t in ["moeller", "watertight"] {
+        let o = octoray(
+            &["render", "ball.nff", "-o", "t.png", "--stats", "t.json", "--triangle-test", t, "-q"],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("t.json")).unwrap()).unwrap();
+        assert_eq!(s["triangle_test"], t);
     }
 }
 
@@ -127,6 +143,7 @@ fn bad_command_line_values_are_errors() {
         (&["render", "ball.nff", "--region", "10,10,5,20"], "--region `10,10,5,20`"),
         (&["render", "ball.nff", "--region", "0,0,33,10"], "x1 <= 32"),
         (&["render", "ball.nff", "--threads", "0"], "--threads 0"),
+        (&["render", "ball.nff", "--triangle-test", "plucker"], "possible values: moeller, watertight"),
         (&["render", "missing.nff"], "missing.nff: file not found"),
         (&["render", "ball.obj"], "expected a .toml or .nff file"),
         (&["diff", "nope.png", "nope2.png"], "nope.png: file not found"),

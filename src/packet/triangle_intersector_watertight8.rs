@@ -113,7 +113,15 @@ pub fn intersect8(
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
     let zero = f32x8::ZERO;
-    let exact_zero = (u.simd_eq(zero) | v.simd_eq(zero) | w.simd_eq(zero)).to_bitmask();
+    let exact_zero_mask = u.simd_eq(zero) | v.simd_eq(zero) | w.simd_eq(zero);
+    // Most tests miss: when no lane can pass the sign test (a lane with an exact zero might,
+    // after the f64 recomputation), stop before the fallback, the division and t.
+    let mixed =
+        (u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero)) & (u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero));
+    if (!mixed | exact_zero_mask).to_bitmask() == 0 {
+        return (zero, zero, zero, zero);
+    }
+    let exact_zero = exact_zero_mask.to_bitmask();
     if exact_zero != 0 {
         let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
         let l = |x: f32x8, i: usize| x.as_array()[i];
