@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
 //!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--embree-dump DIR]
-//!     [--dump DIR]
+//!     [--dump DIR] [--triangle-test watertight|moeller]
 //! ```
 //!
 //! `<scene>` is `bunny`, `sphere1m` or `sphereflake` (it picks the camera and light preset),
