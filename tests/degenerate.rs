@@ -247,6 +247,15 @@ fn rays_in_a_box_face_plane_hit_what_the_box_holds() {
                 }
             }
         }
+        // A direction component so small that its reciprocal overflows to ±inf (1/1e-39), with
+        // the origin in the face plane y = ±1, heading (by a hair) into the walls: the slab
+        // gives 0·inf = NaN there too.
+        for s in [1.0f32, -1.0] {
+            let ray = Ray::new(Vec3::new(-5.0, s, 0.5), Vec3::new(1.0, -s * 1e-39, 1e-3));
+            assert!(!octoray::geometry::ray::reciprocal(ray.dir).is_finite());
+            let h = all_paths(&prims, &ray);
+            assert!(h.is_some_and(|h| (h.t - 6.0).abs() < 1e-5), "{test:?} {ray:?}: {h:?}");
+        }
         // In the planes z = 1 and y = 1, slanted within the plane: still a hit on some wall.
         for k in 0..16 {
             let a = -0.6 + 1.2 * k as f32 / 15.0;
