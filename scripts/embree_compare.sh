@@ -14,6 +14,8 @@
 #            MIN_TIME=0.5  REPS=5 (anchor defaults)  ENGINE=packet  APIS=1,8
 #            BUILD_REPS=5 (octoray builds per scene after a warm-up build)
 #            KEEP_DUMPS=0 (1: keep Embree's primary/incoherent ray dumps, 32 MB each)
+#            TRIANGLE_TEST=moeller (Embree's default test, so t and the shadow rays match it
+#            bit for bit; watertight: octoray's renderer default)
 set -euo pipefail
 
 ROOT=$(git rev-parse --show-toplevel)
@@ -37,6 +39,7 @@ ENGINE=${ENGINE:-packet}
 APIS=${APIS:-1,8}
 BUILD_REPS=${BUILD_REPS:-5}
 KEEP_DUMPS=${KEEP_DUMPS:-0}
+TRIANGLE_TEST=${TRIANGLE_TEST:-moeller}
 
 # ------------------------------------------------------------------ embree_bench
 if [ ! -f /usr/include/embree3/rtcore.h ]; then
@@ -98,7 +101,7 @@ for s in $SCENES; do
     --min-time "$MIN_TIME" --reps "$REPS" --dump "$C/dumps_$s" > "$C/embree_$s.log"
   grep '^RESULT' "$C/embree_$s.log" | cut -c1-160 >&2 || true
   echo "== octoray embree_rays $s (engine $ENGINE)" >&2
-  "$OCTO" "$s" "$f" --engine "$ENGINE" --threads "$THREADS" --sets "$SETS" --min-time "$MIN_TIME" \
+  "$OCTO" "$s" "$f" --engine "$ENGINE" --triangle-test "$TRIANGLE_TEST" --threads "$THREADS" --sets "$SETS" --min-time "$MIN_TIME" \
     --reps "$REPS" --build-reps "$BUILD_REPS" --embree-dump "$C/dumps_$s" > "$C/octoray_$s.log"
   grep -E '^(RAYS|RESULT|BUILD)' "$C/octoray_$s.log" | cut -c1-160 >&2 || true
   [ "$KEEP_DUMPS" = 1 ] || rm -f "$C/dumps_$s/${s}_primary_rays.bin" "$C/dumps_$s/${s}_incoherent_rays.bin"
