@@ -3,8 +3,7 @@
 //! ```text
 //! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
 //!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--build-threads N]
-//!     [--embree-dump DIR]
-//!     [--dump DIR]
+//!     [--embree-dump DIR] [--dump DIR] [--triangle-test watertight|moeller] [--single-below N] [--max-leaf N]
 //! ```
 //!
 //! `<scene>` is `bunny`, `sphere1m` or `sphereflake` (it picks the camera and light preset),
@@ -40,7 +39,7 @@ use octoray::accel::bvh::BuildOptions;
 use octoray::accel::bvh_intersector_packet8::PACKET_BUILD;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
-use octoray::geometry::Ray;
+use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::{HitPacket, RayPacket};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -84,6 +83,9 @@ struct Args {
     /// Packet engines: most primitives per BVH leaf (1 to 8; default 8, one full batch).
     #[arg(long)]
     max_leaf: Option<u32>,
+    /// Ray–triangle test: moeller (the default, as the renderer's) or watertight.
+    #[arg(long, default_value = "moeller")]
+    triangle_test: String,
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
@@ -295,17 +297,10 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
 
 /// octoray's primitives for the anchor's scene: primID = index in the file's list (a scene
 /// holds only spheres or only triangles, so octoray's ids equal Embree's).
-fn primitives(sd: &SceneData) -> PrimitiveSet {
+fn primitives(sd: &SceneData, test: TriangleTest) -> PrimitiveSet {
     let spheres = sd.spheres.iter().map(|s| (Vec3::new(s[0], s[1], s[2]), s[3])).collect();
-    let triangles = sd
-        .tris
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| Vec3::from(sd.verts[i as usize]));
-            TriangleEdges { v0: a, e1: b - a, e2: c - a }
-        })
-        .collect();
-    PrimitiveSet { spheres, triangles }
+    let corners = sd.tris.iter().map(|t| t.map(|i| Vec3::from(sd.verts[i as usize]))).collect();
+    PrimitiveSet::from_corners(spheres, corners, test)
 }
 
 /// Results of one pass over a set.
@@ -480,7 +475,12 @@ fn run(args: &Args) -> Result<(), String> {
         embree_spec::H
     );
 
-    let prims = primitives(&sd);
+    let test = match args.triangle_test.as_str() {
+        "moeller" => TriangleTest::Moeller,
+        "watertight" => TriangleTest::Watertight,
+        other => return Err(format!("unknown --triangle-test {other:?} (known: moeller, watertight)")),
+    };
+    let prims = primitives(&sd, test);
     // Build timing: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
     // `build_threads`); the last is traced.
     let build_pool =

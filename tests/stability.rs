@@ -191,7 +191,7 @@ impl<R: Real> ShadeSink<R> for Record<R> {
 /// Traces `ray` through the scene, following the refraction branch only, and returns the rays
 /// after each hit (the last one escaped), with the hits' primitives.
 fn refraction_path<R: Real>(scene: &Scene, ray: Ray<R>, max: usize) -> Vec<(Ray<R>, Option<u32>)> {
-    let prims = PrimitiveSet::<R>::from_scene_in(scene);
+    let prims = PrimitiveSet::<R>::from_scene_in(scene, octoray::geometry::TriangleTest::default());
     let bvh = Bvh::build(&prims);
     let mut pr = PathRay {
         ray,

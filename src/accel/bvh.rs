@@ -5,6 +5,7 @@
 //! side. Leaves index a permuted primitive list. Traversal visits the nearer child first and
 //! uses the conservative slab test of [`Aabb::intersect`], so no box containing a hit is missed.
 
+use super::primitives::sheared_ray;
 use super::{Aggregate, Hit, PrimitiveSet};
 use crate::geometry::{Aabb, Ray, Real, ray::reciprocal};
 use glam::Vec3;
@@ -119,11 +120,12 @@ impl<'a, R: Real> Bvh<'a, R> {
         if self.prims.is_empty() {
             return None;
         }
+        let sheared = sheared_ray(ray);
         traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>| {
             let mut r = *r;
             let mut best = None;
             for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
-                if let Some(h) = self.prims.intersect(p, &r) {
+                if let Some(h) = self.prims.intersect_with(p, &r, &sheared) {
                     r.tmax = h.t;
                     best = Some(h);
                     if any_hit {

@@ -16,6 +16,7 @@
 use super::bvh_intersector_packet8::PacketBvh;
 use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of};
 use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::packet::triangle_intersector_watertight8::ShearedRays8;
 use crate::packet::{HitPacket, RayPacket};
 use std::mem::MaybeUninit;
 use wide::f32x8;
@@ -35,12 +36,14 @@ impl Bvh8 {
             return;
         }
         // Coherent packets: one octant, read from the first active lane. Packets with lanes in
-        // other octants, or with a zero direction component (0·inf = NaN possible), take the
-        // order-free, NaN-guarded slab test.
+        // other octants, or with an infinite reciprocal direction (a zero component, or one so
+        // small that 1/d overflows: 0·inf = NaN possible), take the order-free, NaN-guarded
+        // slab test.
         let d0 = rays.dir.lane(bits.trailing_zeros() as usize);
         let neg = [d0.x < 0.0, d0.y < 0.0, d0.z < 0.0];
-        let zero = f32x8::ZERO;
-        let flat = (rays.dir.x.simd_eq(zero) | rays.dir.y.simd_eq(zero) | rays.dir.z.simd_eq(zero)) & active;
+        let inf = f32x8::INFINITY;
+        let inv = rays.inv_dir;
+        let flat = (inv.x.abs().simd_eq(inf) | inv.y.abs().simd_eq(inf) | inv.z.abs().simd_eq(inf)) & active;
         if flat.any() || !PacketBvh::coherent(rays) {
             self.traverse_packet_with::<true>(pbvh, rays, hits, any_hit, neg);
         } else {
@@ -56,6 +59,8 @@ impl Bvh8 {
         any_hit: bool,
         neg: [bool; 3],
     ) {
+        // The watertight test's per-ray shear, once per packet (origins and directions stay).
+        let sheared = ShearedRays8::new(rays);
         let o = [rays.origin.x, rays.origin.y, rays.origin.z];
         let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
@@ -81,7 +86,7 @@ impl Bvh8 {
                     pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
                 }
             } else if r & LEAF_BIT != 0 {
-                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, any_hit);
+                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, &sheared, any_hit);
             } else {
                 let n = &self.nodes[r as usize];
                 // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.

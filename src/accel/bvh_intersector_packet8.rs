@@ -15,9 +15,11 @@
 use super::bvh::{BuildOptions, Bvh, BvhNode, traverse_binary};
 use super::bvh8::Bvh8;
 use super::{Hit, PrimitiveSet};
-use crate::geometry::Ray;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::geometry::triangle_intersector_watertight::ShearedRay;
+use crate::geometry::{Ray, TriangleTest};
 use crate::packet::ray_packet::Vec3x8;
+use crate::packet::triangle_intersector_watertight8::{self, ShearedRays8};
 use crate::packet::{
     HitPacket, RayPacket, SphereBatch, TriangleBatch, sphere_intersector8, triangle_intersector_moeller8,
 };
@@ -85,11 +87,7 @@ impl PacketBvh {
         let mut sphere_batches = Vec::new();
         for node in nodes.iter_mut().filter(|n| n.is_leaf()) {
             let ids = &bvh.order[node.first as usize..(node.first + node.count) as usize];
-            let tris: Vec<_> = ids
-                .iter()
-                .filter(|&&p| p >= n_spheres)
-                .map(|&p| (p, prims.triangles[(p - n_spheres) as usize]))
-                .collect();
+            let tris: Vec<u32> = ids.iter().copied().filter(|&p| p >= n_spheres).collect();
             let sphs: Vec<_> = ids
                 .iter()
                 .filter(|&&p| p < n_spheres)
@@ -103,7 +101,15 @@ impl PacketBvh {
             // (the batch constructors assert it).
             if !tris.is_empty() {
                 leaf.triangles = triangle_batches.len() as u32;
-                triangle_batches.push(TriangleBatch::new(&tris));
+                let j = |p: u32| (p - n_spheres) as usize;
+                triangle_batches.push(match prims.triangle_test {
+                    TriangleTest::Moeller => {
+                        TriangleBatch::new(&tris.iter().map(|&p| (p, prims.triangles[j(p)])).collect::<Vec<_>>())
+                    }
+                    TriangleTest::Watertight => TriangleBatch::new_watertight(
+                        &tris.iter().map(|&p| (p, prims.corners[j(p)])).collect::<Vec<_>>(),
+                    ),
+                });
             }
             if !sphs.is_empty() {
                 leaf.spheres = sphere_batches.len() as u32;
@@ -220,6 +226,8 @@ impl PacketBvh {
         if self.is_empty() {
             return;
         }
+        // The watertight test's per-ray shear, once per packet (origins and directions stay).
+        let sheared = ShearedRays8::new(rays);
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
         let mut node = 0usize;
@@ -237,7 +245,7 @@ impl PacketBvh {
                     }
                 }
             } else if n.is_leaf() {
-                self.leaf_packet(&Leaf::of(n), rays, hits, any_hit);
+                self.leaf_packet(&Leaf::of(n), rays, hits, &sheared, any_hit);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let (ma, ta) = Self::box8(&self.nodes[a], rays);
@@ -302,11 +310,18 @@ impl PacketBvh {
     }
 
     #[inline]
-    pub(super) fn leaf_packet(&self, leaf: &Leaf, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    pub(super) fn leaf_packet(
+        &self,
+        leaf: &Leaf,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: &ShearedRays8,
+        any_hit: bool,
+    ) {
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].occluded_packet(rays, &mut occ);
+                self.triangle_batches[leaf.triangles as usize].occluded_packet_with(rays, &mut occ, Some(sheared));
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].occluded_packet(rays, &mut occ);
@@ -314,7 +329,7 @@ impl PacketBvh {
             hits.hit = occ;
         } else {
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].intersect_packet(rays, hits);
+                self.triangle_batches[leaf.triangles as usize].intersect_packet_with(rays, hits, Some(sheared));
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].intersect_packet(rays, hits);
@@ -394,12 +409,13 @@ impl PacketBvh {
         }
     }
 
-    /// One ray (broadcast in `packet`) against a leaf's batches; hits closer than `tmax`.
+    /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
+    /// [`ShearedRays8::splat`]) against a leaf's batches; hits closer than `tmax`.
     #[inline]
-    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, mut tmax: f32) -> Option<Hit> {
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: &ShearedRays8, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
         if leaf.triangles != NONE
-            && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, tmax)
+            && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, sheared, tmax)
         {
             tmax = h.t;
             best = Some(h);
@@ -414,8 +430,9 @@ impl PacketBvh {
 
     fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = RayPacket::splat(ray);
+        let sheared = ShearedRays8::splat(&ShearedRay::new(ray));
         traverse_binary(&self.nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
-            self.leaf1(&Leaf::of(n), &packet, r.tmax)
+            self.leaf1(&Leaf::of(n), &packet, &sheared, r.tmax)
         })
     }
 }
@@ -451,10 +468,13 @@ fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
 
 /// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
 #[inline]
-fn triangles1(b: &TriangleBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
-    let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+fn triangles1(b: &TriangleBatch, packet: &RayPacket, sheared: &ShearedRays8, tmax: f32) -> Option<Hit> {
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
-    let (mut mask, t, u, vv) = triangle_intersector_moeller8::intersect8(&r, v(&b.v0), v(&b.e1), v(&b.e2));
+    let (p0, p1, p2) = b.lanes();
+    let (mut mask, t, u, vv) = match b.test {
+        TriangleTest::Moeller => triangle_intersector_moeller8::intersect8(&r, p0, p1, p2),
+        TriangleTest::Watertight => triangle_intersector_watertight8::intersect8(sheared, r.tmin, r.tmax, p0, p1, p2),
+    };
     mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })
 }

@@ -2,7 +2,10 @@
 //! (0..spheres), then triangles (spheres..spheres+triangles), in scene order.
 
 use crate::geometry::{
-    Aabb, Ray, Real, RealVec3, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle,
+    Aabb, Ray, Real, RealVec3, TriangleTest,
+    sphere_intersector::intersect_sphere,
+    triangle_intersector_moeller::{TriangleHit, intersect_triangle},
+    triangle_intersector_watertight::{ShearedRay, intersect_sheared},
 };
 use crate::scene::Scene;
 use glam::Vec3;
@@ -31,29 +34,48 @@ pub struct TriangleEdges<R: Real = f32> {
 pub struct PrimitiveSet<R: Real = f32> {
     /// (centre, radius) per sphere.
     pub spheres: Vec<(R::V3, R)>,
+    /// Each triangle in Möller–Trumbore's form.
     pub triangles: Vec<TriangleEdges<R>>,
+    /// Each triangle's corners as given (the watertight test's form: a vertex shared by
+    /// neighbours is the same float in each, which is what makes that test watertight).
+    pub corners: Vec<[R::V3; 3]>,
+    /// The triangle test [`intersect`](Self::intersect) and the packet batches run. The
+    /// watertight test is an f32 kernel: f64 sets use Möller–Trumbore (in f64).
+    pub triangle_test: TriangleTest,
 }
 
 impl PrimitiveSet<f32> {
     pub fn from_scene(scene: &Scene) -> Self {
-        Self::from_scene_in(scene)
+        Self::from_scene_with(scene, TriangleTest::default())
+    }
+
+    pub fn from_scene_with(scene: &Scene, test: TriangleTest) -> Self {
+        Self::from_scene_in(scene, test)
+    }
+
+    /// Triangles given by their corners.
+    pub fn from_corners(spheres: Vec<(Vec3, f32)>, corners: Vec<[Vec3; 3]>, test: TriangleTest) -> Self {
+        let triangles = corners.iter().map(|&[a, b, c]| TriangleEdges { v0: a, e1: b - a, e2: c - a }).collect();
+        PrimitiveSet { spheres, triangles, corners, triangle_test: test }
+    }
+
+    /// Triangles given in Möller–Trumbore's form (corners v0, v0 + e1, v0 + e2 as rounded).
+    pub fn from_edges(spheres: Vec<(Vec3, f32)>, triangles: Vec<TriangleEdges>, test: TriangleTest) -> Self {
+        let corners = triangles.iter().map(|t| [t.v0, t.v0 + t.e1, t.v0 + t.e2]).collect();
+        PrimitiveSet { spheres, triangles, corners, triangle_test: test }
     }
 }
 
 impl<R: Real> PrimitiveSet<R> {
-    /// The scene's primitives in precision R.
-    pub fn from_scene_in(scene: &Scene) -> Self {
+    /// The scene's primitives in precision R, with triangle test `test` (f64: always
+    /// Möller–Trumbore, see [`triangle_test`](Self::triangle_test)).
+    pub fn from_scene_in(scene: &Scene, test: TriangleTest) -> Self {
         let v = R::V3::from_vec3;
         let spheres = scene.spheres.iter().map(|s| (v(s.center), R::from_f32(s.radius))).collect();
-        let triangles = scene
-            .triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = scene.vertices.corners(t).map(v);
-                TriangleEdges { v0: a, e1: b - a, e2: c - a }
-            })
-            .collect();
-        PrimitiveSet { spheres, triangles }
+        let corners: Vec<[R::V3; 3]> = scene.triangles.iter().map(|t| scene.vertices.corners(t).map(v)).collect();
+        let triangles = corners.iter().map(|&[a, b, c]| TriangleEdges { v0: a, e1: b - a, e2: c - a }).collect();
+        let triangle_test = if R::NAME == "f32" { test } else { TriangleTest::Moeller };
+        PrimitiveSet { spheres, triangles, corners, triangle_test }
     }
 
     pub fn len(&self) -> usize {
@@ -66,14 +88,20 @@ impl<R: Real> PrimitiveSet<R> {
     /// The f32 box of a primitive (for f64 primitives rounded outward, so it contains them).
     pub fn bounds(&self, prim: u32) -> Aabb {
         let i = prim as usize;
+        let inf = R::V3::new(R::INFINITY, R::INFINITY, R::INFINITY);
         let (lo, hi) = if i < self.spheres.len() {
             let (c, r) = self.spheres[i];
             let r = R::V3::new(r, r, r);
             (c - r, c + r)
         } else {
-            let t = &self.triangles[i - self.spheres.len()];
-            let pts = [t.v0, t.v0 + t.e1, t.v0 + t.e2];
-            let inf = R::V3::new(R::INFINITY, R::INFINITY, R::INFINITY);
+            let j = i - self.spheres.len();
+            let pts = match self.triangle_test {
+                TriangleTest::Moeller => {
+                    let t = &self.triangles[j];
+                    [t.v0, t.v0 + t.e1, t.v0 + t.e2]
+                }
+                TriangleTest::Watertight => self.corners[j],
+            };
             (pts.iter().fold(inf, |b, &p| b.min(p)), pts.iter().fold(-inf, |b, &p| b.max(p)))
         };
         let down = |p: R::V3| Vec3::from_array(p.to_array().map(R::to_f32_down));
@@ -84,13 +112,48 @@ impl<R: Real> PrimitiveSet<R> {
     /// Tests one primitive; on a hit within (tmin, tmax) returns it.
     #[inline]
     pub fn intersect(&self, prim: u32, ray: &Ray<R>) -> Option<Hit<R>> {
+        self.intersect_with(prim, ray, &sheared_ray(ray))
+    }
+
+    /// [`intersect`](Self::intersect) with the ray's watertight shear computed once by the
+    /// caller for many primitives (`sheared` must be [`sheared_ray`] of a ray with the same
+    /// origin and direction; the interval is taken from `ray`).
+    #[inline]
+    pub fn intersect_with(&self, prim: u32, ray: &Ray<R>, sheared: &ShearedRay) -> Option<Hit<R>> {
         let i = prim as usize;
         if i < self.spheres.len() {
             let (c, r) = self.spheres[i];
             intersect_sphere(ray, c, r).map(|t| Hit { t, prim, u: R::ZERO, v: R::ZERO })
         } else {
-            let tri = &self.triangles[i - self.spheres.len()];
-            intersect_triangle(ray, tri.v0, tri.e1, tri.e2).map(|h| Hit { t: h.t, prim, u: h.u, v: h.v })
+            let j = i - self.spheres.len();
+            let h = match self.triangle_test {
+                TriangleTest::Moeller => {
+                    let tri = &self.triangles[j];
+                    intersect_triangle(ray, tri.v0, tri.e1, tri.e2)
+                }
+                TriangleTest::Watertight => {
+                    // f32 only (from_scene_in): the conversions are the identity.
+                    let [a, b, c] = self.corners[j].map(|p| p.to_vec3());
+                    let r = ShearedRay { tmin: ray.tmin.to_f32(), tmax: ray.tmax.to_f32(), ..*sheared };
+                    intersect_sheared(&r, a, b, c).map(|h| TriangleHit {
+                        t: R::from_f32(h.t),
+                        u: R::from_f32(h.u),
+                        v: R::from_f32(h.v),
+                    })
+                }
+            };
+            h.map(|h| Hit { t: h.t, prim, u: h.u, v: h.v })
         }
     }
+}
+
+/// The watertight test's per-ray shear of `ray` (its f32 rounding; f32 rays as they are).
+#[inline]
+pub fn sheared_ray<R: Real>(ray: &Ray<R>) -> ShearedRay {
+    ShearedRay::new(&Ray {
+        origin: ray.origin.to_vec3(),
+        dir: ray.dir.to_vec3(),
+        tmin: ray.tmin.to_f32(),
+        tmax: ray.tmax.to_f32(),
+    })
 }

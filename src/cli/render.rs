@@ -3,6 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use octoray::formats::image_out::{ImageFormat, write_image};
 use octoray::formats::load_scene;
+use octoray::geometry::TriangleTest;
 use octoray::render::{self, Engine, Region, RenderOptions, StageTimes};
 use octoray::sampling::SamplePattern;
 use octoray::scene::{Light, Scene};
@@ -76,6 +77,11 @@ pub struct RenderArgs {
     /// summary and `--stats`; costs one primitive test per secondary ray).
     #[arg(long)]
     self_hits: bool,
+    /// Ray–triangle test of both engines: `moeller` (Möller–Trumbore, the default: faster, can
+    /// leak at shared edges and vertices) or `watertight` (Woop–Benthin–Wald: no ray slips
+    /// between triangles that share an edge or vertex).
+    #[arg(long, value_enum, default_value_t = TriangleTestArg::Moeller)]
+    triangle_test: TriangleTestArg,
     /// Also render with the scalar reference and report how the two images differ (for
     /// `scalar` the other is `packet`; for `scalar64` it is the f32 `scalar`).
     #[arg(long)]
@@ -100,6 +106,12 @@ impl PatternArg {
             PatternArg::Regular => SamplePattern::Regular,
         }
     }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TriangleTestArg {
+    Moeller,
+    Watertight,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -222,10 +234,15 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         EngineArg::Scalar => Engine::Scalar,
         EngineArg::Scalar64 => Engine::Scalar64,
     };
+    let triangle_test = match a.triangle_test {
+        TriangleTestArg::Moeller => TriangleTest::Moeller,
+        TriangleTestArg::Watertight => TriangleTest::Watertight,
+    };
     let opts = RenderOptions {
         threads: a.threads,
         region,
         engine,
+        triangle_test,
         tile_size: a.tile_size,
         queue_capacity: a.queue_capacity as usize,
         ..Default::default()
@@ -246,6 +263,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
             "scene": a.scene.display().to_string(),
             "output": output.display().to_string(),
             "engine": engine.name(),
+            "triangle_test": triangle_test.name(),
             "width": w,
             "height": h,
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),

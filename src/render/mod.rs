@@ -13,7 +13,7 @@ pub use framebuffer::{Framebuffer, PixelSum};
 pub use stats::{RayCounts, Stage, StageTimes, TraceStats};
 
 use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
-use crate::geometry::Real;
+use crate::geometry::{Real, TriangleTest};
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -110,6 +110,8 @@ pub struct RenderOptions {
     /// Acceleration of the scalar engine (the packet engine always uses its packet BVH).
     pub accel: AccelKind,
     pub engine: Engine,
+    /// Ray–triangle test of both engines' aggregates.
+    pub triangle_test: TriangleTest,
 }
 
 impl Default for RenderOptions {
@@ -122,6 +124,7 @@ impl Default for RenderOptions {
             queue_capacity: wavefront::QUEUE_CAPACITY,
             accel: AccelKind::Bvh,
             engine: Engine::Packet,
+            triangle_test: TriangleTest::default(),
         }
     }
 }
@@ -172,7 +175,7 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
     let mut stats = RenderStats::default();
     let tiles = match opts.engine {
         Engine::Packet => {
-            let prims = PrimitiveSet::from_scene(scene);
+            let prims = PrimitiveSet::from_scene_with(scene, opts.triangle_test);
             let bvh = PacketBvh::build(&prims);
             stats.build_seconds = t0.elapsed().as_secs_f64();
             stats.bvh_nodes = bvh.nodes.len();
@@ -185,10 +188,12 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             tiles
         }
         Engine::Scalar => {
-            render_scalar(scene, &PrimitiveSet::<f32>::from_scene_in(scene), region, opts, progress, t0, &mut stats)
+            let prims = PrimitiveSet::<f32>::from_scene_in(scene, opts.triangle_test);
+            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats)
         }
         Engine::Scalar64 => {
-            render_scalar(scene, &PrimitiveSet::<f64>::from_scene_in(scene), region, opts, progress, t0, &mut stats)
+            let prims = PrimitiveSet::<f64>::from_scene_in(scene, opts.triangle_test);
+            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats)
         }
     };
     let (image, trace) = assemble(region, tiles);
