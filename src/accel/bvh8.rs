@@ -204,14 +204,7 @@ impl Bvh8 {
                 }
             }
             let order = &mut order[..k];
-            // Insertion sort, farthest first: at most 8 entries, usually 1 to 3.
-            for i in 1..order.len() {
-                let mut j = i;
-                while j > 0 && order[j - 1].0 < order[j].0 {
-                    order.swap(j - 1, j);
-                    j -= 1;
-                }
-            }
+            sort_farthest_first(order, |o| o.0);
             for &(t, c) in order.iter() {
                 self.prefetch_child(pbvh, c);
                 if sp < stack.len() {
@@ -227,6 +220,19 @@ impl Bvh8 {
             }
         }
         best
+    }
+}
+
+/// Sorts a node's hit children by entry distance, farthest first (so the nearest is pushed
+/// last and popped next): insertion sort, at most 8 entries, usually 1 to 3.
+#[inline]
+pub(super) fn sort_farthest_first<T>(order: &mut [T], entry: impl Fn(&T) -> f32) {
+    for i in 1..order.len() {
+        let mut j = i;
+        while j > 0 && entry(&order[j - 1]) < entry(&order[j]) {
+            order.swap(j - 1, j);
+            j -= 1;
+        }
     }
 }
 

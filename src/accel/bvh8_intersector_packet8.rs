@@ -14,7 +14,7 @@
 //! order-free slab test and stay correct.
 
 use super::bvh_intersector_packet8::PacketBvh;
-use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of};
+use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::packet::triangle_intersector_watertight8::ShearedRays8;
 use crate::packet::{HitPacket, RayPacket};
@@ -123,14 +123,7 @@ impl Bvh8 {
                     }
                 }
                 let order = &mut order[..k];
-                // Insertion sort, farthest first: at most 8 entries, usually 1 to 3.
-                for i in 1..order.len() {
-                    let mut j = i;
-                    while j > 0 && order[j - 1].0 < order[j].0 {
-                        order.swap(j - 1, j);
-                        j -= 1;
-                    }
-                }
+                sort_farthest_first(order, |o| o.0);
                 for &(_, c, i) in order.iter() {
                     // SAFETY: `order` names only slots whose entry vector was written above.
                     let t = unsafe { entry[i].assume_init_read() };
