@@ -96,8 +96,10 @@ fn offsets(c: &mut Criterion) {
         .collect();
     let mut g = c.benchmark_group("offset");
     g.throughput(Throughput::Elements(pts.len() as u64));
-    g.bench_function("wachter-binder f32", |b| {
-        b.iter(|| pts.iter().fold(Vec3::ZERO, |acc, &(p, n)| acc + offset_ray_origin(black_box(p), n)))
+    g.bench_function("error bound f32", |b| {
+        b.iter(|| {
+            pts.iter().fold(Vec3::ZERO, |acc, &(p, n)| acc + offset_ray_origin(black_box(p), p.abs() * 2.4e-7, n))
+        })
     });
     g.bench_function("fixed epsilon f32", |b| {
         b.iter(|| pts.iter().fold(Vec3::ZERO, |acc, &(p, n)| acc + offset_ray_origin_fixed(black_box(p), n, 1e-4)))

@@ -5,7 +5,7 @@ use glam::Vec3;
 use octoray::geometry::ray::reciprocal;
 use octoray::geometry::sphere_intersector::intersect_sphere;
 use octoray::geometry::triangle_intersector_moeller::{TriangleHit, intersect_triangle};
-use octoray::geometry::{Aabb, Ray, offset_ray_origin};
+use octoray::geometry::{Aabb, Ray, Real, offset_ray_origin};
 use proptest::prelude::*;
 
 fn ulps(a: f32, b: f32) -> u32 {
@@ -341,19 +341,25 @@ fn offset_moves_strictly_to_the_normal_side() {
         for &pd in &dirs {
             let p = pd * scale;
             for &n in &dirs {
-                let q = offset_ray_origin(p, n);
+                // The error bound of a point built from its own coordinates (as a triangle's
+                // vertex is): γ(4)·|p|.
+                let err = p.abs() * <f32 as Real>::gamma(4);
+                let q = offset_ray_origin(p, err, n);
                 let moved = q - p;
                 assert!(q.is_finite(), "p {p} n {n}: {q}");
-                assert!(moved.dot(n) > 0.0, "scale {scale}: p {p} n {n} moved by {moved} (not to the normal side)");
                 // Never toward the back side in any coordinate.
                 for i in 0..3 {
                     assert!(moved[i] * n[i] >= 0.0, "scale {scale}: p {p} n {n} coordinate {i} moved by {moved}");
                 }
                 // The plane through p with normal n, evaluated in f64, is strictly behind q.
                 let dist: f64 = (0..3).map(|i| (q[i] as f64 - p[i] as f64) * n[i] as f64).sum();
-                assert!(dist > 0.0);
-                // And the move is small relative to the point's magnitude.
-                assert!(moved.length() <= 1e-4_f32.max(p.abs().max_element() * 1e-4), "p {p}: moved {moved}");
+                assert!(dist > 0.0, "scale {scale}: p {p} n {n} moved by {moved} (not to the normal side)");
+                // Beyond the error box: the plane through any point of p ± err is behind q.
+                let slack: f64 = (0..3).map(|i| err[i] as f64 * (n[i] as f64).abs()).sum();
+                assert!(dist > slack, "scale {scale}: p {p} n {n}: {dist:e} not beyond the error box {slack:e}");
+                // And the move is the error bound plus one ULP per coordinate: at most 2⁻²⁰ of |p|.
+                let ulp = p.abs().max_element() * f32::EPSILON;
+                assert!(moved.length() <= err.length() + 3.0 * ulp + 1e-44, "p {p}: moved {moved}");
             }
         }
     }

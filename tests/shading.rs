@@ -62,7 +62,8 @@ fn diffuse_plane_under_a_point_light_is_kd_times_light_times_cos() {
         for x in 0..9 {
             let d = frame.direction(x as f32 + 0.5, y as f32 + 0.5).normalize();
             let p = frame.eye + d * (-frame.eye.y / d.y);
-            let so = offset_ray_origin(p, Vec3::Y);
+            // The offset (a few 1e-7 here) moves n·l by less than the 1e-5 tolerance: no error bound.
+            let so = offset_ray_origin(p, Vec3::ZERO, Vec3::Y);
             let ndotl = (light_pos - so).normalize().y;
             let want = kd * light * ndotl;
             let got = out.image.get(x, y);

@@ -92,14 +92,13 @@ fn visible_share(a: &Framebuffer, b: &Framebuffer) -> f64 {
 /// at scale 1 within a tolerance per case.
 ///
 /// Tolerances (share of pixels off by more than 1/255 against the scale-1 image; the measured
-/// figures are printed): scaling by 1e4 changes only the rounding, so at most 1% of pixels
-/// (silhouettes and shadow edges where a sample lands on the other side). For f32 at 1e-4 and
-/// at +1e5 the Wächter–Binder step is large against the objects (near the origin it is an
-/// absolute 2⁻¹⁶ ≈ 1.5e-5, a fifth of a 1e-4-scale sphere's radius; at 1e5 256 ULPs are 2 units):
-/// shadows start visibly off their surfaces, so those cases only bound the damage (no acne,
-/// and at most 60% / 75% of pixels off by more than 1/255). f64's step is 2¹⁶ times smaller:
-/// there the scaled cases hold the 1% bound, and the shifted one 5%: the scene's positions are
-/// f32, so at 1e5 they are rounded to 2⁻⁷ before any ray is traced.
+/// figures are printed): the offset is the hit point's own error bound, which scales with the
+/// scene, so scaling by 1e-4 or 1e4 changes only the rounding: at most 1% of pixels in every
+/// engine (measured 0.000%). Translated by 1e5 the scene's f32 positions are rounded to 2⁻⁷
+/// before any ray is traced (a few per cent of silhouette and shadow-edge pixels move: f64
+/// measured 2.44%, bound 3%), and f32 then works with ULPs of 2⁻⁷ and offsets of a few of them
+/// (measured 6.15%, bound 8%). Before the error-bound offset (Wächter–Binder's 256 ULPs, 2⁻¹⁶
+/// near the origin) f32 measured 44.8% at 1e-4 and 57.8% at +1e5.
 #[test]
 fn no_self_hits_and_the_same_image_at_any_scale() {
     let base = stability_scene(64, 48);
@@ -107,7 +106,7 @@ fn no_self_hits_and_the_same_image_at_any_scale() {
         let reference = run(&base, engine);
         assert_clean(&reference, &format!("{engine:?} scale 1"));
         assert!(reference.stats.trace.rays.refraction > 0 && reference.stats.trace.rays.gloss > 0);
-        for (s, t, f32_tolerance) in [(1e-4, Vec3::ZERO, 0.60), (1e4, Vec3::ZERO, 0.01), (1.0, Vec3::splat(1e5), 0.75)]
+        for (s, t, f32_tolerance) in [(1e-4, Vec3::ZERO, 0.01), (1e4, Vec3::ZERO, 0.01), (1.0, Vec3::splat(1e5), 0.08)]
         {
             let out = run(&transformed(&base, s, t), engine);
             let what = format!("{engine:?} scale {s:e} shift {}", t.x);
@@ -115,7 +114,7 @@ fn no_self_hits_and_the_same_image_at_any_scale() {
             let share = visible_share(&reference.image, &out.image);
             let tolerance = match engine {
                 Engine::Scalar64 if t == Vec3::ZERO => 0.01,
-                Engine::Scalar64 => 0.05,
+                Engine::Scalar64 => 0.03,
                 _ => f32_tolerance,
             };
             println!("{what}: {:.3}% of pixels off by > 1/255 (tolerance {}%)", share * 100.0, tolerance * 100.0);
@@ -271,17 +270,20 @@ fn slab_path<R: Real>(scene: &Scene, tilt: f32, thickness: f32) {
     let (ti, tt) = (tilt as f64, ((tilt as f64).sin() / 1.5).asin());
     let predicted = thickness as f64 * (ti - tt).sin() / tt.cos();
     let shift = line_distance(&out, ray.origin);
-    // Each of the two faces moves its ray's origin by up to one offset step (at most 1.5e-5
-    // for f32 near the origin, 3.7e-9 for f64), which moves the ray's line by as much.
-    let step = R::offset_step(R::ZERO).to_f64();
+    // Each of the two faces moves its ray's origin by up to one offset: the hit point's error
+    // bound γ(4)·(|v0| + |e1·u| + |e2·v|) (the quads' vertices within 6 of the origin, their
+    // edges within 12: a box of norm at most 32·γ(4)) plus one ULP per coordinate of a point
+    // within 4 of the origin (f32: 8.6e-6; f64: 1.6e-14); that moves the ray's line by as much.
+    let step = 32.0 * R::gamma(4).to_f64() + 8.0 * R::EPSILON.to_f64();
     let tolerance = 2.0 * step + 1e-3 * predicted;
     println!("{}: sideways shift {shift:e}, Snell {predicted:e}, tolerance {tolerance:e}", R::NAME);
     assert!((shift - predicted).abs() <= tolerance, "{}: shift {shift:e}, Snell {predicted:e}", R::NAME);
 }
 
 /// A refracted ray leaves a glass slab 1e-4 thick: it meets the far face, leaves parallel to
-/// its incoming direction shifted sideways as Snell predicts (within two offset steps: for f32
-/// near the origin its step, 1.5e-5, is the size of the 1.9e-5 shift itself; for f64 the
+/// its incoming direction shifted sideways as Snell predicts (within two offsets: for f32 the
+/// error bound of points on quads of size 8 allows 1.7e-5, against the 1.9e-5 shift itself
+/// (measured: off by 9e-7); for f64 the
 /// prediction holds to 1e-3), and the wall behind the slab shows unchanged in
 /// every engine's image.
 #[test]
@@ -429,4 +431,71 @@ fn rays_through_nested_and_touching_glass_spheres() {
             assert!((centre - wall_colour).abs().max_element() < 1e-5, "{engine:?} {name}: centre {centre}");
         }
     }
+}
+
+/// The guarantee of the error-bound offset, checked against the exact surface (in f64, where
+/// the f32 data and the f32 origins are exact): for hits on a triangle and on a sphere at scale
+/// 1e-4, 1 and 1e4, and at scales 1 and 1e4 moved to 1e5 and to Embree's far corner (f32 has
+/// no 1e-4-sized triangle at 1e5), the origin offset along the
+/// geometric normal lies strictly on that side of the exact surface, and offset along its
+/// negation strictly on the other; and the move is small: at most 2⁻¹⁸ of the magnitudes
+/// involved.
+#[test]
+fn offset_origins_lie_strictly_on_their_side_of_the_exact_surface() {
+    use octoray::geometry::offset_ray_origin;
+    use octoray::render::surface::surface_point;
+    let mut seed = 0x2545f4914f6cdd1du64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let exact = |v: Vec3| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+    let mut checked = 0;
+    let far = [Vec3::ZERO, Vec3::splat(1e5), Vec3::new(148376.0, 1234.0, -223423.0)];
+    for (s, shifts) in [(1e-4f32, &far[..1]), (1.0, &far[..]), (1e4, &far[..])] {
+        for &t in shifts {
+            let tri =
+                [Vec3::new(-1.0, -0.3, 0.2), Vec3::new(1.3, -0.8, -0.4), Vec3::new(0.1, 1.1, 0.5)].map(|p| p * s + t);
+            let (center, radius) = (Vec3::new(0.3, 0.2, -3.0) * s + t, 0.7 * s);
+            let mut b = octoray::scene::SceneBuilder::new("<offsets>", camera(Vec3::Z * 4.0, Vec3::ZERO, 4, 4));
+            let m = b.add_material(material(Vec3::ONE));
+            b.add_sphere(center, radius, m);
+            assert!(b.add_flat_triangle(tri, m));
+            let scene = b.finish();
+            let prims = PrimitiveSet::<f32>::from_scene_in(&scene);
+            let n_exact = (exact(tri[1]) - exact(tri[0])).cross(exact(tri[2]) - exact(tri[0]));
+            for _ in 0..300 {
+                // A ray from a random point around the scene to a random point of the primitive.
+                let o = (Vec3::new(uniform(), uniform(), uniform()) * 8.0 - 4.0) * s + t;
+                let (u, v) = (uniform(), uniform());
+                let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+                let on_triangle = tri[0] + (tri[1] - tri[0]) * u + (tri[2] - tri[0]) * v;
+                let dir = Vec3::new(uniform(), uniform(), uniform()) * 2.0 - 1.0;
+                let on_sphere = center + dir.normalize() * radius;
+                for (prim, target) in [(0u32, on_sphere), (1, on_triangle)] {
+                    let ray = Ray::new(o, (target - o).normalize());
+                    let Some(hit) = prims.intersect(prim, &ray) else { continue };
+                    let sp = surface_point(&scene, &prims, &hit, &ray);
+                    let magnitude = sp.p.abs().max_element().max(center.abs().max_element());
+                    for side in [1.0f32, -1.0] {
+                        let q = offset_ray_origin(sp.p, sp.p_error, sp.ng * side);
+                        let what = format!("scale {s:e} shift {t} prim {prim} side {side}: p {} q {q}", sp.p);
+                        assert!((q - sp.p).length() <= magnitude * 2f32.powi(-18), "{what}: moved too far");
+                        // Signed distance of q from the exact surface, positive on ng's side.
+                        let dist = if prim == 0 {
+                            let outward = if sp.entering { 1.0 } else { -1.0 };
+                            ((exact(q) - exact(center)).length() - radius as f64) * outward
+                        } else {
+                            (exact(q) - exact(tri[0])).dot(n_exact) * exact(sp.ng).dot(n_exact).signum()
+                        };
+                        assert!(dist * side as f64 > 0.0, "{what}: on the wrong side ({dist:e})");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 5000, "{checked}");
 }

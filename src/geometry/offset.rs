@@ -1,33 +1,44 @@
-//! Where secondary rays start: the hit point pushed off the surface by an amount that scales
-//! with the point's own floating-point magnitude, not a fixed epsilon.
+//! Where secondary rays start: the hit point pushed off the surface by its own floating-point
+//! error bound, not by a fixed epsilon or a fixed count of ULPs.
 //!
-//! Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing
-//! Gems ch. 6: move the point along the geometric normal by a fixed number of ULPs of each
-//! coordinate (integer arithmetic on the float bits); near the origin, where ULPs vanish, by a
-//! small absolute amount instead.
+//! pbrt-v4's `OffsetRayOrigin` (Pharr, Jakob, Humphreys, section 6.8.6): the surface code
+//! computes, with the hit point p, a per-coordinate bound `p_error` on |p − p_exact| (Higham's
+//! γ(n) forward error of the very operations that built p: see render/surface.rs). The exact
+//! point lies in the box p ± p_error, so the plane through it with normal n lies at most
+//! d = |n|·p_error from p along n; p + d·n is on or beyond that plane, and rounding each
+//! coordinate of the sum one float further away from the surface (next_up / next_down by the
+//! sign of n's component) makes it strictly beyond, whatever the rounding of the sum did.
 //!
-//! The same rule serves f32 and f64 ([`Real::offset_coordinate`]), on the i32 or i64 bits of
-//! each coordinate. f32 uses Wächter–Binder's constants; f64 2²¹ ULPs (the f32 step scaled by
-//! 2⁻¹⁶) and 2⁻²⁸ near the origin (see geometry/real.rs for the reasoning).
+//! Guarantees: the origin lies strictly on the side of n of the exact tangent plane (for a
+//! triangle, the plane itself), and the distance moved is d plus one ULP per coordinate — it
+//! scales with the magnitudes that made p (the triangle's vertices, the sphere's centre and
+//! radius), at any scene scale and position, in f32 and f64 alike. Nothing here depends on a
+//! scene size: no near-origin special case (a point built from small numbers has a small
+//! error).
 
 use super::real::{Real, RealVec3};
 
-/// Below this magnitude a coordinate moves by an absolute amount.
-pub(crate) const ORIGIN: f32 = 1.0 / 32.0;
-/// The absolute step near the origin (f32).
-pub(crate) const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-/// ULPs of the coordinate per unit of the normal component.
-pub(crate) const INT_SCALE: f32 = 256.0;
-
-/// `p` moved off the surface to the side of `n` (n need not be normalised, but should be near
-/// unit length).
+/// `p` (with per-coordinate error bound `p_error`) moved strictly to the side of `n` of the
+/// exact surface through it. `n` is the geometric normal, of unit length (or zero: then only
+/// the one-ULP rounding step, which is then also zero).
 #[inline]
-pub fn offset_ray_origin<R: Real<V3 = V>, V: RealVec3<R>>(p: V, n: V) -> V {
-    let (p, n) = (p.to_array(), n.to_array());
-    V::new(R::offset_coordinate(p[0], n[0]), R::offset_coordinate(p[1], n[1]), R::offset_coordinate(p[2], n[2]))
+pub fn offset_ray_origin<R: Real<V3 = V>, V: RealVec3<R>>(p: V, p_error: V, n: V) -> V {
+    let d = n.abs().dot(p_error);
+    let po = (p + n * d).to_array();
+    let n = n.to_array();
+    let away = |i: usize| {
+        if n[i] > R::ZERO {
+            po[i].next_up()
+        } else if n[i] < R::ZERO {
+            po[i].next_down()
+        } else {
+            po[i]
+        }
+    };
+    V::new(away(0), away(1), away(2))
 }
 
-/// The fixed-epsilon alternative Wächter–Binder replaces: `p + eps·n`. Kept for comparison
+/// The fixed-epsilon alternative the error bound replaces: `p + eps·n`. Kept for comparison
 /// (PERF.md section 7) and tests; the renderer never uses it.
 #[inline]
 pub fn offset_ray_origin_fixed<R: Real<V3 = V>, V: RealVec3<R>>(p: V, n: V, eps: R) -> V {

@@ -1,6 +1,7 @@
 //! The float type of the scalar reference: f32 (the renderer's precision) or f64 (a reference
 //! for what f32 costs). Each float names its glam vector (Vec3, DVec3) and the constants that
-//! depend on its bit layout (the slab test's rounding margin, the self-intersection offset).
+//! depend on its bit layout (machine epsilon, the slab test's rounding margin, γ(n) of the error
+//! bounds).
 //!
 //! Scene data stays f32; an f64 render converts it exactly (every f32 is an f64) and computes
 //! everything geometric from there in f64. The f32 instantiation performs the same operations
@@ -55,14 +56,15 @@ pub trait Real:
     fn is_finite(self) -> bool;
     fn max(self, o: Self) -> Self;
     fn min(self, o: Self) -> Self;
-    /// One coordinate `p` of a hit point moved off the surface along normal component `n`
-    /// (Wächter–Binder, see [`crate::geometry::offset`]).
-    fn offset_coordinate(p: Self, n: Self) -> Self;
-    /// How far [`Real::offset_coordinate`] moves coordinate `p` for a unit normal component.
+    /// The next float toward +∞ and toward −∞ (self for NaN and the infinity on that side).
+    fn next_up(self) -> Self;
+    fn next_down(self) -> Self;
+    /// γ(n) = nu/(1 − nu), u = ε/2 the unit roundoff: |fl(x₁ ∘ … ∘ xₙ) − exact| ≤ γ(n)·|…| for n
+    /// rounded operations (Higham; pbrt-v4 section 6.8). Rounded up a little, never down.
     #[inline]
-    fn offset_step(p: Self) -> Self {
-        let a = p.abs();
-        Self::offset_coordinate(a, Self::ONE) - a
+    fn gamma(n: u32) -> Self {
+        let nu = Self::from_u32(n) * Self::EPSILON * Self::from_f32(0.5);
+        (nu / (Self::ONE - nu)).next_up()
     }
 }
 
@@ -97,6 +99,7 @@ pub trait RealVec3<R>:
     fn normalize_or_zero(self) -> Self;
     fn min(self, o: Self) -> Self;
     fn max(self, o: Self) -> Self;
+    fn abs(self) -> Self;
     fn max_element(self) -> R;
     fn is_finite(self) -> bool;
     fn recip(self) -> Self;
@@ -107,7 +110,7 @@ pub trait RealVec3<R>:
 }
 
 macro_rules! real_impl {
-    ($f:ty, $v:ty, $i:ty, $u:ty, $name:literal, $int_scale:expr, $float_scale:expr) => {
+    ($f:ty, $v:ty, $name:literal) => {
         impl Real for $f {
             type V3 = $v;
             const ZERO: Self = 0.0;
@@ -172,12 +175,12 @@ macro_rules! real_impl {
                 <$f>::min(self, o)
             }
             #[inline(always)]
-            fn offset_coordinate(p: Self, n: Self) -> Self {
-                use crate::geometry::offset::ORIGIN;
-                let of_i = ($int_scale * n) as $i;
-                let bits = p.to_bits() as $i;
-                let moved = <$f>::from_bits(bits.wrapping_add(if p < 0.0 { -of_i } else { of_i }) as $u);
-                if p.abs() < ORIGIN as $f { p + $float_scale * n } else { moved }
+            fn next_up(self) -> Self {
+                <$f>::next_up(self)
+            }
+            #[inline(always)]
+            fn next_down(self) -> Self {
+                <$f>::next_down(self)
             }
         }
 
@@ -230,6 +233,10 @@ macro_rules! real_impl {
                 <$v>::max(self, o)
             }
             #[inline(always)]
+            fn abs(self) -> Self {
+                <$v>::abs(self)
+            }
+            #[inline(always)]
             fn max_element(self) -> $f {
                 <$v>::max_element(self)
             }
@@ -257,20 +264,5 @@ macro_rules! real_impl {
     };
 }
 
-// The offset's steps (see crate::geometry::offset). f32: Wächter–Binder's own, 256 ULPs and
-// 2⁻¹⁶ near the origin. f64 has 29 more mantissa bits: its ULP step is the f32 one scaled by
-// 2⁻¹⁶ (2²¹ f64 ULPs, i.e. 2⁻³¹ of the coordinate against f32's 2⁻¹⁵), so the f64 image is
-// not limited by its offset, with 2¹³ to spare. Near the origin a hit point's error is set by
-// larger magnitudes than its own (the centre of a ground sphere of radius 1e6 under a point
-// near the origin gives errors of ~1e-10: scenes/hard/tiny_far.toml), so the absolute step is
-// scaled by 2⁻¹² only: 2⁻²⁸ ≈ 3.7e-9, still 4e-5 of a 1e-4-sized object.
-real_impl!(f32, Vec3, i32, u32, "f32", crate::geometry::offset::INT_SCALE, crate::geometry::offset::FLOAT_SCALE);
-real_impl!(
-    f64,
-    DVec3,
-    i64,
-    u64,
-    "f64",
-    crate::geometry::offset::INT_SCALE as f64 * 8192.0,
-    crate::geometry::offset::FLOAT_SCALE as f64 / 4096.0
-);
+real_impl!(f32, Vec3, "f32");
+real_impl!(f64, DVec3, "f64");

@@ -143,21 +143,20 @@ pub fn count_ray(kind: RayKind, stats: &mut TraceStats) {
 }
 
 /// A secondary ray's hit on the primitive it leaves counts as a self hit when it lies closer to
-/// the ray's origin than this many offset steps (the distance [`offset_ray_origin`] moves the
-/// origin's largest coordinate: 256 ULPs of it, or the absolute step near the origin). The
-/// offset exists to clear such hits; a legitimate re-hit of one's own primitive cannot come
-/// that close: a triangle is flat, and a ray leaving a sphere on either side meets it again
-/// only after a chord of 2r·cos θ (unless the sphere itself is as small as the offset).
+/// the ray's origin than this many offsets (the distance [`offset_ray_origin`] moved the origin:
+/// the hit point's error bound along the normal plus one ULP per coordinate). The offset exists
+/// to clear such hits; a legitimate re-hit of one's own primitive cannot come that close: a
+/// triangle is flat, and a ray leaving a sphere on either side meets it again only after a
+/// chord of 2r·cos θ (unless cos θ is below offset/r: a ray grazing the sphere).
 pub const SELF_HIT_STEPS: f32 = 2.0;
 
-/// True when `ray`, leaving primitive `prim`, hits `prim` itself within [`SELF_HIT_STEPS`]
-/// offset steps of its origin (self-intersection: what shows as shadow acne). One primitive
-/// test per secondary ray.
+/// True when `ray`, leaving primitive `prim` at surface point `p`, hits `prim` itself within
+/// [`SELF_HIT_STEPS`] offsets of its origin (self-intersection: what shows as shadow acne). One
+/// primitive test per secondary ray.
 #[inline]
-pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>) -> bool {
-    let o = ray.origin.to_array();
-    let step = R::offset_step(o[0]).max(R::offset_step(o[1])).max(R::offset_step(o[2]));
-    let near = Ray { tmax: ray.tmax.min(R::from_f32(SELF_HIT_STEPS) * step), ..*ray };
+pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
+    let reach = R::from_f32(SELF_HIT_STEPS) * (ray.origin - p).length();
+    let near = Ray { tmax: ray.tmax.min(reach), ..*ray };
     prims.intersect(prim, &near).is_some()
 }
 
@@ -197,7 +196,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
 
     // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
-        let shadow_origin = offset_ray_origin(sp.p, sp.ng);
+        let shadow_origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
         for (li, light) in scene.lights.iter().enumerate() {
             // A black light adds nothing: no shadow rays.
             if light.color().max_element() <= 0.0 {
@@ -235,7 +234,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 if contribution.is_finite() {
                     let shadow = Ray::up_to(shadow_origin, l, dist);
                     if count_self_hits {
-                        stats.self_hits += self_hit(prims, hit.prim, &shadow) as u64;
+                        stats.self_hits += self_hit(prims, hit.prim, &shadow, sp.p) as u64;
                     }
                     sink.shadow(shadow, contribution);
                 } else {
@@ -256,7 +255,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
         if t.max_element() < cutoff {
             stats.cutoff_rays += (n * n) as u64;
         } else {
-            let origin = offset_ray_origin(sp.p, sp.ng);
+            let origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
             for k in 0..n * n {
                 let (ckey, dir, kind) = if n == 1 {
                     (key.child(Branch::Reflect), r, RayKind::Reflection)
@@ -272,7 +271,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 };
                 let ray = Ray::up_to(origin, dir, R::INFINITY);
                 if count_self_hits {
-                    stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                    stats.self_hits += self_hit(prims, hit.prim, &ray, sp.p) as u64;
                 }
                 sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t });
             }
@@ -287,13 +286,13 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             let eta = if sp.entering { R::ONE / ior } else { ior };
             // Total internal reflection: the transmitted share is reflected instead.
             let (origin, d) = match refract(ray.dir, sp.ns, eta) {
-                Some(d) => (offset_ray_origin(sp.p, -sp.ng), d),
-                None => (offset_ray_origin(sp.p, sp.ng), reflect(ray.dir, sp.ns)),
+                Some(d) => (offset_ray_origin(sp.p, sp.p_error, -sp.ng), d),
+                None => (offset_ray_origin(sp.p, sp.p_error, sp.ng), reflect(ray.dir, sp.ns)),
             };
             let key = key.child(Branch::Refract);
             let ray = Ray::up_to(origin, d, R::INFINITY);
             if count_self_hits {
-                stats.self_hits += self_hit(prims, hit.prim, &ray) as u64;
+                stats.self_hits += self_hit(prims, hit.prim, &ray, sp.p) as u64;
             }
             sink.spawn(PathRay { ray, key, kind: RayKind::Refraction, depth: depth + 1, throughput: t });
         }

@@ -10,6 +10,10 @@ use glam::{Vec2, Vec3};
 pub struct SurfacePoint<R: Real = f32> {
     /// Hit position, rebuilt from the primitive (not o + t·d) for accuracy.
     pub p: R::V3,
+    /// Per-coordinate bound on |p − p_exact|, p_exact a point of the exact surface: the forward
+    /// error of the operations that built p (the offset of secondary rays is derived from it,
+    /// [`crate::geometry::offset_ray_origin`]).
+    pub p_error: R::V3,
     /// Unit geometric normal on the side the ray came from.
     pub ng: R::V3,
     /// Unit shading normal (interpolated vertex normal, else ng) on the same side.
@@ -34,7 +38,7 @@ pub fn sphere_uv(n: Vec3) -> Vec2 {
 /// index textures).
 pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<R>, ray: &Ray<R>) -> SurfacePoint<R> {
     let i = hit.prim as usize;
-    let (p, outward, shading, uv, material) = if i < prims.spheres.len() {
+    let (p, p_error, outward, shading, uv, material) = if i < prims.spheres.len() {
         let s = &scene.spheres[i];
         let (center, radius) = prims.spheres[i];
         let q = ray.at(hit.t);
@@ -43,16 +47,25 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
         let len = d.length();
         let n = if len > R::ZERO { d / len } else { R::V3::Z };
         let p = center + n * radius;
+        // p is the exact c + r·n̂ of n̂ = d/|d| (the exact direction of the rounded d, a point of
+        // the sphere) up to: |d| γ(3) (sum of squares, then the root), n = d/|d| γ(4), r·n γ(5),
+        // c + r·n γ(6) of |c| + |r·n| (not of |p|: c and r·n may cancel).
+        let p_error = (center.abs() + (n * radius).abs()) * R::gamma(6);
         // Texture coordinates only where a texture will read them (atan2 and asin are dear).
         let uv =
             if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
-        (p, n, n, uv, s.material)
+        (p, p_error, n, n, uv, s.material)
     } else {
         let t = &scene.triangles[i - prims.spheres.len()];
         let e = &prims.triangles[i - prims.spheres.len()];
         let (u, v) = (hit.u, hit.v);
         let w = R::ONE - u - v;
         let p = e.v0 + e.e1 * u + e.e2 * v;
+        // Forward error of (v0 + e1·u) + e2·v: γ(2)|v0| + γ(3)|e1·u| + γ(2)|e2·v|, plus the rounding
+        // of the stored edges (e1 = fl(v1 − v0): ε/2·|e1| in f32, exact in f64), all within
+        // γ(4)·(|v0| + |e1·u| + |e2·v|). The barycentrics' own error moves p within the plane
+        // of (v0, v0 + e1, v0 + e2), so it needs no offset.
+        let p_error = (e.v0.abs() + (e.e1 * u).abs() + (e.e2 * v).abs()) * R::gamma(4);
         let ng = e.e1.cross(e.e2).normalize_or_zero();
         let ns = if t.has_normals() {
             let vn = |k: usize| R::V3::from_vec3(scene.vertices.normals[t.n[k] as usize]);
@@ -74,7 +87,7 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
                 Vec2::new(u, v)
             }
         };
-        (p, ng, ns, uv, t.material)
+        (p, p_error, ng, ns, uv, t.material)
     };
     let entering = ray.dir.dot(outward) <= R::ZERO;
     let flip = if entering { R::ONE } else { -R::ONE };
@@ -85,5 +98,5 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
     if ns.dot(ng) < R::ZERO {
         ns = ng;
     }
-    SurfacePoint { p, ng, ns, uv, material, entering }
+    SurfacePoint { p, p_error, ng, ns, uv, material, entering }
 }
