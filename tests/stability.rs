@@ -283,7 +283,7 @@ fn slab_path<R: Real>(scene: &Scene, tilt: f32, thickness: f32) {
 /// A refracted ray leaves a glass slab 1e-4 thick: it meets the far face, leaves parallel to
 /// its incoming direction shifted sideways as Snell predicts (within two offsets: for f32 the
 /// error bound of points on quads of size 8 allows 1.7e-5, against the 1.9e-5 shift itself
-/// (measured: off by 9e-7); for f64 the
+/// (measured: off by 2.3e-6); for f64 the
 /// prediction holds to 1e-3), and the wall behind the slab shows unchanged in
 /// every engine's image.
 #[test]

@@ -14,7 +14,9 @@
 //! scales with the magnitudes that made p (the triangle's vertices, the sphere's centre and
 //! radius), at any scene scale and position, in f32 and f64 alike. Nothing here depends on a
 //! scene size: no near-origin special case (a point built from small numbers has a small
-//! error).
+//! error). A zero bound in a coordinate (geometry exact there) would leave only the one-ULP
+//! step, a denormal at 0, and denormal origins are slow: surface.rs gives triangles their
+//! bound's largest coordinate in all three.
 
 use super::real::{Real, RealVec3};
 

@@ -64,8 +64,11 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
         // Forward error of (v0 + e1·u) + e2·v: γ(2)|v0| + γ(3)|e1·u| + γ(2)|e2·v|, plus the rounding
         // of the stored edges (e1 = fl(v1 − v0): ε/2·|e1| in f32, exact in f64), all within
         // γ(4)·(|v0| + |e1·u| + |e2·v|). The barycentrics' own error moves p within the plane
-        // of (v0, v0 + e1, v0 + e2), so it needs no offset.
-        let p_error = (e.v0.abs() + (e.e1 * u).abs() + (e.e2 * v).abs()) * R::gamma(4);
+        // of (v0, v0 + e1, v0 + e2), so it needs no offset. The bound is taken in its largest
+        // coordinate for all three: a triangle exact in one coordinate (a floor at y = 0) would
+        // otherwise move its origins by one ULP of 0, a denormal, and denormal ray origins run
+        // the traversal and kernels on the slow microcoded path (2× slower shadow rays).
+        let p_error = R::V3::ONE * ((e.v0.abs() + (e.e1 * u).abs() + (e.e2 * v).abs()) * R::gamma(4)).max_element();
         let ng = e.e1.cross(e.e2).normalize_or_zero();
         let ns = if t.has_normals() {
             let vn = |k: usize| R::V3::from_vec3(scene.vertices.normals[t.n[k] as usize]);
