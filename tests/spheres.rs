@@ -160,10 +160,17 @@ fn origins_inside_and_on_the_surface_find_the_far_side() {
         let p = c + n * r;
         let inward = if d.dot(n) < 0.0 { d } else { -d };
         let chord = 2.0 * r as f64 * inward.dot(n).abs() as f64;
-        let o = offset_ray_origin(p, -n);
+        // The sphere hit point's error bound, as surface.rs computes it.
+        let p_error = (c.abs() + (n * r).abs()) * <f32 as octoray::geometry::Real>::gamma(6);
+        let o = offset_ray_origin(p, p_error, -n);
         let (_, far) = roots64(o, inward, c, r).unwrap();
         let t = sphere_t(&Ray::new(o, inward), c, r).expect("far side");
-        assert!((t as f64 - far).abs() < 1e-5 * r as f64, "t {t} against {far}");
+        // Grazing chords are ill-conditioned along the ray (the origin sits a few ULPs inside):
+        // t within 2e-5·r, and the point itself on the sphere.
+        assert!((t as f64 - far).abs() < 2e-5 * r as f64, "t {t} against {far}");
+        let q = (o + inward * t).as_dvec3();
+        let off = ((q - c.as_dvec3()).length() - r as f64).abs();
+        assert!(off < 1e-6 * r as f64, "far-side point {off} off the sphere");
         // The far side, not the surface the ray starts on (the pushed-in origin shortens or
         // lengthens grazing chords a little).
         assert!(far > 0.5 * chord, "far side {far} against the chord {chord}");
@@ -175,6 +182,6 @@ fn origins_inside_and_on_the_surface_find_the_far_side() {
             assert!(t < 1e-5 || off < 1e-6 * r as f64, "surface origin: t {t} is {off} off the sphere");
         }
         // Pointing out from the pushed-out point: no hit.
-        assert_eq!(sphere_t(&Ray::new(offset_ray_origin(p, n), -inward), c, r), None);
+        assert_eq!(sphere_t(&Ray::new(offset_ray_origin(p, p_error, n), -inward), c, r), None);
     }
 }
