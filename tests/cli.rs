@@ -53,7 +53,7 @@ fn render_writes_png_and_stats() {
         assert!(s["seconds"][k].as_f64().unwrap() >= 0.0);
     }
     assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
-    assert_eq!(s["triangle_test"], "moeller");
+    assert_eq!(s["triangle_test"], "watertight");
     assert!(leftovers(dir.path()).is_empty());
     #[cfg(unix)]
     {

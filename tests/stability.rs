@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
-use octoray::geometry::{Ray, Real, RealVec3};
+use octoray::geometry::{Ray, Real, RealVec3, TriangleTest};
 use octoray::render::diff::compare;
 use octoray::render::shading::{PathRay, RayKind, ShadeSink, shade};
 use octoray::render::{Engine, Framebuffer, RenderOptions, RenderOutput, TraceStats, render};
@@ -17,9 +17,14 @@ const ENGINES: [Engine; 3] = [Engine::Packet, Engine::Scalar, Engine::Scalar64];
 
 /// Renders with the self-hit counter on.
 fn run(scene: &Scene, engine: Engine) -> RenderOutput {
+    run_with(scene, engine, TriangleTest::default())
+}
+
+/// [`run`] with a given triangle test (the f64 reference always runs Möller–Trumbore).
+fn run_with(scene: &Scene, engine: Engine, triangle_test: TriangleTest) -> RenderOutput {
     let mut scene = scene.clone();
     scene.settings.count_self_hits = true;
-    render(&scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()
+    render(&scene, &RenderOptions { engine, triangle_test, ..Default::default() }, &|_| {}).unwrap()
 }
 
 fn assert_clean(out: &RenderOutput, what: &str) {
@@ -102,14 +107,17 @@ fn visible_share(a: &Framebuffer, b: &Framebuffer) -> f64 {
 #[test]
 fn no_self_hits_and_the_same_image_at_any_scale() {
     let base = stability_scene(64, 48);
-    for engine in ENGINES {
+    let cases = ENGINES.into_iter().map(|e| (e, TriangleTest::Moeller));
+    let cases = cases.chain([Engine::Packet, Engine::Scalar].map(|e| (e, TriangleTest::Watertight)));
+    for (engine, test) in cases {
+        let run = |scene: &Scene, engine: Engine| run_with(scene, engine, test);
         let reference = run(&base, engine);
-        assert_clean(&reference, &format!("{engine:?} scale 1"));
+        assert_clean(&reference, &format!("{engine:?} {test:?} scale 1"));
         assert!(reference.stats.trace.rays.refraction > 0 && reference.stats.trace.rays.gloss > 0);
         for (s, t, f32_tolerance) in [(1e-4, Vec3::ZERO, 0.01), (1e4, Vec3::ZERO, 0.01), (1.0, Vec3::splat(1e5), 0.08)]
         {
             let out = run(&transformed(&base, s, t), engine);
-            let what = format!("{engine:?} scale {s:e} shift {}", t.x);
+            let what = format!("{engine:?} {test:?} scale {s:e} shift {}", t.x);
             assert_clean(&out, &what);
             let share = visible_share(&reference.image, &out.image);
             let tolerance = match engine {
@@ -190,7 +198,7 @@ impl<R: Real> ShadeSink<R> for Record<R> {
 /// Traces `ray` through the scene, following the refraction branch only, and returns the rays
 /// after each hit (the last one escaped), with the hits' primitives.
 fn refraction_path<R: Real>(scene: &Scene, ray: Ray<R>, max: usize) -> Vec<(Ray<R>, Option<u32>)> {
-    let prims = PrimitiveSet::<R>::from_scene_in(scene, octoray::geometry::TriangleTest::default());
+    let prims = PrimitiveSet::<R>::from_scene_in(scene, TriangleTest::default());
     let bvh = Bvh::build(&prims);
     let mut pr = PathRay {
         ray,
@@ -470,7 +478,7 @@ fn offset_origins_lie_strictly_on_their_side_of_the_exact_surface() {
             b.add_sphere(center, radius, m);
             assert!(b.add_flat_triangle(tri, m));
             let scene = b.finish();
-            let prims = PrimitiveSet::<f32>::from_scene_in(&scene, octoray::geometry::TriangleTest::default());
+            let prims = PrimitiveSet::<f32>::from_scene_in(&scene, TriangleTest::default());
             let n_exact = (exact(tri[1]) - exact(tri[0])).cross(exact(tri[2]) - exact(tri[0]));
             for _ in 0..300 {
                 // A ray from a random point around the scene to a random point of the primitive.

@@ -77,10 +77,10 @@ pub struct RenderArgs {
     /// summary and `--stats`; costs one primitive test per secondary ray).
     #[arg(long)]
     self_hits: bool,
-    /// Ray–triangle test of both engines: `moeller` (Möller–Trumbore, the default: faster, can
-    /// leak at shared edges and vertices) or `watertight` (Woop–Benthin–Wald: no ray slips
-    /// between triangles that share an edge or vertex).
-    #[arg(long, value_enum, default_value_t = TriangleTestArg::Moeller)]
+    /// Ray–triangle test of both engines: `watertight` (Woop–Benthin–Wald: no ray slips
+    /// between triangles that share an edge or vertex; the default) or `moeller`
+    /// (Möller–Trumbore, slightly faster, can leak at shared edges and vertices).
+    #[arg(long, value_enum, default_value_t = TriangleTestArg::Watertight)]
     triangle_test: TriangleTestArg,
     /// Also render with the scalar reference and report how the two images differ (for
     /// `scalar` the other is `packet`; for `scalar64` it is the f32 `scalar`).

@@ -18,9 +18,9 @@ pub use real::{Real, RealVec3};
 pub enum TriangleTest {
     /// Möller–Trumbore on a vertex and two edges: fast, but rays aimed at shared edges and
     /// vertices can pass between neighbouring triangles.
-    #[default]
     Moeller,
     /// Woop, Benthin and Wald (2013): no ray passes between triangles sharing an edge or vertex.
+    #[default]
     Watertight,
 }
 
