@@ -46,9 +46,8 @@ pub struct SweepArgs {
     /// Longest ray path for every render (default: the scene's).
     #[arg(long)]
     max_depth: Option<u32>,
-    /// Throughput cutoff for every render (default: the scene's). The cutoff compares each
-    /// split ray's weight, kr/N² for gloss: a gloss sweep needs `--cutoff 0` (with a small
-    /// `--max-depth`) so that every N traces the same paths.
+    /// Throughput cutoff for every render (default: the scene's). It compares a path's material
+    /// coefficients without the 1/N² gloss split, so every N traces the same paths.
     #[arg(long)]
     cutoff: Option<f32>,
     /// Also write every render (and the reference) as PNG into the output folder.
@@ -126,20 +125,6 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
             return Err(Error::msg(format!("--cutoff {c}: expected a number in [0, 1)")));
         }
         scene.settings.cutoff = c;
-    }
-    if vary == Vary::Gloss && scene.settings.max_depth > 1 {
-        let n2 = (a.reference * a.reference) as f32;
-        let used = scene.used_materials();
-        let cut = scene.materials.iter().zip(&used).any(|(m, u)| {
-            *u && m.reflects() && m.gloss.radius > 0.0 && m.reflectivity.max_element() / n2 < scene.settings.cutoff
-        });
-        if cut {
-            eprintln!(
-                "warning: at N = {} a gloss ray's weight kr/N² is below the cutoff {}: the reference would trace no \
-                 gloss rays; use --cutoff 0 (and a small --max-depth)",
-                a.reference, scene.settings.cutoff
-            );
-        }
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, &e))?;
     let name = a.scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
