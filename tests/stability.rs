@@ -231,6 +231,13 @@ fn glass(ior: f32) -> Material {
     Material { ambient: Vec3::ZERO, diffuse: Vec3::ZERO, transmission: Vec3::ONE, ior, ..Material::default() }
 }
 
+/// The 18×18 wall at z = −3 facing the camera, behind the glass of the optics scenes.
+fn add_back_wall(b: &mut octoray::scene::SceneBuilder, wall: u32) {
+    let z = Vec3::Z * -3.0;
+    let corners = [(-9.0, -9.0), (9.0, -9.0), (9.0, 9.0), (-9.0, 9.0)].map(|(x, y)| z + Vec3::new(x, y, 0.0));
+    add_quad(b, corners, wall);
+}
+
 /// Adds the quad a, b, c, d (counter-clockwise seen from the side its normal faces).
 fn add_quad(b: &mut octoray::scene::SceneBuilder, q: [Vec3; 4], material: u32) {
     b.add_flat_triangle([q[0], q[1], q[2]], material);
@@ -251,17 +258,7 @@ fn slab_scene(thickness: f32, tilt: f32, width: u32, height: u32) -> (Scene, Vec
     let front = n * (thickness * 0.5);
     add_quad(&mut b, [front - u - v, front + u - v, front + u + v, front - u + v], g);
     add_quad(&mut b, [-front - u - v, -front - u + v, -front + u + v, -front + u - v], g);
-    let z = Vec3::Z * -3.0;
-    add_quad(
-        &mut b,
-        [
-            z + Vec3::new(-9.0, -9.0, 0.0),
-            z + Vec3::new(9.0, -9.0, 0.0),
-            z + Vec3::new(9.0, 9.0, 0.0),
-            z + Vec3::new(-9.0, 9.0, 0.0),
-        ],
-        wall,
-    );
+    add_back_wall(&mut b, wall);
     (b.finish(), wall_colour)
 }
 
@@ -412,17 +409,7 @@ fn rays_through_nested_and_touching_glass_spheres() {
         for (c, r) in spheres {
             b.add_sphere(c, r, g);
         }
-        let z = Vec3::Z * -3.0;
-        add_quad(
-            &mut b,
-            [
-                z + Vec3::new(-9.0, -9.0, 0.0),
-                z + Vec3::new(9.0, -9.0, 0.0),
-                z + Vec3::new(9.0, 9.0, 0.0),
-                z + Vec3::new(-9.0, 9.0, 0.0),
-            ],
-            wall,
-        );
+        add_back_wall(&mut b, wall);
         b.scene_mut().settings.max_depth = 12;
         let scene = b.finish();
         fn axis<R: Real>(scene: &Scene, name: &str, crossings: usize) {
