@@ -25,8 +25,16 @@ use wide::f32x8;
 const STACK: usize = 256;
 
 impl Bvh8 {
-    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a coherent packet.
-    pub fn traverse_packet(&self, pbvh: &PacketBvh, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet; `coherent` says
+    /// the caller found its active lanes in one octant ([`PacketBvh::coherent`]).
+    pub fn traverse_packet(
+        &self,
+        pbvh: &PacketBvh,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        any_hit: bool,
+        coherent: bool,
+    ) {
         if self.root == EMPTY {
             return;
         }
@@ -44,7 +52,7 @@ impl Bvh8 {
         let inf = f32x8::INFINITY;
         let inv = rays.inv_dir;
         let flat = (inv.x.abs().simd_eq(inf) | inv.y.abs().simd_eq(inf) | inv.z.abs().simd_eq(inf)) & active;
-        if flat.any() || !PacketBvh::coherent(rays) {
+        if flat.any() || !coherent {
             self.traverse_packet_with::<true>(pbvh, rays, hits, any_hit, neg);
         } else {
             self.traverse_packet_with::<false>(pbvh, rays, hits, any_hit, neg);

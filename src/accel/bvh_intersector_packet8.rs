@@ -170,7 +170,7 @@ impl PacketBvh {
             return;
         }
         if Self::coherent(rays) {
-            self.traverse_coherent(rays, hits, false);
+            self.traverse_packet(rays, hits, false, true);
         } else {
             let active = rays.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -188,7 +188,7 @@ impl PacketBvh {
         let mut r = *rays;
         let mut hits = HitPacket::default();
         if Self::coherent(rays) {
-            self.traverse_coherent(&mut r, &mut hits, true);
+            self.traverse_packet(&mut r, &mut hits, true, true);
         } else {
             let active = r.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -200,14 +200,16 @@ impl PacketBvh {
 
     /// Packet traversal only (no coherence test), for measurements.
     pub fn intersect8_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
-        self.traverse_coherent(rays, hits, false);
+        self.traverse_packet(rays, hits, false, Self::coherent(rays));
     }
 
+    /// Packet traversal of the chosen tree; `coherent`: the caller has checked that the active
+    /// lanes share one octant (the binary tree's slab test does not need it).
     #[inline]
-    fn traverse_coherent(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    fn traverse_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool, coherent: bool) {
         match self.packet_tree {
             PacketTree::Binary => self.traverse(rays, hits, any_hit),
-            PacketTree::Wide => self.bvh8.traverse_packet(self, rays, hits, any_hit),
+            PacketTree::Wide => self.bvh8.traverse_packet(self, rays, hits, any_hit, coherent),
         }
     }
 
