@@ -255,10 +255,11 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     if c.reflectivity.max_element() > 0.0 {
         let r = reflect(ray.dir, sp.ns);
         let n = m.gloss.grid_n();
-        let split = pr.split * (R::ONE / R::from_u32(n * n));
-        let t = throughput * col(c.reflectivity) * (R::ONE / R::from_u32(n * n));
+        let lobe = throughput * col(c.reflectivity);
+        let share = R::ONE / R::from_u32(n * n);
+        let (t, split) = (lobe * share, pr.split * share);
         // The lobe's coefficients without this or any earlier sample split.
-        if (throughput * col(c.reflectivity) * (R::ONE / pr.split)).max_element() < cutoff {
+        if (lobe * (R::ONE / pr.split)).max_element() < cutoff {
             stats.cutoff_rays += (n * n) as u64;
         } else {
             let origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
