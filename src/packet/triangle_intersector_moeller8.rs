@@ -13,7 +13,10 @@ use wide::f32x8;
 
 /// Up to 8 triangles in SoA form with their primitive ids, in the form their test needs:
 /// Möller–Trumbore: `p0, p1, p2` = v0, e1, e2; watertight: the corners v0, v1, v2. Unused
-/// lanes hold a degenerate triangle at the origin that never hits (det = 0 in both tests).
+/// lanes hold NaN, which never hits either test: every comparison with NaN is false. (Not a
+/// degenerate triangle at the origin: its three equal corners make the watertight edge
+/// functions exactly 0, which sends the lane to the f64 fallback on every single-ray test of a
+/// part-filled batch; that cost soft_shadow's floor leaf 4% of the render.)
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleBatch {
     pub p0: [[f32; 8]; 3],
@@ -39,9 +42,9 @@ impl TriangleBatch {
     fn with_vectors(tris: &[(u32, [Vec3; 3])], test: TriangleTest) -> Self {
         assert!(tris.len() <= 8, "a batch holds at most 8 triangles");
         let mut b = TriangleBatch {
-            p0: [[0.0; 8]; 3],
-            p1: [[0.0; 8]; 3],
-            p2: [[0.0; 8]; 3],
+            p0: [[f32::NAN; 8]; 3],
+            p1: [[f32::NAN; 8]; 3],
+            p2: [[f32::NAN; 8]; 3],
             prim: [u32::MAX; 8],
             len: tris.len() as u32,
             test,
