@@ -169,8 +169,8 @@ impl PacketBvh {
         if self.is_empty() {
             return;
         }
-        if Self::coherent(rays) {
-            self.traverse_packet(rays, hits, false, true);
+        if let Some(coherent) = Self::bundle(rays) {
+            self.traverse_packet(rays, hits, false, coherent);
         } else {
             let active = rays.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -187,8 +187,8 @@ impl PacketBvh {
         }
         let mut r = *rays;
         let mut hits = HitPacket::default();
-        if Self::coherent(rays) {
-            self.traverse_packet(&mut r, &mut hits, true, true);
+        if let Some(coherent) = Self::bundle(rays) {
+            self.traverse_packet(&mut r, &mut hits, true, coherent);
         } else {
             let active = r.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
@@ -211,6 +211,25 @@ impl PacketBvh {
             PacketTree::Binary => self.traverse(rays, hits, any_hit),
             PacketTree::Wide => self.bvh8.traverse_packet(self, rays, hits, any_hit, coherent),
         }
+    }
+
+    /// How a packet is traced: `Some(true)` together, its lanes in one direction octant (the
+    /// ordered box test); `Some(false)` together, its lanes in several octants but within a
+    /// cone of [`BUNDLE_COS`] around the first active lane (the order-free box test: a light's
+    /// shadow rays, a glossy lobe); None lane by lane, scattered rays.
+    #[inline]
+    pub fn bundle(rays: &RayPacket) -> Option<bool> {
+        if Self::coherent(rays) {
+            return Some(true);
+        }
+        let active = rays.active();
+        let d = rays.dir;
+        let d0 = Vec3x8::splat(d.lane(active.to_bitmask().trailing_zeros() as usize));
+        // cos(d, d0) ≥ c  ⇔  d·d0 > 0 and (d·d0)² ≥ c²·|d|²·|d0|² (no square roots).
+        let dot = d.dot(d0);
+        let c2 = f32x8::splat(BUNDLE_COS * BUNDLE_COS);
+        let within = dot.simd_gt(f32x8::ZERO) & (dot * dot).simd_ge(c2 * d.dot(d) * d0.dot(d0));
+        ((within | !active).to_bitmask() == 0xff).then_some(false)
     }
 
     /// True when the active lanes' directions all lie in one octant.
@@ -449,6 +468,10 @@ fn lane_ray(rays: &RayPacket, lane: usize) -> Ray {
         tmax: rays.tmax.as_array()[lane],
     }
 }
+
+/// The cone, as its cosine, within which a packet of rays in several octants is still traced
+/// together (see [`PacketBvh::bundle`]). Measured: PERF.md section 5.
+pub const BUNDLE_COS: f32 = 0.9;
 
 /// The first lane (in batch order) with the smallest t among the hit lanes: the primitive a
 /// sequential loop with a shrinking tmax would keep.
