@@ -22,22 +22,53 @@ pub fn light_point_in<R: Real<V3 = V>, V: RealVec3<R>>(
     xi: (f32, f32),
     p: V,
 ) -> V {
-    match *light {
-        Light::Point { position, .. } => V::from_vec3(position),
-        Light::Sphere { center, radius, .. } => {
-            let center = V::from_vec3(center);
-            let n = light.grid_n();
-            if n == 1 {
-                return center;
+    LightFrame::new(light, p).point(pattern, k, xi)
+}
+
+/// A light as one shading point sees it: what every sample of that point shares (the disk's
+/// centre and its two axes), computed once for the point's N² samples.
+#[derive(Debug, Clone, Copy)]
+pub struct LightFrame<R, V> {
+    center: V,
+    /// The disk's axes scaled by its radius; None for a point light or a one-sample light.
+    axes: Option<(V, V)>,
+    radius: R,
+    n: u32,
+}
+
+impl<R: Real<V3 = V>, V: RealVec3<R>> LightFrame<R, V> {
+    #[inline]
+    pub fn new(light: &Light, p: V) -> Self {
+        match *light {
+            Light::Point { position, .. } => {
+                LightFrame { center: V::from_vec3(position), axes: None, radius: R::ZERO, n: 1 }
             }
-            let axis = (center - p).normalize_or_zero();
-            let (u, v) = if axis == V::ZERO {
-                (V::new(R::ONE, R::ZERO, R::ZERO), V::new(R::ZERO, R::ONE, R::ZERO))
-            } else {
-                axis.any_orthonormal_pair()
-            };
-            let d = concentric_disk(pattern.point(k, n, xi));
-            center + (u * R::from_f32(d.x) + v * R::from_f32(d.y)) * R::from_f32(radius)
+            Light::Sphere { center, radius, .. } => {
+                let (center, radius) = (V::from_vec3(center), R::from_f32(radius));
+                let n = light.grid_n();
+                if n == 1 {
+                    return LightFrame { center, axes: None, radius, n };
+                }
+                let axis = (center - p).normalize_or_zero();
+                let axes = if axis == V::ZERO {
+                    (V::new(R::ONE, R::ZERO, R::ZERO), V::new(R::ZERO, R::ONE, R::ZERO))
+                } else {
+                    axis.any_orthonormal_pair()
+                };
+                LightFrame { center, axes: Some(axes), radius, n }
+            }
+        }
+    }
+
+    /// Sample k of the N×N grid of `pattern`, with random numbers `xi`.
+    #[inline]
+    pub fn point(&self, pattern: SamplePattern, k: u32, xi: (f32, f32)) -> V {
+        match self.axes {
+            None => self.center,
+            Some((u, v)) => {
+                let d = concentric_disk(pattern.point(k, self.n, xi));
+                self.center + (u * R::from_f32(d.x) + v * R::from_f32(d.y)) * self.radius
+            }
         }
     }
 }
@@ -62,8 +93,30 @@ pub fn gloss_direction_in<R: Real<V3 = V>, V: RealVec3<R>>(
     if n == 1 {
         return r;
     }
-    let (u, v) = r.normalize().any_orthonormal_pair();
-    let c = pattern.point(k, n, xi) * 2.0 - 1.0;
-    let len = r.length();
-    (r + (u * R::from_f32(c.x) + v * R::from_f32(c.y)) * (R::from_f32(radius) * len)).normalize()
+    GlossLobe::new(r, radius).direction(pattern, k, n, xi)
+}
+
+/// What every sample of one glossy lobe shares: the mirror direction r, the two axes
+/// perpendicular to it and the square's half size radius·|r|, computed once for N² samples.
+#[derive(Debug, Clone, Copy)]
+pub struct GlossLobe<R, V> {
+    r: V,
+    u: V,
+    v: V,
+    half: R,
+}
+
+impl<R: Real<V3 = V>, V: RealVec3<R>> GlossLobe<R, V> {
+    #[inline]
+    pub fn new(r: V, radius: f32) -> Self {
+        let (u, v) = r.normalize().any_orthonormal_pair();
+        GlossLobe { r, u, v, half: R::from_f32(radius) * r.length() }
+    }
+
+    /// Sample k of the N×N grid of `pattern` (N > 1), with random numbers `xi`.
+    #[inline]
+    pub fn direction(&self, pattern: SamplePattern, k: u32, n: u32, xi: (f32, f32)) -> V {
+        let c = pattern.point(k, n, xi) * 2.0 - 1.0;
+        (self.r + (self.u * R::from_f32(c.x) + self.v * R::from_f32(c.y)) * self.half).normalize()
+    }
 }

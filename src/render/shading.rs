@@ -11,7 +11,7 @@
 //! ```
 //! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
 
-use super::light_sampling::{gloss_direction_in, light_point_in};
+use super::light_sampling::{GlossLobe, LightFrame};
 use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
@@ -208,6 +208,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             }
             let n = light.grid_n();
             let weight = col(light.color()) * (R::ONE / R::from_u32(n * n));
+            let frame = LightFrame::new(light, sp.p);
             for k in 0..n * n {
                 // Only a random pattern on an area light reads the key (point lights: no hashing).
                 let xi = if pattern.is_random(n) {
@@ -215,7 +216,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 } else {
                     (0.5, 0.5)
                 };
-                let q = light_point_in(pattern, light, k, xi, sp.p);
+                let q = frame.point(pattern, k, xi);
                 let to_light = q - shadow_origin;
                 let dist = to_light.length();
                 if !(dist > R::ZERO) {
@@ -263,18 +264,20 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             stats.cutoff_rays += (n * n) as u64;
         } else {
             let origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
+            let gloss = (n > 1).then(|| GlossLobe::new(r, m.gloss.radius));
             for k in 0..n * n {
-                let (ckey, dir, kind) = if n == 1 {
-                    (key.child(Branch::Reflect), r, RayKind::Reflection)
-                } else {
-                    let ckey = key.child(Branch::Gloss(k));
-                    let mut d = gloss_direction_in(pattern, r, m.gloss.radius, k, n, ckey.uniform2(0));
-                    // A perturbed direction below the surface is folded back above it.
-                    let below = d.dot(sp.ng);
-                    if below < R::ZERO {
-                        d = (d - sp.ng * (R::from_f32(2.0) * below)).normalize();
+                let (ckey, dir, kind) = match &gloss {
+                    None => (key.child(Branch::Reflect), r, RayKind::Reflection),
+                    Some(gloss) => {
+                        let ckey = key.child(Branch::Gloss(k));
+                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2(0));
+                        // A perturbed direction below the surface is folded back above it.
+                        let below = d.dot(sp.ng);
+                        if below < R::ZERO {
+                            d = (d - sp.ng * (R::from_f32(2.0) * below)).normalize();
+                        }
+                        (ckey, d, RayKind::Gloss)
                     }
-                    (ckey, d, RayKind::Gloss)
                 };
                 let ray = Ray::up_to(origin, dir, R::INFINITY);
                 if count_self_hits {
