@@ -91,6 +91,14 @@ impl RayPacket {
         }
     }
 
+    /// Eight rays from their SoA origins, directions and interval (all lanes active unless
+    /// their tmax is below tmin).
+    #[inline]
+    pub fn new(origin: Vec3x8, dir: Vec3x8, tmin: f32x8, tmax: f32x8) -> Self {
+        let one = f32x8::splat(1.0);
+        RayPacket { origin, dir, inv_dir: Vec3x8 { x: one / dir.x, y: one / dir.y, z: one / dir.z }, tmin, tmax }
+    }
+
     /// One ray in all 8 lanes (for testing one ray against 8 primitives at once).
     pub fn splat(r: &Ray) -> Self {
         let one = f32x8::splat(1.0);

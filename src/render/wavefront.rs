@@ -26,6 +26,7 @@ use super::stats::{Stage, StageTimes, TraceStats};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
+use crate::packet::ray_packet::Vec3x8;
 use crate::packet::{HitPacket, RayPacket};
 use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
@@ -34,69 +35,109 @@ use bumpalo::collections::Vec as BVec;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::time::Instant;
+use wide::f32x8;
 
 /// Rays per queue before it is processed. Measured: see PERF.md.
 pub const QUEUE_CAPACITY: usize = 1024;
 
-/// Secondary or camera rays of one depth, structure of arrays.
+/// A fixed-capacity column of a queue, allocated in the worker's arena.
+fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
+    bump.alloc_slice_fill_copy(cap, T::default())
+}
+
+fn columns3(bump: &Bump, cap: usize) -> [&mut [f32]; 3] {
+    [column(bump, cap), column(bump, cap), column(bump, cap)]
+}
+
+/// Secondary or camera rays of one depth, structure of arrays: columns of one fixed capacity
+/// and one length (a push is one store per field, no per-column length or capacity check).
 struct RayQueue<'b> {
-    origin: [BVec<'b, f32>; 3],
-    dir: [BVec<'b, f32>; 3],
-    throughput: [BVec<'b, f32>; 3],
-    split: BVec<'b, f32>,
+    len: usize,
+    origin: [&'b mut [f32]; 3],
+    dir: [&'b mut [f32]; 3],
+    throughput: [&'b mut [f32]; 3],
+    split: &'b mut [f32],
     /// Index of the pixel in the tile's framebuffer.
-    slot: BVec<'b, u32>,
+    slot: &'b mut [u32],
     /// The sampling key's pixel, sample and path (the seed is the scene's).
-    key_pixel: BVec<'b, u32>,
-    key_sample: BVec<'b, u32>,
-    key_path: BVec<'b, u64>,
-    kind: BVec<'b, u8>,
+    key_pixel: &'b mut [u32],
+    key_sample: &'b mut [u32],
+    key_path: &'b mut [u64],
+    kind: &'b mut [u8],
     /// Closest hits of the rays, filled by the closest-hit stage (prim = [`NO_HIT`]: none).
-    hits: BVec<'b, Hit>,
+    hits: &'b mut [Hit],
 }
 
 /// The primitive id of a ray that hit nothing.
 const NO_HIT: u32 = u32::MAX;
 
-fn soa3<'b, T>(bump: &'b Bump, cap: usize) -> [BVec<'b, T>; 3] {
-    [BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump), BVec::with_capacity_in(cap, bump)]
-}
-
 const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
+
+#[inline]
+fn kind_index(kind: RayKind) -> u8 {
+    match kind {
+        RayKind::Camera => 0,
+        RayKind::Reflection => 1,
+        RayKind::Gloss => 2,
+        RayKind::Refraction => 3,
+    }
+}
 
 impl<'b> RayQueue<'b> {
     fn new(bump: &'b Bump, cap: usize) -> Self {
         RayQueue {
-            origin: soa3(bump, cap),
-            dir: soa3(bump, cap),
-            throughput: soa3(bump, cap),
-            split: BVec::with_capacity_in(cap, bump),
-            slot: BVec::with_capacity_in(cap, bump),
-            key_pixel: BVec::with_capacity_in(cap, bump),
-            key_sample: BVec::with_capacity_in(cap, bump),
-            key_path: BVec::with_capacity_in(cap, bump),
-            kind: BVec::with_capacity_in(cap, bump),
-            hits: BVec::with_capacity_in(cap, bump),
+            len: 0,
+            origin: columns3(bump, cap),
+            dir: columns3(bump, cap),
+            throughput: columns3(bump, cap),
+            split: column(bump, cap),
+            slot: column(bump, cap),
+            key_pixel: column(bump, cap),
+            key_sample: column(bump, cap),
+            key_path: column(bump, cap),
+            kind: column(bump, cap),
+            hits: bump.alloc_slice_fill_copy(cap, Hit { t: 0.0, prim: NO_HIT, u: 0.0, v: 0.0 }),
+        }
+    }
+    /// A queue of no capacity (holds the place of one being processed).
+    fn empty() -> Self {
+        RayQueue {
+            len: 0,
+            origin: [&mut [], &mut [], &mut []],
+            dir: [&mut [], &mut [], &mut []],
+            throughput: [&mut [], &mut [], &mut []],
+            split: &mut [],
+            slot: &mut [],
+            key_pixel: &mut [],
+            key_sample: &mut [],
+            key_path: &mut [],
+            kind: &mut [],
+            hits: &mut [],
         }
     }
     fn len(&self) -> usize {
-        self.slot.len()
+        self.len
     }
+    /// Appends a ray; the caller has processed a full queue first.
+    #[inline]
     fn push(&mut self, pr: &PathRay, slot: u32) {
+        let i = self.len;
         for c in 0..3 {
-            self.origin[c].push(pr.ray.origin[c]);
-            self.dir[c].push(pr.ray.dir[c]);
-            self.throughput[c].push(pr.throughput[c]);
+            self.origin[c][i] = pr.ray.origin[c];
+            self.dir[c][i] = pr.ray.dir[c];
+            self.throughput[c][i] = pr.throughput[c];
         }
-        self.split.push(pr.split);
-        self.slot.push(slot);
-        self.key_pixel.push(pr.key.pixel);
-        self.key_sample.push(pr.key.sample);
-        self.key_path.push(pr.key.path);
-        self.kind.push(KINDS.iter().position(|k| *k == pr.kind).unwrap_or(0) as u8);
+        self.split[i] = pr.split;
+        self.slot[i] = slot;
+        self.key_pixel[i] = pr.key.pixel;
+        self.key_sample[i] = pr.key.sample;
+        self.key_path[i] = pr.key.path;
+        self.kind[i] = kind_index(pr.kind);
+        self.len = i + 1;
     }
+    #[inline]
     fn path_ray(&self, i: usize, seed: u64, depth: u32) -> PathRay {
-        let v = |a: &[BVec<'b, f32>; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+        let v = |a: &[&'b mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
         PathRay {
             ray: Ray::new(v(&self.origin), v(&self.dir)),
             key: SampleKey { seed, pixel: self.key_pixel[i], sample: self.key_sample[i], path: self.key_path[i] },
@@ -106,52 +147,47 @@ impl<'b> RayQueue<'b> {
             split: self.split[i],
         }
     }
-    fn clear(&mut self) {
-        for c in 0..3 {
-            self.origin[c].clear();
-            self.dir[c].clear();
-            self.throughput[c].clear();
-        }
-        self.split.clear();
-        self.slot.clear();
-        self.key_pixel.clear();
-        self.key_sample.clear();
-        self.key_path.clear();
-        self.kind.clear();
-        self.hits.clear();
-    }
 }
 
-/// Shadow rays and what each adds to its pixel when unoccluded.
+/// Shadow rays and what each adds to its pixel when unoccluded (columns as [`RayQueue`]).
 struct ShadowQueue<'b> {
-    origin: [BVec<'b, f32>; 3],
-    dir: [BVec<'b, f32>; 3],
-    tmax: BVec<'b, f32>,
-    contribution: [BVec<'b, f32>; 3],
-    slot: BVec<'b, u32>,
+    len: usize,
+    origin: [&'b mut [f32]; 3],
+    dir: [&'b mut [f32]; 3],
+    tmax: &'b mut [f32],
+    contribution: [&'b mut [f32]; 3],
+    slot: &'b mut [u32],
 }
 
 impl<'b> ShadowQueue<'b> {
     fn new(bump: &'b Bump, cap: usize) -> Self {
         ShadowQueue {
-            origin: soa3(bump, cap),
-            dir: soa3(bump, cap),
-            tmax: BVec::with_capacity_in(cap, bump),
-            contribution: soa3(bump, cap),
-            slot: BVec::with_capacity_in(cap, bump),
+            len: 0,
+            origin: columns3(bump, cap),
+            dir: columns3(bump, cap),
+            tmax: column(bump, cap),
+            contribution: columns3(bump, cap),
+            slot: column(bump, cap),
         }
     }
 }
 
-/// Packs rays `start..start + 8` (or fewer) of a queue into a packet.
+/// Packs rays `start..start + n` (n ≤ 8) of a queue's columns into a packet; a full packet is
+/// loaded straight from the columns.
 #[inline]
 fn packet_of(
-    origin: &[BVec<f32>; 3],
-    dir: &[BVec<f32>; 3],
-    tmax: Option<&BVec<f32>>,
+    origin: &[&mut [f32]; 3],
+    dir: &[&mut [f32]; 3],
+    tmax: Option<&[f32]>,
     start: usize,
     n: usize,
 ) -> RayPacket {
+    if n == 8 {
+        let load = |a: &[f32]| f32x8::from(<[f32; 8]>::try_from(&a[start..start + 8]).expect("8 lanes"));
+        let v = |a: &[&mut [f32]; 3]| Vec3x8 { x: load(a[0]), y: load(a[1]), z: load(a[2]) };
+        let tmax = tmax.map_or(f32x8::INFINITY, load);
+        return RayPacket::new(v(origin), v(dir), f32x8::ZERO, tmax);
+    }
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); 8];
     for (l, r) in rays.iter_mut().enumerate().take(n) {
         let i = start + l;
@@ -220,18 +256,20 @@ impl ShadeSink for Sink<'_, '_, '_> {
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let e = &mut *self.engine;
-        if e.shadows.slot.len() >= e.capacity {
+        if e.shadows.len >= e.capacity {
             e.flush_shadows();
         }
         let q = &mut e.shadows;
+        let i = q.len;
         for k in 0..3 {
-            q.origin[k].push(ray.origin[k]);
-            q.dir[k].push(ray.dir[k]);
-            q.contribution[k].push(c[k]);
+            q.origin[k][i] = ray.origin[k];
+            q.dir[k][i] = ray.dir[k];
+            q.contribution[k][i] = c[k];
         }
-        q.tmax.push(ray.tmax);
-        q.slot.push(self.slot);
-        e.peak_queue = e.peak_queue.max(q.slot.len());
+        q.tmax[i] = ray.tmax;
+        q.slot[i] = self.slot;
+        q.len = i + 1;
+        e.peak_queue = e.peak_queue.max(q.len);
     }
     #[inline]
     fn spawn(&mut self, child: PathRay) {
@@ -253,7 +291,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
 impl<'a, 'b> TileEngine<'a, 'b> {
     /// Traces and shades queue `d` (rays of depth d + 1); its children go to queue d + 1.
     fn process(&mut self, d: usize) {
-        let mut queue = std::mem::replace(&mut self.queues[d], RayQueue::new(self.bump, 0));
+        let mut queue = std::mem::replace(&mut self.queues[d], RayQueue::empty());
         let seed = self.scene.settings.seed;
         let (scene, prims, aa_weight) = (self.scene, self.prims, self.aa_weight);
         let n = queue.len();
@@ -269,12 +307,12 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let hit_bits = hits.hit.to_bitmask();
             for lane in 0..lanes {
                 let hit = hit_bits & (1 << lane) != 0;
-                queue.hits.push(Hit {
+                queue.hits[start + lane] = Hit {
                     t: packet.tmax.as_array()[lane],
                     prim: if hit { hits.prim[lane] } else { NO_HIT },
                     u: hits.u.as_array()[lane],
                     v: hits.v.as_array()[lane],
-                });
+                };
             }
             start += lanes;
         }
@@ -293,18 +331,18 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             self.stats += st;
         }
         self.clock.stop(Stage::Shading, timer);
-        queue.clear();
+        queue.len = 0;
         self.queues[d] = queue;
     }
 
     fn flush_shadows(&mut self) {
         let timer = self.clock.start();
         let q = &mut self.shadows;
-        let n = q.slot.len();
+        let n = q.len;
         let mut start = 0;
         while start < n {
             let lanes = (n - start).min(8);
-            let packet = packet_of(&q.origin, &q.dir, Some(&q.tmax), start, lanes);
+            let packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
             let occluded = self.bvh.occluded8(&packet);
             for lane in 0..lanes {
                 if occluded & (1 << lane) == 0 {
@@ -316,13 +354,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             start += lanes;
         }
         self.stats.rays.shadow += n as u64;
-        for k in 0..3 {
-            q.origin[k].clear();
-            q.dir[k].clear();
-            q.contribution[k].clear();
-        }
-        q.tmax.clear();
-        q.slot.clear();
+        q.len = 0;
         self.clock.stop(Stage::Shadow, timer);
     }
 
