@@ -199,6 +199,8 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
 
     // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
+    // The hash of (seed, pixel, sample), shared by every light and gloss sample of this point.
+    let prefix = key.prefix();
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
         let shadow_origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
         for (li, light) in scene.lights.iter().enumerate() {
@@ -212,7 +214,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             for k in 0..n * n {
                 // Only a random pattern on an area light reads the key (point lights: no hashing).
                 let xi = if pattern.is_random(n) {
-                    key.child(Branch::Light { light: li as u32, sample: k }).uniform2(0)
+                    key.child(Branch::Light { light: li as u32, sample: k }).uniform2_after(prefix, 0)
                 } else {
                     (0.5, 0.5)
                 };
@@ -270,7 +272,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                     None => (key.child(Branch::Reflect), r, RayKind::Reflection),
                     Some(gloss) => {
                         let ckey = key.child(Branch::Gloss(k));
-                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2(0));
+                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2_after(prefix, 0));
                         // A perturbed direction below the surface is folded back above it.
                         let below = d.dot(sp.ng);
                         if below < R::ZERO {

@@ -66,16 +66,34 @@ impl SampleKey {
     /// 64 random bits for dimension `dim` of this key.
     #[inline]
     pub fn bits(self, dim: u32) -> u64 {
-        let mut h = mix64(self.seed);
-        h = mix64(h ^ ((self.pixel as u64) << 32 | self.sample as u64));
-        h = mix64(h ^ self.path);
-        mix64(h ^ dim as u64)
+        self.bits_after(self.prefix(), dim)
+    }
+
+    /// The part of [`bits`](Self::bits) that (seed, pixel, sample) fix: the same for every ray
+    /// of one camera sample, so a shading point hashes it once for all its light and gloss
+    /// samples.
+    #[inline]
+    pub fn prefix(self) -> u64 {
+        mix64(mix64(self.seed) ^ ((self.pixel as u64) << 32 | self.sample as u64))
+    }
+
+    /// [`bits`](Self::bits) from this key's [`prefix`](Self::prefix) (or that of any key with
+    /// the same seed, pixel and sample).
+    #[inline]
+    pub fn bits_after(self, prefix: u64, dim: u32) -> u64 {
+        mix64(mix64(prefix ^ self.path) ^ dim as u64)
     }
 
     /// Two uniform numbers in [0, 1) with 24 bits each (every f32 of the form k/2^24).
     #[inline]
     pub fn uniform2(self, dim: u32) -> (f32, f32) {
-        let b = self.bits(dim);
+        self.uniform2_after(self.prefix(), dim)
+    }
+
+    /// [`uniform2`](Self::uniform2) from the key's [`prefix`](Self::prefix).
+    #[inline]
+    pub fn uniform2_after(self, prefix: u64, dim: u32) -> (f32, f32) {
+        let b = self.bits_after(prefix, dim);
         const S: f32 = 1.0 / (1u32 << 24) as f32;
         (((b >> 40) as u32) as f32 * S, (((b >> 8) & 0xFF_FFFF) as u32) as f32 * S)
     }
