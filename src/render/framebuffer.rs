@@ -49,11 +49,37 @@ pub struct PixelSum([i64; 3]);
 
 const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
+/// The largest f64 below 2⁶³: what still converts to an i64.
+const FIXED_MAX: f64 = 9_223_372_036_854_774_784.0;
+
+/// x (finite: shading drops non-finite contributions) rounded to the nearest integer, ties to
+/// even, clamped to i64's range. On x86-64 one `cvtsd2si` (which rounds to nearest even under
+/// the default MXCSR) after the clamp: Rust's saturating `as` with `round()` cost ~9% of a
+/// render with 9 point lights (one add per shadow ray).
+#[inline]
+fn to_fixed(x: f64) -> i64 {
+    debug_assert!(x.is_finite());
+    let x = x.clamp(-FIXED_MAX, FIXED_MAX);
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvtsd_si64, _mm_set_sd};
+        // SAFETY: SSE2 is part of x86-64; x is in range, so the result is the rounded value.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_cvtsd_si64(_mm_set_sd(x))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x.round_ties_even() as i64
+    }
+}
+
 impl PixelSum {
     #[inline]
     pub fn add<R: Real<V3 = V>, V: RealVec3<R>>(&mut self, c: V) {
         for (s, v) in self.0.iter_mut().zip(c.to_array()) {
-            *s = s.saturating_add((v.to_f64() * FIXED_ONE).round() as i64);
+            *s = s.saturating_add(to_fixed(v.to_f64() * FIXED_ONE));
         }
     }
     #[inline]
