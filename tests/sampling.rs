@@ -223,3 +223,25 @@ fn uniform2_is_in_the_unit_square_and_roughly_uniform() {
         assert!((850..1150).contains(&c), "decile {i}: {c}");
     }
 }
+
+/// Shading hashes (seed, pixel, sample) once per shading point and reuses it for every child
+/// key's numbers: that is only right while `child` keeps those three fields.
+#[test]
+fn a_parent_key_prefix_serves_all_its_descendants() {
+    for (seed, pixel, sample) in [(0u64, 0u32, 0u32), (7, 123_456, 3), (u64::MAX, u32::MAX, 63)] {
+        let camera = SampleKey::camera(seed, pixel, sample);
+        let prefix = camera.prefix();
+        let mut key = camera;
+        for branch in [Branch::Gloss(4), Branch::Light { light: 2, sample: 8 }, Branch::Reflect, Branch::Refract] {
+            key = key.child(branch);
+            assert_eq!(key.prefix(), prefix);
+            for dim in [0, 1, 5] {
+                assert_eq!(key.uniform2_after(prefix, dim), key.uniform2(dim));
+                assert_eq!(key.bits_after(prefix, dim), key.bits(dim));
+            }
+        }
+        // A different pixel or sample has a different prefix.
+        assert_ne!(SampleKey::camera(seed, pixel ^ 1, sample).prefix(), prefix);
+        assert_ne!(SampleKey::camera(seed, pixel, sample ^ 1).prefix(), prefix);
+    }
+}

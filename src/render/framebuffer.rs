@@ -91,3 +91,27 @@ impl PixelSum {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_point_rounds_to_nearest_ties_to_even_and_clamps() {
+        for (x, want) in
+            [(0.0, 0), (2.4, 2), (2.5, 2), (3.5, 4), (-2.5, -2), (-2.6, -3), (1e15 + 0.5, 1_000_000_000_000_000)]
+        {
+            assert_eq!(to_fixed(x), want, "{x}");
+        }
+        assert_eq!(to_fixed(1e300), FIXED_MAX as i64);
+        assert_eq!(to_fixed(-1e300), -(FIXED_MAX as i64));
+        // One unit of 2^-40 survives the round trip, and a sum saturates instead of wrapping.
+        let mut s = PixelSum::default();
+        s.add(Vec3::splat((1.0 / FIXED_ONE) as f32));
+        assert_eq!(s.0, [1; 3]);
+        for _ in 0..3 {
+            s.add(Vec3::splat(f32::MAX));
+        }
+        assert_eq!(s.0, [i64::MAX; 3]);
+    }
+}

@@ -30,7 +30,8 @@ pub fn light_point_in<R: Real<V3 = V>, V: RealVec3<R>>(
 #[derive(Debug, Clone, Copy)]
 pub struct LightFrame<R, V> {
     center: V,
-    /// The disk's axes scaled by its radius; None for a point light or a one-sample light.
+    /// Two unit axes spanning the disk (perpendicular to the direction to the shaded point);
+    /// None for a point light or a one-sample light, which are sampled at their centre.
     axes: Option<(V, V)>,
     radius: R,
     n: u32,
