@@ -108,3 +108,62 @@ fn queues_stay_bounded_whatever_the_sample_counts() {
     // The tile's rays far outnumber what the queues hold at once.
     assert!(out.stats.trace.rays.total() as usize > 16 * QUEUE_CAPACITY);
 }
+
+/// The packet engine makes a whole 4×2 block's camera rays 8 lanes at once; each lane must be
+/// the scalar engine's camera ray, bit for bit, for any camera, pixel, sample and pattern.
+#[test]
+fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
+    use glam::Vec3;
+    use octoray::render::shading::{camera_ray, camera_rays8};
+    use octoray::sampling::SamplePattern;
+    use octoray::scene::Camera;
+    let cameras = [
+        Camera {
+            eye: Vec3::new(0.0, 2.5, 7.0),
+            look_at: Vec3::new(0.0, 0.8, 0.0),
+            up: Vec3::Y,
+            vfov_deg: 45.0,
+            width: 800,
+            height: 600,
+        },
+        Camera {
+            eye: Vec3::new(1e4, -3.0, 0.5),
+            look_at: Vec3::new(1e4 + 1.0, -3.0, 0.2),
+            up: Vec3::Z,
+            vfov_deg: 120.0,
+            width: 37,
+            height: 1001,
+        },
+        Camera {
+            eye: Vec3::new(-0.3, 0.1, 1e-3),
+            look_at: Vec3::ZERO,
+            up: Vec3::new(0.3, 1.0, 0.0),
+            vfov_deg: 5.0,
+            width: 4096,
+            height: 2,
+        },
+    ];
+    let mut checked = 0;
+    for cam in &cameras {
+        let frame = cam.frame();
+        for pattern in SamplePattern::ALL {
+            for aa in [1, 3, 8] {
+                for (bx, by) in [(0, 0), (cam.width - 4, cam.height - 2), (cam.width / 2, cam.height / 3)] {
+                    for s in [0, aa * aa - 1, aa * aa / 2] {
+                        let xs = std::array::from_fn(|i| bx + (i as u32 % 4));
+                        let ys = std::array::from_fn(|i| by + (i as u32 / 4));
+                        let rays = camera_rays8(&frame, 99, cam.width, &xs, &ys, s, aa, pattern);
+                        for i in 0..8 {
+                            let pr = camera_ray::<f32>(&frame, 99, cam.width, xs[i], ys[i], s, aa, pattern);
+                            assert_eq!(rays.keys[i], pr.key);
+                            let d = rays.dir.lane(i);
+                            assert_eq!(d.to_array().map(f32::to_bits), pr.ray.dir.to_array().map(f32::to_bits));
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 8);
+}

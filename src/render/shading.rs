@@ -16,9 +16,11 @@ use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
+use crate::packet::ray_packet::Vec3x8;
 use crate::sampling::{Branch, SampleKey, SamplePattern};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::Vec3;
+use wide::f32x8;
 
 /// What kind of ray a traced ray is, for the counters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,6 +114,45 @@ pub fn camera_ray<R: Real>(
     let dir = frame.direction_in(R::from_u32(x) + R::from_f32(off.x), R::from_u32(y) + R::from_f32(off.y)).normalize();
     let ray = Ray::up_to(R::V3::from_vec3(frame.eye), dir, R::INFINITY);
     PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE, split: R::ONE }
+}
+
+/// The directions and keys of 8 camera rays (their origin is the eye; throughput and split 1).
+#[derive(Debug, Clone, Copy)]
+pub struct CameraRays8 {
+    pub dir: Vec3x8,
+    pub keys: [SampleKey; 8],
+}
+
+/// [`camera_ray`] (in f32) for AA sample `s` of the 8 pixels `(xs[i], ys[i])` at once: the
+/// keys and jitter per lane, the pixel position, direction and normalisation 8 lanes wide, in
+/// the scalar code's operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so
+/// each lane's direction has the bits of the scalar ray's (tested in tests/engine_equality.rs).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn camera_rays8(
+    frame: &CameraFrame,
+    seed: u64,
+    width: u32,
+    xs: &[u32; 8],
+    ys: &[u32; 8],
+    s: u32,
+    aa: u32,
+    pattern: SamplePattern,
+) -> CameraRays8 {
+    let keys: [SampleKey; 8] = std::array::from_fn(|i| SampleKey::camera(seed, ys[i] * width + xs[i], s));
+    let (mut px, mut py) = ([0.0f32; 8], [0.0f32; 8]);
+    for i in 0..8 {
+        let off = pattern.point(s, aa, keys[i].uniform2(0));
+        px[i] = xs[i] as f32 + off.x;
+        py[i] = ys[i] as f32 + off.y;
+    }
+    // CameraFrame::direction_in, then glam's normalize: d · (1 / √((x·x + y·y) + z·z)).
+    let (one, two) = (f32x8::splat(1.0), f32x8::splat(2.0));
+    let sx = two * f32x8::from(px) / f32x8::splat(frame.width as f32) - one;
+    let sy = one - two * f32x8::from(py) / f32x8::splat(frame.height as f32);
+    let d = Vec3x8::splat(frame.forward) + Vec3x8::splat(frame.right).scale(sx) + Vec3x8::splat(frame.up).scale(sy);
+    let dir = d.scale(one / d.dot(d).sqrt());
+    CameraRays8 { dir, keys }
 }
 
 /// Where shading puts its results; each engine implements it (the scalar engine in f32 and

@@ -21,7 +21,7 @@
 //! allocates from the global heap.
 
 use super::framebuffer::PixelSum;
-use super::shading::{PathRay, RayKind, ShadeSink, camera_ray, count_ray, shade};
+use super::shading::{CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade};
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
@@ -134,6 +134,27 @@ impl<'b> RayQueue<'b> {
         self.key_path[i] = pr.key.path;
         self.kind[i] = kind_index(pr.kind);
         self.len = i + 1;
+    }
+    /// Appends 8 camera rays from `eye` (throughput and split 1), as 8 [`push`](Self::push)es
+    /// of the rays [`camera_ray`] makes would.
+    #[inline]
+    fn push_camera8(&mut self, eye: Vec3, rays: &CameraRays8, slots: &[u32; 8]) {
+        let i = self.len;
+        let dir = [rays.dir.x.to_array(), rays.dir.y.to_array(), rays.dir.z.to_array()];
+        for c in 0..3 {
+            self.origin[c][i..i + 8].fill(eye[c]);
+            self.dir[c][i..i + 8].copy_from_slice(&dir[c]);
+            self.throughput[c][i..i + 8].fill(1.0);
+        }
+        self.split[i..i + 8].fill(1.0);
+        self.slot[i..i + 8].copy_from_slice(slots);
+        for (l, key) in rays.keys.iter().enumerate() {
+            self.key_pixel[i + l] = key.pixel;
+            self.key_sample[i + l] = key.sample;
+            self.key_path[i + l] = key.path;
+        }
+        self.kind[i..i + 8].fill(kind_index(RayKind::Camera));
+        self.len = i + 8;
     }
     #[inline]
     fn path_ray(&self, i: usize, seed: u64, depth: u32) -> PathRay {
@@ -414,13 +435,23 @@ fn render_tile(
                 if e.queues[0].len() + 8 > capacity {
                     e.process(0);
                 }
-                for y in by..(by + 2).min(tile.y1) {
-                    for x in bx..(bx + 4).min(tile.x1) {
-                        let pr = camera_ray(frame, seed, width, x, y, s, aa, scene.settings.pattern);
-                        e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
-                        e.peak_queue = e.peak_queue.max(e.queues[0].len());
+                let pattern = scene.settings.pattern;
+                if bx + 4 <= tile.x1 && by + 2 <= tile.y1 {
+                    // A whole block: its 8 rays made 8 lanes at once, in the same order.
+                    let xs = std::array::from_fn(|i| bx + (i as u32 % 4));
+                    let ys = std::array::from_fn(|i| by + (i as u32 / 4));
+                    let rays = camera_rays8(frame, seed, width, &xs, &ys, s, aa, pattern);
+                    let slots = std::array::from_fn(|i| (ys[i] - tile.y0) * w + (xs[i] - tile.x0));
+                    e.queues[0].push_camera8(frame.eye, &rays, &slots);
+                } else {
+                    for y in by..(by + 2).min(tile.y1) {
+                        for x in bx..(bx + 4).min(tile.x1) {
+                            let pr = camera_ray(frame, seed, width, x, y, s, aa, pattern);
+                            e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
+                        }
                     }
                 }
+                e.peak_queue = e.peak_queue.max(e.queues[0].len());
             }
         }
     }
