@@ -17,7 +17,7 @@ use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{Branch, SampleKey, SamplePattern};
+use crate::sampling::{Branch, SampleKey, SamplePattern, mix64};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::Vec3;
 use wide::f32x8;
@@ -140,9 +140,13 @@ pub fn camera_rays8(
     pattern: SamplePattern,
 ) -> CameraRays8 {
     let keys: [SampleKey; 8] = std::array::from_fn(|i| SampleKey::camera(seed, ys[i] * width + xs[i], s));
+    // What the 8 lanes share: the seed's hash, and the sub-sample's cell of the pattern.
+    let seed_hash = mix64(seed);
+    let cell = pattern.cell(s, aa);
     let (mut px, mut py) = ([0.0f32; 8], [0.0f32; 8]);
     for i in 0..8 {
-        let off = pattern.point(s, aa, keys[i].uniform2(0));
+        let prefix = SampleKey::prefix_of(seed_hash, keys[i].pixel, s);
+        let off = cell.point(keys[i].uniform2_after(prefix, 0));
         px[i] = xs[i] as f32 + off.x;
         py[i] = ys[i] as f32 + off.y;
     }

@@ -74,7 +74,14 @@ impl SampleKey {
     /// samples.
     #[inline]
     pub fn prefix(self) -> u64 {
-        mix64(mix64(self.seed) ^ ((self.pixel as u64) << 32 | self.sample as u64))
+        Self::prefix_of(mix64(self.seed), self.pixel, self.sample)
+    }
+
+    /// [`prefix`](Self::prefix) of the keys of (pixel, sample) from `mix64(seed)`, which a whole
+    /// render shares.
+    #[inline]
+    pub fn prefix_of(seed_hash: u64, pixel: u32, sample: u32) -> u64 {
+        mix64(seed_hash ^ ((pixel as u64) << 32 | sample as u64))
     }
 
     /// [`bits`](Self::bits) from this key's [`prefix`](Self::prefix) (or that of any key with

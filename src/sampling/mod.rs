@@ -5,6 +5,6 @@ pub mod jitter;
 pub mod key;
 pub mod pattern;
 
-pub use jitter::{concentric_disk, jittered_cell};
-pub use key::{Branch, SampleKey};
-pub use pattern::SamplePattern;
+pub use jitter::{JitterCell, concentric_disk, jittered_cell};
+pub use key::{Branch, SampleKey, mix64};
+pub use pattern::{PatternCell, SamplePattern};

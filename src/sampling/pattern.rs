@@ -12,7 +12,7 @@
 //! deterministic: no noise but aliasing, visible as bands of N+1 levels (Mitchell 1987,
 //! Shirley 1991).
 
-use super::jitter::jittered_cell;
+use super::jitter::JitterCell;
 use glam::Vec2;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -45,13 +45,20 @@ impl SamplePattern {
     /// Sample k (k = j·N + i) of N² on [0, 1)², from the key's numbers `xi`.
     #[inline]
     pub fn point(self, k: u32, n: u32, xi: (f32, f32)) -> Vec2 {
+        self.cell(k, n).point(xi)
+    }
+
+    /// Sample k's cell: what [`point`](Self::point) computes from (k, N) alone, made once for
+    /// many samples of the same k.
+    #[inline]
+    pub fn cell(self, k: u32, n: u32) -> PatternCell {
         match self {
-            SamplePattern::Jittered => jittered_cell(k, n, xi),
-            _ if n == 1 => Vec2::splat(0.5),
-            SamplePattern::Uniform => Vec2::new(xi.0, xi.1),
+            _ if n == 1 => PatternCell::Fixed(Vec2::splat(0.5)),
+            SamplePattern::Jittered => PatternCell::Jittered(JitterCell::new(k, n)),
+            SamplePattern::Uniform => PatternCell::Uniform,
             SamplePattern::Regular => {
                 let (i, j) = (k % n, k / n);
-                Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32)
+                PatternCell::Fixed(Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32))
             }
         }
     }
@@ -60,5 +67,26 @@ impl SamplePattern {
     #[inline]
     pub fn is_random(self, n: u32) -> bool {
         n > 1 && self != SamplePattern::Regular
+    }
+}
+
+/// One sample's place in its pattern, before the random numbers: see [`SamplePattern::cell`].
+#[derive(Debug, Clone, Copy)]
+pub enum PatternCell {
+    /// The same point whatever the numbers: N = 1's centre, a regular grid's cell centre.
+    Fixed(Vec2),
+    Jittered(JitterCell),
+    Uniform,
+}
+
+impl PatternCell {
+    /// The sample for the key's numbers `xi`.
+    #[inline]
+    pub fn point(&self, xi: (f32, f32)) -> Vec2 {
+        match self {
+            PatternCell::Fixed(p) => *p,
+            PatternCell::Jittered(c) => c.point(xi),
+            PatternCell::Uniform => Vec2::new(xi.0, xi.1),
+        }
     }
 }
