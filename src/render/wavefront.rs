@@ -341,16 +341,17 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 
         // Shading: every ray of the queue with its hit.
         let timer = self.clock.start();
+        // The queue's counters, merged once (the sink borrows the engine, and with it its own).
+        let mut st = TraceStats::default();
         for i in 0..n {
             let pr = queue.path_ray(i, seed, d as u32 + 1);
-            count_ray(pr.kind, &mut self.stats);
+            count_ray(pr.kind, &mut st);
             let h = queue.hits[i];
             let hit = (h.prim != NO_HIT).then_some(h);
-            let mut st = TraceStats::default();
             let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
             shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
-            self.stats += st;
         }
+        self.stats += st;
         self.clock.stop(Stage::Shading, timer);
         queue.len = 0;
         self.queues[d] = queue;
