@@ -244,8 +244,6 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
 
     // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
-    // The hash of (seed, pixel, sample), shared by every light and gloss sample of this point.
-    let prefix = key.prefix();
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
         let shadow_origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
         for (li, light) in scene.lights.iter().enumerate() {
@@ -256,12 +254,13 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             let n = light.grid_n();
             let weight = col(light.color()) * (R::ONE / R::from_u32(n * n));
             let frame = LightFrame::new(light, sp.p);
+            // Only a random pattern on an area light reads the key (point lights: no hashing);
+            // the hash of (seed, pixel, sample) is then made once for all its samples.
+            let prefix = pattern.is_random(n).then(|| key.prefix());
             for k in 0..n * n {
-                // Only a random pattern on an area light reads the key (point lights: no hashing).
-                let xi = if pattern.is_random(n) {
-                    key.child(Branch::Light { light: li as u32, sample: k }).uniform2_after(prefix, 0)
-                } else {
-                    (0.5, 0.5)
+                let xi = match prefix {
+                    Some(prefix) => key.child(Branch::Light { light: li as u32, sample: k }).uniform2_after(prefix, 0),
+                    None => (0.5, 0.5),
                 };
                 let q = frame.point(pattern, k, xi);
                 let to_light = q - shadow_origin;
@@ -311,13 +310,14 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             stats.cutoff_rays += (n * n) as u64;
         } else {
             let origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
-            let gloss = (n > 1).then(|| GlossLobe::new(r, m.gloss.radius));
+            // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
+            let gloss = (n > 1).then(|| (GlossLobe::new(r, m.gloss.radius), key.prefix()));
             for k in 0..n * n {
                 let (ckey, dir, kind) = match &gloss {
                     None => (key.child(Branch::Reflect), r, RayKind::Reflection),
-                    Some(gloss) => {
+                    Some((gloss, prefix)) => {
                         let ckey = key.child(Branch::Gloss(k));
-                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2_after(prefix, 0));
+                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2_after(*prefix, 0));
                         // A perturbed direction below the surface is folded back above it.
                         let below = d.dot(sp.ng);
                         if below < R::ZERO {

@@ -71,17 +71,14 @@ struct RayQueue<'b> {
 /// The primitive id of a ray that hit nothing.
 const NO_HIT: u32 = u32::MAX;
 
+/// Every ray kind in declaration order: a queued kind is stored as `kind as u8`, its index here.
 const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
-
-#[inline]
-fn kind_index(kind: RayKind) -> u8 {
-    match kind {
-        RayKind::Camera => 0,
-        RayKind::Reflection => 1,
-        RayKind::Gloss => 2,
-        RayKind::Refraction => 3,
-    }
-}
+const _: () = assert!(
+    matches!(KINDS[RayKind::Camera as usize], RayKind::Camera)
+        && matches!(KINDS[RayKind::Reflection as usize], RayKind::Reflection)
+        && matches!(KINDS[RayKind::Gloss as usize], RayKind::Gloss)
+        && matches!(KINDS[RayKind::Refraction as usize], RayKind::Refraction)
+);
 
 impl<'b> RayQueue<'b> {
     fn new(bump: &'b Bump, cap: usize) -> Self {
@@ -132,7 +129,7 @@ impl<'b> RayQueue<'b> {
         self.key_pixel[i] = pr.key.pixel;
         self.key_sample[i] = pr.key.sample;
         self.key_path[i] = pr.key.path;
-        self.kind[i] = kind_index(pr.kind);
+        self.kind[i] = pr.kind as u8;
         self.len = i + 1;
     }
     /// Appends 8 camera rays from `eye` (throughput and split 1), as 8 [`push`](Self::push)es
@@ -153,7 +150,7 @@ impl<'b> RayQueue<'b> {
             self.key_sample[i + l] = key.sample;
             self.key_path[i + l] = key.path;
         }
-        self.kind[i..i + 8].fill(kind_index(RayKind::Camera));
+        self.kind[i..i + 8].fill(RayKind::Camera as u8);
         self.len = i + 8;
     }
     #[inline]
