@@ -73,7 +73,7 @@ struct Args {
     /// Threads of the BVH build (the tree does not depend on it).
     #[arg(long, default_value_t = 1)]
     build_threads: usize,
-    /// Tracing engine: scalar | packet | packet-binary | single | sorted.
+    /// Tracing engine: scalar | packet | packet-nofrustum | packet-binary | single | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
     /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a
@@ -89,6 +89,11 @@ struct Args {
     /// Folder of an `embree_bench --dump` run of this scene: Embree's shadow rays and hits.
     #[arg(long)]
     embree_dump: Option<PathBuf>,
+    /// A second engine timed against `--engine` in the same process, in alternating timings
+    /// (A B A B …, `--reps` pairs of at least `--min-time` each): `VS` records give the median
+    /// of the pairs' Mrays/s ratios (B / A); both engines' checksums must agree.
+    #[arg(long)]
+    vs: Option<String>,
     /// Write octoray's rays and hits here, in the anchor's dump format (`<scene>_<set>_rays.bin`,
     /// `<scene>_<set>_hits.bin`), for ray-for-ray comparisons.
     #[arg(long)]
@@ -278,6 +283,11 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
     match name {
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
         "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: false })),
+        "packet-nofrustum" => {
+            let mut bvh = packet_bvh(PacketTree::Wide);
+            bvh.frustum = false;
+            Ok(Box::new(PacketEngine { bvh, single: false }))
+        }
         "packet-binary" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Binary), single: false })),
         "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: true })),
         "sorted" => {
@@ -289,7 +299,9 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
                 scale: Vec3::splat(1023.0) / ext,
             }))
         }
-        _ => Err(format!("unknown --engine {name:?} (known: scalar, packet, packet-binary, single, sorted)")),
+        _ => Err(format!(
+            "unknown --engine {name:?} (known: scalar, packet, packet-nofrustum, packet-binary, single, sorted)"
+        )),
     }
 }
 
@@ -511,6 +523,11 @@ fn run(args: &Args) -> Result<(), String> {
         peak_rss_kb()
     );
 
+    let vs = match &args.vs {
+        Some(b) => Some(build_pool.install(|| make_engine(b, &prims, args))?),
+        None => None,
+    };
+
     let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
     let primary = embree_spec::gen_primary(&view);
     let want = |s: &str| args.sets.iter().any(|x| x == s);
@@ -608,6 +625,30 @@ fn run(args: &Args) -> Result<(), String> {
                 c.sum_t,
                 c.sum_prim
             );
+            if let (Some(b), Some(b_name)) = (&vs, &args.vs) {
+                // Alternating timings of the same passes: the machine's drift hits both alike.
+                let mut out_b = Out::new(rays.len(), occlusion);
+                run_passes(&pool, b.as_ref(), rays, occlusion, 1, &mut out_b);
+                let (mut ma, mut mb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+                for _ in 0..reps {
+                    let ta = run_passes(&pool, e, rays, occlusion, passes, &mut out);
+                    let tb = run_passes(&pool, b.as_ref(), rays, occlusion, passes, &mut out_b);
+                    ma.push((rays.len() * passes) as f64 / ta * 1e-6);
+                    mb.push((rays.len() * passes) as f64 / tb * 1e-6);
+                    ratio.push(ta / tb);
+                }
+                let cb = checksum(&out_b, occlusion);
+                let (rlo, rhi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+                println!(
+                    "VS scene={name} set={set} threads={nt} a={} b={b_name} pairs={reps} a_mrays_median={:.3} \
+                     b_mrays_median={:.3} ratio_median={:.3} ratio_min={rlo:.3} ratio_max={rhi:.3} same_checksum={}",
+                    args.engine,
+                    median(&mut ma),
+                    median(&mut mb),
+                    median(&mut ratio),
+                    c == cb
+                );
+            }
         }
     }
     Ok(())

@@ -55,9 +55,13 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
             return Err(format!("occluded1 differs for {ray:?}"));
         }
     }
-    for (tree, threshold) in [PacketTree::Binary, PacketTree::Wide].into_iter().flat_map(|t| [(t, 0), (t, 2), (t, 8)]) {
+    let configs = [PacketTree::Binary, PacketTree::Wide].into_iter().flat_map(|t| [(t, 0), (t, 2), (t, 8)]);
+    // The wide tree with and without the packet frustum cull.
+    let configs = configs.map(|(t, n)| (t, n, true)).chain([(PacketTree::Wide, 2, false)]);
+    for (tree, threshold, frustum) in configs {
         pbvh.packet_tree = tree;
         pbvh.single_ray_threshold = threshold;
+        pbvh.frustum = frustum;
         // As given (mostly mixed octants), and grouped by octant so packets are coherent and
         // take the octant-ordered slab test.
         let mut by_octant = rays.to_vec();
@@ -77,18 +81,22 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     u: forced_hits.u.as_array()[lane],
                     v: forced_hits.v.as_array()[lane],
                 });
-                same_hit(prims, ray, forced_hit, brute.intersect(ray))
-                    .map_err(|e| format!("packet traversal ({tree:?}, threshold {threshold}) lane {lane}: {e}"))?;
+                same_hit(prims, ray, forced_hit, brute.intersect(ray)).map_err(|e| {
+                    format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane}: {e}")
+                })?;
                 let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
                     t: packet.tmax.as_array()[lane],
                     prim: hits.prim[lane],
                     u: hits.u.as_array()[lane],
                     v: hits.v.as_array()[lane],
                 });
-                same_hit(prims, ray, got, brute.intersect(ray))
-                    .map_err(|e| format!("intersect8 ({tree:?}, threshold {threshold}) lane {lane}: {e}"))?;
+                same_hit(prims, ray, got, brute.intersect(ray)).map_err(|e| {
+                    format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane}: {e}")
+                })?;
                 if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
-                    return Err(format!("occluded8 ({tree:?}, threshold {threshold}) lane {lane} differs for {ray:?}"));
+                    return Err(format!(
+                        "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane} differs for {ray:?}"
+                    ));
                 }
             }
         }
@@ -338,4 +346,83 @@ fn parallel_build_is_independent_of_the_thread_count() {
         }
     }
     check(&prims, &aimed(&prims, &random_rays(300, 4.0))).unwrap();
+}
+
+/// Packets of 8 nearly parallel rays (a camera's 4×2 pixel tiles, from one eye or from 8
+/// nearby origins, with some lanes clipped by tmax): the frustum cull of the 8-wide packet
+/// traversal changes no lane's hit, t, u, v or occlusion.
+#[test]
+fn frustum_cull_changes_no_hit() {
+    let scene = octoray::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::from_scene(&scene);
+    let mut on = PacketBvh::build(&prims);
+    let mut off = PacketBvh::build(&prims);
+    off.frustum = false;
+    let mut rng = octoray::testutil::SceneRng::new(11);
+    let (mut hit_lanes, mut packets) = (0, 0);
+    for threshold in [0, 2] {
+        on.single_ray_threshold = threshold;
+        off.single_ray_threshold = threshold;
+        for _ in 0..400 {
+            let eye = rng.vec3(-6.0, 6.0) + Vec3::new(0.0, 0.0, 8.0);
+            // Half the packets aim at a mesh vertex, which lies on its leaf's box: a cull that
+            // is too tight loses the lanes that graze it.
+            let target = if rng.chance(0.5) && !prims.corners.is_empty() {
+                prims.corners[rng.below(prims.corners.len() as u32) as usize][rng.below(3) as usize]
+            } else {
+                rng.vec3(-1.5, 1.5)
+            };
+            let fwd = (target - eye).normalize();
+            let right = fwd.cross(Vec3::Y).normalize();
+            let up = right.cross(fwd);
+            // Pixel pitch from a fraction of a ulp-scale offset to a coarse one.
+            let pitch = [1e-6f32, 1e-4, 3e-3, 2e-2][rng.below(4) as usize];
+            let spread_origins = rng.chance(0.5);
+            let rays: Vec<Ray> = (0..8)
+                .map(|i| {
+                    let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
+                    let d = (fwd + (right * x + up * y) * pitch).normalize();
+                    let o = if spread_origins { eye + (right * y - up * x) * pitch * 5.0 } else { eye };
+                    let mut r = Ray::new(o, d);
+                    if rng.chance(0.25) {
+                        r.tmax = rng.range(1.0, 15.0);
+                    }
+                    r
+                })
+                .collect();
+            let (mut a, mut b) = (RayPacket::from_rays(&rays), RayPacket::from_rays(&rays));
+            let (mut ha, mut hb) = (HitPacket::default(), HitPacket::default());
+            on.intersect8(&mut a, &mut ha);
+            off.intersect8(&mut b, &mut hb);
+            let bits = ha.hit.to_bitmask();
+            assert_eq!(bits, hb.hit.to_bitmask(), "hit lanes differ for {rays:?}");
+            for lane in (0..8).filter(|l| bits & (1 << l) != 0) {
+                let get = |r: &RayPacket, h: &HitPacket| {
+                    (
+                        r.tmax.as_array()[lane].to_bits(),
+                        h.prim[lane],
+                        h.u.as_array()[lane].to_bits(),
+                        h.v.as_array()[lane].to_bits(),
+                    )
+                };
+                assert_eq!(get(&a, &ha), get(&b, &hb), "lane {lane} of {rays:?}");
+                same_hit(
+                    &prims,
+                    &rays[lane],
+                    Some(Hit { t: a.tmax.as_array()[lane], prim: ha.prim[lane], u: 0.0, v: 0.0 }).map(|h| Hit {
+                        u: ha.u.as_array()[lane],
+                        v: ha.v.as_array()[lane],
+                        ..h
+                    }),
+                    BruteForce { prims: &prims }.intersect(&rays[lane]),
+                )
+                .unwrap();
+            }
+            let packet = RayPacket::from_rays(&rays);
+            assert_eq!(on.occluded8(&packet), off.occluded8(&packet), "occlusion differs for {rays:?}");
+            hit_lanes += bits.count_ones();
+            packets += 1;
+        }
+    }
+    assert!(hit_lanes > packets * 2, "only {hit_lanes} hit lanes in {packets} packets: the test is void");
 }

@@ -137,7 +137,7 @@ impl Bvh8 {
 
     fn traverse<const GUARD: bool>(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = crate::packet::RayPacket::splat(ray);
-        let sheared = ShearedRays8::splat(&ShearedRay::new(ray));
+        let sheared = pbvh.watertight.then(|| ShearedRays8::splat(&ShearedRay::new(ray)));
         let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
         let inv = packet.inv_dir;
         let inv = [inv.x, inv.y, inv.z];
@@ -160,7 +160,7 @@ impl Bvh8 {
             }
             if r & LEAF_BIT != 0 {
                 let leaf = &leaf_of(pbvh, r);
-                if let Some(h) = pbvh.leaf1(leaf, &packet, &sheared, tmax) {
+                if let Some(h) = pbvh.leaf1(leaf, &packet, sheared.as_ref(), tmax) {
                     tmax = h.t;
                     best = Some(h);
                     if any_hit {

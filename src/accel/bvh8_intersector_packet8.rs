@@ -15,6 +15,7 @@
 
 use super::bvh_intersector_packet8::PacketBvh;
 use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
+use super::packet_frustum::PacketFrustum;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::packet::triangle_intersector_watertight8::ShearedRays8;
 use crate::packet::{HitPacket, RayPacket};
@@ -68,7 +69,7 @@ impl Bvh8 {
         neg: [bool; 3],
     ) {
         // The watertight test's per-ray shear, once per packet (origins and directions stay).
-        let sheared = ShearedRays8::new(rays);
+        let sheared = pbvh.watertight.then(|| ShearedRays8::new(rays));
         let o = [rays.origin.x, rays.origin.y, rays.origin.z];
         let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
@@ -78,7 +79,10 @@ impl Bvh8 {
         let mut sp = 1usize;
         // Children are ordered by one lane's entry distance (a horizontal minimum over the
         // lanes cost 15% of the traversal): the first lane active at the start.
-        let lead = rays.active().to_bitmask().trailing_zeros() as usize;
+        let start = rays.active();
+        let lead = start.to_bitmask().trailing_zeros() as usize;
+        // One-octant packets cull each node's children with one frustum test first.
+        let mut frustum = (!GUARD && pbvh.frustum).then(|| PacketFrustum::new(rays, start, neg));
         while sp > 0 {
             sp -= 1;
             // SAFETY: every entry below `sp` was written before `sp` passed it.
@@ -94,17 +98,25 @@ impl Bvh8 {
                     pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
                 }
             } else if r & LEAF_BIT != 0 {
-                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, &sheared, any_hit);
+                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, sheared.as_ref(), any_hit);
             } else {
                 let n = &self.nodes[r as usize];
                 // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.
                 let mut order = [(0.0f32, 0u32, 0usize); 8];
                 let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
                 let mut k = 0;
-                for (i, (&child, slot)) in n.child.iter().zip(entry.iter_mut()).enumerate() {
+                let mut cand = match &frustum {
+                    Some(f) => f.children(n),
+                    None => 0xff,
+                };
+                while cand != 0 {
+                    let i = cand.trailing_zeros() as usize;
+                    cand &= cand - 1;
+                    let child = n.child[i];
                     if child == EMPTY {
                         break; // Slots are filled from the front.
                     }
+                    let slot = &mut entry[i];
                     let mut enter = rays.tmin;
                     let mut exit = rays.tmax;
                     for a in 0..3 {
@@ -154,6 +166,10 @@ impl Bvh8 {
                 if !rays.active().any() {
                     return;
                 }
+            }
+            // A leaf or single lanes may have shortened some lanes' tmax.
+            if let Some(f) = &mut frustum {
+                f.update_tmax(rays, start);
             }
         }
     }

@@ -54,6 +54,12 @@ pub struct PacketBvh {
     pub bvh8: Bvh8,
     /// Which tree coherent packets traverse.
     pub packet_tree: PacketTree,
+    /// The triangle batches hold corners for the watertight test (which needs each ray's shear;
+    /// Möller–Trumbore batches do not, so their traversals skip computing it).
+    pub watertight: bool,
+    /// One-octant packets on the 8-wide tree cull each node's children with one interval
+    /// frustum test before the per-lane box tests (on by default; off for measurements).
+    pub frustum: bool,
 }
 
 /// The tree a coherent packet walks: the binary tree (2 child boxes per step) or the 8-wide
@@ -125,6 +131,8 @@ impl PacketBvh {
             single_ray_threshold: 2,
             bvh8: Bvh8 { nodes: Vec::new(), root: u32::MAX },
             packet_tree: PacketTree::Wide,
+            frustum: true,
+            watertight: prims.triangle_test == TriangleTest::Watertight,
         };
         p.bvh8 = Bvh8::from_binary(&p);
         p
@@ -248,7 +256,7 @@ impl PacketBvh {
             return;
         }
         // The watertight test's per-ray shear, once per packet (origins and directions stay).
-        let sheared = ShearedRays8::new(rays);
+        let sheared = self.watertight.then(|| ShearedRays8::new(rays));
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
         let mut node = 0usize;
@@ -266,7 +274,7 @@ impl PacketBvh {
                     }
                 }
             } else if n.is_leaf() {
-                self.leaf_packet(&Leaf::of(n), rays, hits, &sheared, any_hit);
+                self.leaf_packet(&Leaf::of(n), rays, hits, sheared.as_ref(), any_hit);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let (ma, ta) = Self::box8(&self.nodes[a], rays);
@@ -336,13 +344,13 @@ impl PacketBvh {
         leaf: &Leaf,
         rays: &mut RayPacket,
         hits: &mut HitPacket,
-        sheared: &ShearedRays8,
+        sheared: Option<&ShearedRays8>,
         any_hit: bool,
     ) {
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].occluded_packet_with(rays, &mut occ, Some(sheared));
+                self.triangle_batches[leaf.triangles as usize].occluded_packet_with(rays, &mut occ, sheared);
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].occluded_packet(rays, &mut occ);
@@ -350,7 +358,7 @@ impl PacketBvh {
             hits.hit = occ;
         } else {
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].intersect_packet_with(rays, hits, Some(sheared));
+                self.triangle_batches[leaf.triangles as usize].intersect_packet_with(rays, hits, sheared);
             }
             if leaf.spheres != NONE {
                 self.sphere_batches[leaf.spheres as usize].intersect_packet(rays, hits);
@@ -431,9 +439,10 @@ impl PacketBvh {
     }
 
     /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
-    /// [`ShearedRays8::splat`]) against a leaf's batches; hits closer than `tmax`.
+    /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
+    /// closer than `tmax`.
     #[inline]
-    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: &ShearedRays8, mut tmax: f32) -> Option<Hit> {
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
         if leaf.triangles != NONE
             && let Some(h) = triangles1(&self.triangle_batches[leaf.triangles as usize], packet, sheared, tmax)
@@ -451,9 +460,9 @@ impl PacketBvh {
 
     fn intersect1_from(&self, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = RayPacket::splat(ray);
-        let sheared = ShearedRays8::splat(&ShearedRay::new(ray));
+        let sheared = self.watertight.then(|| ShearedRays8::splat(&ShearedRay::new(ray)));
         traverse_binary(&self.nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
-            self.leaf1(&Leaf::of(n), &packet, &sheared, r.tmax)
+            self.leaf1(&Leaf::of(n), &packet, sheared.as_ref(), r.tmax)
         })
     }
 }
@@ -493,12 +502,15 @@ fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
 
 /// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
 #[inline]
-fn triangles1(b: &TriangleBatch, packet: &RayPacket, sheared: &ShearedRays8, tmax: f32) -> Option<Hit> {
+fn triangles1(b: &TriangleBatch, packet: &RayPacket, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
     let (p0, p1, p2) = b.lanes();
     let (mut mask, t, u, vv) = match b.test {
         TriangleTest::Moeller => triangle_intersector_moeller8::intersect8(&r, p0, p1, p2),
-        TriangleTest::Watertight => triangle_intersector_watertight8::intersect8(sheared, r.tmin, r.tmax, p0, p1, p2),
+        TriangleTest::Watertight => {
+            let s = sheared.expect("a watertight batch needs the ray's shear");
+            triangle_intersector_watertight8::intersect8(s, r.tmin, r.tmax, p0, p1, p2)
+        }
     };
     mask &= lanes_below(b.len as usize);
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })

@@ -6,6 +6,7 @@ pub mod bvh;
 pub mod bvh8;
 pub mod bvh8_intersector_packet8;
 pub mod bvh_intersector_packet8;
+mod packet_frustum;
 pub mod primitives;
 
 pub use brute_force::BruteForce;
