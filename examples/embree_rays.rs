@@ -40,7 +40,9 @@ use octoray::accel::bvh_intersector_packet8::PACKET_BUILD;
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
 use octoray::geometry::{Ray, TriangleTest};
+use octoray::packet::ray_packet::Vec3x8;
 use octoray::packet::{HitPacket, RayPacket};
+use wide::f32x8;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -171,20 +173,14 @@ impl Engine for PacketEngine {
             return;
         }
         for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
-            let mut batch = [Ray::new(Vec3::ZERO, Vec3::X); 8];
-            for (b, r) in batch.iter_mut().zip(rs) {
-                *b = to_ray(r);
-            }
-            let mut packet = RayPacket::from_rays(&batch[..rs.len()]);
+            let mut packet = packet_of(rs);
             let mut hits = HitPacket::default();
             self.bvh.intersect8(&mut packet, &mut hits);
             let bits = hits.hit.to_bitmask();
-            for (lane, (t, p)) in ts.iter_mut().zip(ps.iter_mut()).enumerate() {
-                (*t, *p) = if bits & (1 << lane) != 0 {
-                    (packet.tmax.as_array()[lane], hits.prim[lane])
-                } else {
-                    (f32::INFINITY, MISS)
-                };
+            let t = hits.hit.select(packet.tmax, f32x8::INFINITY).to_array();
+            ts.copy_from_slice(&t[..rs.len()]);
+            for (lane, p) in ps.iter_mut().enumerate() {
+                *p = if bits & (1 << lane) != 0 { hits.prim[lane] } else { MISS };
             }
         }
     }
@@ -196,15 +192,57 @@ impl Engine for PacketEngine {
             return;
         }
         for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
-            let mut batch = [Ray::new(Vec3::ZERO, Vec3::X); 8];
-            for (b, r) in batch.iter_mut().zip(rs) {
-                *b = to_ray(r);
-            }
-            let bits = self.bvh.occluded8(&RayPacket::from_rays(&batch[..rs.len()]));
+            let bits = self.bvh.occluded8(&packet_of(rs));
             for (lane, o) in os.iter_mut().enumerate() {
                 *o = (bits >> lane & 1) as u8;
             }
         }
+    }
+}
+
+/// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
+/// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
+#[inline]
+fn packet_of(rs: &[SpecRay]) -> RayPacket {
+    let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
+        return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
+    };
+    let c = transpose8(rows);
+    RayPacket::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
+}
+
+/// The columns of an 8×8 matrix given by rows.
+#[inline]
+fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
+    unsafe {
+        use std::arch::x86_64::*;
+        let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
+        let (a, b) = (_mm256_unpacklo_ps(row(0), row(1)), _mm256_unpackhi_ps(row(0), row(1)));
+        let (c, d) = (_mm256_unpacklo_ps(row(2), row(3)), _mm256_unpackhi_ps(row(2), row(3)));
+        let (e, f) = (_mm256_unpacklo_ps(row(4), row(5)), _mm256_unpackhi_ps(row(4), row(5)));
+        let (g, h) = (_mm256_unpacklo_ps(row(6), row(7)), _mm256_unpackhi_ps(row(6), row(7)));
+        let q = [
+            _mm256_shuffle_ps::<0x44>(a, c),
+            _mm256_shuffle_ps::<0xEE>(a, c),
+            _mm256_shuffle_ps::<0x44>(b, d),
+            _mm256_shuffle_ps::<0xEE>(b, d),
+            _mm256_shuffle_ps::<0x44>(e, g),
+            _mm256_shuffle_ps::<0xEE>(e, g),
+            _mm256_shuffle_ps::<0x44>(f, h),
+            _mm256_shuffle_ps::<0xEE>(f, h),
+        ];
+        let mut out = [[0.0f32; 8]; 8];
+        for k in 0..4 {
+            _mm256_storeu_ps(out[k].as_mut_ptr(), _mm256_permute2f128_ps::<0x20>(q[k], q[k + 4]));
+            _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
+        }
+        out.map(f32x8::from)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
     }
 }
 
