@@ -14,6 +14,8 @@
 #            MIN_TIME=0.5  REPS=5 (anchor defaults)  ENGINE=packet  APIS=1,8
 #            BUILD_REPS=5 (octoray builds per scene after a warm-up build)
 #            KEEP_DUMPS=0 (1: keep Embree's primary/incoherent ray dumps, 32 MB each)
+#            ROUNDS=1 (>1: Embree and octoray run in turn that many times per scene, and each
+#            ratio is the median of the rounds' ratios, so slow drift of the machine cancels)
 #            TRIANGLE_TEST=moeller (Embree's default test, so t and the shadow rays match it
 #            bit for bit; watertight: octoray's renderer default)
 set -euo pipefail
@@ -40,6 +42,7 @@ APIS=${APIS:-1,8}
 BUILD_REPS=${BUILD_REPS:-5}
 KEEP_DUMPS=${KEEP_DUMPS:-0}
 TRIANGLE_TEST=${TRIANGLE_TEST:-moeller}
+ROUNDS=${ROUNDS:-1}
 
 # ------------------------------------------------------------------ embree_bench
 if [ ! -f /usr/include/embree3/rtcore.h ]; then
@@ -96,21 +99,28 @@ file_of() {
 for s in $SCENES; do
   f=$(file_of "$s")
   mkdir -p "$C/dumps_$s"
-  echo "== embree_bench $s" >&2
-  "$E/embree_bench" "$s" "$f" --quality medium --threads "$THREADS" --apis "$APIS" --sets "$SETS" \
-    --min-time "$MIN_TIME" --reps "$REPS" --dump "$C/dumps_$s" > "$C/embree_$s.log"
-  grep '^RESULT' "$C/embree_$s.log" | cut -c1-160 >&2 || true
-  echo "== octoray embree_rays $s (engine $ENGINE)" >&2
-  "$OCTO" "$s" "$f" --engine "$ENGINE" --triangle-test "$TRIANGLE_TEST" --threads "$THREADS" --sets "$SETS" --min-time "$MIN_TIME" \
-    --reps "$REPS" --build-reps "$BUILD_REPS" --embree-dump "$C/dumps_$s" > "$C/octoray_$s.log"
-  grep -E '^(RAYS|RESULT|BUILD)' "$C/octoray_$s.log" | cut -c1-160 >&2 || true
+  rm -f "$C/embree_${s}"_r*.log "$C/octoray_${s}"_r*.log
+  for r in $(seq 1 "$ROUNDS"); do
+    # Round 1 writes the logs the table reads hits from (and Embree's dumps); later rounds
+    # only add timings.
+    sfx=""; dump=(--dump "$C/dumps_$s"); obuild="$BUILD_REPS"
+    [ "$r" = 1 ] || { sfx="_r$r"; dump=(); obuild=1; }
+    echo "== embree_bench $s (round $r of $ROUNDS)" >&2
+    "$E/embree_bench" "$s" "$f" --quality medium --threads "$THREADS" --apis "$APIS" --sets "$SETS" \
+      --min-time "$MIN_TIME" --reps "$REPS" "${dump[@]}" > "$C/embree_$s$sfx.log"
+    grep '^RESULT' "$C/embree_$s$sfx.log" | cut -c1-160 >&2 || true
+    echo "== octoray embree_rays $s (engine $ENGINE, round $r of $ROUNDS)" >&2
+    "$OCTO" "$s" "$f" --engine "$ENGINE" --triangle-test "$TRIANGLE_TEST" --threads "$THREADS" --sets "$SETS" --min-time "$MIN_TIME" \
+      --reps "$REPS" --build-reps "$obuild" --embree-dump "$C/dumps_$s" > "$C/octoray_$s$sfx.log"
+    grep -E '^(RAYS|RESULT|BUILD)' "$C/octoray_$s$sfx.log" | cut -c1-160 >&2 || true
+  done
   [ "$KEEP_DUMPS" = 1 ] || rm -f "$C/dumps_$s/${s}_primary_rays.bin" "$C/dumps_$s/${s}_incoherent_rays.bin"
 done
 
 # ------------------------------------------------------------------ table
-python3 - "$C" $SCENES > "$C/table.md" <<'EOF'
-import sys
-cdir, scenes = sys.argv[1], sys.argv[2:]
+python3 - "$C" "$ROUNDS" $SCENES > "$C/table.md" <<'EOF'
+import sys, statistics
+cdir, rounds, scenes = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
 
 def records(path):
     out = []
@@ -138,6 +148,14 @@ for s in scenes:
     erays = {kv['set']: kv for t, kv in emb if t == 'RAYS'}
     ores = {(kv['set'], kv['threads']): kv for t, kv in octo if t == 'RESULT'}
     orays = {kv['set']: kv for t, kv in octo if t == 'RAYS'}
+    # Timings of the later rounds, by (set, api, threads) and (set, threads).
+    emb_r = [{(kv['set'], kv['api'], kv['threads']): float(kv['mrays_median']) for t, kv in emb if t == 'RESULT'}]
+    octo_r = [{(kv['set'], kv['threads']): float(kv['mrays_median']) for t, kv in octo if t == 'RESULT'}]
+    for r in range(2, rounds + 1):
+        e2 = records('%s/embree_%s_r%d.log' % (cdir, s, r))
+        o2 = records('%s/octoray_%s_r%d.log' % (cdir, s, r))
+        emb_r.append({(kv['set'], kv['api'], kv['threads']): float(kv['mrays_median']) for t, kv in e2 if t == 'RESULT'})
+        octo_r.append({(kv['set'], kv['threads']): float(kv['mrays_median']) for t, kv in o2 if t == 'RESULT'})
     eb = [kv for t, kv in emb if t == 'BUILD']
     ob = [kv for t, kv in octo if t == 'BUILD']
     if eb and ob:
@@ -151,7 +169,11 @@ for s in scenes:
             o = ores.get((oset, e['threads']))
             if not o:
                 continue
-            em, om = float(e['mrays_median']), float(o['mrays_median'])
+            ek, ok = (e['set'], e['api'], e['threads']), (oset, e['threads'])
+            pairs = [(er[ek], orr[ok]) for er, orr in zip(emb_r, octo_r) if ek in er and ok in orr]
+            em = statistics.median(p[0] for p in pairs)
+            om = statistics.median(p[1] for p in pairs)
+            ratio = statistics.median(p[1] / p[0] for p in pairs if p[0])
             if e['set'] == 'shadow':
                 rel = '–'
             else:
@@ -169,10 +191,12 @@ for s in scenes:
                 mm = '– (other rays)'
             label = 'shadow (Embree rays)' if oset == 'shadow_embree' else oset
             print('| %s | %s | %s | %s | %.1f | %.1f | %.2f | %s | %s | %s | %s | %s |'
-                  % (s, label, e['api'], e['threads'], em, om, om / em if em else float('nan'),
+                  % (s, label, e['api'], e['threads'], em, om, ratio,
                      e['hits'], o['hits'], rel, hc, mm))
 print()
-print('ratio = octoray / Embree, each the median Mrays/s of its timings (same run; per scene Embree, then octoray).')
+print('ratio = octoray / Embree, each the median Mrays/s of its timings (same run; per scene Embree, then octoray)'
+      + ('; %d rounds in turn: Mrays/s are medians over the rounds, ratio the median of the rounds\' ratios.' % rounds
+         if rounds > 1 else '.'))
 print('hits: rays with a hit (shadow: occluded); Embree\'s from that API\'s own results.'
       ' sum_t rel. diff = (octoray − Embree) / Embree.')
 print('"shadow" rows trace each tracer\'s own shadow set (built from its own primary hits, spec (ii)),'

@@ -1,7 +1,9 @@
 //! Packet traversal of the 8-wide BVH: 8 coherent rays against a node's 8 child boxes
 //! (Embree's `bvh_intersector_hybrid8` shape on our [`Bvh8`]).
 //!
-//! At each node every child box is tested for all 8 lanes at once; the children some lane
+//! At each node of a one-octant packet, one interval-frustum test over the 8 child boxes
+//! (`packet_frustum.rs`) first drops the children no lane can enter. Every remaining child box
+//! is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
 //! last so it is popped next. A popped entry is re-checked against the lanes' current tmax, so
 //! subtrees behind a closer hit are skipped lane by lane. When at most `single_ray_threshold`
