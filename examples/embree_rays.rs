@@ -42,10 +42,10 @@ use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
 use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::ray_packet::Vec3x8;
 use octoray::packet::{HitPacket, RayPacket};
-use wide::f32x8;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use wide::f32x8;
 
 /// Rays per work item (the anchor's `--chunk` default).
 const CHUNK: usize = 4096;

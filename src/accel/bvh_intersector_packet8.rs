@@ -18,7 +18,7 @@ use super::{Hit, PrimitiveSet};
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::triangle_intersector_watertight::ShearedRay;
 use crate::geometry::{Ray, TriangleTest};
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, lane_min};
 use crate::packet::triangle_intersector_watertight8::{self, ShearedRays8};
 use crate::packet::{
     HitPacket, RayPacket, SphereBatch, TriangleBatch, sphere_intersector8, triangle_intersector_moeller8,
@@ -483,21 +483,15 @@ fn lane_ray(rays: &RayPacket, lane: usize) -> Ray {
 pub const BUNDLE_COS: f32 = 0.9;
 
 /// The first lane (in batch order) with the smallest t among the hit lanes: the primitive a
-/// sequential loop with a shrinking tmax would keep.
+/// sequential loop with a shrinking tmax would keep. (Hit lanes have t > tmin ≥ 0, never NaN.)
 #[inline]
 fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
-    let bits = mask.to_bitmask();
-    if bits == 0 {
+    if mask.to_bitmask() == 0 {
         return None;
     }
-    let t = t.to_array();
-    let mut best: Option<usize> = None;
-    for (i, &ti) in t.iter().enumerate() {
-        if bits & (1 << i) != 0 && best.is_none_or(|b| ti < t[b]) {
-            best = Some(i);
-        }
-    }
-    best
+    let tm = mask.select(t, f32x8::INFINITY);
+    let nearest = tm.simd_eq(f32x8::splat(lane_min(tm))) & mask;
+    Some(nearest.to_bitmask().trailing_zeros() as usize)
 }
 
 /// One ray (broadcast in `packet`) against the 8 triangles of a batch at once.
@@ -512,7 +506,7 @@ fn triangles1(b: &TriangleBatch, packet: &RayPacket, sheared: Option<&ShearedRay
             triangle_intersector_watertight8::intersect8(s, r.tmin, r.tmax, p0, p1, p2)
         }
     };
-    mask &= lanes_below(b.len as usize);
+    mask &= LANES_BELOW[b.len as usize];
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: u.as_array()[i], v: vv.as_array()[i] })
 }
 
@@ -522,19 +516,26 @@ fn spheres1(b: &SphereBatch, packet: &RayPacket, tmax: f32) -> Option<Hit> {
     let c = Vec3x8 { x: f32x8::from(b.center[0]), y: f32x8::from(b.center[1]), z: f32x8::from(b.center[2]) };
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
     let (mut mask, t) = sphere_intersector8::intersect8(&r, c, f32x8::from(b.radius));
-    mask &= lanes_below(b.len as usize);
+    mask &= LANES_BELOW[b.len as usize];
     closest_lane(mask, t).map(|i| Hit { t: t.as_array()[i], prim: b.prim[i], u: 0.0, v: 0.0 })
 }
 
-/// A mask of the first `n` lanes.
-#[inline]
-fn lanes_below(n: usize) -> f32x8 {
-    let mut m = [0.0f32; 8];
-    for x in m.iter_mut().take(n) {
-        *x = f32::from_bits(u32::MAX);
+/// `LANES_BELOW[n]`: a mask of the first `n` lanes.
+static LANES_BELOW: [f32x8; 9] = {
+    let mut m = [f32x8::ZERO; 9];
+    let mut n = 0;
+    while n <= 8 {
+        let mut a = [0.0f32; 8];
+        let mut i = 0;
+        while i < n {
+            a[i] = f32::from_bits(u32::MAX);
+            i += 1;
+        }
+        m[n] = f32x8::new(a);
+        n += 1;
     }
-    f32x8::from(m)
-}
+    m
+};
 
 impl super::Aggregate for PacketBvh {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
@@ -542,5 +543,29 @@ impl super::Aggregate for PacketBvh {
     }
     fn occluded(&self, ray: &Ray) -> bool {
         self.occluded1(ray)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mask(bits: u32) -> f32x8 {
+        f32x8::from(std::array::from_fn::<f32, 8, _>(
+            |i| if bits & (1 << i) != 0 { f32::from_bits(u32::MAX) } else { 0.0 },
+        ))
+    }
+
+    #[test]
+    fn closest_lane_keeps_the_first_of_equal_nearest_hits() {
+        let t = f32x8::from([5.0, 2.0, 9.0, 2.0, 1.0, 2.0, 0.5, 3.0]);
+        assert_eq!(closest_lane(mask(0), t), None);
+        assert_eq!(closest_lane(mask(0xff), t), Some(6));
+        assert_eq!(closest_lane(mask(0b0010_1110), t), Some(1)); // 2.0 in lanes 1, 3, 5
+        assert_eq!(closest_lane(mask(0b0010_1000), t), Some(3));
+        assert_eq!(closest_lane(mask(0b1000_0000), t), Some(7));
+        for (n, m) in LANES_BELOW.iter().enumerate() {
+            assert_eq!(m.to_bitmask(), (1u32 << n) - 1);
+        }
     }
 }

@@ -20,6 +20,7 @@
 
 use super::bvh8::Bvh8Node;
 use crate::packet::RayPacket;
+use crate::packet::ray_packet::{lane_max as hmax, lane_min as hmin};
 use wide::f32x8;
 
 /// Relative widening of the bounds (see the module note).
@@ -38,30 +39,6 @@ pub(super) struct PacketFrustum {
     tmin: f32,
     tmax: f32,
     neg: [bool; 3],
-}
-
-/// The smallest lane of `v` (NaN-free input: inactive lanes are replaced before).
-#[inline]
-fn hmin(v: f32x8) -> f32 {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    // SAFETY: the target has AVX (checked at compile time); the load reads 8 floats.
-    unsafe {
-        use std::arch::x86_64::*;
-        let x = _mm256_loadu_ps(v.as_array().as_ptr());
-        let m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
-        let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-        _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps::<1>(m, m)))
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-    {
-        v.to_array().into_iter().fold(f32::INFINITY, |a, b| if b < a { b } else { a })
-    }
-}
-
-/// The largest lane of `v` (NaN-free input).
-#[inline]
-fn hmax(v: f32x8) -> f32 {
-    -hmin(-v)
 }
 
 impl PacketFrustum {

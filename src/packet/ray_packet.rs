@@ -153,3 +153,47 @@ impl HitPacket {
         self.hit |= mask;
     }
 }
+
+/// The smallest lane of `v` (for NaN-free input: replace unused lanes by +inf first), by
+/// three SIMD steps.
+#[inline]
+pub fn lane_min(v: f32x8) -> f32 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    // SAFETY: the target has AVX (checked at compile time); the load reads 8 floats.
+    unsafe {
+        use std::arch::x86_64::*;
+        let x = _mm256_loadu_ps(v.as_array().as_ptr());
+        let m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
+        let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+        _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps::<1>(m, m)))
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        v.to_array().into_iter().fold(f32::INFINITY, |a, b| if b < a { b } else { a })
+    }
+}
+
+/// The largest lane of `v` (NaN-free input).
+#[inline]
+pub fn lane_max(v: f32x8) -> f32 {
+    -lane_min(-v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_min_and_max_find_the_extremes_in_every_lane() {
+        for k in 0..8 {
+            let mut a = [3.0f32, 1.5, 2.0, 7.0, 4.0, 2.5, 6.0, 5.0];
+            a[k] = -10.0;
+            assert_eq!(lane_min(f32x8::from(a)), -10.0, "min in lane {k}");
+            a[k] = 100.0;
+            assert_eq!(lane_max(f32x8::from(a)), 100.0, "max in lane {k}");
+        }
+        let inf = [f32::INFINITY; 8];
+        assert_eq!(lane_min(f32x8::from(inf)), f32::INFINITY);
+        assert_eq!(lane_max(f32x8::from(inf.map(|x| -x))), f32::NEG_INFINITY);
+    }
+}
