@@ -126,9 +126,9 @@ impl Bvh8 {
 
     pub(super) fn intersect_from(&self, pbvh: &PacketBvh, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         // An infinite reciprocal (a zero direction component, or one so small that 1/d
-        // overflows) makes 0·inf = NaN possible in the slab test; only such rays pay for the
-        // NaN guard.
-        if !crate::geometry::ray::reciprocal(ray.dir).is_finite() {
+        // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
+        // test; only such rays pay for the NaN guard.
+        if !(crate::geometry::ray::reciprocal(ray.dir) * SLAB_FAR_SCALE).is_finite() {
             self.traverse::<true>(pbvh, root, ray, any_hit)
         } else {
             self.traverse::<false>(pbvh, root, ray, any_hit)
@@ -144,17 +144,27 @@ impl Bvh8 {
         let neg = [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0];
         let tmin = f32x8::splat(ray.tmin);
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        // The far planes' reciprocal with the conservative scale folded in: (far − o)·(inv·s)
+        // carries the same three roundings as ((far − o)·inv)·s, so the same bound holds.
+        let inv_far = inv.map(|i| i * far_scale);
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
         // Stack of (child reference, entry distance).
         // Uninitialised: clearing it cost a few percent per ray.
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; 8 * 32];
-        stack[0].write((root, ray.tmin));
-        let mut sp = 1usize;
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: every entry below `sp` was written before `sp` passed it.
-            let (r, tnear) = unsafe { stack[sp].assume_init_read() };
+        let mut sp = 0usize;
+        // The nearest child of the last node, visited next without a trip through the stack.
+        let mut next = Some((root, ray.tmin));
+        loop {
+            let (r, tnear) = match next.take() {
+                Some(e) => e,
+                None if sp == 0 => break,
+                None => {
+                    sp -= 1;
+                    // SAFETY: every entry below `sp` was written before `sp` passed it.
+                    unsafe { stack[sp].assume_init_read() }
+                }
+            };
             if tnear > tmax {
                 continue;
             }
@@ -184,7 +194,7 @@ impl Bvh8 {
                     // Near and far planes chosen once per ray from the direction's signs.
                     let (near, far) = if neg[a] { (&n.hi[a], &n.lo[a]) } else { (&n.lo[a], &n.hi[a]) };
                     enter = enter.fast_max((f32x8::from(*near) - o[a]) * inv[a]);
-                    exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv[a] * far_scale);
+                    exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv_far[a]);
                 }
             }
             let mut bits = enter.simd_le(exit).to_bitmask();
@@ -205,7 +215,12 @@ impl Bvh8 {
             }
             let order = &mut order[..k];
             sort_farthest_first(order, |o| o.0);
-            for &(t, c) in order.iter() {
+            let Some((&(t_near, nearest), farther)) = order.split_last() else {
+                continue;
+            };
+            self.prefetch_child(pbvh, nearest);
+            next = Some((nearest, t_near));
+            for &(t, c) in farther.iter() {
                 self.prefetch_child(pbvh, c);
                 if sp < stack.len() {
                     stack[sp].write((c, t));
