@@ -4,6 +4,7 @@
 //! cargo run --release --example embree_rays -- <scene> <file> [--sets primary,shadow,incoherent]
 //!     [--threads 1,2] [--min-time S] [--reps N] [--engine scalar] [--build-reps N] [--build-threads N]
 //!     [--embree-dump DIR] [--dump DIR] [--triangle-test watertight|moeller] [--single-below N] [--max-leaf N]
+//!     [--vs ENGINE]
 //! ```
 //!
 //! `<scene>` is `bunny`, `sphere1m` or `sphereflake` (it picks the camera and light preset),
