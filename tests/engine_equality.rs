@@ -167,3 +167,166 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
     }
     assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 8);
 }
+
+/// The packet engine evaluates a shading point's light samples 8 at a time; the shadow rays
+/// and contributions must be the reference's, bit for bit, whatever the lights (point, disk,
+/// one-sample, black, mixed), patterns, normals and colours, including samples that are
+/// dropped (behind the normal, under the surface) and non-finite contributions.
+#[test]
+fn light_samples_made_8_at_once_are_the_reference_samples() {
+    use glam::Vec3;
+    use octoray::accel::PrimitiveSet;
+    use octoray::geometry::Ray;
+    use octoray::render::TraceStats;
+    use octoray::render::direct_lighting::DirectLighting;
+    use octoray::render::shading::{PathRay, ShadeSink};
+    use octoray::sampling::{SampleKey, SamplePattern};
+    use octoray::scene::Light;
+    use octoray::testutil::{SceneRng, builder};
+
+    #[derive(Default)]
+    struct Record(Vec<[u32; 10]>);
+    impl ShadeSink for Record {
+        fn add(&mut self, _: Vec3) {}
+        fn shadow(&mut self, r: Ray, c: Vec3) {
+            assert_eq!(r.tmin, 0.0);
+            let v = [r.origin, r.dir, c].map(|v| v.to_array().map(f32::to_bits));
+            self.0.push([
+                v[0][0],
+                v[0][1],
+                v[0][2],
+                v[1][0],
+                v[1][1],
+                v[1][2],
+                r.tmax.to_bits(),
+                v[2][0],
+                v[2][1],
+                v[2][2],
+            ]);
+        }
+        fn spawn(&mut self, _: PathRay) {}
+    }
+
+    let mut rng = SceneRng::new(7);
+    let mut samples = 0;
+    for case in 0..400 {
+        let mut b = builder(8, 8);
+        let scene = b.scene_mut();
+        scene.settings.pattern = SamplePattern::ALL[case % 3];
+        for _ in 0..1 + rng.below(4) {
+            let color = if rng.chance(0.1) { Vec3::ZERO } else { rng.vec3(0.0, 2.0) };
+            let position = rng.vec3(-5.0, 5.0);
+            scene.lights.push(if rng.chance(0.3) {
+                Light::Point { position, color }
+            } else {
+                let radius = if rng.chance(0.1) { 0.0 } else { rng.range(0.01, 3.0) };
+                Light::Sphere { center: position, radius, color, samples: 1 + rng.below(6) }
+            });
+        }
+        let scene = b.finish();
+        let prims = PrimitiveSet::from_scene(&scene);
+        let n = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
+        let ng = if rng.chance(0.5) { n } else { (n + rng.vec3(-0.3, 0.3)).normalize_or(n) };
+        let p = rng.vec3(-2.0, 2.0);
+        let huge = rng.chance(0.05);
+        let dl = DirectLighting {
+            origin: p + ng * 1e-4,
+            p,
+            ns: n,
+            ng,
+            view: rng.vec3(-1.0, 1.0).normalize_or(Vec3::Z),
+            diffuse: rng.vec3(0.0, 1.0),
+            specular: if rng.chance(0.3) { Vec3::ZERO } else { rng.vec3(0.0, 1.0) },
+            has_specular: true,
+            shininess: rng.range(1.0, 200.0),
+            w: if huge { Vec3::splat(f32::MAX) } else { rng.vec3(0.0, 1.0) },
+            key: SampleKey::camera(case as u64, rng.below(1000), rng.below(9)),
+            count_self_hits_of: None,
+        };
+        let dl = DirectLighting { has_specular: dl.specular.max_element() > 0.0, ..dl };
+        let (mut st_ref, mut st8) = (TraceStats::default(), TraceStats::default());
+        let mut reference = Record::default();
+        dl.sample(&scene, &prims, &mut reference, &mut st_ref);
+        let mut packed = Record::default();
+        dl.sample8(&scene, &mut st8, |rays| {
+            for i in 0..8 {
+                if rays.mask & (1 << i) != 0 {
+                    let r = Ray::segment(dl.origin, rays.dir.lane(i), rays.dist.as_array()[i]);
+                    packed.shadow(r, rays.contribution.lane(i));
+                }
+            }
+        });
+        // The same rays in the same order (lights in turn, samples row by row).
+        assert_eq!(packed.0, reference.0, "case {case}");
+        assert_eq!(st8.nonfinite_samples, st_ref.nonfinite_samples, "case {case}");
+        samples += reference.0.len();
+    }
+    assert!(samples > 2000, "only {samples} shadow rays were compared");
+}
+
+/// The packet engine makes a glossy lobe's directions 8 at a time; each must be the reference
+/// gloss ray's, bit for bit (keys too), for any mirror direction, lobe size, grid and pattern,
+/// including directions folded back above the surface.
+#[test]
+fn gloss_rays_made_8_at_once_are_the_reference_rays() {
+    use glam::Vec3;
+    use octoray::accel::PrimitiveSet;
+    use octoray::geometry::Ray;
+    use octoray::render::TraceStats;
+    use octoray::render::glossy_reflection::Reflection;
+    use octoray::render::light_sampling::gloss_direction_in;
+    use octoray::render::shading::{PathRay, ShadeSink};
+    use octoray::sampling::{Branch, SampleKey, SamplePattern};
+    use octoray::testutil::{SceneRng, builder};
+
+    #[derive(Default)]
+    struct Record(Vec<([u32; 3], u64)>);
+    impl ShadeSink for Record {
+        fn add(&mut self, _: Vec3) {}
+        fn shadow(&mut self, _: Ray, _: Vec3) {}
+        fn spawn(&mut self, c: PathRay) {
+            self.0.push((c.ray.dir.to_array().map(f32::to_bits), c.key.path));
+        }
+    }
+    let scene = builder(8, 8).finish();
+    let prims = PrimitiveSet::from_scene(&scene);
+    let mut rng = SceneRng::new(3);
+    let (mut rays, mut folded) = (0, 0);
+    for case in 0..300 {
+        let ng = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
+        // Mostly above the surface; grazing lobes fold some of their rays back.
+        let r = (rng.vec3(-1.0, 1.0) + ng * rng.range(-0.2, 1.5)).normalize_or(ng) * rng.range(0.5, 2.0);
+        let refl = Reflection {
+            origin: rng.vec3(-3.0, 3.0),
+            p: Vec3::ZERO,
+            ng,
+            r,
+            n: 2 + rng.below(7),
+            radius: rng.range(0.01, 1.0),
+            pattern: SamplePattern::ALL[case % 3],
+            key: SampleKey { path: rng.next_u64(), ..SampleKey::camera(case as u64, rng.below(999), rng.below(4)) },
+            throughput: Vec3::ONE,
+            split: 1.0,
+            depth: 2,
+            count_self_hits_of: None,
+        };
+        let mut reference = Record::default();
+        refl.spawn(&prims, &mut reference, &mut TraceStats::default());
+        let mut packed = Vec::new();
+        refl.directions8(|g| {
+            for i in 0..g.n {
+                packed.push((g.dir.lane(i).to_array().map(f32::to_bits), g.path[i]));
+            }
+        });
+        assert_eq!(packed, reference.0, "case {case}");
+        rays += packed.len();
+        // Lanes whose perturbed direction pointed below the surface before the fold.
+        folded += (0..refl.n * refl.n)
+            .filter(|&k| {
+                let xi = refl.key.child(Branch::Gloss(k)).uniform2(0);
+                gloss_direction_in(refl.pattern, r, refl.radius, k, refl.n, xi).dot(ng) < 0.0
+            })
+            .count();
+    }
+    assert!(rays > 3000 && folded > 100, "{rays} rays, {folded} of them folded");
+}

@@ -2,9 +2,11 @@
 
 use glam::{Vec2, Vec3};
 use octoray::render::light_sampling::{gloss_direction, light_point};
-use octoray::sampling::{Branch, SampleKey, concentric_disk, jittered_cell};
+use octoray::sampling::jitter::sin_cos_quarter;
+use octoray::sampling::{Branch, SampleKey, concentric_disk, concentric_disk8, jittered_cell, light_dim};
 use octoray::scene::Light;
 use std::collections::HashSet;
+use wide::f32x8;
 
 /// Deterministic test jitter in [0, 1) including both extremes.
 fn xis(count: usize) -> Vec<(f32, f32)> {
@@ -54,6 +56,64 @@ fn concentric_disk_stays_in_the_unit_disk() {
         let s = i as f32 / 100.0;
         for p in [Vec2::new(s, 0.0), Vec2::new(0.0, s), Vec2::new(s, 1.0), Vec2::new(1.0, s)] {
             assert!((concentric_disk(p).length() - 1.0).abs() < 1e-5, "{p} -> {}", concentric_disk(p));
+        }
+    }
+}
+
+/// The disk map's own sin and cos (shared by the scalar and the 8-wide map) against f64 on
+/// their whole domain [−π/4, π/4].
+#[test]
+fn sin_cos_quarter_is_within_two_ulp_of_f64() {
+    let q = std::f32::consts::FRAC_PI_4;
+    for i in 0..=20_000 {
+        let x = -q + 2.0 * q * i as f32 / 20_000.0;
+        let (s, c) = sin_cos_quarter(x);
+        let (es, ec) = ((x as f64).sin(), (x as f64).cos());
+        // Two ulp of the result, and no less than 2^-25 absolute near sin's zero.
+        let ulp = |v: f64| (v.abs() as f32).max(1.0 / 16_777_216.0) as f64 * f32::EPSILON as f64;
+        assert!((s as f64 - es).abs() <= 2.0 * ulp(es), "sin {x}: {s} vs {es}");
+        assert!((c as f64 - ec).abs() <= 2.0 * ulp(ec), "cos {x}: {c} vs {ec}");
+    }
+    assert_eq!(sin_cos_quarter(0.0), (0.0, 1.0));
+}
+
+/// 8 points through the vector map give the scalar map's bits in every lane: the centre, the
+/// diagonals |a| = |b| (where the branch flips), the square's edges and random points.
+#[test]
+fn concentric_disk8_is_the_scalar_map_lane_for_lane() {
+    let top = 1.0 - f32::EPSILON / 2.0;
+    let mut pts = vec![
+        Vec2::splat(0.5),
+        Vec2::ZERO,
+        Vec2::splat(top),
+        Vec2::new(0.0, top),
+        Vec2::new(top, 0.0),
+        Vec2::new(0.5, 0.0),
+        Vec2::new(0.0, 0.5),
+        Vec2::new(0.25, 0.75),
+        Vec2::new(0.75, 0.25),
+        Vec2::new(0.5, 0.5f32.next_up()),
+        Vec2::new(0.5f32.next_down(), 0.5),
+    ];
+    pts.extend((0..4000u32).map(|i| {
+        let (x, y) = SampleKey::camera(11, i, 0).uniform2(0);
+        Vec2::new(x, y)
+    }));
+    for chunk in pts.chunks(8) {
+        let mut xs = [0.5f32; 8];
+        let mut ys = [0.5f32; 8];
+        for (i, p) in chunk.iter().enumerate() {
+            xs[i] = p.x;
+            ys[i] = p.y;
+        }
+        let (dx, dy) = concentric_disk8(f32x8::from(xs), f32x8::from(ys));
+        for (i, p) in chunk.iter().enumerate() {
+            let d = concentric_disk(*p);
+            assert_eq!(
+                (dx.as_array()[i].to_bits(), dy.as_array()[i].to_bits()),
+                (d.x.to_bits(), d.y.to_bits()),
+                "{p}: lane {i}"
+            );
         }
     }
 }
@@ -176,15 +236,22 @@ fn sample_keys_are_deterministic_and_distinct() {
         k.child(Branch::Reflect),
         k.child(Branch::Refract),
         k.child(Branch::Gloss(0)),
-        k.child(Branch::Light { light: 0, sample: 0 }),
-        k.child(Branch::Light { light: 1, sample: 0 }),
-        k.child(Branch::Light { light: 0, sample: 1 }),
         k.child(Branch::Reflect).child(Branch::Reflect),
     ];
     let mut all: HashSet<u64> = HashSet::new();
     assert!(all.insert(k.bits(0)));
     for o in others {
         assert!(all.insert(o.bits(0)), "{o:?} collides");
+    }
+    // Light samples are dimensions of the shading point's key: distinct from each other, from
+    // the key's own dimension 0 and from its children's.
+    let stream = k.stream_after(k.prefix());
+    for (light, sample) in [(0, 0), (1, 0), (0, 1), (3, 63)] {
+        let (a, b) = SampleKey::uniform2_in(stream, light_dim(light, sample));
+        let bits = ((a * 16_777_216.0) as u64) << 24 | (b * 16_777_216.0) as u64;
+        let own = k.uniform2(0);
+        assert_ne!((a, b), own, "light {light} sample {sample} reuses the key's dimension 0");
+        assert!(all.insert(bits ^ (1 << 63)), "light {light} sample {sample} collides");
     }
     assert_ne!(k.bits(0), k.bits(1));
     // Branch order matters.
@@ -232,12 +299,13 @@ fn a_parent_key_prefix_serves_all_its_descendants() {
         let camera = SampleKey::camera(seed, pixel, sample);
         let prefix = camera.prefix();
         let mut key = camera;
-        for branch in [Branch::Gloss(4), Branch::Light { light: 2, sample: 8 }, Branch::Reflect, Branch::Refract] {
+        for branch in [Branch::Gloss(4), Branch::Reflect, Branch::Refract] {
             key = key.child(branch);
             assert_eq!(key.prefix(), prefix);
             for dim in [0, 1, 5] {
                 assert_eq!(key.uniform2_after(prefix, dim), key.uniform2(dim));
                 assert_eq!(key.bits_after(prefix, dim), key.bits(dim));
+                assert_eq!(SampleKey::uniform2_in(key.stream_after(prefix), dim as u64), key.uniform2(dim));
             }
         }
         // A different pixel or sample has a different prefix.

@@ -179,9 +179,65 @@ pub fn lane_max(v: f32x8) -> f32 {
     -lane_min(-v)
 }
 
+/// For each 8-bit lane mask, the indices of its set lanes in order (then zeros): the
+/// permutation that packs a mask's lanes to the front.
+const LEFT_PACK: [[u32; 8]; 256] = {
+    let mut t = [[0u32; 8]; 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut lane, mut n) = (0, 0);
+        while lane < 8 {
+            if m & (1 << lane) != 0 {
+                t[m][n] = lane as u32;
+                n += 1;
+            }
+            lane += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// Stores the lanes of `v` whose bit is set in `mask` (bits 0–7), in lane order, at the start
+/// of `dst`: a queue append of a packet's surviving lanes by one permute and one store. Writes
+/// all of `dst[..8]` (what lies past the packed lanes is unspecified); `dst` must hold 8.
+#[inline]
+pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
+    let dst = &mut dst[..8];
+    let idx = &LEFT_PACK[(mask & 0xFF) as usize];
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    // SAFETY: the target has AVX2 (checked at compile time); the loads read 8 lanes of `v` and
+    // of the table row, the store writes the 8 floats of `dst`, checked above.
+    unsafe {
+        use std::arch::x86_64::*;
+        let x = _mm256_loadu_ps(v.as_array().as_ptr());
+        let i = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+        _mm256_storeu_ps(dst.as_mut_ptr(), _mm256_permutevar8x32_ps(x, i));
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let a = v.as_array();
+        for (d, &i) in dst.iter_mut().zip(idx) {
+            *d = a[i as usize];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn store_packed_keeps_the_masked_lanes_in_order() {
+        let v = f32x8::from([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        for mask in 0..256u32 {
+            let mut out = [-1.0f32; 9];
+            store_packed(v, mask, &mut out);
+            let want: Vec<f32> = (0..8).filter(|l| mask & (1 << l) != 0).map(|l| l as f32).collect();
+            assert_eq!(&out[..want.len()], &want[..], "mask {mask:#010b}");
+            assert_eq!(out[8], -1.0, "wrote past 8 lanes");
+        }
+    }
 
     #[test]
     fn lane_min_and_max_find_the_extremes_in_every_lane() {

@@ -61,6 +61,18 @@ impl<R: Real<V3 = V>, V: RealVec3<R>> LightFrame<R, V> {
         }
     }
 
+    /// The light's centre: the point every sample of a point light or one-sample light is.
+    #[inline]
+    pub fn center(&self) -> V {
+        self.center
+    }
+
+    /// The disk's two unit axes and its radius, when the light is sampled on a disk.
+    #[inline]
+    pub fn disk(&self) -> Option<(V, V, R)> {
+        self.axes.map(|(u, v)| (u, v, self.radius))
+    }
+
     /// Sample k of the N×N grid of `pattern`, with random numbers `xi`.
     #[inline]
     pub fn point(&self, pattern: SamplePattern, k: u32, xi: (f32, f32)) -> V {
@@ -112,6 +124,12 @@ impl<R: Real<V3 = V>, V: RealVec3<R>> GlossLobe<R, V> {
     pub fn new(r: V, radius: f32) -> Self {
         let (u, v) = r.normalize().any_orthonormal_pair();
         GlossLobe { r, u, v, half: R::from_f32(radius) * r.length() }
+    }
+
+    /// The two axes and the square's half size: what 8-wide code needs of the lobe.
+    #[inline]
+    pub fn parts(&self) -> (V, V, R) {
+        (self.u, self.v, self.half)
     }
 
     /// Sample k of the N×N grid of `pattern` (N > 1), with random numbers `xi`.

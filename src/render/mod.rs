@@ -1,7 +1,9 @@
 //! Engines, tiles and the render entry point.
 
 pub mod diff;
+pub mod direct_lighting;
 pub mod framebuffer;
+pub mod glossy_reflection;
 pub mod light_sampling;
 pub mod scalar;
 pub mod shading;

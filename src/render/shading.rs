@@ -11,7 +11,8 @@
 //! ```
 //! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
 
-use super::light_sampling::{GlossLobe, LightFrame};
+use super::direct_lighting::DirectLighting;
+use super::glossy_reflection::Reflection;
 use super::stats::TraceStats;
 use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
@@ -168,6 +169,29 @@ pub trait ShadeSink<R: Real = f32> {
     fn shadow(&mut self, ray: Ray<R>, c: R::V3);
     /// A secondary ray to trace.
     fn spawn(&mut self, child: PathRay<R>);
+    /// A shading point's light samples: by default the reference, one at a time through
+    /// [`shadow`](Self::shadow).
+    #[inline]
+    fn direct_lighting(
+        &mut self,
+        scene: &Scene,
+        prims: &PrimitiveSet<R>,
+        dl: &DirectLighting<R>,
+        stats: &mut TraceStats,
+    ) where
+        Self: Sized,
+    {
+        dl.sample(scene, prims, self, stats);
+    }
+    /// A shading point's reflected rays: by default the reference, one at a time through
+    /// [`spawn`](Self::spawn).
+    #[inline]
+    fn reflect(&mut self, prims: &PrimitiveSet<R>, refl: &Reflection<R>, stats: &mut TraceStats)
+    where
+        Self: Sized,
+    {
+        refl.spawn(prims, self, stats);
+    }
 }
 
 /// Adds `c` to the sink, or counts it as non-finite and drops it.
@@ -242,57 +266,26 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     let pattern = scene.settings.pattern;
 
     add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
+    // Where shadow and reflected rays start: offset from the surface along ng.
+    let above = offset_ray_origin(sp.p, sp.p_error, sp.ng);
 
     // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
     if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
-        let shadow_origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
-        for (li, light) in scene.lights.iter().enumerate() {
-            // A black light adds nothing: no shadow rays.
-            if light.color().max_element() <= 0.0 {
-                continue;
-            }
-            let n = light.grid_n();
-            let weight = col(light.color()) * (R::ONE / R::from_u32(n * n));
-            let frame = LightFrame::new(light, sp.p);
-            // Only a random pattern on an area light reads the key (point lights: no hashing);
-            // the hash of (seed, pixel, sample) is then made once for all its samples.
-            let prefix = pattern.is_random(n).then(|| key.prefix());
-            for k in 0..n * n {
-                let xi = match prefix {
-                    Some(prefix) => key.child(Branch::Light { light: li as u32, sample: k }).uniform2_after(prefix, 0),
-                    None => (0.5, 0.5),
-                };
-                let q = frame.point(pattern, k, xi);
-                let to_light = q - shadow_origin;
-                let dist = to_light.length();
-                if !(dist > R::ZERO) {
-                    continue;
-                }
-                let l = to_light / dist;
-                let ndotl = sp.ns.dot(l);
-                // Lights behind the shading normal or under the true surface send no ray.
-                if ndotl <= R::ZERO || sp.ng.dot(l) <= R::ZERO {
-                    continue;
-                }
-                let mut local = diffuse * ndotl;
-                if c.specular.max_element() > 0.0 {
-                    let rv = reflect(-l, sp.ns).dot(view);
-                    if rv > R::ZERO {
-                        local += specular * rv.powf(R::from_f32(m.shininess));
-                    }
-                }
-                let contribution = w * weight * local;
-                if contribution.is_finite() {
-                    let shadow = Ray::up_to(shadow_origin, l, dist);
-                    if count_self_hits {
-                        stats.self_hits += self_hit(prims, hit.prim, &shadow, sp.p) as u64;
-                    }
-                    sink.shadow(shadow, contribution);
-                } else {
-                    stats.nonfinite_samples += 1;
-                }
-            }
-        }
+        let dl = DirectLighting {
+            origin: above,
+            p: sp.p,
+            ns: sp.ns,
+            ng: sp.ng,
+            view,
+            diffuse,
+            specular,
+            has_specular: c.specular.max_element() > 0.0,
+            shininess: R::from_f32(m.shininess),
+            w,
+            key,
+            count_self_hits_of: count_self_hits.then_some(hit.prim),
+        };
+        sink.direct_lighting(scene, prims, &dl, stats);
     }
 
     if depth >= scene.settings.max_depth {
@@ -309,29 +302,21 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
         if (lobe * (R::ONE / pr.split)).max_element() < cutoff {
             stats.cutoff_rays += (n * n) as u64;
         } else {
-            let origin = offset_ray_origin(sp.p, sp.p_error, sp.ng);
-            // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
-            let gloss = (n > 1).then(|| (GlossLobe::new(r, m.gloss.radius), key.prefix()));
-            for k in 0..n * n {
-                let (ckey, dir, kind) = match &gloss {
-                    None => (key.child(Branch::Reflect), r, RayKind::Reflection),
-                    Some((gloss, prefix)) => {
-                        let ckey = key.child(Branch::Gloss(k));
-                        let mut d = gloss.direction(pattern, k, n, ckey.uniform2_after(*prefix, 0));
-                        // A perturbed direction below the surface is folded back above it.
-                        let below = d.dot(sp.ng);
-                        if below < R::ZERO {
-                            d = (d - sp.ng * (R::from_f32(2.0) * below)).normalize();
-                        }
-                        (ckey, d, RayKind::Gloss)
-                    }
-                };
-                let ray = Ray::up_to(origin, dir, R::INFINITY);
-                if count_self_hits {
-                    stats.self_hits += self_hit(prims, hit.prim, &ray, sp.p) as u64;
-                }
-                sink.spawn(PathRay { ray, key: ckey, kind, depth: depth + 1, throughput: t, split });
-            }
+            let refl = Reflection {
+                origin: above,
+                p: sp.p,
+                ng: sp.ng,
+                r,
+                n,
+                radius: m.gloss.radius,
+                pattern,
+                key,
+                throughput: t,
+                split,
+                depth: depth + 1,
+                count_self_hits_of: count_self_hits.then_some(hit.prim),
+            };
+            sink.reflect(prims, &refl, stats);
         }
     }
     if m.transmits() {

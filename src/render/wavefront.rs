@@ -20,13 +20,15 @@
 //! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
 //! allocates from the global heap.
 
+use super::direct_lighting::DirectLighting;
 use super::framebuffer::PixelSum;
+use super::glossy_reflection::Reflection;
 use super::shading::{CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade};
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, store_packed};
 use crate::packet::{HitPacket, RayPacket};
 use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
@@ -266,6 +268,19 @@ struct Sink<'e, 'a, 'b> {
     depth: usize,
 }
 
+impl Sink<'_, '_, '_> {
+    /// The index of the next depth's queue, built the first time a ray of that depth appears.
+    #[inline]
+    fn next_queue(&mut self) -> usize {
+        let next = self.depth + 1;
+        while self.engine.queues.len() <= next {
+            let q = RayQueue::new(self.engine.bump, self.engine.capacity);
+            self.engine.queues.push(q);
+        }
+        next
+    }
+}
+
 impl ShadeSink for Sink<'_, '_, '_> {
     #[inline]
     fn add(&mut self, c: Vec3) {
@@ -289,14 +304,67 @@ impl ShadeSink for Sink<'_, '_, '_> {
         q.len = i + 1;
         e.peak_queue = e.peak_queue.max(q.len);
     }
+    /// 8 light samples at a time ([`DirectLighting::sample8`]), each batch stored straight
+    /// into the shadow queue; the reference's one-at-a-time loop when self hits are counted.
+    #[inline]
+    fn direct_lighting(&mut self, scene: &Scene, prims: &PrimitiveSet, dl: &DirectLighting, stats: &mut TraceStats) {
+        if dl.count_self_hits_of.is_some() {
+            return dl.sample(scene, prims, self, stats);
+        }
+        let (e, slot) = (&mut *self.engine, self.slot);
+        dl.sample8(scene, stats, |rays| {
+            if e.shadows.len + 8 > e.capacity {
+                e.flush_shadows();
+            }
+            let q = &mut e.shadows;
+            let (i, m) = (q.len, rays.mask);
+            let (dir, c) = (&rays.dir, &rays.contribution);
+            for (k, (d, c)) in [(dir.x, c.x), (dir.y, c.y), (dir.z, c.z)].into_iter().enumerate() {
+                q.origin[k][i..i + 8].fill(dl.origin[k]);
+                store_packed(d, m, &mut q.dir[k][i..]);
+                store_packed(c, m, &mut q.contribution[k][i..]);
+            }
+            store_packed(rays.dist, m, &mut q.tmax[i..]);
+            q.slot[i..i + 8].fill(slot);
+            let i = i + m.count_ones() as usize;
+            q.len = i;
+            e.peak_queue = e.peak_queue.max(i);
+        });
+    }
+    /// A glossy lobe's rays made 8 at a time ([`Reflection::directions8`]) and stored 8 at a
+    /// time into the next depth's queue; the mirror ray, and every ray when self hits are
+    /// counted, as the reference makes them.
+    #[inline]
+    fn reflect(&mut self, prims: &PrimitiveSet, refl: &Reflection, stats: &mut TraceStats) {
+        if refl.n == 1 || refl.count_self_hits_of.is_some() {
+            return refl.spawn(prims, self, stats);
+        }
+        let next = self.next_queue();
+        let (e, slot) = (&mut *self.engine, self.slot);
+        refl.directions8(|rays| {
+            if e.queues[next].len() + 8 > e.capacity {
+                e.process(next);
+            }
+            let q = &mut e.queues[next];
+            let (i, n) = (q.len, rays.n);
+            for (c, d) in [rays.dir.x, rays.dir.y, rays.dir.z].iter().enumerate() {
+                q.origin[c][i..i + 8].fill(refl.origin[c]);
+                q.dir[c][i..i + 8].copy_from_slice(d.as_array());
+                q.throughput[c][i..i + 8].fill(refl.throughput[c]);
+            }
+            q.split[i..i + 8].fill(refl.split);
+            q.slot[i..i + 8].fill(slot);
+            q.key_pixel[i..i + 8].fill(refl.key.pixel);
+            q.key_sample[i..i + 8].fill(refl.key.sample);
+            q.key_path[i..i + 8].copy_from_slice(&rays.path);
+            q.kind[i..i + 8].fill(RayKind::Gloss as u8);
+            q.len = i + n;
+            e.peak_queue = e.peak_queue.max(q.len);
+        });
+    }
     #[inline]
     fn spawn(&mut self, child: PathRay) {
-        let next = self.depth + 1;
-        // The next depth's stage is built the first time a ray of that depth appears.
-        while self.engine.queues.len() <= next {
-            let q = RayQueue::new(self.engine.bump, self.engine.capacity);
-            self.engine.queues.push(q);
-        }
+        let next = self.next_queue();
         if self.engine.queues[next].len() >= self.engine.capacity {
             self.engine.process(next);
         }

@@ -1,9 +1,11 @@
 //! Sampling keys: a ray's identity, hashed into its random numbers.
 //!
 //! A camera ray's key is (seed, pixel, AA sample) with an empty path. Each branch a ray's
-//! descendants take (reflection, gloss sample k, refraction, shadow ray to light l sample k)
-//! extends the path by hashing the branch into it, so a key names one node of the ray tree and
-//! nothing else: no shared generator, no dependence on the order of evaluation.
+//! descendants take (reflection, gloss sample k, refraction) extends the path by hashing the
+//! branch into it, so a key names one node of the ray tree and nothing else: no shared
+//! generator, no dependence on the order of evaluation. A shadow ray is a leaf (it has no
+//! children), so light sample k of light l takes its numbers from a dimension of the shading
+//! point's own key ([`light_dim`]): one hash per sample, not a child key's four.
 
 /// The branches of the ray tree, each with its index (light sample, gloss sample).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,8 +16,6 @@ pub enum Branch {
     Gloss(u32),
     /// Refraction (or total internal reflection of the transmitted part).
     Refract,
-    /// Shadow ray to light `light`, sample k of its N×N grid.
-    Light { light: u32, sample: u32 },
 }
 
 impl Branch {
@@ -25,7 +25,6 @@ impl Branch {
             Branch::Reflect => 1 << 60,
             Branch::Gloss(k) => (2 << 60) | k as u64,
             Branch::Refract => 3 << 60,
-            Branch::Light { light, sample } => (4 << 60) | ((light as u64) << 24) | sample as u64,
         }
     }
 }
@@ -88,7 +87,21 @@ impl SampleKey {
     /// the same seed, pixel and sample).
     #[inline]
     pub fn bits_after(self, prefix: u64, dim: u32) -> u64 {
-        mix64(mix64(prefix ^ self.path) ^ dim as u64)
+        mix64(self.stream_after(prefix) ^ dim as u64)
+    }
+
+    /// The key's own hash, from its [`prefix`](Self::prefix): bits(dim) = mix64(stream ^ dim).
+    /// A shading point makes it once for all its light samples.
+    #[inline]
+    pub fn stream_after(self, prefix: u64) -> u64 {
+        mix64(prefix ^ self.path)
+    }
+
+    /// Two uniform numbers of dimension `dim` (any u64, e.g. a [`light_dim`]) of the key
+    /// whose [`stream_after`](Self::stream_after) is `stream`.
+    #[inline]
+    pub fn uniform2_in(stream: u64, dim: u64) -> (f32, f32) {
+        uniform2_of(mix64(stream ^ dim))
     }
 
     /// Two uniform numbers in [0, 1) with 24 bits each (every f32 of the form k/2^24).
@@ -100,8 +113,21 @@ impl SampleKey {
     /// [`uniform2`](Self::uniform2) from the key's [`prefix`](Self::prefix).
     #[inline]
     pub fn uniform2_after(self, prefix: u64, dim: u32) -> (f32, f32) {
-        let b = self.bits_after(prefix, dim);
-        const S: f32 = 1.0 / (1u32 << 24) as f32;
-        (((b >> 40) as u32) as f32 * S, (((b >> 8) & 0xFF_FFFF) as u32) as f32 * S)
+        uniform2_of(self.bits_after(prefix, dim))
     }
+}
+
+/// Two numbers in [0, 1) of 24 bits each from 64 random bits (bits 40–63 and 8–31).
+#[inline]
+fn uniform2_of(b: u64) -> (f32, f32) {
+    const S: f32 = 1.0 / (1u32 << 24) as f32;
+    (((b >> 40) as u32) as f32 * S, (((b >> 8) & 0xFF_FFFF) as u32) as f32 * S)
+}
+
+/// The dimension of sample k of light l at a shading point: bit 62 set, so it is never a u32
+/// dimension a ray's own decisions use (its AA or gloss jitter is dimension 0).
+#[inline]
+pub fn light_dim(light: u32, sample: u32) -> u64 {
+    debug_assert!(sample < 1 << 24, "a light grid has at most 2^24 samples");
+    (1 << 62) | ((light as u64) << 24) | sample as u64
 }

@@ -5,6 +5,6 @@ pub mod jitter;
 pub mod key;
 pub mod pattern;
 
-pub use jitter::{JitterCell, concentric_disk, jittered_cell};
-pub use key::{Branch, SampleKey, mix64};
+pub use jitter::{JitterCell, concentric_disk, concentric_disk8, jittered_cell};
+pub use key::{Branch, SampleKey, light_dim, mix64};
 pub use pattern::{PatternCell, SamplePattern};

@@ -52,12 +52,17 @@ impl SamplePattern {
     /// many samples of the same k.
     #[inline]
     pub fn cell(self, k: u32, n: u32) -> PatternCell {
+        self.cell_at(k % n, k / n, n)
+    }
+
+    /// Cell (i, j) of the N×N grid: [`cell`](Self::cell) of k = j·N + i.
+    #[inline]
+    pub fn cell_at(self, i: u32, j: u32, n: u32) -> PatternCell {
         match self {
             _ if n == 1 => PatternCell::Fixed(Vec2::splat(0.5)),
-            SamplePattern::Jittered => PatternCell::Jittered(JitterCell::new(k, n)),
+            SamplePattern::Jittered => PatternCell::Jittered(JitterCell::at(i, j, n)),
             SamplePattern::Uniform => PatternCell::Uniform,
             SamplePattern::Regular => {
-                let (i, j) = (k % n, k / n);
                 PatternCell::Fixed(Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32))
             }
         }

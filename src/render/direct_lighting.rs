@@ -1,0 +1,320 @@
+//! Direct lighting of one shading point: its shadow rays (one per point light, N² per sphere
+//! light) and what each adds to the pixel if nothing occludes it:
+//!
+//! ```text
+//! (path weight)·(light colour / N²)·(Kd'·max(0, n·l) + Ks'·max(0, r·v)^shininess)
+//! ```
+//!
+//! [`DirectLighting::sample`] is the reference, one light sample at a time (both precisions of
+//! the scalar engine). [`DirectLighting::sample8`] is the packet engine's: 8 light samples of
+//! the shading point at a time, lane for lane in the reference's operation order. IEEE +, −, ×,
+//! ÷ and √ round the same in every lane, the disk map's sin and cos are our own polynomial in
+//! both ([`concentric_disk8`]), and the specular power is the same `powf` per lane, so the two
+//! give every shadow ray and contribution the same bits (tests/engine_equality.rs).
+
+use super::light_sampling::LightFrame;
+use super::shading::{ShadeSink, reflect, self_hit};
+use super::stats::TraceStats;
+use crate::accel::PrimitiveSet;
+use crate::geometry::{Ray, Real, RealVec3};
+use crate::packet::ray_packet::Vec3x8;
+use crate::sampling::{SampleKey, concentric_disk8, light_dim};
+use crate::scene::{Light, Scene};
+use glam::{Vec2, Vec3};
+use wide::f32x8;
+
+/// What every light sample of one shading point shares.
+#[derive(Debug, Clone, Copy)]
+pub struct DirectLighting<R: Real = f32> {
+    /// The shadow rays' origin: the surface point offset along the geometric normal.
+    pub origin: R::V3,
+    /// The surface point, from where each light's disk is seen.
+    pub p: R::V3,
+    /// Shading and geometric normals, on the side the ray came from.
+    pub ns: R::V3,
+    pub ng: R::V3,
+    /// Toward the viewer (the incoming ray's −d).
+    pub view: R::V3,
+    /// Kd' and Ks' after the texture environment.
+    pub diffuse: R::V3,
+    pub specular: R::V3,
+    /// Ks' is not black: the specular term is evaluated.
+    pub has_specular: bool,
+    pub shininess: R,
+    /// The path weight: throughput × AA weight.
+    pub w: R::V3,
+    pub key: SampleKey,
+    /// The primitive the shadow rays leave, when self hits are counted.
+    pub count_self_hits_of: Option<u32>,
+}
+
+/// One light sample's shadow ray and what it adds if unoccluded.
+enum LightSample<R: Real> {
+    /// No ray: the light is behind the shading normal or under the surface, or at distance 0.
+    None,
+    /// A contribution that is not finite (counted, dropped).
+    NonFinite,
+    Ray(Ray<R>, R::V3),
+}
+
+/// The random numbers of sample k of light `li` from the shading point key's stream (None: a
+/// pattern that reads none).
+#[inline]
+fn light_xi(stream: Option<u64>, li: usize, k: u32) -> (f32, f32) {
+    match stream {
+        Some(stream) => SampleKey::uniform2_in(stream, light_dim(li as u32, k)),
+        None => (0.5, 0.5),
+    }
+}
+
+/// A light's share of the path weight per sample, w·(colour / N²); None for a black light,
+/// which sends no shadow rays.
+#[inline]
+fn sample_weight<R: Real>(w: R::V3, light: &Light) -> Option<R::V3> {
+    if light.color().max_element() <= 0.0 {
+        return None;
+    }
+    let n = light.grid_n();
+    Some(w * (R::V3::from_vec3(light.color()) * (R::ONE / R::from_u32(n * n))))
+}
+
+impl<R: Real> DirectLighting<R> {
+    /// Every light sample, one at a time, into `sink` (the reference).
+    pub fn sample<S: ShadeSink<R>>(
+        &self,
+        scene: &Scene,
+        prims: &PrimitiveSet<R>,
+        sink: &mut S,
+        stats: &mut TraceStats,
+    ) {
+        self.each_sample(scene, stats, |shadow, c, stats| {
+            if let Some(prim) = self.count_self_hits_of {
+                stats.self_hits += self_hit(prims, prim, &shadow, self.p) as u64;
+            }
+            sink.shadow(shadow, c);
+        });
+    }
+
+    /// The reference's loop over lights and samples: `f` gets each shadow ray and its
+    /// contribution.
+    #[inline]
+    fn each_sample(&self, scene: &Scene, stats: &mut TraceStats, mut f: impl FnMut(Ray<R>, R::V3, &mut TraceStats)) {
+        let pattern = scene.settings.pattern;
+        for (li, light) in scene.lights.iter().enumerate() {
+            let Some(ww) = sample_weight::<R>(self.w, light) else { continue };
+            let n = light.grid_n();
+            let frame = LightFrame::new(light, self.p);
+            // Only a random pattern on an area light reads the key (point lights: no hashing).
+            let stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
+            for k in 0..n * n {
+                let q = frame.point(pattern, k, light_xi(stream, li, k));
+                match self.toward(q, ww) {
+                    LightSample::None => {}
+                    LightSample::NonFinite => stats.nonfinite_samples += 1,
+                    LightSample::Ray(shadow, c) => f(shadow, c, stats),
+                }
+            }
+        }
+    }
+
+    /// The shadow ray toward light point `q` of weight `ww`.
+    #[inline]
+    fn toward(&self, q: R::V3, ww: R::V3) -> LightSample<R> {
+        let to_light = q - self.origin;
+        let dist = to_light.length();
+        if !(dist > R::ZERO) {
+            return LightSample::None;
+        }
+        let l = to_light / dist;
+        let ndotl = self.ns.dot(l);
+        // Lights behind the shading normal or under the true surface send no ray.
+        if ndotl <= R::ZERO || self.ng.dot(l) <= R::ZERO {
+            return LightSample::None;
+        }
+        let mut local = self.diffuse * ndotl;
+        if self.has_specular {
+            let rv = reflect(-l, self.ns).dot(self.view);
+            if rv > R::ZERO {
+                local += self.specular * rv.powf(self.shininess);
+            }
+        }
+        let c = ww * local;
+        if c.is_finite() { LightSample::Ray(Ray::up_to(self.origin, l, dist), c) } else { LightSample::NonFinite }
+    }
+}
+
+/// Up to 8 shadow rays from one shading point's origin: lanes in `mask` are rays.
+#[derive(Debug, Clone, Copy)]
+pub struct ShadowRays8 {
+    /// Bit i set: lane i is a ray.
+    pub mask: u32,
+    pub dir: Vec3x8,
+    /// The distance to the light point: the ray's tmax.
+    pub dist: f32x8,
+    pub contribution: Vec3x8,
+}
+
+/// Light samples gathered lane by lane until 8 are ready (a shading point's samples of one
+/// light, or of several lights in turn).
+#[derive(Default)]
+struct Gathered {
+    n: usize,
+    center: [[f32; 8]; 3],
+    /// Disk axes and radius (lanes of point lights: unused).
+    u: [[f32; 8]; 3],
+    v: [[f32; 8]; 3],
+    radius: [f32; 8],
+    /// The sample's point of the unit square, for lanes on a disk.
+    square: [[f32; 8]; 2],
+    on_disk: [bool; 8],
+    ww: [[f32; 8]; 3],
+}
+
+impl Gathered {
+    #[inline]
+    fn push(&mut self, frame: &LightFrame<f32, Vec3>, square: Option<Vec2>, ww: Vec3) {
+        let i = self.n;
+        let c = frame.center();
+        for a in 0..3 {
+            self.center[a][i] = c[a];
+            self.ww[a][i] = ww[a];
+        }
+        if let (Some((u, v, r)), Some(sq)) = (frame.disk(), square) {
+            for a in 0..3 {
+                self.u[a][i] = u[a];
+                self.v[a][i] = v[a];
+            }
+            self.radius[i] = r;
+            self.square[0][i] = sq.x;
+            self.square[1][i] = sq.y;
+            self.on_disk[i] = true;
+        } else {
+            self.square[0][i] = 0.5;
+            self.square[1][i] = 0.5;
+            self.on_disk[i] = false;
+        }
+        self.n = i + 1;
+    }
+}
+
+#[inline]
+fn v3(a: &[[f32; 8]; 3]) -> Vec3x8 {
+    Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) }
+}
+
+impl DirectLighting<f32> {
+    /// Every light sample, 8 at a time, as batches of shadow rays to `emit` (the packet
+    /// engine). The same rays and contributions as [`sample`](Self::sample); self hits are
+    /// not counted here (the engine uses `sample` when they are).
+    pub fn sample8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
+        let pattern = scene.settings.pattern;
+        // A point with fewer than 4 samples (a point light or two): the reference's code, a
+        // lane each, costs less than the 8-wide code on mostly empty lanes.
+        let total: u32 = scene.lights.iter().filter(|l| l.color().max_element() > 0.0).map(|l| l.grid_n().pow(2)).sum();
+        if total < 4 {
+            return self.sample_each(scene, stats, emit);
+        }
+        let mut g = Gathered::default();
+        // The key's stream, made for the first light that reads it.
+        let mut stream = None;
+        for (li, light) in scene.lights.iter().enumerate() {
+            let Some(ww) = sample_weight::<f32>(self.w, light) else { continue };
+            let n = light.grid_n();
+            let frame = LightFrame::new(light, self.p);
+            let on_disk = frame.disk().is_some();
+            if on_disk && stream.is_none() {
+                stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
+            }
+            // Row by row through the grid: k = j·N + i without dividing.
+            for j in 0..n {
+                for i in 0..n {
+                    let k = j * n + i;
+                    let square = on_disk.then(|| pattern.cell_at(i, j, n).point(light_xi(stream, li, k)));
+                    g.push(&frame, square, ww);
+                    if g.n == 8 {
+                        self.toward8(&g, stats, &mut emit);
+                        g.n = 0;
+                    }
+                }
+            }
+        }
+        if g.n > 0 {
+            self.toward8(&g, stats, &mut emit);
+        }
+    }
+
+    /// [`sample`](Self::sample)'s loop, each ray emitted as a batch of one lane.
+    fn sample_each(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
+        self.each_sample(scene, stats, |ray, c, _| {
+            emit(&ShadowRays8 {
+                mask: 1,
+                dir: Vec3x8::splat(ray.dir),
+                dist: f32x8::splat(ray.tmax),
+                contribution: Vec3x8::splat(c),
+            })
+        });
+    }
+
+    /// [`toward`](Self::toward) for the first `g.n` gathered samples.
+    #[inline]
+    fn toward8(&self, g: &Gathered, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
+        let zero = f32x8::ZERO;
+        let lanes = (1u32 << g.n) - 1;
+        // LightFrame::point: centre + (u·dx + v·dy)·radius on a disk, else the centre.
+        let (dx, dy) = concentric_disk8(f32x8::from(g.square[0]), f32x8::from(g.square[1]));
+        let (center, u, v, radius) = (v3(&g.center), v3(&g.u), v3(&g.v), f32x8::from(g.radius));
+        let on_disk = f32x8::from(g.on_disk.map(|b| if b { f32::from_bits(!0) } else { 0.0 }));
+        let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
+        let q = Vec3x8 {
+            x: on_disk.select(q.x, center.x),
+            y: on_disk.select(q.y, center.y),
+            z: on_disk.select(q.z, center.z),
+        };
+
+        let to_light = q - Vec3x8::splat(self.origin);
+        let dist = to_light.dot(to_light).sqrt();
+        let l = Vec3x8 { x: to_light.x / dist, y: to_light.y / dist, z: to_light.z / dist };
+        let (ns, ng) = (Vec3x8::splat(self.ns), Vec3x8::splat(self.ng));
+        let ndotl = ns.dot(l);
+        // The reference's early outs, NaN included: `!(dist > 0)`, `ndotl <= 0 || ng·l <= 0`.
+        let lit = dist.simd_gt(zero) & !ndotl.simd_le(zero) & !ng.dot(l).simd_le(zero);
+        let mut mask = lit.to_bitmask() & lanes;
+        if mask == 0 {
+            return;
+        }
+        let diffuse = Vec3x8::splat(self.diffuse);
+        let mut local = diffuse.scale(ndotl);
+        if self.has_specular {
+            // reflect(−l, ns) = −l − ns·(2·(−l)·ns), then · view.
+            let nl = Vec3x8 { x: -l.x, y: -l.y, z: -l.z };
+            let r = nl - ns.scale(f32x8::splat(2.0) * nl.dot(ns));
+            let rv = r.dot(Vec3x8::splat(self.view));
+            let shiny = rv.simd_gt(zero).to_bitmask() & mask;
+            if shiny != 0 {
+                // The same powf as the reference, lane by lane.
+                let rv = rv.to_array();
+                let mut pw = [0.0f32; 8];
+                for (i, p) in pw.iter_mut().enumerate() {
+                    if shiny & (1 << i) != 0 {
+                        *p = rv[i].powf(self.shininess);
+                    }
+                }
+                let s = Vec3x8::splat(self.specular).scale(f32x8::from(pw));
+                let add = local + s;
+                let m = f32x8::from(std::array::from_fn::<f32, 8, _>(|i| {
+                    if shiny & (1 << i) != 0 { f32::from_bits(!0) } else { 0.0 }
+                }));
+                local =
+                    Vec3x8 { x: m.select(add.x, local.x), y: m.select(add.y, local.y), z: m.select(add.z, local.z) };
+            }
+        }
+        let ww = v3(&g.ww);
+        let c = Vec3x8 { x: ww.x * local.x, y: ww.y * local.y, z: ww.z * local.z };
+        let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
+        stats.nonfinite_samples += (mask & !finite).count_ones() as u64;
+        mask &= finite;
+        if mask != 0 {
+            emit(&ShadowRays8 { mask, dir: l, dist, contribution: c });
+        }
+    }
+}
