@@ -83,8 +83,10 @@ impl Bvh8 {
         // lanes cost 15% of the traversal): the first lane active at the start.
         let start = rays.active();
         let lead = start.to_bitmask().trailing_zeros() as usize;
-        // One-octant packets cull each node's children with one frustum test first.
-        let mut frustum = (!GUARD && pbvh.frustum).then(|| PacketFrustum::new(rays, start, neg));
+        // One-octant packets cull each node's children with one frustum test first; made at
+        // the first inner node (a packet that meets only a leaf, in a small scene, skips it).
+        let cull = !GUARD && pbvh.frustum;
+        let mut frustum: Option<PacketFrustum> = None;
         while sp > 0 {
             sp -= 1;
             // SAFETY: every entry below `sp` was written before `sp` passed it.
@@ -107,9 +109,10 @@ impl Bvh8 {
                 let mut order = [(0.0f32, 0u32, 0usize); 8];
                 let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
                 let mut k = 0;
-                let mut cand = match &frustum {
-                    Some(f) => f.children(n),
-                    None => 0xff,
+                let mut cand = if cull {
+                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(n)
+                } else {
+                    0xff
                 };
                 while cand != 0 {
                     let i = cand.trailing_zeros() as usize;

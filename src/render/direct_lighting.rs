@@ -202,18 +202,17 @@ fn v3(a: &[[f32; 8]; 3]) -> Vec3x8 {
     Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) }
 }
 
+/// Light samples of one shading point: N² per light that is not black.
+pub fn samples_per_point(scene: &Scene) -> u32 {
+    scene.lights.iter().filter(|l| l.color().max_element() > 0.0).map(|l| l.grid_n().pow(2)).sum()
+}
+
 impl DirectLighting<f32> {
     /// Every light sample, 8 at a time, as batches of shadow rays to `emit` (the packet
     /// engine). The same rays and contributions as [`sample`](Self::sample); self hits are
     /// not counted here (the engine uses `sample` when they are).
     pub fn sample8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
         let pattern = scene.settings.pattern;
-        // A point with fewer than 4 samples (a point light or two): the reference's code, a
-        // lane each, costs less than the 8-wide code on mostly empty lanes.
-        let total: u32 = scene.lights.iter().filter(|l| l.color().max_element() > 0.0).map(|l| l.grid_n().pow(2)).sum();
-        if total < 4 {
-            return self.sample_each(scene, stats, emit);
-        }
         let mut g = Gathered::default();
         // The key's stream, made for the first light that reads it.
         let mut stream = None;
@@ -241,18 +240,6 @@ impl DirectLighting<f32> {
         if g.n > 0 {
             self.toward8(&g, stats, &mut emit);
         }
-    }
-
-    /// [`sample`](Self::sample)'s loop, each ray emitted as a batch of one lane.
-    fn sample_each(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
-        self.each_sample(scene, stats, |ray, c, _| {
-            emit(&ShadowRays8 {
-                mask: 1,
-                dir: Vec3x8::splat(ray.dir),
-                dist: f32x8::splat(ray.tmax),
-                contribution: Vec3x8::splat(c),
-            })
-        });
     }
 
     /// [`toward`](Self::toward) for the first `g.n` gathered samples.

@@ -20,7 +20,7 @@
 //! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
 //! allocates from the global heap.
 
-use super::direct_lighting::DirectLighting;
+use super::direct_lighting::{DirectLighting, samples_per_point};
 use super::framebuffer::PixelSum;
 use super::glossy_reflection::Reflection;
 use super::shading::{CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade};
@@ -254,6 +254,8 @@ struct TileEngine<'a, 'b> {
     queues: BVec<'b, RayQueue<'b>>,
     shadows: ShadowQueue<'b>,
     fb: BVec<'b, PixelSum>,
+    /// Light samples per shading point ([`samples_per_point`]).
+    light_samples: u32,
     stats: TraceStats,
     /// Longest any queue of this tile got (rays).
     peak_queue: usize,
@@ -308,7 +310,9 @@ impl ShadeSink for Sink<'_, '_, '_> {
     /// into the shadow queue; the reference's one-at-a-time loop when self hits are counted.
     #[inline]
     fn direct_lighting(&mut self, scene: &Scene, prims: &PrimitiveSet, dl: &DirectLighting, stats: &mut TraceStats) {
-        if dl.count_self_hits_of.is_some() {
+        // Fewer than 4 samples (a point light or two): the reference's code, a ray at a time,
+        // costs less than 8-wide code on mostly empty lanes.
+        if dl.count_self_hits_of.is_some() || self.engine.light_samples < 4 {
             return dl.sample(scene, prims, self, stats);
         }
         let (e, slot) = (&mut *self.engine, self.slot);
@@ -486,6 +490,7 @@ fn render_tile(
         queues,
         shadows: ShadowQueue::new(bump, capacity),
         fb,
+        light_samples: samples_per_point(scene),
         stats: TraceStats::default(),
         peak_queue: 0,
         clock: StageClock::default(),
