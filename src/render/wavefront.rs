@@ -7,6 +7,9 @@
 //! uses: contributions go straight into the tile's framebuffer, shadow rays into the shadow
 //! queue (traced as packets with any-hit early exit), reflection, gloss and refraction rays into
 //! the next depth's queue, a shading point's rays next to each other so packets stay coherent.
+//! Two of shading's loops run 8 lanes wide here, through the sink: a point's light samples
+//! ([`DirectLighting::sample8`]) and a glossy lobe's rays ([`Reflection::directions8`]), each
+//! bit-equal to the reference loop the scalar engine runs.
 //!
 //! Stages are built only when a tile needs them: the queue of depth d + 1 is made the first time
 //! a ray of that depth is spawned, so a scene without reflective or transmissive materials has
@@ -307,7 +310,8 @@ impl ShadeSink for Sink<'_, '_, '_> {
         e.peak_queue = e.peak_queue.max(q.len);
     }
     /// 8 light samples at a time ([`DirectLighting::sample8`]), each batch stored straight
-    /// into the shadow queue; the reference's one-at-a-time loop when self hits are counted.
+    /// into the shadow queue; the reference's one-at-a-time loop when self hits are counted
+    /// or a point has fewer than 4 samples.
     #[inline]
     fn direct_lighting(&mut self, scene: &Scene, prims: &PrimitiveSet, dl: &DirectLighting, stats: &mut TraceStats) {
         // Fewer than 4 samples (a point light or two): the reference's code, a ray at a time,
