@@ -20,7 +20,7 @@ use crate::geometry::{Ray, Real, RealVec3};
 use crate::packet::ray_packet::Vec3x8;
 use crate::sampling::{SampleKey, concentric_disk8, light_dim};
 use crate::scene::{Light, Scene};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use wide::f32x8;
 
 /// What every light sample of one shading point shares.
@@ -154,44 +154,22 @@ pub struct ShadowRays8 {
     pub contribution: Vec3x8,
 }
 
-/// Light samples gathered lane by lane until 8 are ready (a shading point's samples of one
-/// light, or of several lights in turn).
+/// Samples of point lights (and one-sample lights) gathered lane by lane until 8 are ready:
+/// one lane per light.
 #[derive(Default)]
 struct Gathered {
     n: usize,
     center: [[f32; 8]; 3],
-    /// Disk axes and radius (lanes of point lights: unused).
-    u: [[f32; 8]; 3],
-    v: [[f32; 8]; 3],
-    radius: [f32; 8],
-    /// The sample's point of the unit square, for lanes on a disk.
-    square: [[f32; 8]; 2],
-    on_disk: [bool; 8],
     ww: [[f32; 8]; 3],
 }
 
 impl Gathered {
     #[inline]
-    fn push(&mut self, frame: &LightFrame<f32, Vec3>, square: Option<Vec2>, ww: Vec3) {
+    fn push(&mut self, center: Vec3, ww: Vec3) {
         let i = self.n;
-        let c = frame.center();
         for a in 0..3 {
-            self.center[a][i] = c[a];
+            self.center[a][i] = center[a];
             self.ww[a][i] = ww[a];
-        }
-        if let (Some((u, v, r)), Some(sq)) = (frame.disk(), square) {
-            for a in 0..3 {
-                self.u[a][i] = u[a];
-                self.v[a][i] = v[a];
-            }
-            self.radius[i] = r;
-            self.square[0][i] = sq.x;
-            self.square[1][i] = sq.y;
-            self.on_disk[i] = true;
-        } else {
-            self.square[0][i] = 0.5;
-            self.square[1][i] = 0.5;
-            self.on_disk[i] = false;
         }
         self.n = i + 1;
     }
@@ -209,8 +187,8 @@ pub fn samples_per_point(scene: &Scene) -> u32 {
 
 impl DirectLighting<f32> {
     /// Every light sample, 8 at a time, as batches of shadow rays to `emit` (the packet
-    /// engine). The same rays and contributions as [`sample`](Self::sample); self hits are
-    /// not counted here (the engine uses `sample` when they are).
+    /// engine). The same rays and contributions as [`sample`](Self::sample), in the same
+    /// order; self hits are not counted here (the engine uses `sample` when they are).
     pub fn sample8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
         let pattern = scene.settings.pattern;
         let mut g = Gathered::default();
@@ -220,44 +198,67 @@ impl DirectLighting<f32> {
             let Some(ww) = sample_weight::<f32>(self.w, light) else { continue };
             let n = light.grid_n();
             let frame = LightFrame::new(light, self.p);
-            let on_disk = frame.disk().is_some();
-            if on_disk && stream.is_none() {
+            let Some((u, v, radius)) = frame.disk() else {
+                g.push(frame.center(), ww);
+                if g.n == 8 {
+                    self.gathered8(&g, stats, &mut emit);
+                    g.n = 0;
+                }
+                continue;
+            };
+            // The gathered point lights go first, as in the reference's order.
+            if g.n > 0 {
+                self.gathered8(&g, stats, &mut emit);
+                g.n = 0;
+            }
+            if stream.is_none() {
                 stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
             }
+            // LightFrame::point for 8 samples at a time: centre + (u·dx + v·dy)·radius, the
+            // disk point (dx, dy) of each sample's point of the square. The light's values are
+            // splat; the square points are made in a fixed 8-lane loop, so they stay in
+            // registers (a vector loaded from 8 scalar stores waits for store forwarding).
+            let (center, u, v, radius) =
+                (Vec3x8::splat(frame.center()), Vec3x8::splat(u), Vec3x8::splat(v), f32x8::splat(radius));
+            let ww = Vec3x8::splat(ww);
+            let total = n * n;
             // Row by row through the grid: k = j·N + i without dividing.
-            for j in 0..n {
-                for i in 0..n {
-                    let k = j * n + i;
-                    let square = on_disk.then(|| pattern.cell_at(i, j, n).point(light_xi(stream, li, k)));
-                    g.push(&frame, square, ww);
-                    if g.n == 8 {
-                        self.toward8(&g, stats, &mut emit);
-                        g.n = 0;
+            let (mut i, mut j, mut k0) = (0, 0, 0);
+            while k0 < total {
+                let lanes = (total - k0).min(8);
+                let (mut sx, mut sy) = ([0.5f32; 8], [0.5f32; 8]);
+                for l in 0..8 {
+                    if (l as u32) < lanes {
+                        let p = pattern.cell_at(i, j, n).point(light_xi(stream, li, k0 + l as u32));
+                        (sx[l], sy[l]) = (p.x, p.y);
+                        i += 1;
+                        if i == n {
+                            (i, j) = (0, j + 1);
+                        }
                     }
                 }
+                let (dx, dy) = concentric_disk8(f32x8::from(sx), f32x8::from(sy));
+                let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
+                self.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
+                k0 += lanes;
             }
         }
         if g.n > 0 {
-            self.toward8(&g, stats, &mut emit);
+            self.gathered8(&g, stats, &mut emit);
         }
     }
 
-    /// [`toward`](Self::toward) for the first `g.n` gathered samples.
+    /// The gathered point-light samples: each lane's light point is its centre.
     #[inline]
-    fn toward8(&self, g: &Gathered, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
-        let zero = f32x8::ZERO;
-        let lanes = (1u32 << g.n) - 1;
-        // LightFrame::point: centre + (u·dx + v·dy)·radius on a disk, else the centre.
-        let (dx, dy) = concentric_disk8(f32x8::from(g.square[0]), f32x8::from(g.square[1]));
-        let (center, u, v, radius) = (v3(&g.center), v3(&g.u), v3(&g.v), f32x8::from(g.radius));
-        let on_disk = f32x8::from(g.on_disk.map(|b| if b { f32::from_bits(!0) } else { 0.0 }));
-        let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
-        let q = Vec3x8 {
-            x: on_disk.select(q.x, center.x),
-            y: on_disk.select(q.y, center.y),
-            z: on_disk.select(q.z, center.z),
-        };
+    fn gathered8(&self, g: &Gathered, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
+        self.toward8(v3(&g.center), v3(&g.ww), (1u32 << g.n) - 1, stats, emit);
+    }
 
+    /// [`toward`](Self::toward) for the light points `q` of weights `ww` in the lanes of
+    /// `lanes`.
+    #[inline]
+    fn toward8(&self, q: Vec3x8, ww: Vec3x8, lanes: u32, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
+        let zero = f32x8::ZERO;
         let to_light = q - Vec3x8::splat(self.origin);
         let dist = to_light.dot(to_light).sqrt();
         let l = Vec3x8 { x: to_light.x / dist, y: to_light.y / dist, z: to_light.z / dist };
@@ -295,7 +296,6 @@ impl DirectLighting<f32> {
                     Vec3x8 { x: m.select(add.x, local.x), y: m.select(add.y, local.y), z: m.select(add.z, local.z) };
             }
         }
-        let ww = v3(&g.ww);
         let c = Vec3x8 { x: ww.x * local.x, y: ww.y * local.y, z: ww.z * local.z };
         let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
         stats.nonfinite_samples += (mask & !finite).count_ones() as u64;
