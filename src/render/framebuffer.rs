@@ -75,11 +75,51 @@ fn to_fixed(x: f64) -> i64 {
     }
 }
 
+/// The fixed-point value of 8 f32 contributions' channel, [`to_fixed`]`(x · 2⁴⁰)` per lane, by
+/// 4-lane f64 arithmetic: AVX2 has no f64→i64 conversion, but for |y| < 2⁵¹, y + 1.5·2⁵² lies
+/// in [2⁵², 2⁵³), whose unit is 1, so the addition rounds y to the nearest integer, ties to
+/// even (1.5·2⁵² is even), and the sum's bits minus those of 1.5·2⁵² are that integer: the
+/// same value as `cvtsd2si`. Lanes beyond 2⁵¹ (contributions above 2¹¹) take `to_fixed`.
+#[inline]
+pub fn to_fixed8(c: &[f32; 8]) -> [i64; 8] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 floats of
+    // `c`, the stores write the 8 integers of `out`.
+    unsafe {
+        use std::arch::x86_64::*;
+        let one = _mm256_set1_pd(FIXED_ONE);
+        let lo = _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(c.as_ptr())), one);
+        let hi = _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(c.as_ptr().add(4))), one);
+        let sign = _mm256_set1_pd(-0.0);
+        let limit = _mm256_set1_pd((1u64 << 51) as f64);
+        let small = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_andnot_pd(sign, lo), limit),
+            _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_andnot_pd(sign, hi), limit),
+        );
+        if _mm256_movemask_pd(small) == 0xF {
+            let magic = _mm256_set1_pd(6_755_399_441_055_744.0); // 1.5·2⁵²
+            let m = _mm256_castpd_si256(magic);
+            let mut out = [0i64; 8];
+            let p = out.as_mut_ptr() as *mut __m256i;
+            _mm256_storeu_si256(p, _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(lo, magic)), m));
+            _mm256_storeu_si256(p.add(1), _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(hi, magic)), m));
+            return out;
+        }
+    }
+    c.map(|v| to_fixed(v as f64 * FIXED_ONE))
+}
+
 impl PixelSum {
     #[inline]
     pub fn add<R: Real<V3 = V>, V: RealVec3<R>>(&mut self, c: V) {
-        for (s, v) in self.0.iter_mut().zip(c.to_array()) {
-            *s = s.saturating_add(to_fixed(v.to_f64() * FIXED_ONE));
+        let c = c.to_array();
+        self.add_fixed(std::array::from_fn(|i| to_fixed(c[i].to_f64() * FIXED_ONE)));
+    }
+    /// Adds a contribution already in fixed point ([`to_fixed8`]).
+    #[inline]
+    pub fn add_fixed(&mut self, f: [i64; 3]) {
+        for (s, v) in self.0.iter_mut().zip(f) {
+            *s = s.saturating_add(v);
         }
     }
     #[inline]
@@ -95,6 +135,45 @@ impl PixelSum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn to_fixed8_is_to_fixed_in_every_lane() {
+        let unit = (1.0 / FIXED_ONE) as f32;
+        let special = [
+            0.0,
+            -0.0,
+            unit,
+            2.5 * unit,
+            3.5 * unit,
+            -2.5 * unit,
+            0.5 * unit,
+            -0.5 * unit,
+            1.0,
+            -1.0,
+            2047.9,
+            2048.0,
+            -2048.0,
+            1e6,
+            f32::MAX,
+            -f32::MAX,
+            f32::MIN_POSITIVE,
+            1e-30,
+        ];
+        let mut values: Vec<f32> = special.to_vec();
+        let hashes: Vec<u64> = (0..4000u64).map(crate::sampling::mix64).collect();
+        // Whole packets of everyday contributions in [−2, 2.3] (the 4-lane path) ...
+        values.extend(hashes.iter().map(|h| (h >> 32) as f32 * 1e-9 - 2.0));
+        // ... and of any finite f32 (mostly the scalar path: some lane beyond 2¹¹).
+        values.extend(hashes.iter().map(|&h| f32::from_bits(h as u32)).map(|v| if v.is_finite() { v } else { 0.25 }));
+        while !values.len().is_multiple_of(8) {
+            values.push(0.0);
+        }
+        for chunk in values.chunks(8) {
+            let c: [f32; 8] = chunk.try_into().unwrap();
+            let want = c.map(|v| to_fixed(v as f64 * FIXED_ONE));
+            assert_eq!(to_fixed8(&c), want, "{c:?}");
+        }
+    }
 
     #[test]
     fn fixed_point_rounds_to_nearest_ties_to_even_and_clamps() {

@@ -24,7 +24,7 @@
 //! allocates from the global heap.
 
 use super::direct_lighting::{DirectLighting, samples_per_point};
-use super::framebuffer::PixelSum;
+use super::framebuffer::{PixelSum, to_fixed8};
 use super::glossy_reflection::Reflection;
 use super::shading::{CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade};
 use super::stats::{Stage, StageTimes, TraceStats};
@@ -439,11 +439,23 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let lanes = (n - start).min(8);
             let packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
             let occluded = self.bvh.occluded8(&packet);
-            for lane in 0..lanes {
-                if occluded & (1 << lane) == 0 {
-                    let i = start + lane;
-                    let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
-                    self.fb[q.slot[i] as usize].add(c);
+            if lanes == 8 {
+                // A full packet's contributions made fixed point 8 at a time, then added.
+                let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
+                let f = [to_fixed8(c(0)), to_fixed8(c(1)), to_fixed8(c(2))];
+                let mut lit = !occluded & 0xFF;
+                while lit != 0 {
+                    let lane = lit.trailing_zeros() as usize;
+                    lit &= lit - 1;
+                    self.fb[q.slot[start + lane] as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
+                }
+            } else {
+                for lane in 0..lanes {
+                    if occluded & (1 << lane) == 0 {
+                        let i = start + lane;
+                        let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
+                        self.fb[q.slot[i] as usize].add(c);
+                    }
                 }
             }
             start += lanes;
