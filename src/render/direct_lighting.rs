@@ -87,18 +87,6 @@ impl<R: Real> DirectLighting<R> {
         sink: &mut S,
         stats: &mut TraceStats,
     ) {
-        self.each_sample(scene, stats, |shadow, c, stats| {
-            if let Some(prim) = self.count_self_hits_of {
-                stats.self_hits += self_hit(prims, prim, &shadow, self.p) as u64;
-            }
-            sink.shadow(shadow, c);
-        });
-    }
-
-    /// The reference's loop over lights and samples: `f` gets each shadow ray and its
-    /// contribution.
-    #[inline]
-    fn each_sample(&self, scene: &Scene, stats: &mut TraceStats, mut f: impl FnMut(Ray<R>, R::V3, &mut TraceStats)) {
         let pattern = scene.settings.pattern;
         for (li, light) in scene.lights.iter().enumerate() {
             let Some(ww) = sample_weight::<R>(self.w, light) else { continue };
@@ -111,7 +99,12 @@ impl<R: Real> DirectLighting<R> {
                 match self.toward(q, ww) {
                     LightSample::None => {}
                     LightSample::NonFinite => stats.nonfinite_samples += 1,
-                    LightSample::Ray(shadow, c) => f(shadow, c, stats),
+                    LightSample::Ray(shadow, c) => {
+                        if let Some(prim) = self.count_self_hits_of {
+                            stats.self_hits += self_hit(prims, prim, &shadow, self.p) as u64;
+                        }
+                        sink.shadow(shadow, c);
+                    }
                 }
             }
         }
@@ -277,7 +270,8 @@ impl DirectLighting<f32> {
             let nl = Vec3x8 { x: -l.x, y: -l.y, z: -l.z };
             let r = nl - ns.scale(f32x8::splat(2.0) * nl.dot(ns));
             let rv = r.dot(Vec3x8::splat(self.view));
-            let shiny = rv.simd_gt(zero).to_bitmask() & mask;
+            let rv_positive = rv.simd_gt(zero);
+            let shiny = rv_positive.to_bitmask() & mask;
             if shiny != 0 {
                 // The same powf as the reference, lane by lane.
                 let rv = rv.to_array();
@@ -287,11 +281,9 @@ impl DirectLighting<f32> {
                         *p = rv[i].powf(self.shininess);
                     }
                 }
-                let s = Vec3x8::splat(self.specular).scale(f32x8::from(pw));
-                let add = local + s;
-                let m = f32x8::from(std::array::from_fn::<f32, 8, _>(|i| {
-                    if shiny & (1 << i) != 0 { f32::from_bits(!0) } else { 0.0 }
-                }));
+                let add = local + Vec3x8::splat(self.specular).scale(f32x8::from(pw));
+                // Lanes of `m` outside `shiny` are outside `lanes`, dropped below.
+                let m = rv_positive & lit;
                 local =
                     Vec3x8 { x: m.select(add.x, local.x), y: m.select(add.y, local.y), z: m.select(add.z, local.z) };
             }
