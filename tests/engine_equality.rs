@@ -168,22 +168,27 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
     assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 8);
 }
 
-/// The packet engine evaluates a shading point's light samples 8 at a time; the shadow rays
-/// and contributions must be the reference's, bit for bit, whatever the lights (point, disk,
-/// one-sample, black, mixed), patterns, normals and colours, including samples that are
-/// dropped (behind the normal, under the surface) and non-finite contributions.
+/// The packet engine evaluates a disk light's samples 8 at a time per shading point, and a
+/// point light's for 8 shading points at a time; together they must make the reference's
+/// shadow rays and contributions, bit for bit, whatever the lights (point, disk, one-sample,
+/// black, mixed), patterns, normals and colours, including samples that are dropped (behind
+/// the normal, under the surface) and non-finite contributions.
 #[test]
 fn light_samples_made_8_at_once_are_the_reference_samples() {
     use glam::Vec3;
     use octoray::accel::PrimitiveSet;
     use octoray::geometry::Ray;
+    use octoray::packet::ray_packet::Vec3x8;
     use octoray::render::TraceStats;
-    use octoray::render::direct_lighting::DirectLighting;
+    use octoray::render::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
     use octoray::render::shading::{PathRay, ShadeSink};
+    use octoray::render::surface8::lane_mask;
     use octoray::sampling::{SampleKey, SamplePattern};
     use octoray::scene::Light;
     use octoray::testutil::{SceneRng, builder};
+    use wide::f32x8;
 
+    /// Shadow rays as bits: origin, direction, tmax, contribution.
     #[derive(Default)]
     struct Record(Vec<[u32; 10]>);
     impl ShadeSink for Record {
@@ -206,10 +211,18 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
         }
         fn spawn(&mut self, _: PathRay) {}
     }
+    impl Record {
+        fn lane(&mut self, rays: &ShadowRays8, i: usize) {
+            if rays.mask & (1 << i) != 0 {
+                let r = Ray::segment(rays.origin.lane(i), rays.dir.lane(i), rays.dist.as_array()[i]);
+                self.shadow(r, rays.contribution.lane(i));
+            }
+        }
+    }
 
     let mut rng = SceneRng::new(7);
-    let mut samples = 0;
-    for case in 0..400 {
+    let (mut samples, mut point_samples) = (0, 0);
+    for case in 0..200 {
         let mut b = builder(8, 8);
         let scene = b.scene_mut();
         scene.settings.pattern = SamplePattern::ALL[case % 3];
@@ -225,43 +238,71 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
         }
         let scene = b.finish();
         let prims = PrimitiveSet::from_scene(&scene);
-        let n = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
-        let ng = if rng.chance(0.5) { n } else { (n + rng.vec3(-0.3, 0.3)).normalize_or(n) };
-        let p = rng.vec3(-2.0, 2.0);
-        let huge = rng.chance(0.05);
-        let dl = DirectLighting {
-            origin: p + ng * 1e-4,
-            p,
-            ns: n,
-            ng,
-            view: rng.vec3(-1.0, 1.0).normalize_or(Vec3::Z),
-            diffuse: rng.vec3(0.0, 1.0),
-            specular: if rng.chance(0.3) { Vec3::ZERO } else { rng.vec3(0.0, 1.0) },
-            has_specular: true,
-            shininess: rng.range(1.0, 200.0),
-            w: if huge { Vec3::splat(f32::MAX) } else { rng.vec3(0.0, 1.0) },
-            key: SampleKey::camera(case as u64, rng.below(1000), rng.below(9)),
-            count_self_hits_of: None,
-        };
-        let dl = DirectLighting { has_specular: dl.specular.max_element() > 0.0, ..dl };
-        let (mut st_ref, mut st8) = (TraceStats::default(), TraceStats::default());
-        let mut reference = Record::default();
-        dl.sample(&scene, &prims, &mut reference, &mut st_ref);
-        let mut packed = Record::default();
-        dl.sample8(&scene, &mut st8, |rays| {
-            for i in 0..8 {
-                if rays.mask & (1 << i) != 0 {
-                    let r = Ray::segment(dl.origin, rays.dir.lane(i), rays.dist.as_array()[i]);
-                    packed.shadow(r, rays.contribution.lane(i));
-                }
+        // 8 shading points, one per lane; some lanes not lit.
+        let points: [DirectLighting; 8] = std::array::from_fn(|_| {
+            let n = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
+            let ng = if rng.chance(0.5) { n } else { (n + rng.vec3(-0.3, 0.3)).normalize_or(n) };
+            let p = rng.vec3(-2.0, 2.0);
+            let huge = rng.chance(0.05);
+            let specular = if rng.chance(0.3) { Vec3::ZERO } else { rng.vec3(0.0, 1.0) };
+            DirectLighting {
+                origin: p + ng * 1e-4,
+                p,
+                ns: n,
+                ng,
+                view: rng.vec3(-1.0, 1.0).normalize_or(Vec3::Z),
+                diffuse: rng.vec3(0.0, 1.0),
+                specular,
+                has_specular: specular.max_element() > 0.0,
+                shininess: rng.range(1.0, 200.0),
+                w: if huge { Vec3::splat(f32::MAX) } else { rng.vec3(0.0, 1.0) },
+                key: SampleKey::camera(case as u64, rng.below(1000), rng.below(9)),
+                count_self_hits_of: None,
             }
         });
-        // The same rays in the same order (lights in turn, samples row by row).
-        assert_eq!(packed.0, reference.0, "case {case}");
+        let lanes = rng.below(256);
+        let v8 = |f: &dyn Fn(&DirectLighting) -> Vec3| {
+            let a: [Vec3; 8] = std::array::from_fn(|i| f(&points[i]));
+            let c = |k: usize| f32x8::from(a.map(|v| v[k]));
+            Vec3x8 { x: c(0), y: c(1), z: c(2) }
+        };
+        let rx = Receivers8 {
+            origin: v8(&|p| p.origin),
+            ns: v8(&|p| p.ns),
+            ng: v8(&|p| p.ng),
+            view: v8(&|p| p.view),
+            diffuse: v8(&|p| p.diffuse),
+            specular: v8(&|p| p.specular),
+            has_specular: lane_mask((0..8).filter(|&i| points[i].has_specular).map(|i| 1 << i).sum()),
+            shininess: points.map(|p| p.shininess),
+        };
+        let (mut st_ref, mut st8) = (TraceStats::default(), TraceStats::default());
+        let mut packed: [Record; 8] = Default::default();
+        point_lights8(&scene, &rx, v8(&|p| p.w), lanes, &mut st8, |rays| {
+            assert_eq!(rays.mask & !lanes, 0, "a ray of a lane not asked for");
+            for (i, rec) in packed.iter_mut().enumerate() {
+                rec.lane(rays, i);
+            }
+        });
+        for (i, dl) in points.iter().enumerate() {
+            if lanes & (1 << i) == 0 {
+                continue;
+            }
+            let mut reference = Record::default();
+            dl.sample(&scene, &prims, &mut reference, &mut st_ref);
+            point_samples += packed[i].0.len();
+            dl.sample_disks8(&scene, &mut st8, |rays| (0..8).for_each(|l| packed[i].lane(rays, l)));
+            // The same rays: point lights' first in light order, then the disks' in light order
+            // and row by row, against the reference's all lights in turn.
+            reference.0.sort();
+            packed[i].0.sort();
+            assert_eq!(packed[i].0, reference.0, "case {case}, lane {i}");
+            samples += reference.0.len();
+        }
         assert_eq!(st8.nonfinite_samples, st_ref.nonfinite_samples, "case {case}");
-        samples += reference.0.len();
     }
     assert!(samples > 2000, "only {samples} shadow rays were compared");
+    assert!(point_samples > 300, "only {point_samples} point-light shadow rays were compared");
 }
 
 /// The packet engine makes a glossy lobe's directions 8 at a time; each must be the reference
@@ -329,4 +370,95 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
             .count();
     }
     assert!(rays > 3000 && folded > 100, "{rays} rays, {folded} of them folded");
+}
+
+/// The packet engine makes the surface points of 8 hits at once (spheres and triangles mixed
+/// in one packet, flat and smooth, textured or not, from either side); each lane must be the
+/// reference's surface point, bit for bit, and so must its offset ray origin.
+#[test]
+fn surface_points_made_8_at_once_are_the_reference_points() {
+    use glam::Vec3;
+    use octoray::accel::{Hit, PrimitiveSet};
+    use octoray::geometry::{Ray, offset_ray_origin};
+    use octoray::packet::ray_packet::Vec3x8;
+    use octoray::render::surface::surface_point;
+    use octoray::render::surface8::{Hits8, offset_ray_origin8, surface_points8};
+    use octoray::testutil::{SceneRng, random_scene};
+    use wide::f32x8;
+
+    let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+    let mut rng = SceneRng::new(11);
+    let (mut compared, mut spheres, mut smooth, mut textured, mut inside) = (0, 0, 0, 0, 0);
+    for seed in 0..60 {
+        let scene = random_scene(seed, 8, 8);
+        let prims = PrimitiveSet::from_scene(&scene);
+        let n_prims = prims.spheres.len() + prims.triangles.len();
+        let mut batch: Vec<(Ray, Hit)> = Vec::new();
+        let mut tries = 0;
+        while compared < (seed as usize + 1) * 80 && tries < 4000 {
+            tries += 1;
+            // A ray toward a point near a random primitive, from anywhere around (inside
+            // spheres too).
+            let prim = rng.below(n_prims as u32);
+            let target = if (prim as usize) < prims.spheres.len() {
+                let (c, r) = prims.spheres[prim as usize];
+                c + rng.vec3(-1.0, 1.0) * r
+            } else {
+                let c = prims.corners[prim as usize - prims.spheres.len()];
+                let (u, v) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
+                let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+                c[0] + (c[1] - c[0]) * u + (c[2] - c[0]) * v
+            };
+            let o = if rng.chance(0.2) { target + rng.vec3(-0.3, 0.3) } else { rng.vec3(-6.0, 6.0) };
+            let ray = Ray::new(o, (target - o).normalize_or(Vec3::Y));
+            let Some(hit) = prims.intersect(prim, &ray) else { continue };
+            batch.push((ray, hit));
+            if batch.len() < 8 {
+                continue;
+            }
+            let lanes = rng.below(256) | 1;
+            let col = |f: &dyn Fn(&(Ray, Hit)) -> f32| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| f(&batch[i])));
+            let v3 = |f: &dyn Fn(&Ray) -> Vec3| Vec3x8 {
+                x: col(&|b| f(&b.0).x),
+                y: col(&|b| f(&b.0).y),
+                z: col(&|b| f(&b.0).z),
+            };
+            let hits = Hits8 {
+                lanes,
+                t: col(&|b| b.1.t),
+                prim: std::array::from_fn(|i| batch[i].1.prim),
+                u: col(&|b| b.1.u),
+                v: col(&|b| b.1.v),
+            };
+            let sp8 = surface_points8(&scene, &prims, &hits, v3(&|r| r.origin), v3(&|r| r.dir));
+            let above8 = offset_ray_origin8(sp8.p, sp8.p_error, sp8.ng);
+            for (i, (ray, hit)) in batch.iter().enumerate() {
+                if lanes & (1 << i) == 0 {
+                    continue;
+                }
+                let sp = surface_point(&scene, &prims, hit, ray);
+                let got = sp8.lane(i);
+                let what = format!("scene {seed}, prim {}, lane {i}: {sp:?} against {got:?}", hit.prim);
+                assert_eq!(bits(got.p), bits(sp.p), "{what}");
+                assert_eq!(bits(got.p_error), bits(sp.p_error), "{what}");
+                assert_eq!(bits(got.ng), bits(sp.ng), "{what}");
+                assert_eq!(bits(got.ns), bits(sp.ns), "{what}");
+                assert_eq!(got.uv.to_array().map(f32::to_bits), sp.uv.to_array().map(f32::to_bits), "{what}");
+                assert_eq!((got.material, got.entering), (sp.material, sp.entering), "{what}");
+                assert_eq!(bits(above8.lane(i)), bits(offset_ray_origin(sp.p, sp.p_error, sp.ng)), "{what}");
+                compared += 1;
+                spheres += ((hit.prim as usize) < prims.spheres.len()) as u32;
+                inside += !sp.entering as u32;
+                textured += scene.materials[sp.material as usize].texture.is_some() as u32;
+                let tri = (hit.prim as usize).checked_sub(prims.spheres.len());
+                smooth += tri.is_some_and(|t| scene.triangles[t].has_normals()) as u32;
+            }
+            batch.clear();
+        }
+    }
+    println!("{compared} surface points: {spheres} on spheres, {smooth} smooth, {textured} textured, {inside} inside");
+    assert!(compared > 3000, "only {compared} surface points were compared");
+    for (what, n) in [("sphere", spheres), ("smooth-triangle", smooth), ("textured", textured), ("inside", inside)] {
+        assert!(n > 100, "only {n} {what} hits");
+    }
 }

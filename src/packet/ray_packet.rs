@@ -52,6 +52,23 @@ impl std::ops::Add for Vec3x8 {
     }
 }
 
+/// Component by component, as glam's `Vec3 * Vec3`.
+impl std::ops::Mul for Vec3x8 {
+    type Output = Vec3x8;
+    #[inline]
+    fn mul(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 { x: self.x * o.x, y: self.y * o.y, z: self.z * o.z }
+    }
+}
+
+impl std::ops::Neg for Vec3x8 {
+    type Output = Vec3x8;
+    #[inline]
+    fn neg(self) -> Vec3x8 {
+        Vec3x8 { x: -self.x, y: -self.y, z: -self.z }
+    }
+}
+
 /// Eight rays. Inactive lanes have tmax = −inf, so no test can report a hit for them.
 #[derive(Debug, Clone, Copy)]
 pub struct RayPacket {
@@ -223,6 +240,25 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
     }
 }
 
+/// [`store_packed`] of 8 integers.
+#[inline]
+pub fn store_packed_u32(v: &[u32; 8], mask: u32, dst: &mut [u32]) {
+    let dst = &mut dst[..8];
+    let idx = &LEFT_PACK[(mask & 0xFF) as usize];
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    // SAFETY: as in store_packed: 8 lanes of `v` and of the table row read, 8 of `dst` written.
+    unsafe {
+        use std::arch::x86_64::*;
+        let x = _mm256_loadu_si256(v.as_ptr() as *const __m256i);
+        let i = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+        _mm256_storeu_si256(dst.as_mut_ptr() as *mut __m256i, _mm256_permutevar8x32_epi32(x, i));
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    for (d, &i) in dst.iter_mut().zip(idx) {
+        *d = v[i as usize];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,6 +272,18 @@ mod tests {
             let want: Vec<f32> = (0..8).filter(|l| mask & (1 << l) != 0).map(|l| l as f32).collect();
             assert_eq!(&out[..want.len()], &want[..], "mask {mask:#010b}");
             assert_eq!(out[8], -1.0, "wrote past 8 lanes");
+        }
+    }
+
+    #[test]
+    fn store_packed_u32_keeps_the_masked_lanes_in_order() {
+        let v: [u32; 8] = std::array::from_fn(|i| 0xFFC0_0001 + i as u32 * 0x0101_0101);
+        for mask in 0..256u32 {
+            let mut out = [7u32; 9];
+            store_packed_u32(&v, mask, &mut out);
+            let want: Vec<u32> = (0..8).filter(|l| mask & (1 << l) != 0).map(|l| v[l]).collect();
+            assert_eq!(&out[..want.len()], &want[..], "mask {mask:#010b}");
+            assert_eq!(out[8], 7, "wrote past 8 lanes");
         }
     }
 

@@ -6,13 +6,16 @@
 //! ```
 //!
 //! [`DirectLighting::sample`] is the reference, one light sample at a time (both precisions of
-//! the scalar engine). [`DirectLighting::sample8`] is the packet engine's: 8 light samples of
-//! the shading point at a time, lane for lane in the reference's operation order. IEEE +, −, ×,
-//! ÷ and √ round the same in every lane, the disk map's sin and cos are our own polynomial in
-//! both ([`concentric_disk8`]), and the specular power is the same `powf` per lane, so the two
-//! give every shadow ray and contribution the same bits (tests/engine_equality.rs).
+//! the scalar engine). The packet engine's is in two parts, lane for lane in the reference's
+//! operation order: [`DirectLighting::sample_disks8`], a disk light's samples 8 at a time for
+//! one shading point, and [`point_lights8`], a point light's one sample for 8 shading points at
+//! a time. IEEE +, −, ×, ÷ and √ round the same in every lane, the disk map's sin and cos are
+//! our own polynomial in both ([`concentric_disk8`]), and the specular power is the same `powf`
+//! per lane, so the two give every shadow ray and contribution the same bits
+//! (tests/engine_equality.rs). Only the order differs (point lights before disk lights), and a
+//! pixel's sum does not depend on it (fixed point, see framebuffer.rs).
 
-use super::light_sampling::LightFrame;
+use super::light_sampling::{LightFrame, has_disk};
 use super::shading::{ShadeSink, reflect, self_hit};
 use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
@@ -136,74 +139,38 @@ impl<R: Real> DirectLighting<R> {
     }
 }
 
-/// Up to 8 shadow rays from one shading point's origin: lanes in `mask` are rays.
+/// Up to 8 shadow rays (of one shading point, or one per shading point of a packet): lanes in
+/// `mask` are rays.
 #[derive(Debug, Clone, Copy)]
 pub struct ShadowRays8 {
     /// Bit i set: lane i is a ray.
     pub mask: u32,
+    pub origin: Vec3x8,
     pub dir: Vec3x8,
     /// The distance to the light point: the ray's tmax.
     pub dist: f32x8,
     pub contribution: Vec3x8,
 }
 
-/// Samples of point lights (and one-sample lights) gathered lane by lane until 8 are ready:
-/// one lane per light.
-#[derive(Default)]
-struct Gathered {
-    n: usize,
-    center: [[f32; 8]; 3],
-    ww: [[f32; 8]; 3],
-}
-
-impl Gathered {
-    #[inline]
-    fn push(&mut self, center: Vec3, ww: Vec3) {
-        let i = self.n;
-        for a in 0..3 {
-            self.center[a][i] = center[a];
-            self.ww[a][i] = ww[a];
-        }
-        self.n = i + 1;
-    }
-}
-
-#[inline]
-fn v3(a: &[[f32; 8]; 3]) -> Vec3x8 {
-    Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) }
-}
-
-/// Light samples of one shading point: N² per light that is not black.
-pub fn samples_per_point(scene: &Scene) -> u32 {
-    scene.lights.iter().filter(|l| l.color().max_element() > 0.0).map(|l| l.grid_n().pow(2)).sum()
-}
-
 impl DirectLighting<f32> {
-    /// Every light sample, 8 at a time, as batches of shadow rays to `emit` (the packet
-    /// engine). The same rays and contributions as [`sample`](Self::sample), in the same
-    /// order; self hits are not counted here (the engine uses `sample` when they are).
-    pub fn sample8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
+    /// The light samples of every light sampled on a disk (a sphere light of N > 1), 8 at a
+    /// time, as batches of shadow rays to `emit` (the packet engine; its point lights go 8
+    /// shading points at a time, [`point_lights8`]). The same rays and contributions as
+    /// [`sample`](Self::sample) makes for those lights, in the same order; self hits are not
+    /// counted here (the engine uses `sample` when they are).
+    pub fn sample_disks8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
         let pattern = scene.settings.pattern;
-        let mut g = Gathered::default();
+        let rx = Receivers8::splat(self);
         // The key's stream, made for the first light that reads it.
         let mut stream = None;
         for (li, light) in scene.lights.iter().enumerate() {
+            if !has_disk(light) {
+                continue;
+            }
             let Some(ww) = sample_weight::<f32>(self.w, light) else { continue };
             let n = light.grid_n();
             let frame = LightFrame::new(light, self.p);
-            let Some((u, v, radius)) = frame.disk() else {
-                g.push(frame.center(), ww);
-                if g.n == 8 {
-                    self.gathered8(&g, stats, &mut emit);
-                    g.n = 0;
-                }
-                continue;
-            };
-            // The gathered point lights go first, as in the reference's order.
-            if g.n > 0 {
-                self.gathered8(&g, stats, &mut emit);
-                g.n = 0;
-            }
+            let Some((u, v, radius)) = frame.disk() else { continue };
             if stream.is_none() {
                 stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
             }
@@ -232,58 +199,80 @@ impl DirectLighting<f32> {
                 }
                 let (dx, dy) = concentric_disk8(f32x8::from(sx), f32x8::from(sy));
                 let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
-                self.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
+                rx.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
                 k0 += lanes;
             }
         }
-        if g.n > 0 {
-            self.gathered8(&g, stats, &mut emit);
+    }
+}
+
+/// Up to 8 shading points that receive light, one per lane: what [`DirectLighting`] holds of
+/// each that its light samples read.
+#[derive(Debug, Clone, Copy)]
+pub struct Receivers8 {
+    pub origin: Vec3x8,
+    pub ns: Vec3x8,
+    pub ng: Vec3x8,
+    pub view: Vec3x8,
+    pub diffuse: Vec3x8,
+    pub specular: Vec3x8,
+    /// Lanes whose Ks' is not black (the specular term is evaluated), as a vector mask.
+    pub has_specular: f32x8,
+    pub shininess: [f32; 8],
+}
+
+impl Receivers8 {
+    /// One shading point in all 8 lanes.
+    #[inline]
+    pub fn splat(dl: &DirectLighting) -> Self {
+        Receivers8 {
+            origin: Vec3x8::splat(dl.origin),
+            ns: Vec3x8::splat(dl.ns),
+            ng: Vec3x8::splat(dl.ng),
+            view: Vec3x8::splat(dl.view),
+            diffuse: Vec3x8::splat(dl.diffuse),
+            specular: Vec3x8::splat(dl.specular),
+            has_specular: if dl.has_specular { f32x8::splat(f32::from_bits(u32::MAX)) } else { f32x8::ZERO },
+            shininess: [dl.shininess; 8],
         }
     }
 
-    /// The gathered point-light samples: each lane's light point is its centre.
-    #[inline]
-    fn gathered8(&self, g: &Gathered, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
-        self.toward8(v3(&g.center), v3(&g.ww), (1u32 << g.n) - 1, stats, emit);
-    }
-
-    /// [`toward`](Self::toward) for the light points `q` of weights `ww` in the lanes of
-    /// `lanes`.
+    /// [`DirectLighting::toward`] in each lane of `lanes`: lane i's shading point toward light
+    /// point `q` of weight `ww` (lane i's).
     #[inline]
     fn toward8(&self, q: Vec3x8, ww: Vec3x8, lanes: u32, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
         let zero = f32x8::ZERO;
-        let to_light = q - Vec3x8::splat(self.origin);
+        let to_light = q - self.origin;
         let dist = to_light.dot(to_light).sqrt();
         let l = Vec3x8 { x: to_light.x / dist, y: to_light.y / dist, z: to_light.z / dist };
-        let (ns, ng) = (Vec3x8::splat(self.ns), Vec3x8::splat(self.ng));
-        let ndotl = ns.dot(l);
+        let ndotl = self.ns.dot(l);
         // The reference's early outs, NaN included: `!(dist > 0)`, `ndotl <= 0 || ng·l <= 0`.
-        let lit = dist.simd_gt(zero) & !ndotl.simd_le(zero) & !ng.dot(l).simd_le(zero);
+        let lit = dist.simd_gt(zero) & !ndotl.simd_le(zero) & !self.ng.dot(l).simd_le(zero);
         let mut mask = lit.to_bitmask() & lanes;
         if mask == 0 {
             return;
         }
-        let diffuse = Vec3x8::splat(self.diffuse);
-        let mut local = diffuse.scale(ndotl);
-        if self.has_specular {
+        let mut local = self.diffuse.scale(ndotl);
+        let specular_lanes = self.has_specular.to_bitmask() & mask;
+        if specular_lanes != 0 {
             // reflect(−l, ns) = −l − ns·(2·(−l)·ns), then · view.
             let nl = Vec3x8 { x: -l.x, y: -l.y, z: -l.z };
-            let r = nl - ns.scale(f32x8::splat(2.0) * nl.dot(ns));
-            let rv = r.dot(Vec3x8::splat(self.view));
+            let r = nl - self.ns.scale(f32x8::splat(2.0) * nl.dot(self.ns));
+            let rv = r.dot(self.view);
             let rv_positive = rv.simd_gt(zero);
-            let shiny = rv_positive.to_bitmask() & mask;
+            let shiny = rv_positive.to_bitmask() & specular_lanes;
             if shiny != 0 {
                 // The same powf as the reference, lane by lane.
                 let rv = rv.to_array();
                 let mut pw = [0.0f32; 8];
                 for (i, p) in pw.iter_mut().enumerate() {
                     if shiny & (1 << i) != 0 {
-                        *p = rv[i].powf(self.shininess);
+                        *p = rv[i].powf(self.shininess[i]);
                     }
                 }
-                let add = local + Vec3x8::splat(self.specular).scale(f32x8::from(pw));
+                let add = local + self.specular.scale(f32x8::from(pw));
                 // Lanes of `m` outside `shiny` are outside `lanes`, dropped below.
-                let m = rv_positive & lit;
+                let m = rv_positive & lit & self.has_specular;
                 local =
                     Vec3x8 { x: m.select(add.x, local.x), y: m.select(add.y, local.y), z: m.select(add.z, local.z) };
             }
@@ -293,7 +282,33 @@ impl DirectLighting<f32> {
         stats.nonfinite_samples += (mask & !finite).count_ones() as u64;
         mask &= finite;
         if mask != 0 {
-            emit(&ShadowRays8 { mask, dir: l, dist, contribution: c });
+            emit(&ShadowRays8 { mask, origin: self.origin, dir: l, dist, contribution: c });
         }
+    }
+}
+
+/// The light samples of every light sampled at its centre (point lights, one-sample sphere
+/// lights) for the 8 shading points of `rx` at once, lane i with path weight `w` (lane i's),
+/// in the lanes of `lanes`: per light one batch of up to 8 shadow rays to `emit`, one per
+/// shading point. Each lane's rays and contributions are those [`DirectLighting::sample`]
+/// makes of its point for those lights, in the same order (tests/engine_equality.rs).
+pub fn point_lights8(
+    scene: &Scene,
+    rx: &Receivers8,
+    w: Vec3x8,
+    lanes: u32,
+    stats: &mut TraceStats,
+    mut emit: impl FnMut(&ShadowRays8),
+) {
+    for light in &scene.lights {
+        if has_disk(light) || light.color().max_element() <= 0.0 {
+            continue;
+        }
+        // sample_weight's w·(colour / N²), the light's factor made once.
+        let n = light.grid_n();
+        let share = Vec3x8::splat(light.color() * (1.0 / (n * n) as f32));
+        let ww = Vec3x8 { x: w.x * share.x, y: w.y * share.y, z: w.z * share.z };
+        let q = Vec3x8::splat(LightFrame::<f32, Vec3>::new(light, Vec3::ZERO).center());
+        rx.toward8(q, ww, lanes, stats, &mut emit);
     }
 }

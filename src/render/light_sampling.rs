@@ -25,6 +25,13 @@ pub fn light_point_in<R: Real<V3 = V>, V: RealVec3<R>>(
     LightFrame::new(light, p).point(pattern, k, xi)
 }
 
+/// True when `light` is sampled on a disk facing the shading point (a sphere light of N > 1);
+/// false when every sample is its centre (a point light, a one-sample sphere light).
+#[inline]
+pub fn has_disk(light: &Light) -> bool {
+    matches!(light, Light::Sphere { .. }) && light.grid_n() > 1
+}
+
 /// A light as one shading point sees it: what every sample of that point shares (the disk's
 /// centre and its two axes), computed once for the point's N² samples.
 #[derive(Debug, Clone, Copy)]
@@ -47,7 +54,7 @@ impl<R: Real<V3 = V>, V: RealVec3<R>> LightFrame<R, V> {
             Light::Sphere { center, radius, .. } => {
                 let (center, radius) = (V::from_vec3(center), R::from_f32(radius));
                 let n = light.grid_n();
-                if n == 1 {
+                if !has_disk(light) {
                     return LightFrame { center, axes: None, radius, n };
                 }
                 let axis = (center - p).normalize_or_zero();

@@ -9,6 +9,7 @@ pub mod scalar;
 pub mod shading;
 pub mod stats;
 pub mod surface;
+pub mod surface8;
 pub mod wavefront;
 
 pub use framebuffer::{Framebuffer, PixelSum};

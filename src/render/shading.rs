@@ -20,7 +20,7 @@ use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::packet::ray_packet::Vec3x8;
 use crate::sampling::{Branch, SampleKey, SamplePattern, mix64};
 use crate::scene::{CameraFrame, Material, Scene};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use wide::f32x8;
 
 /// What kind of ray a traced ray is, for the counters.
@@ -60,14 +60,14 @@ pub struct ShadingColors {
 }
 
 #[inline]
-pub fn shading_colors<R: Real>(scene: &Scene, m: &Material, sp: &SurfacePoint<R>) -> ShadingColors {
+pub fn shading_colors(scene: &Scene, m: &Material, uv: Vec2) -> ShadingColors {
     match m.texture {
         None => {
             ShadingColors { ambient: m.ambient, diffuse: m.diffuse, specular: m.specular, reflectivity: m.reflectivity }
         }
         Some(t) => {
             let tex = &scene.textures[t as usize];
-            let ct = tex.lookup(sp.uv);
+            let ct = tex.lookup(uv);
             ShadingColors {
                 ambient: tex.apply(m.ambient, ct),
                 diffuse: tex.apply(m.diffuse, ct),
@@ -249,8 +249,8 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     let col = R::V3::from_vec3;
     let count_self_hits = scene.settings.count_self_hits;
     let ray = &pr.ray;
-    let (key, depth, throughput) = (pr.key, pr.depth, pr.throughput);
-    let w = throughput * aa_weight;
+    let key = pr.key;
+    let w = pr.throughput * aa_weight;
     let Some(hit) = hit else {
         add_checked(sink, w * col(scene.background), stats);
         return;
@@ -260,10 +260,9 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     }
     let sp = surface_point(scene, prims, &hit, ray);
     let m = &scene.materials[sp.material as usize];
-    let c = shading_colors(scene, m, &sp);
+    let c = shading_colors(scene, m, sp.uv);
     let (diffuse, specular) = (col(c.diffuse), col(c.specular));
     let view = -ray.dir;
-    let pattern = scene.settings.pattern;
 
     add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
     // Where shadow and reflected rays start: offset from the surface along ng.
@@ -288,14 +287,40 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
         sink.direct_lighting(scene, prims, &dl, stats);
     }
 
+    spawn_secondaries(scene, prims, pr, &sp, m, c.reflectivity, above, hit.prim, sink, stats);
+}
+
+/// The secondary rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`, on
+/// primitive `prim`): its reflected rays from `above` (the point offset along ng) and its
+/// refracted ray, each unless past the maximum depth or cut off. What [`shade`] does after
+/// the direct lighting; the packet engine calls it per lane.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    pr: &PathRay<R>,
+    sp: &SurfacePoint<R>,
+    m: &Material,
+    reflectivity: Vec3,
+    above: R::V3,
+    prim: u32,
+    sink: &mut S,
+    stats: &mut TraceStats,
+) {
+    let col = R::V3::from_vec3;
+    let count_self_hits = scene.settings.count_self_hits;
+    let ray = &pr.ray;
+    let (key, depth, throughput) = (pr.key, pr.depth, pr.throughput);
     if depth >= scene.settings.max_depth {
         return;
     }
     let cutoff = R::from_f32(scene.settings.cutoff);
-    if c.reflectivity.max_element() > 0.0 {
+    let pattern = scene.settings.pattern;
+    if reflectivity.max_element() > 0.0 {
         let r = reflect(ray.dir, sp.ns);
         let n = m.gloss.grid_n();
-        let lobe = throughput * col(c.reflectivity);
+        let lobe = throughput * col(reflectivity);
         let share = R::ONE / R::from_u32(n * n);
         let (t, split) = (lobe * share, pr.split * share);
         // The lobe's coefficients without this or any earlier sample split.
@@ -314,7 +339,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
                 throughput: t,
                 split,
                 depth: depth + 1,
-                count_self_hits_of: count_self_hits.then_some(hit.prim),
+                count_self_hits_of: count_self_hits.then_some(prim),
             };
             sink.reflect(prims, &refl, stats);
         }
@@ -334,7 +359,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             let key = key.child(Branch::Refract);
             let ray = Ray::up_to(origin, d, R::INFINITY);
             if count_self_hits {
-                stats.self_hits += self_hit(prims, hit.prim, &ray, sp.p) as u64;
+                stats.self_hits += self_hit(prims, prim, &ray, sp.p) as u64;
             }
             sink.spawn(PathRay {
                 ray,

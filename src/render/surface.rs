@@ -3,7 +3,7 @@
 
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3};
-use crate::scene::Scene;
+use crate::scene::{Scene, Triangle};
 use glam::{Vec2, Vec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,6 +32,18 @@ pub fn sphere_uv(n: Vec3) -> Vec2 {
     let u = 0.5 + n.z.atan2(-n.x) * (0.5 * std::f32::consts::FRAC_1_PI);
     let v = 0.5 + n.y.clamp(-1.0, 1.0).asin() * std::f32::consts::FRAC_1_PI;
     Vec2::new(u.clamp(0.0, 1.0), v)
+}
+
+/// Texture coordinates of the point of barycentrics (w, u, v) of triangle `t`: its vertex UVs
+/// interpolated, or (u, v) itself when it has none.
+#[inline]
+pub fn triangle_uv(scene: &Scene, t: &Triangle, u: f32, v: f32, w: f32) -> Vec2 {
+    if t.has_uvs() {
+        let vt = &scene.vertices.uvs;
+        vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
+    } else {
+        Vec2::new(u, v)
+    }
 }
 
 /// The surface point of `hit` in the ray's precision (texture coordinates in f32: they only
@@ -82,13 +94,7 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
         let uv = if scene.materials[t.material as usize].texture.is_none() {
             Vec2::ZERO
         } else {
-            let (u, v, w) = (u.to_f32(), v.to_f32(), w.to_f32());
-            if t.has_uvs() {
-                let vt = &scene.vertices.uvs;
-                vt[t.uv[0] as usize] * w + vt[t.uv[1] as usize] * u + vt[t.uv[2] as usize] * v
-            } else {
-                Vec2::new(u, v)
-            }
+            triangle_uv(scene, t, u.to_f32(), v.to_f32(), w.to_f32())
         };
         (p, p_error, ng, ns, uv, t.material)
     };

@@ -3,13 +3,16 @@
 //!
 //! Per tile: the camera stage fills the depth-1 queue with rays from the jittered pixel grid,
 //! a 4×2 pixel block's rays of one sub-sample to a packet. Processing a queue traces it in
-//! packets of 8 (closest hit), then shades every ray with the same [`shade`] the scalar engine
-//! uses: contributions go straight into the tile's framebuffer, shadow rays into the shadow
-//! queue (traced as packets with any-hit early exit), reflection, gloss and refraction rays into
-//! the next depth's queue, a shading point's rays next to each other so packets stay coherent.
-//! Two of shading's loops run 8 lanes wide here, through the sink: a point's light samples
-//! ([`DirectLighting::sample8`]) and a glossy lobe's rays ([`Reflection::directions8`]), each
-//! bit-equal to the reference loop the scalar engine runs.
+//! packets of 8 (closest hit), then shades the rays 8 at a time, as the scalar engine's
+//! [`shade`] shades each ray and bit-equal to it (tests/engine_equality.rs): surface points
+//! ([`surface_points8`]), the ambient term, ray offsets and point lights ([`point_lights8`],
+//! one shadow ray per shading point per light) 8 lanes wide; a disk light's samples 8 at a time
+//! per shading point ([`DirectLighting::sample_disks8`]); the secondary rays per lane, a glossy
+//! lobe's 8 directions at a time ([`Reflection::directions8`]). Contributions go straight into
+//! the tile's framebuffer, shadow rays into the shadow queue (traced as packets with any-hit
+//! early exit), reflection, gloss and refraction rays into the next depth's queue, a shading
+//! point's rays next to each other so packets stay coherent. When self hits are counted, each
+//! ray is shaded by [`shade`] itself.
 //!
 //! Stages are built only when a tile needs them: the queue of depth d + 1 is made the first time
 //! a ray of that depth is spawned, so a scene without reflective or transmissive materials has
@@ -23,15 +26,20 @@
 //! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
 //! allocates from the global heap.
 
-use super::direct_lighting::{DirectLighting, samples_per_point};
+use super::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
 use super::framebuffer::{PixelSum, to_fixed8};
 use super::glossy_reflection::Reflection;
-use super::shading::{CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade};
+use super::light_sampling::has_disk;
+use super::shading::{
+    CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade, shading_colors,
+    spawn_secondaries,
+};
 use super::stats::{Stage, StageTimes, TraceStats};
+use super::surface8::{Hits8, lane_mask, offset_ray_origin8, surface_points8};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{Hit, PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
-use crate::packet::ray_packet::{Vec3x8, store_packed};
+use crate::packet::ray_packet::{Vec3x8, store_packed, store_packed_u32};
 use crate::packet::{HitPacket, RayPacket};
 use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
@@ -159,11 +167,15 @@ impl<'b> RayQueue<'b> {
         self.len = i + 8;
     }
     #[inline]
+    fn key(&self, i: usize, seed: u64) -> SampleKey {
+        SampleKey { seed, pixel: self.key_pixel[i], sample: self.key_sample[i], path: self.key_path[i] }
+    }
+    #[inline]
     fn path_ray(&self, i: usize, seed: u64, depth: u32) -> PathRay {
         let v = |a: &[&'b mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
         PathRay {
             ray: Ray::new(v(&self.origin), v(&self.dir)),
-            key: SampleKey { seed, pixel: self.key_pixel[i], sample: self.key_sample[i], path: self.key_path[i] },
+            key: self.key(i, seed),
             kind: KINDS[self.kind[i] as usize],
             depth,
             throughput: v(&self.throughput),
@@ -257,8 +269,9 @@ struct TileEngine<'a, 'b> {
     queues: BVec<'b, RayQueue<'b>>,
     shadows: ShadowQueue<'b>,
     fb: BVec<'b, PixelSum>,
-    /// Light samples per shading point ([`samples_per_point`]).
-    light_samples: u32,
+    /// The scene has lights sampled at their centre / on a disk (which light stages run).
+    has_point_lights: bool,
+    has_disk_lights: bool,
     stats: TraceStats,
     /// Longest any queue of this tile got (rays).
     peak_queue: usize,
@@ -308,36 +321,6 @@ impl ShadeSink for Sink<'_, '_, '_> {
         q.slot[i] = self.slot;
         q.len = i + 1;
         e.peak_queue = e.peak_queue.max(q.len);
-    }
-    /// 8 light samples at a time ([`DirectLighting::sample8`]), each batch stored straight
-    /// into the shadow queue; the reference's one-at-a-time loop when self hits are counted
-    /// or a point has fewer than 4 samples.
-    #[inline]
-    fn direct_lighting(&mut self, scene: &Scene, prims: &PrimitiveSet, dl: &DirectLighting, stats: &mut TraceStats) {
-        // Fewer than 4 samples (a point light or two): the reference's code, a ray at a time,
-        // costs less than 8-wide code on mostly empty lanes.
-        if dl.count_self_hits_of.is_some() || self.engine.light_samples < 4 {
-            return dl.sample(scene, prims, self, stats);
-        }
-        let (e, slot) = (&mut *self.engine, self.slot);
-        dl.sample8(scene, stats, |rays| {
-            if e.shadows.len + 8 > e.capacity {
-                e.flush_shadows();
-            }
-            let q = &mut e.shadows;
-            let (i, m) = (q.len, rays.mask);
-            let (dir, c) = (&rays.dir, &rays.contribution);
-            for (k, (d, c)) in [(dir.x, c.x), (dir.y, c.y), (dir.z, c.z)].into_iter().enumerate() {
-                q.origin[k][i..i + 8].fill(dl.origin[k]);
-                store_packed(d, m, &mut q.dir[k][i..]);
-                store_packed(c, m, &mut q.contribution[k][i..]);
-            }
-            store_packed(rays.dist, m, &mut q.tmax[i..]);
-            q.slot[i..i + 8].fill(slot);
-            let i = i + m.count_ones() as usize;
-            q.len = i;
-            e.peak_queue = e.peak_queue.max(i);
-        });
     }
     /// A glossy lobe's rays made 8 at a time ([`Reflection::directions8`]) and stored 8 at a
     /// time into the next depth's queue; the mirror ray, and every ray when self hits are
@@ -412,22 +395,196 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
         self.clock.stop(if d == 0 { Stage::ClosestHit } else { Stage::Secondary }, timer);
 
-        // Shading: every ray of the queue with its hit.
+        // Shading: every ray of the queue with its hit, 8 at a time; the reference's shade a
+        // ray at a time when self hits are counted.
         let timer = self.clock.start();
         // The queue's counters, merged once (the sink borrows the engine, and with it its own).
         let mut st = TraceStats::default();
-        for i in 0..n {
-            let pr = queue.path_ray(i, seed, d as u32 + 1);
-            count_ray(pr.kind, &mut st);
-            let h = queue.hits[i];
-            let hit = (h.prim != NO_HIT).then_some(h);
-            let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
-            shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
+        if scene.settings.count_self_hits {
+            for i in 0..n {
+                let pr = queue.path_ray(i, seed, d as u32 + 1);
+                count_ray(pr.kind, &mut st);
+                let h = queue.hits[i];
+                let hit = (h.prim != NO_HIT).then_some(h);
+                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
+                shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
+            }
+        } else {
+            for start in (0..n).step_by(8) {
+                self.shade8(&queue, start, (n - start).min(8), d, &mut st);
+            }
         }
         self.stats += st;
         self.clock.stop(Stage::Shading, timer);
         queue.len = 0;
         self.queues[d] = queue;
+    }
+
+    /// Shades rays `start..start + lanes` (lanes ≤ 8) of `queue` (depth d + 1), as [`shade`]
+    /// shades each: surface points, ambient, ray offsets and point lights 8 lanes wide, disk
+    /// lights 8 samples at a time per lane, secondary rays per lane.
+    fn shade8(&mut self, queue: &RayQueue, start: usize, lanes: usize, d: usize, st: &mut TraceStats) {
+        let (scene, prims) = (self.scene, self.prims);
+        let load = |a: &[f32]| {
+            let mut x = [0.0f32; 8];
+            x[..lanes].copy_from_slice(&a[start..start + lanes]);
+            f32x8::from(x)
+        };
+        let load3 = |a: &[&mut [f32]; 3]| Vec3x8 { x: load(a[0]), y: load(a[1]), z: load(a[2]) };
+        let (origin, dir, throughput) = (load3(&queue.origin), load3(&queue.dir), load3(&queue.throughput));
+        let mut slots = [0u32; 8];
+        slots[..lanes].copy_from_slice(&queue.slot[start..start + lanes]);
+        let (mut t, mut u, mut v, mut prim) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8], [NO_HIT; 8]);
+        let mut hit_bits = 0u32;
+        for l in 0..lanes {
+            let kind = KINDS[queue.kind[start + l] as usize];
+            count_ray(kind, st);
+            let h = queue.hits[start + l];
+            if h.prim != NO_HIT {
+                hit_bits |= 1 << l;
+                (t[l], u[l], v[l], prim[l]) = (h.t, h.u, h.v, h.prim);
+                st.camera_hits += (kind == RayKind::Camera) as u64;
+            }
+        }
+        let w = throughput.scale(f32x8::splat(self.aa_weight));
+        let escaped = ((1u32 << lanes) - 1) & !hit_bits;
+        if escaped != 0 {
+            self.add8(&slots, w * Vec3x8::splat(scene.background), escaped, st);
+        }
+        if hit_bits == 0 {
+            return;
+        }
+        let hits = Hits8 { lanes: hit_bits, t: f32x8::from(t), prim, u: f32x8::from(u), v: f32x8::from(v) };
+        let sp = surface_points8(scene, prims, &hits, origin, dir);
+
+        // The material colours after the texture, lane by lane.
+        let (mut ambient, mut diffuse, mut specular) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
+        let mut reflectivity = [Vec3::ZERO; 8];
+        let mut shininess = [0.0f32; 8];
+        let (mut lit, mut shiny, mut secondary) = (0u32, 0u32, 0u32);
+        let mut rest = hit_bits;
+        while rest != 0 {
+            let l = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let m = &scene.materials[sp.material[l] as usize];
+            let c = shading_colors(scene, m, sp.uv[l]);
+            for a in 0..3 {
+                (ambient[a][l], diffuse[a][l], specular[a][l]) = (c.ambient[a], c.diffuse[a], c.specular[a]);
+            }
+            reflectivity[l] = c.reflectivity;
+            shininess[l] = m.shininess;
+            // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
+            let has_specular = c.specular.max_element() > 0.0;
+            lit |= ((c.diffuse.max_element() > 0.0 || has_specular) as u32) << l;
+            shiny |= (has_specular as u32) << l;
+            secondary |= ((c.reflectivity.max_element() > 0.0 || m.transmits()) as u32) << l;
+        }
+        let cols = |a: [[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+        self.add8(&slots, w * Vec3x8::splat(scene.ambient) * cols(ambient), hit_bits, st);
+        // Where shadow and reflected rays start: offset from the surface along ng.
+        let above = offset_ray_origin8(sp.p, sp.p_error, sp.ng);
+
+        if lit != 0 {
+            let rx = Receivers8 {
+                origin: above,
+                ns: sp.ns,
+                ng: sp.ng,
+                view: -dir,
+                diffuse: cols(diffuse),
+                specular: cols(specular),
+                has_specular: lane_mask(shiny),
+                shininess,
+            };
+            if self.has_point_lights {
+                point_lights8(scene, &rx, w, lit, st, |rays| self.push_shadows8(rays, &slots));
+            }
+            if self.has_disk_lights {
+                let mut rest = lit;
+                while rest != 0 {
+                    let l = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    let i = start + l;
+                    let dl = DirectLighting {
+                        origin: above.lane(l),
+                        p: sp.p.lane(l),
+                        ns: sp.ns.lane(l),
+                        ng: sp.ng.lane(l),
+                        view: rx.view.lane(l),
+                        diffuse: rx.diffuse.lane(l),
+                        specular: rx.specular.lane(l),
+                        has_specular: shiny & (1 << l) != 0,
+                        shininess: shininess[l],
+                        w: w.lane(l),
+                        key: queue.key(i, scene.settings.seed),
+                        count_self_hits_of: None,
+                    };
+                    let slot = [slots[l]; 8];
+                    dl.sample_disks8(scene, st, |rays| self.push_shadows8(rays, &slot));
+                }
+            }
+        }
+
+        if d as u32 + 1 >= scene.settings.max_depth {
+            return;
+        }
+        let mut rest = secondary & hit_bits;
+        while rest != 0 {
+            let l = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let i = start + l;
+            let pr = queue.path_ray(i, scene.settings.seed, d as u32 + 1);
+            let spl = sp.lane(l);
+            let m = &scene.materials[spl.material as usize];
+            let mut sink = Sink { engine: self, slot: slots[l], depth: d };
+            spawn_secondaries(scene, prims, &pr, &spl, m, reflectivity[l], above.lane(l), prim[l], &mut sink, st);
+        }
+    }
+
+    /// Adds contribution lane i of `c` to the pixel of `slots[i]`, for the lanes of `lanes`;
+    /// a non-finite one is counted and dropped (the reference's add, 8 lanes at a time).
+    #[inline]
+    fn add8(&mut self, slots: &[u32; 8], c: Vec3x8, lanes: u32, st: &mut TraceStats) {
+        let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
+        st.nonfinite_samples += (lanes & !finite).count_ones() as u64;
+        let mut rest = lanes & finite;
+        if rest.count_ones() < 3 {
+            while rest != 0 {
+                let l = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                self.fb[slots[l] as usize].add(c.lane(l));
+            }
+            return;
+        }
+        // Non-finite lanes zeroed: to_fixed8 reads every lane.
+        let ok = lane_mask(rest);
+        let f = [c.x, c.y, c.z].map(|x| to_fixed8(ok.select(x, f32x8::ZERO).as_array()));
+        while rest != 0 {
+            let l = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            self.fb[slots[l] as usize].add_fixed([f[0][l], f[1][l], f[2][l]]);
+        }
+    }
+
+    /// Appends the rays of `rays` to the shadow queue, lane i's for the pixel of `slots[i]`.
+    #[inline]
+    fn push_shadows8(&mut self, rays: &ShadowRays8, slots: &[u32; 8]) {
+        if self.shadows.len + 8 > self.capacity {
+            self.flush_shadows();
+        }
+        let q = &mut self.shadows;
+        let (i, m) = (q.len, rays.mask);
+        let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
+        for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
+        {
+            store_packed(o, m, &mut q.origin[k][i..]);
+            store_packed(d, m, &mut q.dir[k][i..]);
+            store_packed(c, m, &mut q.contribution[k][i..]);
+        }
+        store_packed(rays.dist, m, &mut q.tmax[i..]);
+        store_packed_u32(slots, m, &mut q.slot[i..]);
+        let i = i + m.count_ones() as usize;
+        q.len = i;
+        self.peak_queue = self.peak_queue.max(i);
     }
 
     fn flush_shadows(&mut self) {
@@ -506,7 +663,8 @@ fn render_tile(
         queues,
         shadows: ShadowQueue::new(bump, capacity),
         fb,
-        light_samples: samples_per_point(scene),
+        has_point_lights: scene.lights.iter().any(|l| !has_disk(l)),
+        has_disk_lights: scene.lights.iter().any(has_disk),
         stats: TraceStats::default(),
         peak_queue: 0,
         clock: StageClock::default(),
