@@ -9,7 +9,7 @@
 //! with the scalar code, and only for textured materials, as there.
 
 use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
-use crate::accel::PrimitiveSet;
+use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::Real;
 use crate::packet::ray_packet::Vec3x8;
 use crate::scene::Scene;
@@ -24,6 +24,22 @@ pub struct Hits8 {
     pub prim: [u32; 8],
     pub u: f32x8,
     pub v: f32x8,
+}
+
+impl Hits8 {
+    /// No hits.
+    pub const NONE: Hits8 = Hits8 { lanes: 0, t: f32x8::ZERO, prim: [u32::MAX; 8], u: f32x8::ZERO, v: f32x8::ZERO };
+
+    /// Lane i's hit, if it has one.
+    #[inline]
+    pub fn lane(&self, i: usize) -> Option<Hit> {
+        (self.lanes & (1 << i) != 0).then(|| Hit {
+            t: self.t.as_array()[i],
+            prim: self.prim[i],
+            u: self.u.as_array()[i],
+            v: self.v.as_array()[i],
+        })
+    }
 }
 
 /// The surface points of a packet's hits, lane i that of hit i (see [`SurfacePoint`]).

@@ -37,7 +37,7 @@ use super::shading::{
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::surface8::{Hits8, lane_mask, offset_ray_origin8, surface_points8};
 use super::{Region, RenderOptions, tiles};
-use crate::accel::{Hit, PacketBvh, PrimitiveSet};
+use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::packet::ray_packet::{Vec3x8, store_packed, store_packed_u32};
 use crate::packet::{HitPacket, RayPacket};
@@ -77,12 +77,10 @@ struct RayQueue<'b> {
     key_sample: &'b mut [u32],
     key_path: &'b mut [u64],
     kind: &'b mut [u8],
-    /// Closest hits of the rays, filled by the closest-hit stage (prim = [`NO_HIT`]: none).
-    hits: &'b mut [Hit],
+    /// Closest hits of the rays, a packet's 8 at a time (`hits[i / 8]` holds ray i's), filled
+    /// by the closest-hit stage.
+    hits: &'b mut [Hits8],
 }
-
-/// The primitive id of a ray that hit nothing.
-const NO_HIT: u32 = u32::MAX;
 
 /// Every ray kind in declaration order: a queued kind is stored as `kind as u8`, its index here.
 const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
@@ -106,7 +104,7 @@ impl<'b> RayQueue<'b> {
             key_sample: column(bump, cap),
             key_path: column(bump, cap),
             kind: column(bump, cap),
-            hits: bump.alloc_slice_fill_copy(cap, Hit { t: 0.0, prim: NO_HIT, u: 0.0, v: 0.0 }),
+            hits: bump.alloc_slice_fill_copy(cap.div_ceil(8), Hits8::NONE),
         }
     }
     /// A queue of no capacity (holds the place of one being processed).
@@ -205,6 +203,17 @@ impl<'b> ShadowQueue<'b> {
             slot: column(bump, cap),
         }
     }
+}
+
+/// Elements `start..start + lanes` (lanes ≤ 8) of a column as 8 lanes, the missing ones 0.
+#[inline(always)]
+fn load8(a: &[f32], start: usize, lanes: usize) -> f32x8 {
+    if lanes == 8 {
+        return f32x8::from(<[f32; 8]>::try_from(&a[start..start + 8]).expect("8 lanes"));
+    }
+    let mut x = [0.0f32; 8];
+    x[..lanes].copy_from_slice(&a[start..start + lanes]);
+    f32x8::from(x)
 }
 
 /// Packs rays `start..start + n` (n ≤ 8) of a queue's columns into a packet; a full packet is
@@ -381,16 +390,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let mut packet = packet_of(&queue.origin, &queue.dir, None, start, lanes);
             let mut hits = HitPacket::default();
             self.bvh.intersect8(&mut packet, &mut hits);
-            let hit_bits = hits.hit.to_bitmask();
-            for lane in 0..lanes {
-                let hit = hit_bits & (1 << lane) != 0;
-                queue.hits[start + lane] = Hit {
-                    t: packet.tmax.as_array()[lane],
-                    prim: if hit { hits.prim[lane] } else { NO_HIT },
-                    u: hits.u.as_array()[lane],
-                    v: hits.v.as_array()[lane],
-                };
-            }
+            let lanes_hit = hits.hit.to_bitmask() & ((1 << lanes) - 1);
+            queue.hits[start / 8] = Hits8 { lanes: lanes_hit, t: packet.tmax, prim: hits.prim, u: hits.u, v: hits.v };
             start += lanes;
         }
         self.clock.stop(if d == 0 { Stage::ClosestHit } else { Stage::Secondary }, timer);
@@ -404,15 +405,26 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             for i in 0..n {
                 let pr = queue.path_ray(i, seed, d as u32 + 1);
                 count_ray(pr.kind, &mut st);
-                let h = queue.hits[i];
-                let hit = (h.prim != NO_HIT).then_some(h);
+                let hit = queue.hits[i / 8].lane(i % 8);
                 let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
                 shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
             }
         } else {
+            // Rays per kind and camera hits, counted per queue (no branch per ray).
+            let (mut kinds, mut camera_hits) = ([0u64; 4], 0u64);
             for start in (0..n).step_by(8) {
-                self.shade8(&queue, start, (n - start).min(8), d, &mut st);
+                self.shade8(&queue, start, (n - start).min(8), d, &mut kinds, &mut camera_hits, &mut st);
             }
+            let r = &mut st.rays;
+            for (kind, count) in KINDS.into_iter().zip(kinds) {
+                *match kind {
+                    RayKind::Camera => &mut r.camera,
+                    RayKind::Reflection => &mut r.reflection,
+                    RayKind::Gloss => &mut r.gloss,
+                    RayKind::Refraction => &mut r.refraction,
+                } += count;
+            }
+            st.camera_hits += camera_hits;
         }
         self.stats += st;
         self.clock.stop(Stage::Shading, timer);
@@ -423,28 +435,32 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Shades rays `start..start + lanes` (lanes ≤ 8) of `queue` (depth d + 1), as [`shade`]
     /// shades each: surface points, ambient, ray offsets and point lights 8 lanes wide, disk
     /// lights 8 samples at a time per lane, secondary rays per lane.
-    fn shade8(&mut self, queue: &RayQueue, start: usize, lanes: usize, d: usize, st: &mut TraceStats) {
+    #[allow(clippy::too_many_arguments)]
+    fn shade8(
+        &mut self,
+        queue: &RayQueue,
+        start: usize,
+        lanes: usize,
+        d: usize,
+        kinds: &mut [u64; 4],
+        camera_hits: &mut u64,
+        st: &mut TraceStats,
+    ) {
         let (scene, prims) = (self.scene, self.prims);
-        let load = |a: &[f32]| {
-            let mut x = [0.0f32; 8];
-            x[..lanes].copy_from_slice(&a[start..start + lanes]);
-            f32x8::from(x)
+        let load3 = |a: &[&mut [f32]; 3]| Vec3x8 {
+            x: load8(a[0], start, lanes),
+            y: load8(a[1], start, lanes),
+            z: load8(a[2], start, lanes),
         };
-        let load3 = |a: &[&mut [f32]; 3]| Vec3x8 { x: load(a[0]), y: load(a[1]), z: load(a[2]) };
         let (origin, dir, throughput) = (load3(&queue.origin), load3(&queue.dir), load3(&queue.throughput));
         let mut slots = [0u32; 8];
         slots[..lanes].copy_from_slice(&queue.slot[start..start + lanes]);
-        let (mut t, mut u, mut v, mut prim) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8], [NO_HIT; 8]);
-        let mut hit_bits = 0u32;
+        let hits = &queue.hits[start / 8];
+        let hit_bits = hits.lanes;
         for l in 0..lanes {
-            let kind = KINDS[queue.kind[start + l] as usize];
-            count_ray(kind, st);
-            let h = queue.hits[start + l];
-            if h.prim != NO_HIT {
-                hit_bits |= 1 << l;
-                (t[l], u[l], v[l], prim[l]) = (h.t, h.u, h.v, h.prim);
-                st.camera_hits += (kind == RayKind::Camera) as u64;
-            }
+            let kind = queue.kind[start + l];
+            kinds[kind as usize] += 1;
+            *camera_hits += (kind == RayKind::Camera as u8 && hit_bits & (1 << l) != 0) as u64;
         }
         let w = throughput.scale(f32x8::splat(self.aa_weight));
         let escaped = ((1u32 << lanes) - 1) & !hit_bits;
@@ -454,8 +470,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         if hit_bits == 0 {
             return;
         }
-        let hits = Hits8 { lanes: hit_bits, t: f32x8::from(t), prim, u: f32x8::from(u), v: f32x8::from(v) };
-        let sp = surface_points8(scene, prims, &hits, origin, dir);
+        let sp = surface_points8(scene, prims, hits, origin, dir);
+        let prim = hits.prim;
 
         // The material colours after the texture, lane by lane.
         let (mut ambient, mut diffuse, mut specular) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
@@ -731,10 +747,12 @@ impl QueueMemory {
 /// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
 /// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
 pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
-    // origin, dir, throughput, split; slot, key pixel, key sample; path; kind; closest hit
-    let ray = 10 * 4 + 3 * 4 + 8 + 1 + std::mem::size_of::<Hit>();
+    // origin, dir, throughput, split; slot, key pixel, key sample; path; kind; and the closest
+    // hits, a packet's at a time
+    let ray = 10 * 4 + 3 * 4 + 8 + 1;
+    let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>();
     let shadow = 10 * 4 + 4; // origin, dir, tmax, contribution; slot
-    (max_depth as usize + 1) * capacity * ray + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
+    (max_depth as usize + 1) * queue + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
 
 /// Finished tiles: each tile's region, pixels row by row and counters.
