@@ -313,3 +313,46 @@ fn a_parent_key_prefix_serves_all_its_descendants() {
         assert_ne!(SampleKey::camera(seed, pixel, sample ^ 1).prefix(), prefix);
     }
 }
+
+/// The packet engine places 8 samples of a pattern's grid at once; each lane must be the
+/// scalar point's bits, for every pattern, grid size, cell and random numbers (the extremes 0
+/// and the largest float below 1 included).
+#[test]
+fn points8_is_the_scalar_point_in_every_lane() {
+    use octoray::sampling::{SampleKey, SamplePattern, mix64};
+    use wide::f32x8;
+    let mut z = 1u64;
+    let mut next = || {
+        z = mix64(z);
+        z
+    };
+    let mut checked = 0;
+    for pattern in SamplePattern::ALL {
+        for n in [1, 2, 3, 7, 8, 33, 1000] {
+            for round in 0..50 {
+                let i: [u32; 8] = std::array::from_fn(|_| (next() % n as u64) as u32);
+                let j: [u32; 8] = std::array::from_fn(|_| (next() % n as u64) as u32);
+                let xi: [(f32, f32); 8] = std::array::from_fn(|_| match round {
+                    0 => (0.0, 1.0f32.next_down()),
+                    1 => (1.0f32.next_down(), 0.0),
+                    _ => SampleKey::uniform2_in(next(), 0),
+                });
+                let (x, y) = pattern.points8(i, j, n, (f32x8::from(xi.map(|v| v.0)), f32x8::from(xi.map(|v| v.1))));
+                for l in 0..8 {
+                    let want = pattern.cell_at(i[l], j[l], n).point(xi[l]);
+                    let got = (x.as_array()[l], y.as_array()[l]);
+                    assert_eq!(
+                        (got.0.to_bits(), got.1.to_bits()),
+                        (want.x.to_bits(), want.y.to_bits()),
+                        "{pattern:?}, N {n}, cell ({}, {}), xi {:?}",
+                        i[l],
+                        j[l],
+                        xi[l]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * 7 * 50 * 8);
+}

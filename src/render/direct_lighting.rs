@@ -21,7 +21,7 @@ use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{SampleKey, concentric_disk8, light_dim};
+use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x8};
 use crate::scene::{Light, Scene};
 use glam::Vec3;
 use wide::f32x8;
@@ -186,18 +186,21 @@ impl DirectLighting<f32> {
             let (mut i, mut j, mut k0) = (0, 0, 0);
             while k0 < total {
                 let lanes = (total - k0).min(8);
-                let (mut sx, mut sy) = ([0.5f32; 8], [0.5f32; 8]);
-                for l in 0..8 {
-                    if (l as u32) < lanes {
-                        let p = pattern.cell_at(i, j, n).point(light_xi(stream, li, k0 + l as u32));
-                        (sx[l], sy[l]) = (p.x, p.y);
-                        i += 1;
-                        if i == n {
-                            (i, j) = (0, j + 1);
-                        }
+                let (mut ci, mut cj) = ([0u32; 8], [0u32; 8]);
+                for l in 0..lanes as usize {
+                    (ci[l], cj[l]) = (i, j);
+                    i += 1;
+                    if i == n {
+                        (i, j) = (0, j + 1);
                     }
                 }
-                let (dx, dy) = concentric_disk8(f32x8::from(sx), f32x8::from(sy));
+                // light_xi of the 8 samples at once (lanes past `lanes` are dropped below).
+                let xi = match stream {
+                    Some(s) => uniform2x8(mix64x8(std::array::from_fn(|l| s ^ light_dim(li as u32, k0 + l as u32)))),
+                    None => (f32x8::splat(0.5), f32x8::splat(0.5)),
+                };
+                let (sx, sy) = pattern.points8(ci, cj, n, xi);
+                let (dx, dy) = concentric_disk8(sx, sy);
                 let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
                 rx.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
                 k0 += lanes;

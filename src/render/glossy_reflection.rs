@@ -95,25 +95,27 @@ impl Reflection<f32> {
         debug_assert!(self.n > 1);
         let (lobe, prefix) = (GlossLobe::new(self.r, self.radius), self.key.prefix());
         let (u, v, half) = lobe.parts();
-        let mut path = [0u64; 8];
-        let (mut cx, mut cy) = ([0.0f32; 8], [0.0f32; 8]);
-        let mut lanes = 0;
         let n = self.n;
-        for j in 0..n {
-            for i in 0..n {
-                let ckey = self.key.child(Branch::Gloss(j * n + i));
-                // GlossLobe::direction's square point, c = p·2 − 1.
-                let c = self.pattern.cell_at(i, j, n).point(ckey.uniform2_after(prefix, 0)) * 2.0 - 1.0;
-                (path[lanes], cx[lanes], cy[lanes]) = (ckey.path, c.x, c.y);
-                lanes += 1;
-                if lanes == 8 {
-                    emit(&self.lanes8(u, v, half, &cx, &cy, &path, lanes));
-                    lanes = 0;
+        let total = n * n;
+        // Row by row through the grid: k = j·N + i without dividing.
+        let (mut i, mut j, mut k0) = (0, 0, 0);
+        while k0 < total {
+            let lanes = (total - k0).min(8);
+            let (mut ci, mut cj) = ([0u32; 8], [0u32; 8]);
+            for l in 0..lanes as usize {
+                (ci[l], cj[l]) = (i, j);
+                i += 1;
+                if i == n {
+                    (i, j) = (0, j + 1);
                 }
             }
-        }
-        if lanes > 0 {
-            emit(&self.lanes8(u, v, half, &cx, &cy, &path, lanes));
+            // Each sample's child key and its numbers, then GlossLobe::direction's square
+            // point, c = p·2 − 1, all 8 lanes at once.
+            let path = self.key.gloss_children8(k0);
+            let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
+            let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
+            emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));
+            k0 += lanes;
         }
     }
 
@@ -124,14 +126,13 @@ impl Reflection<f32> {
         u: glam::Vec3,
         v: glam::Vec3,
         half: f32,
-        cx: &[f32; 8],
-        cy: &[f32; 8],
+        cx: f32x8,
+        cy: f32x8,
         path: &[u64; 8],
         n: usize,
     ) -> GlossRays8 {
         let one = f32x8::splat(1.0);
         // (r + (u·cx + v·cy)·half).normalize(): glam's d · (1 / |d|).
-        let (cx, cy) = (f32x8::from(*cx), f32x8::from(*cy));
         let d =
             Vec3x8::splat(self.r) + (Vec3x8::splat(u).scale(cx) + Vec3x8::splat(v).scale(cy)).scale(f32x8::splat(half));
         let d = d.scale(one / d.dot(d).sqrt());

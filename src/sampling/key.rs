@@ -8,6 +8,9 @@
 //! point's own key ([`light_dim`]): one hash per sample, not a child key's four.
 
 /// The branches of the ray tree, each with its index (light sample, gloss sample).
+use super::hash8::{mix64x8, uniform2x8};
+use wide::f32x8;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Branch {
     /// Mirror reflection (one ray).
@@ -117,9 +120,27 @@ impl SampleKey {
     }
 }
 
+impl SampleKey {
+    /// The key paths of gloss children k0..k0 + 8 (the `path` of
+    /// [`child`](Self::child)`(Branch::Gloss(k))`), made 8 at once.
+    #[inline]
+    pub fn gloss_children8(self, k0: u32) -> [u64; 8] {
+        let codes = mix64x8(std::array::from_fn(|l| Branch::Gloss(k0 + l as u32).code()));
+        mix64x8(codes.map(|c| self.path ^ c))
+    }
+
+    /// [`uniform2_after`](Self::uniform2_after)`(prefix, dim)` of the 8 keys that are this key
+    /// with the paths `paths`, 8 at once.
+    #[inline]
+    pub fn uniform2x8_after(prefix: u64, paths: [u64; 8], dim: u32) -> (f32x8, f32x8) {
+        let streams = mix64x8(paths.map(|p| prefix ^ p));
+        uniform2x8(mix64x8(streams.map(|s| s ^ dim as u64)))
+    }
+}
+
 /// Two numbers in [0, 1) of 24 bits each from 64 random bits (bits 40–63 and 8–31).
 #[inline]
-fn uniform2_of(b: u64) -> (f32, f32) {
+pub(crate) fn uniform2_of(b: u64) -> (f32, f32) {
     const S: f32 = 1.0 / (1u32 << 24) as f32;
     (((b >> 40) as u32) as f32 * S, (((b >> 8) & 0xFF_FFFF) as u32) as f32 * S)
 }

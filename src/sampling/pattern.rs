@@ -14,6 +14,7 @@
 
 use super::jitter::JitterCell;
 use glam::Vec2;
+use wide::f32x8;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum SamplePattern {
@@ -64,6 +65,32 @@ impl SamplePattern {
             SamplePattern::Uniform => PatternCell::Uniform,
             SamplePattern::Regular => {
                 PatternCell::Fixed(Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32))
+            }
+        }
+    }
+
+    /// [`cell_at`](Self::cell_at)`(i[l], j[l], n).point(ξ)` in each lane l, with ξ lane l of
+    /// `xi`: 8 samples of the N×N grid at once, each lane the scalar point's bits.
+    #[inline]
+    pub fn points8(self, i: [u32; 8], j: [u32; 8], n: u32, xi: (f32x8, f32x8)) -> (f32x8, f32x8) {
+        let f = |a: [u32; 8]| f32x8::from(a.map(|v| v as f32));
+        match self {
+            _ if n == 1 => (f32x8::splat(0.5), f32x8::splat(0.5)),
+            SamplePattern::Jittered => {
+                // JitterCell::at and point: min((i + ξ)·inv, next_down((i + 1)·inv)), where
+                // (i + 1)·inv is positive and finite, so next_down is one less on its bits.
+                let inv = f32x8::splat(1.0 / n as f32);
+                let axis = |c: [u32; 8], x: f32x8| {
+                    let top = (f(c.map(|v| v + 1)) * inv).to_array().map(|t| f32::from_bits(t.to_bits() - 1));
+                    let (p, top) = ((f(c) + x) * inv, f32x8::from(top));
+                    p.simd_lt(top).select(p, top)
+                };
+                (axis(i, xi.0), axis(j, xi.1))
+            }
+            SamplePattern::Uniform => xi,
+            SamplePattern::Regular => {
+                let n = f32x8::splat(n as f32);
+                ((f(i) + f32x8::splat(0.5)) / n, (f(j) + f32x8::splat(0.5)) / n)
             }
         }
     }
