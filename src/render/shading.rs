@@ -18,7 +18,7 @@ use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{Branch, SampleKey, SamplePattern, mix64};
+use crate::sampling::{Branch, SampleKey, SamplePattern, mix64, mix64x8, uniform2x8};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::{Vec2, Vec3};
 use wide::f32x8;
@@ -141,20 +141,18 @@ pub fn camera_rays8(
     pattern: SamplePattern,
 ) -> CameraRays8 {
     let keys: [SampleKey; 8] = std::array::from_fn(|i| SampleKey::camera(seed, ys[i] * width + xs[i], s));
-    // What the 8 lanes share: the seed's hash, and the sub-sample's cell of the pattern.
+    // The keys' numbers 8 at once (SampleKey::prefix_of, then uniform2_after of path 0), and
+    // the sub-sample's cell of the pattern, which the 8 lanes share.
     let seed_hash = mix64(seed);
-    let cell = pattern.cell(s, aa);
-    let (mut px, mut py) = ([0.0f32; 8], [0.0f32; 8]);
-    for i in 0..8 {
-        let prefix = SampleKey::prefix_of(seed_hash, keys[i].pixel, s);
-        let off = cell.point(keys[i].uniform2_after(prefix, 0));
-        px[i] = xs[i] as f32 + off.x;
-        py[i] = ys[i] as f32 + off.y;
-    }
+    let prefixes = mix64x8(keys.map(|k| seed_hash ^ ((k.pixel as u64) << 32 | s as u64)));
+    let xi = uniform2x8(mix64x8(mix64x8(prefixes)));
+    let (off_x, off_y) = pattern.points8([s % aa; 8], [s / aa; 8], aa, xi);
+    let f = |a: &[u32; 8]| f32x8::from(a.map(|v| v as f32));
+    let (px, py) = (f(xs) + off_x, f(ys) + off_y);
     // CameraFrame::direction_in, then glam's normalize: d · (1 / √((x·x + y·y) + z·z)).
     let (one, two) = (f32x8::splat(1.0), f32x8::splat(2.0));
-    let sx = two * f32x8::from(px) / f32x8::splat(frame.width as f32) - one;
-    let sy = one - two * f32x8::from(py) / f32x8::splat(frame.height as f32);
+    let sx = two * px / f32x8::splat(frame.width as f32) - one;
+    let sy = one - two * py / f32x8::splat(frame.height as f32);
     let d = Vec3x8::splat(frame.forward) + Vec3x8::splat(frame.right).scale(sx) + Vec3x8::splat(frame.up).scale(sy);
     let dir = d.scale(one / d.dot(d).sqrt());
     CameraRays8 { dir, keys }
