@@ -167,20 +167,6 @@ pub trait ShadeSink<R: Real = f32> {
     fn shadow(&mut self, ray: Ray<R>, c: R::V3);
     /// A secondary ray to trace.
     fn spawn(&mut self, child: PathRay<R>);
-    /// A shading point's light samples: by default the reference, one at a time through
-    /// [`shadow`](Self::shadow).
-    #[inline]
-    fn direct_lighting(
-        &mut self,
-        scene: &Scene,
-        prims: &PrimitiveSet<R>,
-        dl: &DirectLighting<R>,
-        stats: &mut TraceStats,
-    ) where
-        Self: Sized,
-    {
-        dl.sample(scene, prims, self, stats);
-    }
     /// A shading point's reflected rays: by default the reference, one at a time through
     /// [`spawn`](Self::spawn).
     #[inline]
@@ -282,7 +268,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             key,
             count_self_hits_of: count_self_hits.then_some(hit.prim),
         };
-        sink.direct_lighting(scene, prims, &dl, stats);
+        dl.sample(scene, prims, sink, stats);
     }
 
     spawn_secondaries(scene, prims, pr, &sp, m, c.reflectivity, above, hit.prim, sink, stats);

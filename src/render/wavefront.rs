@@ -563,6 +563,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
         st.nonfinite_samples += (lanes & !finite).count_ones() as u64;
         let mut rest = lanes & finite;
+        // One or two lanes (an escaped ray or two): the scalar conversion, not three 8-lane
+        // ones (the threshold is a guess, not measured).
         if rest.count_ones() < 3 {
             while rest != 0 {
                 let l = rest.trailing_zeros() as usize;
