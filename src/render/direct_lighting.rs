@@ -21,7 +21,7 @@ use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x8};
+use crate::sampling::{SampleKey, concentric_disk8, grid_cells8, light_dim, mix64x8, uniform2x8};
 use crate::scene::{Light, Scene};
 use glam::Vec3;
 use wide::f32x8;
@@ -175,25 +175,12 @@ impl DirectLighting<f32> {
                 stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
             }
             // LightFrame::point for 8 samples at a time: centre + (u·dx + v·dy)·radius, the
-            // disk point (dx, dy) of each sample's point of the square. The light's values are
-            // splat; the square points are made in a fixed 8-lane loop, so they stay in
-            // registers (a vector loaded from 8 scalar stores waits for store forwarding).
+            // disk point (dx, dy) of each sample's point of the square; the light's values
+            // splat.
             let (center, u, v, radius) =
                 (Vec3x8::splat(frame.center()), Vec3x8::splat(u), Vec3x8::splat(v), f32x8::splat(radius));
             let ww = Vec3x8::splat(ww);
-            let total = n * n;
-            // Row by row through the grid: k = j·N + i without dividing.
-            let (mut i, mut j, mut k0) = (0, 0, 0);
-            while k0 < total {
-                let lanes = (total - k0).min(8);
-                let (mut ci, mut cj) = ([0u32; 8], [0u32; 8]);
-                for l in 0..lanes as usize {
-                    (ci[l], cj[l]) = (i, j);
-                    i += 1;
-                    if i == n {
-                        (i, j) = (0, j + 1);
-                    }
-                }
+            for (k0, lanes, ci, cj) in grid_cells8(n) {
                 // light_xi of the 8 samples at once (lanes past `lanes` are dropped below).
                 let xi = match stream {
                     Some(s) => uniform2x8(mix64x8(std::array::from_fn(|l| s ^ light_dim(li as u32, k0 + l as u32)))),
@@ -203,7 +190,6 @@ impl DirectLighting<f32> {
                 let (dx, dy) = concentric_disk8(sx, sy);
                 let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
                 rx.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
-                k0 += lanes;
             }
         }
     }

@@ -12,7 +12,7 @@ use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{Branch, SampleKey, SamplePattern};
+use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
 use wide::f32x8;
 
 /// What every reflected ray of one shading point shares.
@@ -96,26 +96,13 @@ impl Reflection<f32> {
         let (lobe, prefix) = (GlossLobe::new(self.r, self.radius), self.key.prefix());
         let (u, v, half) = lobe.parts();
         let n = self.n;
-        let total = n * n;
-        // Row by row through the grid: k = j·N + i without dividing.
-        let (mut i, mut j, mut k0) = (0, 0, 0);
-        while k0 < total {
-            let lanes = (total - k0).min(8);
-            let (mut ci, mut cj) = ([0u32; 8], [0u32; 8]);
-            for l in 0..lanes as usize {
-                (ci[l], cj[l]) = (i, j);
-                i += 1;
-                if i == n {
-                    (i, j) = (0, j + 1);
-                }
-            }
+        for (k0, lanes, ci, cj) in grid_cells8(n) {
             // Each sample's child key and its numbers, then GlossLobe::direction's square
             // point, c = p·2 − 1, all 8 lanes at once.
             let path = self.key.gloss_children8(k0);
             let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
             let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
             emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));
-            k0 += lanes;
         }
     }
 

@@ -9,4 +9,4 @@ pub mod pattern;
 pub use hash8::{mix64x8, uniform2x8};
 pub use jitter::{JitterCell, concentric_disk, concentric_disk8, jittered_cell};
 pub use key::{Branch, SampleKey, light_dim, mix64};
-pub use pattern::{PatternCell, SamplePattern};
+pub use pattern::{PatternCell, SamplePattern, grid_cells8};

@@ -102,6 +102,30 @@ impl SamplePattern {
     }
 }
 
+/// The cells of an N×N grid row by row (k = j·N + i), 8 at a time, without dividing: each item
+/// is (k0, lanes, i, j), cell k0 + l being (i[l], j[l]) for l < lanes (the other lanes 0).
+pub fn grid_cells8(n: u32) -> impl Iterator<Item = (u32, u32, [u32; 8], [u32; 8])> {
+    let total = n * n;
+    let (mut i, mut j, mut k0) = (0, 0, 0);
+    std::iter::from_fn(move || {
+        if k0 >= total {
+            return None;
+        }
+        let lanes = (total - k0).min(8);
+        let (mut ci, mut cj) = ([0u32; 8], [0u32; 8]);
+        for l in 0..lanes as usize {
+            (ci[l], cj[l]) = (i, j);
+            i += 1;
+            if i == n {
+                (i, j) = (0, j + 1);
+            }
+        }
+        let item = (k0, lanes, ci, cj);
+        k0 += lanes;
+        Some(item)
+    })
+}
+
 /// One sample's place in its pattern, before the random numbers: see [`SamplePattern::cell`].
 #[derive(Debug, Clone, Copy)]
 pub enum PatternCell {
