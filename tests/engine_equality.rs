@@ -178,11 +178,10 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
     use glam::Vec3;
     use octoray::accel::PrimitiveSet;
     use octoray::geometry::Ray;
-    use octoray::packet::ray_packet::Vec3x8;
+    use octoray::packet::ray_packet::{Vec3x8, lane_mask};
     use octoray::render::TraceStats;
     use octoray::render::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
     use octoray::render::shading::{PathRay, ShadeSink};
-    use octoray::render::surface8::lane_mask;
     use octoray::sampling::{SampleKey, SamplePattern};
     use octoray::scene::Light;
     use octoray::testutil::{SceneRng, builder};

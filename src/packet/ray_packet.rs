@@ -52,6 +52,13 @@ impl std::ops::Add for Vec3x8 {
     }
 }
 
+/// A vector mask of the lanes set in `bits` (bits 0–7): all ones there, zero elsewhere.
+#[inline]
+pub fn lane_mask(bits: u32) -> f32x8 {
+    let m: [f32; 8] = std::array::from_fn(|i| if bits & (1 << i) != 0 { f32::from_bits(u32::MAX) } else { 0.0 });
+    f32x8::from(m)
+}
+
 /// Component by component, as glam's `Vec3 * Vec3`.
 impl std::ops::Mul for Vec3x8 {
     type Output = Vec3x8;

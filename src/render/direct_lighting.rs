@@ -20,7 +20,7 @@ use super::shading::{ShadeSink, reflect, self_hit};
 use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, lane_mask};
 use crate::sampling::{SampleKey, concentric_disk8, grid_cells8, light_dim, mix64x8, uniform2x8};
 use crate::scene::{Light, Scene};
 use glam::Vec3;
@@ -70,15 +70,21 @@ fn light_xi(stream: Option<u64>, li: usize, k: u32) -> (f32, f32) {
     }
 }
 
-/// A light's share of the path weight per sample, w·(colour / N²); None for a black light,
-/// which sends no shadow rays.
+/// A light's factor of the path weight per sample, colour / N²; None for a black light, which
+/// sends no shadow rays.
 #[inline]
-fn sample_weight<R: Real>(w: R::V3, light: &Light) -> Option<R::V3> {
+fn light_share<R: Real>(light: &Light) -> Option<R::V3> {
     if light.color().max_element() <= 0.0 {
         return None;
     }
     let n = light.grid_n();
-    Some(w * (R::V3::from_vec3(light.color()) * (R::ONE / R::from_u32(n * n))))
+    Some(R::V3::from_vec3(light.color()) * (R::ONE / R::from_u32(n * n)))
+}
+
+/// A light's share of the path weight per sample, w·(colour / N²); None for a black light.
+#[inline]
+fn sample_weight<R: Real>(w: R::V3, light: &Light) -> Option<R::V3> {
+    light_share::<R>(light).map(|share| w * share)
 }
 
 impl<R: Real> DirectLighting<R> {
@@ -221,7 +227,7 @@ impl Receivers8 {
             view: Vec3x8::splat(dl.view),
             diffuse: Vec3x8::splat(dl.diffuse),
             specular: Vec3x8::splat(dl.specular),
-            has_specular: if dl.has_specular { f32x8::splat(f32::from_bits(u32::MAX)) } else { f32x8::ZERO },
+            has_specular: lane_mask(if dl.has_specular { 0xFF } else { 0 }),
             shininess: [dl.shininess; 8],
         }
     }
@@ -290,13 +296,12 @@ pub fn point_lights8(
     mut emit: impl FnMut(&ShadowRays8),
 ) {
     for light in &scene.lights {
-        if has_disk(light) || light.color().max_element() <= 0.0 {
+        if has_disk(light) {
             continue;
         }
         // sample_weight's w·(colour / N²), the light's factor made once.
-        let n = light.grid_n();
-        let share = Vec3x8::splat(light.color() * (1.0 / (n * n) as f32));
-        let ww = Vec3x8 { x: w.x * share.x, y: w.y * share.y, z: w.z * share.z };
+        let Some(share) = light_share::<f32>(light) else { continue };
+        let ww = w * Vec3x8::splat(share);
         let q = Vec3x8::splat(LightFrame::<f32, Vec3>::new(light, Vec3::ZERO).center());
         rx.toward8(q, ww, lanes, stats, &mut emit);
     }

@@ -11,7 +11,7 @@
 use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::Real;
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, lane_mask};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use wide::f32x8;
@@ -88,13 +88,6 @@ fn normalize_or_zero8(v: Vec3x8) -> Vec3x8 {
     let rcp = f32x8::ONE / v.dot(v).sqrt();
     let ok = rcp.is_finite() & rcp.simd_gt(f32x8::ZERO);
     select3(ok, v.scale(rcp), Vec3x8::splat(Vec3::ZERO))
-}
-
-/// A vector mask of the lanes set in `bits`.
-#[inline]
-pub fn lane_mask(bits: u32) -> f32x8 {
-    let m: [f32; 8] = std::array::from_fn(|i| if bits & (1 << i) != 0 { f32::from_bits(u32::MAX) } else { 0.0 });
-    f32x8::from(m)
 }
 
 /// Columns of 8 lanes of three-component vectors, filled lane by lane.

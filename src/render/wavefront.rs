@@ -35,11 +35,11 @@ use super::shading::{
     spawn_secondaries,
 };
 use super::stats::{Stage, StageTimes, TraceStats};
-use super::surface8::{Hits8, lane_mask, offset_ray_origin8, surface_points8};
+use super::surface8::{Hits8, offset_ray_origin8, surface_points8};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
-use crate::packet::ray_packet::{Vec3x8, store_packed, store_packed_u32};
+use crate::packet::ray_packet::{Vec3x8, lane_mask, store_packed, store_packed_u32};
 use crate::packet::{HitPacket, RayPacket};
 use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
