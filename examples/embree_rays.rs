@@ -39,7 +39,7 @@ use glam::Vec3;
 use octoray::accel::bvh::BuildOptions;
 use octoray::accel::bvh_intersector_packet8::PACKET_BUILD;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketTree, PrimitiveSet};
+use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketCull, PacketTree, PrimitiveSet};
 use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::ray_packet::Vec3x8;
 use octoray::packet::{HitPacket, RayPacket};
@@ -76,7 +76,7 @@ struct Args {
     /// Threads of the BVH build (the tree does not depend on it).
     #[arg(long, default_value_t = 1)]
     build_threads: usize,
-    /// Tracing engine: scalar | packet | packet-nofrustum | packet-binary | single | sorted.
+    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-binary | single | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
     /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a
@@ -322,9 +322,9 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
     match name {
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
         "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: false })),
-        "packet-nofrustum" => {
+        "packet-nofrustum" | "packet-lanes" => {
             let mut bvh = packet_bvh(PacketTree::Wide);
-            bvh.frustum = false;
+            bvh.cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
             Ok(Box::new(PacketEngine { bvh, single: false }))
         }
         "packet-binary" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Binary), single: false })),
@@ -339,7 +339,7 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
             }))
         }
         _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-nofrustum, packet-binary, single, sorted)"
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-binary, single, sorted)"
         )),
     }
 }

@@ -3,7 +3,7 @@
 use glam::Vec3;
 use octoray::accel::bvh::BuildOptions;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PacketTree, PrimitiveSet};
+use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PacketCull, PacketTree, PrimitiveSet};
 use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::{HitPacket, RayPacket};
 use proptest::prelude::*;
@@ -56,12 +56,14 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
         }
     }
     let configs = [PacketTree::Binary, PacketTree::Wide].into_iter().flat_map(|t| [(t, 0), (t, 2), (t, 8)]);
-    // The wide tree with and without the packet frustum cull.
-    let configs = configs.map(|(t, n)| (t, n, true)).chain([(PacketTree::Wide, 2, false)]);
+    // The wide tree with each way of culling a node's children.
+    let configs = configs
+        .map(|(t, n)| (t, n, PacketCull::Frustum))
+        .chain([PacketCull::Lanes, PacketCull::FrustumThenLanes].map(|c| (PacketTree::Wide, 2, c)));
     for (tree, threshold, frustum) in configs {
         pbvh.packet_tree = tree;
         pbvh.single_ray_threshold = threshold;
-        pbvh.frustum = frustum;
+        pbvh.cull = frustum;
         // As given (mostly mixed octants), and grouped by octant so packets are coherent and
         // take the octant-ordered slab test.
         let mut by_octant = rays.to_vec();
@@ -82,7 +84,7 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     v: forced_hits.v.as_array()[lane],
                 });
                 same_hit(prims, ray, forced_hit, brute.intersect(ray)).map_err(|e| {
-                    format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane}: {e}")
+                    format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
                 })?;
                 let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
                     t: packet.tmax.as_array()[lane],
@@ -91,11 +93,11 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     v: hits.v.as_array()[lane],
                 });
                 same_hit(prims, ray, got, brute.intersect(ray)).map_err(|e| {
-                    format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane}: {e}")
+                    format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
                 })?;
                 if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
                     return Err(format!(
-                        "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum}) lane {lane} differs for {ray:?}"
+                        "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane} differs for {ray:?}"
                     ));
                 }
             }
@@ -348,81 +350,109 @@ fn parallel_build_is_independent_of_the_thread_count() {
     check(&prims, &aimed(&prims, &random_rays(300, 4.0))).unwrap();
 }
 
-/// Packets of 8 nearly parallel rays (a camera's 4×2 pixel tiles, from one eye or from 8
-/// nearby origins, with some lanes clipped by tmax): the frustum cull of the 8-wide packet
-/// traversal changes no lane's hit, t, u, v or occlusion.
-#[test]
-fn frustum_cull_changes_no_hit() {
-    let scene = octoray::testutil::showcase(8, 8);
-    let prims = PrimitiveSet::from_scene(&scene);
-    let mut on = PacketBvh::build(&prims);
-    let mut off = PacketBvh::build(&prims);
-    off.frustum = false;
+/// Both frustum traversals (the cull before the lanes' box tests, and the frustum alone at
+/// inner nodes) give every lane the hit, t, u, v and occlusion of the per-lane traversal.
+fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut octoray::testutil::SceneRng) -> Vec<Ray>) -> u32 {
+    let mut off = PacketBvh::build(prims);
+    off.cull = PacketCull::Lanes;
     let mut rng = octoray::testutil::SceneRng::new(11);
-    let (mut hit_lanes, mut packets) = (0, 0);
-    for threshold in [0, 2] {
-        on.single_ray_threshold = threshold;
-        off.single_ray_threshold = threshold;
-        for _ in 0..400 {
-            let eye = rng.vec3(-6.0, 6.0) + Vec3::new(0.0, 0.0, 8.0);
-            // Half the packets aim at a mesh vertex, which lies on its leaf's box: a cull that
-            // is too tight loses the lanes that graze it.
-            let target = if rng.chance(0.5) && !prims.corners.is_empty() {
-                prims.corners[rng.below(prims.corners.len() as u32) as usize][rng.below(3) as usize]
-            } else {
-                rng.vec3(-1.5, 1.5)
-            };
-            let fwd = (target - eye).normalize();
-            let right = fwd.cross(Vec3::Y).normalize();
-            let up = right.cross(fwd);
-            // Pixel pitch from a fraction of a ulp-scale offset to a coarse one.
-            let pitch = [1e-6f32, 1e-4, 3e-3, 2e-2][rng.below(4) as usize];
-            let spread_origins = rng.chance(0.5);
-            let rays: Vec<Ray> = (0..8)
-                .map(|i| {
-                    let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
-                    let d = (fwd + (right * x + up * y) * pitch).normalize();
-                    let o = if spread_origins { eye + (right * y - up * x) * pitch * 5.0 } else { eye };
-                    let mut r = Ray::new(o, d);
-                    if rng.chance(0.25) {
-                        r.tmax = rng.range(1.0, 15.0);
-                    }
-                    r
-                })
-                .collect();
-            let (mut a, mut b) = (RayPacket::from_rays(&rays), RayPacket::from_rays(&rays));
-            let (mut ha, mut hb) = (HitPacket::default(), HitPacket::default());
-            on.intersect8(&mut a, &mut ha);
-            off.intersect8(&mut b, &mut hb);
-            let bits = ha.hit.to_bitmask();
-            assert_eq!(bits, hb.hit.to_bitmask(), "hit lanes differ for {rays:?}");
-            for lane in (0..8).filter(|l| bits & (1 << l) != 0) {
-                let get = |r: &RayPacket, h: &HitPacket| {
-                    (
-                        r.tmax.as_array()[lane].to_bits(),
-                        h.prim[lane],
-                        h.u.as_array()[lane].to_bits(),
-                        h.v.as_array()[lane].to_bits(),
-                    )
-                };
-                assert_eq!(get(&a, &ha), get(&b, &hb), "lane {lane} of {rays:?}");
-                same_hit(
-                    &prims,
-                    &rays[lane],
-                    Some(Hit { t: a.tmax.as_array()[lane], prim: ha.prim[lane], u: 0.0, v: 0.0 }).map(|h| Hit {
+    let (mut hit_lanes, mut packets_seen) = (0, 0);
+    for cull in [PacketCull::FrustumThenLanes, PacketCull::Frustum] {
+        let mut on = PacketBvh::build(prims);
+        on.cull = cull;
+        for threshold in [0, 2] {
+            on.single_ray_threshold = threshold;
+            off.single_ray_threshold = threshold;
+            for _ in 0..400 {
+                let rays = packets(&mut rng);
+                let (mut a, mut b) = (RayPacket::from_rays(&rays), RayPacket::from_rays(&rays));
+                let (mut ha, mut hb) = (HitPacket::default(), HitPacket::default());
+                on.intersect8(&mut a, &mut ha);
+                off.intersect8(&mut b, &mut hb);
+                let bits = ha.hit.to_bitmask();
+                assert_eq!(bits, hb.hit.to_bitmask(), "{cull:?}: hit lanes differ for {rays:?}");
+                for lane in (0..8).filter(|l| bits & (1 << l) != 0) {
+                    let get = |r: &RayPacket, h: &HitPacket| {
+                        (
+                            r.tmax.as_array()[lane].to_bits(),
+                            h.u.as_array()[lane].to_bits(),
+                            h.v.as_array()[lane].to_bits(),
+                        )
+                    };
+                    assert_eq!(get(&a, &ha), get(&b, &hb), "{cull:?}: lane {lane} of {rays:?}");
+                    let hit = Hit {
+                        t: a.tmax.as_array()[lane],
+                        prim: ha.prim[lane],
                         u: ha.u.as_array()[lane],
                         v: ha.v.as_array()[lane],
-                        ..h
-                    }),
-                    BruteForce { prims: &prims }.intersect(&rays[lane]),
-                )
-                .unwrap();
+                    };
+                    same_hit(prims, &rays[lane], Some(hit), BruteForce { prims }.intersect(&rays[lane])).unwrap();
+                }
+                let packet = RayPacket::from_rays(&rays);
+                assert_eq!(on.occluded8(&packet), off.occluded8(&packet), "{cull:?}: occlusion differs for {rays:?}");
+                hit_lanes += bits.count_ones();
+                packets_seen += 1;
             }
-            let packet = RayPacket::from_rays(&rays);
-            assert_eq!(on.occluded8(&packet), off.occluded8(&packet), "occlusion differs for {rays:?}");
-            hit_lanes += bits.count_ones();
-            packets += 1;
         }
     }
-    assert!(hit_lanes > packets * 2, "only {hit_lanes} hit lanes in {packets} packets: the test is void");
+    assert!(hit_lanes > packets_seen * 2, "only {hit_lanes} hit lanes in {packets_seen} packets: the test is void");
+    hit_lanes
+}
+
+/// Packets of 8 nearly parallel rays (a camera's 4×2 pixel tiles, from one eye or from 8
+/// nearby origins, with some lanes clipped by tmax).
+#[test]
+fn frustum_traversal_changes_no_hit() {
+    let scene = octoray::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::from_scene(&scene);
+    frustum_changes_no_hit(&prims, |rng| {
+        let eye = rng.vec3(-6.0, 6.0) + Vec3::new(0.0, 0.0, 8.0);
+        // Half the packets aim at a mesh vertex, which lies on its leaf's box: a cull that
+        // is too tight loses the lanes that graze it.
+        let target = if rng.chance(0.5) && !prims.corners.is_empty() {
+            prims.corners[rng.below(prims.corners.len() as u32) as usize][rng.below(3) as usize]
+        } else {
+            rng.vec3(-1.5, 1.5)
+        };
+        let fwd = (target - eye).normalize();
+        let right = fwd.cross(Vec3::Y).normalize();
+        let up = right.cross(fwd);
+        // Pixel pitch from a fraction of a ulp-scale offset to a coarse one.
+        let pitch = [1e-6f32, 1e-4, 3e-3, 2e-2][rng.below(4) as usize];
+        let spread_origins = rng.chance(0.5);
+        (0..8)
+            .map(|i| {
+                let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
+                let d = (fwd + (right * x + up * y) * pitch).normalize();
+                let o = if spread_origins { eye + (right * y - up * x) * pitch * 5.0 } else { eye };
+                let mut r = Ray::new(o, d);
+                if rng.chance(0.25) {
+                    r.tmax = rng.range(1.0, 15.0);
+                }
+                r
+            })
+            .collect()
+    });
+}
+
+/// Packets whose 8 parallel rays start far apart over a finely meshed sphere (as a compacted
+/// list of shadow rays does where it wraps from one image row to the next): the frustum spans
+/// the whole mesh while each ray meets a few leaves, so the frustum traversal hands the packet
+/// over to the lanes' own traversal part-way; the hits stay those of the per-lane traversal.
+#[test]
+fn frustum_traversal_hands_over_far_apart_lanes() {
+    let mut b = octoray::testutil::builder(8, 8);
+    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 64, 96, m);
+    let prims = PrimitiveSet::from_scene(b.scene());
+    frustum_changes_no_hit(&prims, |rng| {
+        let d = Vec3::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2), -1.0).normalize();
+        let tmax = if rng.chance(0.5) { f32::INFINITY } else { rng.range(3.0, 6.0) };
+        (0..8)
+            .map(|_| {
+                let o = Vec3::new(rng.range(-1.2, 1.2), rng.range(-1.2, 1.2), 4.0);
+                Ray { tmax, ..Ray::new(o, d) }
+            })
+            .collect()
+    });
 }

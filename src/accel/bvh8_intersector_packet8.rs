@@ -1,8 +1,11 @@
 //! Packet traversal of the 8-wide BVH: 8 coherent rays against a node's 8 child boxes
 //! (Embree's `bvh_intersector_hybrid8` shape on our [`Bvh8`]).
 //!
-//! At each node of a one-octant packet, one interval-frustum test over the 8 child boxes
-//! (`packet_frustum.rs`) first drops the children no lane can enter. Every remaining child box
+//! One-octant packets take the frustum traversal of `bvh8_intersector_coherent8` by default
+//! ([`PacketCull::Frustum`]), which hands packets whose lanes part ways back to this one. With
+//! [`PacketCull::FrustumThenLanes`], at each node of a one-octant packet one interval-frustum
+//! test over the 8 child boxes (`packet_frustum.rs`) first drops the children no lane can
+//! enter. Every remaining child box
 //! is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
 //! last so it is popped next. A popped entry is re-checked against the lanes' current tmax, so
@@ -15,7 +18,7 @@
 //! slab test). Fastest for packets whose active lanes share a direction octant; others take the
 //! order-free slab test and stay correct.
 
-use super::bvh_intersector_packet8::PacketBvh;
+use super::bvh_intersector_packet8::{PacketBvh, PacketCull};
 use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
 use super::packet_frustum::PacketFrustum;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
@@ -56,15 +59,20 @@ impl Bvh8 {
         let inv = rays.inv_dir;
         let flat = (inv.x.abs().simd_eq(inf) | inv.y.abs().simd_eq(inf) | inv.z.abs().simd_eq(inf)) & active;
         if flat.any() || !coherent {
-            self.traverse_packet_with::<true>(pbvh, rays, hits, any_hit, neg);
+            self.traverse_packet_with::<true>(pbvh, self.root, rays, hits, any_hit, neg);
+        } else if pbvh.cull == PacketCull::Frustum {
+            self.traverse_coherent(pbvh, rays, hits, any_hit, neg);
         } else {
-            self.traverse_packet_with::<false>(pbvh, rays, hits, any_hit, neg);
+            self.traverse_packet_with::<false>(pbvh, self.root, rays, hits, any_hit, neg);
         }
     }
 
-    fn traverse_packet_with<const GUARD: bool>(
+    /// The per-lane traversal of the subtree `root` (the tree's root, or what a coherent
+    /// traversal hands over).
+    pub(super) fn traverse_packet_with<const GUARD: bool>(
         &self,
         pbvh: &PacketBvh,
+        root: u32,
         rays: &mut RayPacket,
         hits: &mut HitPacket,
         any_hit: bool,
@@ -77,7 +85,7 @@ impl Bvh8 {
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
         // Uninitialised: clearing 256 entries per packet cost more than the traversal itself.
         let mut stack = [const { MaybeUninit::<(u32, f32x8)>::uninit() }; STACK];
-        stack[0].write((self.root, rays.active().select(rays.tmin, f32x8::INFINITY)));
+        stack[0].write((root, rays.active().select(rays.tmin, f32x8::INFINITY)));
         let mut sp = 1usize;
         // Children are ordered by one lane's entry distance (a horizontal minimum over the
         // lanes cost 15% of the traversal): the first lane active at the start.
@@ -85,7 +93,7 @@ impl Bvh8 {
         let lead = start.to_bitmask().trailing_zeros() as usize;
         // One-octant packets cull each node's children with one frustum test first; made at
         // the first inner node (a packet that meets only a leaf, in a small scene, skips it).
-        let cull = !GUARD && pbvh.frustum;
+        let cull = !GUARD && pbvh.cull == PacketCull::FrustumThenLanes;
         let mut frustum: Option<PacketFrustum> = None;
         while sp > 0 {
             sp -= 1;

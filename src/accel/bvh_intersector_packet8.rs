@@ -57,9 +57,22 @@ pub struct PacketBvh {
     /// The triangle batches hold corners for the watertight test (which needs each ray's shear;
     /// Möller–Trumbore batches do not, so their traversals skip computing it).
     pub watertight: bool,
-    /// One-octant packets on the 8-wide tree cull each node's children with one interval
-    /// frustum test before the per-lane box tests (on by default; off for measurements).
-    pub frustum: bool,
+    /// How one-octant packets on the 8-wide tree choose a node's children.
+    pub cull: PacketCull,
+}
+
+/// How a one-octant packet on the 8-wide tree decides which children of a node it enters.
+/// Measured: PERF.md §5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PacketCull {
+    /// Every child box is tested for all 8 lanes.
+    Lanes,
+    /// One interval-frustum test of the 8 child boxes first; the children that pass get the
+    /// per-lane test (`bvh8_intersector_packet8`).
+    FrustumThenLanes,
+    /// The frustum test alone decides at inner nodes and the lanes meet only the leaves
+    /// (`bvh8_intersector_coherent8`).
+    Frustum,
 }
 
 /// The tree a coherent packet walks: the binary tree (2 child boxes per step) or the 8-wide
@@ -131,7 +144,7 @@ impl PacketBvh {
             single_ray_threshold: 2,
             bvh8: Bvh8 { nodes: Vec::new(), root: u32::MAX },
             packet_tree: PacketTree::Wide,
-            frustum: true,
+            cull: PacketCull::Frustum,
             watertight: prims.triangle_test == TriangleTest::Watertight,
         };
         p.bvh8 = Bvh8::from_binary(&p);

@@ -4,6 +4,7 @@
 pub mod brute_force;
 pub mod bvh;
 pub mod bvh8;
+pub mod bvh8_intersector_coherent8;
 pub mod bvh8_intersector_packet8;
 pub mod bvh_intersector_packet8;
 mod packet_frustum;
@@ -11,7 +12,7 @@ pub mod primitives;
 
 pub use brute_force::BruteForce;
 pub use bvh::{Bvh, BvhNode};
-pub use bvh_intersector_packet8::{PacketBvh, PacketTree};
+pub use bvh_intersector_packet8::{PacketBvh, PacketCull, PacketTree};
 pub use primitives::{Hit, PrimitiveSet};
 
 use crate::geometry::{Ray, Real};

@@ -79,6 +79,13 @@ impl PacketFrustum {
     /// The children of `n` (bit i for child slot i) that some lane may enter.
     #[inline]
     pub fn children(&self, n: &Bvh8Node) -> u32 {
+        self.children_entry(n).0
+    }
+
+    /// [`children`](Self::children) and, per slot, a lower bound of every lane's entry
+    /// distance (the widened L), which orders the children and is compared with tmax later.
+    #[inline]
+    pub fn children_entry(&self, n: &Bvh8Node) -> (u32, f32x8) {
         let zero = f32x8::ZERO;
         let mut enter = f32x8::splat(self.tmin);
         let mut exit = f32x8::splat(self.tmax);
@@ -95,6 +102,12 @@ impl PacketFrustum {
         let (w, tiny) = (f32x8::splat(WIDEN), f32x8::splat(TINY));
         let enter = enter - (enter.abs() * w + tiny);
         let exit = exit + (exit.abs() * w + tiny);
-        enter.simd_le(exit).to_bitmask()
+        (enter.simd_le(exit).to_bitmask(), enter)
+    }
+
+    /// The largest tmax of the lanes the frustum was made for (every lane's upper bound).
+    #[inline]
+    pub fn tmax(&self) -> f32 {
+        self.tmax
     }
 }

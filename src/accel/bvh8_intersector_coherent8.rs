@@ -1,0 +1,196 @@
+//! Coherent packet traversal of the 8-wide BVH: the packet's interval frustum alone walks the
+//! inner nodes, and the 8 rays meet only the leaves (the idea of Embree's `intersectCoherent`
+//! path for packets flagged coherent).
+//!
+//! A node costs one frustum test of its 8 child boxes (`packet_frustum.rs`), the same work as
+//! one single ray's node test, instead of one 8-lane slab test per child. The children that
+//! pass are visited nearest first by the frustum's entry bound; the stack holds one scalar
+//! bound per entry, and an entry whose bound lies beyond the largest tmax of the lanes is
+//! skipped. A leaf child that passes gets the lanes' own box test too (a leaf test costs
+//! 8 triangle tests); a leaf some lane enters is tested against all 8 lanes with the packet
+//! leaf kernels, and after it the frustum's tmax shrinks to the lanes' largest.
+//!
+//! Where the frustum is much wider than the rays (lanes far apart, as where a compacted list
+//! of shadow rays wraps from one image row to the next), it passes leaves no lane enters.
+//! Once more than `HAND_OVER_AFTER` such leaves outnumber the leaves some lane enters, the
+//! packet hands what is left (the current node's children and the stack) to the per-lane
+//! traversal of `bvh8_intersector_packet8`. Without that, such a packet visited most of a
+//! 1M-triangle mesh: sphere1m's shadow rays ran at a tenth of the per-lane traversal's speed.
+//!
+//! Guarantees: the frustum's bounds are wider than every lane's own conservative slab test
+//! (see `packet_frustum.rs`), so every leaf a lane's own traversal would test is tested here;
+//! a leaf visited only because of the frustum adds no wrong hit (its hits are real and the
+//! leaf kernels keep the closest). Each lane's closest hit therefore has the scalar t, u, v
+//! (the primitive may differ only where two primitives give exactly the same t). Only for
+//! one-octant packets with finite reciprocal directions, as the frustum needs.
+//!
+//! Costs more than the per-lane traversal when the frustum is wider than the rays but not
+//! enough to hand over, or when the lanes stop at very different distances (one lane missing
+//! the object keeps tmax at infinity for the whole packet). Measured: PERF.md §5.
+
+use super::bvh_intersector_packet8::PacketBvh;
+use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
+use super::packet_frustum::PacketFrustum;
+use crate::packet::triangle_intersector_watertight8::ShearedRays8;
+use crate::packet::{HitPacket, RayPacket};
+use std::mem::MaybeUninit;
+use wide::f32x8;
+
+/// Stack entries: up to 7 siblings per level; deeper than this, the packet finishes the
+/// subtree by the per-lane traversal.
+const STACK: usize = 256;
+/// Leaves passed by the frustum alone (no lane enters them) before the packet may hand over
+/// to the per-lane traversal; it does once they also outnumber the leaves some lane enters.
+const HAND_OVER_AFTER: u32 = 8;
+
+/// Whether some lane's own slab test enters child `i`'s box.
+#[inline]
+fn lanes_enter(n: &super::bvh8::Bvh8Node, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
+    use crate::geometry::aabb::SLAB_FAR_SCALE;
+    let o = [rays.origin.x, rays.origin.y, rays.origin.z];
+    let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
+    let mut enter = rays.tmin;
+    let mut exit = rays.tmax;
+    for a in 0..3 {
+        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
+        let (near, far) = if neg[a] { (hi, lo) } else { (lo, hi) };
+        enter = enter.fast_max((near - o[a]) * inv[a]);
+        exit = exit.fast_min((far - o[a]) * inv[a] * f32x8::splat(SLAB_FAR_SCALE));
+    }
+    enter.simd_le(exit).any()
+}
+
+impl Bvh8 {
+    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet whose active
+    /// lanes share the direction octant `neg` and have finite reciprocal directions.
+    pub(super) fn traverse_coherent(
+        &self,
+        pbvh: &PacketBvh,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        any_hit: bool,
+        neg: [bool; 3],
+    ) {
+        let sheared = pbvh.watertight.then(|| ShearedRays8::new(rays));
+        let start = rays.active();
+        let mut frustum = PacketFrustum::new(rays, start, neg);
+        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
+        let mut sp = 0usize;
+        // The nearest child of the last node, visited next without a trip through the stack.
+        let mut next = Some((self.root, f32::NEG_INFINITY));
+        // Leaf children the frustum passed that some lane enters, and that none does.
+        let (mut useful, mut wasted) = (0u32, 0u32);
+        loop {
+            let (r, tnear) = match next.take() {
+                Some(e) => e,
+                None if sp == 0 => return,
+                None => {
+                    sp -= 1;
+                    // SAFETY: every entry below `sp` was written before `sp` passed it.
+                    unsafe { stack[sp].assume_init_read() }
+                }
+            };
+            // No lane can reach this subtree before its tmax (the bound is below every lane's
+            // entry, the frustum's tmax above every lane's tmax).
+            if tnear > frustum.tmax() {
+                continue;
+            }
+            if r & LEAF_BIT != 0 {
+                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, sheared.as_ref(), any_hit);
+                if any_hit {
+                    // Occluded lanes are done.
+                    rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+                    if !rays.active().any() {
+                        return;
+                    }
+                }
+                frustum.update_tmax(rays, start);
+                continue;
+            }
+            let n = &self.nodes[r as usize];
+            let (mut bits, enter) = frustum.children_entry(n);
+            if bits == 0 {
+                continue;
+            }
+            let tn = enter.to_array();
+            let mut order = [(0.0f32, 0u32); 8];
+            let mut k = 0;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let c = n.child[i];
+                if c == EMPTY {
+                    continue;
+                }
+                if c & LEAF_BIT != 0 {
+                    // A leaf's box gets the lanes' own test: the frustum passes leaves no lane
+                    // enters where the lanes part ways, and these counts tell when it does.
+                    if !lanes_enter(n, i, rays, neg) {
+                        wasted += 1;
+                        continue;
+                    }
+                    useful += 1;
+                }
+                order[k] = (tn[i], c);
+                k += 1;
+            }
+            let order = &mut order[..k];
+            sort_farthest_first(order, |o| o.0);
+            if wasted > HAND_OVER_AFTER && wasted > useful {
+                // The frustum is much wider than the rays: the lanes' own traversal finishes
+                // this node's children and everything on the stack, nearest first.
+                let rest = order.iter().rev().map(|&(t, c)| (c, t));
+                // SAFETY: every entry below `sp` was written before `sp` passed it.
+                let stacked = (0..sp).rev().map(|j| unsafe { stack[j].assume_init_read() });
+                for (c, t) in rest.chain(stacked) {
+                    if t > frustum.tmax() {
+                        continue;
+                    }
+                    self.traverse_packet_with::<false>(pbvh, c, rays, hits, any_hit, neg);
+                    if !rays.active().any() {
+                        return;
+                    }
+                    frustum.update_tmax(rays, start);
+                }
+                return;
+            }
+            let Some((&(t_near, nearest), farther)) = order.split_last() else {
+                continue;
+            };
+            self.prefetch_child(pbvh, nearest);
+            next = Some((nearest, t_near));
+            for &(t, c) in farther.iter() {
+                self.prefetch_child(pbvh, c);
+                if sp < STACK {
+                    stack[sp].write((c, t));
+                    sp += 1;
+                } else {
+                    self.traverse_subtree_lanes(pbvh, c, rays, hits, any_hit);
+                    if any_hit && !rays.active().any() {
+                        return;
+                    }
+                    frustum.update_tmax(rays, start);
+                }
+            }
+        }
+    }
+
+    /// Overflow of the stack: each active lane finishes the subtree `r` alone.
+    #[cold]
+    fn traverse_subtree_lanes(
+        &self,
+        pbvh: &PacketBvh,
+        r: u32,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        any_hit: bool,
+    ) {
+        let lanes = rays.active().to_bitmask();
+        for lane in (0..8).filter(|l| lanes & (1 << l) != 0) {
+            pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
+        }
+        if any_hit {
+            rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+        }
+    }
+}
