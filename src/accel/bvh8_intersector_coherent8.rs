@@ -29,15 +29,16 @@
 //! the object keeps tmax at infinity for the whole packet). Measured: PERF.md §5.
 
 use super::bvh_intersector_packet8::PacketBvh;
-use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
+use super::bvh8::{Bvh8, Bvh8Node, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
+use super::bvh8_intersector_packet8::{SlabRays8, child_interval8};
 use super::packet_frustum::PacketFrustum;
 use crate::packet::triangle_intersector_watertight8::ShearedRays8;
 use crate::packet::{HitPacket, RayPacket};
 use std::mem::MaybeUninit;
 use wide::f32x8;
 
-/// Stack entries: up to 7 siblings per level; deeper than this, the packet finishes the
-/// subtree by the per-lane traversal.
+/// Stack entries: up to 7 siblings per level; deeper than this, the per-lane traversal
+/// finishes the subtree.
 const STACK: usize = 256;
 /// Leaves passed by the frustum alone (no lane enters them) before the packet may hand over
 /// to the per-lane traversal; it does once they also outnumber the leaves some lane enters.
@@ -45,18 +46,8 @@ const HAND_OVER_AFTER: u32 = 8;
 
 /// Whether some lane's own slab test enters child `i`'s box.
 #[inline]
-fn lanes_enter(n: &super::bvh8::Bvh8Node, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
-    use crate::geometry::aabb::SLAB_FAR_SCALE;
-    let o = [rays.origin.x, rays.origin.y, rays.origin.z];
-    let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
-    let mut enter = rays.tmin;
-    let mut exit = rays.tmax;
-    for a in 0..3 {
-        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
-        let (near, far) = if neg[a] { (hi, lo) } else { (lo, hi) };
-        enter = enter.fast_max((near - o[a]) * inv[a]);
-        exit = exit.fast_min((far - o[a]) * inv[a] * f32x8::splat(SLAB_FAR_SCALE));
-    }
+fn lanes_enter(n: &Bvh8Node, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
+    let (enter, exit) = child_interval8::<false>(n, i, rays, &SlabRays8::new(rays), neg);
     enter.simd_le(exit).any()
 }
 
@@ -165,32 +156,14 @@ impl Bvh8 {
                     stack[sp].write((c, t));
                     sp += 1;
                 } else {
-                    self.traverse_subtree_lanes(pbvh, c, rays, hits, any_hit);
-                    if any_hit && !rays.active().any() {
+                    // The stack is full: the per-lane traversal finishes this subtree first.
+                    self.traverse_packet_with::<false>(pbvh, c, rays, hits, any_hit, neg);
+                    if !rays.active().any() {
                         return;
                     }
                     frustum.update_tmax(rays, start);
                 }
             }
-        }
-    }
-
-    /// Overflow of the stack: each active lane finishes the subtree `r` alone.
-    #[cold]
-    fn traverse_subtree_lanes(
-        &self,
-        pbvh: &PacketBvh,
-        r: u32,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
-        any_hit: bool,
-    ) {
-        let lanes = rays.active().to_bitmask();
-        for lane in (0..8).filter(|l| lanes & (1 << l) != 0) {
-            pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
-        }
-        if any_hit {
-            rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
         }
     }
 }

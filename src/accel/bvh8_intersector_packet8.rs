@@ -19,7 +19,7 @@
 //! order-free slab test and stay correct.
 
 use super::bvh_intersector_packet8::{PacketBvh, PacketCull};
-use super::bvh8::{Bvh8, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
+use super::bvh8::{Bvh8, Bvh8Node, EMPTY, LEAF_BIT, leaf_of, sort_farthest_first};
 use super::packet_frustum::PacketFrustum;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::packet::triangle_intersector_watertight8::ShearedRays8;
@@ -80,9 +80,7 @@ impl Bvh8 {
     ) {
         // The watertight test's per-ray shear, once per packet (origins and directions stay).
         let sheared = pbvh.watertight.then(|| ShearedRays8::new(rays));
-        let o = [rays.origin.x, rays.origin.y, rays.origin.z];
-        let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
-        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        let slabs = SlabRays8::new(rays);
         // Uninitialised: clearing 256 entries per packet cost more than the traversal itself.
         let mut stack = [const { MaybeUninit::<(u32, f32x8)>::uninit() }; STACK];
         stack[0].write((root, rays.active().select(rays.tmin, f32x8::INFINITY)));
@@ -130,23 +128,7 @@ impl Bvh8 {
                         break; // Slots are filled from the front.
                     }
                     let slot = &mut entry[i];
-                    let mut enter = rays.tmin;
-                    let mut exit = rays.tmax;
-                    for a in 0..3 {
-                        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
-                        if GUARD {
-                            let t0 = (lo - o[a]) * inv[a];
-                            let t1 = (hi - o[a]) * inv[a];
-                            // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
-                            let nan = t0.is_nan() | t1.is_nan();
-                            enter = enter.fast_max(nan.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
-                            exit = exit.fast_min(nan.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
-                        } else {
-                            let (near, far) = if neg[a] { (hi, lo) } else { (lo, hi) };
-                            enter = enter.fast_max((near - o[a]) * inv[a]);
-                            exit = exit.fast_min((far - o[a]) * inv[a] * far_scale);
-                        }
-                    }
+                    let (enter, exit) = child_interval8::<GUARD>(n, i, rays, &slabs, neg);
                     let inside = enter.simd_le(exit);
                     if inside.any() {
                         let t = inside.select(enter, f32x8::INFINITY);
@@ -186,4 +168,56 @@ impl Bvh8 {
             }
         }
     }
+}
+
+/// A packet's origins and reciprocal directions by axis, and the far-plane scale, read once
+/// per traversal for [`child_interval8`].
+#[derive(Clone, Copy)]
+pub(super) struct SlabRays8 {
+    o: [f32x8; 3],
+    inv: [f32x8; 3],
+    far_scale: f32x8,
+}
+
+impl SlabRays8 {
+    #[inline(always)]
+    pub fn new(rays: &RayPacket) -> Self {
+        SlabRays8 {
+            o: [rays.origin.x, rays.origin.y, rays.origin.z],
+            inv: [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z],
+            far_scale: f32x8::splat(SLAB_FAR_SCALE),
+        }
+    }
+}
+
+/// Each lane's slab interval (entry, exit) for child slot `i` of `n`, starting from its
+/// (tmin, tmax): the near and far planes of the direction octant `neg`, or with `GUARD` the
+/// order-free test in which a NaN slab (0·inf: the ray lies in the slab's plane) does not
+/// constrain the ray. Both are conservative: far distances carry [`SLAB_FAR_SCALE`].
+#[inline(always)]
+pub(super) fn child_interval8<const GUARD: bool>(
+    n: &Bvh8Node,
+    i: usize,
+    rays: &RayPacket,
+    slabs: &SlabRays8,
+    neg: [bool; 3],
+) -> (f32x8, f32x8) {
+    let SlabRays8 { o, inv, far_scale } = *slabs;
+    let mut enter = rays.tmin;
+    let mut exit = rays.tmax;
+    for a in 0..3 {
+        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
+        if GUARD {
+            let t0 = (lo - o[a]) * inv[a];
+            let t1 = (hi - o[a]) * inv[a];
+            let nan = t0.is_nan() | t1.is_nan();
+            enter = enter.fast_max(nan.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+            exit = exit.fast_min(nan.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+        } else {
+            let (near, far) = if neg[a] { (hi, lo) } else { (lo, hi) };
+            enter = enter.fast_max((near - o[a]) * inv[a]);
+            exit = exit.fast_min((far - o[a]) * inv[a] * far_scale);
+        }
+    }
+    (enter, exit)
 }
