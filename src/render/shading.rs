@@ -18,7 +18,7 @@ use super::surface::{SurfacePoint, surface_point};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::packet::ray_packet::Vec3x8;
-use crate::sampling::{Branch, SampleKey, SamplePattern, mix64, mix64x8, uniform2x8};
+use crate::sampling::{Branch, SampleKey, SamplePattern, mix64};
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::{Vec2, Vec3};
 use wide::f32x8;
@@ -141,11 +141,10 @@ pub fn camera_rays8(
     pattern: SamplePattern,
 ) -> CameraRays8 {
     let keys: [SampleKey; 8] = std::array::from_fn(|i| SampleKey::camera(seed, ys[i] * width + xs[i], s));
-    // The keys' numbers 8 at once (SampleKey::prefix_of, then uniform2_after of path 0), and
-    // the sub-sample's cell of the pattern, which the 8 lanes share.
-    let seed_hash = mix64(seed);
-    let prefixes = mix64x8(keys.map(|k| seed_hash ^ ((k.pixel as u64) << 32 | s as u64)));
-    let xi = uniform2x8(mix64x8(mix64x8(prefixes)));
+    // The keys' numbers 8 at once (prefix_of, then uniform2_after of dimension 0), and the
+    // sub-sample's cell of the pattern, which the 8 lanes share.
+    let prefixes = SampleKey::prefix_of8(mix64(seed), keys.map(|k| k.pixel), s);
+    let xi = SampleKey::uniform2x8_of(prefixes, keys.map(|k| k.path), 0);
     let (off_x, off_y) = pattern.points8([s % aa; 8], [s / aa; 8], aa, xi);
     let f = |a: &[u32; 8]| f32x8::from(a.map(|v| v as f32));
     let (px, py) = (f(xs) + off_x, f(ys) + off_y);

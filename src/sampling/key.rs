@@ -133,8 +133,21 @@ impl SampleKey {
     /// with the paths `paths`, 8 at once.
     #[inline]
     pub fn uniform2x8_after(prefix: u64, paths: [u64; 8], dim: u32) -> (f32x8, f32x8) {
-        let streams = mix64x8(paths.map(|p| prefix ^ p));
+        Self::uniform2x8_of([prefix; 8], paths, dim)
+    }
+
+    /// [`uniform2_after`](Self::uniform2_after)`(prefix, dim)` of 8 keys given by their own
+    /// prefixes and paths, 8 at once.
+    #[inline]
+    pub fn uniform2x8_of(prefixes: [u64; 8], paths: [u64; 8], dim: u32) -> (f32x8, f32x8) {
+        let streams = mix64x8(std::array::from_fn(|l| prefixes[l] ^ paths[l]));
         uniform2x8(mix64x8(streams.map(|s| s ^ dim as u64)))
+    }
+
+    /// [`prefix_of`](Self::prefix_of) of 8 pixels' keys of one sample, 8 at once.
+    #[inline]
+    pub fn prefix_of8(seed_hash: u64, pixels: [u32; 8], sample: u32) -> [u64; 8] {
+        mix64x8(pixels.map(|p| seed_hash ^ ((p as u64) << 32 | sample as u64)))
     }
 }
 
