@@ -196,3 +196,49 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
     let expect: Vec<_> = rays.iter().map(|r| intersect_sphere(r, center, 1.5).map(|t| (0, t, 0.0, 0.0))).collect();
     check_lanes(&rays, &packet, &hits, &expect, &[3]);
 }
+
+/// The fused dot and cross products (Möller–Trumbore's arithmetic) round the same way in one
+/// lane and in eight, over magnitudes from 1e-20 to 1e20 where a lost rounding would show.
+#[test]
+fn fused_products_agree_lane_for_lane() {
+    use octoray::geometry::real::RealVec3;
+    use octoray::packet::ray_packet::Vec3x8;
+    // xorshift64: reproducible without another dependency.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for _ in 0..2000 {
+        let scale = 10f32.powi((next() % 41) as i32 - 20);
+        let mut unit = || (next() >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
+        let mut v = || Vec3::new(unit(), unit(), unit());
+        let a: [Vec3; 8] = std::array::from_fn(|_| v() * scale);
+        let b: [Vec3; 8] = std::array::from_fn(|_| v());
+        let pack =
+            |p: &[Vec3; 8]| Vec3x8 { x: p.map(|q| q.x).into(), y: p.map(|q| q.y).into(), z: p.map(|q| q.z).into() };
+        let (d8, c8) = (pack(&a).dot_fused(pack(&b)), pack(&a).cross_fused(pack(&b)));
+        for i in 0..8 {
+            assert_eq!(d8.as_array()[i].to_bits(), RealVec3::dot_fused(a[i], b[i]).to_bits(), "dot, lane {i}");
+            assert_eq!(
+                c8.lane(i).to_array().map(f32::to_bits),
+                RealVec3::cross_fused(a[i], b[i]).to_array().map(f32::to_bits)
+            );
+        }
+    }
+}
+
+/// `fmadd` rounds once exactly where the target has FMA: (1 + 2⁻¹²)² − (1 + 2⁻¹¹) is 2⁻²⁴,
+/// which a rounded product loses.
+#[test]
+fn fmadd_rounds_once_on_fma_targets() {
+    use octoray::geometry::real::fmadd;
+    let a = 1.0 + 2f32.powi(-12);
+    let r = fmadd(a, a, -(1.0 + 2f32.powi(-11)));
+    let fused = cfg!(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"));
+    assert_eq!(r, if fused { 2f32.powi(-24) } else { 0.0 });
+    let r8 = fmadd(wide::f32x8::splat(a), wide::f32x8::splat(a), wide::f32x8::splat(-(1.0 + 2f32.powi(-11))));
+    assert_eq!(r8.to_array(), [r; 8]);
+}

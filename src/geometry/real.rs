@@ -104,9 +104,63 @@ pub trait RealVec3<R>:
     fn is_finite(self) -> bool;
     fn recip(self) -> Self;
     fn any_orthonormal_pair(self) -> (Self, Self);
+    /// Dot product with fused multiply-adds, ((x·x' ) + y·y') + z·z' each addition fused with
+    /// the product it adds, where the target has FMA (x86-64-v3); elsewhere the same order
+    /// unfused. The packet kernels' `Vec3x8::dot_fused` rounds the same way, lane for lane.
+    fn dot_fused(self, o: Self) -> R;
+    /// Cross product with fused multiply-subtracts: x = y·z' − (z·y'), the second product
+    /// rounded, the subtraction fused (FMA targets; elsewhere unfused). As `Vec3x8::cross_fused`.
+    fn cross_fused(self, o: Self) -> Self;
     /// Per component: ±inf where a component is NaN on either side, else (min, max) of a, b —
     /// the slab of one axis (see [`crate::geometry::Aabb::intersect`]).
     fn slab(a: Self, b: Self) -> (Self, Self);
+}
+
+/// a·b + c, rounded once where the target has FMA (as `wide`'s `f32x8::mul_add` there), else
+/// rounded twice (as `wide`'s fallback): scalar and packet kernels pick the same form.
+#[inline(always)]
+pub fn fmadd<F: FusedMulAdd>(a: F, b: F, c: F) -> F {
+    a.fmadd(b, c)
+}
+
+/// The float types [`fmadd`] works on.
+pub trait FusedMulAdd: Copy {
+    fn fmadd(self, b: Self, c: Self) -> Self;
+}
+
+macro_rules! fused_impl {
+    ($f:ty) => {
+        impl FusedMulAdd for $f {
+            #[inline(always)]
+            fn fmadd(self, b: Self, c: Self) -> Self {
+                #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+                {
+                    self.mul_add(b, c)
+                }
+                #[cfg(not(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma")))]
+                {
+                    self * b + c
+                }
+            }
+        }
+    };
+}
+
+fused_impl!(f32);
+fused_impl!(f64);
+
+impl FusedMulAdd for wide::f32x8 {
+    #[inline(always)]
+    fn fmadd(self, b: Self, c: Self) -> Self {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+        {
+            self.mul_add(b, c)
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma")))]
+        {
+            self * b + c
+        }
+    }
 }
 
 macro_rules! real_impl {
@@ -211,6 +265,18 @@ macro_rules! real_impl {
             #[inline(always)]
             fn cross(self, o: Self) -> Self {
                 <$v>::cross(self, o)
+            }
+            #[inline(always)]
+            fn dot_fused(self, o: Self) -> $f {
+                fmadd(self.z, o.z, fmadd(self.y, o.y, self.x * o.x))
+            }
+            #[inline(always)]
+            fn cross_fused(self, o: Self) -> Self {
+                <$v>::new(
+                    fmadd(self.y, o.z, -(self.z * o.y)),
+                    fmadd(self.z, o.x, -(self.x * o.z)),
+                    fmadd(self.x, o.y, -(self.y * o.x)),
+                )
             }
             #[inline(always)]
             fn length(self) -> $f {

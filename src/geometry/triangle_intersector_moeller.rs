@@ -4,6 +4,12 @@
 //! and two edges (e1 = v1 − v0, e2 = v2 − v0); returns t in (tmin, tmax) and the barycentrics
 //! (u, v) of v1 and v2, so a hit point is v0 + u·e1 + v·e2. Rays parallel to the plane
 //! (det = 0) and non-finite results miss.
+//!
+//! The triple products are arranged as in Embree's Möller test (the normal e1 × e2 and the
+//! ray-relative vector (v0 − o) × d each serve two of them), and every dot and cross product
+//! uses fused multiply-adds where the target has them (`RealVec3::dot_fused`): 27 operations
+//! before the division instead of 41. The packet kernel does the same operations in the same
+//! order, so both give the same bits.
 
 use super::Ray;
 use super::real::{Real, RealVec3};
@@ -17,22 +23,25 @@ pub struct TriangleHit<R: Real = f32> {
 
 #[inline]
 pub fn intersect_triangle<R: Real>(ray: &Ray<R>, v0: R::V3, e1: R::V3, e2: R::V3) -> Option<TriangleHit<R>> {
-    let pvec = ray.dir.cross(e2);
-    let det = e1.dot(pvec);
+    // Cramer's rule on o + t·d = v0 + u·e1 + v·e2 in the form Embree uses, whose triple
+    // products share two vectors: with n = e1 × e2, c = v0 − o and r = c × d,
+    // det = n·d, u = r·e2 / det, v = −(r·e1) / det, t = c·n / det.
+    let n = e1.cross_fused(e2);
+    let det = n.dot_fused(ray.dir);
     if det == R::ZERO || !det.is_finite() {
         return None;
     }
     let inv_det = R::ONE / det;
-    let tvec = ray.origin - v0;
-    let u = tvec.dot(pvec) * inv_det;
+    let c = v0 - ray.origin;
+    let r = c.cross_fused(ray.dir);
+    let u = r.dot_fused(e2) * inv_det;
     if !(u >= R::ZERO && u <= R::ONE) {
         return None;
     }
-    let qvec = tvec.cross(e1);
-    let v = ray.dir.dot(qvec) * inv_det;
+    let v = -r.dot_fused(e1) * inv_det;
     if !(v >= R::ZERO && u + v <= R::ONE) {
         return None;
     }
-    let t = e2.dot(qvec) * inv_det;
+    let t = c.dot_fused(n) * inv_det;
     (t > ray.tmin && t < ray.tmax).then_some(TriangleHit { t, u, v })
 }

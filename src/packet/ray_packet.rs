@@ -1,6 +1,7 @@
 //! Eight rays in structure-of-arrays form, and their closest hits.
 
 use crate::geometry::Ray;
+use crate::geometry::real::fmadd;
 use glam::Vec3;
 use wide::f32x8;
 
@@ -26,6 +27,20 @@ impl Vec3x8 {
     #[inline]
     pub fn cross(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    /// Dot product with fused multiply-adds, lane for lane as `RealVec3::dot_fused` for f32.
+    #[inline]
+    pub fn dot_fused(self, o: Vec3x8) -> f32x8 {
+        fmadd(self.z, o.z, fmadd(self.y, o.y, self.x * o.x))
+    }
+    /// Cross product with fused multiply-subtracts, lane for lane as `RealVec3::cross_fused`.
+    #[inline]
+    pub fn cross_fused(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 {
+            x: fmadd(self.y, o.z, -(self.z * o.y)),
+            y: fmadd(self.z, o.x, -(self.x * o.z)),
+            z: fmadd(self.x, o.y, -(self.y * o.x)),
+        }
     }
     #[inline]
     pub fn scale(self, s: f32x8) -> Vec3x8 {
@@ -167,10 +182,12 @@ impl HitPacket {
         if bits == 0 {
             return;
         }
-        for (i, p) in self.prim.iter_mut().enumerate() {
-            if bits & (1 << i) != 0 {
-                *p = prim;
-            }
+        // Branch-free per lane (a blend once vectorised): which lanes a triangle hits is
+        // data, not a pattern the branch predictor learns.
+        let m: [f32; 8] = mask.to_array();
+        for (p, m) in self.prim.iter_mut().zip(m) {
+            let keep = !m.to_bits(); // mask lanes are all ones or all zeros
+            *p = (*p & keep) | (prim & !keep);
         }
         self.u = mask.select(u, self.u);
         self.v = mask.select(v, self.v);

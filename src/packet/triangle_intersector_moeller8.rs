@@ -72,6 +72,18 @@ impl TriangleBatch {
         (v(&self.p0), v(&self.p1), v(&self.p2))
     }
 
+    /// Möller–Trumbore's normals e1 × e2 of the 8 lanes (zeros for a watertight batch, which
+    /// needs none): one SIMD cross product per leaf instead of one per triangle test.
+    #[inline]
+    fn normals(&self) -> [[f32; 8]; 3] {
+        if self.test == TriangleTest::Watertight {
+            return [[0.0; 8]; 3];
+        }
+        let (_, e1, e2) = self.lanes();
+        let n = e1.cross_fused(e2);
+        [n.x.to_array(), n.y.to_array(), n.z.to_array()]
+    }
+
     /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
@@ -83,6 +95,7 @@ impl TriangleBatch {
     /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches).
     #[inline]
     pub fn intersect_packet_with(&self, rays: &mut RayPacket, hits: &mut HitPacket, sheared: Option<&ShearedRays8>) {
+        let normals = self.normals();
         for i in 0..self.len as usize {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             let (mask, t, u, v) = match (self.test, sheared) {
@@ -90,7 +103,7 @@ impl TriangleBatch {
                     triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
                 }
                 (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
-                (TriangleTest::Moeller, _) => intersect8(rays, p0, p1, p2),
+                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)),
             };
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], u, v);
@@ -107,6 +120,7 @@ impl TriangleBatch {
     /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller.
     #[inline]
     pub fn occluded_packet_with(&self, rays: &RayPacket, occluded: &mut f32x8, sheared: Option<&ShearedRays8>) {
+        let normals = self.normals();
         for i in 0..self.len as usize {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             *occluded |= match (self.test, sheared) {
@@ -114,7 +128,7 @@ impl TriangleBatch {
                     triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2).0
                 }
                 (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
-                (TriangleTest::Moeller, _) => intersect8(rays, p0, p1, p2).0,
+                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)).0,
             };
         }
     }
@@ -123,17 +137,23 @@ impl TriangleBatch {
 /// 8 rays against one triangle: (hit mask, t, u, v).
 #[inline]
 pub fn intersect8(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8) -> (f32x8, f32x8, f32x8, f32x8) {
-    let pvec = r.dir.cross(e2);
-    let det = e1.dot(pvec);
+    intersect8_normal(r, v0, e1, e2, e1.cross_fused(e2))
+}
+
+/// [`intersect8`] with the triangles' normals `n` = e1 × e2 (`cross_fused`) given: a batch
+/// computes its 8 normals once for all its tests.
+#[inline]
+pub fn intersect8_normal(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: Vec3x8) -> (f32x8, f32x8, f32x8, f32x8) {
+    let det = n.dot_fused(r.dir);
     let ok_det = !det.simd_eq(f32x8::ZERO) & det.is_finite();
     let inv_det = f32x8::splat(1.0) / det;
-    let tvec = r.origin - v0;
-    let u = tvec.dot(pvec) * inv_det;
+    let c = v0 - r.origin;
+    let rc = c.cross_fused(r.dir);
+    let u = rc.dot_fused(e2) * inv_det;
     let ok_u = u.simd_ge(f32x8::ZERO) & u.simd_le(f32x8::splat(1.0));
-    let qvec = tvec.cross(e1);
-    let v = r.dir.dot(qvec) * inv_det;
+    let v = -rc.dot_fused(e1) * inv_det;
     let ok_v = v.simd_ge(f32x8::ZERO) & (u + v).simd_le(f32x8::splat(1.0));
-    let t = e2.dot(qvec) * inv_det;
+    let t = c.dot_fused(n) * inv_det;
     let ok_t = t.simd_gt(r.tmin) & t.simd_lt(r.tmax);
     (ok_det & ok_u & ok_v & ok_t, t, u, v)
 }
