@@ -76,7 +76,7 @@ struct Args {
     /// Threads of the BVH build (the tree does not depend on it).
     #[arg(long, default_value_t = 1)]
     build_threads: usize,
-    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-binary | single | sorted.
+    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
     /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a
@@ -322,6 +322,11 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
     match name {
         "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
         "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(PacketTree::Wide), single: false })),
+        "packet-noleafcull" => {
+            let mut bvh = packet_bvh(PacketTree::Wide);
+            bvh.cull_leaves = false;
+            Ok(Box::new(PacketEngine { bvh, single: false }))
+        }
         "packet-nofrustum" | "packet-lanes" => {
             let mut bvh = packet_bvh(PacketTree::Wide);
             bvh.cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
@@ -339,7 +344,7 @@ fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<B
             }))
         }
         _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-binary, single, sorted)"
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted)"
         )),
     }
 }

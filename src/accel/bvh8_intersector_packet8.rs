@@ -108,7 +108,7 @@ impl Bvh8 {
                     pbvh.single_lane_wide(r, rays, hits, lane, any_hit);
                 }
             } else if r & LEAF_BIT != 0 {
-                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, sheared.as_ref(), any_hit);
+                pbvh.leaf_packet(&leaf_of(pbvh, r), rays, hits, sheared.as_ref(), any_hit, frustum.as_ref());
             } else {
                 let n = &self.nodes[r as usize];
                 // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.

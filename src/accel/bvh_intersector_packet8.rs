@@ -14,6 +14,7 @@
 
 use super::bvh::{BuildOptions, Bvh, BvhNode, traverse_binary};
 use super::bvh8::Bvh8;
+use super::packet_frustum::PacketFrustum;
 use super::{Hit, PrimitiveSet};
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::triangle_intersector_watertight::ShearedRay;
@@ -59,6 +60,10 @@ pub struct PacketBvh {
     pub watertight: bool,
     /// How one-octant packets on the 8-wide tree choose a node's children.
     pub cull: PacketCull,
+    /// Packets with a frustum (`Frustum`, `FrustumThenLanes`) test the boxes of a leaf's
+    /// primitives (8 triangles, 8 spheres) against it and skip those it misses. Measured:
+    /// PERF.md §5.
+    pub cull_leaves: bool,
 }
 
 /// How a one-octant packet on the 8-wide tree decides which children of a node it enters.
@@ -145,6 +150,7 @@ impl PacketBvh {
             bvh8: Bvh8 { nodes: Vec::new(), root: u32::MAX },
             packet_tree: PacketTree::Wide,
             cull: PacketCull::Frustum,
+            cull_leaves: true,
             watertight: prims.triangle_test == TriangleTest::Watertight,
         };
         p.bvh8 = Bvh8::from_binary(&p);
@@ -287,7 +293,7 @@ impl PacketBvh {
                     }
                 }
             } else if n.is_leaf() {
-                self.leaf_packet(&Leaf::of(n), rays, hits, sheared.as_ref(), any_hit);
+                self.leaf_packet(&Leaf::of(n), rays, hits, sheared.as_ref(), any_hit, None);
             } else {
                 let (a, b) = (n.first as usize, n.first as usize + 1);
                 let (ma, ta) = Self::box8(&self.nodes[a], rays);
@@ -359,22 +365,30 @@ impl PacketBvh {
         hits: &mut HitPacket,
         sheared: Option<&ShearedRays8>,
         any_hit: bool,
+        frustum: Option<&PacketFrustum>,
     ) {
+        let frustum = frustum.filter(|_| self.cull_leaves);
+        let triangles = |b: &TriangleBatch| frustum.map_or(u32::MAX, |f| f.triangles(b));
+        let spheres = |b: &SphereBatch| frustum.map_or(u32::MAX, |f| f.spheres(b));
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].occluded_packet_with(rays, &mut occ, sheared);
+                let b = &self.triangle_batches[leaf.triangles as usize];
+                b.occluded_packet_with(rays, &mut occ, sheared, triangles(b));
             }
             if leaf.spheres != NONE {
-                self.sphere_batches[leaf.spheres as usize].occluded_packet(rays, &mut occ);
+                let b = &self.sphere_batches[leaf.spheres as usize];
+                b.occluded_packet_with(rays, &mut occ, spheres(b));
             }
             hits.hit = occ;
         } else {
             if leaf.triangles != NONE {
-                self.triangle_batches[leaf.triangles as usize].intersect_packet_with(rays, hits, sheared);
+                let b = &self.triangle_batches[leaf.triangles as usize];
+                b.intersect_packet_with(rays, hits, sheared, triangles(b));
             }
             if leaf.spheres != NONE {
-                self.sphere_batches[leaf.spheres as usize].intersect_packet(rays, hits);
+                let b = &self.sphere_batches[leaf.spheres as usize];
+                b.intersect_packet_with(rays, hits, spheres(b));
             }
         }
     }

@@ -3,7 +3,7 @@
 //! Same operations in the same order as `geometry::sphere_intersector`, lane for lane: a lane
 //! hits exactly when the scalar kernel would, with the same t bits.
 
-use super::ray_packet::{HitPacket, RayPacket, Vec3x8};
+use super::ray_packet::{HitPacket, RayPacket, Vec3x8, lanes_in};
 use glam::Vec3;
 use wide::f32x8;
 
@@ -42,7 +42,14 @@ impl SphereBatch {
 
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
-        for i in 0..self.len as usize {
+        self.intersect_packet_with(rays, hits, u32::MAX);
+    }
+
+    /// [`intersect_packet`](Self::intersect_packet) for the spheres in `spheres` only (bit i:
+    /// lane i).
+    #[inline]
+    pub fn intersect_packet_with(&self, rays: &mut RayPacket, hits: &mut HitPacket, spheres: u32) {
+        for i in lanes_in(spheres, self.len) {
             let (mask, t) = intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i]));
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], f32x8::ZERO, f32x8::ZERO);
@@ -51,7 +58,13 @@ impl SphereBatch {
 
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
-        for i in 0..self.len as usize {
+        self.occluded_packet_with(rays, occluded, u32::MAX);
+    }
+
+    /// [`occluded_packet`](Self::occluded_packet) for the spheres in `spheres` only.
+    #[inline]
+    pub fn occluded_packet_with(&self, rays: &RayPacket, occluded: &mut f32x8, spheres: u32) {
+        for i in lanes_in(spheres, self.len) {
             *occluded |= intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i])).0;
         }
     }

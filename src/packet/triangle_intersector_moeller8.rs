@@ -4,7 +4,7 @@
 //! Same algorithm and operation order as `geometry::triangle_intersector_moeller`, lane for
 //! lane: a lane hits exactly when the scalar kernel would, with the same t, u and v bits.
 
-use super::ray_packet::{HitPacket, RayPacket, Vec3x8};
+use super::ray_packet::{HitPacket, RayPacket, Vec3x8, lanes_in};
 use super::triangle_intersector_watertight8::{self, ShearedRays8};
 use crate::accel::primitives::TriangleEdges;
 use crate::geometry::TriangleTest;
@@ -88,15 +88,22 @@ impl TriangleBatch {
     #[inline]
     pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
-        self.intersect_packet_with(rays, hits, sheared.as_ref());
+        self.intersect_packet_with(rays, hits, sheared.as_ref(), u32::MAX);
     }
 
     /// [`intersect_packet`](Self::intersect_packet) with the packet's watertight shear
-    /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches).
+    /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches),
+    /// for the triangles in `triangles` only (bit i: lane i; the others are skipped).
     #[inline]
-    pub fn intersect_packet_with(&self, rays: &mut RayPacket, hits: &mut HitPacket, sheared: Option<&ShearedRays8>) {
+    pub fn intersect_packet_with(
+        &self,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: Option<&ShearedRays8>,
+        triangles: u32,
+    ) {
         let normals = self.normals();
-        for i in 0..self.len as usize {
+        for i in lanes_in(triangles, self.len) {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             let (mask, t, u, v) = match (self.test, sheared) {
                 (TriangleTest::Watertight, Some(s)) => {
@@ -114,14 +121,21 @@ impl TriangleBatch {
     #[inline]
     pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
-        self.occluded_packet_with(rays, occluded, sheared.as_ref());
+        self.occluded_packet_with(rays, occluded, sheared.as_ref(), u32::MAX);
     }
 
-    /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller.
+    /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller, for
+    /// the triangles in `triangles` only.
     #[inline]
-    pub fn occluded_packet_with(&self, rays: &RayPacket, occluded: &mut f32x8, sheared: Option<&ShearedRays8>) {
+    pub fn occluded_packet_with(
+        &self,
+        rays: &RayPacket,
+        occluded: &mut f32x8,
+        sheared: Option<&ShearedRays8>,
+        triangles: u32,
+    ) {
         let normals = self.normals();
-        for i in 0..self.len as usize {
+        for i in lanes_in(triangles, self.len) {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             *occluded |= match (self.test, sheared) {
                 (TriangleTest::Watertight, Some(s)) => {
