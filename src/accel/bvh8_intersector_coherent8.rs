@@ -9,8 +9,9 @@
 //! skipped. A leaf child that passes gets the lanes' own box test too (a leaf test costs
 //! 8 triangle tests); in a leaf some lane enters, the frustum tests the 8 triangles' (or
 //! spheres') own boxes (one test for all 8, `PacketFrustum::triangles`), and only those that
-//! pass meet the 8 lanes in the packet leaf kernels (most triangles of a visited leaf hit no lane: 93% of the tests
-//! on the bunny's primary rays did); after it the frustum's tmax shrinks to the lanes' largest.
+//! pass meet the 8 lanes in the packet leaf kernels (most triangles of a visited leaf hit no
+//! lane: 93% of the tests on the bunny's primary rays did); after it the frustum's tmax
+//! shrinks to the lanes' largest.
 //!
 //! Where the frustum is much wider than the rays (lanes far apart, as where a compacted list
 //! of shadow rays wraps from one image row to the next), it passes leaves no lane enters.
@@ -24,9 +25,10 @@
 //! a leaf visited only because of the frustum adds no wrong hit (its hits are real and the
 //! leaf kernels keep the closest). A primitive is skipped only where the frustum misses the
 //! box the BVH builder puts around it, widened as the node boxes' test is, so as a leaf of
-//! its own it would have been skipped too (`packet_frustum`'s tests check that no triangle a
-//! lane hits is culled, axis-aligned, sliver, tiny and huge ones included). Each lane's closest hit therefore has the scalar t, u, v
-//! (the primitive may differ only where two primitives give exactly the same t). Only for
+//! its own it would have been skipped too (`packet_frustum`'s tests check that no primitive a
+//! lane hits is culled, axis-aligned, sliver, tiny and huge triangles included). Each lane's
+//! closest hit therefore has the scalar t, u, v (the primitive may differ only where two
+//! primitives give exactly the same t). Only for
 //! one-octant packets with finite reciprocal directions, as the frustum needs.
 //!
 //! Costs more than the per-lane traversal when the frustum is wider than the rays but not

@@ -163,6 +163,18 @@ mod tests {
     use crate::testutil::SceneRng;
     use glam::Vec3;
 
+    /// The frustum of 8 rays, if they are a packet the coherent traversal takes: one direction
+    /// octant and finite reciprocals.
+    fn coherent_frustum(rays: &[Ray]) -> Option<PacketFrustum> {
+        let sign = |d: Vec3| [d.x < 0.0, d.y < 0.0, d.z < 0.0];
+        let neg = sign(rays[0].dir);
+        if rays.iter().any(|r| sign(r.dir) != neg || !(Vec3::ONE / r.dir).is_finite()) {
+            return None;
+        }
+        let packet = RayPacket::from_rays(rays);
+        Some(PacketFrustum::new(&packet, packet.active(), neg))
+    }
+
     /// A triangle of one of the hard kinds: ordinary, axis-aligned (a flat box), a sliver,
     /// tiny and far from the rays, or huge.
     fn triangle(rng: &mut SceneRng) -> [Vec3; 3] {
@@ -214,14 +226,9 @@ mod tests {
                 let tmax = if rng.chance(0.2) { (p - o).length() * rng.range(0.9, 1.1) } else { f32::INFINITY };
                 rays.push(Ray { origin: o, dir: p - o, tmin: 0.0, tmax });
             }
-            // One octant and finite reciprocals, as the coherent traversal requires.
-            let sign = |d: Vec3| [d.x < 0.0, d.y < 0.0, d.z < 0.0];
-            let neg = sign(rays[0].dir);
-            if rays.iter().any(|r| sign(r.dir) != neg || !(Vec3::ONE / r.dir).is_finite()) {
+            let Some(frustum) = coherent_frustum(&rays) else {
                 continue;
-            }
-            let packet = RayPacket::from_rays(&rays);
-            let frustum = PacketFrustum::new(&packet, packet.active(), neg);
+            };
             for test in [TriangleTest::Moeller, TriangleTest::Watertight] {
                 let batch = match test {
                     TriangleTest::Moeller => {
@@ -287,13 +294,9 @@ mod tests {
                     Ray { origin: o, dir: p - o, tmin: 0.0, tmax: f32::INFINITY }
                 })
                 .collect();
-            let sign = |d: Vec3| [d.x < 0.0, d.y < 0.0, d.z < 0.0];
-            let neg = sign(rays[0].dir);
-            if rays.iter().any(|r| sign(r.dir) != neg || !(Vec3::ONE / r.dir).is_finite()) {
+            let Some(frustum) = coherent_frustum(&rays) else {
                 continue;
-            }
-            let packet = RayPacket::from_rays(&rays);
-            let frustum = PacketFrustum::new(&packet, packet.active(), neg);
+            };
             let kept = frustum.spheres(&SphereBatch::new(&spheres));
             for (i, &(_, c, r)) in spheres.iter().enumerate() {
                 if rays.iter().any(|ray| intersect_sphere(ray, c, r).is_some()) {

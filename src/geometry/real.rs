@@ -104,7 +104,7 @@ pub trait RealVec3<R>:
     fn is_finite(self) -> bool;
     fn recip(self) -> Self;
     fn any_orthonormal_pair(self) -> (Self, Self);
-    /// Dot product with fused multiply-adds, ((x·x' ) + y·y') + z·z' each addition fused with
+    /// Dot product with fused multiply-adds, (x·x' + y·y') + z·z' each addition fused with
     /// the product it adds, where the target has FMA (x86-64-v3); elsewhere the same order
     /// unfused. The packet kernels' `Vec3x8::dot_fused` rounds the same way, lane for lane.
     fn dot_fused(self, o: Self) -> R;
@@ -148,20 +148,7 @@ macro_rules! fused_impl {
 
 fused_impl!(f32);
 fused_impl!(f64);
-
-impl FusedMulAdd for wide::f32x8 {
-    #[inline(always)]
-    fn fmadd(self, b: Self, c: Self) -> Self {
-        #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
-        {
-            self.mul_add(b, c)
-        }
-        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma")))]
-        {
-            self * b + c
-        }
-    }
-}
+fused_impl!(wide::f32x8);
 
 macro_rules! real_impl {
     ($f:ty, $v:ty, $name:literal) => {

@@ -7,8 +7,9 @@
 //!
 //! The triple products are arranged as in Embree's Möller test (the normal e1 × e2 and the
 //! ray-relative vector (v0 − o) × d each serve two of them), and every dot and cross product
-//! uses fused multiply-adds where the target has them (`RealVec3::dot_fused`): 27 operations
-//! before the division instead of 41. The packet kernel does the same operations in the same
+//! uses fused multiply-adds where the target has them (`RealVec3::dot_fused`): 27 arithmetic
+//! operations for the products instead of 41 (21 in the packet kernel, which computes n once
+//! per 8-triangle leaf). The packet kernel does the same operations in the same
 //! order, so both give the same bits.
 
 use super::Ray;
