@@ -203,18 +203,10 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
 fn fused_products_agree_lane_for_lane() {
     use octoray::geometry::real::RealVec3;
     use octoray::packet::ray_packet::Vec3x8;
-    // xorshift64: reproducible without another dependency.
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut rng = octoray::testutil::SceneRng::new(3);
     for _ in 0..2000 {
-        let scale = 10f32.powi((next() % 41) as i32 - 20);
-        let mut unit = || (next() >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
-        let mut v = || Vec3::new(unit(), unit(), unit());
+        let scale = 10f32.powi(rng.below(41) as i32 - 20);
+        let mut v = || rng.vec3(-1.0, 1.0);
         let a: [Vec3; 8] = std::array::from_fn(|_| v() * scale);
         let b: [Vec3; 8] = std::array::from_fn(|_| v());
         let pack =
