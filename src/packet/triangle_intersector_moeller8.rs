@@ -102,8 +102,13 @@ impl TriangleBatch {
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
+        let mut lanes = lanes_in(triangles, self.len).peekable();
+        if lanes.peek().is_none() {
+            // Every triangle culled: no normals needed.
+            return;
+        }
         let normals = self.normals();
-        for i in lanes_in(triangles, self.len) {
+        for i in lanes {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             let (mask, t, u, v) = match (self.test, sheared) {
                 (TriangleTest::Watertight, Some(s)) => {
@@ -134,8 +139,13 @@ impl TriangleBatch {
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
+        let mut lanes = lanes_in(triangles, self.len).peekable();
+        if lanes.peek().is_none() {
+            // Every triangle culled: no normals needed.
+            return;
+        }
         let normals = self.normals();
-        for i in lanes_in(triangles, self.len) {
+        for i in lanes {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             *occluded |= match (self.test, sheared) {
                 (TriangleTest::Watertight, Some(s)) => {
