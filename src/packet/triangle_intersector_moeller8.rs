@@ -72,6 +72,36 @@ impl TriangleBatch {
         (v(&self.p0), v(&self.p1), v(&self.p2))
     }
 
+    /// Runs the test of every triangle in `triangles` (bit i: lane i) against the 8 rays, in
+    /// lane order, and hands each result (hit mask, t, u, v) to `f` with the rays, which `f`
+    /// may shorten before the next test. A batch with no triangle left computes nothing.
+    #[inline(always)]
+    fn each_test(
+        &self,
+        triangles: u32,
+        rays: &mut RayPacket,
+        sheared: Option<&ShearedRays8>,
+        mut f: impl FnMut(&mut RayPacket, usize, (f32x8, f32x8, f32x8, f32x8)),
+    ) {
+        let mut lanes = lanes_in(triangles, self.len).peekable();
+        if lanes.peek().is_none() {
+            // Every triangle culled: no normals needed.
+            return;
+        }
+        let normals = self.normals();
+        for i in lanes {
+            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
+            let result = match (self.test, sheared) {
+                (TriangleTest::Watertight, Some(s)) => {
+                    triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
+                }
+                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
+                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)),
+            };
+            f(rays, i, result);
+        }
+    }
+
     /// Möller–Trumbore's normals e1 × e2 of the 8 lanes (zeros for a watertight batch, which
     /// needs none): one SIMD cross product per leaf instead of one per triangle test.
     #[inline]
@@ -102,24 +132,10 @@ impl TriangleBatch {
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
-        let mut lanes = lanes_in(triangles, self.len).peekable();
-        if lanes.peek().is_none() {
-            // Every triangle culled: no normals needed.
-            return;
-        }
-        let normals = self.normals();
-        for i in lanes {
-            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
-            let (mask, t, u, v) = match (self.test, sheared) {
-                (TriangleTest::Watertight, Some(s)) => {
-                    triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
-                }
-                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
-                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)),
-            };
+        self.each_test(triangles, rays, sheared, |rays, i, (mask, t, u, v)| {
             rays.tmax = mask.select(t, rays.tmax);
             hits.record(mask, self.prim[i], u, v);
-        }
+        });
     }
 
     /// Shadow rays: lanes of `occluded` become set when any triangle lies within (tmin, tmax).
@@ -139,22 +155,9 @@ impl TriangleBatch {
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
-        let mut lanes = lanes_in(triangles, self.len).peekable();
-        if lanes.peek().is_none() {
-            // Every triangle culled: no normals needed.
-            return;
-        }
-        let normals = self.normals();
-        for i in lanes {
-            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
-            *occluded |= match (self.test, sheared) {
-                (TriangleTest::Watertight, Some(s)) => {
-                    triangle_intersector_watertight8::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2).0
-                }
-                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
-                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)).0,
-            };
-        }
+        // A copy the tests only read (inlined, it stays in registers).
+        let mut rays = *rays;
+        self.each_test(triangles, &mut rays, sheared, |_, _, (mask, ..)| *occluded |= mask);
     }
 }
 
