@@ -59,6 +59,15 @@ pub struct Bvh8Node {
     pub child: [u32; 8],
 }
 
+impl Bvh8Node {
+    /// Bit i set: slot i holds a child.
+    #[inline(always)]
+    pub fn occupied(&self) -> u32 {
+        use wide::u32x8;
+        !u32x8::from(self.child).simd_eq(u32x8::splat(EMPTY)).to_bitmask() & 0xff
+    }
+}
+
 pub struct Bvh8 {
     pub nodes: Vec<Bvh8Node>,
     /// The root's own child reference (a leaf for tiny scenes).
@@ -197,27 +206,39 @@ impl Bvh8 {
                     exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv_far[a]);
                 }
             }
-            let mut bits = enter.simd_le(exit).to_bitmask();
+            // Empty slots never pass (an all-+inf box passes a ray with tmax = inf and a
+            // positive direction, so they are masked out here).
+            let mut bits = enter.simd_le(exit).to_bitmask() & n.occupied();
             if bits == 0 {
                 continue;
             }
             let tn = enter.to_array();
-            // Push the hit children farthest first, so the nearest is popped next.
+            let i0 = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if bits == 0 {
+                // One child: visited next, nothing stacked (most nodes).
+                let c = n.child[i0];
+                self.prefetch_child(pbvh, c);
+                next = Some((c, tn[i0]));
+                continue;
+            }
+            // Two or more: pushed farthest first, so the nearest is popped next (for any hit,
+            // in slot order: the order does not change whether a hit is found, and sorting
+            // cost more than it saved, PERF.md §5).
             let mut order = [(0.0f32, 0u32); 8];
-            let mut k = 0;
+            order[0] = (tn[i0], n.child[i0]);
+            let mut k = 1;
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if n.child[i] != EMPTY {
-                    order[k] = (tn[i], n.child[i]);
-                    k += 1;
-                }
+                order[k] = (tn[i], n.child[i]);
+                k += 1;
             }
             let order = &mut order[..k];
-            sort_farthest_first(order, |o| o.0);
-            let Some((&(t_near, nearest), farther)) = order.split_last() else {
-                continue;
-            };
+            if !any_hit {
+                sort_farthest_first(order, |o| o.0);
+            }
+            let (&(t_near, nearest), farther) = order.split_last().expect("two or more children");
             self.prefetch_child(pbvh, nearest);
             next = Some((nearest, t_near));
             for &(t, c) in farther.iter() {

@@ -4,7 +4,8 @@
 //!
 //! A node costs one frustum test of its 8 child boxes (`packet_frustum.rs`), the same work as
 //! one single ray's node test, instead of one 8-lane slab test per child. The children that
-//! pass are visited nearest first by the frustum's entry bound; the stack holds one scalar
+//! pass are visited nearest first by the frustum's entry bound (closest hits; occlusion takes
+//! them in slot order, which finds the same answer without the sort); the stack holds one scalar
 //! bound per entry, and an entry whose bound lies beyond the largest tmax of the lanes is
 //! skipped. A leaf child that passes gets the lanes' own box test too (a leaf test costs
 //! 8 triangle tests); in a leaf some lane enters, the frustum tests the 8 triangles' (or
@@ -133,10 +134,12 @@ impl Bvh8 {
                 k += 1;
             }
             let order = &mut order[..k];
-            sort_farthest_first(order, |o| o.0);
+            if !any_hit {
+                sort_farthest_first(order, |o| o.0);
+            }
             if wasted > HAND_OVER_AFTER && wasted > useful {
                 // The frustum is much wider than the rays: the lanes' own traversal finishes
-                // this node's children and everything on the stack, nearest first.
+                // this node's children and everything on the stack, in the order above.
                 let rest = order.iter().rev().map(|&(t, c)| (c, t));
                 // SAFETY: every entry below `sp` was written before `sp` passed it.
                 let stacked = (0..sp).rev().map(|j| unsafe { stack[j].assume_init_read() });

@@ -8,7 +8,7 @@
 //! enter. Every remaining child box
 //! is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
-//! last so it is popped next. A popped entry is re-checked against the lanes' current tmax, so
+//! last so it is popped next (occlusion pushes them in slot order: no sort). A popped entry is re-checked against the lanes' current tmax, so
 //! subtrees behind a closer hit are skipped lane by lane. When at most `single_ray_threshold`
 //! lanes still want a subtree, each finishes it alone through the single-ray BVH8 traversal.
 //!
@@ -138,7 +138,9 @@ impl Bvh8 {
                     }
                 }
                 let order = &mut order[..k];
-                sort_farthest_first(order, |o| o.0);
+                if !any_hit {
+                    sort_farthest_first(order, |o| o.0);
+                }
                 for &(_, c, i) in order.iter() {
                     // SAFETY: `order` names only slots whose entry vector was written above.
                     let t = unsafe { entry[i].assume_init_read() };
