@@ -14,17 +14,18 @@
 //! point's rays next to each other so packets stay coherent. When self hits are counted, each
 //! ray is shaded by [`shade`] itself.
 //!
-//! Stages are built only when a tile needs them: the queue of depth d + 1 is made the first time
-//! a ray of that depth is spawned, so a scene without reflective or transmissive materials has
-//! one ray queue (and no secondary stage) per worker. Each stage is timed once per queue it
+//! Stages are built only when a worker needs them: the queue of depth d + 1 is made the first
+//! time a ray of that depth is spawned, so a scene without reflective or transmissive materials
+//! has one ray queue (and no secondary stage) per worker. Each stage is timed once per queue it
 //! processes (not per ray), nested stages subtracted from the stage that triggered them: see
 //! [`StageClock`].
 //!
 //! Every queue has a fixed capacity: a full queue is processed before more rays are added
 //! (a full next-depth queue is processed first, depth first), so the memory per worker is
 //! bounded by `QUEUE_CAPACITY × (max depth + 1)` rays, whatever the sample counts. Queues live
-//! in a bumpalo arena per worker that is reset between tiles: nothing in the stage loop
-//! allocates from the global heap.
+//! in a bumpalo arena per worker, made with the worker and emptied (lengths set to 0, nothing
+//! cleared) between the tiles it takes: nothing in the stage loop allocates from the global
+//! heap. (Made per tile, zero-filled, they were 17% of soft_shadow's instructions.)
 
 use super::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
 use super::framebuffer::{PixelSum, to_fixed8};
@@ -47,6 +48,7 @@ use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use wide::f32x8;
 
@@ -654,75 +656,89 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 }
 
-/// Renders one tile with the packet engine into `bump`'s memory; returns its pixels.
-fn render_tile(
-    scene: &Scene,
-    prims: &PrimitiveSet,
-    bvh: &PacketBvh,
-    frame: &CameraFrame,
-    tile: Region,
-    capacity: usize,
-    bump: &Bump,
-) -> (Vec<Vec3>, TraceStats, QueueMemory, StageTimes) {
-    let aa = scene.settings.aa;
-    let depth = scene.settings.max_depth as usize;
-    // Only the camera rays' queue now; deeper ones are made when a ray is spawned into them.
-    let mut queues = BVec::with_capacity_in(depth + 1, bump);
-    queues.push(RayQueue::new(bump, capacity));
-    let (w, h) = (tile.width(), tile.height());
-    let mut fb = BVec::with_capacity_in((w * h) as usize, bump);
-    fb.resize((w * h) as usize, PixelSum::default());
-    let mut e = TileEngine {
-        scene,
-        prims,
-        bvh,
-        aa_weight: 1.0 / (aa * aa) as f32,
-        capacity,
-        queues,
-        shadows: ShadowQueue::new(bump, capacity),
-        fb,
-        has_point_lights: scene.lights.iter().any(|l| !has_disk(l)),
-        has_disk_lights: scene.lights.iter().any(has_disk),
-        stats: TraceStats::default(),
-        peak_queue: 0,
-        clock: StageClock::default(),
-        bump,
-    };
-    let seed = scene.settings.seed;
-    let width = scene.camera.width;
-    // Camera stage: per sub-sample, 4×2 pixel blocks, one packet each.
-    let timer = e.clock.start();
-    for s in 0..aa * aa {
-        for by in (tile.y0..tile.y1).step_by(2) {
-            for bx in (tile.x0..tile.x1).step_by(4) {
-                if e.queues[0].len() + 8 > capacity {
-                    e.process(0);
-                }
-                let pattern = scene.settings.pattern;
-                if bx + 4 <= tile.x1 && by + 2 <= tile.y1 {
-                    // A whole block: its 8 rays made 8 lanes at once, in the same order.
-                    let xs = std::array::from_fn(|i| bx + (i as u32 % 4));
-                    let ys = std::array::from_fn(|i| by + (i as u32 / 4));
-                    let rays = camera_rays8(frame, seed, width, &xs, &ys, s, aa, pattern);
-                    let slots = std::array::from_fn(|i| (ys[i] - tile.y0) * w + (xs[i] - tile.x0));
-                    e.queues[0].push_camera8(frame.eye, &rays, &slots);
-                } else {
-                    for y in by..(by + 2).min(tile.y1) {
-                        for x in bx..(bx + 4).min(tile.x1) {
-                            let pr = camera_ray(frame, seed, width, x, y, s, aa, pattern);
-                            e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
-                        }
-                    }
-                }
-                e.peak_queue = e.peak_queue.max(e.queues[0].len());
-            }
+impl<'a, 'b> TileEngine<'a, 'b> {
+    /// A worker's engine: its queues live in `bump` for all the tiles it renders (only the
+    /// camera rays' queue now; deeper ones are made when a ray is spawned into them).
+    fn new(
+        scene: &'a Scene,
+        prims: &'a PrimitiveSet,
+        bvh: &'a PacketBvh,
+        capacity: usize,
+        tile_pixels: usize,
+        bump: &'b Bump,
+    ) -> Self {
+        let aa = scene.settings.aa;
+        let depth = scene.settings.max_depth as usize;
+        let mut queues = BVec::with_capacity_in(depth + 1, bump);
+        queues.push(RayQueue::new(bump, capacity));
+        TileEngine {
+            scene,
+            prims,
+            bvh,
+            aa_weight: 1.0 / (aa * aa) as f32,
+            capacity,
+            queues,
+            shadows: ShadowQueue::new(bump, capacity),
+            fb: BVec::with_capacity_in(tile_pixels, bump),
+            has_point_lights: scene.lights.iter().any(|l| !has_disk(l)),
+            has_disk_lights: scene.lights.iter().any(has_disk),
+            stats: TraceStats::default(),
+            peak_queue: 0,
+            clock: StageClock::default(),
+            bump,
         }
     }
-    e.clock.stop(Stage::Camera, timer);
-    e.drain();
-    let memory =
-        QueueMemory { peak_queue_rays: e.peak_queue, arena_bytes: bump.allocated_bytes(), ray_queues: e.queues.len() };
-    (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory, e.clock.times)
+
+    /// Renders one tile (every queue is empty before and after); returns its pixels.
+    fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (Vec<Vec3>, TraceStats, QueueMemory, StageTimes) {
+        let (scene, capacity) = (self.scene, self.capacity);
+        let aa = scene.settings.aa;
+        let (w, h) = (tile.width(), tile.height());
+        self.fb.clear();
+        self.fb.resize((w * h) as usize, PixelSum::default());
+        self.stats = TraceStats::default();
+        self.clock = StageClock::default();
+        self.peak_queue = 0;
+        let e = self;
+        let seed = scene.settings.seed;
+        let width = scene.camera.width;
+        // Camera stage: per sub-sample, 4×2 pixel blocks, one packet each.
+        let timer = e.clock.start();
+        for s in 0..aa * aa {
+            for by in (tile.y0..tile.y1).step_by(2) {
+                for bx in (tile.x0..tile.x1).step_by(4) {
+                    if e.queues[0].len() + 8 > capacity {
+                        e.process(0);
+                    }
+                    let pattern = scene.settings.pattern;
+                    if bx + 4 <= tile.x1 && by + 2 <= tile.y1 {
+                        // A whole block: its 8 rays made 8 lanes at once, in the same order.
+                        let xs = std::array::from_fn(|i| bx + (i as u32 % 4));
+                        let ys = std::array::from_fn(|i| by + (i as u32 / 4));
+                        let rays = camera_rays8(frame, seed, width, &xs, &ys, s, aa, pattern);
+                        let slots = std::array::from_fn(|i| (ys[i] - tile.y0) * w + (xs[i] - tile.x0));
+                        e.queues[0].push_camera8(frame.eye, &rays, &slots);
+                    } else {
+                        for y in by..(by + 2).min(tile.y1) {
+                            for x in bx..(bx + 4).min(tile.x1) {
+                                let pr = camera_ray(frame, seed, width, x, y, s, aa, pattern);
+                                e.queues[0].push(&pr, (y - tile.y0) * w + (x - tile.x0));
+                            }
+                        }
+                    }
+                    e.peak_queue = e.peak_queue.max(e.queues[0].len());
+                }
+            }
+        }
+        e.clock.stop(Stage::Camera, timer);
+        e.drain();
+        let memory = QueueMemory {
+            peak_queue_rays: e.peak_queue,
+            arena_bytes: e.bump.allocated_bytes(),
+            ray_queues: e.queues.len(),
+        };
+        (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory, e.clock.times)
+    }
 }
 
 /// What one worker's queues used for a tile.
@@ -775,22 +791,37 @@ pub(super) fn render_region(
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = opts.tile_size.max(1) as usize;
     let capacity = arena_bound(scene.settings.max_depth, queue, ts * ts);
-    let done: Vec<_> = tiles(region, opts.tile_size.max(1), opts.tile_order)
+    let tiles = tiles(region, opts.tile_size.max(1), opts.tile_order);
+    // Each worker takes the next tile in order until none is left, and keeps its arena and
+    // queues from tile to tile (made once, not cleared and refilled per tile). What a tile
+    // renders depends only on the tile, not on which worker took it or when.
+    let next = AtomicUsize::new(0);
+    let workers = rayon::current_num_threads().clamp(1, tiles.len().max(1));
+    let mut done: Vec<_> = (0..workers)
         .into_par_iter()
-        .map_init(
-            || Bump::with_capacity(capacity),
-            |bump, tile| {
-                bump.reset();
-                let out = render_tile(scene, prims, bvh, &frame, tile, queue, bump);
+        .flat_map_iter(|_| {
+            let bump = Bump::with_capacity(capacity);
+            let mut engine = TileEngine::new(scene, prims, bvh, queue, ts * ts, &bump);
+            let mut out = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&tile) = tiles.get(i) else { break };
+                let (px, st, memory, times) = engine.render_tile(&frame, tile);
                 progress((tile.width() * tile.height()) as u64);
-                (tile, out.0, out.1, out.2, out.3)
-            },
-        )
+                out.push((i, tile, px, st, memory, times));
+            }
+            out
+        })
         .collect();
-    let memory = done.iter().fold(QueueMemory::default(), |m, d| m.max(d.3));
-    let mut times = StageTimes::default();
-    for d in &done {
-        times += d.4;
-    }
-    (done.into_iter().map(|(t, px, st, _, _)| (t, px, st)).collect(), memory, times)
+    done.sort_unstable_by_key(|d| d.0);
+    let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
+    let tiles = done
+        .into_iter()
+        .map(|(_, tile, px, st, m, t)| {
+            memory = memory.max(m);
+            times += t;
+            (tile, px, st)
+        })
+        .collect();
+    (tiles, memory, times)
 }
