@@ -356,3 +356,23 @@ fn points8_is_the_scalar_point_in_every_lane() {
     }
     assert_eq!(checked, 3 * 7 * 50 * 8);
 }
+
+/// The 8-at-a-time grid walk (no division) visits every cell of the N×N grid once, row by row,
+/// with the unused lanes of the last batch 0.
+#[test]
+fn grid_cells8_walks_the_grid_row_by_row() {
+    use octoray::sampling::grid_cells8;
+    for n in (1..=300).chain([1023, 1024, 2047, 2048, 2049]) {
+        let mut k = 0u32;
+        for (k0, lanes, ci, cj) in grid_cells8(n) {
+            assert_eq!(k0, k, "N = {n}");
+            assert_eq!(lanes, (n * n - k0).min(8), "N = {n}, k0 = {k0}");
+            for l in 0..8 {
+                let want = if l < lanes { ((k0 + l) % n, (k0 + l) / n) } else { (0, 0) };
+                assert_eq!((ci[l as usize], cj[l as usize]), want, "N = {n}, cell {}", k0 + l);
+            }
+            k += lanes;
+        }
+        assert_eq!(k, n * n, "N = {n}: every cell once");
+    }
+}

@@ -14,7 +14,7 @@
 
 use super::jitter::JitterCell;
 use glam::Vec2;
-use wide::f32x8;
+use wide::{f32x8, i32x8, u32x8};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum SamplePattern {
@@ -73,16 +73,21 @@ impl SamplePattern {
     /// `xi`: 8 samples of the N×N grid at once, each lane the scalar point's bits.
     #[inline]
     pub fn points8(self, i: [u32; 8], j: [u32; 8], n: u32, xi: (f32x8, f32x8)) -> (f32x8, f32x8) {
-        let f = |a: [u32; 8]| f32x8::from(a.map(|v| v as f32));
+        // Cells are below N, far below 2^24: the i32 conversion (one instruction for 8 lanes) is
+        // the scalar `as f32`, and adding 1 after it is exact.
+        let f = |a: [u32; 8]| i32x8::from(a.map(|v| v as i32)).round_float();
         match self {
             _ if n == 1 => (f32x8::splat(0.5), f32x8::splat(0.5)),
             SamplePattern::Jittered => {
                 // JitterCell::at and point: min((i + ξ)·inv, next_down((i + 1)·inv)), where
                 // (i + 1)·inv is positive and finite, so next_down is one less on its bits.
                 let inv = f32x8::splat(1.0 / n as f32);
+                let one = f32x8::splat(1.0);
                 let axis = |c: [u32; 8], x: f32x8| {
-                    let top = (f(c.map(|v| v + 1)) * inv).to_array().map(|t| f32::from_bits(t.to_bits() - 1));
-                    let (p, top) = ((f(c) + x) * inv, f32x8::from(top));
+                    let c = f(c);
+                    let top: u32x8 = bytemuck::cast((c + one) * inv);
+                    let top: f32x8 = bytemuck::cast(top - u32x8::splat(1));
+                    let p = (c + x) * inv;
                     p.simd_lt(top).select(p, top)
                 };
                 (axis(i, xi.0), axis(j, xi.1))
