@@ -304,6 +304,37 @@ fn obj_without_mtl_adds_one_default_material_and_triangulates() {
     assert_eq!((lo, hi), (Vec3::ZERO, Vec3::new(2.0, 2.0, 2.0)));
 }
 
+/// A mesh placed several times is parsed once; each placement adds what loading the file
+/// again would: the scene equals one whose placements name separate copies of the file.
+#[test]
+fn mesh_placed_again_adds_what_a_copy_of_its_file_would() {
+    let dir = tempfile::tempdir().unwrap();
+    let mtl = "newmtl red\nKd 1 0 0\n";
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nusemtl red\nf 1//1 2//1 3//1\n";
+    for name in ["a", "b", "c"] {
+        write(dir.path(), &format!("{name}.mtl"), mtl);
+        write(dir.path(), &format!("{name}.obj"), &obj.replace("m.mtl", &format!("{name}.mtl")));
+    }
+    let placements = |files: [&str; 3]| {
+        format!(
+            "{CAMERA}[materials.gold]\ncolor = [1, 0.8, 0]\n\
+             [[meshes]]\nfile = \"{}\"\n\
+             [[meshes]]\nfile = \"{}\"\nscale = 2\nrotate = [0, 90, 0]\n\
+             [[meshes]]\nfile = \"{}\"\nmaterial = \"gold\"\ntranslate = [0, 0, 5]\n",
+            files[0], files[1], files[2]
+        )
+    };
+    let shared = load_in(dir.path(), &placements(["a.obj", "a.obj", "a.obj"]));
+    let copies = load_in(dir.path(), &placements(["a.obj", "b.obj", "c.obj"]));
+    assert_eq!(shared.triangles.len(), 3);
+    assert_eq!(shared.triangles, copies.triangles);
+    assert_eq!(shared.vertices, copies.vertices);
+    assert_eq!(shared.materials, copies.materials);
+    // Two MTL placements add the red material twice, as two loads would; the third is gold.
+    let names: Vec<_> = shared.triangles.iter().map(|t| shared.materials[t.material as usize].name.as_str()).collect();
+    assert_eq!(names, ["red", "red", "gold"]);
+}
+
 #[test]
 fn mtl_materials_and_map_kd() {
     let dir = tempfile::tempdir().unwrap();

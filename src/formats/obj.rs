@@ -20,6 +20,22 @@ use std::path::{Path, PathBuf};
 /// materials (Ka, Kd, Ks, Ns, map_Kd), and faces without one use a `Material::default()`
 /// added once.
 pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    add_obj(&parse_obj(path, material.is_none())?, builder, transform, material)
+}
+
+/// An OBJ file read, checked and parsed once (with its MTL files when `read_mtl`), to be added
+/// to a scene any number of times ([`add_obj`]): a scene placing one mesh six times parses it
+/// once.
+pub struct ObjFile {
+    path: PathBuf,
+    models: Vec<tobj::Model>,
+    materials: Vec<tobj::Material>,
+    mtl_files: Vec<(PathBuf, String)>,
+}
+
+/// Reads, checks and parses the OBJ file at `path` (and, with `read_mtl`, the MTL files it
+/// names); errors name the file and line.
+pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
     let src = read_text(path)?;
     let scan = prescan(&src, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
@@ -29,7 +45,7 @@ pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, ma
     let mtl_files: RefCell<Vec<(PathBuf, String)>> = RefCell::new(Vec::new());
     let loader = |name: &Path| {
         let full = dir.join(name);
-        if material.is_some() {
+        if !read_mtl {
             return Err(tobj::LoadError::OpenFileFailed);
         }
         let fail = |e: Error| {
@@ -68,24 +84,32 @@ pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, ma
     if let Some(e) = mtl_error.into_inner() {
         return Err(e);
     }
-    let mtl_files = mtl_files.into_inner();
+    let materials = if read_mtl { materials.unwrap_or_default() } else { Vec::new() };
+    Ok(ObjFile { path: path.to_path_buf(), models, materials, mtl_files: mtl_files.into_inner() })
+}
+
+/// Adds a parsed OBJ file to `builder` as [`load_obj`] describes (its MTL materials, when
+/// `material` is None, are added again for each placement, as loading the file again would).
+pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    let (path, models, mtl_files) = (obj.path.as_path(), &obj.models, &obj.mtl_files);
+    let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // MTL material i -> scene material, added on first use.
-    let mtl_materials = if material.is_none() { materials.unwrap_or_default() } else { Vec::new() };
+    let mtl_materials: &[tobj::Material] = if material.is_none() { &obj.materials } else { &[] };
     let mut mapped: Vec<Option<u32>> = vec![None; mtl_materials.len()];
     let mut textures: HashMap<PathBuf, u32> = HashMap::new();
     let mut default_material: Option<u32> = None;
 
     let normal_matrix = transform.matrix3.inverse().transpose();
 
-    for model in &models {
+    for model in models {
         let mesh = &model.mesh;
         let mat = match (material, mesh.material_id) {
             (Some(m), _) => m,
             (None, Some(id)) if id < mtl_materials.len() => match mapped[id] {
                 Some(m) => m,
                 None => {
-                    let m = map_material(&mtl_materials[id], &mtl_files, &dir, builder, &mut textures)?;
+                    let m = map_material(&mtl_materials[id], mtl_files, &dir, builder, &mut textures)?;
                     mapped[id] = Some(m);
                     m
                 }

@@ -13,8 +13,9 @@ use crate::scene::{
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3};
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use toml_edit::{Document, Item, TableLike, Value};
 
 /// Reads and parses the TOML scene file at `path`.
@@ -342,6 +343,8 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
 
     // [[meshes]]
     if let Some(all) = root.get("meshes") {
+        // Each file parsed once (per whether its MTL files are read), however often placed.
+        let mut parsed: HashMap<(PathBuf, bool), obj::ObjFile> = HashMap::new();
         for t in all.array_of_tables(&cx, "[[meshes]]")? {
             t.check_keys(&cx, MESH_KEYS)?;
             let file_f = t.req(&cx, "file")?;
@@ -364,7 +367,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.vec3(&cx))?;
             let m = mesh_transform(scale, rotate, translate);
             let full = cx.dir.join(&file);
-            obj::load_obj(&full, &mut b, m, material).map_err(|e| {
+            let wrap = |e: Error| {
                 if e.line.is_some() {
                     // An error inside the OBJ/MTL: it names its own file and line.
                     let (line, _) = file_f.line_col(&cx);
@@ -372,7 +375,12 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                 } else {
                     file_f.err(&cx, format!("cannot load mesh file `{file}`: {e}"))
                 }
-            })?;
+            };
+            let obj = match parsed.entry((full.clone(), material.is_none())) {
+                Entry::Occupied(e) => e.into_mut(),
+                Entry::Vacant(v) => v.insert(obj::parse_obj(&full, material.is_none()).map_err(wrap)?),
+            };
+            obj::add_obj(obj, &mut b, m, material).map_err(wrap)?;
         }
     }
 
