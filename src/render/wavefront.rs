@@ -741,14 +741,14 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 }
 
-/// What one worker's queues used for a tile.
+/// What one worker's queues used, read after each tile it rendered.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct QueueMemory {
-    /// Longest any queue got (at most [`QUEUE_CAPACITY`]).
+    /// Longest any queue got during the tile (at most [`QUEUE_CAPACITY`]).
     pub peak_queue_rays: usize,
-    /// Bytes the worker's arena held for the tile: queues and the tile's pixel sums.
+    /// Bytes the worker's arena held: its queues and the tile's pixel sums.
     pub arena_bytes: usize,
-    /// Ray queues (depths) a tile built: 1 when no secondary ray was spawned.
+    /// Ray queues (depths) the worker has built so far: 1 when no secondary ray was spawned.
     pub ray_queues: usize,
 }
 
