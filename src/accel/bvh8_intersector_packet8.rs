@@ -5,11 +5,11 @@
 //! ([`PacketCull::Frustum`]), which hands packets whose lanes part ways back to this one. With
 //! [`PacketCull::FrustumThenLanes`], at each node of a one-octant packet one interval-frustum
 //! test over the 8 child boxes (`packet_frustum.rs`) first drops the children no lane can
-//! enter. Every remaining child box
-//! is tested for all 8 lanes at once; the children some lane
+//! enter. Every remaining child box is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
-//! last so it is popped next (occlusion pushes them in slot order: no sort). A popped entry is re-checked against the lanes' current tmax, so
-//! subtrees behind a closer hit are skipped lane by lane. When at most `single_ray_threshold`
+//! last so it is popped next (occlusion pushes them in slot order: no sort). A popped entry
+//! is re-checked against the lanes' current tmax, so subtrees behind a closer hit are skipped
+//! lane by lane. When at most `single_ray_threshold`
 //! lanes still want a subtree, each finishes it alone through the single-ray BVH8 traversal.
 //!
 //! Guarantees: the same leaves and leaf kernels as every other traversal (bit-equal to the
