@@ -5,8 +5,8 @@
 //! A node costs one frustum test of its 8 child boxes (`packet_frustum.rs`), the same work as
 //! one single ray's node test, instead of one 8-lane slab test per child. The children that
 //! pass are visited nearest first by the frustum's entry bound (closest hits; occlusion takes
-//! them in slot order, which finds the same answer without the sort); the stack holds one scalar
-//! bound per entry, and an entry whose bound lies beyond the largest tmax of the lanes is
+//! them in slot order, which finds the same answer without the sort); the stack holds one
+//! scalar bound per entry, and an entry whose bound lies beyond the largest tmax of the lanes is
 //! skipped. A leaf child that passes gets the lanes' own box test too (a leaf test costs
 //! 8 triangle tests); in a leaf some lane enters, the frustum tests the 8 triangles' (or
 //! spheres') own boxes (one test for all 8, `PacketFrustum::triangles`), and only those that
@@ -29,8 +29,8 @@
 //! its own it would have been skipped too (`packet_frustum`'s tests check that no primitive a
 //! lane hits is culled, axis-aligned, sliver, tiny and huge triangles included). Each lane's
 //! closest hit therefore has the scalar t, u, v (the primitive may differ only where two
-//! primitives give exactly the same t). Only for
-//! one-octant packets with finite reciprocal directions, as the frustum needs.
+//! primitives give exactly the same t). Only for one-octant packets with finite reciprocal
+//! directions, as the frustum needs.
 //!
 //! Costs more than the per-lane traversal when the frustum is wider than the rays but not
 //! enough to hand over, or when the lanes stop at very different distances (one lane missing

@@ -9,8 +9,8 @@
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
 //! last so it is popped next (occlusion pushes them in slot order: no sort). A popped entry
 //! is re-checked against the lanes' current tmax, so subtrees behind a closer hit are skipped
-//! lane by lane. When at most `single_ray_threshold`
-//! lanes still want a subtree, each finishes it alone through the single-ray BVH8 traversal.
+//! lane by lane. When at most `single_ray_threshold` lanes still want a subtree, each finishes
+//! it alone through the single-ray BVH8 traversal.
 //!
 //! Guarantees: the same leaves and leaf kernels as every other traversal (bit-equal to the
 //! scalar kernels), so each lane's closest hit has the scalar t, u, v; the child box test is

@@ -654,9 +654,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
         self.flush_shadows();
     }
-}
 
-impl<'a, 'b> TileEngine<'a, 'b> {
     /// A worker's engine: its queues live in `bump` for all the tiles it renders (only the
     /// camera rays' queue now; deeper ones are made when a ray is spawned into them).
     fn new(
