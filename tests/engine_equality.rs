@@ -168,8 +168,8 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
     assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 8);
 }
 
-/// The packet engine evaluates a disk light's samples 8 at a time per shading point, and a
-/// point light's for 8 shading points at a time; together they must make the reference's
+/// The packet engine evaluates the disk lights' samples of 8 shading points as one stream, 8
+/// samples at a time, and a point light's for 8 shading points at a time; together they must make the reference's
 /// shadow rays and contributions, bit for bit, whatever the lights (point, disk, one-sample,
 /// black, mixed), patterns, normals and colours, including samples that are dropped (behind
 /// the normal, under the surface) and non-finite contributions.
@@ -180,7 +180,7 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
     use octoray::geometry::Ray;
     use octoray::packet::ray_packet::{Vec3x8, lane_mask};
     use octoray::render::TraceStats;
-    use octoray::render::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
+    use octoray::render::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, disk_lights8, point_lights8};
     use octoray::render::shading::{PathRay, ShadeSink};
     use octoray::sampling::{SampleKey, SamplePattern};
     use octoray::scene::Light;
@@ -283,14 +283,24 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
                 rec.lane(rays, i);
             }
         });
+        point_samples += packed.iter().map(|r| r.0.len()).sum::<usize>();
+        // The disks' samples of all 8 points as one stream: ray lane l is the point of of[l].
+        let key = |l: usize| points[l].key;
+        disk_lights8(&scene, &rx, v8(&|p| p.p), v8(&|p| p.w), key, lanes, &mut st8, |rays, of| {
+            for (l, &i) in of.iter().enumerate() {
+                if rays.mask & (1 << l) != 0 {
+                    assert!(lanes & (1 << i) != 0, "a ray of a point not asked for");
+                    packed[i as usize].lane(rays, l);
+                }
+            }
+        });
         for (i, dl) in points.iter().enumerate() {
             if lanes & (1 << i) == 0 {
+                assert!(packed[i].0.is_empty(), "case {case}: rays of lane {i}, not asked for");
                 continue;
             }
             let mut reference = Record::default();
             dl.sample(&scene, &prims, &mut reference, &mut st_ref);
-            point_samples += packed[i].0.len();
-            dl.sample_disks8(&scene, &mut st8, |rays| (0..8).for_each(|l| packed[i].lane(rays, l)));
             // The same rays: point lights' first in light order, then the disks' in light order
             // and row by row, against the reference's all lights in turn.
             reference.0.sort();

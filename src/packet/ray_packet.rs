@@ -49,6 +49,11 @@ impl Vec3x8 {
     pub fn lane(&self, i: usize) -> Vec3 {
         Vec3::new(self.x.as_array()[i], self.y.as_array()[i], self.z.as_array()[i])
     }
+    /// Lane i is lane `idx[i]` of `self` ([`gather_lanes`] of each component).
+    #[inline]
+    pub fn gather(&self, idx: &[u32; 8]) -> Vec3x8 {
+        Vec3x8 { x: gather_lanes(self.x, idx), y: gather_lanes(self.y, idx), z: gather_lanes(self.z, idx) }
+    }
 }
 
 impl std::ops::Sub for Vec3x8 {
@@ -278,6 +283,29 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
     }
 }
 
+/// Lane i of the result is lane `idx[i]` of `v` (each index below 8): one permute, which
+/// moves bits, so every lane keeps its value exactly.
+#[inline]
+pub fn gather_lanes(v: f32x8, idx: &[u32; 8]) -> f32x8 {
+    debug_assert!(idx.iter().all(|&i| i < 8));
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 lanes of `v`
+    // and the 8 indices of `idx`; the result is a register.
+    unsafe {
+        use std::arch::x86_64::*;
+        let x = _mm256_loadu_ps(v.as_array().as_ptr());
+        let i = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+        let mut out = [0.0f32; 8];
+        _mm256_storeu_ps(out.as_mut_ptr(), _mm256_permutevar8x32_ps(x, i));
+        f32x8::from(out)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let a = v.as_array();
+        f32x8::from(idx.map(|i| a[(i & 7) as usize]))
+    }
+}
+
 /// [`store_packed`] of 8 integers.
 #[inline]
 pub fn store_packed_u32(v: &[u32; 8], mask: u32, dst: &mut [u32]) {
@@ -322,6 +350,24 @@ mod tests {
             let want: Vec<u32> = (0..8).filter(|l| mask & (1 << l) != 0).map(|l| v[l]).collect();
             assert_eq!(&out[..want.len()], &want[..], "mask {mask:#010b}");
             assert_eq!(out[8], 7, "wrote past 8 lanes");
+        }
+    }
+
+    #[test]
+    fn gather_lanes_moves_each_lanes_bits() {
+        // NaN payloads and signed zeros included: a permute, not arithmetic.
+        let a = [f32::from_bits(0x7FC0_1234), -0.0, 1.5, f32::INFINITY, -3.25, 0.0, f32::MIN_POSITIVE, 7.0];
+        let v = f32x8::from(a);
+        let mut x = 0x9E37_79B9u32;
+        for _ in 0..200 {
+            let idx: [u32; 8] = std::array::from_fn(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x % 8
+            });
+            let got = gather_lanes(v, &idx).to_array().map(f32::to_bits);
+            assert_eq!(got, idx.map(|i| a[i as usize].to_bits()), "indices {idx:?}");
         }
     }
 

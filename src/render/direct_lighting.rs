@@ -7,9 +7,9 @@
 //!
 //! [`DirectLighting::sample`] is the reference, one light sample at a time (both precisions of
 //! the scalar engine). The packet engine's is in two parts, lane for lane in the reference's
-//! operation order: [`DirectLighting::sample_disks8`], a disk light's samples 8 at a time for
-//! one shading point, and [`point_lights8`], a point light's one sample for 8 shading points at
-//! a time. IEEE +, −, ×, ÷ and √ round the same in every lane, the disk map's sin and cos are
+//! operation order: [`disk_lights8`], the disk lights' samples of 8 shading points as one
+//! stream cut into batches of 8, and [`point_lights8`], a point light's one sample for 8
+//! shading points at a time. IEEE +, −, ×, ÷ and √ round the same in every lane, the disk map's sin and cos are
 //! our own polynomial in both ([`concentric_disk8`]), and the specular power is the same `powf`
 //! per lane, so the two give every shadow ray and contribution the same bits
 //! (tests/engine_equality.rs). Only the order differs (point lights before disk lights), and a
@@ -20,8 +20,8 @@ use super::shading::{ShadeSink, reflect, self_hit};
 use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
-use crate::packet::ray_packet::{Vec3x8, lane_mask};
-use crate::sampling::{SampleKey, concentric_disk8, grid_cells8, light_dim, mix64x8, uniform2x8};
+use crate::packet::ray_packet::{Vec3x8, gather_lanes};
+use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x8};
 use crate::scene::{Light, Scene};
 use glam::Vec3;
 use wide::f32x8;
@@ -158,45 +158,120 @@ pub struct ShadowRays8 {
     pub contribution: Vec3x8,
 }
 
-impl DirectLighting<f32> {
-    /// The light samples of every light sampled on a disk (a sphere light of N > 1), 8 at a
-    /// time, as batches of shadow rays to `emit` (the packet engine; its point lights go 8
-    /// shading points at a time, [`point_lights8`]). The same rays and contributions as
-    /// [`sample`](Self::sample) makes for those lights, in the same order; self hits are not
-    /// counted here (the engine uses `sample` when they are).
-    pub fn sample_disks8(&self, scene: &Scene, stats: &mut TraceStats, mut emit: impl FnMut(&ShadowRays8)) {
-        let pattern = scene.settings.pattern;
-        let rx = Receivers8::splat(self);
-        // The key's stream, made for the first light that reads it.
-        let mut stream = None;
-        for (li, light) in scene.lights.iter().enumerate() {
-            if !has_disk(light) {
-                continue;
+/// Up to 8 light samples of [`disk_lights8`], each of any shading point: sample `k[i]` of
+/// the point in lane `of[i]`, in cell (`ci[i]`, `cj[i]`) of the N×N grid, for i < len.
+struct DiskBatch {
+    len: usize,
+    of: [u32; 8],
+    k: [u32; 8],
+    ci: [u32; 8],
+    cj: [u32; 8],
+}
+
+/// The light samples of every light sampled on a disk (a sphere light of N > 1) for the 8
+/// shading points of `rx` at once (lane i at surface point `p` lane i, with path weight `w`
+/// lane i and sampling key `key(i)`), in the lanes of `lanes`: batches of up to 8 shadow rays
+/// to `emit`, with, per ray lane, the lane of the shading point it belongs to. Each point's
+/// rays and contributions are those [`DirectLighting::sample`] makes of it for those lights, in
+/// the same order (tests/engine_equality.rs); self hits are not counted here (the engine uses
+/// `sample` when they are).
+///
+/// The samples of all the points are one stream, 8 to a batch: a point's N² samples are
+/// consecutive, and a batch may end one point's and start the next's. Batches per shading
+/// point, 3×3 samples made two batches, the second with one lane of 8; as one stream they fill
+/// every batch but the last. Each lane reads its point's values by a lane permute.
+#[allow(clippy::too_many_arguments)]
+pub fn disk_lights8(
+    scene: &Scene,
+    rx: &Receivers8,
+    p: Vec3x8,
+    w: Vec3x8,
+    key: impl Fn(usize) -> SampleKey,
+    lanes: u32,
+    stats: &mut TraceStats,
+    mut emit: impl FnMut(&ShadowRays8, &[u32; 8]),
+) {
+    let pattern = scene.settings.pattern;
+    // The keys' streams, made for the first light that reads them.
+    let mut streams: Option<[u64; 8]> = None;
+    for (li, light) in scene.lights.iter().enumerate() {
+        if !has_disk(light) {
+            continue;
+        }
+        let Some(share) = light_share::<f32>(light) else { continue };
+        // sample_weight's w·(colour / N²) in each lane.
+        let ww = w * Vec3x8::splat(share);
+        let n = light.grid_n();
+        // Each point's disk: the axes differ per point, the centre and radius do not.
+        let (mut u, mut v) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
+        let (mut center, mut radius, mut points) = (Vec3::ZERO, 0.0, 0u32);
+        let mut rest = lanes;
+        while rest != 0 {
+            let l = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let frame = LightFrame::new(light, p.lane(l));
+            let Some((ul, vl, r)) = frame.disk() else { continue };
+            for c in 0..3 {
+                (u[c][l], v[c][l]) = (ul[c], vl[c]);
             }
-            let Some(ww) = sample_weight::<f32>(self.w, light) else { continue };
-            let n = light.grid_n();
-            let frame = LightFrame::new(light, self.p);
-            let Some((u, v, radius)) = frame.disk() else { continue };
-            if stream.is_none() {
-                stream = pattern.is_random(n).then(|| self.key.stream_after(self.key.prefix()));
+            (center, radius, points) = (frame.center(), r, points | 1 << l);
+        }
+        if points == 0 {
+            continue;
+        }
+        if streams.is_none() && pattern.is_random(n) {
+            streams = Some(std::array::from_fn(|l| {
+                let k = key(l);
+                if lanes & (1 << l) != 0 { k.stream_after(k.prefix()) } else { 0 }
+            }));
+        }
+        let v3 = |a: [[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+        let (u, v) = (v3(u), v3(v));
+        let (center, radius) = (Vec3x8::splat(center), f32x8::splat(radius));
+        // LightFrame::point for the batch's 8 samples: centre + (u·dx + v·dy)·radius, the
+        // disk point (dx, dy) of each sample's point of the square, u and v its point's.
+        let mut run = |b: &DiskBatch, stats: &mut TraceStats| {
+            let xi = match streams {
+                Some(s) => {
+                    uniform2x8(mix64x8(std::array::from_fn(|i| s[b.of[i] as usize] ^ light_dim(li as u32, b.k[i]))))
+                }
+                None => (f32x8::splat(0.5), f32x8::splat(0.5)),
+            };
+            let (sx, sy) = pattern.points8(b.ci, b.cj, n, xi);
+            let (dx, dy) = concentric_disk8(sx, sy);
+            let q = center + (u.gather(&b.of).scale(dx) + v.gather(&b.of).scale(dy)).scale(radius);
+            let rays = (1u32 << b.len) - 1;
+            rx.gather(&b.of).toward8(q, ww.gather(&b.of), rays, stats, &mut |r: &ShadowRays8| emit(r, &b.of));
+        };
+        let first = points.trailing_zeros();
+        let mut b = DiskBatch { len: 0, of: [first; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
+        let mut rest = points;
+        while rest != 0 {
+            let l = rest.trailing_zeros();
+            rest &= rest - 1;
+            // The grid row by row (k = j·N + i), without dividing.
+            let (mut i, mut j) = (0, 0);
+            for k in 0..n * n {
+                let s = b.len;
+                (b.of[s], b.k[s], b.ci[s], b.cj[s]) = (l, k, i, j);
+                b.len += 1;
+                if b.len == 8 {
+                    run(&b, stats);
+                    b.len = 0;
+                }
+                i += 1;
+                if i == n {
+                    (i, j) = (0, j + 1);
+                }
             }
-            // LightFrame::point for 8 samples at a time: centre + (u·dx + v·dy)·radius, the
-            // disk point (dx, dy) of each sample's point of the square; the light's values
-            // splat.
-            let (center, u, v, radius) =
-                (Vec3x8::splat(frame.center()), Vec3x8::splat(u), Vec3x8::splat(v), f32x8::splat(radius));
-            let ww = Vec3x8::splat(ww);
-            for (k0, lanes, ci, cj) in grid_cells8(n) {
-                // light_xi of the 8 samples at once (lanes past `lanes` are dropped below).
-                let xi = match stream {
-                    Some(s) => uniform2x8(mix64x8(std::array::from_fn(|l| s ^ light_dim(li as u32, k0 + l as u32)))),
-                    None => (f32x8::splat(0.5), f32x8::splat(0.5)),
-                };
-                let (sx, sy) = pattern.points8(ci, cj, n, xi);
-                let (dx, dy) = concentric_disk8(sx, sy);
-                let q = center + (u.scale(dx) + v.scale(dy)).scale(radius);
-                rx.toward8(q, ww, (1u32 << lanes) - 1, stats, &mut emit);
-            }
+        }
+        if b.len > 0 {
+            // The unused lanes read the first point (finite values; their rays are dropped).
+            b.of[b.len..].fill(first);
+            b.k[b.len..].fill(0);
+            b.ci[b.len..].fill(0);
+            b.cj[b.len..].fill(0);
+            run(&b, stats);
         }
     }
 }
@@ -217,18 +292,18 @@ pub struct Receivers8 {
 }
 
 impl Receivers8 {
-    /// One shading point in all 8 lanes.
+    /// Lane i is lane `idx[i]` of `self`: the receivers of 8 light samples of any points.
     #[inline]
-    pub fn splat(dl: &DirectLighting) -> Self {
+    fn gather(&self, idx: &[u32; 8]) -> Self {
         Receivers8 {
-            origin: Vec3x8::splat(dl.origin),
-            ns: Vec3x8::splat(dl.ns),
-            ng: Vec3x8::splat(dl.ng),
-            view: Vec3x8::splat(dl.view),
-            diffuse: Vec3x8::splat(dl.diffuse),
-            specular: Vec3x8::splat(dl.specular),
-            has_specular: lane_mask(if dl.has_specular { 0xFF } else { 0 }),
-            shininess: [dl.shininess; 8],
+            origin: self.origin.gather(idx),
+            ns: self.ns.gather(idx),
+            ng: self.ng.gather(idx),
+            view: self.view.gather(idx),
+            diffuse: self.diffuse.gather(idx),
+            specular: self.specular.gather(idx),
+            has_specular: gather_lanes(self.has_specular, idx),
+            shininess: idx.map(|i| self.shininess[i as usize]),
         }
     }
 

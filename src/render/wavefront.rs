@@ -6,13 +6,13 @@
 //! packets of 8 (closest hit), then shades the rays 8 at a time, as the scalar engine's
 //! [`shade`] shades each ray and bit-equal to it (tests/engine_equality.rs): surface points
 //! ([`surface_points8`]), the ambient term, ray offsets and point lights ([`point_lights8`],
-//! one shadow ray per shading point per light) 8 lanes wide; a disk light's samples 8 at a time
-//! per shading point ([`DirectLighting::sample_disks8`]); the secondary rays per lane, a glossy
-//! lobe's 8 directions at a time ([`Reflection::directions8`]). Contributions go straight into
-//! the tile's framebuffer, shadow rays into the shadow queue (traced as packets with any-hit
-//! early exit), reflection, gloss and refraction rays into the next depth's queue, a shading
-//! point's rays next to each other so packets stay coherent. When self hits are counted, each
-//! ray is shaded by [`shade`] itself.
+//! one shadow ray per shading point per light) 8 lanes wide; the disk lights' samples of the
+//! 8 points 8 at a time, one point's next to each other ([`disk_lights8`]); the secondary rays
+//! per lane, a glossy lobe's 8 directions at a time ([`Reflection::directions8`]).
+//! Contributions go straight into the tile's framebuffer, shadow rays into the shadow queue
+//! (traced as packets with any-hit early exit), reflection, gloss and refraction rays into the
+//! next depth's queue, a shading point's rays next to each other so packets stay coherent.
+//! When self hits are counted, each ray is shaded by [`shade`] itself.
 //!
 //! Stages are built only when a worker needs them: the queue of depth d + 1 is made the first
 //! time a ray of that depth is spawned, so a scene without reflective or transmissive materials
@@ -27,7 +27,7 @@
 //! cleared) between the tiles it takes: nothing in the stage loop allocates from the global
 //! heap. (Made per tile, zero-filled, they were 17% of soft_shadow's instructions.)
 
-use super::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, point_lights8};
+use super::direct_lighting::{Receivers8, ShadowRays8, disk_lights8, point_lights8};
 use super::framebuffer::{PixelSum, to_fixed8};
 use super::glossy_reflection::Reflection;
 use super::light_sampling::has_disk;
@@ -517,28 +517,11 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                 point_lights8(scene, &rx, w, lit, st, |rays| self.push_shadows8(rays, &slots));
             }
             if self.has_disk_lights {
-                let mut rest = lit;
-                while rest != 0 {
-                    let l = rest.trailing_zeros() as usize;
-                    rest &= rest - 1;
-                    let i = start + l;
-                    let dl = DirectLighting {
-                        origin: above.lane(l),
-                        p: sp.p.lane(l),
-                        ns: sp.ns.lane(l),
-                        ng: sp.ng.lane(l),
-                        view: rx.view.lane(l),
-                        diffuse: rx.diffuse.lane(l),
-                        specular: rx.specular.lane(l),
-                        has_specular: shiny & (1 << l) != 0,
-                        shininess: shininess[l],
-                        w: w.lane(l),
-                        key: queue.key(i, scene.settings.seed),
-                        count_self_hits_of: None,
-                    };
-                    let slot = [slots[l]; 8];
-                    dl.sample_disks8(scene, st, |rays| self.push_shadows8(rays, &slot));
-                }
+                let seed = scene.settings.seed;
+                let key = |l: usize| queue.key(start + l, seed);
+                disk_lights8(scene, &rx, sp.p, w, key, lit, st, |rays, of| {
+                    self.push_shadows8(rays, &of.map(|l| slots[l as usize]))
+                });
             }
         }
 
