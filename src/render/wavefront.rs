@@ -55,9 +55,18 @@ use wide::f32x8;
 /// Rays per queue before it is processed. Measured: see PERF.md.
 pub const QUEUE_CAPACITY: usize = 1024;
 
-/// A fixed-capacity column of a queue, allocated in the worker's arena.
+/// Bytes left unused after each queue column (one cache line).
+const COLUMN_SLACK: usize = 64;
+
+/// A fixed-capacity column of a queue, allocated in the worker's arena, with a cache line of
+/// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
+/// 6–11: columns allocated back to back would put element i of every column in one set, and a
+/// queue's 13 columns (8 ways) would evict each other at every push and every read.
+/// Staggered, they fall in 13 neighbouring sets. (valgrind's cache simulation, cols238: ~13 L1
+/// misses per secondary ray pushed, one per column.)
 fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
-    bump.alloc_slice_fill_copy(cap, T::default())
+    let slack = COLUMN_SLACK.div_ceil(std::mem::size_of::<T>());
+    &mut bump.alloc_slice_fill_copy(cap + slack, T::default())[..cap]
 }
 
 fn columns3(bump: &Bump, cap: usize) -> [&mut [f32]; 3] {
@@ -746,12 +755,13 @@ impl QueueMemory {
 /// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
 /// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
 pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
-    // origin, dir, throughput, split; slot, key pixel, key sample; path; kind; and the closest
-    // hits, a packet's at a time
+    // origin, dir, throughput, split; slot, key pixel, key sample; path; kind (15 columns,
+    // each with its slack); and the closest hits, a packet's at a time
     let ray = 10 * 4 + 3 * 4 + 8 + 1;
-    let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>();
-    let shadow = 10 * 4 + 4; // origin, dir, tmax, contribution; slot
-    (max_depth as usize + 1) * queue + capacity * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
+    let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>() + 15 * COLUMN_SLACK;
+    // origin, dir, tmax, contribution; slot (11 columns)
+    let shadow = capacity * (10 * 4 + 4) + 11 * COLUMN_SLACK;
+    (max_depth as usize + 1) * queue + shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
 
 /// Finished tiles: each tile's region, pixels row by row and counters.
