@@ -100,9 +100,29 @@ pub fn intersect8(
     v1: Vec3x8,
     v2: Vec3x8,
 ) -> (f32x8, f32x8, f32x8, f32x8) {
-    let (a0, a1, a2) = r.permute(&(v0 - r.origin));
-    let (b0, b1, b2) = r.permute(&(v1 - r.origin));
-    let (c0, c1, c2) = r.permute(&(v2 - r.origin));
+    // The permutation chosen once per call, each case a copy of the test with its own
+    // (kx, ky, kz): per vertex component, a runtime axis index cost ~15% of the test's
+    // instructions (soft_shadow's shadow rays, callgrind).
+    match r.perm {
+        Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.y, v.z, v.x)),
+        Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.z, v.x, v.y)),
+        Permutation::Uniform(_) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.x, v.y, v.z)),
+        Permutation::Lanes { .. } => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| r.permute(v)),
+    }
+}
+
+/// [`intersect8`] with the rays' axis permutation `perm` ([`ShearedRays8::permute`]).
+#[inline(always)]
+fn intersect8_in(
+    r: &ShearedRays8,
+    tmin: f32x8,
+    tmax: f32x8,
+    [v0, v1, v2]: [Vec3x8; 3],
+    perm: impl Fn(&Vec3x8) -> (f32x8, f32x8, f32x8),
+) -> (f32x8, f32x8, f32x8, f32x8) {
+    let (a0, a1, a2) = perm(&(v0 - r.origin));
+    let (b0, b1, b2) = perm(&(v1 - r.origin));
+    let (c0, c1, c2) = perm(&(v2 - r.origin));
     let ax = a0 - r.sx * a2;
     let ay = a1 - r.sy * a2;
     let bx = b0 - r.sx * b2;
