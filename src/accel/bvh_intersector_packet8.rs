@@ -209,17 +209,24 @@ impl PacketBvh {
     /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask (coherent
     /// packets together, others lane by lane, as [`intersect8`](Self::intersect8)).
     pub fn occluded8(&self, rays: &RayPacket) -> u32 {
+        let mut r = *rays;
+        self.occluded8_mut(&mut r)
+    }
+
+    /// [`occluded8`](Self::occluded8) of a packet the caller no longer needs: the traversal
+    /// shortens its lanes' tmax as it goes (no copy of the 352-byte packet, 2% of soft_shadow's
+    /// instructions).
+    pub fn occluded8_mut(&self, rays: &mut RayPacket) -> u32 {
         if self.is_empty() {
             return 0;
         }
-        let mut r = *rays;
         let mut hits = HitPacket::default();
         if let Some(coherent) = Self::bundle(rays) {
-            self.traverse_packet(&mut r, &mut hits, true, coherent);
+            self.traverse_packet(rays, &mut hits, true, coherent);
         } else {
-            let active = r.active().to_bitmask();
+            let active = rays.active().to_bitmask();
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
-                self.single_lane(0, &mut r, &mut hits, lane, true);
+                self.single_lane(0, rays, &mut hits, lane, true);
             }
         }
         hits.hit.to_bitmask()

@@ -606,8 +606,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let mut start = 0;
         while start < n {
             let lanes = (n - start).min(8);
-            let packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
-            let occluded = self.bvh.occluded8(&packet);
+            let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
+            let occluded = self.bvh.occluded8_mut(&mut packet);
             if lanes == 8 {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
