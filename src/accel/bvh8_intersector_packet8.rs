@@ -49,12 +49,7 @@ impl Bvh8 {
         if bits == 0 {
             return;
         }
-        if self.root & LEAF_BIT != 0 {
-            // A scene of one leaf: its primitives meet the lanes straight away, without the
-            // frustum that would cull some of its at most 16 (soft_shadow at 400×300: 0.6%
-            // fewer instructions, callgrind).
-            let sheared = pbvh.watertight.then(|| ShearedRays8::new(rays));
-            pbvh.leaf_packet(&leaf_of(pbvh, self.root), rays, hits, sheared.as_ref(), any_hit, None);
+        if pbvh.root_leaf_packet(rays, hits, any_hit) {
             return;
         }
         // Coherent packets: one octant, read from the first active lane. Packets with lanes in
