@@ -91,7 +91,7 @@ impl ShearedRays8 {
 }
 
 /// 8 rays against one triangle (v0, v1, v2), within (tmin, tmax): (hit mask, t, u, v).
-#[inline]
+#[inline(always)]
 pub fn intersect8(
     r: &ShearedRays8,
     tmin: f32x8,
@@ -102,7 +102,9 @@ pub fn intersect8(
 ) -> (f32x8, f32x8, f32x8, f32x8) {
     // The permutation chosen once per call, each case a copy of the test with its own
     // (kx, ky, kz): per vertex component, a runtime axis index cost ~15% of the test's
-    // instructions (soft_shadow's shadow rays, callgrind).
+    // instructions (soft_shadow's shadow rays, callgrind). Inlined into the batch loop (no
+    // call passing 9 vertex vectors through memory): soft_shadow 400×300 234.0 M → 223.0 M
+    // instructions, cols238 461.0 M → 452.3 M.
     match r.perm {
         Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.y, v.z, v.x)),
         Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.z, v.x, v.y)),
