@@ -193,7 +193,7 @@ impl Engine for PacketEngine {
             return;
         }
         for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
-            let bits = self.bvh.occluded8(&packet_of(rs));
+            let bits = self.bvh.occluded8_mut(&mut packet_of(rs));
             for (lane, o) in os.iter_mut().enumerate() {
                 *o = (bits >> lane & 1) as u8;
             }
