@@ -9,11 +9,11 @@
 //! the scalar engine). The packet engine's is in two parts, lane for lane in the reference's
 //! operation order: [`disk_lights8`], the disk lights' samples of 8 shading points as one
 //! stream cut into batches of 8, and [`point_lights8`], a point light's one sample for 8
-//! shading points at a time. IEEE +, −, ×, ÷ and √ round the same in every lane, the disk map's sin and cos are
-//! our own polynomial in both ([`concentric_disk8`]), and the specular power is the same `powf`
-//! per lane, so the two give every shadow ray and contribution the same bits
-//! (tests/engine_equality.rs). Only the order differs (point lights before disk lights), and a
-//! pixel's sum does not depend on it (fixed point, see framebuffer.rs).
+//! shading points at a time. IEEE +, −, ×, ÷ and √ round the same in every lane, the disk
+//! map's sin and cos are our own polynomial in both ([`concentric_disk8`]), and the specular
+//! power is the same `powf` per lane, so the two give every shadow ray and contribution the
+//! same bits (tests/engine_equality.rs). Only the order differs (point lights before disk
+//! lights), and a pixel's sum does not depend on it (fixed point, see framebuffer.rs).
 
 use super::light_sampling::{LightFrame, has_disk};
 use super::shading::{ShadeSink, reflect, self_hit};
@@ -177,9 +177,9 @@ struct DiskBatch {
 /// `sample` when they are).
 ///
 /// The samples of all the points are one stream, 8 to a batch: a point's N² samples are
-/// consecutive, and a batch may end one point's and start the next's. Batches per shading
-/// point, 3×3 samples made two batches, the second with one lane of 8; as one stream they fill
-/// every batch but the last. Each lane reads its point's values by a lane permute.
+/// consecutive, and a batch may end one point's and start the next's. Batched per shading
+/// point, a 3×3 light took two batches, the second with one lane of 8; as one stream, every
+/// batch but the last is full. Each lane reads its point's values by a lane permute.
 #[allow(clippy::too_many_arguments)]
 pub fn disk_lights8(
     scene: &Scene,

@@ -61,8 +61,8 @@ const COLUMN_SLACK: usize = 64;
 /// A fixed-capacity column of a queue, allocated in the worker's arena, with a cache line of
 /// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
 /// 6–11: columns allocated back to back would put element i of every column in one set, and a
-/// queue's 13 columns (8 ways) would evict each other at every push and every read.
-/// Staggered, they fall in 13 neighbouring sets. (valgrind's cache simulation, cols238: ~13 L1
+/// queue's 11 to 15 columns (8 ways) would evict each other at every push and every read.
+/// Staggered, they fall in neighbouring sets. (valgrind's cache simulation, cols238: ~13 L1
 /// misses per secondary ray pushed, one per column.)
 fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
     let slack = COLUMN_SLACK.div_ceil(std::mem::size_of::<T>());
