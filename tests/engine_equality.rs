@@ -285,7 +285,11 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
         });
         point_samples += packed.iter().map(|r| r.0.len()).sum::<usize>();
         // The disks' samples of all 8 points as one stream: ray lane l is the point of of[l].
-        let key = |l: usize| points[l].key;
+        // A queue has no key past its last ray: the engine asks only for the lanes given.
+        let key = |l: usize| {
+            assert!(lanes & (1 << l) != 0, "case {case}: the key of lane {l}, not asked for");
+            points[l].key
+        };
         disk_lights8(&scene, &rx, v8(&|p| p.p), v8(&|p| p.w), key, lanes, &mut st8, |rays, of| {
             for (l, &i) in of.iter().enumerate() {
                 if rays.mask & (1 << l) != 0 {

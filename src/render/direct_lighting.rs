@@ -170,11 +170,12 @@ struct DiskBatch {
 
 /// The light samples of every light sampled on a disk (a sphere light of N > 1) for the 8
 /// shading points of `rx` at once (lane i at surface point `p` lane i, with path weight `w`
-/// lane i and sampling key `key(i)`), in the lanes of `lanes`: batches of up to 8 shadow rays
-/// to `emit`, with, per ray lane, the lane of the shading point it belongs to. Each point's
-/// rays and contributions are those [`DirectLighting::sample`] makes of it for those lights, in
-/// the same order (tests/engine_equality.rs); self hits are not counted here (the engine uses
-/// `sample` when they are).
+/// lane i and sampling key `key(i)`, asked for the lanes in `lanes` only), in the lanes of
+/// `lanes`: batches of up to 8 shadow rays to `emit`, with, per ray lane, the lane of the
+/// shading point it belongs to. Each point's rays and contributions are those
+/// [`DirectLighting::sample`] makes of it for those lights, in the same order
+/// (tests/engine_equality.rs); self hits are not counted here (the engine uses `sample` when
+/// they are).
 ///
 /// The samples of all the points are one stream, 8 to a batch: a point's N² samples are
 /// consecutive, and a batch may end one point's and start the next's. Batched per shading
@@ -220,9 +221,13 @@ pub fn disk_lights8(
             continue;
         }
         if streams.is_none() && pattern.is_random(n) {
+            // Only the lanes asked for have a key (past a queue's last ray there is none).
             streams = Some(std::array::from_fn(|l| {
+                if lanes & (1 << l) == 0 {
+                    return 0;
+                }
                 let k = key(l);
-                if lanes & (1 << l) != 0 { k.stream_after(k.prefix()) } else { 0 }
+                k.stream_after(k.prefix())
             }));
         }
         let v3 = |a: [[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
