@@ -6,6 +6,7 @@ pub mod framebuffer;
 pub mod glossy_reflection;
 pub mod light_sampling;
 pub mod scalar;
+pub mod secondary8;
 pub mod shading;
 pub mod stats;
 pub mod surface;

@@ -298,35 +298,10 @@ pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
     if depth >= scene.settings.max_depth {
         return;
     }
-    let cutoff = R::from_f32(scene.settings.cutoff);
-    let pattern = scene.settings.pattern;
-    if reflectivity.max_element() > 0.0 {
-        let r = reflect(ray.dir, sp.ns);
-        let n = m.gloss.grid_n();
-        let lobe = throughput * col(reflectivity);
-        let share = R::ONE / R::from_u32(n * n);
-        let (t, split) = (lobe * share, pr.split * share);
-        // The lobe's coefficients without this or any earlier sample split.
-        if (lobe * (R::ONE / pr.split)).max_element() < cutoff {
-            stats.cutoff_rays += (n * n) as u64;
-        } else {
-            let refl = Reflection {
-                origin: above,
-                p: sp.p,
-                ng: sp.ng,
-                r,
-                n,
-                radius: m.gloss.radius,
-                pattern,
-                key,
-                throughput: t,
-                split,
-                depth: depth + 1,
-                count_self_hits_of: count_self_hits.then_some(prim),
-            };
-            sink.reflect(prims, &refl, stats);
-        }
+    if let Some(refl) = reflection(scene, pr, sp, m, reflectivity, above, prim, stats) {
+        sink.reflect(prims, &refl, stats);
     }
+    let cutoff = R::from_f32(scene.settings.cutoff);
     if m.transmits() {
         let t = throughput * col(m.transmission);
         if (t * (R::ONE / pr.split)).max_element() < cutoff {
@@ -354,4 +329,50 @@ pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
             });
         }
     }
+}
+
+/// The reflected rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`), leaving
+/// from `above` (the point offset along ng): the mirror ray or the glossy lobe, or None where
+/// the material does not reflect or the lobe is cut off (its rays counted as cut).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn reflection<R: Real>(
+    scene: &Scene,
+    pr: &PathRay<R>,
+    sp: &SurfacePoint<R>,
+    m: &Material,
+    reflectivity: Vec3,
+    above: R::V3,
+    prim: u32,
+    stats: &mut TraceStats,
+) -> Option<Reflection<R>> {
+    // Not `<= 0`: a NaN maximum does not reflect either.
+    let reflects = reflectivity.max_element() > 0.0;
+    if !reflects {
+        return None;
+    }
+    let r = reflect(pr.ray.dir, sp.ns);
+    let n = m.gloss.grid_n();
+    let lobe = pr.throughput * R::V3::from_vec3(reflectivity);
+    let share = R::ONE / R::from_u32(n * n);
+    let (t, split) = (lobe * share, pr.split * share);
+    // The lobe's coefficients without this or any earlier sample split.
+    if (lobe * (R::ONE / pr.split)).max_element() < R::from_f32(scene.settings.cutoff) {
+        stats.cutoff_rays += (n * n) as u64;
+        return None;
+    }
+    Some(Reflection {
+        origin: above,
+        p: sp.p,
+        ng: sp.ng,
+        r,
+        n,
+        radius: m.gloss.radius,
+        pattern: scene.settings.pattern,
+        key: pr.key,
+        throughput: t,
+        split,
+        depth: pr.depth + 1,
+        count_self_hits_of: scene.settings.count_self_hits.then_some(prim),
+    })
 }

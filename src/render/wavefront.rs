@@ -7,8 +7,9 @@
 //! [`shade`] shades each ray and bit-equal to it (tests/engine_equality.rs): surface points
 //! ([`surface_points8`]), the ambient term, ray offsets and point lights ([`point_lights8`],
 //! one shadow ray per shading point per light) 8 lanes wide; the disk lights' samples of the
-//! 8 points 8 at a time, one point's next to each other ([`disk_lights8`]); the secondary rays
-//! per lane, a glossy lobe's 8 directions at a time ([`Reflection::directions8`]).
+//! 8 points 8 at a time, one point's next to each other ([`disk_lights8`]); mirror and
+//! refracted rays 8 lanes wide ([`Parents8`]), a glossy lobe per lane, 8 directions at a time
+//! ([`Reflection::directions8`]).
 //! Contributions go straight into the tile's framebuffer, shadow rays into the shadow queue
 //! (traced as packets with any-hit early exit), reflection, gloss and refraction rays into the
 //! next depth's queue, a shading point's rays next to each other so packets stay coherent.
@@ -31,16 +32,16 @@ use super::direct_lighting::{Receivers8, ShadowRays8, disk_lights8, point_lights
 use super::framebuffer::{PixelSum, to_fixed8};
 use super::glossy_reflection::Reflection;
 use super::light_sampling::has_disk;
+use super::secondary8::{Parents8, SecondaryRays8};
 use super::shading::{
-    CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, shade, shading_colors,
-    spawn_secondaries,
+    CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, reflection, shade, shading_colors,
 };
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::surface8::{Hits8, offset_ray_origin8, surface_points8};
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
-use crate::packet::ray_packet::{Vec3x8, lane_mask, store_packed, store_packed_u32};
+use crate::packet::ray_packet::{Vec3x8, lane_mask, lanes_in, store_packed, store_packed_u32};
 use crate::packet::{HitPacket, RayPacket};
 use crate::sampling::SampleKey;
 use crate::scene::{CameraFrame, Scene};
@@ -174,6 +175,29 @@ impl<'b> RayQueue<'b> {
         }
         self.kind[i..i + 8].fill(RayKind::Camera as u8);
         self.len = i + 8;
+    }
+    /// Appends the rays of `rays.mask`, lane i's for the pixel of `slots[i]` with the key of
+    /// (`pixel[i]`, `sample[i]`, `rays.path[i]`), as their [`push`](Self::push)es in lane order
+    /// would; the caller has left room for 8.
+    #[inline]
+    fn push8(&mut self, rays: &SecondaryRays8, kind: RayKind, slots: &[u32; 8], pixel: &[u32; 8], sample: &[u32; 8]) {
+        let (i, m) = (self.len, rays.mask);
+        let (o, d, t) = (&rays.origin, &rays.dir, &rays.throughput);
+        for (c, (o, (d, t))) in [(o.x, (d.x, t.x)), (o.y, (d.y, t.y)), (o.z, (d.z, t.z))].into_iter().enumerate() {
+            store_packed(o, m, &mut self.origin[c][i..]);
+            store_packed(d, m, &mut self.dir[c][i..]);
+            store_packed(t, m, &mut self.throughput[c][i..]);
+        }
+        store_packed(rays.split, m, &mut self.split[i..]);
+        store_packed_u32(slots, m, &mut self.slot[i..]);
+        store_packed_u32(pixel, m, &mut self.key_pixel[i..]);
+        store_packed_u32(sample, m, &mut self.key_sample[i..]);
+        let path = &mut self.key_path[i..i + 8];
+        for (j, l) in lanes_in(m, 8).enumerate() {
+            path[j] = rays.path[l];
+        }
+        self.kind[i..i + 8].fill(kind as u8);
+        self.len = i + m.count_ones() as usize;
     }
     #[inline]
     fn key(&self, i: usize, seed: u64) -> SampleKey {
@@ -311,10 +335,7 @@ impl Sink<'_, '_, '_> {
     #[inline]
     fn next_queue(&mut self) -> usize {
         let next = self.depth + 1;
-        while self.engine.queues.len() <= next {
-            let q = RayQueue::new(self.engine.bump, self.engine.capacity);
-            self.engine.queues.push(q);
-        }
+        self.engine.make_queue(next);
         next
     }
 }
@@ -445,7 +466,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 
     /// Shades rays `start..start + lanes` (lanes ≤ 8) of `queue` (depth d + 1), as [`shade`]
     /// shades each: surface points, ambient, ray offsets and point lights 8 lanes wide, disk
-    /// lights 8 samples at a time per lane, secondary rays per lane.
+    /// lights 8 samples at a time, mirror and refracted rays 8 lanes wide, glossy lobes per lane.
     #[allow(clippy::too_many_arguments)]
     fn shade8(
         &mut self,
@@ -486,7 +507,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 
         // The material colours after the texture, lane by lane.
         let (mut ambient, mut diffuse, mut specular) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
-        let mut reflectivity = [Vec3::ZERO; 8];
+        let mut reflectivity = [[0.0f32; 8]; 3];
         let mut shininess = [0.0f32; 8];
         let (mut lit, mut shiny, mut secondary) = (0u32, 0u32, 0u32);
         let mut rest = hit_bits;
@@ -497,8 +518,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let c = shading_colors(scene, m, sp.uv[l]);
             for a in 0..3 {
                 (ambient[a][l], diffuse[a][l], specular[a][l]) = (c.ambient[a], c.diffuse[a], c.specular[a]);
+                reflectivity[a][l] = c.reflectivity[a];
             }
-            reflectivity[l] = c.reflectivity;
             shininess[l] = m.shininess;
             // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
             let has_specular = c.specular.max_element() > 0.0;
@@ -537,17 +558,98 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         if d as u32 + 1 >= scene.settings.max_depth {
             return;
         }
-        let mut rest = secondary & hit_bits;
-        while rest != 0 {
-            let l = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            let i = start + l;
-            let pr = queue.path_ray(i, scene.settings.seed, d as u32 + 1);
-            let spl = sp.lane(l);
-            let m = &scene.materials[spl.material as usize];
-            let mut sink = Sink { engine: self, slot: slots[l], depth: d };
-            spawn_secondaries(scene, prims, &pr, &spl, m, reflectivity[l], above.lane(l), prim[l], &mut sink, st);
+        // Which secondary rays each lane spawns, as spawn_secondaries decides: a mirror ray or
+        // a glossy lobe where Kr' > 0, a refracted ray where the material transmits.
+        let (mut mirror, mut glossy, mut transmit) = (0u32, 0u32, 0u32);
+        let (mut transmission, mut eta) = ([[0.0f32; 8]; 3], [0.0f32; 8]);
+        for l in lanes_in(secondary & hit_bits, 8) {
+            let m = &scene.materials[sp.material[l] as usize];
+            let kr = Vec3::new(reflectivity[0][l], reflectivity[1][l], reflectivity[2][l]);
+            if kr.max_element() > 0.0 {
+                *if m.gloss.grid_n() == 1 { &mut mirror } else { &mut glossy } |= 1 << l;
+            }
+            if m.transmits() {
+                transmit |= 1 << l;
+                for (a, t) in transmission.iter_mut().enumerate() {
+                    t[l] = m.transmission[a];
+                }
+                eta[l] = if sp.entering & (1 << l) != 0 { 1.0 / m.ior } else { m.ior };
+            }
         }
+        let seed = scene.settings.seed;
+        // Glossy lobes per lane, 8 directions at a time (Sink::reflect).
+        for l in lanes_in(glossy, 8) {
+            let pr = queue.path_ray(start + l, seed, d as u32 + 1);
+            let (spl, kr) = (sp.lane(l), Vec3::new(reflectivity[0][l], reflectivity[1][l], reflectivity[2][l]));
+            let m = &scene.materials[spl.material as usize];
+            if let Some(refl) = reflection(scene, &pr, &spl, m, kr, above.lane(l), prim[l], st) {
+                Sink { engine: self, slot: slots[l], depth: d }.reflect(prims, &refl, st);
+            }
+        }
+        if mirror | transmit == 0 {
+            return;
+        }
+        // Mirror and refracted rays 8 lanes wide.
+        let (mut pixel, mut sample, mut path) = ([0u32; 8], [0u32; 8], [0u64; 8]);
+        for l in 0..lanes {
+            (pixel[l], sample[l], path[l]) =
+                (queue.key_pixel[start + l], queue.key_sample[start + l], queue.key_path[start + l]);
+        }
+        let parents = Parents8 {
+            dir,
+            throughput,
+            split: load8(queue.split, start, lanes),
+            path,
+            p: sp.p,
+            p_error: sp.p_error,
+            ng: sp.ng,
+            ns: sp.ns,
+            above,
+        };
+        let cutoff = scene.settings.cutoff;
+        if mirror != 0 {
+            let (rays, cut) = parents.mirror8(cols(reflectivity), mirror, cutoff);
+            st.cutoff_rays += cut.count_ones() as u64;
+            self.push_secondaries8(d + 1, &rays, RayKind::Reflection, &slots, &pixel, &sample);
+        }
+        if transmit != 0 {
+            let (rays, cut) = parents.refraction8(cols(transmission), f32x8::from(eta), transmit, cutoff);
+            st.cutoff_rays += cut.count_ones() as u64;
+            self.push_secondaries8(d + 1, &rays, RayKind::Refraction, &slots, &pixel, &sample);
+        }
+    }
+
+    /// Makes queue `d` (and any shallower one missing) the first time a ray of its depth appears.
+    #[inline]
+    fn make_queue(&mut self, d: usize) {
+        while self.queues.len() <= d {
+            let q = RayQueue::new(self.bump, self.capacity);
+            self.queues.push(q);
+        }
+    }
+
+    /// Appends `rays` to queue `next` (rays of depth next + 1), made if new and processed
+    /// first if it has no room for 8.
+    #[inline]
+    fn push_secondaries8(
+        &mut self,
+        next: usize,
+        rays: &SecondaryRays8,
+        kind: RayKind,
+        slots: &[u32; 8],
+        pixel: &[u32; 8],
+        sample: &[u32; 8],
+    ) {
+        if rays.mask == 0 {
+            return;
+        }
+        self.make_queue(next);
+        if self.queues[next].len() + 8 > self.capacity {
+            self.process(next);
+        }
+        let q = &mut self.queues[next];
+        q.push8(rays, kind, slots, pixel, sample);
+        self.peak_queue = self.peak_queue.max(q.len());
     }
 
     /// Adds contribution lane i of `c` to the pixel of `slots[i]`, for the lanes of `lanes`;

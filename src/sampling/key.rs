@@ -129,6 +129,14 @@ impl SampleKey {
         mix64x8(codes.map(|c| self.path ^ c))
     }
 
+    /// The key paths of the children along `branch` of 8 keys with the paths `paths` (the
+    /// `path` of [`child`](Self::child)`(branch)` of each), made 8 at once.
+    #[inline]
+    pub fn children8(paths: [u64; 8], branch: Branch) -> [u64; 8] {
+        let code = mix64(branch.code());
+        mix64x8(paths.map(|p| p ^ code))
+    }
+
     /// [`uniform2_after`](Self::uniform2_after)`(prefix, dim)` of the 8 keys that are this key
     /// with the paths `paths`, 8 at once.
     #[inline]
