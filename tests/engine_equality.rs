@@ -78,7 +78,7 @@ fn two_hundred_random_scenes_render_the_same_with_both_engines() {
 
 #[test]
 fn queues_stay_bounded_whatever_the_sample_counts() {
-    use octoray::render::wavefront::{QUEUE_CAPACITY, arena_bound};
+    use octoray::render::wavefront::{QUEUE_CAPACITY, arena_bound, shadow_queues};
     // 8×8 AA, 8×8 sphere-light samples and 8×8 gloss: 64 camera rays per pixel, 64 shadow rays
     // per light per hit, 64 gloss rays per glossy hit.
     let mut scene = octoray::testutil::showcase(32, 32);
@@ -93,7 +93,7 @@ fn queues_stay_bounded_whatever_the_sample_counts() {
     }
     let out = render(&scene, &RenderOptions { tile_size: 16, ..Default::default() }, &|_| {}).unwrap();
     let q = out.stats.queues;
-    let bound = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, 16 * 16);
+    let bound = arena_bound(scene.settings.max_depth, QUEUE_CAPACITY, 16 * 16, shadow_queues(&scene));
     println!(
         "{} rays traced; peak queue {} rays (capacity {QUEUE_CAPACITY}); arena {} bytes (bound {bound})",
         out.stats.trace.rays.total(),
@@ -181,6 +181,7 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
     use octoray::packet::ray_packet::{Vec3x8, lane_mask};
     use octoray::render::TraceStats;
     use octoray::render::direct_lighting::{DirectLighting, Receivers8, ShadowRays8, disk_lights8, point_lights8};
+    use octoray::render::light_sampling::has_disk;
     use octoray::render::shading::{PathRay, ShadeSink};
     use octoray::sampling::{SampleKey, SamplePattern};
     use octoray::scene::Light;
@@ -277,7 +278,8 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
         };
         let (mut st_ref, mut st8) = (TraceStats::default(), TraceStats::default());
         let mut packed: [Record; 8] = Default::default();
-        point_lights8(&scene, &rx, v8(&|p| p.w), lanes, &mut st8, |rays| {
+        point_lights8(&scene, &rx, v8(&|p| p.w), lanes, &mut st8, |li, rays| {
+            assert!(li < scene.lights.len() && !has_disk(&scene.lights[li]), "point light {li}");
             assert_eq!(rays.mask & !lanes, 0, "a ray of a lane not asked for");
             for (i, rec) in packed.iter_mut().enumerate() {
                 rec.lane(rays, i);
@@ -290,7 +292,8 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
             assert!(lanes & (1 << l) != 0, "case {case}: the key of lane {l}, not asked for");
             points[l].key
         };
-        disk_lights8(&scene, &rx, v8(&|p| p.p), v8(&|p| p.w), key, lanes, &mut st8, |rays, of| {
+        disk_lights8(&scene, &rx, v8(&|p| p.p), v8(&|p| p.w), key, lanes, &mut st8, |li, rays, of| {
+            assert!(li < scene.lights.len() && has_disk(&scene.lights[li]), "disk light {li}");
             for (l, &i) in of.iter().enumerate() {
                 if rays.mask & (1 << l) != 0 {
                     assert!(lanes & (1 << i) != 0, "a ray of a point not asked for");

@@ -171,8 +171,8 @@ struct DiskBatch {
 /// The light samples of every light sampled on a disk (a sphere light of N > 1) for the 8
 /// shading points of `rx` at once (lane i at surface point `p` lane i, with path weight `w`
 /// lane i and sampling key `key(i)`, asked for the lanes in `lanes` only), in the lanes of
-/// `lanes`: batches of up to 8 shadow rays to `emit`, with, per ray lane, the lane of the
-/// shading point it belongs to. Each point's rays and contributions are those
+/// `lanes`: batches of up to 8 shadow rays to `emit`, with the light's index in
+/// `scene.lights` and, per ray lane, the lane of the shading point it belongs to. Each point's rays and contributions are those
 /// [`DirectLighting::sample`] makes of it for those lights, in the same order
 /// (tests/engine_equality.rs); self hits are not counted here (the engine uses `sample` when
 /// they are).
@@ -190,7 +190,7 @@ pub fn disk_lights8(
     key: impl Fn(usize) -> SampleKey,
     lanes: u32,
     stats: &mut TraceStats,
-    mut emit: impl FnMut(&ShadowRays8, &[u32; 8]),
+    mut emit: impl FnMut(usize, &ShadowRays8, &[u32; 8]),
 ) {
     let pattern = scene.settings.pattern;
     // The keys' streams, made for the first light that reads them.
@@ -246,7 +246,7 @@ pub fn disk_lights8(
             let (dx, dy) = concentric_disk8(sx, sy);
             let q = center + (u.gather(&b.of).scale(dx) + v.gather(&b.of).scale(dy)).scale(radius);
             let rays = (1u32 << b.len) - 1;
-            rx.gather(&b.of).toward8(q, ww.gather(&b.of), rays, stats, &mut |r: &ShadowRays8| emit(r, &b.of));
+            rx.gather(&b.of).toward8(q, ww.gather(&b.of), rays, stats, &mut |r: &ShadowRays8| emit(li, r, &b.of));
         };
         let first = points.trailing_zeros();
         let mut b = DiskBatch { len: 0, of: [first; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
@@ -364,8 +364,8 @@ impl Receivers8 {
 
 /// The light samples of every light sampled at its centre (point lights, one-sample sphere
 /// lights) for the 8 shading points of `rx` at once, lane i with path weight `w` (lane i's),
-/// in the lanes of `lanes`: per light one batch of up to 8 shadow rays to `emit`, one per
-/// shading point. Each lane's rays and contributions are those [`DirectLighting::sample`]
+/// in the lanes of `lanes`: per light one batch of up to 8 shadow rays to `emit` with the
+/// light's index in `scene.lights`, one ray per shading point. Each lane's rays and contributions are those [`DirectLighting::sample`]
 /// makes of its point for those lights, in the same order (tests/engine_equality.rs).
 pub fn point_lights8(
     scene: &Scene,
@@ -373,9 +373,9 @@ pub fn point_lights8(
     w: Vec3x8,
     lanes: u32,
     stats: &mut TraceStats,
-    mut emit: impl FnMut(&ShadowRays8),
+    mut emit: impl FnMut(usize, &ShadowRays8),
 ) {
-    for light in &scene.lights {
+    for (li, light) in scene.lights.iter().enumerate() {
         if has_disk(light) {
             continue;
         }
@@ -383,6 +383,6 @@ pub fn point_lights8(
         let Some(share) = light_share::<f32>(light) else { continue };
         let ww = w * Vec3x8::splat(share);
         let q = Vec3x8::splat(LightFrame::<f32, Vec3>::new(light, Vec3::ZERO).center());
-        rx.toward8(q, ww, lanes, stats, &mut emit);
+        rx.toward8(q, ww, lanes, stats, &mut |rays| emit(li, rays));
     }
 }

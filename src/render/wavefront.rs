@@ -59,6 +59,16 @@ pub const QUEUE_CAPACITY: usize = 1024;
 /// Bytes left unused after each queue column (one cache line).
 const COLUMN_SLACK: usize = 64;
 
+/// Shadow queues per worker at most: light i's shadow rays go to queue i mod this, so a
+/// packet holds one light's rays (rays toward two lights fail the coherence test and go lane
+/// by lane). Measured: see PERF.md.
+pub const SHADOW_QUEUES: usize = 4;
+
+/// The shadow queues a worker has for `scene`: one per light, at most [`SHADOW_QUEUES`].
+pub fn shadow_queues(scene: &Scene) -> usize {
+    scene.lights.len().clamp(1, SHADOW_QUEUES)
+}
+
 /// A fixed-capacity column of a queue, allocated in the worker's arena, with a cache line of
 /// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
 /// 6–11: columns allocated back to back would put element i of every column in one set, and a
@@ -311,7 +321,8 @@ struct TileEngine<'a, 'b> {
     capacity: usize,
     /// queues[d] holds rays of depth d + 1.
     queues: BVec<'b, RayQueue<'b>>,
-    shadows: ShadowQueue<'b>,
+    /// Shadow rays, light i's in queue i mod [`SHADOW_QUEUES`].
+    shadows: BVec<'b, ShadowQueue<'b>>,
     fb: BVec<'b, PixelSum>,
     /// The scene has lights sampled at their centre / on a disk (which light stages run).
     has_point_lights: bool,
@@ -346,12 +357,14 @@ impl ShadeSink for Sink<'_, '_, '_> {
         self.engine.fb[self.slot as usize].add(c);
     }
     #[inline]
+    /// (Only when self hits are counted, which shades a ray at a time: no light index here,
+    /// so every such ray goes to the first queue.)
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let e = &mut *self.engine;
-        if e.shadows.len >= e.capacity {
-            e.flush_shadows();
+        if e.shadows[0].len >= e.capacity {
+            e.flush_shadows(0);
         }
-        let q = &mut e.shadows;
+        let q = &mut e.shadows[0];
         let i = q.len;
         for k in 0..3 {
             q.origin[k][i] = ray.origin[k];
@@ -544,13 +557,13 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                 shininess,
             };
             if self.has_point_lights {
-                point_lights8(scene, &rx, w, lit, st, |rays| self.push_shadows8(rays, &slots));
+                point_lights8(scene, &rx, w, lit, st, |li, rays| self.push_shadows8(li, rays, &slots));
             }
             if self.has_disk_lights {
                 let seed = scene.settings.seed;
                 let key = |l: usize| queue.key(start + l, seed);
-                disk_lights8(scene, &rx, sp.p, w, key, lit, st, |rays, of| {
-                    self.push_shadows8(rays, &of.map(|l| slots[l as usize]))
+                disk_lights8(scene, &rx, sp.p, w, key, lit, st, |li, rays, of| {
+                    self.push_shadows8(li, rays, &of.map(|l| slots[l as usize]))
                 });
             }
         }
@@ -679,13 +692,17 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
     }
 
-    /// Appends the rays of `rays` to the shadow queue, lane i's for the pixel of `slots[i]`.
+    /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
+    /// pixel of `slots[i]`.
     #[inline]
-    fn push_shadows8(&mut self, rays: &ShadowRays8, slots: &[u32; 8]) {
-        if self.shadows.len + 8 > self.capacity {
-            self.flush_shadows();
+    fn push_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
+        // (One light, the common case: no division.)
+        let n = self.shadows.len();
+        let k = if n == 1 { 0 } else { light % n };
+        if self.shadows[k].len + 8 > self.capacity {
+            self.flush_shadows(k);
         }
-        let q = &mut self.shadows;
+        let q = &mut self.shadows[k];
         let (i, m) = (q.len, rays.mask);
         let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
         for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
@@ -701,9 +718,10 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         self.peak_queue = self.peak_queue.max(i);
     }
 
-    fn flush_shadows(&mut self) {
+    /// Traces shadow queue `k` and adds the contributions of its unoccluded rays.
+    fn flush_shadows(&mut self, k: usize) {
         let timer = self.clock.start();
-        let q = &mut self.shadows;
+        let q = &mut self.shadows[k];
         let n = q.len;
         let mut start = 0;
         while start < n {
@@ -746,7 +764,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
             d += 1;
         }
-        self.flush_shadows();
+        for k in 0..self.shadows.len() {
+            self.flush_shadows(k);
+        }
     }
 
     /// A worker's engine: its queues live in `bump` for all the tiles it renders (only the
@@ -770,7 +790,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             aa_weight: 1.0 / (aa * aa) as f32,
             capacity,
             queues,
-            shadows: ShadowQueue::new(bump, capacity),
+            shadows: BVec::from_iter_in((0..shadow_queues(scene)).map(|_| ShadowQueue::new(bump, capacity)), bump),
             fb: BVec::with_capacity_in(tile_pixels, bump),
             has_point_lights: scene.lights.iter().any(|l| !has_disk(l)),
             has_disk_lights: scene.lights.iter().any(has_disk),
@@ -854,16 +874,17 @@ impl QueueMemory {
     }
 }
 
-/// The most a worker's arena can need for one tile: (max depth + 1) ray queues and a shadow
-/// queue of `capacity` rays each, and the tile's pixel sums; independent of sample counts.
-pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize) -> usize {
+/// The most a worker's arena can need for one tile: (max depth + 1) ray queues and
+/// `shadow_queues` shadow queues of `capacity` rays each, and the tile's pixel sums;
+/// independent of sample counts.
+pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_queues: usize) -> usize {
     // origin, dir, throughput, split; slot, key pixel, key sample; path; kind (15 columns,
     // each with its slack); and the closest hits, a packet's at a time
     let ray = 10 * 4 + 3 * 4 + 8 + 1;
     let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>() + 15 * COLUMN_SLACK;
     // origin, dir, tmax, contribution; slot (11 columns)
     let shadow = capacity * (10 * 4 + 4) + 11 * COLUMN_SLACK;
-    (max_depth as usize + 1) * queue + shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
+    (max_depth as usize + 1) * queue + shadow_queues * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
 }
 
 /// Finished tiles: each tile's region, pixels row by row and counters.
@@ -883,7 +904,7 @@ pub(super) fn render_region(
     let queue = opts.queue_capacity.max(8);
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = opts.tile_size.max(1) as usize;
-    let capacity = arena_bound(scene.settings.max_depth, queue, ts * ts);
+    let capacity = arena_bound(scene.settings.max_depth, queue, ts * ts, shadow_queues(scene));
     let tiles = tiles(region, opts.tile_size.max(1), opts.tile_order);
     // Each worker takes the next tile in order until none is left, and keeps its arena and
     // queues from tile to tile (made once, not cleared and refilled per tile). What a tile
