@@ -22,6 +22,17 @@ pub struct Texture {
     pub mode: TextureMode,
 }
 
+/// `i.rem_euclid(n)`: repeat wrap of a texel index. [`Texture::lookup`]'s indices lie in
+/// [−1, n] (its coordinates are reduced to [0, 1] first), so a compare and an add do what
+/// two 64-bit divisions per texel did (8 per lookup); the division stays for any other index.
+#[inline]
+fn wrap(i: i64, n: u32) -> usize {
+    let n = n as i64;
+    // One step back or forward (selects, no branch), exact for i in [−n, 2n).
+    let j = i + if i < 0 { n } else { 0 } - if i >= n { n } else { 0 };
+    if (0..n).contains(&j) { j as usize } else { i.rem_euclid(n) as usize }
+}
+
 impl Texture {
     pub fn solid(color: Vec3, mode: TextureMode) -> Self {
         Texture { name: "solid".into(), width: 1, height: 1, texels: vec![color], mode }
@@ -29,8 +40,7 @@ impl Texture {
 
     #[inline]
     fn texel(&self, x: i64, y: i64) -> Vec3 {
-        let x = x.rem_euclid(self.width as i64) as usize;
-        let y = y.rem_euclid(self.height as i64) as usize;
+        let (x, y) = (wrap(x, self.width), wrap(y, self.height));
         self.texels[y * self.width as usize + x]
     }
 
@@ -62,5 +72,21 @@ impl Texture {
             TextureMode::Modulate => cf * ct,
             TextureMode::Blend(cc) => cf * (Vec3::ONE - ct) + cc * ct,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap;
+
+    #[test]
+    fn wrap_is_rem_euclid() {
+        for n in [1u32, 2, 3, 7, 64, 1000] {
+            for i in -3 * n as i64 - 2..=3 * n as i64 + 2 {
+                assert_eq!(wrap(i, n), i.rem_euclid(n as i64) as usize, "i {i}, n {n}");
+            }
+        }
+        assert_eq!(wrap(i64::MIN, 7), i64::MIN.rem_euclid(7) as usize);
+        assert_eq!(wrap(i64::MAX, 7), i64::MAX.rem_euclid(7) as usize);
     }
 }
