@@ -276,7 +276,8 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
 /// The secondary rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`, on
 /// primitive `prim`): its reflected rays from `above` (the point offset along ng) and its
 /// refracted ray, each unless past the maximum depth or cut off. What [`shade`] does after
-/// the direct lighting; the packet engine calls it per lane.
+/// the direct lighting. The packet engine makes the same rays 8 lanes wide
+/// ([`Parents8`](super::secondary8::Parents8)), a glossy lobe through [`reflection`].
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(

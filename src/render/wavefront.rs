@@ -1,5 +1,5 @@
-//! The packet engine: wavefront stages over an image tile, with a ray queue per depth and a
-//! shadow-ray queue (the shape of pbrt-v4's wavefront integrator).
+//! The packet engine: wavefront stages over an image tile, with a ray queue per depth and
+//! shadow-ray queues, one per light (the shape of pbrt-v4's wavefront integrator).
 //!
 //! Per tile: the camera stage fills the depth-1 queue with rays from the jittered pixel grid,
 //! a 4×2 pixel block's rays of one sub-sample to a packet. Processing a queue traces it in
@@ -10,9 +10,11 @@
 //! 8 points 8 at a time, one point's next to each other ([`disk_lights8`]); mirror and
 //! refracted rays 8 lanes wide ([`Parents8`]), a glossy lobe per lane, 8 directions at a time
 //! ([`Reflection::directions8`]).
-//! Contributions go straight into the tile's framebuffer, shadow rays into the shadow queue
-//! (traced as packets with any-hit early exit), reflection, gloss and refraction rays into the
-//! next depth's queue, a shading point's rays next to each other so packets stay coherent.
+//! Contributions go straight into the tile's framebuffer, shadow rays into their light's
+//! shadow queue (traced as packets with any-hit early exit; one light's rays to a packet, so
+//! its directions agree), reflection, gloss and refraction rays into the next depth's queue,
+//! the 8 lanes' mirror rays, then their refracted rays, next to each other so packets stay
+//! coherent.
 //! When self hits are counted, each ray is shaded by [`shade`] itself.
 //!
 //! Stages are built only when a worker needs them: the queue of depth d + 1 is made the first
@@ -23,10 +25,10 @@
 //!
 //! Every queue has a fixed capacity: a full queue is processed before more rays are added
 //! (a full next-depth queue is processed first, depth first), so the memory per worker is
-//! bounded by `QUEUE_CAPACITY × (max depth + 1)` rays, whatever the sample counts. Queues live
-//! in a bumpalo arena per worker, made with the worker and emptied (lengths set to 0, nothing
-//! cleared) between the tiles it takes: nothing in the stage loop allocates from the global
-//! heap. (Made per tile, zero-filled, they were 17% of soft_shadow's instructions.)
+//! bounded by `QUEUE_CAPACITY × (max depth + 1 + shadow queues)` rays, whatever the sample
+//! counts ([`arena_bound`]). Queues live in a bumpalo arena per worker, made with the worker
+//! and emptied (lengths set to 0, nothing cleared) between the tiles it takes: nothing in the
+//! stage loop allocates from the global heap. (Made per tile, zero-filled, they were 17% of soft_shadow's instructions.)
 
 use super::direct_lighting::{Receivers8, ShadowRays8, disk_lights8, point_lights8};
 use super::framebuffer::{PixelSum, to_fixed8};
