@@ -72,6 +72,12 @@ impl std::ops::Add for Vec3x8 {
     }
 }
 
+/// Per lane: `a` where `m` is set, else `b`.
+#[inline]
+pub fn select3(m: f32x8, a: Vec3x8, b: Vec3x8) -> Vec3x8 {
+    Vec3x8 { x: m.select(a.x, b.x), y: m.select(a.y, b.y), z: m.select(a.z, b.z) }
+}
+
 /// The lanes set in `bits` below `len`, in order: the primitives of a batch of `len` that a
 /// cull kept.
 #[inline]

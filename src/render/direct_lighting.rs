@@ -20,7 +20,7 @@ use super::shading::{ShadeSink, reflect, self_hit};
 use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
-use crate::packet::ray_packet::{Vec3x8, gather_lanes};
+use crate::packet::ray_packet::{Vec3x8, gather_lanes, select3};
 use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x8};
 use crate::scene::{Light, Scene};
 use glam::Vec3;
@@ -172,10 +172,10 @@ struct DiskBatch {
 /// shading points of `rx` at once (lane i at surface point `p` lane i, with path weight `w`
 /// lane i and sampling key `key(i)`, asked for the lanes in `lanes` only), in the lanes of
 /// `lanes`: batches of up to 8 shadow rays to `emit`, with the light's index in
-/// `scene.lights` and, per ray lane, the lane of the shading point it belongs to. Each point's rays and contributions are those
-/// [`DirectLighting::sample`] makes of it for those lights, in the same order
-/// (tests/engine_equality.rs); self hits are not counted here (the engine uses `sample` when
-/// they are).
+/// `scene.lights` and, per ray lane, the lane of the shading point it belongs to. Each
+/// point's rays and contributions are those [`DirectLighting::sample`] makes of it for those
+/// lights, in the same order (tests/engine_equality.rs); self hits are not counted here (the
+/// engine uses `sample` when they are).
 ///
 /// The samples of all the points are one stream, 8 to a batch: a point's N² samples are
 /// consecutive, and a batch may end one point's and start the next's. Batched per shading
@@ -348,8 +348,7 @@ impl Receivers8 {
                 let add = local + self.specular.scale(f32x8::from(pw));
                 // Lanes of `m` outside `shiny` are outside `lanes`, dropped below.
                 let m = rv_positive & lit & self.has_specular;
-                local =
-                    Vec3x8 { x: m.select(add.x, local.x), y: m.select(add.y, local.y), z: m.select(add.z, local.z) };
+                local = select3(m, add, local);
             }
         }
         let c = Vec3x8 { x: ww.x * local.x, y: ww.y * local.y, z: ww.z * local.z };
@@ -365,8 +364,9 @@ impl Receivers8 {
 /// The light samples of every light sampled at its centre (point lights, one-sample sphere
 /// lights) for the 8 shading points of `rx` at once, lane i with path weight `w` (lane i's),
 /// in the lanes of `lanes`: per light one batch of up to 8 shadow rays to `emit` with the
-/// light's index in `scene.lights`, one ray per shading point. Each lane's rays and contributions are those [`DirectLighting::sample`]
-/// makes of its point for those lights, in the same order (tests/engine_equality.rs).
+/// light's index in `scene.lights`, one ray per shading point. Each lane's rays and
+/// contributions are those [`DirectLighting::sample`] makes of its point for those lights, in
+/// the same order (tests/engine_equality.rs).
 pub fn point_lights8(
     scene: &Scene,
     rx: &Receivers8,

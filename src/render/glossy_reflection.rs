@@ -11,7 +11,7 @@ use super::shading::{PathRay, RayKind, ShadeSink, self_hit};
 use super::stats::TraceStats;
 use crate::accel::PrimitiveSet;
 use crate::geometry::{Ray, Real, RealVec3};
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, select3};
 use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
 use wide::f32x8;
 
@@ -130,7 +130,7 @@ impl Reflection<f32> {
         let dir = if fold.any() {
             let f = d - ng.scale(f32x8::splat(2.0) * below);
             let f = f.scale(one / f.dot(f).sqrt());
-            Vec3x8 { x: fold.select(f.x, d.x), y: fold.select(f.y, d.y), z: fold.select(f.z, d.z) }
+            select3(fold, f, d)
         } else {
             d
         };

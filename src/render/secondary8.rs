@@ -11,7 +11,7 @@
 //! [`spawn_secondaries`]: super::shading::spawn_secondaries
 
 use super::surface8::offset_ray_origin8;
-use crate::packet::ray_packet::Vec3x8;
+use crate::packet::ray_packet::{Vec3x8, select3};
 use crate::sampling::{Branch, SampleKey};
 use wide::f32x8;
 
@@ -45,7 +45,8 @@ pub struct SecondaryRays8 {
     pub path: [u64; 8],
 }
 
-/// Mirror reflection of d about n, per lane: d − n·(2·(d·n)), as [`reflect`](super::shading::reflect).
+/// Mirror reflection of d about n, per lane: d − n·(2·(d·n)), as
+/// [`reflect`](super::shading::reflect).
 #[inline]
 pub fn reflect8(d: Vec3x8, n: Vec3x8) -> Vec3x8 {
     d - n.scale(f32x8::splat(2.0) * d.dot(n))
@@ -103,12 +104,10 @@ impl Parents8 {
         let through = normalize8(d.scale(eta) + n.scale(eta * cos_i - k.sqrt()));
         let tir = k.simd_lt(f32x8::ZERO);
         let below = offset_ray_origin8(self.p, self.p_error, -self.ng);
-        let pick =
-            |a: Vec3x8, b: Vec3x8| Vec3x8 { x: tir.select(a.x, b.x), y: tir.select(a.y, b.y), z: tir.select(a.z, b.z) };
         let rays = SecondaryRays8 {
             mask: lanes & !cut,
-            origin: pick(self.above, below),
-            dir: pick(reflect8(d, n), through),
+            origin: select3(tir, self.above, below),
+            dir: select3(tir, reflect8(d, n), through),
             throughput: t,
             split: self.split,
             path: SampleKey::children8(self.path, Branch::Refract),

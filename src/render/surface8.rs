@@ -11,7 +11,7 @@
 use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
 use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::Real;
-use crate::packet::ray_packet::{Vec3x8, lane_mask};
+use crate::packet::ray_packet::{Vec3x8, lane_mask, select3};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use wide::f32x8;
@@ -70,11 +70,6 @@ impl SurfacePoints8 {
             entering: self.entering & (1 << i) != 0,
         }
     }
-}
-
-#[inline]
-fn select3(m: f32x8, a: Vec3x8, b: Vec3x8) -> Vec3x8 {
-    Vec3x8 { x: m.select(a.x, b.x), y: m.select(a.y, b.y), z: m.select(a.z, b.z) }
 }
 
 #[inline]

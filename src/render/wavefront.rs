@@ -28,7 +28,8 @@
 //! bounded by `QUEUE_CAPACITY × (max depth + 1 + shadow queues)` rays, whatever the sample
 //! counts ([`arena_bound`]). Queues live in a bumpalo arena per worker, made with the worker
 //! and emptied (lengths set to 0, nothing cleared) between the tiles it takes: nothing in the
-//! stage loop allocates from the global heap. (Made per tile, zero-filled, they were 17% of soft_shadow's instructions.)
+//! stage loop allocates from the global heap. (Made per tile, zero-filled, they were 17% of
+//! soft_shadow's instructions.)
 
 use super::direct_lighting::{Receivers8, ShadowRays8, disk_lights8, point_lights8};
 use super::framebuffer::{PixelSum, to_fixed8};
@@ -886,7 +887,9 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_q
     let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>() + 15 * COLUMN_SLACK;
     // origin, dir, tmax, contribution; slot (11 columns)
     let shadow = capacity * (10 * 4 + 4) + 11 * COLUMN_SLACK;
-    (max_depth as usize + 1) * queue + shadow_queues * shadow + tile_pixels * std::mem::size_of::<PixelSum>() + 4096 // the arena's own chunk headers and alignment
+    let pixels = tile_pixels * std::mem::size_of::<PixelSum>();
+    // 4096: the arena's own chunk headers and alignment.
+    (max_depth as usize + 1) * queue + shadow_queues * shadow + pixels + 4096
 }
 
 /// Finished tiles: each tile's region, pixels row by row and counters.
