@@ -359,9 +359,9 @@ impl ShadeSink for Sink<'_, '_, '_> {
     fn add(&mut self, c: Vec3) {
         self.engine.fb[self.slot as usize].add(c);
     }
-    #[inline]
     /// (Only when self hits are counted, which shades a ray at a time: no light index here,
     /// so every such ray goes to the first queue.)
+    #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let e = &mut *self.engine;
         if e.shadows[0].len >= e.capacity {
