@@ -37,7 +37,7 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
     let to_io = |e: image::ImageError| std::io::Error::other(e.to_string());
     match format {
         ImageFormat::Png => {
-            let bytes: Vec<u8> = fb.pixels.iter().flat_map(|p| [p.x, p.y, p.z].map(Framebuffer::to_u8)).collect();
+            let bytes = fb.to_rgb8();
             let img = image::RgbImage::from_raw(fb.width, fb.height, bytes).expect("buffer size matches");
             img.write_to(w, image::ImageFormat::Png).map_err(to_io)
         }

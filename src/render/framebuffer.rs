@@ -2,6 +2,7 @@
 
 use crate::geometry::{Real, RealVec3};
 use glam::Vec3;
+use wide::f32x8;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Framebuffer {
@@ -11,8 +12,10 @@ pub struct Framebuffer {
 }
 
 impl Framebuffer {
+    /// A black image. Allocated zeroed (no pass writing zeros), so its pages are first touched
+    /// by whoever writes the pixels.
     pub fn new(width: u32, height: u32) -> Self {
-        Framebuffer { width, height, pixels: vec![Vec3::ZERO; width as usize * height as usize] }
+        Framebuffer { width, height, pixels: bytemuck::zeroed_vec(width as usize * height as usize) }
     }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
@@ -31,6 +34,30 @@ impl Framebuffer {
             }
         }
         out
+    }
+    /// The pixels as 8-bit RGB, row by row: [`Self::to_u8`] of each channel, 8 channels at a
+    /// time (the scalar loop does not vectorise; as an iterator chain with no size hint it
+    /// took 5–6 ms of the 800×600 PNG write).
+    pub fn to_rgb8(&self) -> Vec<u8> {
+        let channels: &[f32] = bytemuck::cast_slice(&self.pixels);
+        let mut bytes = vec![0u8; channels.len()];
+        let mut out = bytes.chunks_exact_mut(8);
+        let mut vals = channels.chunks_exact(8);
+        let (zero, one) = (f32x8::ZERO, f32x8::splat(1.0));
+        for (b, v) in (&mut out).zip(&mut vals) {
+            let x = f32x8::from(<[f32; 8]>::try_from(v).expect("8 channels"));
+            // Clamp (max_ps returns its second operand, 0, for a NaN lane: NaN gives 0, as the
+            // scalar conversion does), scale and round.
+            let x = x.fast_max(zero).fast_min(one);
+            let q = (x * f32x8::splat(255.0) + f32x8::splat(0.5)).fast_trunc_int().to_array();
+            for (b, q) in b.iter_mut().zip(q) {
+                *b = q as u8;
+            }
+        }
+        for (b, &v) in out.into_remainder().iter_mut().zip(vals.remainder()) {
+            *b = Self::to_u8(v);
+        }
+        bytes
     }
     /// 8-bit value of a linear channel: clamped to [0, 1], scaled by 255 and rounded.
     #[inline]
@@ -173,6 +200,23 @@ mod tests {
             let want = c.map(|v| to_fixed(v as f64 * FIXED_ONE));
             assert_eq!(to_fixed8(&c), want, "{c:?}");
         }
+    }
+
+    #[test]
+    fn to_rgb8_is_to_u8_of_every_channel() {
+        // Special values, the rounding edges of 255·v + 0.5, and a sweep over all f32 bit
+        // patterns (every 65 537th); 3·n + 1 channels, so the scalar remainder runs too.
+        let mut values =
+            vec![f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1.0, 1.0 + f32::EPSILON];
+        values.extend((0..=255).flat_map(|k| [k as f32 / 255.0, (k as f32 + 0.5) / 255.0, (k as f32 - 0.5) / 255.0]));
+        values.extend((0..=u32::MAX).step_by(65_537).map(f32::from_bits));
+        while values.len() % 3 != 0 || (values.len() / 3) % 8 != 3 {
+            values.push(0.5);
+        }
+        let pixels: Vec<Vec3> = values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+        let fb = Framebuffer { width: pixels.len() as u32, height: 1, pixels };
+        let want: Vec<u8> = values.iter().map(|&v| Framebuffer::to_u8(v)).collect();
+        assert_eq!(fb.to_rgb8(), want);
     }
 
     #[test]

@@ -11,6 +11,7 @@ pub mod shading;
 pub mod stats;
 pub mod surface;
 pub mod surface8;
+mod tile_sink;
 pub mod wavefront;
 
 pub use framebuffer::{Framebuffer, PixelSum};
@@ -20,10 +21,10 @@ use crate::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
 use crate::geometry::{Real, TriangleTest};
 use crate::scene::Scene;
 use crate::{Error, Result};
-use glam::Vec3;
 use rayon::prelude::*;
 use scalar::ScalarTracer;
 use std::time::Instant;
+use tile_sink::TileSink;
 
 /// A rectangle of the image, [x0, x1) × [y0, y1) in pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -177,7 +178,8 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
     let t0 = Instant::now();
     let region = opts.region.unwrap_or(Region::full(scene.camera.width, scene.camera.height));
     let mut stats = RenderStats::default();
-    let tiles = match opts.engine {
+    let sink = TileSink::new(region);
+    match opts.engine {
         Engine::Packet => {
             let prims = PrimitiveSet::from_scene_with(scene, opts.triangle_test);
             let bvh = PacketBvh::build(&prims);
@@ -185,27 +187,27 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
             stats.bvh_nodes = bvh.nodes.len();
             stats.bvh_bytes = bvh.memory_bytes();
             let t1 = Instant::now();
-            let (tiles, queues, stages) = wavefront::render_region(scene, &prims, &bvh, region, opts, progress);
+            let (queues, stages) = wavefront::render_region(scene, &prims, &bvh, region, opts, progress, &sink);
             stats.render_seconds = t1.elapsed().as_secs_f64();
             stats.queues = queues;
             stats.stages = stages;
-            tiles
         }
         Engine::Scalar => {
             let prims = PrimitiveSet::<f32>::from_scene_in(scene, opts.triangle_test);
-            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats)
+            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats, &sink)
         }
         Engine::Scalar64 => {
             let prims = PrimitiveSet::<f64>::from_scene_in(scene, opts.triangle_test);
-            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats)
+            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats, &sink)
         }
     };
-    let (image, trace) = assemble(region, tiles);
+    let (image, trace) = sink.finish();
     stats.trace = trace;
     RenderOutput { image, stats }
 }
 
 /// The scalar engine in precision R: its BVH (or brute force), then the tiles.
+#[allow(clippy::too_many_arguments)]
 fn render_scalar<R: Real>(
     scene: &Scene,
     prims: &PrimitiveSet<R>,
@@ -214,35 +216,18 @@ fn render_scalar<R: Real>(
     progress: &(dyn Fn(u64) + Sync),
     t0: Instant,
     stats: &mut RenderStats,
-) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
+    sink: &TileSink,
+) {
     let bvh = Bvh::build(prims);
     stats.build_seconds = t0.elapsed().as_secs_f64();
     stats.bvh_nodes = bvh.nodes.len();
     stats.bvh_bytes = bvh.memory_bytes();
     let t1 = Instant::now();
-    let tiles = match opts.accel {
-        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress),
-        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress),
+    match opts.accel {
+        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
+        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
     };
     stats.render_seconds = t1.elapsed().as_secs_f64();
-    tiles
-}
-
-/// Puts finished tiles into one framebuffer and sums their counters.
-fn assemble(region: Region, tiles: Vec<(Region, Vec<Vec3>, TraceStats)>) -> (Framebuffer, TraceStats) {
-    let mut fb = Framebuffer::new(region.width(), region.height());
-    let mut total = TraceStats::default();
-    for (tile, px, stats) in tiles {
-        let mut i = 0;
-        for y in tile.y0..tile.y1 {
-            for x in tile.x0..tile.x1 {
-                fb.set(x - region.x0, y - region.y0, px[i]);
-                i += 1;
-            }
-        }
-        total += stats;
-    }
-    (fb, total)
 }
 
 pub(crate) fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> {
@@ -277,30 +262,28 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
     region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> Vec<(Region, Vec<Vec3>, TraceStats)> {
+    sink: &TileSink,
+) {
     let cam = &scene.camera;
     let tracer = ScalarTracer { scene, prims, agg };
     let frame = cam.frame();
     let aa = scene.settings.aa;
     let aa_weight = R::ONE / R::from_u32(aa * aa);
     let seed = scene.settings.seed;
-    tiles(region, opts.tile_size.max(1), opts.tile_order)
-        .into_par_iter()
-        .map(|tile| {
-            let mut stats = TraceStats::default();
-            let mut px = Vec::with_capacity((tile.width() * tile.height()) as usize);
-            for y in tile.y0..tile.y1 {
-                for x in tile.x0..tile.x1 {
-                    let mut acc = PixelSum::default();
-                    for s in 0..aa * aa {
-                        let pr = shading::camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
-                        tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
-                    }
-                    px.push(acc.value());
+    tiles(region, opts.tile_size.max(1), opts.tile_order).into_par_iter().for_each_init(Vec::new, |px, tile| {
+        let mut stats = TraceStats::default();
+        px.clear();
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                let mut acc = PixelSum::default();
+                for s in 0..aa * aa {
+                    let pr = shading::camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
+                    tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
                 }
+                px.push(acc.value());
             }
-            progress((tile.width() * tile.height()) as u64);
-            (tile, px, stats)
-        })
-        .collect()
+        }
+        sink.put(tile, px, stats);
+        progress((tile.width() * tile.height()) as u64);
+    });
 }

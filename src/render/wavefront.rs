@@ -41,6 +41,7 @@ use super::shading::{
 };
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::surface8::{Hits8, offset_ray_origin8, surface_points8};
+use super::tile_sink::TileSink;
 use super::{Region, RenderOptions, tiles};
 use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
@@ -804,8 +805,14 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
     }
 
-    /// Renders one tile (every queue is empty before and after); returns its pixels.
-    fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (Vec<Vec3>, TraceStats, QueueMemory, StageTimes) {
+    /// Renders one tile (every queue is empty before and after); its pixels, row by row, go
+    /// to `pixels`.
+    fn render_tile(
+        &mut self,
+        frame: &CameraFrame,
+        tile: Region,
+        pixels: &mut Vec<Vec3>,
+    ) -> (TraceStats, QueueMemory, StageTimes) {
         let (scene, capacity) = (self.scene, self.capacity);
         let aa = scene.settings.aa;
         let (w, h) = (tile.width(), tile.height());
@@ -852,7 +859,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             arena_bytes: e.bump.allocated_bytes(),
             ray_queues: e.queues.len(),
         };
-        (e.fb.iter().map(PixelSum::value).collect(), e.stats, memory, e.clock.times)
+        pixels.clear();
+        pixels.extend(e.fb.iter().map(PixelSum::value));
+        (e.stats, memory, e.clock.times)
     }
 }
 
@@ -892,10 +901,7 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_q
     (max_depth as usize + 1) * queue + shadow_queues * shadow + pixels + 4096
 }
 
-/// Finished tiles: each tile's region, pixels row by row and counters.
-pub(super) type RenderedTiles = Vec<(Region, Vec<Vec3>, TraceStats)>;
-
-/// Renders `region` with the packet engine; returns its framebuffer pixels row by row.
+/// Renders `region` with the packet engine into `sink`.
 pub(super) fn render_region(
     scene: &Scene,
     prims: &PrimitiveSet,
@@ -903,7 +909,8 @@ pub(super) fn render_region(
     region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> (RenderedTiles, QueueMemory, StageTimes) {
+    sink: &TileSink,
+) -> (QueueMemory, StageTimes) {
     let frame = scene.camera.frame();
     // The camera stage adds 8 rays at a time, so a queue holds at least that.
     let queue = opts.queue_capacity.max(8);
@@ -916,31 +923,29 @@ pub(super) fn render_region(
     // renders depends only on the tile, not on which worker took it or when.
     let next = AtomicUsize::new(0);
     let workers = rayon::current_num_threads().clamp(1, tiles.len().max(1));
-    let mut done: Vec<_> = (0..workers)
+    (0..workers)
         .into_par_iter()
-        .flat_map_iter(|_| {
+        .map(|_| {
             let bump = Bump::with_capacity(capacity);
             let mut engine = TileEngine::new(scene, prims, bvh, queue, ts * ts, &bump);
-            let mut out = Vec::new();
+            let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
+            let mut pixels = Vec::with_capacity(ts * ts);
             loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&tile) = tiles.get(i) else { break };
-                let (px, st, memory, times) = engine.render_tile(&frame, tile);
+                let (st, m, t) = engine.render_tile(&frame, tile, &mut pixels);
+                sink.put(tile, &pixels, st);
                 progress((tile.width() * tile.height()) as u64);
-                out.push((i, tile, px, st, memory, times));
+                memory = memory.max(m);
+                times += t;
             }
-            out
+            (memory, times)
         })
-        .collect();
-    done.sort_unstable_by_key(|d| d.0);
-    let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
-    let tiles = done
-        .into_iter()
-        .map(|(_, tile, px, st, m, t)| {
-            memory = memory.max(m);
-            times += t;
-            (tile, px, st)
-        })
-        .collect();
-    (tiles, memory, times)
+        .reduce(
+            || (QueueMemory::default(), StageTimes::default()),
+            |(m, mut t), (m2, t2)| {
+                t += t2;
+                (m.max(m2), t)
+            },
+        )
 }
