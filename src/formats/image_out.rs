@@ -37,9 +37,15 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
     let to_io = |e: image::ImageError| std::io::Error::other(e.to_string());
     match format {
         ImageFormat::Png => {
+            use image::ImageEncoder;
+            use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+            // Fast deflate with the Paeth filter on every row: on the scenes' 800×600 renders
+            // 20-40% less encoding time than the adaptive filter (which tries all five per
+            // row), for files -0.3% to +3.4% larger (PERF.md §1).
             let bytes = fb.to_rgb8();
-            let img = image::RgbImage::from_raw(fb.width, fb.height, bytes).expect("buffer size matches");
-            img.write_to(w, image::ImageFormat::Png).map_err(to_io)
+            PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)
+                .write_image(&bytes, fb.width, fb.height, image::ExtendedColorType::Rgb8)
+                .map_err(to_io)
         }
         ImageFormat::Exr => {
             let data: Vec<f32> = fb.pixels.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
