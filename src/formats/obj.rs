@@ -325,7 +325,7 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
                 let k = KEY.iter().position(|&h| h == head).unwrap_or(0);
                 seen[k] += 1;
                 for w in words {
-                    if w.parse::<f32>().is_ok_and(|x| !x.is_finite()) {
+                    if may_be_non_finite(w) && w.parse::<f32>().is_ok_and(|x| !x.is_finite()) {
                         return Err(Error::at(
                             path,
                             ln,
@@ -374,6 +374,13 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
     Ok(Scan { mtllibs })
 }
 
+/// Whether `word` could parse as an infinite or NaN f32: only with a letter (`inf`, `NaN`, an
+/// exponent) or with 39 characters or more (a decimal that overflows). Plain decimals, nearly
+/// every OBJ number, skip the parse: it was half the cost of reading cols238's mesh.
+fn may_be_non_finite(word: &str) -> bool {
+    word.len() >= 39 || !word.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.'))
+}
+
 /// A reader over a text that knows which line its consumer has read up to: tobj stops at the
 /// statement it fails on, so this gives that statement's line.
 struct LineCounter<'a> {
@@ -409,5 +416,48 @@ impl BufRead for LineCounter<'_> {
     }
     fn consume(&mut self, amt: usize) {
         self.pos = (self.pos + amt).min(self.data.len());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::may_be_non_finite;
+
+    /// The pre-scan skips parsing the words this rejects: none of them may parse non-finite.
+    #[test]
+    fn only_words_that_may_be_non_finite_are_parsed() {
+        let mut words: Vec<String> = [
+            "inf",
+            "-inf",
+            "+infinity",
+            "NaN",
+            "nan",
+            "1e39",
+            "-3.5e38",
+            "1E-50",
+            "0",
+            "-0",
+            "+1.5",
+            ".5",
+            "5.",
+            "-",
+            "1.2.3",
+            "--1",
+        ]
+        .map(String::from)
+        .to_vec();
+        // Around f32::MAX (3.4028235e38): 39 digits can overflow, 38 cannot.
+        words.push("340282356779733661637539395458142568448".into());
+        words.push("340282346638528859811704183484516925440".into());
+        words.push("9".repeat(38));
+        words.push(format!("-{}.9", "9".repeat(37)));
+        words.push("9".repeat(39));
+        words.extend((0..5000u64).map(crate::sampling::mix64).map(|h| format!("{}", f32::from_bits(h as u32))));
+        for w in &words {
+            if w.parse::<f32>().is_ok_and(|x| !x.is_finite()) {
+                assert!(may_be_non_finite(w), "`{w}` parses non-finite but would be skipped");
+            }
+        }
+        assert!(!may_be_non_finite("-0.125") && !may_be_non_finite(&"9".repeat(38)));
     }
 }
