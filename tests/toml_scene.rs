@@ -520,3 +520,36 @@ fn parse_takes_source_text() {
     assert_eq!((e.line, e.col), (Some(1), Some(1)));
     assert_eq!(e.to_string(), "virtual/scene.toml:1:1: missing key `eye` in [camera]");
 }
+
+/// Texture and mesh files are read ahead, in parallel; what the scene gets, and which error
+/// comes first, is as if each were read in order where the scene names it.
+#[test]
+fn files_read_ahead_load_as_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("t.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
+    write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    // One file as two textures (the second read again), one mesh placed twice.
+    let s = load_in(
+        dir.path(),
+        &format!(
+            "{CAMERA}[textures.a]\nfile = \"t.png\"\n[textures.b]\nfile = \"t.png\"\nmode = \"blend\"\n\
+             blend_color = 0.5\n[materials.m]\ntexture = \"b\"\n\
+             [[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n"
+        ),
+    );
+    let direct = load_texture(&dir.path().join("t.png"), "a", TextureMode::Modulate).unwrap();
+    assert_eq!(s.textures.len(), 2);
+    assert_eq!((s.textures[0].name.as_str(), s.textures[1].name.as_str()), ("a", "b"));
+    assert!(s.textures.iter().all(|t| t.texels == direct.texels && (t.width, t.height) == (2, 1)));
+    assert_eq!(s.triangles.len(), 2);
+    // A missing texture and a missing mesh: the texture, named first, is the error.
+    let both = format!(
+        "{CAMERA}[textures.a]\nfile = \"gone.png\"\n[materials.m]\ncolor = 1\n[[meshes]]\nfile = \"gone.obj\"\nmaterial = \"m\"\n"
+    );
+    let msg = toml_scene::load(&write(dir.path(), "both.toml", &both)).unwrap_err().to_string();
+    assert!(msg.contains("gone.png") && !msg.contains("gone.obj"), "{msg}");
+    // An error before any file is read still comes first, though the files were read ahead.
+    let early = format!("{CAMERA}fov = 500\n{}", &both[CAMERA.len()..]);
+    let msg = toml_scene::load(&write(dir.path(), "early.toml", &early)).unwrap_err().to_string();
+    assert!(msg.contains("fov") && !msg.contains("gone"), "{msg}");
+}

@@ -9,6 +9,24 @@ use std::path::Path;
 /// Loads a PNG or JPEG image as a [`Texture`]: RGB texels in [0, 1] (no gamma decoding),
 /// row 0 at the top. A missing, unreadable or corrupt file is an error naming it.
 pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Texture> {
+    read_texels(path).map(|t| t.into_texture(name, mode))
+}
+
+/// A texture file's texels, before a scene names it and gives it a mode.
+pub struct Texels {
+    width: u32,
+    height: u32,
+    texels: Vec<Vec3>,
+}
+
+impl Texels {
+    pub fn into_texture(self, name: &str, mode: TextureMode) -> Texture {
+        Texture { name: name.to_string(), width: self.width, height: self.height, texels: self.texels, mode }
+    }
+}
+
+/// Reads and decodes the image file at `path` ([`load_texture`] without the name and mode).
+pub fn read_texels(path: &Path) -> Result<Texels> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
     let mut reader = image::ImageReader::new(Cursor::new(bytes));
     if let Ok(format) = image::ImageFormat::from_path(path) {
@@ -32,5 +50,5 @@ pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Textur
     }
     let rgb = img.to_rgb32f();
     let texels = rgb.pixels().map(|p| Vec3::from_array(p.0).clamp(Vec3::ZERO, Vec3::ONE)).collect();
-    Ok(Texture { name: name.to_string(), width, height, texels, mode })
+    Ok(Texels { width, height, texels })
 }

@@ -12,6 +12,7 @@ use crate::scene::{
 };
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::ops::Range;
@@ -60,6 +61,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
         Error::at(path, line, Some(col), format!("TOML syntax error: {}", e.message().trim_end()))
     })?;
     let cx = Cx { src, path, dir: path.parent().unwrap_or(Path::new("")) };
+    let mut files = Prefetched::read(&doc, cx.dir);
     let root = Tbl { t: doc.as_table(), display: "the top level".into(), path: String::new(), loc: None };
     root.check_keys(&cx, ROOT_KEYS)?;
 
@@ -186,7 +188,9 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
                     ));
                 }
             };
-            let tex = texture_io::load_texture(&cx.dir.join(&file), &name, mode)
+            let tex = files
+                .texels(&cx.dir.join(&file))
+                .map(|t| t.into_texture(&name, mode))
                 .map_err(|e| file_f.err(&cx, format!("cannot load texture file `{file}`: {e}")))?;
             textures.insert(name, b.add_texture(tex));
         }
@@ -378,13 +382,58 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
             };
             let obj = match parsed.entry((full.clone(), material.is_none())) {
                 Entry::Occupied(e) => e.into_mut(),
-                Entry::Vacant(v) => v.insert(obj::parse_obj(&full, material.is_none()).map_err(wrap)?),
+                Entry::Vacant(v) => v.insert(files.obj(&full, material.is_none()).map_err(wrap)?),
             };
             obj::add_obj(obj, &mut b, m, material).map_err(wrap)?;
         }
     }
 
     Ok(b.finish())
+}
+
+/// The texture images and OBJ files a scene names, read and parsed in parallel (textures beside
+/// meshes, each file once) before the tables are read in order. The ordered pass takes each
+/// file's result, or its error, where it would have read the file, so messages and their order
+/// are as without the prefetch; a file named again, or not found by the pre-pass (a malformed
+/// entry, which the ordered pass reports), is read there.
+struct Prefetched {
+    textures: HashMap<PathBuf, Result<texture_io::Texels>>,
+    objs: HashMap<(PathBuf, bool), Result<obj::ObjFile>>,
+}
+
+impl Prefetched {
+    fn read(doc: &Document<&str>, dir: &Path) -> Prefetched {
+        let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
+        let mut textures: Vec<PathBuf> = doc
+            .get("textures")
+            .and_then(Item::as_table_like)
+            .map(|all| all.iter().filter_map(|(_, t)| t.as_table_like().and_then(file)).collect())
+            .unwrap_or_default();
+        // (file, whether its MTL files are read: no `material` key)
+        let mut objs: Vec<(PathBuf, bool)> = match doc.get("meshes") {
+            Some(Item::ArrayOfTables(all)) => {
+                all.iter().filter_map(|t| file(t).map(|f| (f, !t.contains_key("material")))).collect()
+            }
+            _ => Vec::new(),
+        };
+        textures.sort();
+        textures.dedup();
+        objs.sort();
+        objs.dedup();
+        let (textures, objs) = rayon::join(
+            || textures.into_par_iter().map(|p| (p.clone(), texture_io::read_texels(&p))).collect(),
+            || objs.into_par_iter().map(|(p, mtl)| ((p.clone(), mtl), obj::parse_obj(&p, mtl))).collect(),
+        );
+        Prefetched { textures, objs }
+    }
+
+    fn texels(&mut self, path: &Path) -> Result<texture_io::Texels> {
+        self.textures.remove(path).unwrap_or_else(|| texture_io::read_texels(path))
+    }
+
+    fn obj(&mut self, path: &Path, read_mtl: bool) -> Result<obj::ObjFile> {
+        self.objs.remove(&(path.to_path_buf(), read_mtl)).unwrap_or_else(|| obj::parse_obj(path, read_mtl))
+    }
 }
 
 /// M = T·Rz·Ry·Rx·S: scale, then rotate about x, y and z (degrees), then translate.
