@@ -168,6 +168,40 @@ struct DiskBatch {
     cj: [u32; 8],
 }
 
+impl DiskBatch {
+    /// Samples `start` to `start + 7` (those below `total`) of a stream of N² samples per
+    /// point, point by point (the o-th point in lane `lane_of[o]`) and each point's grid row by
+    /// row (k = j·N + i); past `total`, lanes read the first point's sample 0. For N ≤ 256 the
+    /// divisions by N² and N are done in f32 on 8 lanes: (s + ½)/d lies at least ½/d from an
+    /// integer, beyond f32's error there (s < 2¹⁹), so its floor is exactly ⌊s/d⌋.
+    #[inline]
+    fn at(start: u32, total: u32, n: u32, lane_of: &[u32; 8]) -> DiskBatch {
+        let len = (total - start).min(8) as usize;
+        if n > 256 {
+            let mut b = DiskBatch { len, of: [lane_of[0]; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
+            for l in 0..len {
+                let s = start + l as u32;
+                let k = s % (n * n);
+                (b.of[l], b.k[l], b.ci[l], b.cj[l]) = (lane_of[(s / (n * n)) as usize], k, k % n, k / n);
+            }
+            return b;
+        }
+        // Past `total`, sample 0 (the first point's first sample) is what the lanes must read.
+        let s = std::array::from_fn::<f32, 8, _>(|l| if l < len { (start + l as u32) as f32 } else { 0.0 });
+        let (nf, nn) = (f32x8::splat(n as f32), f32x8::splat((n * n) as f32));
+        let half = f32x8::splat(0.5);
+        let s = f32x8::from(s);
+        let point = ((s + half) / nn).floor();
+        let k = s - point * nn;
+        let j = ((k + half) / nf).floor();
+        let i = k - j * nf;
+        // Whole numbers in [0, 2¹⁹): the plain conversion, 8 lanes at once.
+        let int = |x: f32x8| -> [u32; 8] { bytemuck::cast(x.round_int().to_array()) };
+        let point = int(point);
+        DiskBatch { len, of: point.map(|o| lane_of[o as usize]), k: int(k), ci: int(i), cj: int(j) }
+    }
+}
+
 /// The light samples of every light sampled on a disk (a sphere light of N > 1) for the 8
 /// shading points of `rx` at once (lane i at surface point `p` lane i, with path weight `w`
 /// lane i and sampling key `key(i)`, asked for the lanes in `lanes` only), in the lanes of
@@ -248,35 +282,16 @@ pub fn disk_lights8(
             let rays = (1u32 << b.len) - 1;
             rx.gather(&b.of).toward8(q, ww.gather(&b.of), rays, stats, &mut |r: &ShadowRays8| emit(li, r, &b.of));
         };
-        let first = points.trailing_zeros();
-        let mut b = DiskBatch { len: 0, of: [first; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
+        // The stream's batches straight from their sample indices (no loop over the samples).
+        let mut lane_of = [0u32; 8];
         let mut rest = points;
-        while rest != 0 {
-            let l = rest.trailing_zeros();
-            rest &= rest - 1;
-            // The grid row by row (k = j·N + i), without dividing.
-            let (mut i, mut j) = (0, 0);
-            for k in 0..n * n {
-                let s = b.len;
-                (b.of[s], b.k[s], b.ci[s], b.cj[s]) = (l, k, i, j);
-                b.len += 1;
-                if b.len == 8 {
-                    run(&b, stats);
-                    b.len = 0;
-                }
-                i += 1;
-                if i == n {
-                    (i, j) = (0, j + 1);
-                }
-            }
+        for slot in lane_of.iter_mut() {
+            *slot = rest.trailing_zeros().min(7);
+            rest &= rest.wrapping_sub(1);
         }
-        if b.len > 0 {
-            // The unused lanes read the first point (finite values; their rays are dropped).
-            b.of[b.len..].fill(first);
-            b.k[b.len..].fill(0);
-            b.ci[b.len..].fill(0);
-            b.cj[b.len..].fill(0);
-            run(&b, stats);
+        let total = points.count_ones() * n * n;
+        for start in (0..total).step_by(8) {
+            run(&DiskBatch::at(start, total, n, &lane_of), stats);
         }
     }
 }
@@ -384,5 +399,41 @@ pub fn point_lights8(
         let ww = w * Vec3x8::splat(share);
         let q = Vec3x8::splat(LightFrame::<f32, Vec3>::new(light, Vec3::ZERO).center());
         rx.toward8(q, ww, lanes, stats, &mut |rays| emit(li, rays));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DiskBatch;
+
+    /// [`DiskBatch::at`] gives the batches of walking the stream sample by sample: point by
+    /// point in lane order, each point's grid row by row, unused lanes at the first point's
+    /// sample 0 (for N up to 256 by f32 division, past it by integer division).
+    #[test]
+    fn disk_batches_are_the_stream_walked_sample_by_sample() {
+        for n in [1u32, 2, 3, 5, 8, 64, 255, 256, 257, 300] {
+            for points in [0b1u32, 0b1000_0000, 0b1010_0110, 0xff, 0b0111_1110] {
+                let lanes: Vec<u32> = (0..8).filter(|l| points & (1 << l) != 0).collect();
+                let mut lane_of = [7u32; 8];
+                lane_of[..lanes.len()].copy_from_slice(&lanes);
+                let walk: Vec<(u32, u32, u32, u32)> =
+                    lanes.iter().flat_map(|&l| (0..n * n).map(move |k| (l, k, k % n, k / n))).collect();
+                let total = walk.len() as u32;
+                for start in (0..total).step_by(8) {
+                    let b = DiskBatch::at(start, total, n, &lane_of);
+                    assert_eq!(b.len, (total - start).min(8) as usize);
+                    for l in 0..8 {
+                        let want = walk.get(start as usize + l).filter(|_| l < b.len).copied();
+                        let want = want.unwrap_or((lanes[0], 0, 0, 0));
+                        assert_eq!(
+                            (b.of[l], b.k[l], b.ci[l], b.cj[l]),
+                            want,
+                            "N {n}, points {points:#b}, sample {}",
+                            start as usize + l
+                        );
+                    }
+                }
+            }
+        }
     }
 }
