@@ -6,7 +6,7 @@
 //! for a serial assembly at the end, and the image's pages, allocated zeroed and untouched, are
 //! first written by the workers while they render rather than by one thread afterwards (on
 //! this project's VMs a first touch costs about 5 µs a page: the 800×600 image's 1 400 pages
-//! took 7 ms to zero and 3 ms more to copy the tiles into, measured in PERF.md §1).
+//! took 7 ms to zero and 3 ms more to copy the tiles into: PERF.md section 5, "Tenth pass").
 
 use super::{Framebuffer, Region, TraceStats};
 use glam::Vec3;
