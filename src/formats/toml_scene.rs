@@ -416,6 +416,10 @@ impl Prefetched {
             }
             _ => Vec::new(),
         };
+        if textures.is_empty() && objs.is_empty() {
+            // No file to read: no thread pool to wake.
+            return Prefetched { textures: HashMap::new(), objs: HashMap::new() };
+        }
         textures.sort();
         textures.dedup();
         objs.sort();
