@@ -283,6 +283,7 @@ pub fn disk_lights8(
             rx.gather(&b.of).toward8(q, ww.gather(&b.of), rays, stats, &mut |r: &ShadowRays8| emit(li, r, &b.of));
         };
         // The stream's batches straight from their sample indices (no loop over the samples).
+        // lane_of[o]: the lane of the o-th point (slots past the last point are never read).
         let mut lane_of = [0u32; 8];
         let mut rest = points;
         for slot in lane_of.iter_mut() {

@@ -205,7 +205,8 @@ mod tests {
     #[test]
     fn to_rgb8_is_to_u8_of_every_channel() {
         // Special values, the rounding edges of 255·v + 0.5, and a sweep over all f32 bit
-        // patterns (every 65 537th); 3·n + 1 channels, so the scalar remainder runs too.
+        // patterns (every 65 537th); padded to 8·k + 3 pixels, so one channel is left past the
+        // last full 8 and the scalar remainder runs too.
         let mut values =
             vec![f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1.0, 1.0 + f32::EPSILON];
         values.extend((0..=255).flat_map(|k| [k as f32 / 255.0, (k as f32 + 0.5) / 255.0, (k as f32 - 0.5) / 255.0]));
