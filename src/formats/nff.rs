@@ -62,6 +62,11 @@ impl<'a> Line<'a> {
 }
 
 fn tokenize(line: &str) -> Vec<Tok<'_>> {
+    if line.is_ascii() { tokenize_ascii(line) } else { tokenize_chars(line) }
+}
+
+/// Words split at `char::is_whitespace`, columns counted in characters.
+fn tokenize_chars(line: &str) -> Vec<Tok<'_>> {
     let mut toks = Vec::new();
     let mut start: Option<(usize, usize)> = None; // (byte offset, column)
     let mut col = 0;
@@ -77,6 +82,28 @@ fn tokenize(line: &str) -> Vec<Tok<'_>> {
     }
     if let Some((s, c)) = start {
         toks.push(Tok { text: &line[s..], col: c });
+    }
+    toks
+}
+
+/// [`tokenize`] for an ASCII line, byte by byte: a column is its byte offset + 1, and the
+/// separators are the ASCII characters that `char::is_whitespace` accepts (vertical tab
+/// included, which `u8::is_ascii_whitespace` leaves out).
+fn tokenize_ascii(line: &str) -> Vec<Tok<'_>> {
+    let bytes = line.as_bytes();
+    let space = |b: u8| matches!(b, b' ' | b'\t' | b'\n' | b'\x0B' | b'\x0C' | b'\r');
+    let mut toks = Vec::with_capacity(8);
+    let mut i = 0;
+    while i < bytes.len() {
+        if space(bytes[i]) {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < bytes.len() && !space(bytes[i]) {
+            i += 1;
+        }
+        toks.push(Tok { text: &line[s..i], col: s + 1 });
     }
     toks
 }
@@ -137,7 +164,9 @@ impl<'a> Parser<'a> {
     }
 
     /// A finite number, or an error naming `what`.
-    fn num(&self, line: usize, t: Tok<'_>, what: &str) -> Result<f32> {
+    /// `what` is formatted only for a message (`format_args!` at the call: no allocation per
+    /// number, which was most of the sphereflake's parse).
+    fn num(&self, line: usize, t: Tok<'_>, what: impl std::fmt::Display) -> Result<f32> {
         match t.text.parse::<f32>() {
             Ok(v) if v.is_finite() => Ok(v),
             Ok(_) => Err(self.err(line, t.col, format!("{what} must be a finite number, found `{}`", t.text))),
@@ -146,7 +175,7 @@ impl<'a> Parser<'a> {
     }
 
     /// A whole number (possibly negative), or an error naming `what`.
-    fn int(&self, line: usize, t: Tok<'_>, what: &str) -> Result<i64> {
+    fn int(&self, line: usize, t: Tok<'_>, what: impl std::fmt::Display) -> Result<i64> {
         match t.text.parse::<i64>() {
             Ok(v) => Ok(v),
             Err(_) if t.text.parse::<f64>().is_ok() => {
@@ -167,9 +196,15 @@ impl<'a> Parser<'a> {
         Err(self.err(line, col, format!("{who} expects {n} {what} ({desc}), found {}", toks.len())))
     }
 
-    /// `n` numbers named by `names` (one name per value).
-    fn nums(&self, line: usize, toks: &[Tok<'_>], who: &str, names: &[&str]) -> Result<Vec<f32>> {
-        toks.iter().zip(names).map(|(t, name)| self.num(line, *t, &format!("{who} {name}"))).collect()
+    /// The numbers named by `names` (one name per value, at most `N`; the count is checked
+    /// before), the rest of the array 0.
+    fn nums<const N: usize>(&self, line: usize, toks: &[Tok<'_>], who: &str, names: &[&str]) -> Result<[f32; N]> {
+        debug_assert!(names.len() <= N);
+        let mut v = [0.0; N];
+        for ((x, t), name) in v.iter_mut().zip(toks).zip(names) {
+            *x = self.num(line, *t, format_args!("{who} {name}"))?;
+        }
+        Ok(v)
     }
 
     fn vec3(v: &[f32]) -> Vec3 {
@@ -203,7 +238,7 @@ impl<'a> Parser<'a> {
                 "b" => {
                     let args = line.args();
                     self.count(no, key.col, args, 3, "`b`", "r g b")?;
-                    let v = self.nums(no, args, "`b`", &["red", "green", "blue"])?;
+                    let v = self.nums::<3>(no, args, "`b`", &["red", "green", "blue"])?;
                     self.background = Self::vec3(&v);
                 }
                 "l" => self.light(i)?,
@@ -211,7 +246,7 @@ impl<'a> Parser<'a> {
                 "s" => {
                     let args = line.args();
                     self.count(no, key.col, args, 4, "`s`", "x y z radius")?;
-                    let v = self.nums(no, args, "`s`", &["x", "y", "z", "radius"])?;
+                    let v = self.nums::<4>(no, args, "`s`", &["x", "y", "z", "radius"])?;
                     if v[3] <= 0.0 {
                         return Err(self.err(
                             no,
@@ -298,7 +333,7 @@ impl<'a> Parser<'a> {
             match key.text {
                 "from" | "at" | "up" => {
                     self.count(no, key.col, args, 3, &who, "x y z")?;
-                    let v = Self::vec3(&self.nums(no, args, &who, &["x", "y", "z"])?);
+                    let v = Self::vec3(&self.nums::<3>(no, args, &who, &["x", "y", "z"])?);
                     let slot = match key.text {
                         "from" => &mut from,
                         "at" => &mut at,
@@ -334,7 +369,7 @@ impl<'a> Parser<'a> {
                     self.count(no, key.col, args, 2, &who, "width height")?;
                     let mut wh = [0u32; 2];
                     for (k, name) in ["width", "height"].iter().enumerate() {
-                        let v = self.int(no, args[k], &format!("`resolution` {name}"))?;
+                        let v = self.int(no, args[k], format_args!("`resolution` {name}"))?;
                         if !(1..=MAX_RESOLUTION as i64).contains(&v) {
                             return Err(self.err(
                                 no,
@@ -392,8 +427,8 @@ impl<'a> Parser<'a> {
             };
             return Err(self.err(no, col, format!("`l` expects 3 or 6 numbers (x y z [r g b]), found {}", args.len())));
         }
-        let v = self.nums(no, args, "`l`", &["x", "y", "z", "red", "green", "blue"])?;
-        let color = if v.len() == 6 { Vec3::new(v[3], v[4], v[5]) } else { Vec3::ONE };
+        let v = self.nums::<6>(no, args, "`l`", &["x", "y", "z", "red", "green", "blue"])?;
+        let color = if args.len() == 6 { Vec3::new(v[3], v[4], v[5]) } else { Vec3::ONE };
         if color.min_element() < 0.0 {
             let k = 3 + v[3..].iter().position(|c| *c < 0.0).unwrap_or(0);
             return Err(self.err(no, args[k].col, format!("`l` colour must be >= 0, found {}", args[k].text)));
@@ -407,7 +442,7 @@ impl<'a> Parser<'a> {
         let line = &self.lines[i];
         let (no, key, args) = (line.no, line.key(), line.args());
         self.count(no, key.col, args, 8, "`f`", "r g b Kd Ks Shine T ior")?;
-        let v = self.nums(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
+        let v = self.nums::<8>(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
         for (k, name) in [(3, "Kd"), (4, "Ks"), (5, "Shine"), (6, "T")] {
             if v[k] < 0.0 {
                 return Err(self.err(no, args[k].col, format!("`f` {name} must be >= 0, found {}", args[k].text)));
@@ -446,7 +481,7 @@ impl<'a> Parser<'a> {
 
     /// The next `n` data lines of the block started at line `start` by `who`, each with `k`
     /// numbers described by `desc` / `names`.
-    fn block(&mut self, start: usize, who: &str, n: usize, desc: &str, names: &[&str]) -> Result<Vec<Vec<f32>>> {
+    fn block(&mut self, start: usize, who: &str, n: usize, desc: &str, names: &[&str]) -> Result<Vec<[f32; 6]>> {
         let mut rows = Vec::with_capacity(n.min(self.lines.len() - self.pos));
         for j in 0..n {
             let Some(i) = self.next_line() else {
@@ -459,7 +494,7 @@ impl<'a> Parser<'a> {
             let line = &self.lines[i];
             let item = format!("{who} line {} of {n}", j + 1);
             self.count(line.no, line.toks[0].col, &line.toks, names.len(), &item, desc)?;
-            rows.push(self.nums(line.no, &line.toks, &item, names)?);
+            rows.push(self.nums::<6>(line.no, &line.toks, &item, names)?);
         }
         Ok(rows)
     }
@@ -473,7 +508,7 @@ impl<'a> Parser<'a> {
             let col = if args.len() > 1 { args[1].col } else { key.col };
             return Err(self.err(no, col, format!("{who} expects 1 number (vertex count), found {}", args.len())));
         }
-        let n = self.int(no, args[0], &format!("{who} vertex count"))?;
+        let n = self.int(no, args[0], format_args!("{who} vertex count"))?;
         if n < 3 {
             return Err(self.err(no, args[0].col, format!("{who} polygon needs at least 3 vertices, found {n}")));
         }
@@ -569,5 +604,37 @@ impl<'a> Parser<'a> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(t: &[Tok<'_>]) -> Vec<(String, usize)> {
+        t.iter().map(|t| (t.text.to_string(), t.col)).collect()
+    }
+
+    #[test]
+    fn ascii_tokenizer_splits_as_the_char_tokenizer() {
+        // Every ASCII separator char::is_whitespace knows (\x0B and \x0C too), runs of them,
+        // leading and trailing ones, and bytes next to them that are not separators.
+        let alphabet = [b' ', b'\t', b'\n', b'\x0B', b'\x0C', b'\r', b'\x1F', b'\x00', b'a', b'1', b'.', b'-', b'#'];
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..20_000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let len = (state >> 58) as usize;
+            let mut bits = state;
+            let line: String = (0..len)
+                .map(|_| {
+                    bits = bits.rotate_left(7).wrapping_mul(0x2545_F491_4F6C_DD1D);
+                    alphabet[(bits >> 60) as usize % alphabet.len()] as char
+                })
+                .collect();
+            assert_eq!(words(&tokenize_ascii(&line)), words(&tokenize_chars(&line)), "line {line:?}");
+        }
+        // A non-ASCII line takes the char path: columns in characters, U+00A0 and U+2003 separate.
+        let t = tokenize("s\u{a0}1 \u{e9}2\u{2003}3");
+        assert_eq!(words(&t), [("s", 1), ("1", 3), ("\u{e9}2", 5), ("3", 8)].map(|(w, c)| (w.to_string(), c)));
     }
 }
