@@ -11,6 +11,7 @@ pub mod shading;
 pub mod stats;
 pub mod surface;
 pub mod surface8;
+mod tile_queue;
 mod tile_sink;
 pub mod wavefront;
 
@@ -24,6 +25,7 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use scalar::ScalarTracer;
 use std::time::Instant;
+use tile_queue::TileQueue;
 use tile_sink::TileSink;
 
 /// A rectangle of the image, [x0, x1) × [y0, y1) in pixels.
@@ -230,31 +232,6 @@ fn render_scalar<R: Real>(
     stats.render_seconds = t1.elapsed().as_secs_f64();
 }
 
-pub(crate) fn tiles(region: Region, size: u32, order: TileOrder) -> Vec<Region> {
-    let mut out = Vec::new();
-    let mut y = region.y0;
-    while y < region.y1 {
-        let mut x = region.x0;
-        while x < region.x1 {
-            out.push(Region { x0: x, y0: y, x1: (x + size).min(region.x1), y1: (y + size).min(region.y1) });
-            x += size;
-        }
-        y += size;
-    }
-    match order {
-        TileOrder::RowMajor => {}
-        TileOrder::Reversed => out.reverse(),
-        TileOrder::Shuffled(seed) => {
-            // Fisher–Yates with keyed hashes: deterministic for a seed.
-            for i in (1..out.len()).rev() {
-                let j = (crate::sampling::key::mix64(seed ^ i as u64) % (i as u64 + 1)) as usize;
-                out.swap(i, j);
-            }
-        }
-    }
-    out
-}
-
 fn render_tiles<R: Real, A: Aggregate<R>>(
     scene: &Scene,
     prims: &PrimitiveSet<R>,
@@ -270,20 +247,24 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
     let aa = scene.settings.aa;
     let aa_weight = R::ONE / R::from_u32(aa * aa);
     let seed = scene.settings.seed;
-    tiles(region, opts.tile_size.max(1), opts.tile_order).into_par_iter().for_each_init(Vec::new, |px, tile| {
-        let mut stats = TraceStats::default();
-        px.clear();
-        for y in tile.y0..tile.y1 {
-            for x in tile.x0..tile.x1 {
-                let mut acc = PixelSum::default();
-                for s in 0..aa * aa {
-                    let pr = shading::camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
-                    tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
+    let queue = TileQueue::new(region, opts.tile_size, opts.tile_order);
+    (0..queue.workers()).into_par_iter().for_each(|_| {
+        let mut px = Vec::new();
+        while let Some(tile) = queue.next() {
+            let mut stats = TraceStats::default();
+            px.clear();
+            for y in tile.y0..tile.y1 {
+                for x in tile.x0..tile.x1 {
+                    let mut acc = PixelSum::default();
+                    for s in 0..aa * aa {
+                        let pr = shading::camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
+                        tracer.trace(&pr, aa_weight, &mut acc, &mut stats);
+                    }
+                    px.push(acc.value());
                 }
-                px.push(acc.value());
             }
+            sink.put(tile, &px, stats);
+            progress((tile.width() * tile.height()) as u64);
         }
-        sink.put(tile, px, stats);
-        progress((tile.width() * tile.height()) as u64);
     });
 }

@@ -41,8 +41,9 @@ use super::shading::{
 };
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::surface8::{Hits8, offset_ray_origin8, surface_points8};
+use super::tile_queue::TileQueue;
 use super::tile_sink::TileSink;
-use super::{Region, RenderOptions, tiles};
+use super::{Region, RenderOptions};
 use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::geometry::Ray;
 use crate::packet::ray_packet::{Vec3x8, lane_mask, lanes_in, store_packed, store_packed_u32};
@@ -53,7 +54,6 @@ use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use glam::Vec3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use wide::f32x8;
 
@@ -913,26 +913,21 @@ pub(super) fn render_region(
 ) -> (QueueMemory, StageTimes) {
     let frame = scene.camera.frame();
     // The camera stage adds 8 rays at a time, so a queue holds at least that.
-    let queue = opts.queue_capacity.max(8);
+    let queue_len = opts.queue_capacity.max(8);
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = opts.tile_size.max(1) as usize;
-    let capacity = arena_bound(scene.settings.max_depth, queue, ts * ts, shadow_queues(scene));
-    let tiles = tiles(region, opts.tile_size.max(1), opts.tile_order);
-    // Each worker takes the next tile in order until none is left, and keeps its arena and
-    // queues from tile to tile (made once, not cleared and refilled per tile). What a tile
-    // renders depends only on the tile, not on which worker took it or when.
-    let next = AtomicUsize::new(0);
-    let workers = rayon::current_num_threads().clamp(1, tiles.len().max(1));
-    (0..workers)
+    let capacity = arena_bound(scene.settings.max_depth, queue_len, ts * ts, shadow_queues(scene));
+    // Each worker takes the next tile until none is left (`TileQueue`), and keeps its arena
+    // and queues from tile to tile (made once, not cleared and refilled per tile).
+    let queue = TileQueue::new(region, opts.tile_size, opts.tile_order);
+    (0..queue.workers())
         .into_par_iter()
         .map(|_| {
             let bump = Bump::with_capacity(capacity);
-            let mut engine = TileEngine::new(scene, prims, bvh, queue, ts * ts, &bump);
+            let mut engine = TileEngine::new(scene, prims, bvh, queue_len, ts * ts, &bump);
             let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
             let mut pixels = Vec::with_capacity(ts * ts);
-            loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&tile) = tiles.get(i) else { break };
+            while let Some(tile) = queue.next() {
                 let (st, m, t) = engine.render_tile(&frame, tile, &mut pixels);
                 sink.put(tile, &pixels, st);
                 progress((tile.width() * tile.height()) as u64);
