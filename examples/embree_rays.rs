@@ -15,9 +15,9 @@
 //! warm-up pass, calibration pass, passes per timing so that every timing lasts at least
 //! `--min-time`, `--reps` timings, median Mrays/s. The timed region covers loading each 32-byte
 //! ray into octoray's `Ray`, tracing it and storing t + primID (or the occlusion flag); ray
-//! generation and build are outside. Work is split into items of 4096 consecutive rays
-//! (rayon over chunks; a 4096-ray chunk starts at a multiple of 8, so primary chunks hold
-//! whole 4×2 tiles).
+//! generation and build are outside. Work is split into items of 4096 consecutive rays,
+//! taken by the threads from a shared counter as embree_bench does (a 4096-ray chunk starts at
+//! a multiple of 8, so primary chunks hold whole 4×2 tiles).
 //!
 //! Shadow rays are built from octoray's own 1-thread primary hits, so their hash matches the
 //! anchor's only if every primary t is bit-identical to Embree's. `--embree-dump DIR` (the
@@ -43,8 +43,9 @@ use octoray::accel::{Aggregate, Bvh, PacketBvh, PacketCull, PacketTree, Primitiv
 use octoray::geometry::{Ray, TriangleTest};
 use octoray::packet::ray_packet::Vec3x8;
 use octoray::packet::{HitPacket, RayPacket};
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use wide::f32x8;
 
@@ -377,6 +378,13 @@ impl Out {
 }
 
 /// `passes` passes over `rays` on `pool`; returns the wall time in seconds.
+///
+/// Scheduled as the anchor's `embree_bench` schedules its threads: the passes' 4096-ray chunks
+/// are one list of work items (pass after pass), and every thread of the pool takes the next
+/// item from a shared counter until none is left, so no thread waits at the end of a pass.
+/// (This used to be rayon's `par_chunks` per pass, whose adaptive splitting gives each thread
+/// a few long runs of chunks: on sets whose chunks cost very different times, sphere1m's
+/// shadow rays, one of 2 threads idled at the end of every pass.)
 fn run_passes(
     pool: &rayon::ThreadPool,
     engine: &dyn Engine,
@@ -385,16 +393,29 @@ fn run_passes(
     passes: usize,
     out: &mut Out,
 ) -> f64 {
+    let chunks: Vec<&[SpecRay]> = rays.chunks(CHUNK).collect();
+    // An item's outputs, locked while it is traced: two threads meet on one only where the same
+    // chunk of two passes runs at once (never fewer chunks than threads here, so in practice
+    // never; the lock costs nothing measurable against 4096 rays).
+    let occ: Vec<Mutex<&mut [u8]>> = out.occ.chunks_mut(CHUNK).map(Mutex::new).collect();
+    let hits: Vec<Mutex<(&mut [f32], &mut [u32])>> =
+        out.t.chunks_mut(CHUNK).zip(out.prim.chunks_mut(CHUNK)).map(Mutex::new).collect();
+    let next = AtomicUsize::new(0);
+    let items = chunks.len() * passes;
     let t0 = Instant::now();
-    pool.install(|| {
-        for _ in 0..passes {
+    pool.broadcast(|_| {
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            if k >= items {
+                break;
+            }
+            let c = k % chunks.len();
             if occlusion {
-                rays.par_chunks(CHUNK).zip(out.occ.par_chunks_mut(CHUNK)).for_each(|(r, o)| engine.occluded(r, o));
+                engine.occluded(chunks[c], &mut occ[c].lock().expect("no panics while tracing"));
             } else {
-                rays.par_chunks(CHUNK)
-                    .zip(out.t.par_chunks_mut(CHUNK))
-                    .zip(out.prim.par_chunks_mut(CHUNK))
-                    .for_each(|((r, t), p)| engine.intersect(r, t, p));
+                let mut g = hits[c].lock().expect("no panics while tracing");
+                let (t, p) = &mut *g;
+                engine.intersect(chunks[c], t, p);
             }
         }
     });
