@@ -11,6 +11,7 @@ pub mod shading;
 pub mod stats;
 pub mod surface;
 pub mod surface8;
+pub mod texture_lookup8;
 mod tile_queue;
 mod tile_sink;
 pub mod wavefront;

@@ -19,6 +19,7 @@ use crate::accel::{Hit, PrimitiveSet};
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::packet::ray_packet::Vec3x8;
 use crate::sampling::{Branch, SampleKey, SamplePattern, mix64};
+use crate::scene::texture::Texture;
 use crate::scene::{CameraFrame, Material, Scene};
 use glam::{Vec2, Vec3};
 use wide::f32x8;
@@ -61,20 +62,27 @@ pub struct ShadingColors {
 
 #[inline]
 pub fn shading_colors(scene: &Scene, m: &Material, uv: Vec2) -> ShadingColors {
-    match m.texture {
+    let texel = m.texture.map(|t| {
+        let tex = &scene.textures[t as usize];
+        (tex, tex.lookup(uv))
+    });
+    shading_colors_with(m, texel)
+}
+
+/// [`shading_colors`] given the material's texture and the texel looked up in it (None for an
+/// untextured material).
+#[inline]
+pub fn shading_colors_with(m: &Material, texel: Option<(&Texture, Vec3)>) -> ShadingColors {
+    match texel {
         None => {
             ShadingColors { ambient: m.ambient, diffuse: m.diffuse, specular: m.specular, reflectivity: m.reflectivity }
         }
-        Some(t) => {
-            let tex = &scene.textures[t as usize];
-            let ct = tex.lookup(uv);
-            ShadingColors {
-                ambient: tex.apply(m.ambient, ct),
-                diffuse: tex.apply(m.diffuse, ct),
-                specular: tex.apply(m.specular, ct),
-                reflectivity: tex.apply(m.reflectivity, ct),
-            }
-        }
+        Some((tex, ct)) => ShadingColors {
+            ambient: tex.apply(m.ambient, ct),
+            diffuse: tex.apply(m.diffuse, ct),
+            specular: tex.apply(m.specular, ct),
+            reflectivity: tex.apply(m.reflectivity, ct),
+        },
     }
 }
 

@@ -54,6 +54,8 @@ pub struct SurfacePoints8 {
     pub material: [u32; 8],
     /// Bit i: lane i arrived on the outside.
     pub entering: u32,
+    /// Bit i: lane i is a hit on a textured material (its `uv` is set).
+    pub textured: u32,
 }
 
 impl SurfacePoints8 {
@@ -199,7 +201,7 @@ pub fn surface_points8(scene: &Scene, prims: &PrimitiveSet, h: &Hits8, origin: V
             triangle_uv(scene, t, u.as_array()[i], v.as_array()[i], w.as_array()[i])
         };
     }
-    SurfacePoints8 { p, p_error, ng, ns, uv, material, entering: entering.to_bitmask() }
+    SurfacePoints8 { p, p_error, ng, ns, uv, material, entering: entering.to_bitmask(), textured: textured & h.lanes }
 }
 
 /// [`offset_ray_origin`](crate::geometry::offset_ray_origin) of 8 points: p moved by

@@ -37,10 +37,12 @@ use super::glossy_reflection::Reflection;
 use super::light_sampling::has_disk;
 use super::secondary8::{Parents8, SecondaryRays8};
 use super::shading::{
-    CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, reflection, shade, shading_colors,
+    CameraRays8, PathRay, RayKind, ShadeSink, camera_ray, camera_rays8, count_ray, reflection, shade,
+    shading_colors_with,
 };
 use super::stats::{Stage, StageTimes, TraceStats};
 use super::surface8::{Hits8, offset_ray_origin8, surface_points8};
+use super::texture_lookup8::texels8;
 use super::tile_queue::TileQueue;
 use super::tile_sink::TileSink;
 use super::{Region, RenderOptions};
@@ -527,12 +529,13 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let mut reflectivity = [[0.0f32; 8]; 3];
         let mut shininess = [0.0f32; 8];
         let (mut lit, mut shiny, mut secondary) = (0u32, 0u32, 0u32);
+        let texels = texels8(scene, &sp.material, &sp.uv, sp.textured & hit_bits);
         let mut rest = hit_bits;
         while rest != 0 {
             let l = rest.trailing_zeros() as usize;
             rest &= rest - 1;
             let m = &scene.materials[sp.material[l] as usize];
-            let c = shading_colors(scene, m, sp.uv[l]);
+            let c = shading_colors_with(m, m.texture.map(|t| (&scene.textures[t as usize], texels[l])));
             for a in 0..3 {
                 (ambient[a][l], diffuse[a][l], specular[a][l]) = (c.ambient[a], c.diffuse[a], c.specular[a]);
                 reflectivity[a][l] = c.reflectivity[a];
