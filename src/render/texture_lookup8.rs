@@ -11,8 +11,9 @@ use crate::scene::Scene;
 use crate::scene::texture::Texture;
 use glam::{Vec2, Vec3};
 
-/// Lanes sharing a texture below which they are looked up one by one (a guess: the 8-wide
-/// lookup costs about what two scalar ones do).
+/// Lanes sharing a texture below which they are looked up one by one. cols238 at 400×300
+/// (callgrind): 2 → 329.5 M instructions, 4 → 329.8 M, 8 → 331.1 M; timings could not tell
+/// them apart.
 const MIN_LANES: u32 = 2;
 
 /// The texel `Texture::lookup` gives each lane of `textured` (a hit on material `material[i]`,
@@ -35,17 +36,12 @@ pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32
         rest &= !group;
         let Some(t) = t else { continue };
         let tex = &scene.textures[t as usize];
-        if group.count_ones() >= MIN_LANES {
-            let all = lookup8(tex, uv);
-            let mut g = group;
-            while g != 0 {
-                let i = g.trailing_zeros() as usize;
-                g &= g - 1;
-                out[i] = all[i];
-            }
-        } else {
-            let i = group.trailing_zeros() as usize;
-            out[i] = tex.lookup(uv[i]);
+        let all = (group.count_ones() >= MIN_LANES).then(|| lookup8(tex, uv));
+        let mut g = group;
+        while g != 0 {
+            let i = g.trailing_zeros() as usize;
+            g &= g - 1;
+            out[i] = all.map_or_else(|| tex.lookup(uv[i]), |a| a[i]);
         }
     }
     out
@@ -154,6 +150,41 @@ mod tests {
             })
             .collect();
         Texture { name: "test".into(), width, height, texels, mode: TextureMode::Modulate }
+    }
+
+    #[test]
+    fn texels8_is_each_lanes_own_lookup() {
+        // Three textures, an untextured material and two materials sharing a texture, in
+        // every mix of lanes (groups of 1 to 8 lanes on one texture, below and above
+        // MIN_LANES), against each lane's scalar lookup.
+        use crate::scene::{Camera, Material, SceneBuilder};
+        let camera = Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        let mut b = SceneBuilder::new(std::path::Path::new("test"), camera);
+        for k in 0..3 {
+            b.add_texture(texture(3 + k, 2 + k, k));
+        }
+        let mats = [None, Some(0), Some(1), Some(2), Some(1)]
+            .map(|texture| b.add_material(Material { texture, ..Material::default() }));
+        let scene = b.finish();
+        let mut state = 12345u64;
+        for _ in 0..4000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let material: [u32; 8] = std::array::from_fn(|i| mats[((state >> (3 * i + 20)) % 5) as usize]);
+            let uv: [Vec2; 8] =
+                std::array::from_fn(|i| Vec2::new(i as f32 * 0.37 - 1.1, (state >> i) as u8 as f32 / 97.0));
+            let lanes = (state >> 8) as u32 & 0xFF;
+            let textured = (0..8)
+                .filter(|&i| lanes & (1 << i) != 0 && scene.materials[material[i] as usize].texture.is_some())
+                .fold(0u32, |m, i| m | 1 << i);
+            let got = texels8(&scene, &material, &uv, textured);
+            for i in 0..8 {
+                let want = match scene.materials[material[i] as usize].texture {
+                    Some(t) if textured & (1 << i) != 0 => scene.textures[t as usize].lookup(uv[i]),
+                    _ => Vec3::ZERO,
+                };
+                assert_eq!(got[i].to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "lane {i}");
+            }
+        }
     }
 
     #[test]
