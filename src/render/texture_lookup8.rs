@@ -18,8 +18,12 @@ const MIN_LANES: u32 = 2;
 
 /// The texel `Texture::lookup` gives each lane of `textured` (a hit on material `material[i]`,
 /// which has a texture, at `uv[i]`); the other lanes get zero. Lanes whose materials share a
-/// texture (the common case: a packet on one surface) are looked up 8 wide together.
-#[inline]
+/// texture (the common case: a packet on one surface) are looked up 8 wide together. Called
+/// only for packets with a textured lane, and not inlined: inlined into the packet engine's
+/// shading, it cost untextured scenes about 1% more instructions by itself (soft_shadow at
+/// 400×300: 210.0 M before the 8-wide lookups, 213.8 M inlined, 212.6 M like this; moving the
+/// whole colour loop out of line, or two copies of it, gave 214.4 M and 214.0 M).
+#[inline(never)]
 pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32) -> [Vec3; 8] {
     let mut out = [Vec3::ZERO; 8];
     let texture = |i: u32| scene.materials[material[i as usize] as usize].texture;

@@ -529,7 +529,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let mut reflectivity = [[0.0f32; 8]; 3];
         let mut shininess = [0.0f32; 8];
         let (mut lit, mut shiny, mut secondary) = (0u32, 0u32, 0u32);
-        let texels = texels8(scene, &sp.material, &sp.uv, sp.textured & hit_bits);
+        let textured = sp.textured & hit_bits;
+        let texels = if textured != 0 { texels8(scene, &sp.material, &sp.uv, textured) } else { [Vec3::ZERO; 8] };
         let mut rest = hit_bits;
         while rest != 0 {
             let l = rest.trailing_zeros() as usize;
