@@ -183,14 +183,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         return Err(Error::msg("--threads 0: expected at least 1"));
     }
     // Loading reads textures and meshes in parallel: within --threads too.
-    let mut scene = match a.threads {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Error::msg(format!("cannot start {n} threads: {e}")))?
-            .install(|| load_scene(&a.scene))?,
-        None => load_scene(&a.scene)?,
-    };
+    let mut scene = render::with_threads(a.threads, || load_scene(&a.scene))??;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", a.scene.display());
     }

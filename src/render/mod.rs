@@ -164,15 +164,19 @@ pub struct RenderOutput {
 /// Renders `scene` (or its region) with the scalar reference engine. `progress` is called with
 /// the number of pixels each finished tile covered.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
-    let run = || render_inner(scene, opts, progress);
-    match opts.threads {
-        None => Ok(run()),
+    with_threads(opts.threads, || render_inner(scene, opts, progress))
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (None: rayon's global pool, all cores).
+pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(f()),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
                 .map_err(|e| Error::msg(format!("cannot start {n} threads: {e}")))?;
-            Ok(pool.install(run))
+            Ok(pool.install(f))
         }
     }
 }
