@@ -456,3 +456,52 @@ fn frustum_traversal_hands_over_far_apart_lanes() {
             .collect()
     });
 }
+
+/// Shadow rays from scattered points toward one light, as the hits of secondary rays make
+/// them: `occluded8_scattered` traces a packet together when its directions lie within a
+/// narrow cone (a far light) and lane by lane otherwise (a near one); either way each lane is
+/// brute force's answer and `occluded8`'s. Both kinds of packet occur below.
+#[test]
+fn scattered_shadow_packets_are_occluded_as_each_ray_alone() {
+    use octoray::accel::bvh_intersector_packet8::SCATTERED_SHADOW_COS;
+    let mut rng = octoray::testutil::SceneRng::new(7);
+    let spheres: Vec<(Vec3, f32)> = (0..300).map(|_| (rng.vec3(-4.0, 4.0), rng.range(0.02, 0.4))).collect();
+    let triangles: Vec<TriangleEdges> = (0..300)
+        .map(|_| {
+            let v0 = rng.vec3(-4.0, 4.0);
+            TriangleEdges { v0, e1: rng.vec3(-0.5, 0.5), e2: rng.vec3(-0.5, 0.5) }
+        })
+        .collect();
+    let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::Watertight);
+    let pbvh = PacketBvh::build(&prims);
+    let brute = BruteForce { prims: &prims };
+    let (mut narrow, mut wide, mut occluded_lanes) = (0, 0, 0);
+    for i in 0..400 {
+        // Lights from just outside the scene to far away; origins spread over a box of side
+        // 0.02 to 8.
+        let light = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y) * [6.0, 20.0, 100.0, 2000.0][i % 4];
+        let spread = [0.01, 0.1, 1.0, 4.0][i / 4 % 4];
+        let centre = rng.vec3(-3.0, 3.0);
+        let rays: Vec<Ray> = (0..8)
+            .map(|_| {
+                let o = centre + rng.vec3(-spread, spread);
+                let d = light - o;
+                Ray::segment(o, d / d.length(), d.length())
+            })
+            .collect();
+        let d0 = rays[0].dir;
+        let within = rays.iter().all(|r| r.dir.dot(d0) >= SCATTERED_SHADOW_COS * 1.0001);
+        let beyond = rays.iter().any(|r| r.dir.dot(d0) < SCATTERED_SHADOW_COS * 0.9999);
+        narrow += within as u32;
+        wide += beyond as u32;
+        let got = pbvh.occluded8_scattered(&mut RayPacket::from_rays(&rays));
+        assert_eq!(got, pbvh.occluded8(&RayPacket::from_rays(&rays)), "packet {i}: {rays:?}");
+        for (lane, ray) in rays.iter().enumerate() {
+            let o = got & (1 << lane) != 0;
+            assert_eq!(o, brute.occluded(ray), "packet {i} lane {lane}: {ray:?}");
+            occluded_lanes += o as u32;
+        }
+    }
+    println!("{narrow} packets within the cone, {wide} beyond it, {occluded_lanes} of 3200 lanes occluded");
+    assert!(narrow > 50 && wide > 50 && occluded_lanes > 200 && occluded_lanes < 3000);
+}

@@ -216,6 +216,7 @@ impl PacketBvh {
     /// [`occluded8`](Self::occluded8) of a packet the caller no longer needs: the traversal
     /// shortens its lanes' tmax as it goes (no copy of the 352-byte packet, 2% of soft_shadow's
     /// instructions).
+    #[inline(always)]
     pub fn occluded8_mut(&self, rays: &mut RayPacket) -> u32 {
         if self.is_empty() {
             return 0;
@@ -231,6 +232,29 @@ impl PacketBvh {
             for lane in (0..8).filter(|l| active & (1 << l) != 0) {
                 self.single_lane(0, rays, &mut hits, lane, true);
             }
+        }
+        hits.hit.to_bitmask()
+    }
+
+    /// [`occluded8_mut`](Self::occluded8_mut) of shadow rays whose origins may lie far apart:
+    /// the shadow rays of secondary rays' hits, which land all over the scene. Toward one
+    /// light their directions still share an octant (or [`BUNDLE_COS`]'s cone), yet their beam
+    /// is as wide as their origins' spread, and together they visit the union of the subtrees
+    /// each visits alone. Such a packet is traced together only when its directions lie within
+    /// [`SCATTERED_SHADOW_COS`]'s cone (its origins within about that angle of each other,
+    /// seen from the light), or when the 8-wide tree is a single node, whose few leaves every
+    /// lane meets anyway (glossy_balls' 9 primitives: lane by lane cost it 2% more
+    /// instructions); lane by lane otherwise. (Out of line: the shadow stage's common path
+    /// stays as it was.)
+    #[inline(never)]
+    pub fn occluded8_scattered(&self, rays: &mut RayPacket) -> u32 {
+        if self.bvh8.nodes.len() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
+            return self.occluded8_mut(rays);
+        }
+        let mut hits = HitPacket::default();
+        let active = rays.active().to_bitmask();
+        for lane in (0..8).filter(|l| active & (1 << l) != 0) {
+            self.single_lane(0, rays, &mut hits, lane, true);
         }
         hits.hit.to_bitmask()
     }
@@ -277,14 +301,21 @@ impl PacketBvh {
         if Self::coherent(rays) {
             return Some(true);
         }
+        Self::within_cone(rays, BUNDLE_COS).then_some(false)
+    }
+
+    /// True when every active lane's direction lies within angle acos(`cos`) of the first
+    /// active lane's.
+    #[inline]
+    fn within_cone(rays: &RayPacket, cos: f32) -> bool {
         let active = rays.active();
         let d = rays.dir;
         let d0 = Vec3x8::splat(d.lane(active.to_bitmask().trailing_zeros() as usize));
         // cos(d, d0) ≥ c  ⇔  d·d0 > 0 and (d·d0)² ≥ c²·|d|²·|d0|² (no square roots).
         let dot = d.dot(d0);
-        let c2 = f32x8::splat(BUNDLE_COS * BUNDLE_COS);
+        let c2 = f32x8::splat(cos * cos);
         let within = dot.simd_gt(f32x8::ZERO) & (dot * dot).simd_ge(c2 * d.dot(d) * d0.dot(d0));
-        ((within | !active).to_bitmask() == 0xff).then_some(false)
+        (within | !active).to_bitmask() == 0xff
     }
 
     /// True when the active lanes' directions all lie in one octant.
@@ -536,6 +567,10 @@ fn lane_ray(rays: &RayPacket, lane: usize) -> Ray {
 /// The cone, as its cosine, within which a packet of rays in several octants is still traced
 /// together (see [`PacketBvh::bundle`]). Measured: PERF.md section 5.
 pub const BUNDLE_COS: f32 = 0.9;
+
+/// The cone (cosine of its half angle) within which [`PacketBvh::occluded8_scattered`] still
+/// traces a packet together. Measured: PERF.md section 5 ("Twelfth pass").
+pub const SCATTERED_SHADOW_COS: f32 = 0.99;
 
 /// The first lane (in batch order) with the smallest t among the hit lanes: the primitive a
 /// sequential loop with a shrinking tmax would keep. (Hit lanes have t > tmin ≥ 0, never NaN.)

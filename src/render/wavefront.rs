@@ -75,6 +75,11 @@ pub fn shadow_queues(scene: &Scene) -> usize {
     scene.lights.len().clamp(1, SHADOW_QUEUES)
 }
 
+/// Set in a shadow ray's slot when it starts at a secondary ray's hit: such rays land all over
+/// the scene, and their packets are traced by [`PacketBvh::occluded8_scattered`]. (Slots stay
+/// below it: a tile holds fewer than 2³¹ pixels, checked in [`render_region`].)
+const FROM_SECONDARY: u32 = 1 << 31;
+
 /// A fixed-capacity column of a queue, allocated in the worker's arena, with a cache line of
 /// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
 /// 6–11: columns allocated back to back would put element i of every column in one set, and a
@@ -269,7 +274,7 @@ fn load8(a: &[f32], start: usize, lanes: usize) -> f32x8 {
 
 /// Packs rays `start..start + n` (n ≤ 8) of a queue's columns into a packet; a full packet is
 /// loaded straight from the columns.
-#[inline]
+#[inline(always)]
 fn packet_of(
     origin: &[&mut [f32]; 3],
     dir: &[&mut [f32]; 3],
@@ -378,7 +383,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
             q.contribution[k][i] = c[k];
         }
         q.tmax[i] = ray.tmax;
-        q.slot[i] = self.slot;
+        q.slot[i] = self.slot | if self.depth > 0 { FROM_SECONDARY } else { 0 };
         q.len = i + 1;
         e.peak_queue = e.peak_queue.max(q.len);
     }
@@ -554,6 +559,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let above = offset_ray_origin8(sp.p, sp.p_error, sp.ng);
 
         if lit != 0 {
+            let shadow_slots = if d == 0 { slots } else { slots.map(|s| s | FROM_SECONDARY) };
             let rx = Receivers8 {
                 origin: above,
                 ns: sp.ns,
@@ -565,13 +571,13 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                 shininess,
             };
             if self.has_point_lights {
-                point_lights8(scene, &rx, w, lit, st, |li, rays| self.push_shadows8(li, rays, &slots));
+                point_lights8(scene, &rx, w, lit, st, |li, rays| self.push_shadows8(li, rays, &shadow_slots));
             }
             if self.has_disk_lights {
                 let seed = scene.settings.seed;
                 let key = |l: usize| queue.key(start + l, seed);
                 disk_lights8(scene, &rx, sp.p, w, key, lit, st, |li, rays, of| {
-                    self.push_shadows8(li, rays, &of.map(|l| slots[l as usize]))
+                    self.push_shadows8(li, rays, &of.map(|l| shadow_slots[l as usize]))
                 });
             }
         }
@@ -701,7 +707,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 
     /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
-    /// pixel of `slots[i]`.
+    /// pixel of `slots[i]` (with [`FROM_SECONDARY`] where it starts at a secondary ray's hit).
     #[inline]
     fn push_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
         // (One light, the common case: no division.)
@@ -735,7 +741,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         while start < n {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
-            let occluded = self.bvh.occluded8_mut(&mut packet);
+            let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
+            let occluded =
+                if scattered { self.bvh.occluded8_scattered(&mut packet) } else { self.bvh.occluded8_mut(&mut packet) };
             if lanes == 8 {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
@@ -744,14 +752,15 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                 while lit != 0 {
                     let lane = lit.trailing_zeros() as usize;
                     lit &= lit - 1;
-                    self.fb[q.slot[start + lane] as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
+                    let slot = q.slot[start + lane] & !FROM_SECONDARY;
+                    self.fb[slot as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
                 }
             } else {
                 for lane in 0..lanes {
                     if occluded & (1 << lane) == 0 {
                         let i = start + lane;
                         let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
-                        self.fb[q.slot[i] as usize].add(c);
+                        self.fb[(q.slot[i] & !FROM_SECONDARY) as usize].add(c);
                     }
                 }
             }
@@ -920,6 +929,7 @@ pub(super) fn render_region(
     let queue_len = opts.queue_capacity.max(8);
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
     let ts = opts.tile_size.max(1) as usize;
+    assert!(ts * ts < FROM_SECONDARY as usize, "tile size {ts}: a tile must hold fewer than 2^31 pixels");
     let capacity = arena_bound(scene.settings.max_depth, queue_len, ts * ts, shadow_queues(scene));
     // Each worker takes the next tile until none is left (`TileQueue`), and keeps its arena
     // and queues from tile to tile (made once, not cleared and refilled per tile).
