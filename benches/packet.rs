@@ -87,6 +87,33 @@ fn batches(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    // The same rays against the spheres moved off their path: every test misses (most of a
+    // leaf's tests do), where the 8-wide kernel stops after the discriminant.
+    let far: Vec<(u32, Vec3, f32)> = spheres.iter().map(|&(i, c, r)| (i, c + Vec3::new(0.0, 4.0, 0.0), r)).collect();
+    let fb = SphereBatch::new(&far);
+    let mut g = c.benchmark_group("8 rays x 8 spheres, all missed");
+    g.throughput(Throughput::Elements(64));
+    g.bench_function("packet", |b| {
+        b.iter(|| {
+            let mut p = RayPacket::from_rays(black_box(&rs));
+            let mut h = HitPacket::default();
+            fb.intersect_packet(&mut p, &mut h);
+            h.hit.to_bitmask()
+        })
+    });
+    g.bench_function("scalar", |b| {
+        b.iter(|| {
+            let mut hits = 0u32;
+            for r in black_box(&rs) {
+                for &(_, c, rad) in &far {
+                    hits += intersect_sphere(r, c, rad).is_some() as u32;
+                }
+            }
+            hits
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, batches);

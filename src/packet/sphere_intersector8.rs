@@ -70,7 +70,13 @@ impl SphereBatch {
     }
 }
 
-/// 8 rays against one sphere: (hit mask, t of the nearest root in (tmin, tmax)).
+/// 8 rays against one sphere: (hit mask, t of the nearest root in (tmin, tmax); t is
+/// meaningful only in the hit lanes).
+///
+/// Where every lane's line misses the sphere (most tests in a leaf) it stops after the
+/// discriminant, as the scalar kernel does per ray, and the rare centre case's square root and
+/// division are computed only when some lane has it: 1 division instead of 4, and no square
+/// root instead of 2 (the divider is what limits this kernel). The lanes' bits do not change.
 #[inline]
 pub fn intersect8(r: &RayPacket, center: Vec3x8, radius: f32x8) -> (f32x8, f32x8) {
     let d = r.dir;
@@ -81,6 +87,9 @@ pub fn intersect8(r: &RayPacket, center: Vec3x8, radius: f32x8) -> (f32x8, f32x8
     let r2 = radius * radius;
     let disc = a * (r2 - l.dot(l));
     let ok = disc.simd_ge(f32x8::ZERO);
+    if !ok.any() {
+        return (ok, f32x8::ZERO);
+    }
     let c = f.dot(f) - r2;
     // b.signum(): ±1 with b's sign (NaN stays NaN through the product below, as in scalar).
     let sign = f32x8::splat(1.0).copysign(b);
@@ -90,10 +99,13 @@ pub fn intersect8(r: &RayPacket, center: Vec3x8, radius: f32x8) -> (f32x8, f32x8
     let y = q / a;
     let lo = x.simd_le(y).select(x, y);
     let hi = x.simd_le(y).select(y, x);
-    // q = 0: the ray starts at the centre; roots ±sqrt(r²/a).
-    let tc = (r2 / a).sqrt();
-    let t0 = q_zero.select(-tc, lo);
-    let t1 = q_zero.select(tc, hi);
+    let (t0, t1) = if q_zero.any() {
+        // q = 0: the ray starts at the centre; roots ±sqrt(r²/a).
+        let tc = (r2 / a).sqrt();
+        (q_zero.select(-tc, lo), q_zero.select(tc, hi))
+    } else {
+        (lo, hi)
+    };
     let in0 = t0.simd_gt(r.tmin) & t0.simd_lt(r.tmax);
     let in1 = t1.simd_gt(r.tmin) & t1.simd_lt(r.tmax);
     let t = in0.select(t0, t1);
