@@ -199,10 +199,7 @@ impl PacketBvh {
         if let Some(coherent) = Self::bundle(rays) {
             self.traverse_packet(rays, hits, false, coherent);
         } else {
-            let active = rays.active().to_bitmask();
-            for lane in (0..8).filter(|l| active & (1 << l) != 0) {
-                self.single_lane(0, rays, hits, lane, false);
-            }
+            self.each_lane_alone(rays, hits, false);
         }
     }
 
@@ -228,10 +225,7 @@ impl PacketBvh {
         if let Some(coherent) = Self::bundle(rays) {
             self.traverse_packet(rays, &mut hits, true, coherent);
         } else {
-            let active = rays.active().to_bitmask();
-            for lane in (0..8).filter(|l| active & (1 << l) != 0) {
-                self.single_lane(0, rays, &mut hits, lane, true);
-            }
+            self.each_lane_alone(rays, &mut hits, true);
         }
         hits.hit.to_bitmask()
     }
@@ -252,10 +246,7 @@ impl PacketBvh {
             return self.occluded8_mut(rays);
         }
         let mut hits = HitPacket::default();
-        let active = rays.active().to_bitmask();
-        for lane in (0..8).filter(|l| active & (1 << l) != 0) {
-            self.single_lane(0, rays, &mut hits, lane, true);
-        }
+        self.each_lane_alone(rays, &mut hits, true);
         hits.hit.to_bitmask()
     }
 
@@ -454,6 +445,15 @@ impl PacketBvh {
 
     /// One lane finishes the subtree under binary `node` alone; its result goes back into the
     /// packet.
+    /// Every active lane through the 8-wide tree alone, from its root.
+    #[inline]
+    fn each_lane_alone(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+        let active = rays.active().to_bitmask();
+        for lane in (0..8).filter(|l| active & (1 << l) != 0) {
+            self.single_lane(0, rays, hits, lane, any_hit);
+        }
+    }
+
     fn single_lane(&self, node: usize, rays: &mut RayPacket, hits: &mut HitPacket, lane: usize, any_hit: bool) {
         let ray = lane_ray(rays, lane);
         let found = if node == 0 {
