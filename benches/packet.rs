@@ -32,7 +32,6 @@ fn batches(c: &mut Criterion) {
     let spheres: Vec<(u32, Vec3, f32)> =
         (0..8).map(|i| (i, Vec3::new(i as f32 * 0.2 - 0.7, 0.0, i as f32 * 0.3), 0.3)).collect();
     let tb = TriangleBatch::new(&tris);
-    let sb = SphereBatch::new(&spheres);
 
     let mut g = c.benchmark_group("8 rays x 8 triangles");
     g.throughput(Throughput::Elements(64));
@@ -61,11 +60,21 @@ fn batches(c: &mut Criterion) {
     });
     g.finish();
 
-    let mut g = c.benchmark_group("8 rays x 8 spheres");
+    sphere_group(c, "8 rays x 8 spheres", &rs, &spheres);
+    // The same rays against the spheres moved off their path: every test misses (most of a
+    // leaf's tests do), where the 8-wide kernel stops after the discriminant.
+    let far: Vec<(u32, Vec3, f32)> = spheres.iter().map(|&(i, c, r)| (i, c + Vec3::new(0.0, 4.0, 0.0), r)).collect();
+    sphere_group(c, "8 rays x 8 spheres, all missed", &rs, &far);
+}
+
+/// The 8 rays `rs` against `spheres` as one SoA batch, beside the scalar loop.
+fn sphere_group(c: &mut Criterion, name: &str, rs: &[Ray], spheres: &[(u32, Vec3, f32)]) {
+    let sb = SphereBatch::new(spheres);
+    let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(64));
     g.bench_function("packet", |b| {
         b.iter(|| {
-            let mut p = RayPacket::from_rays(black_box(&rs));
+            let mut p = RayPacket::from_rays(black_box(rs));
             let mut h = HitPacket::default();
             sb.intersect_packet(&mut p, &mut h);
             h.hit.to_bitmask()
@@ -74,40 +83,13 @@ fn batches(c: &mut Criterion) {
     g.bench_function("scalar", |b| {
         b.iter(|| {
             let mut hits = 0u32;
-            for r in black_box(&rs) {
+            for r in black_box(rs) {
                 let mut r = *r;
-                for &(_, c, rad) in &spheres {
+                for &(_, c, rad) in spheres {
                     if let Some(t) = intersect_sphere(&r, c, rad) {
                         r.tmax = t;
                         hits += 1;
                     }
-                }
-            }
-            hits
-        })
-    });
-    g.finish();
-
-    // The same rays against the spheres moved off their path: every test misses (most of a
-    // leaf's tests do), where the 8-wide kernel stops after the discriminant.
-    let far: Vec<(u32, Vec3, f32)> = spheres.iter().map(|&(i, c, r)| (i, c + Vec3::new(0.0, 4.0, 0.0), r)).collect();
-    let fb = SphereBatch::new(&far);
-    let mut g = c.benchmark_group("8 rays x 8 spheres, all missed");
-    g.throughput(Throughput::Elements(64));
-    g.bench_function("packet", |b| {
-        b.iter(|| {
-            let mut p = RayPacket::from_rays(black_box(&rs));
-            let mut h = HitPacket::default();
-            fb.intersect_packet(&mut p, &mut h);
-            h.hit.to_bitmask()
-        })
-    });
-    g.bench_function("scalar", |b| {
-        b.iter(|| {
-            let mut hits = 0u32;
-            for r in black_box(&rs) {
-                for &(_, c, rad) in &far {
-                    hits += intersect_sphere(r, c, rad).is_some() as u32;
                 }
             }
             hits
