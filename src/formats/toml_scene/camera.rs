@@ -1,0 +1,103 @@
+//! `[camera]`, `[render]` and `[world]`: the view and the settings.
+
+use super::reader::{Cx, Tbl};
+use super::{MAX_SAMPLES, MAX_SIDE};
+use crate::scene::{Camera, RenderSettings, SceneBuilder};
+use crate::{Error, Result};
+use glam::Vec3;
+
+const CAMERA_KEYS: &[&str] = &["eye", "look_at", "up", "fov", "width", "height"];
+const RENDER_KEYS: &[&str] = &["aa", "max_depth", "cutoff", "seed"];
+const WORLD_KEYS: &[&str] = &["background", "ambient"];
+
+/// `[camera]`: eye, look_at, up, fov, width and height.
+pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
+    let path = cx.path;
+    let Some(camera) = root.get("camera") else {
+        return Err(Error::file(path, "missing table [camera] (it needs at least `eye` and `look_at`)"));
+    };
+    let camera = camera.table(cx, "[camera]")?;
+    camera.check_keys(cx, CAMERA_KEYS)?;
+    let eye_f = camera.req(cx, "eye")?;
+    let eye = eye_f.vec3(cx)?;
+    let look_f = camera.req(cx, "look_at")?;
+    let look_at = look_f.vec3(cx)?;
+    if (look_at - eye).normalize_or_zero() == Vec3::ZERO {
+        return Err(look_f.err(cx, "`camera.look_at` must differ from `camera.eye`"));
+    }
+    let up = match camera.get("up") {
+        Some(f) => {
+            let up = f.vec3(cx)?;
+            let forward = (look_at - eye).normalize();
+            let u = up.normalize_or_zero();
+            if u == Vec3::ZERO || forward.cross(u).length_squared() < 1e-12 {
+                return Err(
+                    f.err(cx, "`camera.up` must be nonzero and not parallel to the view direction (look_at - eye)")
+                );
+            }
+            up
+        }
+        None => {
+            let forward = (look_at - eye).normalize();
+            if forward.cross(Vec3::Y).length_squared() < 1e-12 {
+                return Err(look_f.err(
+                    cx,
+                    "the view direction (look_at - eye) is parallel to the default `up` [0, 1, 0]: give `camera.up`",
+                ));
+            }
+            Vec3::Y
+        }
+    };
+    let fov = match camera.get("fov") {
+        Some(f) => {
+            let v = f.number(cx)?;
+            if !(v > 0.0 && v < 180.0) {
+                return Err(f.err(cx, format!("`camera.fov` must be in (0, 180) degrees, found {v}")));
+            }
+            v
+        }
+        None => 45.0,
+    };
+    let width = camera.get("width").map_or(Ok(800), |f| f.int_in(cx, 1, MAX_SIDE))? as u32;
+    let height = camera.get("height").map_or(Ok(600), |f| f.int_in(cx, 1, MAX_SIDE))? as u32;
+    Ok(Camera { eye, look_at, up, vfov_deg: fov, width, height })
+}
+
+/// `[render]`: aa, max_depth, cutoff and seed.
+pub(super) fn render_settings(cx: &Cx, root: &Tbl, b: &mut SceneBuilder) -> Result<()> {
+    if let Some(render) = root.get("render") {
+        let render = render.table(cx, "[render]")?;
+        render.check_keys(cx, RENDER_KEYS)?;
+        let d = RenderSettings::default();
+        let aa = render.get("aa").map_or(Ok(d.aa as i64), |f| f.int_in(cx, 1, MAX_SAMPLES))? as u32;
+        let max_depth = render.get("max_depth").map_or(Ok(d.max_depth as i64), |f| f.int_in(cx, 1, 64))? as u32;
+        let cutoff = match render.get("cutoff") {
+            Some(f) => {
+                let v = f.number(cx)?;
+                if !(0.0..1.0).contains(&v) {
+                    return Err(f.err(cx, format!("`render.cutoff` must be in [0, 1), found {v}")));
+                }
+                v
+            }
+            None => d.cutoff,
+        };
+        let seed = render.get("seed").map_or(Ok(d.seed as i64), |f| f.int_in(cx, 0, i64::MAX))? as u64;
+        b.scene_mut().settings = RenderSettings { aa, max_depth, cutoff, seed, ..d };
+    }
+    Ok(())
+}
+
+/// `[world]`: background and ambient colours.
+pub(super) fn world(cx: &Cx, root: &Tbl, b: &mut SceneBuilder) -> Result<()> {
+    if let Some(world) = root.get("world") {
+        let world = world.table(cx, "[world]")?;
+        world.check_keys(cx, WORLD_KEYS)?;
+        if let Some(f) = world.get("background") {
+            b.scene_mut().background = f.colour(cx)?;
+        }
+        if let Some(f) = world.get("ambient") {
+            b.scene_mut().ambient = f.colour(cx)?;
+        }
+    }
+    Ok(())
+}

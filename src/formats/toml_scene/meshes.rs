@@ -1,0 +1,128 @@
+//! `[[meshes]]`: mesh files placed with a transform, and the files a scene names, read ahead
+//! in parallel.
+
+use super::reader::{Cx, Tbl};
+use crate::formats::{obj, texture_io};
+use crate::scene::SceneBuilder;
+use crate::{Error, Result};
+use glam::{Affine3A, Vec3};
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::path::{Path, PathBuf};
+use toml_edit::{Document, Item, TableLike};
+
+const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate"];
+
+/// `[[meshes]]`: each file parsed once, placed as often as it is named.
+pub(super) fn meshes(
+    cx: &Cx,
+    root: &Tbl,
+    materials: &HashMap<String, u32>,
+    files: &mut Prefetched,
+    b: &mut SceneBuilder,
+) -> Result<()> {
+    let path = cx.path;
+    if let Some(all) = root.get("meshes") {
+        // Each file parsed once (per whether its MTL files are read), however often placed.
+        let mut parsed: HashMap<(PathBuf, bool), obj::ObjFile> = HashMap::new();
+        for t in all.array_of_tables(cx, "[[meshes]]")? {
+            t.check_keys(cx, MESH_KEYS)?;
+            let file_f = t.req(cx, "file")?;
+            let file = file_f.string(cx)?;
+            let material = match t.get("material") {
+                Some(f) => Some(f.lookup(cx, "material", "materials", materials)?),
+                None => None,
+            };
+            let scale = match t.get("scale") {
+                None => Vec3::ONE,
+                Some(f) => {
+                    let s = f.vec3_or_scalar(cx, "a number or an array of 3 numbers")?;
+                    if s.cmpeq(Vec3::ZERO).any() {
+                        return Err(f.err(cx, format!("`{}` must be nonzero in every component, found {s}", f.path)));
+                    }
+                    s
+                }
+            };
+            let rotate = t.get("rotate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
+            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
+            let m = mesh_transform(scale, rotate, translate);
+            let full = cx.dir.join(&file);
+            let wrap = |e: Error| {
+                if e.line.is_some() {
+                    // An error inside the OBJ/MTL: it names its own file and line.
+                    let (line, _) = file_f.line_col(cx);
+                    Error { msg: format!("{} (mesh of {}:{line})", e.msg, path.display()), ..e }
+                } else {
+                    file_f.err(cx, format!("cannot load mesh file `{file}`: {e}"))
+                }
+            };
+            let obj = match parsed.entry((full.clone(), material.is_none())) {
+                Entry::Occupied(e) => e.into_mut(),
+                Entry::Vacant(v) => v.insert(files.obj(&full, material.is_none()).map_err(wrap)?),
+            };
+            obj::add_obj(obj, b, m, material).map_err(wrap)?;
+        }
+    }
+
+    Ok(())
+}
+
+/// The texture images and OBJ files a scene names, read and parsed in parallel (textures beside
+/// meshes, each file once) before the tables are read in order. The ordered pass takes each
+/// file's result, or its error, where it would have read the file, so messages and their order
+/// are as without the prefetch; a file named again, or not found by the pre-pass (a malformed
+/// entry, which the ordered pass reports), is read there.
+pub(super) struct Prefetched {
+    textures: HashMap<PathBuf, Result<texture_io::Texels>>,
+    objs: HashMap<(PathBuf, bool), Result<obj::ObjFile>>,
+}
+
+impl Prefetched {
+    pub(super) fn read(doc: &Document<&str>, dir: &Path) -> Prefetched {
+        let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
+        let mut textures: Vec<PathBuf> = doc
+            .get("textures")
+            .and_then(Item::as_table_like)
+            .map(|all| all.iter().filter_map(|(_, t)| t.as_table_like().and_then(file)).collect())
+            .unwrap_or_default();
+        // (file, whether its MTL files are read: no `material` key)
+        let mut objs: Vec<(PathBuf, bool)> = match doc.get("meshes") {
+            Some(Item::ArrayOfTables(all)) => {
+                all.iter().filter_map(|t| file(t).map(|f| (f, !t.contains_key("material")))).collect()
+            }
+            _ => Vec::new(),
+        };
+        if textures.is_empty() && objs.is_empty() {
+            // No file to read: no thread pool to wake.
+            return Prefetched { textures: HashMap::new(), objs: HashMap::new() };
+        }
+        textures.sort();
+        textures.dedup();
+        objs.sort();
+        objs.dedup();
+        let (textures, objs) = rayon::join(
+            || textures.into_par_iter().map(|p| (p.clone(), texture_io::read_texels(&p))).collect(),
+            || objs.into_par_iter().map(|(p, mtl)| ((p.clone(), mtl), obj::parse_obj(&p, mtl))).collect(),
+        );
+        Prefetched { textures, objs }
+    }
+
+    pub(super) fn texels(&mut self, path: &Path) -> Result<texture_io::Texels> {
+        self.textures.remove(path).unwrap_or_else(|| texture_io::read_texels(path))
+    }
+
+    pub(super) fn obj(&mut self, path: &Path, read_mtl: bool) -> Result<obj::ObjFile> {
+        self.objs.remove(&(path.to_path_buf(), read_mtl)).unwrap_or_else(|| obj::parse_obj(path, read_mtl))
+    }
+}
+
+/// M = T·Rz·Ry·Rx·S: scale, then rotate about x, y and z (degrees), then translate.
+pub fn mesh_transform(scale: Vec3, rotate_deg: Vec3, translate: Vec3) -> Affine3A {
+    let r = rotate_deg * (std::f32::consts::PI / 180.0);
+    Affine3A::from_translation(translate)
+        * Affine3A::from_rotation_z(r.z)
+        * Affine3A::from_rotation_y(r.y)
+        * Affine3A::from_rotation_x(r.x)
+        * Affine3A::from_scale(scale)
+}
