@@ -5,9 +5,14 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
+use octoray::Ray;
 use octoray::accel::primitives::TriangleEdges;
-use octoray::geometry::{Ray, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle};
-use octoray::packet::{HitPacket, RayPacket, SphereBatch, TriangleBatch};
+use octoray::geometry::HitPacket;
+use octoray::geometry::RayPacket;
+use octoray::kernels::SphereBatch;
+use octoray::kernels::TriangleBatch;
+use octoray::kernels::sphere::intersect_sphere;
+use octoray::kernels::triangle_moeller::intersect_triangle;
 use std::hint::black_box;
 
 fn rays() -> Vec<Ray> {

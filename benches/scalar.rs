@@ -7,9 +7,9 @@ use glam::Vec3;
 use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
 use octoray::formats::load_scene;
 use octoray::geometry::offset::offset_ray_origin_fixed;
-use octoray::geometry::{
-    Ray, offset_ray_origin, sphere_intersector::intersect_sphere, triangle_intersector_moeller::intersect_triangle,
-};
+use octoray::geometry::{Ray, offset_ray_origin};
+use octoray::kernels::sphere::intersect_sphere;
+use octoray::kernels::triangle_moeller::intersect_triangle;
 use std::hint::black_box;
 use std::path::Path;
 

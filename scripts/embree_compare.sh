@@ -6,7 +6,7 @@
 # Builds the anchor's embree_bench once (gcc, the anchor README's flags; needs libembree-dev:
 # installed here with apt-get when running as root, as the anchor's run.sh does), prepares the
 # scene files in OUT/embree/data (copies of the shipped ones plus sphere_1m.obj from the anchor's
-# tools/gen_scenes.py, MD5-checked), builds examples/embree_rays, then for each scene runs
+# tools/gen_scenes.py, MD5-checked), builds examples/embree_anchor_rays, then for each scene runs
 # embree_bench (MEDIUM BVH, `--apis 1,8`, with `--dump`) and right after it octoray's example, and
 # prints a markdown table (also written to OUT/compare/table.md; the raw logs are beside it).
 #
@@ -76,10 +76,10 @@ while read -r sum name; do
 done < "$ANCHOR/data/MD5SUMS"
 
 # ------------------------------------------------------------------ octoray
-echo "== cargo build --release --example embree_rays" >&2
-(cd "$ROOT" && cargo build --release --example embree_rays >&2)
+echo "== cargo build --release --example embree_anchor_rays" >&2
+(cd "$ROOT" && cargo build --release --example embree_anchor_rays >&2)
 TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
-OCTO="$TARGET_DIR/release/examples/embree_rays"
+OCTO="$TARGET_DIR/release/examples/embree_anchor_rays"
 
 # ------------------------------------------------------------------ runs, side by side per scene
 file_of() {
@@ -109,7 +109,7 @@ for s in $SCENES; do
     "$E/embree_bench" "$s" "$f" --quality medium --threads "$THREADS" --apis "$APIS" --sets "$SETS" \
       --min-time "$MIN_TIME" --reps "$REPS" "${dump[@]}" > "$C/embree_$s$sfx.log"
     grep '^RESULT' "$C/embree_$s$sfx.log" | cut -c1-160 >&2 || true
-    echo "== octoray embree_rays $s (engine $ENGINE, round $r of $ROUNDS)" >&2
+    echo "== octoray embree_anchor_rays $s (engine $ENGINE, round $r of $ROUNDS)" >&2
     "$OCTO" "$s" "$f" --engine "$ENGINE" --triangle-test "$TRIANGLE_TEST" --threads "$THREADS" --sets "$SETS" --min-time "$MIN_TIME" \
       --reps "$REPS" --build-reps "$obuild" --embree-dump "$C/dumps_$s" > "$C/octoray_$s$sfx.log"
     grep -E '^(RAYS|RESULT|BUILD)' "$C/octoray_$s$sfx.log" | cut -c1-160 >&2 || true

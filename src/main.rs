@@ -1,7 +1,5 @@
-//! The `octoray` command line: render, info, diff.
-
-mod cli;
+//! The `octoray` command line: render, info, diff, sweep (see `octoray --help`).
 
 fn main() -> std::process::ExitCode {
-    cli::main()
+    octoray::cli::main()
 }

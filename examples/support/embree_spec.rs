@@ -5,7 +5,7 @@
 //!
 //! All ray arithmetic is binary64, left to right as the spec writes it, without `mul_add` (Rust
 //! never contracts `a * b + c` into an FMA), and rounded to binary32 with `as f32`
-//! (round-to-nearest-even). Shared by `examples/embree_rays.rs` and `tests/embree_spec.rs`
+//! (round-to-nearest-even). Shared by `examples/embree_anchor_rays.rs` and `tests/embree_spec.rs`
 //! through `#[path]`, so that it stays out of the library.
 
 // Each includer uses a different subset; the spec's per-component formulas read best indexed.

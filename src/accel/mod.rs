@@ -1,18 +1,27 @@
-//! Acceleration: the primitives in intersection-ready form, the binned-SAH BVH over them, and
-//! the brute-force loop the BVH is tested against.
+//! Acceleration: the primitives in intersection-ready form, the trees over them and their
+//! traversals, and the brute-force loop every tree is tested against.
+//!
+//! * [`primitives`]: [`PrimitiveSet`], every primitive of a scene, and [`Hit`];
+//! * [`config`]: build presets, traversal settings, the coherence hint;
+//! * [`bvh2`]: the binary tree (the scalar reference's [`Bvh`]), its builder and traversals;
+//! * [`bvh8`]: the 8-wide tree and its traversals (one ray, 8 rays, coherent packets);
+//! * [`leaves`]: the SoA primitive batches both trees' packet traversals test;
+//! * [`packet_bvh`]: [`PacketBvh`], the packet engine's structure, which picks a traversal per
+//!   query;
+//! * [`brute_force`]: every primitive for every ray.
 
 pub mod brute_force;
-pub mod bvh;
+pub mod bvh2;
 pub mod bvh8;
-pub mod bvh8_intersector_coherent8;
-pub mod bvh8_intersector_packet8;
-pub mod bvh_intersector_packet8;
-mod packet_frustum;
+pub mod config;
+pub mod leaves;
+pub mod packet_bvh;
 pub mod primitives;
 
 pub use brute_force::BruteForce;
-pub use bvh::{Bvh, BvhNode};
-pub use bvh_intersector_packet8::{PacketBvh, PacketCull, PacketTree};
+pub use bvh2::Bvh;
+pub use config::{BuildOptions, BuildQuality, Coherence};
+pub use packet_bvh::PacketBvh;
 pub use primitives::{Hit, PrimitiveSet};
 
 use crate::geometry::{Ray, Real};

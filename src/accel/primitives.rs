@@ -1,12 +1,11 @@
 //! Every primitive of a scene in intersection-ready form. Primitive ids: spheres first
 //! (0..spheres), then triangles (spheres..spheres+triangles), in scene order.
 
-use crate::geometry::{
-    Aabb, Ray, Real, RealVec3, TriangleTest,
-    sphere_intersector::intersect_sphere,
-    triangle_intersector_moeller::{TriangleHit, intersect_triangle},
-    triangle_intersector_watertight::{ShearedRay, intersect_sheared},
-};
+use crate::geometry::{Aabb, Ray, Real, RealVec3};
+use crate::kernels::sphere::intersect_sphere;
+use crate::kernels::triangle_moeller::{TriangleHit, intersect_triangle};
+use crate::kernels::triangle_watertight::{ShearedRay, intersect_sheared};
+use crate::kernels::TriangleTest;
 use crate::scene::Scene;
 use glam::Vec3;
 

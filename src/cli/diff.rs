@@ -1,10 +1,10 @@
 //! `octoray diff A B [--heatmap OUT.png]`.
 
+use crate::film::Framebuffer;
+use crate::formats::image_out::{read_image, write_image};
+use crate::metrics::compare;
+use crate::{Error, Result};
 use glam::Vec3;
-use octoray::formats::image_out::{read_image, write_image};
-use octoray::render::Framebuffer;
-use octoray::render::diff::compare;
-use octoray::{Error, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

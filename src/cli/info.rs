@@ -1,7 +1,7 @@
 //! `octoray info SCENE`.
 
-use octoray::formats::load_scene;
-use octoray::scene::{Light, TextureMode};
+use crate::formats::load_scene;
+use crate::scene::{Light, TextureMode};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -9,7 +9,7 @@ fn v3(v: glam::Vec3) -> String {
     format!("({}, {}, {})", v.x, v.y, v.z)
 }
 
-pub fn run(path: &Path) -> octoray::Result<ExitCode> {
+pub fn run(path: &Path) -> crate::Result<ExitCode> {
     let scene = load_scene(path)?;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", path.display());

@@ -1,11 +1,11 @@
 //! `octoray sweep SCENE --vary aa|light|gloss --values 1,2,3,4,6,8 [--reference N] [-o DIR]`:
-//! accuracy against time for one effect's sample count (see `octoray::sweep`).
+//! accuracy against time for one effect's sample count (see `crate::sweep`).
 
-use octoray::formats::image_out::write_image;
-use octoray::formats::load_scene;
-use octoray::sampling::SamplePattern;
-use octoray::sweep::{self, SweepConfig, Vary};
-use octoray::{Error, Result};
+use crate::formats::image_out::write_image;
+use crate::formats::load_scene;
+use crate::sampling::SamplePattern;
+use crate::sweep::{self, SweepConfig, Vary};
+use crate::{Error, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -135,14 +135,14 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         patterns,
         repeat: a.repeat,
         threads: a.threads,
-        engine: octoray::render::Engine::Packet,
+        engine: crate::engine::Engine::Packet,
     };
     let s = sweep::run(&scene, &cfg, &mut |line| eprintln!("{line}"))?;
 
     let base = a.output.join(format!("{name}_{}", vary.name()));
     let csv_path = base.with_extension("csv");
     let csv = s.csv(&name, vary);
-    octoray::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
+    crate::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
     let time_png = PathBuf::from(format!("{}_time.png", base.display()));
     s.time_plot(&name, vary).write_png(&time_png)?;
     let samples_png = PathBuf::from(format!("{}_samples.png", base.display()));

@@ -3,7 +3,7 @@
 //! or interrupted render never leaves a truncated image and never destroys an existing one.
 //! Also reads those formats back (for `octoray diff`).
 
-use crate::render::Framebuffer;
+use crate::film::Framebuffer;
 use crate::{Error, Result};
 use glam::Vec3;
 use std::io::Write;

@@ -14,15 +14,6 @@ use std::collections::HashMap;
 use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 
-/// Loads the OBJ file at `path` into `builder`, every position transformed by `transform`
-/// and every normal by its inverse transpose (renormalised). With `material`, every face
-/// uses that material and the MTL files are not read; without it, faces use their MTL
-/// materials (Ka, Kd, Ks, Ns, map_Kd), and faces without one use a `Material::default()`
-/// added once.
-pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
-    add_obj(&parse_obj(path, material.is_none())?, builder, transform, material)
-}
-
 /// An OBJ file read, checked and parsed once (with its MTL files when `read_mtl`), to be added
 /// to a scene any number of times ([`add_obj`]): a scene placing one mesh six times parses it
 /// once.
@@ -88,8 +79,11 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
     Ok(ObjFile { path: path.to_path_buf(), models, materials, mtl_files: mtl_files.into_inner() })
 }
 
-/// Adds a parsed OBJ file to `builder` as [`load_obj`] describes (its MTL materials, when
-/// `material` is None, are added again for each placement, as loading the file again would).
+/// Adds a parsed OBJ file to `builder`, every position transformed by `transform` and every
+/// normal by its inverse transpose (renormalised). With `material`, every face uses that
+/// material; without it, faces use their MTL materials (Ka, Kd, Ks, Ns, map_Kd), added again
+/// for each placement as loading the file again would, and faces without one use a
+/// `Material::default()` added once.
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let (path, models, mtl_files) = (obj.path.as_path(), &obj.models, &obj.mtl_files);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();

@@ -1,34 +1,17 @@
-//! Rays, boxes and the scalar intersection kernels shared by every engine.
+//! Rays, boxes, vectors of 8 lanes and where secondary rays start: the geometry every engine
+//! shares, each scalar type beside its 8-wide twin ([`Ray`] and [`RayPacket`], `offset`'s
+//! one-point and 8-point forms).
 
 pub mod aabb;
 pub mod offset;
 pub mod ray;
+pub mod ray8;
 pub mod real;
-pub mod sphere_intersector;
-pub mod triangle_intersector_moeller;
-pub mod triangle_intersector_watertight;
+pub mod vec3x8;
 
 pub use aabb::Aabb;
-pub use offset::offset_ray_origin;
+pub use offset::{offset_ray_origin, offset_ray_origin8};
 pub use ray::Ray;
+pub use ray8::{HitPacket, RayPacket};
 pub use real::{Real, RealVec3};
-
-/// Which ray–triangle test the aggregates run (both engines, scalar and 8-wide kernels alike).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum TriangleTest {
-    /// Möller–Trumbore on a vertex and two edges: fast, but rays aimed at shared edges and
-    /// vertices can pass between neighbouring triangles.
-    Moeller,
-    /// Woop, Benthin and Wald (2013): no ray passes between triangles sharing an edge or vertex.
-    #[default]
-    Watertight,
-}
-
-impl TriangleTest {
-    pub fn name(self) -> &'static str {
-        match self {
-            TriangleTest::Moeller => "moeller",
-            TriangleTest::Watertight => "watertight",
-        }
-    }
-}
+pub use vec3x8::Vec3x8;

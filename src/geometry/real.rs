@@ -112,7 +112,7 @@ pub trait RealVec3<R>:
     /// rounded, the subtraction fused (FMA targets; elsewhere unfused). As `Vec3x8::cross_fused`.
     fn cross_fused(self, o: Self) -> Self;
     /// Per component: ±inf where a component is NaN on either side, else (min, max) of a, b —
-    /// the slab of one axis (see [`crate::geometry::Aabb::intersect`]).
+    /// the slab of one axis (see `Aabb::intersect`).
     fn slab(a: Self, b: Self) -> (Self, Self);
 }
 

@@ -1,12 +1,18 @@
 //! Deterministic sampling: every random number is a pure function of (seed, pixel, AA sample,
 //! the ray's path), so images do not depend on threads, tiles or engine. See docs/sampling.md.
+//! The keys and their hash (`key`, `hash8`), the N×N grids (`jitter`, `pattern`), and the
+//! generators that turn them into camera rays (`pixel`), light points (`light`) and glossy
+//! directions (`gloss`).
 
+pub mod gloss;
 pub mod hash8;
 pub mod jitter;
 pub mod key;
+pub mod light;
 pub mod pattern;
+pub mod pixel;
 
 pub use hash8::{mix64x8, uniform2x8};
-pub use jitter::{JitterCell, concentric_disk, concentric_disk8, jittered_cell};
+pub use jitter::{concentric_disk, concentric_disk8};
 pub use key::{Branch, SampleKey, light_dim, mix64};
-pub use pattern::{PatternCell, SamplePattern, grid_cells8};
+pub use pattern::{SamplePattern, grid_cells8};

@@ -3,7 +3,7 @@
 //!
 //! Every pattern is a pure function of (k, N, ξ) with ξ the key's `uniform2(0)`, so switching
 //! patterns keeps images independent of threads, tiles and engine. `Jittered` is exactly
-//! [`jittered_cell`], so the default path's bits do not change. For every pattern N = 1 is the
+//! [`jittered_cell`](super::jitter::jittered_cell), so the default path's bits do not change. For every pattern N = 1 is the
 //! centre: one sample is the pixel centre, the light's centre, the mirror direction.
 //!
 //! For an integrand with a discontinuity (an edge, a shadow boundary) the error of N² samples
@@ -108,7 +108,7 @@ impl SamplePattern {
 }
 
 /// The cells of an N×N grid row by row (k = j·N + i), 8 at a time, without dividing: each item
-/// is (k0, lanes, i, j), cell k0 + l being (i[l], j[l]) for l < lanes (the other lanes 0).
+/// is (k0, lanes, i, j), cell k0 + l being (`i[l]`, `j[l]`) for l < lanes (the other lanes 0).
 pub fn grid_cells8(n: u32) -> impl Iterator<Item = (u32, u32, [u32; 8], [u32; 8])> {
     let total = n * n;
     let (mut i, mut j, mut k0) = (0, 0, 0);

@@ -17,7 +17,8 @@
 pub mod font;
 pub mod plot;
 
-use crate::render::{Engine, Framebuffer, RayCounts, RenderOptions, StageTimes, render};
+use crate::engine::{Engine, RenderOptions, render};
+use crate::film::{Framebuffer, RayCounts, StageTimes};
 use crate::sampling::SamplePattern;
 use crate::scene::{Light, Scene};
 use crate::{Error, Result};

@@ -3,13 +3,14 @@
 mod overrides;
 mod report;
 
+use crate::engine::{self, Engine, RenderOptions};
+use crate::film::Region;
+use crate::formats::image_out::{ImageFormat, write_image};
+use crate::formats::load_scene;
+use crate::kernels::TriangleTest;
+use crate::sampling::SamplePattern;
+use crate::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use octoray::formats::image_out::{ImageFormat, write_image};
-use octoray::formats::load_scene;
-use octoray::geometry::TriangleTest;
-use octoray::render::{self, Engine, Region, RenderOptions};
-use octoray::sampling::SamplePattern;
-use octoray::{Error, Result};
 use overrides::{apply_overrides, choose_samples};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -160,7 +161,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         return Err(Error::msg("--threads 0: expected at least 1"));
     }
     // Loading reads textures and meshes in parallel: within --threads too.
-    let mut scene = render::with_threads(a.threads, || load_scene(&a.scene))??;
+    let mut scene = engine::with_threads(a.threads, || load_scene(&a.scene))??;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
@@ -170,7 +171,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         None => None,
     };
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let region = a.region.as_deref().map(|r| Region::parse(r, w, h)).transpose()?;
+    let region = a.region.as_deref().map(|r| parse_region(r, w, h)).transpose()?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
     let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);
@@ -198,7 +199,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         queue_capacity: a.queue_capacity as usize,
         ..Default::default()
     };
-    let out = render::render(&scene, &opts, &progress)?;
+    let out = engine::render(&scene, &opts, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -221,4 +222,19 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         report.check_reference()?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Parses `--region x0,y0,x1,y1` and checks it lies inside a `width`×`height` image.
+pub(crate) fn parse_region(s: &str, width: u32, height: u32) -> Result<Region> {
+    let v: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Option<Vec<u32>> = v.iter().map(|x| x.parse().ok()).collect();
+    let bad = || {
+        Error::msg(format!(
+            "--region `{s}`: expected x0,y0,x1,y1 (four whole numbers, x0 < x1 <= {width}, y0 < y1 <= {height})"
+        ))
+    };
+    match nums.as_deref() {
+        Some(&[x0, y0, x1, y1]) if x0 < x1 && y0 < y1 && x1 <= width && y1 <= height => Ok(Region { x0, y0, x1, y1 }),
+        _ => Err(bad()),
+    }
 }

@@ -1,9 +1,9 @@
 //! The command line's settings applied to a loaded scene.
 
 use super::RenderArgs;
-use octoray::scene::{Light, Scene};
-use octoray::sweep::SampleChoice;
-use octoray::{Error, Result};
+use crate::scene::{Light, Scene};
+use crate::sweep::SampleChoice;
+use crate::{Error, Result};
 
 pub(super) fn check_range(name: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
     if v < lo || v > hi {
@@ -54,7 +54,7 @@ pub(super) fn apply_overrides(scene: &mut Scene, a: &RenderArgs) -> Result<()> {
 pub(super) fn choose_samples(scene: &mut Scene, a: &RenderArgs, p: f64) -> Result<SampleChoice> {
     check_range("preview-width", a.preview_width, 1, 32768)?;
     check_range("preview-reference", a.preview_reference, 1, 64)?;
-    let c = octoray::sweep::choose_samples(scene, p, a.preview_width, a.preview_reference, a.threads)?;
+    let c = crate::sweep::choose_samples(scene, p, a.preview_width, a.preview_reference, a.threads)?;
     let picked: Vec<String> = c.settings.iter().map(|(n, v)| format!("{n} {v}")).collect();
     let verdict = if c.reached { "reaches" } else { "does not reach (at the reference's counts)" };
     eprintln!(

@@ -1,10 +1,12 @@
 //! What `render` reports: the `--stats` JSON, the summary on stderr and `--check-reference`.
 
 use super::RenderArgs;
-use octoray::Result;
-use octoray::render::{self, Engine, RenderOptions, RenderOutput, StageTimes};
-use octoray::scene::Scene;
-use octoray::sweep::SampleChoice;
+use crate::Result;
+use crate::engine::{self, Engine, RenderOptions, RenderOutput};
+use crate::film::StageTimes;
+use crate::metrics;
+use crate::scene::Scene;
+use crate::sweep::SampleChoice;
 use std::path::Path;
 
 /// Wall seconds of the phases the command times itself (build and render come from the engine).
@@ -118,10 +120,10 @@ impl Report<'_> {
     pub fn check_reference(&self) -> Result<()> {
         let (engine, st) = (self.opts.engine, &self.out.stats);
         let reference = if engine == Engine::Scalar { Engine::Packet } else { Engine::Scalar };
-        let other = render::render(self.scene, &RenderOptions { engine: reference, ..*self.opts }, &|_| {})?;
+        let other = engine::render(self.scene, &RenderOptions { engine: reference, ..*self.opts }, &|_| {})?;
         let image = &self.out.image;
-        let d = render::diff::compare(image, &other.image);
-        let q = render::diff::compare_8bit(image, &other.image);
+        let d = metrics::compare(image, &other.image);
+        let q = metrics::compare_8bit(image, &other.image);
         println!("{} vs {}:", engine.name(), reference.name());
         println!(
             "  identical pixels (8-bit)  {:.4}% ({} of {} differ)",
@@ -155,7 +157,7 @@ impl Report<'_> {
 
 /// Writes JSON atomically, like images.
 pub(super) fn write_json(path: &Path, v: &serde_json::Value) -> Result<()> {
-    octoray::formats::write_atomically(path, |w| serde_json::to_writer_pretty(w, v).map_err(std::io::Error::other))
+    crate::formats::write_atomically(path, |w| serde_json::to_writer_pretty(w, v).map_err(std::io::Error::other))
 }
 
 /// Seconds per stage as JSON, summed over workers (all 0 for the scalar engine).

@@ -9,11 +9,10 @@
 
 mod camera;
 mod materials;
-mod meshes;
+pub mod meshes;
 mod objects;
 mod reader;
 
-pub use meshes::mesh_transform;
 
 use crate::error::line_col;
 use crate::formats::read_text;

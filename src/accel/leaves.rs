@@ -1,0 +1,140 @@
+//! The packet BVH's leaves: SoA batches of up to 8 triangles and 8 spheres, and the leaf tests
+//! every traversal of both trees (binary and 8-wide, one ray or 8) runs.
+//!
+//! Guarantee: the batch kernels are bit-equal to the scalar kernels, so whichever traversal
+//! reaches a leaf, a lane's closest hit has the scalar t, u, v (the primitive may differ only
+//! where two primitives give exactly the same t).
+
+use super::Hit;
+use super::bvh2::BvhNode;
+use super::bvh8::frustum::PacketFrustum;
+use crate::geometry::{HitPacket, Ray, RayPacket};
+use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
+use crate::kernels::{SphereBatch, TriangleBatch};
+
+/// No batch of that kind.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// The batches of one leaf (NONE where it has no primitive of that kind). In the binary tree a
+/// leaf node encodes them in its own fields ([`Leaf::of`]): `first` is the triangle batch,
+/// `count` the sphere batch + 1 (u32::MAX for none), so a leaf costs no more than its node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leaf {
+    pub triangles: u32,
+    pub spheres: u32,
+}
+
+impl Leaf {
+    #[inline]
+    pub fn of(node: &BvhNode) -> Leaf {
+        Leaf { triangles: node.first, spheres: if node.count == NONE { NONE } else { node.count - 1 } }
+    }
+
+    /// The binary leaf node's fields that encode this leaf.
+    pub(crate) fn encode(&self, node: &mut BvhNode) {
+        node.first = self.triangles;
+        node.count = if self.spheres == NONE { NONE } else { self.spheres + 1 };
+    }
+}
+
+/// Every leaf's primitives.
+#[derive(Debug, Clone, Default)]
+pub struct Leaves {
+    pub triangles: Vec<TriangleBatch>,
+    pub spheres: Vec<SphereBatch>,
+    /// The leaves that hold both kinds, which the 8-wide tree names by their index here.
+    pub mixed: Vec<Leaf>,
+    /// The triangle batches hold corners for the watertight test (which needs each ray's shear;
+    /// Möller–Trumbore batches do not, so their traversals skip computing it).
+    pub watertight: bool,
+}
+
+impl Leaves {
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty() && self.spheres.is_empty()
+    }
+
+    /// Bytes of the batches and the mixed-leaf table.
+    pub fn memory_bytes(&self) -> usize {
+        self.triangles.len() * std::mem::size_of::<TriangleBatch>()
+            + self.spheres.len() * std::mem::size_of::<SphereBatch>()
+            + self.mixed.len() * std::mem::size_of::<Leaf>()
+    }
+
+    /// The watertight test's per-ray shear of a packet, once per traversal (origins and
+    /// directions stay); None for Möller–Trumbore batches.
+    #[inline]
+    pub fn sheared8(&self, rays: &RayPacket) -> Option<ShearedRays8> {
+        self.watertight.then(|| ShearedRays8::new(rays))
+    }
+
+    /// One ray's shear broadcast to 8 lanes, for the one-ray leaf test.
+    #[inline]
+    pub fn sheared1(&self, ray: &Ray) -> Option<ShearedRays8> {
+        self.watertight.then(|| ShearedRays8::splat(&ShearedRay::new(ray)))
+    }
+
+    /// The 8 lanes against a leaf: closest hits shorten the lanes' tmax and go into `hits`;
+    /// with `any_hit`, the lanes that hit anything are set in `hits.hit`. With a frustum, the
+    /// primitives whose boxes it misses are skipped.
+    #[inline]
+    pub(crate) fn leaf_packet(
+        &self,
+        leaf: &Leaf,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: Option<&ShearedRays8>,
+        any_hit: bool,
+        frustum: Option<&PacketFrustum>,
+    ) {
+        let triangles = |b: &TriangleBatch| frustum.map_or(u32::MAX, |f| f.triangles(b));
+        let spheres = |b: &SphereBatch| frustum.map_or(u32::MAX, |f| f.spheres(b));
+        if any_hit {
+            let mut occ = hits.hit;
+            if leaf.triangles != NONE {
+                let b = &self.triangles[leaf.triangles as usize];
+                b.occluded_packet_with(rays, &mut occ, sheared, triangles(b));
+            }
+            if leaf.spheres != NONE {
+                let b = &self.spheres[leaf.spheres as usize];
+                b.occluded_packet_with(rays, &mut occ, spheres(b));
+            }
+            hits.hit = occ;
+        } else {
+            if leaf.triangles != NONE {
+                let b = &self.triangles[leaf.triangles as usize];
+                b.intersect_packet_with(rays, hits, sheared, triangles(b));
+            }
+            if leaf.spheres != NONE {
+                let b = &self.spheres[leaf.spheres as usize];
+                b.intersect_packet_with(rays, hits, spheres(b));
+            }
+        }
+    }
+
+    /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
+    /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
+    /// closer than `tmax`.
+    #[inline]
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
+        let mut best = None;
+        if leaf.triangles != NONE
+            && let Some(h) = self.triangles[leaf.triangles as usize].intersect1(packet, sheared, tmax)
+        {
+            tmax = h.t;
+            best = Some(h);
+        }
+        if leaf.spheres != NONE
+            && let Some(h) = self.spheres[leaf.spheres as usize].intersect1(packet, tmax)
+        {
+            best = Some(h);
+        }
+        best
+    }
+
+    /// Starts loading triangle batch `i` (a hint: any index is safe).
+    #[inline(always)]
+    pub fn prefetch_triangles(&self, i: u32, lines: usize) {
+        super::prefetch_lines(self.triangles.as_ptr().wrapping_add(i as usize), lines);
+    }
+}

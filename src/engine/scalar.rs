@@ -1,0 +1,126 @@
+//! The scalar reference engine: one ray at a time, depth first. Shadow rays are traced the
+//! moment shading asks for them and secondary rays recursively, so a pixel's contributions are
+//! produced in one fixed order: ambient, each light sample in turn, then each child's subtree
+//! (the pixel's fixed-point sum makes the order irrelevant to the result).
+//!
+//! Generic over the float type R: f32 is the reference the packet engine must match bit for
+//! bit; f64 (`--engine scalar64`) measures what f32 costs (PERF.md section 7).
+
+use super::tiles::TileQueue;
+use super::{AccelKind, RenderOptions, RenderStats};
+use crate::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
+use crate::film::framebuffer::PixelSum;
+use crate::film::stats::TraceStats;
+use crate::film::tile_sink::TileSink;
+use crate::film::Region;
+use crate::geometry::{Ray, Real};
+use crate::sampling::pixel::camera_ray;
+use crate::scene::Scene;
+use crate::shading::shade::{PathRay, ShadeSink, count_ray, shade};
+use rayon::prelude::*;
+use std::time::Instant;
+
+pub struct ScalarTracer<'a, A: Aggregate<R>, R: Real = f32> {
+    pub scene: &'a Scene,
+    pub prims: &'a PrimitiveSet<R>,
+    pub agg: &'a A,
+}
+
+struct DepthFirst<'t, 'a, A: Aggregate<R>, R: Real> {
+    tracer: &'t ScalarTracer<'a, A, R>,
+    aa_weight: R,
+    acc: &'t mut PixelSum,
+    stats: &'t mut TraceStats,
+}
+
+impl<A: Aggregate<R>, R: Real> ShadeSink<R> for DepthFirst<'_, '_, A, R> {
+    #[inline]
+    fn add(&mut self, c: R::V3) {
+        self.acc.add(c);
+    }
+    #[inline]
+    fn shadow(&mut self, ray: Ray<R>, c: R::V3) {
+        self.stats.rays.shadow += 1;
+        if !self.tracer.agg.occluded(&ray) {
+            self.acc.add(c);
+        }
+    }
+    #[inline]
+    fn spawn(&mut self, child: PathRay<R>) {
+        self.tracer.trace(&child, self.aa_weight, self.acc, self.stats);
+    }
+}
+
+impl<A: Aggregate<R>, R: Real> ScalarTracer<'_, A, R> {
+    /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
+    pub fn trace(&self, pr: &PathRay<R>, aa_weight: R, acc: &mut PixelSum, stats: &mut TraceStats) {
+        count_ray(pr.kind, stats);
+        let hit = self.agg.intersect(&pr.ray);
+        // The sink needs `stats` too: shade through a local copy and merge it back.
+        let mut local = TraceStats::default();
+        let mut sink = DepthFirst { tracer: self, aa_weight, acc, stats: &mut local };
+        shade(self.scene, self.prims, pr, hit, aa_weight, &mut sink, stats);
+        *stats += local;
+    }
+}
+
+/// The scalar engine in precision R: its BVH (or brute force), then the tiles.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn render_scalar<R: Real>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    region: Region,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    t0: Instant,
+    stats: &mut RenderStats,
+    sink: &TileSink,
+) {
+    let bvh = Bvh::build(prims);
+    stats.build_seconds = t0.elapsed().as_secs_f64();
+    stats.bvh_nodes = bvh.nodes.len();
+    stats.bvh_bytes = bvh.memory_bytes();
+    let t1 = Instant::now();
+    match opts.accel {
+        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
+        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
+    };
+    stats.render_seconds = t1.elapsed().as_secs_f64();
+}
+
+fn render_tiles<R: Real, A: Aggregate<R>>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    agg: &A,
+    region: Region,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    sink: &TileSink,
+) {
+    let cam = &scene.camera;
+    let tracer = ScalarTracer { scene, prims, agg };
+    let frame = cam.frame();
+    let aa = scene.settings.aa;
+    let aa_weight = R::ONE / R::from_u32(aa * aa);
+    let seed = scene.settings.seed;
+    let queue = TileQueue::new(region, opts.tile_size, opts.tile_order);
+    (0..queue.workers()).into_par_iter().for_each(|_| {
+        let mut px = Vec::new();
+        while let Some(tile) = queue.next() {
+            let mut stats = TraceStats::default();
+            px.clear();
+            for y in tile.y0..tile.y1 {
+                for x in tile.x0..tile.x1 {
+                    let mut acc = PixelSum::default();
+                    for s in 0..aa * aa {
+                        let (ray, key) = camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
+                        tracer.trace(&PathRay::camera(ray, key), aa_weight, &mut acc, &mut stats);
+                    }
+                    px.push(acc.value());
+                }
+            }
+            sink.put(tile, &px, stats);
+            progress((tile.width() * tile.height()) as u64);
+        }
+    });
+}

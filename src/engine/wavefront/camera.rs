@@ -1,0 +1,44 @@
+//! The camera stage: per AA sub-sample, the tile's 4×2 pixel blocks, one packet of camera
+//! rays each, into the depth-1 queue.
+
+use super::TileEngine;
+use crate::film::{Region, Stage};
+use crate::sampling::pixel::{camera_ray, camera_rays8};
+use crate::scene::CameraFrame;
+use crate::shading::shade::PathRay;
+
+impl TileEngine<'_, '_> {
+    /// Fills the depth-1 queue with the camera rays of `tile` (processing it whenever full).
+    pub(super) fn camera_stage(&mut self, frame: &CameraFrame, tile: Region) {
+        let (scene, capacity) = (self.scene, self.capacity);
+        let (aa, seed, width, pattern) = (scene.settings.aa, scene.settings.seed, scene.camera.width, scene.settings.pattern);
+        let w = tile.width();
+        let timer = self.clock.start();
+        for s in 0..aa * aa {
+            for by in (tile.y0..tile.y1).step_by(2) {
+                for bx in (tile.x0..tile.x1).step_by(4) {
+                    if self.queues[0].len() + 8 > capacity {
+                        self.process(0);
+                    }
+                    if bx + 4 <= tile.x1 && by + 2 <= tile.y1 {
+                        // A whole block: its 8 rays made 8 lanes at once, in the same order.
+                        let xs = std::array::from_fn(|i| bx + (i as u32 % 4));
+                        let ys = std::array::from_fn(|i| by + (i as u32 / 4));
+                        let rays = camera_rays8(frame, seed, width, &xs, &ys, s, aa, pattern);
+                        let slots = std::array::from_fn(|i| (ys[i] - tile.y0) * w + (xs[i] - tile.x0));
+                        self.queues[0].push_camera8(frame.eye, &rays, &slots);
+                    } else {
+                        for y in by..(by + 2).min(tile.y1) {
+                            for x in bx..(bx + 4).min(tile.x1) {
+                                let (ray, key) = camera_ray(frame, seed, width, x, y, s, aa, pattern);
+                                self.queues[0].push(&PathRay::camera(ray, key), (y - tile.y0) * w + (x - tile.x0));
+                            }
+                        }
+                    }
+                    self.peak_queue = self.peak_queue.max(self.queues[0].len());
+                }
+            }
+        }
+        self.clock.stop(Stage::Camera, timer);
+    }
+}

@@ -1,0 +1,238 @@
+//! The stage queues: rays of one depth, and shadow rays, as structure-of-arrays columns of one
+//! fixed capacity in the worker's arena, and the packets of 8 read from them.
+
+use crate::geometry::vec3x8::{lanes_in, store_packed, store_packed_u32};
+use crate::geometry::{Ray, RayPacket, Vec3x8};
+use crate::sampling::SampleKey;
+use crate::sampling::pixel::CameraRays8;
+use crate::shading::secondary8::SecondaryRays8;
+use crate::shading::shade::{PathRay, RayKind};
+use crate::shading::surface8::Hits8;
+use bumpalo::Bump;
+use glam::Vec3;
+use wide::f32x8;
+
+/// Bytes left unused after each queue column (one cache line).
+pub(super) const COLUMN_SLACK: usize = 64;
+
+/// A fixed-capacity column of a queue, allocated in the worker's arena, with a cache line of
+/// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
+/// 6–11: columns allocated back to back would put element i of every column in one set, and a
+/// queue's 11 to 15 columns (8 ways) would evict each other at every push and every read.
+/// Staggered, they fall in neighbouring sets. (valgrind's cache simulation, cols238: ~13 L1
+/// misses per secondary ray pushed, one per column.)
+pub(super) fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
+    let slack = COLUMN_SLACK.div_ceil(std::mem::size_of::<T>());
+    &mut bump.alloc_slice_fill_copy(cap + slack, T::default())[..cap]
+}
+
+fn columns3(bump: &Bump, cap: usize) -> [&mut [f32]; 3] {
+    [column(bump, cap), column(bump, cap), column(bump, cap)]
+}
+
+/// Secondary or camera rays of one depth, structure of arrays: columns of one fixed capacity
+/// and one length (a push is one store per field, no per-column length or capacity check).
+pub(super) struct RayQueue<'b> {
+    pub(super) len: usize,
+    pub(super) origin: [&'b mut [f32]; 3],
+    pub(super) dir: [&'b mut [f32]; 3],
+    pub(super) throughput: [&'b mut [f32]; 3],
+    pub(super) split: &'b mut [f32],
+    /// Index of the pixel in the tile's framebuffer.
+    pub(super) slot: &'b mut [u32],
+    /// The sampling key's pixel, sample and path (the seed is the scene's).
+    pub(super) key_pixel: &'b mut [u32],
+    pub(super) key_sample: &'b mut [u32],
+    pub(super) key_path: &'b mut [u64],
+    pub(super) kind: &'b mut [u8],
+    /// Closest hits of the rays, a packet's 8 at a time (`hits[i / 8]` holds ray i's), filled
+    /// by the closest-hit stage.
+    pub(super) hits: &'b mut [Hits8],
+}
+
+/// Every ray kind in declaration order: a queued kind is stored as `kind as u8`, its index here.
+pub(super) const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
+const _: () = assert!(
+    matches!(KINDS[RayKind::Camera as usize], RayKind::Camera)
+        && matches!(KINDS[RayKind::Reflection as usize], RayKind::Reflection)
+        && matches!(KINDS[RayKind::Gloss as usize], RayKind::Gloss)
+        && matches!(KINDS[RayKind::Refraction as usize], RayKind::Refraction)
+);
+
+impl<'b> RayQueue<'b> {
+    pub(super) fn new(bump: &'b Bump, cap: usize) -> Self {
+        RayQueue {
+            len: 0,
+            origin: columns3(bump, cap),
+            dir: columns3(bump, cap),
+            throughput: columns3(bump, cap),
+            split: column(bump, cap),
+            slot: column(bump, cap),
+            key_pixel: column(bump, cap),
+            key_sample: column(bump, cap),
+            key_path: column(bump, cap),
+            kind: column(bump, cap),
+            hits: bump.alloc_slice_fill_copy(cap.div_ceil(8), Hits8::NONE),
+        }
+    }
+    /// A queue of no capacity (holds the place of one being processed).
+    pub(super) fn empty() -> Self {
+        RayQueue {
+            len: 0,
+            origin: [&mut [], &mut [], &mut []],
+            dir: [&mut [], &mut [], &mut []],
+            throughput: [&mut [], &mut [], &mut []],
+            split: &mut [],
+            slot: &mut [],
+            key_pixel: &mut [],
+            key_sample: &mut [],
+            key_path: &mut [],
+            kind: &mut [],
+            hits: &mut [],
+        }
+    }
+    pub(super) fn len(&self) -> usize {
+        self.len
+    }
+    /// Appends a ray; the caller has processed a full queue first.
+    #[inline]
+    pub(super) fn push(&mut self, pr: &PathRay, slot: u32) {
+        let i = self.len;
+        for c in 0..3 {
+            self.origin[c][i] = pr.ray.origin[c];
+            self.dir[c][i] = pr.ray.dir[c];
+            self.throughput[c][i] = pr.throughput[c];
+        }
+        self.split[i] = pr.split;
+        self.slot[i] = slot;
+        self.key_pixel[i] = pr.key.pixel;
+        self.key_sample[i] = pr.key.sample;
+        self.key_path[i] = pr.key.path;
+        self.kind[i] = pr.kind as u8;
+        self.len = i + 1;
+    }
+    /// Appends 8 camera rays from `eye` (throughput and split 1), as 8 [`push`](Self::push)es
+    /// of the rays [`camera_ray`] makes would.
+    #[inline]
+    pub(super) fn push_camera8(&mut self, eye: Vec3, rays: &CameraRays8, slots: &[u32; 8]) {
+        let i = self.len;
+        let dir = [rays.dir.x.to_array(), rays.dir.y.to_array(), rays.dir.z.to_array()];
+        for c in 0..3 {
+            self.origin[c][i..i + 8].fill(eye[c]);
+            self.dir[c][i..i + 8].copy_from_slice(&dir[c]);
+            self.throughput[c][i..i + 8].fill(1.0);
+        }
+        self.split[i..i + 8].fill(1.0);
+        self.slot[i..i + 8].copy_from_slice(slots);
+        for (l, key) in rays.keys.iter().enumerate() {
+            self.key_pixel[i + l] = key.pixel;
+            self.key_sample[i + l] = key.sample;
+            self.key_path[i + l] = key.path;
+        }
+        self.kind[i..i + 8].fill(RayKind::Camera as u8);
+        self.len = i + 8;
+    }
+    /// Appends the rays of `rays.mask`, lane i's for the pixel of `slots[i]` with the key of
+    /// (`pixel[i]`, `sample[i]`, `rays.path[i]`), as their [`push`](Self::push)es in lane order
+    /// would; the caller has left room for 8.
+    #[inline]
+    pub(super) fn push8(&mut self, rays: &SecondaryRays8, kind: RayKind, slots: &[u32; 8], pixel: &[u32; 8], sample: &[u32; 8]) {
+        let (i, m) = (self.len, rays.mask);
+        let (o, d, t) = (&rays.origin, &rays.dir, &rays.throughput);
+        for (c, (o, (d, t))) in [(o.x, (d.x, t.x)), (o.y, (d.y, t.y)), (o.z, (d.z, t.z))].into_iter().enumerate() {
+            store_packed(o, m, &mut self.origin[c][i..]);
+            store_packed(d, m, &mut self.dir[c][i..]);
+            store_packed(t, m, &mut self.throughput[c][i..]);
+        }
+        store_packed(rays.split, m, &mut self.split[i..]);
+        store_packed_u32(slots, m, &mut self.slot[i..]);
+        store_packed_u32(pixel, m, &mut self.key_pixel[i..]);
+        store_packed_u32(sample, m, &mut self.key_sample[i..]);
+        let path = &mut self.key_path[i..i + 8];
+        for (j, l) in lanes_in(m, 8).enumerate() {
+            path[j] = rays.path[l];
+        }
+        self.kind[i..i + 8].fill(kind as u8);
+        self.len = i + m.count_ones() as usize;
+    }
+    #[inline]
+    pub(super) fn key(&self, i: usize, seed: u64) -> SampleKey {
+        SampleKey { seed, pixel: self.key_pixel[i], sample: self.key_sample[i], path: self.key_path[i] }
+    }
+    #[inline]
+    pub(super) fn path_ray(&self, i: usize, seed: u64, depth: u32) -> PathRay {
+        let v = |a: &[&'b mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+        PathRay {
+            ray: Ray::new(v(&self.origin), v(&self.dir)),
+            key: self.key(i, seed),
+            kind: KINDS[self.kind[i] as usize],
+            depth,
+            throughput: v(&self.throughput),
+            split: self.split[i],
+        }
+    }
+}
+
+/// Shadow rays and what each adds to its pixel when unoccluded (columns as [`RayQueue`]).
+pub(super) struct ShadowQueue<'b> {
+    pub(super) len: usize,
+    pub(super) origin: [&'b mut [f32]; 3],
+    pub(super) dir: [&'b mut [f32]; 3],
+    pub(super) tmax: &'b mut [f32],
+    pub(super) contribution: [&'b mut [f32]; 3],
+    pub(super) slot: &'b mut [u32],
+}
+
+impl<'b> ShadowQueue<'b> {
+    pub(super) fn new(bump: &'b Bump, cap: usize) -> Self {
+        ShadowQueue {
+            len: 0,
+            origin: columns3(bump, cap),
+            dir: columns3(bump, cap),
+            tmax: column(bump, cap),
+            contribution: columns3(bump, cap),
+            slot: column(bump, cap),
+        }
+    }
+}
+
+/// Elements `start..start + lanes` (lanes ≤ 8) of a column as 8 lanes, the missing ones 0.
+#[inline(always)]
+pub(super) fn load8(a: &[f32], start: usize, lanes: usize) -> f32x8 {
+    if lanes == 8 {
+        return f32x8::from(<[f32; 8]>::try_from(&a[start..start + 8]).expect("8 lanes"));
+    }
+    let mut x = [0.0f32; 8];
+    x[..lanes].copy_from_slice(&a[start..start + lanes]);
+    f32x8::from(x)
+}
+
+/// Packs rays `start..start + n` (n ≤ 8) of a queue's columns into a packet; a full packet is
+/// loaded straight from the columns.
+#[inline(always)]
+pub(super) fn packet_of(
+    origin: &[&mut [f32]; 3],
+    dir: &[&mut [f32]; 3],
+    tmax: Option<&[f32]>,
+    start: usize,
+    n: usize,
+) -> RayPacket {
+    if n == 8 {
+        let load = |a: &[f32]| f32x8::from(<[f32; 8]>::try_from(&a[start..start + 8]).expect("8 lanes"));
+        let v = |a: &[&mut [f32]; 3]| Vec3x8 { x: load(a[0]), y: load(a[1]), z: load(a[2]) };
+        let tmax = tmax.map_or(f32x8::INFINITY, load);
+        return RayPacket::new(v(origin), v(dir), f32x8::ZERO, tmax);
+    }
+    let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); 8];
+    for (l, r) in rays.iter_mut().enumerate().take(n) {
+        let i = start + l;
+        *r = Ray {
+            origin: Vec3::new(origin[0][i], origin[1][i], origin[2][i]),
+            dir: Vec3::new(dir[0][i], dir[1][i], dir[2][i]),
+            tmin: 0.0,
+            tmax: tmax.map_or(f32::INFINITY, |t| t[i]),
+        };
+    }
+    RayPacket::from_rays(&rays[..n])
+}
+

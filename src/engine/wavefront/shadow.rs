@@ -1,0 +1,79 @@
+//! The shadow stage: shadow rays queued per light (so a packet aims at one light), traced as
+//! packets with any-hit early exit, and the contributions of the unoccluded ones added to
+//! their pixels.
+
+use super::queues::packet_of;
+use super::{FROM_SECONDARY, TileEngine};
+use crate::accel::Coherence;
+use crate::film::Stage;
+use crate::film::framebuffer::to_fixed8;
+use crate::geometry::vec3x8::{store_packed, store_packed_u32};
+use crate::shading::direct_lighting8::ShadowRays8;
+use glam::Vec3;
+
+impl TileEngine<'_, '_> {
+    /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
+    /// pixel of `slots[i]` (with [`FROM_SECONDARY`] where it starts at a secondary ray's hit).
+    #[inline]
+    pub(super) fn push_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
+        // (One light, the common case: no division.)
+        let n = self.shadows.len();
+        let k = if n == 1 { 0 } else { light % n };
+        if self.shadows[k].len + 8 > self.capacity {
+            self.flush_shadows(k);
+        }
+        let q = &mut self.shadows[k];
+        let (i, m) = (q.len, rays.mask);
+        let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
+        for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
+        {
+            store_packed(o, m, &mut q.origin[k][i..]);
+            store_packed(d, m, &mut q.dir[k][i..]);
+            store_packed(c, m, &mut q.contribution[k][i..]);
+        }
+        store_packed(rays.dist, m, &mut q.tmax[i..]);
+        store_packed_u32(slots, m, &mut q.slot[i..]);
+        let i = i + m.count_ones() as usize;
+        q.len = i;
+        self.peak_queue = self.peak_queue.max(i);
+    }
+
+    /// Traces shadow queue `k` and adds the contributions of its unoccluded rays.
+    pub(super) fn flush_shadows(&mut self, k: usize) {
+        let timer = self.clock.start();
+        let q = &mut self.shadows[k];
+        let n = q.len;
+        let mut start = 0;
+        while start < n {
+            let lanes = (n - start).min(8);
+            let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
+            let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
+            let occluded =
+                self.bvh.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
+            if lanes == 8 {
+                // A full packet's contributions made fixed point 8 at a time, then added.
+                let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
+                let f = [to_fixed8(c(0)), to_fixed8(c(1)), to_fixed8(c(2))];
+                let mut lit = !occluded & 0xFF;
+                while lit != 0 {
+                    let lane = lit.trailing_zeros() as usize;
+                    lit &= lit - 1;
+                    let slot = q.slot[start + lane] & !FROM_SECONDARY;
+                    self.fb[slot as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
+                }
+            } else {
+                for lane in 0..lanes {
+                    if occluded & (1 << lane) == 0 {
+                        let i = start + lane;
+                        let c = Vec3::new(q.contribution[0][i], q.contribution[1][i], q.contribution[2][i]);
+                        self.fb[(q.slot[i] & !FROM_SECONDARY) as usize].add(c);
+                    }
+                }
+            }
+            start += lanes;
+        }
+        self.stats.rays.shadow += n as u64;
+        q.len = 0;
+        self.clock.stop(Stage::Shadow, timer);
+    }
+}

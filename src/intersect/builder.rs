@@ -1,0 +1,112 @@
+//! Building an [`Accel`] from plain vertex, index, centre and radius buffers.
+
+use super::{Accel, GeometryKind, GeometryRange};
+use crate::accel::{BuildOptions, BuildQuality, PacketBvh, PrimitiveSet};
+use crate::kernels::TriangleTest;
+use crate::{Error, Result};
+use glam::Vec3;
+
+/// Collects geometries, then builds the tree over all of them ([`build`](Self::build)).
+#[derive(Debug, Clone, Default)]
+pub struct AccelBuilder {
+    spheres: Vec<(Vec3, f32)>,
+    corners: Vec<[Vec3; 3]>,
+    /// (kind, index of its first primitive within its kind, count), in the order added.
+    geometries: Vec<(GeometryKind, u32, u32)>,
+    quality: BuildQuality,
+    triangle_test: TriangleTest,
+}
+
+impl AccelBuilder {
+    /// Adds a triangle mesh: `indices[i]` names triangle i's three vertices in `vertices`.
+    /// Returns the geometry's number. An index past the vertices, a non-finite vertex, or more
+    /// than 2³¹ primitives in all is an error naming it.
+    pub fn triangles(&mut self, vertices: &[[f32; 3]], indices: &[[u32; 3]]) -> Result<u32> {
+        let geometry = self.geometries.len() as u32;
+        if let Some((i, v)) = vertices.iter().enumerate().find(|(_, v)| !v.iter().all(|c| c.is_finite())) {
+            return Err(Error::msg(format!("geometry {geometry}: vertex {i} is not finite: {v:?}")));
+        }
+        self.check_room(indices.len())?;
+        let first = self.corners.len() as u32;
+        self.corners.reserve(indices.len());
+        for (t, idx) in indices.iter().enumerate() {
+            let corner = |k: usize| {
+                vertices.get(idx[k] as usize).map(|&v| Vec3::from_array(v)).ok_or_else(|| {
+                    Error::msg(format!(
+                        "geometry {geometry}: triangle {t} names vertex {} of {} (indices start at 0)",
+                        idx[k],
+                        vertices.len()
+                    ))
+                })
+            };
+            let tri = [corner(0)?, corner(1)?, corner(2)?];
+            self.corners.push(tri);
+        }
+        self.geometries.push((GeometryKind::Triangles, first, indices.len() as u32));
+        Ok(geometry)
+    }
+
+    /// Adds spheres: sphere i has centre `centers[i]` and radius `radii[i]`. Returns the
+    /// geometry's number. Buffers of different lengths, a non-finite centre, or a radius that
+    /// is not a positive finite number is an error naming it.
+    pub fn spheres(&mut self, centers: &[[f32; 3]], radii: &[f32]) -> Result<u32> {
+        let geometry = self.geometries.len() as u32;
+        if centers.len() != radii.len() {
+            return Err(Error::msg(format!(
+                "geometry {geometry}: {} centres but {} radii (one radius per sphere)",
+                centers.len(),
+                radii.len()
+            )));
+        }
+        for (i, (c, &r)) in centers.iter().zip(radii).enumerate() {
+            if !(c.iter().all(|x| x.is_finite()) && r > 0.0 && r.is_finite()) {
+                return Err(Error::msg(format!(
+                    "geometry {geometry}: sphere {i} needs a finite centre and a positive finite radius, found {c:?}, {r}"
+                )));
+            }
+        }
+        self.check_room(centers.len())?;
+        let first = self.spheres.len() as u32;
+        self.spheres.extend(centers.iter().zip(radii).map(|(&c, &r)| (Vec3::from_array(c), r)));
+        self.geometries.push((GeometryKind::Spheres, first, centers.len() as u32));
+        Ok(geometry)
+    }
+
+    /// The build quality (default [`BuildQuality::Medium`], the renderer's).
+    pub fn quality(mut self, quality: BuildQuality) -> Self {
+        self.quality = quality;
+        self
+    }
+
+    /// The ray–triangle test (default [`TriangleTest::Watertight`]).
+    pub fn triangle_test(mut self, test: TriangleTest) -> Self {
+        self.triangle_test = test;
+        self
+    }
+
+    fn check_room(&self, more: usize) -> Result<()> {
+        let total = self.spheres.len() + self.corners.len() + more;
+        if total > (1 << 31) {
+            return Err(Error::msg(format!("{total} primitives: at most 2^31 fit one structure")));
+        }
+        Ok(())
+    }
+
+    /// Builds the tree over every geometry added.
+    pub fn build(self) -> Accel {
+        let n_spheres = self.spheres.len() as u32;
+        let prims = PrimitiveSet::from_corners(self.spheres, self.corners, self.triangle_test);
+        let bvh = PacketBvh::build_with(&prims, BuildOptions::packet(self.quality));
+        // The structure numbers spheres first, then triangles.
+        let geometries = self
+            .geometries
+            .iter()
+            .map(|&(kind, first, count)| GeometryRange {
+                kind,
+                first: if kind == GeometryKind::Spheres { first } else { n_spheres + first },
+                count,
+            })
+            .collect();
+        Accel::new(&prims, bvh, geometries)
+    }
+}

@@ -1,0 +1,57 @@
+//! Comparing two images: the figures `octoray diff` prints and the engine-equality tests use.
+
+use crate::film::Framebuffer;
+use glam::Vec3;
+
+/// Differences between two images of equal size, channels compared as linear values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageDiff {
+    pub mean_abs: f64,
+    pub max_abs: f32,
+    pub rmse: f64,
+    /// Peak signal-to-noise ratio for a peak of 1.0; infinite for equal images.
+    pub psnr: f64,
+    pub differing_pixels: usize,
+    /// Pixels whose largest channel difference exceeds 1/255 (visible in 8-bit output).
+    pub pixels_over_1_255: usize,
+    pub pixels: usize,
+}
+
+pub fn compare(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
+    let (mut sum, mut sq, mut max, mut differing, mut over) = (0.0f64, 0.0f64, 0.0f32, 0usize, 0usize);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        let d = (*p - *q).abs();
+        if d != Vec3::ZERO {
+            differing += 1;
+        }
+        max = max.max(d.max_element());
+        over += (d.max_element() > 1.0 / 255.0) as usize;
+        sum += (d.x + d.y + d.z) as f64;
+        sq += (d.x * d.x + d.y * d.y + d.z * d.z) as f64;
+    }
+    let n = a.pixels.len().max(1) as f64 * 3.0;
+    let mse = sq / n;
+    ImageDiff {
+        mean_abs: sum / n,
+        max_abs: max,
+        rmse: mse.sqrt(),
+        psnr: if mse > 0.0 { -10.0 * mse.log10() } else { f64::INFINITY },
+        differing_pixels: differing,
+        pixels_over_1_255: over,
+        pixels: a.pixels.len(),
+    }
+}
+
+/// The same figures after both images are quantised to 8 bits as PNG output is.
+pub fn compare_8bit(a: &Framebuffer, b: &Framebuffer) -> ImageDiff {
+    let q = |f: &Framebuffer| Framebuffer {
+        width: f.width,
+        height: f.height,
+        pixels: f
+            .pixels
+            .iter()
+            .map(|p| Vec3::from(p.to_array().map(|c| Framebuffer::to_u8(c) as f32 / 255.0)))
+            .collect(),
+    };
+    compare(&q(a), &q(b))
+}

@@ -1,0 +1,6 @@
+//! Image metrics: how two images differ (differing pixels, largest difference, RMSE, PSNR), for
+//! `octoray diff`, `--check-reference` and the sweeps.
+
+pub mod diff;
+
+pub use diff::{compare, compare_8bit};

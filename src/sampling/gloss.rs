@@ -1,0 +1,60 @@
+//! Directions of a glossy lobe: the mirror direction r perturbed on an N×N grid (jittered by
+//! default, see [`SamplePattern`]) of the square [−radius, radius]² (in units of |r|)
+//! perpendicular to r.
+
+use crate::geometry::{Real, RealVec3};
+use crate::sampling::SamplePattern;
+
+/// The mirror direction r perturbed for gloss sample k of an N×N grid: a point of the jittered
+/// grid on the square [−radius, radius]² (in units of |r|) perpendicular to r.
+#[inline]
+pub fn gloss_direction<R: Real<V3 = V>, V: RealVec3<R>>(r: V, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> V {
+    gloss_direction_in(SamplePattern::Jittered, r, radius, k, n, xi)
+}
+
+/// [`gloss_direction`] with the grid of `pattern`.
+#[inline]
+pub fn gloss_direction_in<R: Real<V3 = V>, V: RealVec3<R>>(
+    pattern: SamplePattern,
+    r: V,
+    radius: f32,
+    k: u32,
+    n: u32,
+    xi: (f32, f32),
+) -> V {
+    if n == 1 {
+        return r;
+    }
+    GlossLobe::new(r, radius).direction(pattern, k, n, xi)
+}
+
+/// What every sample of one glossy lobe shares: the mirror direction r, the two axes
+/// perpendicular to it and the square's half size radius·|r|, computed once for N² samples.
+#[derive(Debug, Clone, Copy)]
+pub struct GlossLobe<R, V> {
+    r: V,
+    u: V,
+    v: V,
+    half: R,
+}
+
+impl<R: Real<V3 = V>, V: RealVec3<R>> GlossLobe<R, V> {
+    #[inline]
+    pub fn new(r: V, radius: f32) -> Self {
+        let (u, v) = r.normalize().any_orthonormal_pair();
+        GlossLobe { r, u, v, half: R::from_f32(radius) * r.length() }
+    }
+
+    /// The two axes and the square's half size: what 8-wide code needs of the lobe.
+    #[inline]
+    pub fn parts(&self) -> (V, V, R) {
+        (self.u, self.v, self.half)
+    }
+
+    /// Sample k of the N×N grid of `pattern` (N > 1), with random numbers `xi`.
+    #[inline]
+    pub fn direction(&self, pattern: SamplePattern, k: u32, n: u32, xi: (f32, f32)) -> V {
+        let c = pattern.point(k, n, xi) * 2.0 - 1.0;
+        (self.r + (self.u * R::from_f32(c.x) + self.v * R::from_f32(c.y)) * self.half).normalize()
+    }
+}

@@ -1,0 +1,139 @@
+//! The reflected rays of one shading point: the mirror ray, or a glossy lobe's N×N rays (the
+//! mirror direction r perturbed on a jittered grid perpendicular to it, each of weight 1/N²).
+//!
+//! [`Reflection::spawn`] is the reference, a ray at a time. [`Reflection::directions8`] makes
+//! 8 of a lobe's directions at once for the packet engine, lane for lane in the reference's
+//! operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines'
+//! gloss rays have the same bits (tests/engine_equality.rs).
+
+use crate::sampling::gloss::GlossLobe;
+use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
+use crate::film::TraceStats;
+use crate::accel::PrimitiveSet;
+use crate::geometry::{Ray, Real, RealVec3};
+use crate::geometry::vec3x8::{Vec3x8, select3};
+use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
+use wide::f32x8;
+
+/// What every reflected ray of one shading point shares.
+#[derive(Debug, Clone, Copy)]
+pub struct Reflection<R: Real = f32> {
+    /// The rays' origin: the surface point offset along the geometric normal.
+    pub origin: R::V3,
+    /// The surface point (for self-hit counting).
+    pub p: R::V3,
+    /// The geometric normal on the side the ray came from: gloss directions below the surface
+    /// are folded back above it.
+    pub ng: R::V3,
+    /// The mirror direction.
+    pub r: R::V3,
+    /// N of the N×N lobe (1: the mirror ray alone).
+    pub n: u32,
+    /// The lobe's square half size, in units of |r|.
+    pub radius: f32,
+    pub pattern: SamplePattern,
+    /// The shading point's key; each ray's is its child.
+    pub key: SampleKey,
+    /// Each ray's throughput and split (the lobe's share 1/N² included).
+    pub throughput: R::V3,
+    pub split: R,
+    /// The rays' depth.
+    pub depth: u32,
+    /// The primitive the rays leave, when self hits are counted.
+    pub count_self_hits_of: Option<u32>,
+}
+
+impl<R: Real> Reflection<R> {
+    /// Every reflected ray, one at a time, into `sink` (the reference).
+    pub fn spawn<S: ShadeSink<R>>(&self, prims: &PrimitiveSet<R>, sink: &mut S, stats: &mut TraceStats) {
+        let key = self.key;
+        // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
+        let gloss = (self.n > 1).then(|| (GlossLobe::new(self.r, self.radius), key.prefix()));
+        for k in 0..self.n * self.n {
+            let (ckey, dir, kind) = match &gloss {
+                None => (key.child(Branch::Reflect), self.r, RayKind::Reflection),
+                Some((gloss, prefix)) => {
+                    let ckey = key.child(Branch::Gloss(k));
+                    let mut d = gloss.direction(self.pattern, k, self.n, ckey.uniform2_after(*prefix, 0));
+                    // A perturbed direction below the surface is folded back above it.
+                    let below = d.dot(self.ng);
+                    if below < R::ZERO {
+                        d = (d - self.ng * (R::from_f32(2.0) * below)).normalize();
+                    }
+                    (ckey, d, RayKind::Gloss)
+                }
+            };
+            let ray = Ray::up_to(self.origin, dir, R::INFINITY);
+            if let Some(prim) = self.count_self_hits_of {
+                stats.self_hits += self_hit(prims, prim, &ray, self.p) as u64;
+            }
+            sink.spawn(PathRay {
+                ray,
+                key: ckey,
+                kind,
+                depth: self.depth,
+                throughput: self.throughput,
+                split: self.split,
+            });
+        }
+    }
+}
+
+/// Up to 8 gloss rays of one lobe: the first `n` lanes are rays.
+#[derive(Debug, Clone, Copy)]
+pub struct GlossRays8 {
+    pub n: usize,
+    pub dir: Vec3x8,
+    /// Each ray's key path (the child key of its gloss sample).
+    pub path: [u64; 8],
+}
+
+impl Reflection<f32> {
+    /// A glossy lobe's (N > 1) directions, 8 at a time in sample order, to `emit`: the
+    /// reference's rays, bit for bit.
+    pub fn directions8(&self, mut emit: impl FnMut(&GlossRays8)) {
+        debug_assert!(self.n > 1);
+        let (lobe, prefix) = (GlossLobe::new(self.r, self.radius), self.key.prefix());
+        let (u, v, half) = lobe.parts();
+        let n = self.n;
+        for (k0, lanes, ci, cj) in grid_cells8(n) {
+            // Each sample's child key and its numbers, then GlossLobe::direction's square
+            // point, c = p·2 − 1, all 8 lanes at once.
+            let path = self.key.gloss_children8(k0);
+            let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
+            let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
+            emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));
+        }
+    }
+
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn lanes8(
+        &self,
+        u: glam::Vec3,
+        v: glam::Vec3,
+        half: f32,
+        cx: f32x8,
+        cy: f32x8,
+        path: &[u64; 8],
+        n: usize,
+    ) -> GlossRays8 {
+        let one = f32x8::splat(1.0);
+        // (r + (u·cx + v·cy)·half).normalize(): glam's d · (1 / |d|).
+        let d =
+            Vec3x8::splat(self.r) + (Vec3x8::splat(u).scale(cx) + Vec3x8::splat(v).scale(cy)).scale(f32x8::splat(half));
+        let d = d.scale(one / d.dot(d).sqrt());
+        // Folded back above the surface where below: (d − ng·(2·below)).normalize().
+        let ng = Vec3x8::splat(self.ng);
+        let below = d.dot(ng);
+        let fold = below.simd_lt(f32x8::ZERO);
+        let dir = if fold.any() {
+            let f = d - ng.scale(f32x8::splat(2.0) * below);
+            let f = f.scale(one / f.dot(f).sqrt());
+            select3(fold, f, d)
+        } else {
+            d
+        };
+        GlossRays8 { n, dir, path: *path }
+    }
+}

@@ -1,0 +1,278 @@
+//! Shading of one hit, shared by every engine: what a hit adds to its pixel at once (ambient,
+//! background), which shadow rays it asks for (and what each adds if unoccluded), and which
+//! secondary rays it spawns. Engines differ only in when they trace those rays.
+//!
+//! Every contribution is (path weight) × (local term), where the path weight is the AA weight
+//! 1/N² times the product of the coefficients and 1/N² factors along the path. Per hit:
+//!
+//! ```text
+//! ambient·Ka' + Σ_lights Σ_samples (1/N²)·visible·light·(Kd'·max(0, n·l) + Ks'·max(0, r·v)^shininess)
+//!             + Kr'·reflected + Kt·refracted
+//! ```
+//! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
+
+use super::colors::shading_colors;
+use super::direct_lighting::DirectLighting;
+use super::glossy_reflection::Reflection;
+use super::secondary::{reflect, refract};
+use super::surface::{SurfacePoint, surface_point};
+use crate::accel::{Hit, PrimitiveSet};
+use crate::film::TraceStats;
+use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
+use crate::sampling::{Branch, SampleKey};
+use crate::scene::{Material, Scene};
+use glam::Vec3;
+
+/// What kind of ray a traced ray is, for the counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RayKind {
+    Camera,
+    Reflection,
+    Gloss,
+    Refraction,
+}
+
+/// A ray waiting to be traced, with everything its shading will need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathRay<R: Real = f32> {
+    pub ray: Ray<R>,
+    pub key: SampleKey,
+    pub kind: RayKind,
+    /// 1 for camera rays.
+    pub depth: u32,
+    /// Product of the coefficients and 1/N² factors from the camera to this ray.
+    pub throughput: R::V3,
+    /// Product of the 1/N² sample splits (gloss) in `throughput`: throughput / split is the
+    /// product of the material coefficients alone, what the cutoff compares, so a glossy lobe
+    /// is traced or cut as a whole whatever its sample count.
+    pub split: R,
+}
+
+impl<R: Real> PathRay<R> {
+    /// The camera ray `ray` of the sample `key` (throughput and split 1).
+    #[inline]
+    pub fn camera(ray: Ray<R>, key: SampleKey) -> Self {
+        PathRay { ray, key, kind: RayKind::Camera, depth: 1, throughput: R::V3::ONE, split: R::ONE }
+    }
+}
+
+/// Where shading puts its results; each engine implements it (the scalar engine in f32 and
+/// f64, the packet engine in f32).
+pub trait ShadeSink<R: Real = f32> {
+    /// A finite contribution to the pixel, added now.
+    fn add(&mut self, c: R::V3);
+    /// A shadow ray: `c` is added to the pixel if nothing lies on `ray` within its tmax.
+    fn shadow(&mut self, ray: Ray<R>, c: R::V3);
+    /// A secondary ray to trace.
+    fn spawn(&mut self, child: PathRay<R>);
+    /// A shading point's reflected rays: by default the reference, one at a time through
+    /// [`spawn`](Self::spawn).
+    #[inline]
+    fn reflect(&mut self, prims: &PrimitiveSet<R>, refl: &Reflection<R>, stats: &mut TraceStats)
+    where
+        Self: Sized,
+    {
+        refl.spawn(prims, self, stats);
+    }
+}
+
+/// Adds `c` to the sink, or counts it as non-finite and drops it.
+#[inline]
+fn add_checked<R: Real, S: ShadeSink<R>>(sink: &mut S, c: R::V3, stats: &mut TraceStats) {
+    if c.is_finite() {
+        sink.add(c);
+    } else {
+        stats.nonfinite_samples += 1;
+    }
+}
+
+/// Counts a traced ray of `kind` (shadow rays are counted where they are traced).
+#[inline]
+pub fn count_ray(kind: RayKind, stats: &mut TraceStats) {
+    match kind {
+        RayKind::Camera => stats.rays.camera += 1,
+        RayKind::Reflection => stats.rays.reflection += 1,
+        RayKind::Gloss => stats.rays.gloss += 1,
+        RayKind::Refraction => stats.rays.refraction += 1,
+    }
+}
+
+/// A secondary ray's hit on the primitive it leaves counts as a self hit when it lies closer to
+/// the ray's origin than this many offsets (the distance [`offset_ray_origin`] moved the origin:
+/// the hit point's error bound along the normal plus one ULP per coordinate). The offset exists
+/// to clear such hits; a legitimate re-hit of one's own primitive cannot come that close: a
+/// triangle is flat, and a ray leaving a sphere on either side meets it again only after a
+/// chord of 2r·cos θ (unless cos θ is below offset/r: a ray grazing the sphere).
+pub const SELF_HIT_STEPS: f32 = 2.0;
+
+/// True when `ray`, leaving primitive `prim` at surface point `p`, hits `prim` itself within
+/// [`SELF_HIT_STEPS`] offsets of its origin (self-intersection: what shows as shadow acne). One
+/// primitive test per secondary ray.
+#[inline]
+pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
+    let reach = R::from_f32(SELF_HIT_STEPS) * (ray.origin - p).length();
+    let near = Ray { tmax: ray.tmax.min(reach), ..*ray };
+    prims.intersect(prim, &near).is_some()
+}
+
+/// Shades the result of tracing `pr`: `hit` is its closest hit, or None when it escaped. The
+/// same code in f32 (both engines) and f64 (the scalar reference in double precision); the
+/// scene's f32 colours and the f32 samples convert exactly.
+#[inline]
+pub fn shade<R: Real, S: ShadeSink<R>>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    pr: &PathRay<R>,
+    hit: Option<Hit<R>>,
+    aa_weight: R,
+    sink: &mut S,
+    stats: &mut TraceStats,
+) {
+    let col = R::V3::from_vec3;
+    let count_self_hits = scene.settings.count_self_hits;
+    let ray = &pr.ray;
+    let key = pr.key;
+    let w = pr.throughput * aa_weight;
+    let Some(hit) = hit else {
+        add_checked(sink, w * col(scene.background), stats);
+        return;
+    };
+    if pr.kind == RayKind::Camera {
+        stats.camera_hits += 1;
+    }
+    let sp = surface_point(scene, prims, &hit, ray);
+    let m = &scene.materials[sp.material as usize];
+    let c = shading_colors(scene, m, sp.uv);
+    let (diffuse, specular) = (col(c.diffuse), col(c.specular));
+    let view = -ray.dir;
+
+    add_checked(sink, w * col(scene.ambient) * col(c.ambient), stats);
+    // Where shadow and reflected rays start: offset from the surface along ng.
+    let above = offset_ray_origin(sp.p, sp.p_error, sp.ng);
+
+    // Gated on the colours after the texture: GL_BLEND can turn a black coefficient on.
+    if c.diffuse.max_element() > 0.0 || c.specular.max_element() > 0.0 {
+        let dl = DirectLighting {
+            origin: above,
+            p: sp.p,
+            ns: sp.ns,
+            ng: sp.ng,
+            view,
+            diffuse,
+            specular,
+            has_specular: c.specular.max_element() > 0.0,
+            shininess: R::from_f32(m.shininess),
+            w,
+            key,
+            count_self_hits_of: count_self_hits.then_some(hit.prim),
+        };
+        dl.sample(scene, prims, sink, stats);
+    }
+
+    spawn_secondaries(scene, prims, pr, &sp, m, c.reflectivity, above, hit.prim, sink, stats);
+}
+
+/// The secondary rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`, on
+/// primitive `prim`): its reflected rays from `above` (the point offset along ng) and its
+/// refracted ray, each unless past the maximum depth or cut off. What [`shade`] does after
+/// the direct lighting. The packet engine makes the same rays 8 lanes wide
+/// ([`Parents8`](super::secondary8::Parents8)), a glossy lobe through [`reflection`].
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
+    scene: &Scene,
+    prims: &PrimitiveSet<R>,
+    pr: &PathRay<R>,
+    sp: &SurfacePoint<R>,
+    m: &Material,
+    reflectivity: Vec3,
+    above: R::V3,
+    prim: u32,
+    sink: &mut S,
+    stats: &mut TraceStats,
+) {
+    let col = R::V3::from_vec3;
+    let count_self_hits = scene.settings.count_self_hits;
+    let ray = &pr.ray;
+    let (key, depth, throughput) = (pr.key, pr.depth, pr.throughput);
+    if depth >= scene.settings.max_depth {
+        return;
+    }
+    if let Some(refl) = reflection(scene, pr, sp, m, reflectivity, above, prim, stats) {
+        sink.reflect(prims, &refl, stats);
+    }
+    let cutoff = R::from_f32(scene.settings.cutoff);
+    if m.transmits() {
+        let t = throughput * col(m.transmission);
+        if (t * (R::ONE / pr.split)).max_element() < cutoff {
+            stats.cutoff_rays += 1;
+        } else {
+            let ior = R::from_f32(m.ior);
+            let eta = if sp.entering { R::ONE / ior } else { ior };
+            // Total internal reflection: the transmitted share is reflected instead.
+            let (origin, d) = match refract(ray.dir, sp.ns, eta) {
+                Some(d) => (offset_ray_origin(sp.p, sp.p_error, -sp.ng), d),
+                None => (offset_ray_origin(sp.p, sp.p_error, sp.ng), reflect(ray.dir, sp.ns)),
+            };
+            let key = key.child(Branch::Refract);
+            let ray = Ray::up_to(origin, d, R::INFINITY);
+            if count_self_hits {
+                stats.self_hits += self_hit(prims, prim, &ray, sp.p) as u64;
+            }
+            sink.spawn(PathRay {
+                ray,
+                key,
+                kind: RayKind::Refraction,
+                depth: depth + 1,
+                throughput: t,
+                split: pr.split,
+            });
+        }
+    }
+}
+
+/// The reflected rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`), leaving
+/// from `above` (the point offset along ng): the mirror ray or the glossy lobe, or None where
+/// the material does not reflect or the lobe is cut off (its rays counted as cut).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn reflection<R: Real>(
+    scene: &Scene,
+    pr: &PathRay<R>,
+    sp: &SurfacePoint<R>,
+    m: &Material,
+    reflectivity: Vec3,
+    above: R::V3,
+    prim: u32,
+    stats: &mut TraceStats,
+) -> Option<Reflection<R>> {
+    // Not `<= 0`: a NaN maximum does not reflect either.
+    let reflects = reflectivity.max_element() > 0.0;
+    if !reflects {
+        return None;
+    }
+    let r = reflect(pr.ray.dir, sp.ns);
+    let n = m.gloss.grid_n();
+    let lobe = pr.throughput * R::V3::from_vec3(reflectivity);
+    let share = R::ONE / R::from_u32(n * n);
+    let (t, split) = (lobe * share, pr.split * share);
+    // The lobe's coefficients without this or any earlier sample split.
+    if (lobe * (R::ONE / pr.split)).max_element() < R::from_f32(scene.settings.cutoff) {
+        stats.cutoff_rays += (n * n) as u64;
+        return None;
+    }
+    Some(Reflection {
+        origin: above,
+        p: sp.p,
+        ng: sp.ng,
+        r,
+        n,
+        radius: m.gloss.radius,
+        pattern: scene.settings.pattern,
+        key: pr.key,
+        throughput: t,
+        split,
+        depth: pr.depth + 1,
+        count_self_hits_of: scene.settings.count_self_hits.then_some(prim),
+    })
+}

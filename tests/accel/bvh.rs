@@ -1,0 +1,525 @@
+//! The BVH answers every query exactly as the brute-force loop does.
+
+use glam::Vec3;
+use octoray::accel::BuildOptions;
+use octoray::accel::config::{PacketCull, PacketTree, TraversalConfig};
+use octoray::accel::primitives::TriangleEdges;
+use octoray::accel::{Aggregate, BruteForce, Bvh, Coherence, Hit, PacketBvh, PrimitiveSet};
+use octoray::geometry::HitPacket;
+use octoray::geometry::Ray;
+use octoray::geometry::RayPacket;
+use octoray::kernels::TriangleTest;
+use proptest::prelude::*;
+
+const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
+
+/// Same hit: same primitive and t bit for bit, or a different primitive at exactly the same t.
+fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Option<Hit>) -> Result<(), String> {
+    match (a, b) {
+        (None, None) => Ok(()),
+        (Some(a), Some(b)) if a == b => Ok(()),
+        (Some(a), Some(b)) if a.t == b.t => {
+            // A tie: both primitives really are hit at that t.
+            let ok = |h: Hit| prims.intersect(h.prim, ray).is_some_and(|x| x.t == h.t);
+            if ok(a) && ok(b) { Ok(()) } else { Err(format!("tie at {} not confirmed: {a:?} vs {b:?}", a.t)) }
+        }
+        (a, b) => Err(format!("{ray:?}: bvh {a:?} vs brute force {b:?}")),
+    }
+}
+
+fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+    let brute = BruteForce { prims };
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(prims, opt);
+        for ray in rays {
+            let want = brute.intersect(ray);
+            same_hit(prims, ray, bvh.intersect(ray), want).map_err(|e| format!("{opt:?}: {e}"))?;
+            if bvh.occluded(ray) != brute.occluded(ray) {
+                return Err(format!("{opt:?}: occluded differs for {ray:?}"));
+            }
+            if bvh.occluded(ray) != want.is_some() {
+                return Err(format!("{opt:?}: occluded disagrees with intersect for {ray:?}"));
+            }
+        }
+    }
+    check_packets(prims, rays)
+}
+
+/// The packet BVH, as 8-ray packets (all-packet, hybrid, and all-single-ray traversal) and as
+/// single rays, gives brute force's answers.
+fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+    let brute = BruteForce { prims };
+    let mut pbvh = PacketBvh::build(prims);
+    for ray in rays {
+        same_hit(prims, ray, pbvh.intersect1(ray), brute.intersect(ray)).map_err(|e| format!("intersect1: {e}"))?;
+        same_hit(prims, ray, pbvh.intersect1_binary(ray), brute.intersect(ray))
+            .map_err(|e| format!("intersect1_binary: {e}"))?;
+        if pbvh.occluded1(ray) != brute.occluded(ray) {
+            return Err(format!("occluded1 differs for {ray:?}"));
+        }
+    }
+    let configs = [PacketTree::Binary, PacketTree::Wide].into_iter().flat_map(|t| [(t, 0), (t, 2), (t, 8)]);
+    // The wide tree with each way of culling a node's children.
+    let configs = configs
+        .map(|(t, n)| (t, n, PacketCull::Frustum))
+        .chain([PacketCull::Lanes, PacketCull::FrustumThenLanes].map(|c| (PacketTree::Wide, 2, c)));
+    for (tree, threshold, frustum) in configs {
+        pbvh.set_config(TraversalConfig {
+            packet_tree: tree,
+            single_ray_threshold: threshold,
+            cull: frustum,
+            ..TraversalConfig::default()
+        });
+        // As given (mostly mixed octants), and grouped by octant so packets are coherent and
+        // take the octant-ordered slab test.
+        let mut by_octant = rays.to_vec();
+        by_octant.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
+        for chunk in rays.chunks(8).chain(by_octant.chunks(8)) {
+            let mut forced = RayPacket::from_rays(chunk);
+            let mut forced_hits = HitPacket::default();
+            pbvh.intersect8(&mut forced, &mut forced_hits, Coherence::Coherent);
+            let mut packet = RayPacket::from_rays(chunk);
+            let mut hits = HitPacket::default();
+            pbvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+            let occluded = pbvh.occluded8(&mut RayPacket::from_rays(chunk), Coherence::Auto);
+            for coherence in [Coherence::Coherent, Coherence::Incoherent, Coherence::Scattered] {
+                let other = pbvh.occluded8(&mut RayPacket::from_rays(chunk), coherence);
+                if other != occluded {
+                    return Err(format!("occluded8 {coherence:?} {other:#010b}, Auto {occluded:#010b} for {chunk:?}"));
+                }
+            }
+            for (lane, ray) in chunk.iter().enumerate() {
+                let forced_hit = (forced_hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
+                    t: forced.tmax.as_array()[lane],
+                    prim: forced_hits.prim[lane],
+                    u: forced_hits.u.as_array()[lane],
+                    v: forced_hits.v.as_array()[lane],
+                });
+                same_hit(prims, ray, forced_hit, brute.intersect(ray)).map_err(|e| {
+                    format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
+                })?;
+                let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
+                    t: packet.tmax.as_array()[lane],
+                    prim: hits.prim[lane],
+                    u: hits.u.as_array()[lane],
+                    v: hits.v.as_array()[lane],
+                });
+                same_hit(prims, ray, got, brute.intersect(ray)).map_err(|e| {
+                    format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
+                })?;
+                if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
+                    return Err(format!(
+                        "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane} differs for {ray:?}"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn vec3(range: f32) -> impl Strategy<Value = Vec3> {
+    prop::array::uniform3(-range..range).prop_map(Vec3::from)
+}
+
+fn radius() -> impl Strategy<Value = f32> {
+    prop_oneof![4 => 0.05f32..2.0, 1 => 1e-4f32..1e-3, 1 => 20.0f32..200.0]
+}
+
+fn edge_scale() -> impl Strategy<Value = f32> {
+    prop_oneof![4 => Just(1.0f32), 1 => Just(1e-3f32), 1 => Just(50.0f32)]
+}
+
+fn sphere() -> impl Strategy<Value = (Vec3, f32)> {
+    (vec3(30.0), radius())
+}
+
+fn triangle() -> impl Strategy<Value = TriangleEdges> {
+    (vec3(30.0), vec3(3.0), vec3(3.0), edge_scale())
+        .prop_filter("non-degenerate", |(_, a, b, s)| (*a * *s).cross(*b * *s).length_squared() > 0.0)
+        .prop_map(|(v0, e1, e2, s)| TriangleEdges { v0, e1: e1 * s, e2: e2 * s })
+}
+
+fn ray() -> impl Strategy<Value = Ray> {
+    let dir = prop_oneof![
+        3 => vec3(1.0).prop_filter("non-zero", |d| d.length() > 1e-3).prop_map(|d| d.normalize()),
+        1 => (0usize..3, any::<bool>()).prop_map(|(a, s)| {
+            let mut d = Vec3::ZERO;
+            d[a] = if s { 1.0 } else { -1.0 };
+            d
+        }),
+    ];
+    let tmax = prop_oneof![2 => Just(f32::INFINITY), 1 => 0.1f32..80.0];
+    (vec3(50.0), dir, tmax, prop_oneof![3 => Just(0.0f32), 1 => 0.0f32..5.0]).prop_map(|(o, d, tmax, tmin)| Ray {
+        origin: o,
+        dir: d,
+        tmin,
+        tmax: tmax.max(tmin),
+    })
+}
+
+/// Rays aimed at the primitives' centres (so that most of them hit), plus the random ones.
+fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
+    let mut out = rays.to_vec();
+    for (i, r) in rays.iter().enumerate() {
+        let p = (i % prims.len().max(1)) as u32;
+        if prims.is_empty() {
+            break;
+        }
+        let c = prims.bounds(p).centroid();
+        let d = c - r.origin;
+        if d.length() > 1e-3 {
+            out.push(Ray::new(r.origin, d.normalize()));
+            out.push(Ray::segment(r.origin, d.normalize(), d.length()));
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn bvh_equals_brute_force(
+        spheres in prop::collection::vec(sphere(), 0..40),
+        triangles in prop::collection::vec(triangle(), 0..60),
+        rays in prop::collection::vec(ray(), 1..60),
+        watertight in any::<bool>(),
+    ) {
+        let test = if watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
+        let prims = PrimitiveSet::from_edges(spheres, triangles, test);
+        let rays = aimed(&prims, &rays);
+        if let Err(e) = check(&prims, &rays) {
+            return Err(TestCaseError::fail(e));
+        }
+    }
+}
+
+fn random_rays(n: usize, spread: f32) -> Vec<Ray> {
+    (0..n)
+        .map(|i| {
+            let f = i as f32;
+            let o = Vec3::new((f * 0.77).sin(), (f * 1.31).cos(), (f * 0.53).sin()) * spread;
+            let target = Vec3::new((f * 2.3).cos(), (f * 0.19).sin(), (f * 1.7).cos()) * 2.0;
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect()
+}
+
+#[test]
+fn empty_scene() {
+    let prims = PrimitiveSet::default();
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(&prims, opt);
+        for r in random_rays(50, 10.0) {
+            assert_eq!(bvh.intersect(&r), None);
+            assert!(!bvh.occluded(&r));
+        }
+    }
+}
+
+#[test]
+fn one_primitive() {
+    let rays = random_rays(300, 8.0);
+    check(&PrimitiveSet::from_edges(vec![(Vec3::new(0.1, 0.2, 0.3), 1.5)], vec![], TriangleTest::default()), &rays)
+        .unwrap();
+    let tri =
+        TriangleEdges { v0: Vec3::new(-2.0, -1.0, 0.5), e1: Vec3::new(4.0, 0.0, 0.1), e2: Vec3::new(1.0, 3.0, -0.2) };
+    let prims = PrimitiveSet::from_edges(vec![], vec![tri], TriangleTest::default());
+    check(&prims, &rays).unwrap();
+    let brute = BruteForce { prims: &prims };
+    assert!(rays.iter().any(|r| brute.intersect(r).is_some()), "no ray hit the triangle: the test is void");
+    // A flat triangle in the plane z = 0 and axis-parallel rays in and across that plane.
+    let flat = TriangleEdges { v0: Vec3::ZERO, e1: Vec3::X, e2: Vec3::Y };
+    let prims = PrimitiveSet::from_edges(vec![(Vec3::new(5.0, 0.0, 0.0), 0.5)], vec![flat], TriangleTest::default());
+    let mut rays = vec![];
+    for x in [0.0f32, 0.25, 1.0] {
+        rays.push(Ray::new(Vec3::new(x, 0.25, -3.0), Vec3::Z));
+        rays.push(Ray::segment(Vec3::new(x, 0.25, -3.0), Vec3::Z, 10.0));
+        rays.push(Ray::new(Vec3::new(-3.0, x, 0.0), Vec3::X));
+        rays.push(Ray::segment(Vec3::new(-3.0, x, 0.0), Vec3::new(1.0, 0.0, -0.0), 20.0));
+    }
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn tangent_rays_at_the_sphere_box() {
+    // Rays grazing a sphere where it touches its bounding box, a few ulps either side.
+    let (c, r) = (Vec3::new(0.1, 0.3, -0.7), 0.3f32);
+    let mut rays = vec![];
+    for k in -3i32..=3 {
+        let x = f32::from_bits(((c.x + r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::new(Vec3::new(x, c.y, 5.0), -Vec3::Z));
+        let x = f32::from_bits(((c.x - r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::new(Vec3::new(x, c.y, 5.0), -Vec3::Z));
+        let y = f32::from_bits(((c.y + r).to_bits() as i32 + k) as u32);
+        rays.push(Ray::segment(Vec3::new(-5.0, y, c.z), Vec3::X, 10.0));
+    }
+    let prims =
+        PrimitiveSet::from_edges(vec![(c, r), (Vec3::new(3.0, 0.0, 0.0), 0.2)], vec![], TriangleTest::default());
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn identical_centroids() {
+    // 300 spheres and 200 triangles all centred at one point: no split can separate them.
+    let c = Vec3::new(1.0, -2.0, 0.5);
+    let spheres: Vec<(Vec3, f32)> = (0..300).map(|i| (c, 0.1 + i as f32 * 0.01)).collect();
+    let triangles: Vec<TriangleEdges> = (0..200)
+        .map(|i| {
+            let f = i as f32;
+            let (e1, e2) = (Vec3::new(f.sin(), f.cos(), 0.3), Vec3::new(-f.cos(), 0.2, f.sin()));
+            TriangleEdges { v0: c - (e1 + e2) / 3.0, e1, e2 }
+        })
+        .collect();
+    let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::default());
+    for opt in PRESETS {
+        let bvh = Bvh::build_with(&prims, opt);
+        assert!(bvh.nodes.len() < 2 * prims.len());
+        assert!(bvh.depth() < 40, "depth {}", bvh.depth());
+    }
+    check(&prims, &random_rays(200, 10.0)).unwrap();
+    // The same with one outlier (the SAH splits it off, then falls back to halving).
+    let mut prims = prims;
+    prims.spheres.push((Vec3::new(20.0, 0.0, 0.0), 1.0));
+    check(&prims, &random_rays(200, 10.0)).unwrap();
+}
+
+#[test]
+fn deep_chain_of_geometric_spheres() {
+    // Geometrically spaced spheres over most of the f32 range make a deep, chain-like tree
+    // (the SAH can only peel a few spheres off per level). Not deep enough to overflow the
+    // 64-entry traversal stack: f32's range bounds such chains at about 40 levels.
+    let n = 120;
+    let spheres: Vec<(Vec3, f32)> = (0..n).map(|i| (Vec3::new(2f32.powi(i), 0.0, 0.0), 2f32.powi(i) * 0.1)).collect();
+    let prims = PrimitiveSet::from_edges(spheres, vec![], TriangleTest::default());
+    for opt in PRESETS {
+        let depth = Bvh::build_with(&prims, opt).depth();
+        assert!(depth > 20, "{opt:?}: depth {depth}");
+    }
+    let mut rays =
+        vec![Ray::new(Vec3::new(-1.0, 0.0, 0.0), Vec3::X), Ray::new(Vec3::new(2f32.powi(n + 1), 1e-3, 0.0), -Vec3::X)];
+    for i in 0..n {
+        let x = 2f32.powi(i);
+        rays.push(Ray::new(Vec3::new(x, 5.0 * x, 0.05 * x), -Vec3::Y));
+        rays.push(Ray::segment(Vec3::new(x * 1.05, -5.0 * x, 0.0), Vec3::Y, 4.0 * x));
+        rays.push(Ray::new(Vec3::new(x * 0.5, x, 0.0), Vec3::new(0.5, -1.0, 0.0).normalize()));
+    }
+    check(&prims, &rays).unwrap();
+}
+
+#[test]
+fn presets_give_identical_hits_on_a_mesh() {
+    let scene = octoray::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::from_scene(&scene);
+    let rays = aimed(&prims, &random_rays(500, 8.0));
+    check(&prims, &rays).unwrap();
+    let hits: Vec<Vec<Option<Hit>>> = PRESETS
+        .iter()
+        .map(|&o| {
+            let bvh = Bvh::build_with(&prims, o);
+            rays.iter().map(|r| bvh.intersect(r)).collect()
+        })
+        .collect();
+    let mut hit_count = 0;
+    for (i, r) in rays.iter().enumerate() {
+        for p in 1..PRESETS.len() {
+            same_hit(&prims, r, hits[p][i], hits[0][i]).unwrap();
+        }
+        hit_count += hits[0][i].is_some() as usize;
+    }
+    assert!(hit_count > rays.len() / 4, "only {hit_count} of {} rays hit", rays.len());
+}
+
+#[test]
+fn parallel_build_is_independent_of_the_thread_count() {
+    // A mesh far above the size at which the build splits into parallel tasks, plus spheres.
+    let mut b = octoray::testutil::builder(8, 8);
+    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 120, 160, m);
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::new(3.0, 0.5, -1.0), 0.5, 40, 60, m);
+    let mut rng = octoray::testutil::SceneRng::new(5);
+    for _ in 0..3000 {
+        b.add_sphere(rng.vec3(-5.0, 5.0), 0.05, m);
+    }
+    let scene = b.scene();
+    let prims = PrimitiveSet::from_scene(scene);
+    assert!(prims.len() > 40_000);
+    let in_pool = |threads: usize, opt: BuildOptions| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let bvh = Bvh::build_with(&prims, opt);
+            (bvh.nodes.clone(), bvh.order.clone())
+        })
+    };
+    for opt in PRESETS.into_iter().chain([octoray::accel::BuildOptions::PACKET]) {
+        let one = in_pool(1, opt);
+        for threads in [2, 5] {
+            let many = in_pool(threads, opt);
+            assert!(one == many, "{opt:?}: the tree built on {threads} threads differs from the 1-thread tree");
+        }
+    }
+    check(&prims, &aimed(&prims, &random_rays(300, 4.0))).unwrap();
+}
+
+/// Both frustum traversals (the cull before the lanes' box tests, and the frustum alone at
+/// inner nodes) give every lane the hit, t, u, v and occlusion of the per-lane traversal.
+fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut octoray::testutil::SceneRng) -> Vec<Ray>) -> u32 {
+    let mut off = PacketBvh::build(prims);
+    let mut rng = octoray::testutil::SceneRng::new(11);
+    let (mut hit_lanes, mut packets_seen) = (0, 0);
+    for cull in [PacketCull::FrustumThenLanes, PacketCull::Frustum] {
+        let mut on = PacketBvh::build(prims);
+        for single_ray_threshold in [0, 2] {
+            on.set_config(TraversalConfig { cull, single_ray_threshold, ..TraversalConfig::default() });
+            off.set_config(TraversalConfig {
+                cull: PacketCull::Lanes,
+                single_ray_threshold,
+                ..TraversalConfig::default()
+            });
+            for _ in 0..400 {
+                let rays = packets(&mut rng);
+                let (mut a, mut b) = (RayPacket::from_rays(&rays), RayPacket::from_rays(&rays));
+                let (mut ha, mut hb) = (HitPacket::default(), HitPacket::default());
+                on.intersect8(&mut a, &mut ha, Coherence::Auto);
+                off.intersect8(&mut b, &mut hb, Coherence::Auto);
+                let bits = ha.hit.to_bitmask();
+                assert_eq!(bits, hb.hit.to_bitmask(), "{cull:?}: hit lanes differ for {rays:?}");
+                for lane in (0..8).filter(|l| bits & (1 << l) != 0) {
+                    let get = |r: &RayPacket, h: &HitPacket| {
+                        (
+                            r.tmax.as_array()[lane].to_bits(),
+                            h.u.as_array()[lane].to_bits(),
+                            h.v.as_array()[lane].to_bits(),
+                        )
+                    };
+                    assert_eq!(get(&a, &ha), get(&b, &hb), "{cull:?}: lane {lane} of {rays:?}");
+                    let hit = Hit {
+                        t: a.tmax.as_array()[lane],
+                        prim: ha.prim[lane],
+                        u: ha.u.as_array()[lane],
+                        v: ha.v.as_array()[lane],
+                    };
+                    same_hit(prims, &rays[lane], Some(hit), BruteForce { prims }.intersect(&rays[lane])).unwrap();
+                }
+                let packet = RayPacket::from_rays(&rays);
+                assert_eq!(
+                    on.occluded8(&mut packet.clone(), Coherence::Auto),
+                    off.occluded8(&mut packet.clone(), Coherence::Auto),
+                    "{cull:?}: occlusion differs for {rays:?}"
+                );
+                hit_lanes += bits.count_ones();
+                packets_seen += 1;
+            }
+        }
+    }
+    assert!(hit_lanes > packets_seen * 2, "only {hit_lanes} hit lanes in {packets_seen} packets: the test is void");
+    hit_lanes
+}
+
+/// Packets of 8 nearly parallel rays (a camera's 4×2 pixel tiles, from one eye or from 8
+/// nearby origins, with some lanes clipped by tmax).
+#[test]
+fn frustum_traversal_changes_no_hit() {
+    let scene = octoray::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::from_scene(&scene);
+    frustum_changes_no_hit(&prims, |rng| {
+        let eye = rng.vec3(-6.0, 6.0) + Vec3::new(0.0, 0.0, 8.0);
+        // Half the packets aim at a mesh vertex, which lies on its leaf's box: a cull that
+        // is too tight loses the lanes that graze it.
+        let target = if rng.chance(0.5) && !prims.corners.is_empty() {
+            prims.corners[rng.below(prims.corners.len() as u32) as usize][rng.below(3) as usize]
+        } else {
+            rng.vec3(-1.5, 1.5)
+        };
+        let fwd = (target - eye).normalize();
+        let right = fwd.cross(Vec3::Y).normalize();
+        let up = right.cross(fwd);
+        // Pixel pitch from a fraction of a ulp-scale offset to a coarse one.
+        let pitch = [1e-6f32, 1e-4, 3e-3, 2e-2][rng.below(4) as usize];
+        let spread_origins = rng.chance(0.5);
+        (0..8)
+            .map(|i| {
+                let (x, y) = ((i % 4) as f32 - 1.5, (i / 4) as f32 - 0.5);
+                let d = (fwd + (right * x + up * y) * pitch).normalize();
+                let o = if spread_origins { eye + (right * y - up * x) * pitch * 5.0 } else { eye };
+                let mut r = Ray::new(o, d);
+                if rng.chance(0.25) {
+                    r.tmax = rng.range(1.0, 15.0);
+                }
+                r
+            })
+            .collect()
+    });
+}
+
+/// Packets whose 8 parallel rays start far apart over a finely meshed sphere (as a compacted
+/// list of shadow rays does where it wraps from one image row to the next): the frustum spans
+/// the whole mesh while each ray meets a few leaves, so the frustum traversal hands the packet
+/// over to the lanes' own traversal part-way; the hits stay those of the per-lane traversal.
+#[test]
+fn frustum_traversal_hands_over_far_apart_lanes() {
+    let mut b = octoray::testutil::builder(8, 8);
+    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 64, 96, m);
+    let prims = PrimitiveSet::from_scene(b.scene());
+    frustum_changes_no_hit(&prims, |rng| {
+        let d = Vec3::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2), -1.0).normalize();
+        let tmax = if rng.chance(0.5) { f32::INFINITY } else { rng.range(3.0, 6.0) };
+        (0..8)
+            .map(|_| {
+                let o = Vec3::new(rng.range(-1.2, 1.2), rng.range(-1.2, 1.2), 4.0);
+                Ray { tmax, ..Ray::new(o, d) }
+            })
+            .collect()
+    });
+}
+
+/// Shadow rays from scattered points toward one light, as the hits of secondary rays make
+/// them: `occluded8_scattered` traces a packet together when its directions lie within a
+/// narrow cone (a far light) and lane by lane otherwise (a near one); either way each lane is
+/// brute force's answer and `occluded8`'s. Both kinds of packet occur below.
+#[test]
+fn scattered_shadow_packets_are_occluded_as_each_ray_alone() {
+    use octoray::accel::config::SCATTERED_SHADOW_COS;
+    let mut rng = octoray::testutil::SceneRng::new(7);
+    let spheres: Vec<(Vec3, f32)> = (0..300).map(|_| (rng.vec3(-4.0, 4.0), rng.range(0.02, 0.4))).collect();
+    let triangles: Vec<TriangleEdges> = (0..300)
+        .map(|_| {
+            let v0 = rng.vec3(-4.0, 4.0);
+            TriangleEdges { v0, e1: rng.vec3(-0.5, 0.5), e2: rng.vec3(-0.5, 0.5) }
+        })
+        .collect();
+    let prims = PrimitiveSet::from_edges(spheres, triangles, TriangleTest::Watertight);
+    let pbvh = PacketBvh::build(&prims);
+    let brute = BruteForce { prims: &prims };
+    let (mut narrow, mut wide, mut occluded_lanes) = (0, 0, 0);
+    for i in 0..400 {
+        // Lights from just outside the scene to far away; origins spread over a box of side
+        // 0.02 to 8.
+        let light = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y) * [6.0, 20.0, 100.0, 2000.0][i % 4];
+        let spread = [0.01, 0.1, 1.0, 4.0][i / 4 % 4];
+        let centre = rng.vec3(-3.0, 3.0);
+        let rays: Vec<Ray> = (0..8)
+            .map(|_| {
+                let o = centre + rng.vec3(-spread, spread);
+                let d = light - o;
+                Ray::segment(o, d / d.length(), d.length())
+            })
+            .collect();
+        let d0 = rays[0].dir;
+        let within = rays.iter().all(|r| r.dir.dot(d0) >= SCATTERED_SHADOW_COS * 1.0001);
+        let beyond = rays.iter().any(|r| r.dir.dot(d0) < SCATTERED_SHADOW_COS * 0.9999);
+        narrow += within as u32;
+        wide += beyond as u32;
+        let got = pbvh.occluded8(&mut RayPacket::from_rays(&rays), Coherence::Scattered);
+        assert_eq!(got, pbvh.occluded8(&mut RayPacket::from_rays(&rays), Coherence::Auto), "packet {i}: {rays:?}");
+        for (lane, ray) in rays.iter().enumerate() {
+            let o = got & (1 << lane) != 0;
+            assert_eq!(o, brute.occluded(ray), "packet {i} lane {lane}: {ray:?}");
+            occluded_lanes += o as u32;
+        }
+    }
+    println!("{narrow} packets within the cone, {wide} beyond it, {occluded_lanes} of 3200 lanes occluded");
+    assert!(narrow > 50 && wide > 50 && occluded_lanes > 200 && occluded_lanes < 3000);
+}

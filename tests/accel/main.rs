@@ -1,0 +1,6 @@
+//! Acceleration: every tree and traversal answers as the brute-force loop does, the library's
+//! intersection API, and the Embree anchor's ray specification.
+
+mod api;
+mod bvh;
+mod embree_spec;

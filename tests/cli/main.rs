@@ -1,0 +1,4 @@
+//! The `octoray` command end to end: render, info, diff, sweep and `--target-psnr`.
+
+mod commands;
+mod sweep;
