@@ -17,7 +17,7 @@ pub enum BuildQuality {
 /// How the binned SAH builds a tree; the presets below name the usual choices.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BuildOptions {
-    /// SAH bins per axis.
+    /// SAH bins per axis (1 to 4096).
     pub bins: usize,
     /// Largest leaf the SAH may choose; a range of identical centroids may exceed it.
     pub max_leaf: usize,
@@ -57,6 +57,16 @@ impl Default for BuildOptions {
     fn default() -> Self {
         BuildOptions::MEDIUM
     }
+}
+
+/// What the packet BVH keeps besides the 8-wide tree and its leaves. [`Default`] is what the
+/// renderer builds; the rest is kept for measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PacketLayout {
+    /// Keeps the binary tree the 8-wide one was collapsed from (32 bytes a node, about 10 a
+    /// triangle), which [`PacketTree::Binary`] traverses; without it the binary tree is freed
+    /// once collapsed.
+    pub keep_binary: bool,
 }
 
 /// SAH cost of testing one 8-wide leaf batch, relative to a traversal step (PERF.md section 5).

@@ -7,7 +7,8 @@
 //! * [`bvh8`]: the 8-wide tree and its traversals (one ray, 8 rays, coherent packets);
 //! * [`leaves`]: the SoA primitive batches both trees' packet traversals test;
 //! * [`packet_bvh`]: [`PacketBvh`], the packet engine's structure, which picks a traversal per
-//!   query;
+//!   query, and `packet_build`, its leaves made from the binary tree's;
+//! * [`source`]: primitives read in place from a scene or from plain buffers;
 //! * [`brute_force`]: every primitive for every ray.
 
 pub mod brute_force;
@@ -16,13 +17,16 @@ pub mod bvh8;
 pub mod config;
 pub mod leaves;
 pub mod packet_bvh;
+mod packet_build;
 pub mod primitives;
+pub mod source;
 
 pub use brute_force::BruteForce;
 pub use bvh2::Bvh;
 pub use config::{BuildOptions, BuildQuality, Coherence};
 pub use packet_bvh::PacketBvh;
-pub use primitives::{Hit, PrimitiveSet};
+pub use primitives::{Hit, PrimitiveSet, Primitives};
+pub use source::{MeshBuffers, ScenePrimitives};
 
 use crate::geometry::{Ray, Real};
 

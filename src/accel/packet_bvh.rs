@@ -17,16 +17,22 @@
 use super::bvh2::packet8::{intersect1 as binary_intersect1, traverse_packet8};
 use super::bvh2::{self, BvhNode};
 use super::bvh8::Bvh8;
-use super::config::{BUNDLE_COS, BuildOptions, Coherence, PacketTree, SCATTERED_SHADOW_COS, TraversalConfig};
-use super::leaves::{Leaf, Leaves, NONE};
-use super::{Hit, PrimitiveSet};
+use super::config::{
+    BUNDLE_COS, BuildOptions, Coherence, PacketLayout, PacketTree, SCATTERED_SHADOW_COS, TraversalConfig,
+};
+use super::leaves::Leaves;
+use super::packet_build::build_leaves;
+use super::{Hit, Primitives};
 use crate::geometry::{HitPacket, Ray, RayPacket, Vec3x8};
-use crate::kernels::{SphereBatch, TriangleBatch, TriangleTest};
 use wide::f32x8;
 
 pub struct PacketBvh {
-    /// Topology and boxes of the binary tree; leaves encode their batches (see [`Leaf`]).
+    /// Topology and boxes of the binary tree, whose leaves encode their batches (see
+    /// [`Leaf`](super::leaves::Leaf)),
+    /// when the layout keeps it ([`PacketLayout::keep_binary`]).
     nodes: Vec<BvhNode>,
+    /// Nodes the binary tree had.
+    binary_nodes: usize,
     leaves: Leaves,
     /// The same tree collapsed to 8-wide nodes.
     bvh8: Bvh8,
@@ -34,42 +40,63 @@ pub struct PacketBvh {
 }
 
 impl PacketBvh {
-    pub fn build(prims: &PrimitiveSet) -> Self {
+    pub fn build(prims: &impl Primitives) -> Self {
         Self::build_with(prims, BuildOptions::PACKET)
     }
 
     /// Builds with other SAH settings; leaves still hold at most 8 primitives, one batch of
     /// each kind.
-    pub fn build_with(prims: &PrimitiveSet, opts: BuildOptions) -> Self {
+    pub fn build_with(prims: &impl Primitives, opts: BuildOptions) -> Self {
+        Self::build_layout(prims, opts, PacketLayout::default())
+    }
+
+    /// Builds with other SAH settings and another layout. The tree, its leaves and their
+    /// order do not depend on the thread count.
+    pub fn build_layout(prims: &impl Primitives, opts: BuildOptions, layout: PacketLayout) -> Self {
         let opts = BuildOptions { max_leaf: opts.max_leaf.clamp(1, 8), ..opts };
-        let (mut nodes, order) = bvh2::build(prims, opts);
-        let mut leaves = Leaves { watertight: prims.triangle_test == TriangleTest::Watertight, ..Leaves::default() };
-        for node in nodes.iter_mut().filter(|n| n.is_leaf()) {
-            let ids = &order[node.first as usize..(node.first + node.count) as usize];
-            batch_leaf(prims, ids, &mut leaves).encode(node);
+        let (mut nodes, order) = bvh2::build(prims.len(), |p| prims.bounds(p), opts);
+        let leaves = build_leaves(prims, &mut nodes, &order);
+        drop(order);
+        let bvh8 = Bvh8::from_binary(&nodes, &leaves);
+        let binary_nodes = nodes.len();
+        if !layout.keep_binary {
+            nodes = Vec::new();
         }
-        let bvh8 = Bvh8::from_binary(&nodes, &mut leaves);
-        PacketBvh { nodes, leaves, bvh8, config: TraversalConfig::default() }
+        PacketBvh { nodes, binary_nodes, leaves, bvh8, config: TraversalConfig::default() }
     }
 
     /// Traverses with other settings from now on (for measurements; every setting gives the
     /// same hits).
+    ///
+    /// # Panics
+    /// [`PacketTree::Binary`] on a tree built without the binary tree
+    /// ([`PacketLayout::keep_binary`]).
     pub fn set_config(&mut self, config: TraversalConfig) {
+        assert!(
+            config.packet_tree != PacketTree::Binary || self.has_binary(),
+            "PacketTree::Binary needs the binary tree: build with PacketLayout {{ keep_binary: true, .. }}"
+        );
         self.config = config;
+    }
+
+    /// Whether the binary tree was kept ([`PacketLayout::keep_binary`]).
+    pub fn has_binary(&self) -> bool {
+        !self.nodes.is_empty() || self.leaves.is_empty()
     }
 
     pub fn config(&self) -> &TraversalConfig {
         &self.config
     }
 
-    /// Bytes of the binary nodes, the 8-wide nodes and the leaf batches.
+    /// Bytes of what the structure keeps: the 8-wide nodes, the leaf batches, and the binary
+    /// nodes where they are kept.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<BvhNode>() + self.leaves.memory_bytes() + self.bvh8.memory_bytes()
     }
 
-    /// Nodes of the binary tree.
+    /// Nodes the binary tree had (kept or not).
     pub fn binary_nodes(&self) -> usize {
-        self.nodes.len()
+        self.binary_nodes
     }
 
     /// The leaves' primitive batches.
@@ -202,46 +229,15 @@ impl PacketBvh {
         !self.leaves.is_empty() && self.bvh8.intersect(&self.leaves, ray, true).is_some()
     }
 
-    /// Closest hit of a single ray through the binary tree (for comparisons).
+    /// Closest hit of a single ray through the binary tree (for comparisons; the tree must
+    /// have been kept: [`PacketLayout::keep_binary`]).
     pub fn intersect1_binary(&self, ray: &Ray) -> Option<Hit> {
         if self.leaves.is_empty() {
             return None;
         }
+        assert!(self.has_binary(), "intersect1_binary needs the binary tree: build with PacketLayout {{ keep_binary: true, .. }}");
         binary_intersect1(&self.nodes, &self.leaves, 0, ray, false)
     }
-}
-
-/// The batches of one leaf of primitives `ids` (at most 8: each kind fits one batch, which the
-/// batch constructors assert), appended to `leaves`.
-fn batch_leaf(prims: &PrimitiveSet, ids: &[u32], leaves: &mut Leaves) -> Leaf {
-    let n_spheres = prims.spheres.len() as u32;
-    let tris: Vec<u32> = ids.iter().copied().filter(|&p| p >= n_spheres).collect();
-    let sphs: Vec<_> = ids
-        .iter()
-        .filter(|&&p| p < n_spheres)
-        .map(|&p| {
-            let (c, r) = prims.spheres[p as usize];
-            (p, c, r)
-        })
-        .collect();
-    let mut leaf = Leaf { triangles: NONE, spheres: NONE };
-    if !tris.is_empty() {
-        leaf.triangles = leaves.triangles.len() as u32;
-        let j = |p: u32| (p - n_spheres) as usize;
-        leaves.triangles.push(match prims.triangle_test {
-            TriangleTest::Moeller => {
-                TriangleBatch::new(&tris.iter().map(|&p| (p, prims.triangles[j(p)])).collect::<Vec<_>>())
-            }
-            TriangleTest::Watertight => {
-                TriangleBatch::new_watertight(&tris.iter().map(|&p| (p, prims.corners[j(p)])).collect::<Vec<_>>())
-            }
-        });
-    }
-    if !sphs.is_empty() {
-        leaf.spheres = leaves.spheres.len() as u32;
-        leaves.spheres.push(SphereBatch::new(&sphs));
-    }
-    leaf
 }
 
 impl super::Aggregate for PacketBvh {

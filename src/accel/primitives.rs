@@ -86,20 +86,65 @@ impl<R: Real> PrimitiveSet<R> {
 
     /// The f32 box of a primitive (for f64 primitives rounded outward, so it contains them).
     pub fn bounds(&self, prim: u32) -> Aabb {
+        Primitives::bounds(self, prim)
+    }
+
+    /// Tests one primitive; on a hit within (tmin, tmax) returns it.
+    #[inline]
+    pub fn intersect(&self, prim: u32, ray: &Ray<R>) -> Option<Hit<R>> {
+        Primitives::intersect(self, prim, ray)
+    }
+
+    /// [`intersect`](Self::intersect) with the ray's watertight shear computed once by the
+    /// caller for many primitives (`sheared` must be [`sheared_ray`] of a ray with the same
+    /// origin and direction; the interval is taken from `ray`).
+    #[inline]
+    pub fn intersect_with(&self, prim: u32, ray: &Ray<R>, sheared: &ShearedRay) -> Option<Hit<R>> {
+        Primitives::intersect_with(self, prim, ray, sheared)
+    }
+}
+
+/// The primitives of a scene as the trees are built from them and as shading reads them after
+/// a hit: by primitive id (spheres first, then triangles), in precision R. [`PrimitiveSet`]
+/// holds them (the scalar reference's copy); [`ScenePrimitives`](super::source::ScenePrimitives)
+/// reads them from the scene's own vertex pool, as the packet engine does, at no cost in
+/// memory. Every form gives the same values bit for bit: a triangle's edges are always
+/// computed as `v1 − v0` and `v2 − v0` of its corners (or given, for sets made in that form).
+pub trait Primitives<R: Real = f32>: Sync {
+    fn sphere_count(&self) -> usize;
+    fn triangle_count(&self) -> usize;
+    /// Sphere `i`'s centre and radius.
+    fn sphere(&self, i: usize) -> (R::V3, R);
+    /// Triangle `j` (0-based among the triangles) in Möller–Trumbore's form.
+    fn triangle(&self, j: usize) -> TriangleEdges<R>;
+    /// Triangle `j`'s corners as given.
+    fn corners(&self, j: usize) -> [R::V3; 3];
+    /// The triangle test every tree and [`intersect`](Self::intersect) run.
+    fn triangle_test(&self) -> TriangleTest;
+
+    fn len(&self) -> usize {
+        self.sphere_count() + self.triangle_count()
+    }
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The f32 box of a primitive (for f64 primitives rounded outward, so it contains them).
+    fn bounds(&self, prim: u32) -> Aabb {
         let i = prim as usize;
         let inf = R::V3::new(R::INFINITY, R::INFINITY, R::INFINITY);
-        let (lo, hi) = if i < self.spheres.len() {
-            let (c, r) = self.spheres[i];
+        let (lo, hi) = if i < self.sphere_count() {
+            let (c, r) = self.sphere(i);
             let r = R::V3::new(r, r, r);
             (c - r, c + r)
         } else {
-            let j = i - self.spheres.len();
-            let pts = match self.triangle_test {
+            let j = i - self.sphere_count();
+            let pts = match self.triangle_test() {
                 TriangleTest::Moeller => {
-                    let t = &self.triangles[j];
+                    let t = self.triangle(j);
                     [t.v0, t.v0 + t.e1, t.v0 + t.e2]
                 }
-                TriangleTest::Watertight => self.corners[j],
+                TriangleTest::Watertight => self.corners(j),
             };
             (pts.iter().fold(inf, |b, &p| b.min(p)), pts.iter().fold(-inf, |b, &p| b.max(p)))
         };
@@ -110,29 +155,27 @@ impl<R: Real> PrimitiveSet<R> {
 
     /// Tests one primitive; on a hit within (tmin, tmax) returns it.
     #[inline]
-    pub fn intersect(&self, prim: u32, ray: &Ray<R>) -> Option<Hit<R>> {
+    fn intersect(&self, prim: u32, ray: &Ray<R>) -> Option<Hit<R>> {
         self.intersect_with(prim, ray, &sheared_ray(ray))
     }
 
-    /// [`intersect`](Self::intersect) with the ray's watertight shear computed once by the
-    /// caller for many primitives (`sheared` must be [`sheared_ray`] of a ray with the same
-    /// origin and direction; the interval is taken from `ray`).
+    /// [`intersect`](Self::intersect) with the ray's watertight shear computed by the caller.
     #[inline]
-    pub fn intersect_with(&self, prim: u32, ray: &Ray<R>, sheared: &ShearedRay) -> Option<Hit<R>> {
+    fn intersect_with(&self, prim: u32, ray: &Ray<R>, sheared: &ShearedRay) -> Option<Hit<R>> {
         let i = prim as usize;
-        if i < self.spheres.len() {
-            let (c, r) = self.spheres[i];
+        if i < self.sphere_count() {
+            let (c, r) = self.sphere(i);
             intersect_sphere(ray, c, r).map(|t| Hit { t, prim, u: R::ZERO, v: R::ZERO })
         } else {
-            let j = i - self.spheres.len();
-            let h = match self.triangle_test {
+            let j = i - self.sphere_count();
+            let h = match self.triangle_test() {
                 TriangleTest::Moeller => {
-                    let tri = &self.triangles[j];
+                    let tri = self.triangle(j);
                     intersect_triangle(ray, tri.v0, tri.e1, tri.e2)
                 }
                 TriangleTest::Watertight => {
                     // f32 only (from_scene_in): the conversions are the identity.
-                    let [a, b, c] = self.corners[j].map(|p| p.to_vec3());
+                    let [a, b, c] = self.corners(j).map(|p| p.to_vec3());
                     let r = ShearedRay { tmin: ray.tmin.to_f32(), tmax: ray.tmax.to_f32(), ..*sheared };
                     intersect_sheared(&r, a, b, c).map(|h| TriangleHit {
                         t: R::from_f32(h.t),
@@ -143,6 +186,33 @@ impl<R: Real> PrimitiveSet<R> {
             };
             h.map(|h| Hit { t: h.t, prim, u: h.u, v: h.v })
         }
+    }
+}
+
+impl<R: Real> Primitives<R> for PrimitiveSet<R> {
+    #[inline]
+    fn sphere_count(&self) -> usize {
+        self.spheres.len()
+    }
+    #[inline]
+    fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+    #[inline]
+    fn sphere(&self, i: usize) -> (R::V3, R) {
+        self.spheres[i]
+    }
+    #[inline]
+    fn triangle(&self, j: usize) -> TriangleEdges<R> {
+        self.triangles[j]
+    }
+    #[inline]
+    fn corners(&self, j: usize) -> [R::V3; 3] {
+        self.corners[j]
+    }
+    #[inline]
+    fn triangle_test(&self) -> TriangleTest {
+        self.triangle_test
     }
 }
 

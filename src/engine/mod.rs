@@ -6,7 +6,7 @@ pub mod scalar;
 pub mod tiles;
 pub mod wavefront;
 
-use crate::accel::{PacketBvh, PrimitiveSet};
+use crate::accel::{PacketBvh, PrimitiveSet, ScenePrimitives};
 use crate::film::tile_sink::TileSink;
 use crate::film::{Framebuffer, Region, StageTimes, TraceStats};
 use crate::kernels::TriangleTest;
@@ -137,7 +137,8 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
     let sink = TileSink::new(region);
     match opts.engine {
         Engine::Packet => {
-            let prims = PrimitiveSet::from_scene_with(scene, opts.triangle_test);
+            // The packet engine reads the triangles from the scene: no copy of them.
+            let prims = ScenePrimitives::new(scene, opts.triangle_test);
             let bvh = PacketBvh::build(&prims);
             stats.build_seconds = t0.elapsed().as_secs_f64();
             stats.bvh_nodes = bvh.binary_nodes();

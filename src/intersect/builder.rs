@@ -1,16 +1,17 @@
 //! Building an [`Accel`] from plain vertex, index, centre and radius buffers.
 
 use super::{Accel, GeometryKind, GeometryRange};
-use crate::accel::{BuildOptions, BuildQuality, PacketBvh, PrimitiveSet};
+use crate::accel::{BuildOptions, BuildQuality, MeshBuffers, PacketBvh, Primitives};
 use crate::kernels::TriangleTest;
 use crate::{Error, Result};
 use glam::Vec3;
 
-/// Collects geometries, then builds the tree over all of them ([`build`](Self::build)).
+/// Collects geometries, then builds the tree over all of them ([`build`](Self::build)). It
+/// keeps the meshes as one vertex pool and the triangles' indices into it (12 bytes a vertex
+/// and 12 a triangle) until the build, which frees them: the structure holds its own leaves.
 #[derive(Debug, Clone, Default)]
 pub struct AccelBuilder {
-    spheres: Vec<(Vec3, f32)>,
-    corners: Vec<[Vec3; 3]>,
+    buffers: MeshBuffers,
     /// (kind, index of its first primitive within its kind, count), in the order added.
     geometries: Vec<(GeometryKind, u32, u32)>,
     quality: BuildQuality,
@@ -27,21 +28,23 @@ impl AccelBuilder {
             return Err(Error::msg(format!("geometry {geometry}: vertex {i} is not finite: {v:?}")));
         }
         self.check_room(indices.len())?;
-        let first = self.corners.len() as u32;
-        self.corners.reserve(indices.len());
-        for (t, idx) in indices.iter().enumerate() {
-            let corner = |k: usize| {
-                vertices.get(idx[k] as usize).map(|&v| Vec3::from_array(v)).ok_or_else(|| {
-                    Error::msg(format!(
-                        "geometry {geometry}: triangle {t} names vertex {} of {} (indices start at 0)",
-                        idx[k],
-                        vertices.len()
-                    ))
-                })
-            };
-            let tri = [corner(0)?, corner(1)?, corner(2)?];
-            self.corners.push(tri);
+        if let Some((t, idx)) =
+            indices.iter().enumerate().find(|(_, idx)| idx.iter().any(|&i| i as usize >= vertices.len()))
+        {
+            let bad = idx.iter().find(|&&i| i as usize >= vertices.len()).expect("found above");
+            return Err(Error::msg(format!(
+                "geometry {geometry}: triangle {t} names vertex {bad} of {} (indices start at 0)",
+                vertices.len()
+            )));
         }
+        let b = &mut self.buffers;
+        if b.positions.len() + vertices.len() > u32::MAX as usize {
+            return Err(Error::msg(format!("geometry {geometry}: more than 2^32 vertices in all")));
+        }
+        let first = b.indices.len() as u32;
+        let base = b.positions.len() as u32;
+        b.positions.extend(vertices.iter().map(|&v| Vec3::from_array(v)));
+        b.indices.extend(indices.iter().map(|idx| idx.map(|i| base + i)));
         self.geometries.push((GeometryKind::Triangles, first, indices.len() as u32));
         Ok(geometry)
     }
@@ -66,8 +69,8 @@ impl AccelBuilder {
             }
         }
         self.check_room(centers.len())?;
-        let first = self.spheres.len() as u32;
-        self.spheres.extend(centers.iter().zip(radii).map(|(&c, &r)| (Vec3::from_array(c), r)));
+        let first = self.buffers.spheres.len() as u32;
+        self.buffers.spheres.extend(centers.iter().zip(radii).map(|(&c, &r)| (Vec3::from_array(c), r)));
         self.geometries.push((GeometryKind::Spheres, first, centers.len() as u32));
         Ok(geometry)
     }
@@ -85,7 +88,7 @@ impl AccelBuilder {
     }
 
     fn check_room(&self, more: usize) -> Result<()> {
-        let total = self.spheres.len() + self.corners.len() + more;
+        let total = self.buffers.spheres.len() + self.buffers.indices.len() + more;
         if total > (1 << 31) {
             return Err(Error::msg(format!("{total} primitives: at most 2^31 fit one structure")));
         }
@@ -94,8 +97,8 @@ impl AccelBuilder {
 
     /// Builds the tree over every geometry added.
     pub fn build(self) -> Accel {
-        let n_spheres = self.spheres.len() as u32;
-        let prims = PrimitiveSet::from_corners(self.spheres, self.corners, self.triangle_test);
+        let n_spheres = self.buffers.spheres.len() as u32;
+        let prims = MeshBuffers { test: self.triangle_test, ..self.buffers };
         let bvh = PacketBvh::build_with(&prims, BuildOptions::packet(self.quality));
         // The structure numbers spheres first, then triangles.
         let geometries = self
@@ -107,6 +110,6 @@ impl AccelBuilder {
                 count,
             })
             .collect();
-        Accel::new(&prims, bvh, geometries)
+        Accel::new(prims.len() as u32, bvh, geometries)
     }
 }

@@ -12,7 +12,7 @@ mod packet;
 pub use builder::AccelBuilder;
 pub use packet::{Hit8, Ray8};
 
-use crate::accel::{Coherence, PacketBvh, PrimitiveSet};
+use crate::accel::{Coherence, PacketBvh};
 use crate::geometry::{Ray, RayPacket};
 
 /// Which kind of primitive a geometry holds.
@@ -64,11 +64,11 @@ impl Accel {
         AccelBuilder::default()
     }
 
-    fn new(prims: &PrimitiveSet, bvh: PacketBvh, geometries: Vec<GeometryRange>) -> Self {
+    fn new(primitives: u32, bvh: PacketBvh, geometries: Vec<GeometryRange>) -> Self {
         let mut starts: Vec<(u32, u32)> =
             geometries.iter().enumerate().filter(|(_, g)| g.count > 0).map(|(i, g)| (g.first, i as u32)).collect();
         starts.sort_unstable();
-        Accel { bvh, geometries, starts, primitives: prims.len() as u32 }
+        Accel { bvh, geometries, starts, primitives }
     }
 
     /// Geometries added, in order.

@@ -60,15 +60,20 @@ pub struct SphereBatch {
 
 impl SphereBatch {
     pub fn new(spheres: &[(u32, Vec3, f32)]) -> Self {
-        assert!(spheres.len() <= 8, "a batch holds at most 8 spheres");
-        let mut b =
-            SphereBatch { center: [[0.0; 8]; 3], radius: [0.0; 8], prim: [u32::MAX; 8], len: spheres.len() as u32 };
-        for (i, (id, c, r)) in spheres.iter().enumerate() {
+        Self::collect(spheres.iter().copied())
+    }
+
+    /// The batch of (id, centre, radius) `spheres`, at most 8 (asserted).
+    pub fn collect(spheres: impl IntoIterator<Item = (u32, Vec3, f32)>) -> Self {
+        let mut b = SphereBatch { center: [[0.0; 8]; 3], radius: [0.0; 8], prim: [u32::MAX; 8], len: 0 };
+        for (i, (id, c, r)) in spheres.into_iter().enumerate() {
+            assert!(i < 8, "a batch holds at most 8 spheres");
             for k in 0..3 {
                 b.center[k][i] = c[k];
             }
-            b.radius[i] = *r;
-            b.prim[i] = *id;
+            b.radius[i] = r;
+            b.prim[i] = id;
+            b.len = i as u32 + 1;
         }
         b
     }

@@ -30,32 +30,34 @@ pub struct TriangleBatch {
 impl TriangleBatch {
     /// A Möller–Trumbore batch.
     pub fn new(tris: &[(u32, TriangleEdges)]) -> Self {
-        let v: Vec<(u32, [Vec3; 3])> = tris.iter().map(|(id, t)| (*id, [t.v0, t.e1, t.e2])).collect();
-        Self::with_vectors(&v, TriangleTest::Moeller)
+        Self::collect(TriangleTest::Moeller, tris.iter().map(|(id, t)| (*id, [t.v0, t.e1, t.e2])))
     }
 
     /// A watertight batch of triangles given by their corners.
     pub fn new_watertight(tris: &[(u32, [Vec3; 3])]) -> Self {
-        Self::with_vectors(tris, TriangleTest::Watertight)
+        Self::collect(TriangleTest::Watertight, tris.iter().copied())
     }
 
-    fn with_vectors(tris: &[(u32, [Vec3; 3])], test: TriangleTest) -> Self {
-        assert!(tris.len() <= 8, "a batch holds at most 8 triangles");
+    /// The batch of at most 8 (asserted) triangles (id, vectors), the vectors in the form
+    /// `test` needs: (v0, e1, e2) for Möller–Trumbore, the corners for the watertight test.
+    pub fn collect(test: TriangleTest, tris: impl IntoIterator<Item = (u32, [Vec3; 3])>) -> Self {
         let mut b = TriangleBatch {
             p0: [[f32::NAN; 8]; 3],
             p1: [[f32::NAN; 8]; 3],
             p2: [[f32::NAN; 8]; 3],
             prim: [u32::MAX; 8],
-            len: tris.len() as u32,
+            len: 0,
             test,
         };
-        for (i, (id, [p0, p1, p2])) in tris.iter().enumerate() {
+        for (i, (id, [p0, p1, p2])) in tris.into_iter().enumerate() {
+            assert!(i < 8, "a batch holds at most 8 triangles");
             for c in 0..3 {
                 b.p0[c][i] = p0[c];
                 b.p1[c][i] = p1[c];
                 b.p2[c][i] = p2[c];
             }
-            b.prim[i] = *id;
+            b.prim[i] = id;
+            b.len = i as u32 + 1;
         }
         b
     }

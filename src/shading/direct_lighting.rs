@@ -13,7 +13,7 @@ use crate::sampling::light::LightFrame;
 use super::secondary::reflect;
 use super::shade::{ShadeSink, self_hit};
 use crate::film::TraceStats;
-use crate::accel::PrimitiveSet;
+use crate::accel::Primitives;
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::sampling::{SampleKey, light_dim};
 use crate::scene::{Light, Scene};
@@ -84,7 +84,7 @@ impl<R: Real> DirectLighting<R> {
     pub fn sample<S: ShadeSink<R>>(
         &self,
         scene: &Scene,
-        prims: &PrimitiveSet<R>,
+        prims: &impl Primitives<R>,
         sink: &mut S,
         stats: &mut TraceStats,
     ) {

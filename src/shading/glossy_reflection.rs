@@ -9,7 +9,7 @@
 use crate::sampling::gloss::GlossLobe;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
-use crate::accel::PrimitiveSet;
+use crate::accel::Primitives;
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::geometry::vec3x8::{Vec3x8, select3};
 use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
@@ -45,7 +45,7 @@ pub struct Reflection<R: Real = f32> {
 
 impl<R: Real> Reflection<R> {
     /// Every reflected ray, one at a time, into `sink` (the reference).
-    pub fn spawn<S: ShadeSink<R>>(&self, prims: &PrimitiveSet<R>, sink: &mut S, stats: &mut TraceStats) {
+    pub fn spawn<S: ShadeSink<R>>(&self, prims: &impl Primitives<R>, sink: &mut S, stats: &mut TraceStats) {
         let key = self.key;
         // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
         let gloss = (self.n > 1).then(|| (GlossLobe::new(self.r, self.radius), key.prefix()));

@@ -16,7 +16,7 @@ use super::direct_lighting::DirectLighting;
 use super::glossy_reflection::Reflection;
 use super::secondary::{reflect, refract};
 use super::surface::{SurfacePoint, surface_point};
-use crate::accel::{Hit, PrimitiveSet};
+use crate::accel::{Hit, Primitives};
 use crate::film::TraceStats;
 use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::sampling::{Branch, SampleKey};
@@ -68,7 +68,7 @@ pub trait ShadeSink<R: Real = f32> {
     /// A shading point's reflected rays: by default the reference, one at a time through
     /// [`spawn`](Self::spawn).
     #[inline]
-    fn reflect(&mut self, prims: &PrimitiveSet<R>, refl: &Reflection<R>, stats: &mut TraceStats)
+    fn reflect(&mut self, prims: &impl Primitives<R>, refl: &Reflection<R>, stats: &mut TraceStats)
     where
         Self: Sized,
     {
@@ -109,7 +109,7 @@ pub const SELF_HIT_STEPS: f32 = 2.0;
 /// [`SELF_HIT_STEPS`] offsets of its origin (self-intersection: what shows as shadow acne). One
 /// primitive test per secondary ray.
 #[inline]
-pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
+pub fn self_hit<R: Real>(prims: &impl Primitives<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
     let reach = R::from_f32(SELF_HIT_STEPS) * (ray.origin - p).length();
     let near = Ray { tmax: ray.tmax.min(reach), ..*ray };
     prims.intersect(prim, &near).is_some()
@@ -121,7 +121,7 @@ pub fn self_hit<R: Real>(prims: &PrimitiveSet<R>, prim: u32, ray: &Ray<R>, p: R:
 #[inline]
 pub fn shade<R: Real, S: ShadeSink<R>>(
     scene: &Scene,
-    prims: &PrimitiveSet<R>,
+    prims: &impl Primitives<R>,
     pr: &PathRay<R>,
     hit: Option<Hit<R>>,
     aa_weight: R,
@@ -181,7 +181,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
 #[allow(clippy::too_many_arguments)]
 pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
     scene: &Scene,
-    prims: &PrimitiveSet<R>,
+    prims: &impl Primitives<R>,
     pr: &PathRay<R>,
     sp: &SurfacePoint<R>,
     m: &Material,

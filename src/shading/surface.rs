@@ -1,7 +1,7 @@
 //! What shading needs of a hit: position, geometric and shading normals facing the incoming
 //! ray, texture coordinates and material. Shared by every engine.
 
-use crate::accel::{Hit, PrimitiveSet};
+use crate::accel::{Hit, Primitives};
 use crate::geometry::{Ray, Real, RealVec3};
 use crate::scene::{Scene, Triangle};
 use glam::{Vec2, Vec3};
@@ -48,11 +48,11 @@ pub fn triangle_uv(scene: &Scene, t: &Triangle, u: f32, v: f32, w: f32) -> Vec2 
 
 /// The surface point of `hit` in the ray's precision (texture coordinates in f32: they only
 /// index textures).
-pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<R>, ray: &Ray<R>) -> SurfacePoint<R> {
+pub fn surface_point<R: Real>(scene: &Scene, prims: &impl Primitives<R>, hit: &Hit<R>, ray: &Ray<R>) -> SurfacePoint<R> {
     let i = hit.prim as usize;
-    let (p, p_error, outward, shading, uv, material) = if i < prims.spheres.len() {
+    let (p, p_error, outward, shading, uv, material) = if i < prims.sphere_count() {
         let s = &scene.spheres[i];
-        let (center, radius) = prims.spheres[i];
+        let (center, radius) = prims.sphere(i);
         let q = ray.at(hit.t);
         // Reproject onto the sphere: removes the error of o + t·d along the ray.
         let d = q - center;
@@ -68,8 +68,8 @@ pub fn surface_point<R: Real>(scene: &Scene, prims: &PrimitiveSet<R>, hit: &Hit<
             if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
         (p, p_error, n, n, uv, s.material)
     } else {
-        let t = &scene.triangles[i - prims.spheres.len()];
-        let e = &prims.triangles[i - prims.spheres.len()];
+        let t = &scene.triangles[i - prims.sphere_count()];
+        let e = &prims.triangle(i - prims.sphere_count());
         let (u, v) = (hit.u, hit.v);
         let w = R::ONE - u - v;
         let p = e.v0 + e.e1 * u + e.e2 * v;

@@ -9,7 +9,7 @@
 //! with the scalar code, and only for textured materials, as there.
 
 use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
-use crate::accel::{Hit, PrimitiveSet};
+use crate::accel::{Hit, Primitives};
 use crate::geometry::Real;
 use crate::geometry::vec3x8::{Vec3x8, lane_mask, select3};
 use crate::scene::Scene;
@@ -98,8 +98,14 @@ impl Gather3 {
 }
 
 /// The surface points of the hits `h` of rays (`origin`, `dir`), 8 lanes wide.
-pub fn surface_points8(scene: &Scene, prims: &PrimitiveSet, h: &Hits8, origin: Vec3x8, dir: Vec3x8) -> SurfacePoints8 {
-    let n_spheres = prims.spheres.len();
+pub fn surface_points8(
+    scene: &Scene,
+    prims: &impl Primitives,
+    h: &Hits8,
+    origin: Vec3x8,
+    dir: Vec3x8,
+) -> SurfacePoints8 {
+    let n_spheres = prims.sphere_count();
     // Gather each lane's primitive: spheres' centre and radius, triangles' Möller–Trumbore
     // form and vertex normals.
     let (mut center, mut radius) = (Gather3::default(), [0.0f32; 8]);
@@ -113,13 +119,13 @@ pub fn surface_points8(scene: &Scene, prims: &PrimitiveSet, h: &Hits8, origin: V
         rest &= rest - 1;
         let prim = h.prim[i] as usize;
         if prim < n_spheres {
-            let (c, r) = prims.spheres[prim];
+            let (c, r) = prims.sphere(prim);
             center.set(i, c);
             radius[i] = r;
             sphere_bits |= 1 << i;
             material[i] = scene.spheres[prim].material;
         } else {
-            let e = &prims.triangles[prim - n_spheres];
+            let e = &prims.triangle(prim - n_spheres);
             v0.set(i, e.v0);
             e1.set(i, e.e1);
             e2.set(i, e.e2);

@@ -2,7 +2,10 @@
 
 use glam::Vec3;
 use octoray::accel::BuildOptions;
-use octoray::accel::config::{PacketCull, PacketTree, TraversalConfig};
+
+/// The packet BVH with its binary tree kept, which [`PacketTree::Binary`] traverses.
+const KEEP_BINARY: PacketLayout = PacketLayout { keep_binary: true };
+use octoray::accel::config::{PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, BruteForce, Bvh, Coherence, Hit, PacketBvh, PrimitiveSet};
 use octoray::geometry::HitPacket;
@@ -49,7 +52,7 @@ fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
 /// single rays, gives brute force's answers.
 fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
     let brute = BruteForce { prims };
-    let mut pbvh = PacketBvh::build(prims);
+    let mut pbvh = PacketBvh::build_layout(prims, BuildOptions::PACKET, KEEP_BINARY);
     for ray in rays {
         same_hit(prims, ray, pbvh.intersect1(ray), brute.intersect(ray)).map_err(|e| format!("intersect1: {e}"))?;
         same_hit(prims, ray, pbvh.intersect1_binary(ray), brute.intersect(ray))
@@ -331,35 +334,88 @@ fn presets_give_identical_hits_on_a_mesh() {
     assert!(hit_count > rays.len() / 4, "only {hit_count} of {} rays hit", rays.len());
 }
 
+/// Every bit the packet BVH keeps: its 8-wide nodes and root, its batches, the mixed-leaf table.
+fn packet_tree_bits(bvh: &PacketBvh) -> Vec<u32> {
+    let mut v = vec![bvh.bvh8().root, bvh.binary_nodes() as u32];
+    let bits = |a: &[[f32; 8]; 3]| a.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for n in &bvh.bvh8().nodes {
+        v.extend(bits(&n.lo));
+        v.extend(bits(&n.hi));
+        v.extend(n.child);
+    }
+    let leaves = bvh.leaves();
+    for b in &leaves.triangles {
+        for p in [&b.p0, &b.p1, &b.p2] {
+            v.extend(bits(p));
+        }
+        v.extend(b.prim);
+        v.push(b.len);
+    }
+    for b in &leaves.spheres {
+        v.extend(bits(&b.center));
+        v.extend(b.radius.map(f32::to_bits));
+        v.extend(b.prim);
+        v.push(b.len);
+    }
+    v.extend(leaves.mixed.iter().flat_map(|m| [m.triangles, m.spheres]));
+    v
+}
+
 #[test]
 fn parallel_build_is_independent_of_the_thread_count() {
-    // A mesh far above the size at which the build splits into parallel tasks, plus spheres.
+    // A mesh far above the sizes at which the build splits into parallel tasks (4096
+    // primitives) and bins and partitions ranges in parallel chunks (65536), plus spheres, some
+    // sharing leaves with triangles.
     let mut b = octoray::testutil::builder(8, 8);
     let m = b.add_material(octoray::testutil::material(Vec3::ONE));
-    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 120, 160, m);
+    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 200, 220, m);
     octoray::testutil::add_uv_sphere(&mut b, Vec3::new(3.0, 0.5, -1.0), 0.5, 40, 60, m);
     let mut rng = octoray::testutil::SceneRng::new(5);
     for _ in 0..3000 {
         b.add_sphere(rng.vec3(-5.0, 5.0), 0.05, m);
     }
+    for _ in 0..300 {
+        b.add_sphere(rng.vec3(-1.0, 1.0).normalize_or_zero() * 1.001, 0.002, m);
+    }
     let scene = b.scene();
     let prims = PrimitiveSet::from_scene(scene);
-    assert!(prims.len() > 40_000);
-    let in_pool = |threads: usize, opt: BuildOptions| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| {
-            let bvh = Bvh::build_with(&prims, opt);
-            (bvh.nodes.clone(), bvh.order.clone())
-        })
+    assert!(prims.len() > 90_000);
+    let in_pool = |threads: usize, f: &(dyn Fn() -> Vec<u32> + Sync)| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
     };
     for opt in PRESETS.into_iter().chain([octoray::accel::BuildOptions::PACKET]) {
-        let one = in_pool(1, opt);
+        let binary = || {
+            let bvh = Bvh::build_with(&prims, opt);
+            let nodes = bvh
+                .nodes
+                .iter()
+                .flat_map(|n| n.min.iter().chain(&n.max).map(|x| x.to_bits()).chain([n.first, n.count]));
+            nodes.chain(bvh.order.iter().copied()).collect()
+        };
+        let one = in_pool(1, &binary);
         for threads in [2, 5] {
-            let many = in_pool(threads, opt);
-            assert!(one == many, "{opt:?}: the tree built on {threads} threads differs from the 1-thread tree");
+            assert!(
+                one == in_pool(threads, &binary),
+                "{opt:?}: the tree built on {threads} threads differs from the 1-thread tree"
+            );
         }
     }
-    check(&prims, &aimed(&prims, &random_rays(300, 4.0))).unwrap();
+    let packet = || packet_tree_bits(&PacketBvh::build(&prims));
+    let one = in_pool(1, &packet);
+    assert!(one.len() > 1_000_000);
+    for threads in [2, 5] {
+        assert!(
+            one == in_pool(threads, &packet),
+            "the packet BVH built on {threads} threads differs from the 1-thread one"
+        );
+    }
+    // Built from the scene in place, the packet BVH is the one built from the copy.
+    let in_place = octoray::accel::ScenePrimitives::new(scene, prims.triangle_test);
+    assert!(one == packet_tree_bits(&PacketBvh::build(&in_place)), "built from the scene in place");
+    let mixed = PacketBvh::build(&prims).leaves().mixed.len();
+    assert!(mixed > 0, "no leaf holds both kinds: the mixed table is not tested");
+    // A few rays (every one is checked against brute force over all primitives).
+    check(&prims, &aimed(&prims, &random_rays(48, 4.0))).unwrap();
 }
 
 /// Both frustum traversals (the cull before the lanes' box tests, and the frustum alone at

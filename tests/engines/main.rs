@@ -2,6 +2,7 @@
 //! the scene and seed, shading and optics against closed forms, only the effects a scene asks
 //! for are traced, sampling, numerical stability, and the example scenes.
 
+mod big_scene;
 mod effects;
 mod engine_equality;
 mod no_nan;

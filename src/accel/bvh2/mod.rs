@@ -5,8 +5,10 @@
 //! side. Leaves index a permuted primitive list. Traversal visits the nearer child first and
 //! uses the conservative slab test of [`Aabb::intersect`](crate::geometry::Aabb::intersect), so no box containing a hit is missed.
 
+mod binning;
 mod builder;
 mod node;
+mod partition;
 pub(crate) mod packet8;
 mod traversal;
 
@@ -33,7 +35,7 @@ impl<'a, R: Real> Bvh<'a, R> {
     }
 
     pub fn build_with(prims: &'a PrimitiveSet<R>, opt: BuildOptions) -> Self {
-        let (nodes, order) = builder::build(prims, opt);
+        let (nodes, order) = builder::build(prims.len(), |p| prims.bounds(p), opt);
         Bvh { prims, nodes, order }
     }
 

@@ -1,55 +1,119 @@
 //! The 8-wide tree built by collapsing the binary SAH tree: a node keeps opening its
 //! largest-area inner child until it has 8 children. Leaves are the binary tree's leaves.
+//!
+//! Nodes are stored in preorder (a node, then its children's subtrees in slot order). The top
+//! levels' subtrees collapse as parallel tasks into their own arrays, appended in slot order,
+//! so the layout is the sequential one whatever the thread count.
 
-use super::node::{Bvh8Node, EMPTY, leaf_ref};
 use super::Bvh8;
+use super::node::{Bvh8Node, EMPTY, LEAF_BIT, leaf_ref};
 use crate::accel::bvh2::BvhNode;
 use crate::accel::leaves::{Leaf, Leaves};
+use rayon::prelude::*;
+
+/// Levels of the 8-wide tree whose children's subtrees collapse as parallel tasks (up to 8 and
+/// 64 of them).
+const PARALLEL_LEVELS: u32 = 2;
+
+/// A node with no child yet: empty slots hold a box at +inf in every axis, which no finite ray
+/// enters.
+const NO_CHILDREN: Bvh8Node = Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] };
 
 impl Bvh8 {
     /// Collapses the binary tree `bin`, whose leaves encode their batches in `leaves`
-    /// ([`Leaf::of`]), into 8-wide nodes; leaves holding both kinds go to `leaves.mixed`.
-    pub fn from_binary(bin: &[BvhNode], leaves: &mut Leaves) -> Self {
-        let mut nodes = Vec::new();
+    /// ([`Leaf::of`]), into 8-wide nodes.
+    pub fn from_binary(bin: &[BvhNode], leaves: &Leaves) -> Self {
         if leaves.is_empty() {
-            return Bvh8 { nodes, root: EMPTY };
+            return Bvh8 { nodes: Vec::new(), root: EMPTY };
         }
         if bin[0].is_leaf() {
-            return Bvh8 { nodes, root: leaf_ref(Leaf::of(&bin[0]), leaves) };
+            return Bvh8 { nodes: Vec::new(), root: leaf_ref(Leaf::of(&bin[0]), leaves) };
         }
-        fn collapse(bin: &[BvhNode], root: usize, nodes: &mut Vec<Bvh8Node>, leaves: &mut Leaves) -> u32 {
-            let area = |i: usize| bin[i].aabb().area();
-            let mut kids: Vec<usize> = vec![bin[root].first as usize, bin[root].first as usize + 1];
-            while kids.len() < 8 {
-                // Open the inner child of largest surface area.
-                let Some((pos, _)) = kids
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, k)| !bin[**k].is_leaf())
-                    .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)))
-                else {
-                    break;
-                };
-                let k = kids.swap_remove(pos);
-                kids.push(bin[k].first as usize);
-                kids.push(bin[k].first as usize + 1);
-            }
-            let me = nodes.len();
-            // Empty slots: a box at +inf in every axis, which no finite ray enters.
-            nodes.push(Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] });
-            for (slot, &k) in kids.iter().enumerate() {
-                let b = &bin[k];
-                let child = if b.is_leaf() { leaf_ref(Leaf::of(b), leaves) } else { collapse(bin, k, nodes, leaves) };
-                let n = &mut nodes[me];
-                for a in 0..3 {
-                    n.lo[a][slot] = b.min[a];
-                    n.hi[a][slot] = b.max[a];
-                }
-                n.child[slot] = child;
-            }
-            me as u32
-        }
-        let root = collapse(bin, 0, &mut nodes, leaves);
-        Bvh8 { nodes, root }
+        Bvh8 { nodes: collapse(bin, 0, leaves, PARALLEL_LEVELS), root: 0 }
     }
+}
+
+/// The binary nodes that become the children of the 8-wide node made from binary node `root`,
+/// in slot order: its two children, then while fewer than 8, the inner one of largest surface
+/// area (the last of equal ones) replaced by its two children (moving the last slot into its
+/// place).
+fn open(bin: &[BvhNode], root: usize) -> ([usize; 8], usize) {
+    let area = |k: usize| bin[k].aabb().area();
+    let first = bin[root].first as usize;
+    let (mut kids, mut areas) = ([0usize; 8], [0.0f32; 8]);
+    (kids[0], kids[1]) = (first, first + 1);
+    (areas[0], areas[1]) = (area(first), area(first + 1));
+    let mut n = 2;
+    while n < 8 {
+        let mut pick: Option<usize> = None;
+        for i in 0..n {
+            if !bin[kids[i]].is_leaf() && pick.is_none_or(|p| areas[i].total_cmp(&areas[p]).is_ge()) {
+                pick = Some(i);
+            }
+        }
+        let Some(p) = pick else { break };
+        let k = bin[kids[p]].first as usize;
+        (kids[p], areas[p]) = (kids[n - 1], areas[n - 1]);
+        (kids[n - 1], areas[n - 1]) = (k, area(k));
+        (kids[n], areas[n]) = (k + 1, area(k + 1));
+        n += 1;
+    }
+    (kids, n)
+}
+
+/// Writes child `slot` of `node`: binary node `b`'s box and the reference `child`.
+fn set_child(node: &mut Bvh8Node, slot: usize, b: &BvhNode, child: u32) {
+    for a in 0..3 {
+        node.lo[a][slot] = b.min[a];
+        node.hi[a][slot] = b.max[a];
+    }
+    node.child[slot] = child;
+}
+
+/// The 8-wide subtree made from binary node `root` (an inner node), its root first and child
+/// indices relative to it; the children's subtrees in parallel for `levels` more levels.
+fn collapse(bin: &[BvhNode], root: usize, leaves: &Leaves, levels: u32) -> Vec<Bvh8Node> {
+    let mut nodes = Vec::new();
+    if levels == 0 {
+        collapse_into(bin, root, leaves, &mut nodes);
+        return nodes;
+    }
+    let (kids, n) = open(bin, root);
+    let subtrees: Vec<Option<Vec<Bvh8Node>>> = kids[..n]
+        .par_iter()
+        .map(|&k| (!bin[k].is_leaf()).then(|| collapse(bin, k, leaves, levels - 1)))
+        .collect();
+    nodes.push(NO_CHILDREN);
+    for (slot, (&k, sub)) in kids[..n].iter().zip(subtrees).enumerate() {
+        let child = match sub {
+            None => leaf_ref(Leaf::of(&bin[k]), leaves),
+            Some(sub) => {
+                let base = nodes.len() as u32;
+                nodes.extend(sub.into_iter().map(|mut c| {
+                    for r in &mut c.child {
+                        if *r != EMPTY && *r & LEAF_BIT == 0 {
+                            *r += base;
+                        }
+                    }
+                    c
+                }));
+                base
+            }
+        };
+        set_child(&mut nodes[0], slot, &bin[k], child);
+    }
+    nodes
+}
+
+/// [`collapse`] on one thread, appending to `nodes`: returns the new node's index.
+fn collapse_into(bin: &[BvhNode], root: usize, leaves: &Leaves, nodes: &mut Vec<Bvh8Node>) -> u32 {
+    let (kids, n) = open(bin, root);
+    let me = nodes.len();
+    nodes.push(NO_CHILDREN);
+    for (slot, &k) in kids[..n].iter().enumerate() {
+        let b = &bin[k];
+        let child = if b.is_leaf() { leaf_ref(Leaf::of(b), leaves) } else { collapse_into(bin, k, leaves, nodes) };
+        set_child(&mut nodes[me], slot, b, child);
+    }
+    me as u32
 }

@@ -11,14 +11,15 @@ pub(super) const SPHERES_ONLY: u32 = 1 << 30;
 pub(super) const MIXED: u32 = 1 << 29;
 pub(super) const INDEX: u32 = MIXED - 1;
 
-/// The child reference of `leaf`; a leaf of both kinds is added to `leaves.mixed`.
-pub(super) fn leaf_ref(leaf: Leaf, leaves: &mut Leaves) -> u32 {
+/// The child reference of `leaf`; a leaf of both kinds names its entry of `leaves.mixed`
+/// (which lists them in leaf order, so by increasing triangle batch).
+pub(super) fn leaf_ref(leaf: Leaf, leaves: &Leaves) -> u32 {
     match (leaf.triangles != NONE, leaf.spheres != NONE) {
         (true, false) => LEAF_BIT | leaf.triangles,
         (false, true) => LEAF_BIT | SPHERES_ONLY | leaf.spheres,
         _ => {
-            leaves.mixed.push(leaf);
-            LEAF_BIT | MIXED | (leaves.mixed.len() - 1) as u32
+            let i = leaves.mixed.binary_search_by_key(&leaf.triangles, |m| m.triangles);
+            LEAF_BIT | MIXED | i.expect("every leaf of both kinds is in the mixed table") as u32
         }
     }
 }

@@ -35,7 +35,7 @@ mod shadow;
 
 pub use memory::{QUEUE_CAPACITY, QueueMemory, arena_bound, shadow_queues};
 
-use crate::accel::{PacketBvh, PrimitiveSet};
+use crate::accel::{PacketBvh, ScenePrimitives};
 use crate::engine::RenderOptions;
 use crate::engine::tiles::TileQueue;
 use crate::film::tile_sink::TileSink;
@@ -58,7 +58,7 @@ const FROM_SECONDARY: u32 = 1 << 31;
 
 struct TileEngine<'a, 'b> {
     scene: &'a Scene,
-    prims: &'a PrimitiveSet,
+    prims: &'a ScenePrimitives<'a>,
     bvh: &'a PacketBvh,
     aa_weight: f32,
     capacity: usize,
@@ -139,7 +139,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// camera rays' queue now; deeper ones are made when a ray is spawned into them).
     fn new(
         scene: &'a Scene,
-        prims: &'a PrimitiveSet,
+        prims: &'a ScenePrimitives<'a>,
         bvh: &'a PacketBvh,
         capacity: usize,
         tile_pixels: usize,
@@ -196,7 +196,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 /// Renders `region` with the packet engine into `sink`.
 pub(super) fn render_region(
     scene: &Scene,
-    prims: &PrimitiveSet,
+    prims: &ScenePrimitives,
     bvh: &PacketBvh,
     region: Region,
     opts: &RenderOptions,

@@ -8,7 +8,7 @@
 
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
-use crate::accel::PrimitiveSet;
+use crate::accel::Primitives;
 use crate::film::framebuffer::to_fixed8;
 use crate::film::{Stage, TraceStats};
 use crate::geometry::vec3x8::{lane_mask, lanes_in};
@@ -70,7 +70,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
     /// time into the next depth's queue; the mirror ray, and every ray when self hits are
     /// counted, as the reference makes them.
     #[inline]
-    fn reflect(&mut self, prims: &PrimitiveSet, refl: &Reflection, stats: &mut TraceStats) {
+    fn reflect(&mut self, prims: &impl Primitives, refl: &Reflection, stats: &mut TraceStats) {
         if refl.n == 1 || refl.count_self_hits_of.is_some() {
             return refl.spawn(prims, self, stats);
         }

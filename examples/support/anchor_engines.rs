@@ -1,0 +1,253 @@
+//! The engines `examples/embree_anchor_rays.rs` times on the anchor's rays: the scalar BVH,
+//! the packet BVH (packets of 8, or one ray at a time), the packet BVH on rays sorted into
+//! Morton order, and the anchor's scene arrays read in place as octoray's primitives.
+
+use super::embree_spec::{SceneData, SpecRay};
+use glam::Vec3;
+use octoray::accel::primitives::TriangleEdges;
+use octoray::accel::{Aggregate, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
+use octoray::geometry::vec3x8::Vec3x8;
+use octoray::geometry::{HitPacket, Ray, RayPacket};
+use octoray::kernels::TriangleTest;
+use wide::f32x8;
+
+/// Rays per work item (the anchor's `--chunk` default).
+pub const CHUNK: usize = 4096;
+/// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
+pub const MISS: u32 = u32::MAX;
+
+/// One tracing engine. Both calls get a chunk of at most [`CHUNK`] consecutive rays (the
+/// chunk starts at a multiple of 8 in the set; only the set's last chunk may have a length
+/// that is not a multiple of 8) and must fill every output slot: t (+inf on a miss) and
+/// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
+/// `tnear < t < tfar` (Embree: `tnear <= t <= tfar`). Converting the [`SpecRay`]s into the
+/// engine's own ray type happens inside these calls: it is part of the timed region.
+pub trait Engine: Sync + Send {
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
+    /// Bytes of the acceleration structure and its primitive batches.
+    fn bytes(&self) -> usize;
+}
+
+#[inline]
+pub fn to_ray(r: &SpecRay) -> Ray {
+    Ray { origin: Vec3::new(r[0], r[1], r[2]), dir: Vec3::new(r[4], r[5], r[6]), tmin: r[3], tmax: r[7] }
+}
+
+/// `--engine scalar`: one ray at a time through the binary BVH.
+pub struct ScalarEngine<'a> {
+    pub bvh: Bvh<'a>,
+}
+
+impl Engine for ScalarEngine<'_> {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+            + self.bvh.prims.triangles.len() * std::mem::size_of::<TriangleEdges>()
+            + self.bvh.prims.spheres.len() * 16
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+            (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
+                Some(h) => (h.t, h.prim),
+                None => (f32::INFINITY, MISS),
+            };
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        for (r, o) in rays.iter().zip(occ) {
+            *o = self.bvh.occluded(&to_ray(r)) as u8;
+        }
+    }
+}
+
+/// `--engine packet`: packets of 8 consecutive rays through the packet BVH (hybrid: lanes
+/// finish alone once few stay active); `--engine single`: one ray at a time through the same
+/// packet BVH, each leaf's 8 primitives tested at once.
+pub struct PacketEngine {
+    pub bvh: PacketBvh,
+    pub single: bool,
+}
+
+impl Engine for PacketEngine {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        if self.single {
+            for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+                (*t, *p) = match self.bvh.intersect1(&to_ray(r)) {
+                    Some(h) => (h.t, h.prim),
+                    None => (f32::INFINITY, MISS),
+                };
+            }
+            return;
+        }
+        for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
+            let mut packet = packet_of(rs);
+            let mut hits = HitPacket::default();
+            self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+            let bits = hits.hit.to_bitmask();
+            let t = hits.hit.select(packet.tmax, f32x8::INFINITY).to_array();
+            ts.copy_from_slice(&t[..rs.len()]);
+            for (lane, p) in ps.iter_mut().enumerate() {
+                *p = if bits & (1 << lane) != 0 { hits.prim[lane] } else { MISS };
+            }
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        if self.single {
+            for (r, o) in rays.iter().zip(occ) {
+                *o = self.bvh.occluded1(&to_ray(r)) as u8;
+            }
+            return;
+        }
+        for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
+            let bits = self.bvh.occluded8(&mut packet_of(rs), Coherence::Auto);
+            for (lane, o) in os.iter_mut().enumerate() {
+                *o = (bits >> lane & 1) as u8;
+            }
+        }
+    }
+}
+
+/// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
+/// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
+#[inline]
+pub fn packet_of(rs: &[SpecRay]) -> RayPacket {
+    let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
+        return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
+    };
+    let c = transpose8(rows);
+    RayPacket::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
+}
+
+/// The columns of an 8×8 matrix given by rows.
+#[inline]
+pub fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
+    unsafe {
+        use std::arch::x86_64::*;
+        let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
+        let (a, b) = (_mm256_unpacklo_ps(row(0), row(1)), _mm256_unpackhi_ps(row(0), row(1)));
+        let (c, d) = (_mm256_unpacklo_ps(row(2), row(3)), _mm256_unpackhi_ps(row(2), row(3)));
+        let (e, f) = (_mm256_unpacklo_ps(row(4), row(5)), _mm256_unpackhi_ps(row(4), row(5)));
+        let (g, h) = (_mm256_unpacklo_ps(row(6), row(7)), _mm256_unpackhi_ps(row(6), row(7)));
+        let q = [
+            _mm256_shuffle_ps::<0x44>(a, c),
+            _mm256_shuffle_ps::<0xEE>(a, c),
+            _mm256_shuffle_ps::<0x44>(b, d),
+            _mm256_shuffle_ps::<0xEE>(b, d),
+            _mm256_shuffle_ps::<0x44>(e, g),
+            _mm256_shuffle_ps::<0xEE>(e, g),
+            _mm256_shuffle_ps::<0x44>(f, h),
+            _mm256_shuffle_ps::<0xEE>(f, h),
+        ];
+        let mut out = [[0.0f32; 8]; 8];
+        for k in 0..4 {
+            _mm256_storeu_ps(out[k].as_mut_ptr(), _mm256_permute2f128_ps::<0x20>(q[k], q[k + 4]));
+            _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
+        }
+        out.map(f32x8::from)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
+    }
+}
+
+/// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,
+/// then by the Morton code of the origin (in the scene's bounds), so that packets of
+/// scattered rays become coherent; the sort and the scatter back are timed with the tracing.
+pub struct SortedEngine {
+    pub inner: PacketEngine,
+    pub lo: Vec3,
+    pub scale: Vec3,
+}
+
+/// Spreads the low 10 bits of x to every third bit (for 30-bit Morton codes).
+pub fn spread10(mut x: u32) -> u32 {
+    x &= 0x3ff;
+    x = (x | (x << 16)) & 0x030000ff;
+    x = (x | (x << 8)) & 0x0300f00f;
+    x = (x | (x << 4)) & 0x030c30c3;
+    (x | (x << 2)) & 0x09249249
+}
+
+impl SortedEngine {
+    fn key(&self, r: &SpecRay) -> u64 {
+        let oct = ((r[4] < 0.0) as u64) | ((r[5] < 0.0) as u64) << 1 | ((r[6] < 0.0) as u64) << 2;
+        let q = |v: f32, lo: f32, s: f32| ((v - lo) * s).clamp(0.0, 1023.0) as u32;
+        let m = spread10(q(r[0], self.lo.x, self.scale.x))
+            | spread10(q(r[1], self.lo.y, self.scale.y)) << 1
+            | spread10(q(r[2], self.lo.z, self.scale.z)) << 2;
+        oct << 32 | m as u64
+    }
+    fn sorted(&self, rays: &[SpecRay]) -> (Vec<u32>, Vec<SpecRay>) {
+        let mut idx: Vec<(u64, u32)> = rays.iter().enumerate().map(|(i, r)| (self.key(r), i as u32)).collect();
+        idx.sort_unstable();
+        let order: Vec<u32> = idx.iter().map(|x| x.1).collect();
+        let sorted = order.iter().map(|&i| rays[i as usize]).collect();
+        (order, sorted)
+    }
+}
+
+impl Engine for SortedEngine {
+    fn bytes(&self) -> usize {
+        self.inner.bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut st = vec![0.0; rays.len()];
+        let mut sp = vec![0u32; rays.len()];
+        self.inner.intersect(&sorted, &mut st, &mut sp);
+        for (k, &i) in order.iter().enumerate() {
+            t[i as usize] = st[k];
+            prim[i as usize] = sp[k];
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut so = vec![0u8; rays.len()];
+        self.inner.occluded(&sorted, &mut so);
+        for (k, &i) in order.iter().enumerate() {
+            occ[i as usize] = so[k];
+        }
+    }
+}
+
+/// The scene's primitives for the engines: the anchor's arrays read in place (as Embree reads
+/// its shared buffers), and the scalar reference's copy only where a scalar engine runs.
+pub struct Prims<'a> {
+    pub mesh: AnchorMesh<'a>,
+    pub set: Option<PrimitiveSet>,
+}
+
+/// The anchor's scene arrays as octoray's primitives, without a copy.
+pub struct AnchorMesh<'a> {
+    pub sd: &'a SceneData,
+    pub test: TriangleTest,
+}
+
+impl Primitives for AnchorMesh<'_> {
+    fn sphere_count(&self) -> usize {
+        self.sd.spheres.len()
+    }
+    fn triangle_count(&self) -> usize {
+        self.sd.tris.len()
+    }
+    fn sphere(&self, i: usize) -> (Vec3, f32) {
+        let s = self.sd.spheres[i];
+        (Vec3::new(s[0], s[1], s[2]), s[3])
+    }
+    fn triangle(&self, j: usize) -> TriangleEdges {
+        let [a, b, c] = self.corners(j);
+        TriangleEdges { v0: a, e1: b - a, e2: c - a }
+    }
+    fn corners(&self, j: usize) -> [Vec3; 3] {
+        self.sd.tris[j].map(|i| Vec3::from(self.sd.verts[i as usize]))
+    }
+    fn triangle_test(&self) -> TriangleTest {
+        self.test
+    }
+}
