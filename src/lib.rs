@@ -86,7 +86,9 @@ pub mod cli;
 pub mod testutil;
 
 pub use accel::{BuildQuality, Coherence};
-pub use engine::{AccelKind, Engine, RenderOptions, RenderOutput, RenderStats, TileOrder, render, with_threads};
+pub use engine::{
+    AccelKind, AccelLayout, Engine, RenderOptions, RenderOutput, RenderStats, TileOrder, render, with_threads,
+};
 pub use error::{Error, Result};
 pub use film::{Framebuffer, RayCounts, Region, StageTimes, TraceStats};
 pub use formats::image_out::{read_image, write_image};

@@ -63,10 +63,24 @@ impl Default for BuildOptions {
 /// renderer builds; the rest is kept for measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PacketLayout {
+    /// How the leaves store their triangles.
+    pub leaves: LeafLayout,
     /// Keeps the binary tree the 8-wide one was collapsed from (32 bytes a node, about 10 a
     /// triangle), which [`PacketTree::Binary`] traverses; without it the binary tree is freed
     /// once collapsed.
     pub keep_binary: bool,
+}
+
+/// How the packet BVH's leaves store their triangles (both give the same hits: a packed leaf
+/// unpacks into the batch, bit for bit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LeafLayout {
+    /// One SoA batch of 8 triangles per leaf (328 bytes), ready for the kernels.
+    #[default]
+    Batches,
+    /// The leaf's distinct corners stored once and indexed by byte (about 24 bytes a triangle
+    /// of a mesh), unpacked into a batch each time a ray reaches the leaf.
+    Packed,
 }
 
 /// SAH cost of testing one 8-wide leaf batch, relative to a traversal step (PERF.md section 5).

@@ -10,10 +10,15 @@ use super::bvh2::BvhNode;
 use super::bvh8::frustum::PacketFrustum;
 use crate::geometry::{HitPacket, Ray, RayPacket};
 use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
-use crate::kernels::{SphereBatch, TriangleBatch};
+use crate::kernels::triangle_packed::unpack;
+use crate::kernels::{SphereBatch, TriangleBatch, TriangleTest};
 
 /// No batch of that kind.
 pub(crate) const NONE: u32 = u32::MAX;
+
+/// The largest triangle index (batch, or packed word offset) a leaf reference of the 8-wide
+/// tree holds (`bvh8::node`'s index bits).
+pub(crate) const LEAF_INDEX_LIMIT: usize = (1 << 29) - 1;
 
 /// The batches of one leaf (NONE where it has no primitive of that kind). In the binary tree a
 /// leaf node encodes them in its own fields ([`Leaf::of`]): `first` is the triangle batch,
@@ -37,10 +42,15 @@ impl Leaf {
     }
 }
 
-/// Every leaf's primitives.
+/// Every leaf's primitives. A leaf's triangles are a batch of `triangles` (the SoA layout,
+/// [`LeafLayout::Batches`](super::config::LeafLayout)), or packed in `packed` at a word offset
+/// ([`LeafLayout::Packed`](super::config::LeafLayout), `kernels::triangle_packed`): the
+/// triangle index of a [`Leaf`] is one or the other, and one of the two vectors is empty.
 #[derive(Debug, Clone, Default)]
 pub struct Leaves {
     pub triangles: Vec<TriangleBatch>,
+    /// The packed leaves, followed by `triangle_packed::PAD` spare words.
+    pub packed: Vec<u32>,
     pub spheres: Vec<SphereBatch>,
     /// The leaves that hold both kinds, which the 8-wide tree names by their index here.
     pub mixed: Vec<Leaf>,
@@ -51,14 +61,26 @@ pub struct Leaves {
 
 impl Leaves {
     pub fn is_empty(&self) -> bool {
-        self.triangles.is_empty() && self.spheres.is_empty()
+        self.triangles.is_empty() && self.packed.is_empty() && self.spheres.is_empty()
     }
 
-    /// Bytes of the batches and the mixed-leaf table.
+    /// Bytes of the batches, the packed leaves and the mixed-leaf table.
     pub fn memory_bytes(&self) -> usize {
         self.triangles.len() * std::mem::size_of::<TriangleBatch>()
+            + self.packed.len() * 4
             + self.spheres.len() * std::mem::size_of::<SphereBatch>()
             + self.mixed.len() * std::mem::size_of::<Leaf>()
+    }
+
+    /// Calls `f` with triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked.
+    #[inline(always)]
+    pub fn with_triangles<T>(&self, i: u32, f: impl FnOnce(&TriangleBatch) -> T) -> T {
+        if self.packed.is_empty() {
+            f(&self.triangles[i as usize])
+        } else {
+            let test = if self.watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
+            f(&unpack(&self.packed, i as usize, test))
+        }
     }
 
     /// The watertight test's per-ray shear of a packet, once per traversal (origins and
@@ -92,8 +114,7 @@ impl Leaves {
         if any_hit {
             let mut occ = hits.hit;
             if leaf.triangles != NONE {
-                let b = &self.triangles[leaf.triangles as usize];
-                b.occluded_packet_with(rays, &mut occ, sheared, triangles(b));
+                self.with_triangles(leaf.triangles, |b| b.occluded_packet_with(rays, &mut occ, sheared, triangles(b)));
             }
             if leaf.spheres != NONE {
                 let b = &self.spheres[leaf.spheres as usize];
@@ -102,8 +123,7 @@ impl Leaves {
             hits.hit = occ;
         } else {
             if leaf.triangles != NONE {
-                let b = &self.triangles[leaf.triangles as usize];
-                b.intersect_packet_with(rays, hits, sheared, triangles(b));
+                self.with_triangles(leaf.triangles, |b| b.intersect_packet_with(rays, hits, sheared, triangles(b)));
             }
             if leaf.spheres != NONE {
                 let b = &self.spheres[leaf.spheres as usize];
@@ -119,7 +139,7 @@ impl Leaves {
     pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
         if leaf.triangles != NONE
-            && let Some(h) = self.triangles[leaf.triangles as usize].intersect1(packet, sheared, tmax)
+            && let Some(h) = self.with_triangles(leaf.triangles, |b| b.intersect1(packet, sheared, tmax))
         {
             tmax = h.t;
             best = Some(h);
@@ -132,9 +152,14 @@ impl Leaves {
         best
     }
 
-    /// Starts loading triangle batch `i` (a hint: any index is safe).
+    /// Starts loading triangle leaf `i`: `lines` cache lines of its batch, or the 3 lines a
+    /// packed leaf mostly fits (a hint: any index is safe).
     #[inline(always)]
     pub fn prefetch_triangles(&self, i: u32, lines: usize) {
-        super::prefetch_lines(self.triangles.as_ptr().wrapping_add(i as usize), lines);
+        if self.packed.is_empty() {
+            super::prefetch_lines(self.triangles.as_ptr().wrapping_add(i as usize), lines);
+        } else {
+            super::prefetch_lines(self.packed.as_ptr().wrapping_add(i as usize), 3);
+        }
     }
 }

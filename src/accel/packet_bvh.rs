@@ -55,7 +55,7 @@ impl PacketBvh {
     pub fn build_layout(prims: &impl Primitives, opts: BuildOptions, layout: PacketLayout) -> Self {
         let opts = BuildOptions { max_leaf: opts.max_leaf.clamp(1, 8), ..opts };
         let (mut nodes, order) = bvh2::build(prims.len(), |p| prims.bounds(p), opts);
-        let leaves = build_leaves(prims, &mut nodes, &order);
+        let leaves = build_leaves(prims, &mut nodes, &order, layout.leaves);
         drop(order);
         let bvh8 = Bvh8::from_binary(&nodes, &leaves);
         let binary_nodes = nodes.len();

@@ -6,7 +6,8 @@ pub mod scalar;
 pub mod tiles;
 pub mod wavefront;
 
-use crate::accel::{PacketBvh, PrimitiveSet, ScenePrimitives};
+use crate::accel::config::{LeafLayout, PacketLayout};
+use crate::accel::{BuildOptions, PacketBvh, PrimitiveSet, ScenePrimitives};
 use crate::film::tile_sink::TileSink;
 use crate::film::{Framebuffer, Region, StageTimes, TraceStats};
 use crate::kernels::TriangleTest;
@@ -21,6 +22,35 @@ pub enum AccelKind {
     #[default]
     Bvh,
     BruteForce,
+}
+
+/// How the packet engine's acceleration structure stores its leaves (PERF.md section 5). Both
+/// give the same images, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AccelLayout {
+    /// Leaves of SoA batches of 8 triangles, ready for the SIMD kernels: the faster.
+    #[default]
+    Fast,
+    /// Leaves with their triangles' shared corners stored once (`LeafLayout::Packed`), unpacked
+    /// when a ray reaches them: about 60% of the memory, a little slower.
+    Compact,
+}
+
+impl AccelLayout {
+    pub fn name(self) -> &'static str {
+        match self {
+            AccelLayout::Fast => "fast",
+            AccelLayout::Compact => "compact",
+        }
+    }
+
+    pub(crate) fn packet_layout(self) -> PacketLayout {
+        let leaves = match self {
+            AccelLayout::Fast => LeafLayout::Batches,
+            AccelLayout::Compact => LeafLayout::Packed,
+        };
+        PacketLayout { leaves, keep_binary: false }
+    }
 }
 
 /// Which engine renders: the SIMD packet engine (default), the scalar reference, or the scalar
@@ -66,6 +96,8 @@ pub struct RenderOptions {
     pub queue_capacity: usize,
     /// Acceleration of the scalar engine (the packet engine always uses its packet BVH).
     pub accel: AccelKind,
+    /// Layout of the packet engine's packet BVH.
+    pub layout: AccelLayout,
     pub engine: Engine,
     /// Ray–triangle test of both engines' aggregates.
     pub triangle_test: TriangleTest,
@@ -80,6 +112,7 @@ impl Default for RenderOptions {
             tile_order: TileOrder::RowMajor,
             queue_capacity: wavefront::QUEUE_CAPACITY,
             accel: AccelKind::Bvh,
+            layout: AccelLayout::Fast,
             engine: Engine::Packet,
             triangle_test: TriangleTest::default(),
         }
@@ -139,7 +172,7 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
         Engine::Packet => {
             // The packet engine reads the triangles from the scene: no copy of them.
             let prims = ScenePrimitives::new(scene, opts.triangle_test);
-            let bvh = PacketBvh::build(&prims);
+            let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, opts.layout.packet_layout());
             stats.build_seconds = t0.elapsed().as_secs_f64();
             stats.bvh_nodes = bvh.binary_nodes();
             stats.bvh_bytes = bvh.memory_bytes();

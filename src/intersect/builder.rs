@@ -2,6 +2,7 @@
 
 use super::{Accel, GeometryKind, GeometryRange};
 use crate::accel::{BuildOptions, BuildQuality, MeshBuffers, PacketBvh, Primitives};
+use crate::engine::AccelLayout;
 use crate::kernels::TriangleTest;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -16,6 +17,7 @@ pub struct AccelBuilder {
     geometries: Vec<(GeometryKind, u32, u32)>,
     quality: BuildQuality,
     triangle_test: TriangleTest,
+    layout: AccelLayout,
 }
 
 impl AccelBuilder {
@@ -81,6 +83,13 @@ impl AccelBuilder {
         self
     }
 
+    /// The layout (default [`AccelLayout::Fast`]; [`AccelLayout::Compact`] stores about 60% of
+    /// the bytes and traces a little slower, with the same hits).
+    pub fn layout(mut self, layout: AccelLayout) -> Self {
+        self.layout = layout;
+        self
+    }
+
     /// The ray–triangle test (default [`TriangleTest::Watertight`]).
     pub fn triangle_test(mut self, test: TriangleTest) -> Self {
         self.triangle_test = test;
@@ -99,7 +108,7 @@ impl AccelBuilder {
     pub fn build(self) -> Accel {
         let n_spheres = self.buffers.spheres.len() as u32;
         let prims = MeshBuffers { test: self.triangle_test, ..self.buffers };
-        let bvh = PacketBvh::build_with(&prims, BuildOptions::packet(self.quality));
+        let bvh = PacketBvh::build_layout(&prims, BuildOptions::packet(self.quality), self.layout.packet_layout());
         // The structure numbers spheres first, then triangles.
         let geometries = self
             .geometries

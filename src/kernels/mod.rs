@@ -4,7 +4,9 @@
 //! * `sphere`: spheres (Ray Tracing Gems ch. 7), and [`SphereBatch`];
 //! * `triangle_moeller`: Möller–Trumbore;
 //! * `triangle_watertight`: Woop, Benthin and Wald's watertight test;
-//! * `triangle_batch`: [`TriangleBatch`], 8 triangles in the form either test needs.
+//! * `triangle_batch`: [`TriangleBatch`], 8 triangles in the form either test needs;
+//! * `triangle_packed`: up to 8 triangles with their shared corners stored once, unpacked
+//!   into a [`TriangleBatch`].
 //!
 //! Every 8-wide form performs the same IEEE operations in the same order as its scalar twin,
 //! lane by lane, so packet results equal scalar results bit for bit (the kernel tests check it).
@@ -12,6 +14,7 @@
 pub mod sphere;
 pub mod triangle_batch;
 pub mod triangle_moeller;
+pub mod triangle_packed;
 pub mod triangle_watertight;
 
 pub use sphere::SphereBatch;

@@ -4,8 +4,8 @@ use glam::Vec3;
 use octoray::accel::BuildOptions;
 
 /// The packet BVH with its binary tree kept, which [`PacketTree::Binary`] traverses.
-const KEEP_BINARY: PacketLayout = PacketLayout { keep_binary: true };
-use octoray::accel::config::{PacketCull, PacketLayout, PacketTree, TraversalConfig};
+const KEEP_BINARY: PacketLayout = PacketLayout { leaves: LeafLayout::Batches, keep_binary: true };
+use octoray::accel::config::{LeafLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, BruteForce, Bvh, Coherence, Hit, PacketBvh, PrimitiveSet};
 use octoray::geometry::HitPacket;
@@ -115,6 +115,42 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                         "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane} differs for {ray:?}"
                     ));
                 }
+            }
+        }
+    }
+    check_packed(prims, rays, &pbvh)
+}
+
+/// The packed leaves (`LeafLayout::Packed`) give the batches' hits bit for bit: one ray, and
+/// packets traced together and lane by lane, closest hits and occlusion.
+fn check_packed(prims: &PrimitiveSet, rays: &[Ray], batches: &PacketBvh) -> Result<(), String> {
+    let packed = PacketBvh::build_layout(
+        prims,
+        BuildOptions::PACKET,
+        PacketLayout { leaves: LeafLayout::Packed, ..KEEP_BINARY },
+    );
+    let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.prim, h.u.to_bits(), h.v.to_bits()));
+    for ray in rays {
+        if bits(packed.intersect1(ray)) != bits(batches.intersect1(ray))
+            || packed.occluded1(ray) != batches.occluded1(ray)
+        {
+            return Err(format!("packed leaves: one ray differs for {ray:?}"));
+        }
+    }
+    for chunk in rays.chunks(8) {
+        for coherence in [Coherence::Auto, Coherence::Coherent, Coherence::Incoherent] {
+            let trace = |bvh: &PacketBvh| {
+                let (mut r, mut h) = (RayPacket::from_rays(chunk), HitPacket::default());
+                bvh.intersect8(&mut r, &mut h, coherence);
+                let occluded = bvh.occluded8(&mut RayPacket::from_rays(chunk), coherence);
+                let lanes = (0..8).filter(|l| h.hit.to_bitmask() & (1 << l) != 0);
+                let hits: Vec<_> = lanes
+                    .map(|l| (l, r.tmax.as_array()[l].to_bits(), h.prim[l], h.u.as_array()[l].to_bits()))
+                    .collect();
+                (hits, occluded)
+            };
+            if trace(&packed) != trace(batches) {
+                return Err(format!("packed leaves: packet ({coherence:?}) differs for {chunk:?}"));
             }
         }
     }

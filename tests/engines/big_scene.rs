@@ -1,11 +1,11 @@
 //! A million-triangle mesh: the image is the same bit for bit whatever the build's thread
-//! count (the tree does not depend on it), and the packet engine's equals the scalar
-//! reference's. Rendered small, so the test stays quick.
+//! count (the tree does not depend on it) and the packet BVH's layout, and the packet engine's
+//! equals the scalar reference's. Rendered small, so the test stays quick.
 
 use glam::Vec3;
 use octoray::scene::{Light, Material};
 use octoray::testutil::{add_floor, add_uv_sphere, builder, material};
-use octoray::{Engine, RenderOptions, render};
+use octoray::{AccelLayout, Engine, RenderOptions, render};
 
 /// A UV sphere of 1000 slices × 501 stacks (10^6 triangles, smooth-shaded) over a reflective
 /// floor, with a mirror-like ball beside it, one point light; 48×36 pixels, aa 2.
@@ -27,19 +27,22 @@ fn million_triangles() -> octoray::scene::Scene {
 }
 
 #[test]
-fn million_triangles_render_identically_for_1_and_2_build_threads() {
+fn million_triangles_render_identically_for_1_and_2_build_threads_and_both_layouts() {
     let scene = million_triangles();
     assert_eq!(scene.triangles.len(), 1_000_002);
-    let run = |threads, engine| {
-        let opts = RenderOptions { threads: Some(threads), engine, ..Default::default() };
+    let run = |threads, engine, layout| {
+        let opts = RenderOptions { threads: Some(threads), engine, layout, ..Default::default() };
         render(&scene, &opts, &|_| {}).unwrap()
     };
-    let one = run(1, Engine::Packet);
-    let two = run(2, Engine::Packet);
+    let one = run(1, Engine::Packet, AccelLayout::Fast);
+    let two = run(2, Engine::Packet, AccelLayout::Fast);
     assert!(one.image == two.image, "the image built and rendered on 2 threads differs from 1 thread's");
     assert_eq!(one.stats.trace, two.stats.trace);
     assert_eq!((one.stats.bvh_nodes, one.stats.bvh_bytes), (two.stats.bvh_nodes, two.stats.bvh_bytes));
     assert!(one.stats.trace.rays.reflection > 1000, "the mesh and floor reflect: {:?}", one.stats.trace.rays);
-    let scalar = run(2, Engine::Scalar);
+    let scalar = run(2, Engine::Scalar, AccelLayout::Fast);
     assert!(one.image == scalar.image, "the packet engine's image differs from the scalar reference's");
+    let compact = run(2, Engine::Packet, AccelLayout::Compact);
+    assert!(one.image == compact.image, "the compact layout's image differs");
+    assert!(compact.stats.bvh_bytes * 10 < one.stats.bvh_bytes * 7, "compact is not smaller");
 }

@@ -2,10 +2,25 @@
 //! size, tile order, BVH or brute force; a region is exactly the crop of the full image.
 
 use octoray::testutil::showcase;
-use octoray::{AccelKind, Engine, Region, RenderOptions, TileOrder, render};
+use octoray::{AccelKind, AccelLayout, Engine, Region, RenderOptions, TileOrder, render};
 
 fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::RenderOutput {
     render(scene, &opts, &|_| {}).unwrap()
+}
+
+/// The compact layout (packed leaves) gives the fast layout's image, bit for bit, on the
+/// showcase and on random scenes.
+#[test]
+fn compact_layout_does_not_change_a_bit() {
+    let scenes =
+        [showcase(64, 48)].into_iter().chain((0..12).map(|seed| octoray::testutil::random_scene(seed, 40, 30)));
+    for (i, scene) in scenes.enumerate() {
+        let fast = run(&scene, RenderOptions { threads: Some(2), ..Default::default() });
+        let compact =
+            run(&scene, RenderOptions { threads: Some(2), layout: AccelLayout::Compact, ..Default::default() });
+        assert!(fast.image == compact.image, "scene {i}: the compact layout changed the image");
+        assert_eq!(fast.stats.trace, compact.stats.trace);
+    }
 }
 
 #[test]

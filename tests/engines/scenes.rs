@@ -165,5 +165,8 @@ fn scenes_render_small_finite_and_not_uniform() {
         if e.effects.gloss {
             assert!(out.stats.trace.rays.gloss > 0, "{}", e.file);
         }
+        let compact = RenderOptions { layout: octoray::AccelLayout::Compact, ..Default::default() };
+        let packed = render(&s, &compact, &|_| {}).unwrap();
+        assert!(packed.image == out.image, "{}: the compact layout changed the image", e.file);
     }
 }

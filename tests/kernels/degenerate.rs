@@ -55,7 +55,7 @@ fn kernels(test: TriangleTest, ray: &Ray, [a, b, c]: [Vec3; 3]) -> Option<(f32, 
 fn all_paths(prims: &PrimitiveSet, ray: &Ray) -> Option<Hit> {
     let want = BruteForce { prims }.intersect(ray);
     let bvh = Bvh::build(prims);
-    let layout = octoray::accel::config::PacketLayout { keep_binary: true };
+    let layout = octoray::accel::config::PacketLayout { keep_binary: true, ..Default::default() };
     let pbvh = PacketBvh::build_layout(prims, octoray::accel::BuildOptions::PACKET, layout);
     let mut got = vec![("scalar BVH", bvh.intersect(ray)), ("8-wide tree", pbvh.intersect1(ray))];
     got.push(("binary tree, single ray", pbvh.intersect1_binary(ray)));
