@@ -26,119 +26,70 @@ pub(super) fn partition(refs: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool) -
     (i, lb, rb)
 }
 
-/// One chunk's count of left references and the bounds of its two kinds.
-#[derive(Clone, Copy)]
-struct ChunkSides {
-    left: usize,
-    lb: Bounds,
-    rb: Bounds,
-}
-
 /// [`partition`] for large ranges, in parallel chunks of [`CHUNK`] references, in place.
 ///
-/// A first parallel pass counts and bounds each chunk's left and right references; their sum n_l
-/// is where the sides meet. The references on the wrong side (right ones before n_l, left ones
-/// from n_l on) are as many on each side; the k-th wrong one before n_l (counting up) swaps with
-/// the k-th wrong one from the end (counting down). Each task takes the wrong references of one
-/// chunk before n_l, and the slice after n_l that holds their partners: the slices are
-/// disjoint, so the tasks share nothing.
+/// First each chunk is partitioned on its own ([`partition`], in parallel), which also bounds
+/// its two sides: chunk c becomes its left references then its right ones. Their total n_l is
+/// where the sides meet. The references on the wrong side (the right ones of the chunks before
+/// n_l, the left ones of the chunks after) then form one run per chunk, as many on each side;
+/// the k-th wrong reference before n_l swaps with the k-th after it, counting up on both
+/// sides. The pairs form runs of consecutive references on both sides, swapped in parallel as
+/// disjoint slices. One pass over the range, then moves of only the wrong references.
 pub(super) fn partition_par(refs: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool + Sync) -> (usize, Bounds, Bounds) {
-    let sides: Vec<ChunkSides> = refs
-        .par_chunks(CHUNK)
-        .map(|c| {
-            let mut s = ChunkSides { left: 0, lb: Bounds::EMPTY, rb: Bounds::EMPTY };
-            for r in c {
-                if left(r) {
-                    s.left += 1;
-                    s.lb.add(r);
-                } else {
-                    s.rb.add(r);
-                }
-            }
-            s
-        })
-        .collect();
-    let nl: usize = sides.iter().map(|s| s.left).sum();
-    let lb = sides.iter().fold(Bounds::EMPTY, |b, s| b.merge(s.lb));
-    let rb = sides.iter().fold(Bounds::EMPTY, |b, s| b.merge(s.rb));
-    let (front, back) = refs.split_at_mut(nl);
-    // Wrong references per chunk of each side: right ones in the front's chunks (counting up),
-    // left ones in the back's chunks counted from the end. The back is cut at the whole
-    // range's chunk offsets, so its first chunk is short where n_l is not on one; only that
-    // chunk, which the first pass counted with the front's last, is counted again.
-    let (g, part) = (nl / CHUNK, nl % CHUNK);
-    let wrong_front: Vec<usize> = (0..front.len().div_ceil(CHUNK))
-        .map(|c| if c < g { CHUNK - sides[c].left } else { front[c * CHUNK..].iter().filter(|r| !left(r)).count() })
-        .collect();
-    let back_chunks: Vec<(usize, usize)> = (0..(part + back.len()).div_ceil(CHUNK))
-        .map(|b| ((b * CHUNK).saturating_sub(part), ((b + 1) * CHUNK - part).min(back.len())))
-        .collect();
-    let wrong_back: Vec<usize> = back_chunks
-        .iter()
-        .enumerate()
-        .map(|(b, &(s, e))| if b == 0 && part != 0 { back[s..e].iter().filter(|r| left(r)).count() } else { sides[g + b].left })
-        .collect();
-    debug_assert_eq!(wrong_front.iter().sum::<usize>(), wrong_back.iter().sum::<usize>());
-    // Position in `back` of the k-th wrong reference counted from the end.
-    let from_end = |k: usize| -> usize {
-        let mut seen = 0;
-        for (c, &(s, e)) in back_chunks.iter().enumerate().rev() {
-            if seen + wrong_back[c] > k {
-                let mut skip = k - seen;
-                for i in (s..e).rev() {
-                    if left(&back[i]) {
-                        if skip == 0 {
-                            return i;
-                        }
-                        skip -= 1;
-                    }
-                }
-            }
-            seen += wrong_back[c];
+    let sides: Vec<(usize, Bounds, Bounds)> = refs.par_chunks_mut(CHUNK).map(|c| partition(c, &left)).collect();
+    let nl: usize = sides.iter().map(|s| s.0).sum();
+    let lb = sides.iter().fold(Bounds::EMPTY, |b, s| b.merge(s.1));
+    let rb = sides.iter().fold(Bounds::EMPTY, |b, s| b.merge(s.2));
+    // The wrong runs, as (start, end) positions: right references before n_l, left ones after.
+    let mut front_runs = Vec::new();
+    let mut back_runs = Vec::new();
+    for (c, &(l, _, _)) in sides.iter().enumerate() {
+        let (start, end) = (c * CHUNK, (c * CHUNK + CHUNK).min(refs.len()));
+        let split = start + l;
+        if split < nl {
+            front_runs.push((split, end.min(nl)));
         }
-        unreachable!("as many wrong references after the meeting point as before it")
-    };
-    // Each front chunk's first rank, and the span of `back` its partners lie in.
-    let first: Vec<usize> = wrong_front
-        .iter()
-        .scan(0, |k, &w| {
-            *k += w;
-            Some(*k - w)
-        })
-        .collect();
-    let spans: Vec<(usize, usize)> = first
-        .par_iter()
-        .zip(&wrong_front)
-        .map(|(&k, &w)| if w == 0 { (0, 0) } else { (from_end(k + w - 1), from_end(k) + 1) })
-        .collect();
-    // Cut `back` into the spans: front chunk c's span lies above chunk c + 1's.
-    let mut rest = back;
-    let mut rest_start = 0;
-    let mut cut_spans: Vec<Option<&mut [PrimRef]>> = Vec::with_capacity(spans.len());
-    for &(s, e) in spans.iter().rev() {
-        if s == e {
-            cut_spans.push(None);
-            continue;
+        if split > nl {
+            back_runs.push((start.max(nl), split));
         }
-        let (_, tail) = rest.split_at_mut(s - rest_start);
-        let (span, tail) = tail.split_at_mut(e - s);
-        cut_spans.push(Some(span));
-        rest = tail;
-        rest_start = e;
     }
-    cut_spans.reverse();
-    front.par_chunks_mut(CHUNK).zip(cut_spans).for_each(|(chunk, span)| {
-        let Some(span) = span else { return };
-        let mut j = span.len();
-        for r in chunk.iter_mut().filter(|r| !left(r)) {
-            // The next partner down the span (every left reference in it is one).
-            j -= 1;
-            while !left(&span[j]) {
-                j -= 1;
-            }
-            std::mem::swap(r, &mut span[j]);
-        }
-    });
+    // Pair them up: runs of equal length, in position order on both sides.
+    let mut pairs = Vec::new();
+    let (mut i, mut j) = (0, 0);
+    let (mut f, mut b) = (front_runs.first().copied(), back_runs.first().copied());
+    while let (Some((fs, fe)), Some((bs, be))) = (f, b) {
+        let len = (fe - fs).min(be - bs);
+        pairs.push((fs, bs, len));
+        f = if fs + len < fe {
+            Some((fs + len, fe))
+        } else {
+            i += 1;
+            front_runs.get(i).copied()
+        };
+        b = if bs + len < be {
+            Some((bs + len, be))
+        } else {
+            j += 1;
+            back_runs.get(j).copied()
+        };
+    }
+    debug_assert!(f.is_none() && b.is_none(), "as many wrong references on each side");
+    // Disjoint slices of both sides, cut in position order.
+    let (mut front, mut back) = refs.split_at_mut(nl);
+    let (mut fat, mut bat) = (0, nl);
+    let mut slices = Vec::with_capacity(pairs.len());
+    for &(fs, bs, len) in &pairs {
+        let (_, rest) = std::mem::take(&mut front).split_at_mut(fs - fat);
+        let (x, rest) = rest.split_at_mut(len);
+        front = rest;
+        fat = fs + len;
+        let (_, rest) = std::mem::take(&mut back).split_at_mut(bs - bat);
+        let (y, rest) = rest.split_at_mut(len);
+        back = rest;
+        bat = bs + len;
+        slices.push((x, y));
+    }
+    slices.into_par_iter().for_each(|(x, y)| x.swap_with_slice(y));
     (nl, lb, rb)
 }
 
