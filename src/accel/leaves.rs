@@ -64,12 +64,12 @@ impl Leaves {
         self.triangles.is_empty() && self.packed.is_empty() && self.spheres.is_empty()
     }
 
-    /// Bytes of the batches, the packed leaves and the mixed-leaf table.
+    /// Bytes allocated for the batches, the packed leaves and the mixed-leaf table.
     pub fn memory_bytes(&self) -> usize {
-        self.triangles.len() * std::mem::size_of::<TriangleBatch>()
-            + self.packed.len() * 4
-            + self.spheres.len() * std::mem::size_of::<SphereBatch>()
-            + self.mixed.len() * std::mem::size_of::<Leaf>()
+        self.triangles.capacity() * std::mem::size_of::<TriangleBatch>()
+            + self.packed.capacity() * 4
+            + self.spheres.capacity() * std::mem::size_of::<SphereBatch>()
+            + self.mixed.capacity() * std::mem::size_of::<Leaf>()
     }
 
     /// Calls `f` with triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked.

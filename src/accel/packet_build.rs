@@ -105,6 +105,7 @@ pub(super) fn build_leaves<P: Primitives>(prims: &P, nodes: &mut [BvhNode], orde
     for (&k, leaf) in leaf_nodes.iter().zip(&encoded) {
         leaf.encode(&mut nodes[k as usize]);
     }
+    leaves.mixed.shrink_to_fit();
     leaves
 }
 

@@ -88,10 +88,10 @@ impl PacketBvh {
         &self.config
     }
 
-    /// Bytes of what the structure keeps: the 8-wide nodes, the leaf batches, and the binary
-    /// nodes where they are kept.
+    /// Bytes of what the structure keeps, as allocated: the 8-wide nodes, the leaves, and the
+    /// binary nodes where they are kept (tested against the allocator's count).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<BvhNode>() + self.leaves.memory_bytes() + self.bvh8.memory_bytes()
+        self.nodes.capacity() * std::mem::size_of::<BvhNode>() + self.leaves.memory_bytes() + self.bvh8.memory_bytes()
     }
 
     /// Nodes the binary tree had (kept or not).

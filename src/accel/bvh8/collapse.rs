@@ -29,7 +29,9 @@ impl Bvh8 {
         if bin[0].is_leaf() {
             return Bvh8 { nodes: Vec::new(), root: leaf_ref(Leaf::of(&bin[0]), leaves) };
         }
-        Bvh8 { nodes: collapse(bin, 0, leaves, PARALLEL_LEVELS), root: 0 }
+        let mut nodes = collapse(bin, 0, leaves, PARALLEL_LEVELS);
+        nodes.shrink_to_fit();
+        Bvh8 { nodes, root: 0 }
     }
 }
 

@@ -32,8 +32,9 @@ pub struct Bvh8 {
 }
 
 impl Bvh8 {
+    /// Bytes allocated for the nodes.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Bvh8Node>()
+        self.nodes.capacity() * std::mem::size_of::<Bvh8Node>()
     }
 
     /// A tree that is one leaf: its primitives meet the lanes straight away, without the
