@@ -1,12 +1,45 @@
 //! `octoray info SCENE`.
 
+use crate::AccelLayout;
+use crate::accel::{BuildOptions, PacketBvh, ScenePrimitives};
 use crate::formats::load_scene;
-use crate::scene::{Light, TextureMode};
+use crate::kernels::TriangleTest;
+use crate::scene::{Light, Scene, TextureMode};
 use std::path::Path;
 use std::process::ExitCode;
+use std::time::Instant;
 
 fn v3(v: glam::Vec3) -> String {
     format!("({}, {}, {})", v.x, v.y, v.z)
+}
+
+/// The geometry's sizes, and the packet engine's acceleration structure in each layout, built
+/// here to measure it (its leaves depend on the tree).
+fn print_memory(scene: &Scene) {
+    let g = scene.geometry_sizes();
+    let mb = |b: usize| b as f64 * 1e-6;
+    println!(
+        "geometry    {} triangles, {} positions, {} normals, {} uvs, {} spheres: {:.1} MB",
+        g.triangles,
+        g.positions,
+        g.normals,
+        g.uvs,
+        g.spheres,
+        mb(g.bytes)
+    );
+    let prims = ScenePrimitives::new(scene, TriangleTest::default());
+    for layout in [AccelLayout::Fast, AccelLayout::Compact] {
+        let t0 = Instant::now();
+        let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout.packet_layout());
+        let bytes = bvh.memory_bytes();
+        println!(
+            "accel       {:<8} {:.1} MB, {:.1} bytes a primitive (packet BVH, built in {:.2} s)",
+            layout.name(),
+            mb(bytes),
+            bytes as f64 / scene.primitive_count() as f64,
+            t0.elapsed().as_secs_f64()
+        );
+    }
 }
 
 pub fn run(path: &Path) -> crate::Result<ExitCode> {
@@ -36,6 +69,7 @@ pub fn run(path: &Path) -> crate::Result<ExitCode> {
     let (lo, hi) = scene.bounds();
     if scene.primitive_count() > 0 {
         println!("bounds      {} .. {}", v3(lo), v3(hi));
+        print_memory(&scene);
     }
     println!("lights      {}", scene.lights.len());
     for l in &scene.lights {

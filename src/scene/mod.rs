@@ -53,6 +53,18 @@ impl Default for RenderSettings {
     }
 }
 
+/// A scene's geometry: spheres, triangles (each its vertex, normal and UV indices and its
+/// material) and the vertex pool's positions, normals and UVs, and their bytes in all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct GeometrySizes {
+    pub spheres: usize,
+    pub triangles: usize,
+    pub positions: usize,
+    pub normals: usize,
+    pub uvs: usize,
+    pub bytes: usize,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The file the scene came from (for messages).
@@ -90,6 +102,24 @@ impl Scene {
             used[t.material as usize] = true;
         }
         used
+    }
+
+    /// The geometry the scene holds, counted and in bytes: what any acceleration structure
+    /// comes on top of.
+    pub fn geometry_sizes(&self) -> GeometrySizes {
+        let v = &self.vertices;
+        let bytes = self.spheres.len() * std::mem::size_of::<Sphere>()
+            + self.triangles.len() * std::mem::size_of::<Triangle>()
+            + (v.positions.len() + v.normals.len()) * std::mem::size_of::<Vec3>()
+            + v.uvs.len() * std::mem::size_of::<Vec2>();
+        GeometrySizes {
+            spheres: self.spheres.len(),
+            triangles: self.triangles.len(),
+            positions: v.positions.len(),
+            normals: v.normals.len(),
+            uvs: v.uvs.len(),
+            bytes,
+        }
     }
 
     /// Axis-aligned bounds of all primitives (min, max); an empty scene gives (+inf, -inf).

@@ -54,6 +54,11 @@ fn render_writes_png_and_stats() {
     }
     assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
     assert_eq!(s["triangle_test"], "watertight");
+    assert_eq!(s["geometry"]["triangles"], 2);
+    assert_eq!(s["geometry"]["bytes"], 2 * 40 + 4 * 12 + 20);
+    assert_eq!(s["bvh"]["layout"], "fast");
+    let b = s["bvh"]["bytes"].as_f64().unwrap();
+    assert!(b > 0.0 && s["bvh"]["bytes_per_primitive"].as_f64().unwrap() == b / 3.0);
     assert!(leftovers(dir.path()).is_empty());
     #[cfg(unix)]
     {
@@ -179,6 +184,10 @@ fn info_lists_scene_contents_and_effects() {
     assert!(t.contains("lights      1"), "{t}");
     assert!(t.contains("effects     reflection spheres triangles"), "{t}");
     assert!(t.contains("bounds"), "{t}");
+    // The geometry (2 triangles of 40 bytes, 4 corners of 12, a sphere of 20) and the packet
+    // BVH's memory in both layouts.
+    assert!(t.contains("geometry    2 triangles, 4 positions, 0 normals, 0 uvs, 1 spheres: 0.0 MB"), "{t}");
+    assert!(t.contains("accel       fast ") && t.contains("accel       compact "), "{t}");
 }
 
 #[test]

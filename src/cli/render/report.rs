@@ -62,7 +62,11 @@ impl Report<'_> {
             },
             "stage_seconds": stage_json(&st.stages),
             "mrays_per_second": st.mrays_per_second(),
-            "bvh": { "nodes": st.bvh_nodes, "bytes": st.bvh_bytes },
+            "bvh": {
+                "nodes": st.bvh_nodes, "bytes": st.bvh_bytes, "layout": self.opts.layout.name(),
+                "bytes_per_primitive": st.bvh_bytes as f64 / scene.primitive_count().max(1) as f64,
+            },
+            "geometry": scene.geometry_sizes(),
             "queues": {
                 "peak_rays": st.queues.peak_queue_rays,
                 "arena_bytes": st.queues.arena_bytes,
