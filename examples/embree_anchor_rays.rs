@@ -42,7 +42,7 @@ use anchor_results::{Out, checksum, compare, median, peak_rss_kb, read_ref_hits,
 use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
-use octoray::accel::config::{LeafLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
+use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray::accel::{BuildOptions, Bvh, PacketBvh, PrimitiveSet, Primitives};
 use octoray::kernels::TriangleTest;
 use std::path::PathBuf;
@@ -78,7 +78,8 @@ struct Args {
     #[arg(long)]
     build_only: bool,
     /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | sorted;
-    /// a packet engine + "+packed" packs its leaves (LeafLayout::Packed).
+    /// a packet engine + "+packed" packs its leaves (LeafLayout::Packed), + "+quantised" quantises
+    /// its nodes (NodeLayout::Quantised), + "+compact" both.
     #[arg(long, default_value = "scalar")]
     engine: String,
     /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a
@@ -113,15 +114,23 @@ struct Args {
 /// times).
 fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
     let prims = &all.mesh;
-    // A packet engine's name + "+packed": its leaves packed (LeafLayout::Packed).
-    let (name, leaves) = match name.strip_suffix("+packed") {
-        Some(n) => (n, LeafLayout::Packed),
-        None => (name, LeafLayout::Batches),
-    };
+    // A packet engine's name + "+packed": its leaves packed (LeafLayout::Packed); +quantised:
+    // its nodes quantised (NodeLayout::Quantised); +compact: both (AccelLayout::Compact).
+    let mut parts = name.split('+');
+    let name = parts.next().unwrap_or_default();
+    let (mut leaves, mut nodes) = (LeafLayout::Batches, NodeLayout::Exact);
+    for p in parts {
+        match p {
+            "packed" => leaves = LeafLayout::Packed,
+            "quantised" => nodes = NodeLayout::Quantised,
+            "compact" => (leaves, nodes) = (LeafLayout::Packed, NodeLayout::Quantised),
+            _ => return Err(format!("unknown engine option +{p} (+packed, +quantised, +compact)")),
+        }
+    }
     let packet_bvh = |config: TraversalConfig| {
         let max_leaf = args.max_leaf.map_or(BuildOptions::PACKET.max_leaf, |n| n as usize);
         // The binary tree is kept only where the engine traverses it.
-        let layout = PacketLayout { leaves, keep_binary: config.packet_tree == PacketTree::Binary };
+        let layout = PacketLayout { leaves, nodes, keep_binary: config.packet_tree == PacketTree::Binary };
         let mut bvh = PacketBvh::build_layout(prims, BuildOptions { max_leaf, ..BuildOptions::PACKET }, layout);
         let single_ray_threshold = args.single_below.unwrap_or(config.single_ray_threshold);
         bvh.set_config(TraversalConfig { single_ray_threshold, ..config });
@@ -154,7 +163,7 @@ fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dyn En
             }))
         }
         _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted; each but scalar also + \"+packed\")"
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted; each but scalar also +packed, +quantised or +compact)"
         )),
     }
 }

@@ -65,10 +65,24 @@ impl Default for BuildOptions {
 pub struct PacketLayout {
     /// How the leaves store their triangles.
     pub leaves: LeafLayout,
+    /// How the 8-wide nodes store their child boxes.
+    pub nodes: NodeLayout,
     /// Keeps the binary tree the 8-wide one was collapsed from (32 bytes a node, about 10 a
     /// triangle), which [`PacketTree::Binary`] traverses; without it the binary tree is freed
     /// once collapsed.
     pub keep_binary: bool,
+}
+
+/// How the 8-wide nodes store their children's boxes (both give the same hits: a quantised box
+/// contains the exact one, so the traversals meet the same leaves, and some more).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NodeLayout {
+    /// f32 planes: 224 bytes a node.
+    #[default]
+    Exact,
+    /// A byte per plane relative to the node's box, rounded outward: 128 bytes a node, the
+    /// planes decoded when a ray visits it.
+    Quantised,
 }
 
 /// How the packet BVH's leaves store their triangles (both give the same hits: a packed leaf

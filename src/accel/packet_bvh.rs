@@ -18,7 +18,8 @@ use super::bvh2::packet8::{intersect1 as binary_intersect1, traverse_packet8};
 use super::bvh2::{self, BvhNode};
 use super::bvh8::Bvh8;
 use super::config::{
-    BUNDLE_COS, BuildOptions, Coherence, PacketLayout, PacketTree, SCATTERED_SHADOW_COS, TraversalConfig,
+    BUNDLE_COS, BuildOptions, Coherence, NodeLayout, PacketLayout, PacketTree, SCATTERED_SHADOW_COS,
+    TraversalConfig,
 };
 use super::leaves::Leaves;
 use super::packet_build::build_leaves;
@@ -57,7 +58,10 @@ impl PacketBvh {
         let (mut nodes, order) = bvh2::build(prims.len(), |p| prims.bounds(p), opts);
         let leaves = build_leaves(prims, &mut nodes, &order, layout.leaves);
         drop(order);
-        let bvh8 = Bvh8::from_binary(&nodes, &leaves);
+        let mut bvh8 = Bvh8::from_binary(&nodes, &leaves);
+        if layout.nodes == NodeLayout::Quantised {
+            bvh8 = bvh8.quantise();
+        }
         let binary_nodes = nodes.len();
         if !layout.keep_binary {
             nodes = Vec::new();
@@ -156,7 +160,7 @@ impl PacketBvh {
     /// line: the common path stays as it was.)
     #[inline(never)]
     fn trace8_scattered(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
-        if self.bvh8.nodes.len() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
+        if self.bvh8.node_count() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
             self.trace8(rays, hits, any_hit, Coherence::Auto);
         } else {
             self.each_lane_alone(rays, hits, any_hit);

@@ -6,7 +6,7 @@ pub mod scalar;
 pub mod tiles;
 pub mod wavefront;
 
-use crate::accel::config::{LeafLayout, PacketLayout};
+use crate::accel::config::{LeafLayout, NodeLayout, PacketLayout};
 use crate::accel::{BuildOptions, PacketBvh, PrimitiveSet, ScenePrimitives};
 use crate::film::tile_sink::TileSink;
 use crate::film::{Framebuffer, Region, StageTimes, TraceStats};
@@ -32,7 +32,8 @@ pub enum AccelLayout {
     #[default]
     Fast,
     /// Leaves with their triangles' shared corners stored once (`LeafLayout::Packed`), unpacked
-    /// when a ray reaches them: about 60% of the memory, a little slower.
+    /// when a ray reaches them, and 8-wide nodes with their child boxes quantised to bytes
+    /// (`NodeLayout::Quantised`): about 55% of the memory, a little slower.
     Compact,
 }
 
@@ -45,11 +46,12 @@ impl AccelLayout {
     }
 
     pub(crate) fn packet_layout(self) -> PacketLayout {
-        let leaves = match self {
-            AccelLayout::Fast => LeafLayout::Batches,
-            AccelLayout::Compact => LeafLayout::Packed,
-        };
-        PacketLayout { leaves, keep_binary: false }
+        match self {
+            AccelLayout::Fast => PacketLayout::default(),
+            AccelLayout::Compact => {
+                PacketLayout { leaves: LeafLayout::Packed, nodes: NodeLayout::Quantised, keep_binary: false }
+            }
+        }
     }
 }
 

@@ -4,8 +4,9 @@ use glam::Vec3;
 use octoray::accel::BuildOptions;
 
 /// The packet BVH with its binary tree kept, which [`PacketTree::Binary`] traverses.
-const KEEP_BINARY: PacketLayout = PacketLayout { leaves: LeafLayout::Batches, keep_binary: true };
-use octoray::accel::config::{LeafLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
+const KEEP_BINARY: PacketLayout =
+    PacketLayout { leaves: LeafLayout::Batches, nodes: NodeLayout::Exact, keep_binary: true };
+use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, BruteForce, Bvh, Coherence, Hit, PacketBvh, PrimitiveSet};
 use octoray::geometry::HitPacket;
@@ -121,20 +122,43 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
     check_packed(prims, rays, &pbvh)
 }
 
-/// The packed leaves (`LeafLayout::Packed`) give the batches' hits bit for bit: one ray, and
-/// packets traced together and lane by lane, closest hits and occlusion.
+/// The packed leaves (`LeafLayout::Packed`) and the quantised nodes (`NodeLayout::Quantised`)
+/// give the batches' and exact nodes' hits bit for bit: one ray, and packets traced together
+/// and lane by lane, closest hits and occlusion.
 fn check_packed(prims: &PrimitiveSet, rays: &[Ray], batches: &PacketBvh) -> Result<(), String> {
-    let packed = PacketBvh::build_layout(
-        prims,
-        BuildOptions::PACKET,
-        PacketLayout { leaves: LeafLayout::Packed, ..KEEP_BINARY },
-    );
-    let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.prim, h.u.to_bits(), h.v.to_bits()));
+    for (leaves, nodes) in [
+        (LeafLayout::Packed, NodeLayout::Exact),
+        (LeafLayout::Batches, NodeLayout::Quantised),
+        (LeafLayout::Packed, NodeLayout::Quantised),
+    ] {
+        let layout = PacketLayout { leaves, nodes, keep_binary: false };
+        check_layout(prims, rays, batches, &PacketBvh::build_layout(prims, BuildOptions::PACKET, layout), nodes)
+            .map_err(|e| format!("{layout:?}: {e}"))?;
+    }
+    Ok(())
+}
+
+/// `other`'s hits against `batches`' (exact nodes, batches): bit for bit with exact nodes (the
+/// same leaves in the same order); with quantised nodes the same t, u, v, where the primitive may
+/// differ only in a confirmed tie (the looser boxes may change the order leaves are met in).
+fn check_layout(
+    prims: &PrimitiveSet,
+    rays: &[Ray],
+    batches: &PacketBvh,
+    other: &PacketBvh,
+    nodes: NodeLayout,
+) -> Result<(), String> {
+    let compare = |ray: &Ray, a: Option<Hit>, b: Option<Hit>| match nodes {
+        NodeLayout::Exact => {
+            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.prim, h.u.to_bits(), h.v.to_bits()));
+            if bits(a) == bits(b) { Ok(()) } else { Err(format!("{a:?} vs {b:?}")) }
+        }
+        NodeLayout::Quantised => same_hit(prims, ray, a, b),
+    };
     for ray in rays {
-        if bits(packed.intersect1(ray)) != bits(batches.intersect1(ray))
-            || packed.occluded1(ray) != batches.occluded1(ray)
-        {
-            return Err(format!("packed leaves: one ray differs for {ray:?}"));
+        compare(ray, other.intersect1(ray), batches.intersect1(ray)).map_err(|e| format!("one ray {ray:?}: {e}"))?;
+        if other.occluded1(ray) != batches.occluded1(ray) {
+            return Err(format!("one ray's occlusion differs for {ray:?}"));
         }
     }
     for chunk in rays.chunks(8) {
@@ -143,14 +167,24 @@ fn check_packed(prims: &PrimitiveSet, rays: &[Ray], batches: &PacketBvh) -> Resu
                 let (mut r, mut h) = (RayPacket::from_rays(chunk), HitPacket::default());
                 bvh.intersect8(&mut r, &mut h, coherence);
                 let occluded = bvh.occluded8(&mut RayPacket::from_rays(chunk), coherence);
-                let lanes = (0..8).filter(|l| h.hit.to_bitmask() & (1 << l) != 0);
-                let hits: Vec<_> = lanes
-                    .map(|l| (l, r.tmax.as_array()[l].to_bits(), h.prim[l], h.u.as_array()[l].to_bits()))
+                let hits: Vec<Option<Hit>> = (0..chunk.len())
+                    .map(|l| {
+                        (h.hit.to_bitmask() & (1 << l) != 0).then(|| Hit {
+                            t: r.tmax.as_array()[l],
+                            prim: h.prim[l],
+                            u: h.u.as_array()[l],
+                            v: h.v.as_array()[l],
+                        })
+                    })
                     .collect();
                 (hits, occluded)
             };
-            if trace(&packed) != trace(batches) {
-                return Err(format!("packed leaves: packet ({coherence:?}) differs for {chunk:?}"));
+            let ((a, occ_a), (b, occ_b)) = (trace(other), trace(batches));
+            if occ_a != occ_b {
+                return Err(format!("packet ({coherence:?}) occlusion {occ_a:#b} vs {occ_b:#b} for {chunk:?}"));
+            }
+            for (l, ray) in chunk.iter().enumerate() {
+                compare(ray, a[l], b[l]).map_err(|e| format!("packet ({coherence:?}) lane {l}: {e}"))?;
             }
         }
     }

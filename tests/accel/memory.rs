@@ -4,7 +4,7 @@
 //! returns is the structure.
 
 use glam::Vec3;
-use octoray::accel::config::{LeafLayout, PacketLayout};
+use octoray::accel::config::{LeafLayout, NodeLayout, PacketLayout};
 use octoray::accel::{BuildOptions, PacketBvh, PrimitiveSet, ScenePrimitives};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -63,13 +63,13 @@ fn memory_bytes_is_what_the_structure_holds() {
     let in_place = ScenePrimitives::new(scene, copy.triangle_test);
     let mut checked = 0;
     for leaves in [LeafLayout::Batches, LeafLayout::Packed] {
-        for keep_binary in [false, true] {
-            let layout = PacketLayout { leaves, keep_binary };
+        for (nodes, keep_binary) in [(NodeLayout::Exact, false), (NodeLayout::Quantised, true)] {
+            let layout = PacketLayout { leaves, nodes, keep_binary };
             let (held, bvh) = built(|| PacketBvh::build_layout(&in_place, BuildOptions::PACKET, layout));
             assert_eq!(held, bvh.memory_bytes() as isize, "{layout:?}");
             let (held, bvh) = built(|| PacketBvh::build_layout(&copy, BuildOptions::PACKET, layout));
             assert_eq!(held, bvh.memory_bytes() as isize, "{layout:?}, from the copy");
-            assert!(!bvh.leaves().mixed.is_empty() && bvh.bvh8().nodes.len() > 100);
+            assert!(!bvh.leaves().mixed.is_empty() && bvh.bvh8().node_count() > 100);
             checked += 1;
         }
     }

@@ -38,7 +38,8 @@
 
 use super::Bvh8;
 use super::frustum::PacketFrustum;
-use super::node::{Bvh8Node, EMPTY, LEAF_BIT, leaf_of};
+use super::node::{EMPTY, LEAF_BIT, leaf_of};
+use super::quantised::NodeRef;
 use super::traversal1::sort_farthest_first;
 use super::traversal8::{SlabRays8, child_interval8};
 use crate::accel::config::TraversalConfig;
@@ -57,7 +58,7 @@ const HAND_OVER_AFTER: u32 = 8;
 
 /// Whether some lane's own slab test enters child `i`'s box.
 #[inline]
-fn lanes_enter(n: &Bvh8Node, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
+fn lanes_enter(n: NodeRef, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
     let (enter, exit) = child_interval8::<false>(n, i, rays, &SlabRays8::new(rays), neg);
     enter.simd_le(exit).any()
 }
@@ -111,8 +112,8 @@ impl Bvh8 {
                 frustum.update_tmax(rays, start);
                 continue;
             }
-            let n = &self.nodes[r as usize];
-            let (mut bits, enter) = frustum.children_entry(n);
+            let n = self.node(r);
+            let (mut bits, enter) = frustum.children_entry(n.boxes());
             if bits == 0 {
                 continue;
             }
@@ -122,7 +123,7 @@ impl Bvh8 {
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let c = n.child[i];
+                let c = n.children()[i];
                 if c == EMPTY {
                     continue;
                 }

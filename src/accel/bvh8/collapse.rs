@@ -24,14 +24,14 @@ impl Bvh8 {
     /// ([`Leaf::of`]), into 8-wide nodes.
     pub fn from_binary(bin: &[BvhNode], leaves: &Leaves) -> Self {
         if leaves.is_empty() {
-            return Bvh8 { nodes: Vec::new(), root: EMPTY };
+            return Bvh8 { nodes: Vec::new(), qnodes: Vec::new(), root: EMPTY };
         }
         if bin[0].is_leaf() {
-            return Bvh8 { nodes: Vec::new(), root: leaf_ref(Leaf::of(&bin[0]), leaves) };
+            return Bvh8 { nodes: Vec::new(), qnodes: Vec::new(), root: leaf_ref(Leaf::of(&bin[0]), leaves) };
         }
         let mut nodes = collapse(bin, 0, leaves, PARALLEL_LEVELS);
         nodes.shrink_to_fit();
-        Bvh8 { nodes, root: 0 }
+        Bvh8 { nodes, qnodes: Vec::new(), root: 0 }
     }
 }
 

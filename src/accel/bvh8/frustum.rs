@@ -18,7 +18,6 @@
 //! lane's slab test enters is never culled. So the traversal visits the same leaves a
 //! frustum-free traversal would reach and the hits are identical.
 
-use super::node::Bvh8Node;
 use crate::kernels::TriangleTest;
 use crate::geometry::vec3x8::{lane_max as hmax, lane_min as hmin};
 use crate::geometry::RayPacket;
@@ -79,18 +78,18 @@ impl PacketFrustum {
         self.tmax = hmax(active.select(rays.tmax, f32x8::NEG_INFINITY));
     }
 
-    /// The children of `n` (bit i for child slot i) that some lane may enter.
+    /// The children of a node whose 8 child boxes are `boxes` (low and high planes per axis;
+    /// bit i for child slot i) that some lane may enter.
     #[inline]
-    pub fn children(&self, n: &Bvh8Node) -> u32 {
-        self.children_entry(n).0
+    pub fn children(&self, boxes: ([f32x8; 3], [f32x8; 3])) -> u32 {
+        self.children_entry(boxes).0
     }
 
     /// [`children`](Self::children) and, per slot, a lower bound of every lane's entry
     /// distance (the widened L), which orders the children and is compared with tmax later.
     #[inline]
-    pub fn children_entry(&self, n: &Bvh8Node) -> (u32, f32x8) {
-        let load = |a: &[[f32; 8]; 3]| [f32x8::from(a[0]), f32x8::from(a[1]), f32x8::from(a[2])];
-        self.boxes_entry(load(&n.lo), load(&n.hi))
+    pub fn children_entry(&self, (lo, hi): ([f32x8; 3], [f32x8; 3])) -> (u32, f32x8) {
+        self.boxes_entry(lo, hi)
     }
 
     /// The triangles of batch `b` (bit i for lane i) whose bounding box some lane may enter:

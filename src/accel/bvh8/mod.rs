@@ -14,19 +14,27 @@ mod collapse;
 pub(crate) mod coherent8;
 pub(crate) mod frustum;
 pub(crate) mod node;
+pub(crate) mod quantised;
 mod traversal1;
 pub(crate) mod traversal8;
 
 pub use node::Bvh8Node;
+pub use quantised::Bvh8QNode;
 
 use crate::accel::Hit;
 use crate::accel::leaves::Leaves;
 use crate::geometry::ray8::set_lane_hit;
 use crate::geometry::{HitPacket, RayPacket};
 use node::{EMPTY, LEAF_BIT, leaf_of};
+use quantised::{NodeRef, QUANTISED, quantise};
+use rayon::prelude::*;
 
 pub struct Bvh8 {
+    /// The nodes; where the tree is quantised, only the few kept exact.
     pub nodes: Vec<Bvh8Node>,
+    /// The quantised nodes (empty for an exact tree): node r is `qnodes[r]`, or, where its
+    /// `exact` names one, that entry of `nodes`.
+    pub qnodes: Vec<Bvh8QNode>,
     /// The root's own child reference (a leaf for tiny scenes).
     pub root: u32,
 }
@@ -35,6 +43,40 @@ impl Bvh8 {
     /// Bytes allocated for the nodes.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Bvh8Node>()
+            + self.qnodes.capacity() * std::mem::size_of::<Bvh8QNode>()
+    }
+
+    /// Nodes in the tree.
+    pub fn node_count(&self) -> usize {
+        if self.qnodes.is_empty() { self.nodes.len() } else { self.qnodes.len() }
+    }
+
+    /// Node `r` as the traversals read it.
+    #[inline(always)]
+    pub(crate) fn node(&self, r: u32) -> NodeRef<'_> {
+        if self.qnodes.is_empty() {
+            return NodeRef::Exact(&self.nodes[r as usize]);
+        }
+        let q = &self.qnodes[r as usize];
+        if q.exact == QUANTISED { NodeRef::Quantised(q) } else { NodeRef::Exact(&self.nodes[q.exact as usize]) }
+    }
+
+    /// The same tree with quantised nodes (`quantised`): each node's child boxes as bytes,
+    /// conservative, in parallel; a node the bytes cannot span stays exact.
+    pub fn quantise(self) -> Self {
+        let q: Vec<Option<Bvh8QNode>> = self.nodes.par_iter().map(quantise).collect();
+        let mut exact = Vec::new();
+        let qnodes = q
+            .into_iter()
+            .zip(&self.nodes)
+            .map(|(q, n)| {
+                q.unwrap_or_else(|| {
+                    exact.push(*n);
+                    Bvh8QNode { exact: exact.len() as u32 - 1, ..Bvh8QNode::STAND_IN }
+                })
+            })
+            .collect();
+        Bvh8 { nodes: exact, qnodes, root: self.root }
     }
 
     /// A tree that is one leaf: its primitives meet the lanes straight away, without the

@@ -33,15 +33,7 @@ impl Bvh8 {
     fn traverse<const GUARD: bool>(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         let packet = RayPacket::splat(ray);
         let sheared = leaves.sheared1(ray);
-        let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
-        let inv = packet.inv_dir;
-        let inv = [inv.x, inv.y, inv.z];
-        let neg = [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0];
-        let tmin = f32x8::splat(ray.tmin);
-        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
-        // The far planes' reciprocal with the conservative scale folded in: (far − o)·(inv·s)
-        // carries the same three roundings as ((far − o)·inv)·s, so the same bound holds.
-        let inv_far = inv.map(|i| i * far_scale);
+        let slabs = RaySlabs::new(ray);
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
         // Stack of (child reference, entry distance).
@@ -74,27 +66,11 @@ impl Bvh8 {
                 }
                 continue;
             }
-            let n = &self.nodes[r as usize];
-            let mut enter = tmin;
-            let mut exit = f32x8::splat(tmax);
-            for a in 0..3 {
-                if GUARD {
-                    let t0 = (f32x8::from(n.lo[a]) - o[a]) * inv[a];
-                    let t1 = (f32x8::from(n.hi[a]) - o[a]) * inv[a];
-                    // A NaN slab (0·inf: the ray lies in the slab's plane) does not constrain it.
-                    let flat = t0.is_nan() | t1.is_nan();
-                    enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
-                    exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
-                } else {
-                    // Near and far planes chosen once per ray from the direction's signs.
-                    let (near, far) = if neg[a] { (&n.hi[a], &n.lo[a]) } else { (&n.lo[a], &n.hi[a]) };
-                    enter = enter.fast_max((f32x8::from(*near) - o[a]) * inv[a]);
-                    exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv_far[a]);
-                }
-            }
+            let n = self.node(r);
+            let (enter, bits) = slab_test8::<GUARD>(&slabs, n.boxes(), tmax);
             // Empty slots never pass (an all-+inf box passes a ray with tmax = inf and a
             // positive direction, so they are masked out here).
-            let mut bits = enter.simd_le(exit).to_bitmask() & n.occupied();
+            let mut bits = bits & n.occupied();
             if bits == 0 {
                 continue;
             }
@@ -103,7 +79,7 @@ impl Bvh8 {
             bits &= bits - 1;
             if bits == 0 {
                 // One child: visited next, nothing stacked (most nodes).
-                let c = n.child[i0];
+                let c = n.children()[i0];
                 self.prefetch_child(leaves, c);
                 next = Some((c, tn[i0]));
                 continue;
@@ -112,12 +88,12 @@ impl Bvh8 {
             // in slot order: the order does not change whether a hit is found, and sorting
             // cost more than it saved, PERF.md §5).
             let mut order = [(0.0f32, 0u32); 8];
-            order[0] = (tn[i0], n.child[i0]);
+            order[0] = (tn[i0], n.children()[i0]);
             let mut k = 1;
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                order[k] = (tn[i], n.child[i]);
+                order[k] = (tn[i], n.children()[i]);
                 k += 1;
             }
             let order = &mut order[..k];
@@ -145,6 +121,62 @@ impl Bvh8 {
     }
 }
 
+/// One ray, broadcast, as the 8-child slab test reads it.
+#[derive(Clone, Copy)]
+pub(crate) struct RaySlabs {
+    o: [f32x8; 3],
+    inv: [f32x8; 3],
+    /// The far planes' reciprocal with the conservative scale folded in: (far − o)·(inv·s)
+    /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds.
+    inv_far: [f32x8; 3],
+    far_scale: f32x8,
+    neg: [bool; 3],
+    tmin: f32x8,
+}
+
+impl RaySlabs {
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> Self {
+        let inv = RayPacket::splat(ray).inv_dir;
+        let inv = [inv.x, inv.y, inv.z];
+        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        RaySlabs {
+            o: [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)],
+            inv,
+            inv_far: inv.map(|i| i * far_scale),
+            far_scale,
+            neg: [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0],
+            tmin: f32x8::splat(ray.tmin),
+        }
+    }
+}
+
+/// One ray against 8 child boxes (`boxes`: low and high planes per axis) within (tmin, `tmax`):
+/// each child's entry distance, and bit i set where the ray enters child i. Conservative: the
+/// far distances carry [`SLAB_FAR_SCALE`]; with `GUARD` the order-free test, in which a NaN slab
+/// (0·inf: the ray lies in the slab's plane) does not constrain the ray, for rays with an
+/// infinite reciprocal; without, the near and far planes of the ray's octant.
+#[inline(always)]
+pub(crate) fn slab_test8<const GUARD: bool>(r: &RaySlabs, (lo, hi): ([f32x8; 3], [f32x8; 3]), tmax: f32) -> (f32x8, u32) {
+    let RaySlabs { o, inv, inv_far, far_scale, neg, tmin } = *r;
+    let mut enter = tmin;
+    let mut exit = f32x8::splat(tmax);
+    for a in 0..3 {
+        if GUARD {
+            let t0 = (lo[a] - o[a]) * inv[a];
+            let t1 = (hi[a] - o[a]) * inv[a];
+            let flat = t0.is_nan() | t1.is_nan();
+            enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+            exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+        } else {
+            let (near, far) = if neg[a] { (hi[a], lo[a]) } else { (lo[a], hi[a]) };
+            enter = enter.fast_max((near - o[a]) * inv[a]);
+            exit = exit.fast_min((far - o[a]) * inv_far[a]);
+        }
+    }
+    (enter, enter.simd_le(exit).to_bitmask())
+}
+
 /// Sorts a node's hit children by entry distance, farthest first (so the nearest is pushed
 /// last and popped next): insertion sort, at most 8 entries, usually 1 to 3.
 #[inline]
@@ -164,7 +196,11 @@ impl Bvh8 {
     #[inline(always)]
     pub(crate) fn prefetch_child(&self, leaves: &Leaves, r: u32) {
         if r & LEAF_BIT == 0 {
-            crate::accel::prefetch_lines(self.nodes.as_ptr().wrapping_add(r as usize), 4);
+            if self.qnodes.is_empty() {
+                crate::accel::prefetch_lines(self.nodes.as_ptr().wrapping_add(r as usize), 4);
+            } else {
+                crate::accel::prefetch_lines(self.qnodes.as_ptr().wrapping_add(r as usize), 2);
+            }
         } else if r & (MIXED | SPHERES_ONLY) == 0 {
             leaves.prefetch_triangles(r & INDEX, 4);
         }

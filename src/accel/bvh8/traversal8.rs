@@ -20,7 +20,8 @@
 
 use super::Bvh8;
 use super::frustum::PacketFrustum;
-use super::node::{Bvh8Node, EMPTY, LEAF_BIT, leaf_of};
+use super::node::{EMPTY, LEAF_BIT, leaf_of};
+use super::quantised::NodeRef;
 use super::traversal1::sort_farthest_first;
 use crate::accel::config::{PacketCull, TraversalConfig};
 use crate::accel::leaves::Leaves;
@@ -120,20 +121,20 @@ impl Bvh8 {
                 let frustum = frustum.as_ref().filter(|_| cfg.cull_leaves);
                 leaves.leaf_packet(&leaf_of(leaves, r), rays, hits, sheared.as_ref(), any_hit, frustum);
             } else {
-                let n = &self.nodes[r as usize];
+                let n = self.node(r);
                 // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.
                 let mut order = [(0.0f32, 0u32, 0usize); 8];
                 let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
                 let mut k = 0;
                 let mut cand = if cull {
-                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(n)
+                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(n.boxes())
                 } else {
                     0xff
                 };
                 while cand != 0 {
                     let i = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
-                    let child = n.child[i];
+                    let child = n.children()[i];
                     if child == EMPTY {
                         break; // Slots are filled from the front.
                     }
@@ -208,7 +209,7 @@ impl SlabRays8 {
 /// constrain the ray. Both are conservative: far distances carry [`SLAB_FAR_SCALE`].
 #[inline(always)]
 pub(super) fn child_interval8<const GUARD: bool>(
-    n: &Bvh8Node,
+    n: NodeRef,
     i: usize,
     rays: &RayPacket,
     slabs: &SlabRays8,
@@ -217,8 +218,9 @@ pub(super) fn child_interval8<const GUARD: bool>(
     let SlabRays8 { o, inv, far_scale } = *slabs;
     let mut enter = rays.tmin;
     let mut exit = rays.tmax;
+    let (lo, hi) = n.child_box(i);
     for a in 0..3 {
-        let (lo, hi) = (f32x8::splat(n.lo[a][i]), f32x8::splat(n.hi[a][i]));
+        let (lo, hi) = (f32x8::splat(lo[a]), f32x8::splat(hi[a]));
         if GUARD {
             let t0 = (lo - o[a]) * inv[a];
             let t1 = (hi - o[a]) * inv[a];
