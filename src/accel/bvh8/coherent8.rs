@@ -39,7 +39,7 @@
 use super::Bvh8;
 use super::frustum::PacketFrustum;
 use super::node::{EMPTY, LEAF_BIT, leaf_of};
-use super::quantised::NodeRef;
+use super::quantised::Planes;
 use super::traversal1::sort_farthest_first;
 use super::traversal8::{SlabRays8, child_interval8};
 use crate::accel::config::TraversalConfig;
@@ -58,8 +58,8 @@ const HAND_OVER_AFTER: u32 = 8;
 
 /// Whether some lane's own slab test enters child `i`'s box.
 #[inline]
-fn lanes_enter(n: NodeRef, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
-    let (enter, exit) = child_interval8::<false>(n, i, rays, &SlabRays8::new(rays), neg);
+fn lanes_enter(p: &Planes, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
+    let (enter, exit) = child_interval8::<false>(p, i, rays, &SlabRays8::new(rays), neg);
     enter.simd_le(exit).any()
 }
 
@@ -113,7 +113,8 @@ impl Bvh8 {
                 continue;
             }
             let n = self.node(r);
-            let (mut bits, enter) = frustum.children_entry(n.boxes());
+            let planes = n.planes();
+            let (mut bits, enter) = frustum.children_entry(planes.boxes());
             if bits == 0 {
                 continue;
             }
@@ -130,7 +131,7 @@ impl Bvh8 {
                 if c & LEAF_BIT != 0 {
                     // A leaf's box gets the lanes' own test: the frustum passes leaves no lane
                     // enters where the lanes part ways, and these counts tell when it does.
-                    if !lanes_enter(n, i, rays, neg) {
+                    if !lanes_enter(&planes, i, rays, neg) {
                         wasted += 1;
                         continue;
                     }

@@ -146,6 +146,34 @@ fn bytes_as_floats(b: &[u8; 8]) -> f32x8 {
     }
 }
 
+/// A node's child planes, `lo[axis][child]` and `hi[axis][child]`: stored, or decoded.
+pub(crate) enum Planes<'a> {
+    Stored(&'a [[f32; 8]; 3], &'a [[f32; 8]; 3]),
+    Decoded([[f32; 8]; 3], [[f32; 8]; 3]),
+}
+
+impl Planes<'_> {
+    #[inline(always)]
+    pub fn lo(&self) -> &[[f32; 8]; 3] {
+        match self {
+            Planes::Stored(lo, _) => lo,
+            Planes::Decoded(lo, _) => lo,
+        }
+    }
+    #[inline(always)]
+    pub fn hi(&self) -> &[[f32; 8]; 3] {
+        match self {
+            Planes::Stored(_, hi) => hi,
+            Planes::Decoded(_, hi) => hi,
+        }
+    }
+    /// The 8 boxes as vectors.
+    #[inline(always)]
+    pub fn boxes(&self) -> ([f32x8; 3], [f32x8; 3]) {
+        (self.lo().map(f32x8::from), self.hi().map(f32x8::from))
+    }
+}
+
 /// A node as the traversals read it: exact, or quantised (decoded when read).
 #[derive(Clone, Copy)]
 pub(crate) enum NodeRef<'a> {
@@ -181,8 +209,22 @@ impl<'a> NodeRef<'a> {
         }
     }
 
-    /// Child `i`'s low and high planes: lane i of [`boxes`](Self::boxes), bit for bit.
+    /// The child boxes' planes as arrays: the exact node's own, or the quantised node's decoded
+    /// once (for traversals that read the children one at a time).
     #[inline(always)]
+    pub fn planes(self) -> Planes<'a> {
+        match self {
+            NodeRef::Exact(n) => Planes::Stored(&n.lo, &n.hi),
+            NodeRef::Quantised(_) => {
+                let (lo, hi) = self.boxes();
+                Planes::Decoded(lo.map(|v| v.to_array()), hi.map(|v| v.to_array()))
+            }
+        }
+    }
+
+    /// Child `i`'s low and high planes, decoded one at a time (the reference the tests hold
+    /// [`boxes`](Self::boxes) and [`planes`](Self::planes) to, bit for bit).
+    #[cfg(test)]
     pub fn child_box(self, i: usize) -> ([f32; 3], [f32; 3]) {
         match self {
             NodeRef::Exact(n) => (std::array::from_fn(|a| n.lo[a][i]), std::array::from_fn(|a| n.hi[a][i])),
@@ -280,12 +322,15 @@ mod tests {
                 return Ok(());
             };
             let (qlo, qhi) = NodeRef::Quantised(&q).boxes();
+            let planes = NodeRef::Quantised(&q).planes();
             for (i, (lo, hi)) in boxes.iter().enumerate() {
                 let (dlo, dhi) = NodeRef::Quantised(&q).child_box(i);
                 for a in 0..3 {
                     prop_assert!(dlo[a] <= lo[a] && dhi[a] >= hi[a], "child {i} axis {a}: {dlo:?}..{dhi:?} ⊉ {lo:?}..{hi:?}");
                     prop_assert_eq!(dlo[a].to_bits(), qlo[a].as_array()[i].to_bits());
                     prop_assert_eq!(dhi[a].to_bits(), qhi[a].as_array()[i].to_bits());
+                    prop_assert_eq!(dlo[a].to_bits(), planes.lo()[a][i].to_bits());
+                    prop_assert_eq!(dhi[a].to_bits(), planes.hi()[a][i].to_bits());
                 }
             }
             let exact = NodeRef::Exact(&n).boxes();

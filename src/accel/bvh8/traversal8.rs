@@ -21,7 +21,7 @@
 use super::Bvh8;
 use super::frustum::PacketFrustum;
 use super::node::{EMPTY, LEAF_BIT, leaf_of};
-use super::quantised::NodeRef;
+use super::quantised::Planes;
 use super::traversal1::sort_farthest_first;
 use crate::accel::config::{PacketCull, TraversalConfig};
 use crate::accel::leaves::Leaves;
@@ -122,12 +122,13 @@ impl Bvh8 {
                 leaves.leaf_packet(&leaf_of(leaves, r), rays, hits, sheared.as_ref(), any_hit, frustum);
             } else {
                 let n = self.node(r);
+                let planes = n.planes();
                 // Hit children as (lead lane's entry, reference, slot); entry vectors by slot.
                 let mut order = [(0.0f32, 0u32, 0usize); 8];
                 let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
                 let mut k = 0;
                 let mut cand = if cull {
-                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(n.boxes())
+                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(planes.boxes())
                 } else {
                     0xff
                 };
@@ -139,7 +140,7 @@ impl Bvh8 {
                         break; // Slots are filled from the front.
                     }
                     let slot = &mut entry[i];
-                    let (enter, exit) = child_interval8::<GUARD>(n, i, rays, &slabs, neg);
+                    let (enter, exit) = child_interval8::<GUARD>(&planes, i, rays, &slabs, neg);
                     let inside = enter.simd_le(exit);
                     if inside.any() {
                         let t = inside.select(enter, f32x8::INFINITY);
@@ -209,7 +210,7 @@ impl SlabRays8 {
 /// constrain the ray. Both are conservative: far distances carry [`SLAB_FAR_SCALE`].
 #[inline(always)]
 pub(super) fn child_interval8<const GUARD: bool>(
-    n: NodeRef,
+    p: &Planes,
     i: usize,
     rays: &RayPacket,
     slabs: &SlabRays8,
@@ -218,9 +219,8 @@ pub(super) fn child_interval8<const GUARD: bool>(
     let SlabRays8 { o, inv, far_scale } = *slabs;
     let mut enter = rays.tmin;
     let mut exit = rays.tmax;
-    let (lo, hi) = n.child_box(i);
     for a in 0..3 {
-        let (lo, hi) = (f32x8::splat(lo[a]), f32x8::splat(hi[a]));
+        let (lo, hi) = (f32x8::splat(p.lo()[a][i]), f32x8::splat(p.hi()[a][i]));
         if GUARD {
             let t0 = (lo - o[a]) * inv[a];
             let t1 = (hi - o[a]) * inv[a];
