@@ -268,7 +268,9 @@ fn run(args: &Args) -> Result<(), String> {
     for (set, rays, occlusion) in &ray_sets(args, name, &sd, &view, engine.as_ref())? {
         let (set, occlusion) = (*set, *occlusion);
         let pub_set = if set == "shadow_embree" { "shadow" } else { set };
-        let published = embree_spec::published(name, pub_set);
+        // The published figures belong to the anchor's own file (the presets also serve other
+        // meshes, as the big-scene benchmark's).
+        let published = embree_spec::published(name, pub_set).filter(|_| is_anchor_file(name, sd.prims()));
         print_rays(name, set, rays, published.map(|p| p.ray_hash));
         let refs = args.embree_dump.as_ref().and_then(|d| read_ref_hits(d, name, pub_set));
         for &nt in &args.threads {
@@ -281,6 +283,11 @@ fn run(args: &Args) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Whether a scene of `prims` primitives is the anchor's file of preset `name`.
+fn is_anchor_file(name: &str, prims: usize) -> bool {
+    matches!((name, prims), ("bunny", 3674) | ("sphere1m", 1_046_528) | ("sphereflake", 7381))
 }
 
 fn print_scene(name: &str, sd: &SceneData, view: &embree_spec::View) {
