@@ -4,7 +4,7 @@
 //! threads stay busy to the last tile however uneven the tiles' costs. (The scalar reference
 //! used to hand rayon the tile list as a parallel iterator: its adaptive splitting gives each
 //! thread a few long runs of tiles, and on glossy_balls, whose balls sit in the middle of the
-//! image, one of 2 threads idled for about 7% of the render, PERF.md section 1.) What a tile
+//! image, one of 2 threads idled for part of the render: docs/perf-log.md, eleventh pass.) What a tile
 //! renders depends only on the tile, never on the worker that took it or when.
 
 use super::{Region, TileOrder};

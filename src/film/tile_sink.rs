@@ -4,9 +4,9 @@
 //! per tile; tiles are disjoint, so the order they arrive in does not matter) and adds its
 //! counters (integers: the sum does not depend on the order either). No tile waits in a list
 //! for a serial assembly at the end, and the image's pages, allocated zeroed and untouched, are
-//! first written by the workers while they render rather than by one thread afterwards (on
-//! this project's VMs a first touch costs about 5 µs a page: the 800×600 image's 1 400 pages
-//! took 7 ms to zero and 3 ms more to copy the tiles into: PERF.md section 5, "Tenth pass").
+//! first written by the workers while they render rather than by one thread afterwards (a
+//! page's first touch is expensive on virtual machines, so the zeroing and the copy belong on
+//! the workers: docs/perf-log.md, tenth pass).
 
 use super::{Framebuffer, Region, TraceStats};
 use glam::Vec3;

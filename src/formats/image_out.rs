@@ -39,9 +39,9 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
         ImageFormat::Png => {
             use image::ImageEncoder;
             use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-            // Fast deflate with the Paeth filter on every row: on the scenes' 800×600 renders
-            // 20-40% less encoding time than the adaptive filter (which tries all five per
-            // row), for files -0.3% to +3.4% larger (PERF.md section 5, "Tenth pass").
+            // Fast deflate with the Paeth filter on every row: much faster to encode than the
+            // adaptive filter (which tries all five per row), for files a few per cent larger
+            // at most (docs/perf-log.md, tenth pass).
             let bytes = fb.to_rgb8();
             PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)
                 .write_image(&bytes, fb.width, fb.height, image::ExtendedColorType::Rgb8)

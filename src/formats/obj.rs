@@ -370,7 +370,7 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
 
 /// Whether `word` could parse as an infinite or NaN f32: only with a letter (`inf`, `NaN`, an
 /// exponent) or with 39 characters or more (a decimal that overflows). Plain decimals, nearly
-/// every OBJ number, skip the parse: it was half the cost of reading cols238's mesh.
+/// every OBJ number, skip the parse (docs/perf-log.md, tenth pass).
 fn may_be_non_finite(word: &str) -> bool {
     word.len() >= 39 || !word.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.'))
 }

@@ -16,7 +16,7 @@ use wide::f32x8;
 /// lanes hold NaN, which never hits either test: every comparison with NaN is false. (Not a
 /// degenerate triangle at the origin: its three equal corners make the watertight edge
 /// functions exactly 0, which sends the lane to the f64 fallback on every single-ray test of a
-/// part-filled batch; that cost soft_shadow's floor leaf 4% of the render.)
+/// part-filled batch, which is slow.)
 #[derive(Debug, Clone, Copy)]
 pub struct TriangleBatch {
     pub p0: [[f32; 8]; 3],

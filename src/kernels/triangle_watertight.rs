@@ -229,10 +229,9 @@ pub fn intersect8(
     v2: Vec3x8,
 ) -> (f32x8, f32x8, f32x8, f32x8) {
     // The permutation chosen once per call, each case a copy of the test with its own
-    // (kx, ky, kz): per vertex component, a runtime axis index cost ~15% of the test's
-    // instructions (soft_shadow's shadow rays, callgrind). Inlined into the batch loop (no
-    // call passing 9 vertex vectors through memory): soft_shadow 400×300 234.0 M → 223.0 M
-    // instructions, cols238 461.0 M → 452.3 M.
+    // (kx, ky, kz): a runtime axis index would cost a match per vertex component. Inlined into
+    // the batch loop: no call passing 9 vertex vectors through memory (docs/perf-log.md,
+    // eighth pass).
     match r.perm {
         Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.y, v.z, v.x)),
         Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.z, v.x, v.y)),

@@ -4,25 +4,23 @@
 //! The scalar lookup's operations in its order, 8 lanes wide (IEEE −, × and floor round alike
 //! in every lane), the texel indices wrapped with the same one-step repeat, and each lane's four
 //! texels gathered by index, so every lane has the bits of `Texture::lookup` (tested below on
-//! random, huge, negative, non-finite and edge coordinates). The lookup was 7% of cols238's
-//! packet time lane by lane (`perf`, 1 thread): PERF.md section 5.
+//! random, huge, negative, non-finite and edge coordinates). Lane by lane the lookup was a
+//! visible part of textured scenes' packet time (docs/perf-log.md, eleventh pass).
 
 use crate::scene::Scene;
 use crate::scene::texture::Texture;
 use glam::{Vec2, Vec3};
 
-/// Lanes sharing a texture below which they are looked up one by one. cols238 at 400×300
-/// (callgrind): 2 → 329.5 M instructions, 4 → 329.8 M, 8 → 331.1 M; timings could not tell
-/// them apart.
+/// Lanes sharing a texture below which they are looked up one by one (2, 4 and 8 measured
+/// alike: PERF.md section 5.3).
 const MIN_LANES: u32 = 2;
 
 /// The texel `Texture::lookup` gives each lane of `textured` (a hit on material `material[i]`,
 /// which has a texture, at `uv[i]`); the other lanes get zero. Lanes whose materials share a
 /// texture (the common case: a packet on one surface) are looked up 8 wide together. Called
 /// only for packets with a textured lane, and not inlined: inlined into the packet engine's
-/// shading, it cost untextured scenes about 1% more instructions by itself (soft_shadow at
-/// 400×300: 210.0 M before the 8-wide lookups, 213.8 M inlined, 212.6 M like this; moving the
-/// whole colour loop out of line, or two copies of it, gave 214.4 M and 214.0 M).
+/// shading it costs untextured scenes instructions by itself, as did the other placements
+/// tried (docs/perf-log.md, eleventh pass).
 #[inline(never)]
 pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32) -> [Vec3; 8] {
     let mut out = [Vec3::ZERO; 8];

@@ -1,4 +1,5 @@
 //! The `octoray` command end to end: render, info, diff, sweep and `--target-psnr`.
 
 mod commands;
+mod pictures;
 mod sweep;

@@ -1,79 +1,59 @@
-//! The packet engine renders the scalar reference's image: for every scene in scenes/ and for
-//! 200 random scenes using every effect, at least 99.9% of 8-bit pixels identical and no
-//! channel off by more than 1/255. The figures are printed; exact equality is the aim.
+//! The packet engine renders the scalar reference's image bit for bit: every scene in scenes/
+//! (and its subfolders) and 200 random scenes using every effect, every pixel's three floats
+//! identical, and both engines tracing the same rays. Then the 8-wide stages against the
+//! reference's one-ray code, lane for lane.
 
 use octoray::formats::load_scene;
-use octoray::metrics::{compare, compare_8bit};
 use octoray::scene::Scene;
 use octoray::testutil::random_scene;
 use octoray::{Engine, RenderOptions, render};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-struct Agreement {
-    pixels: usize,
-    differing_8bit: usize,
-    max_8bit: f32,
-    max_float: f32,
-}
-
-fn agree(scene: &Scene) -> Agreement {
+/// Renders `scene` with both engines and asserts the images are identical to the bit.
+fn assert_engines_agree(name: &str, scene: &Scene) {
     let run = |engine| render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap();
     let p = run(Engine::Packet);
     let s = run(Engine::Scalar);
-    assert_eq!(p.stats.trace, s.stats.trace, "{}: both engines trace the same rays", scene.source.display());
-    assert_eq!(p.stats.trace.nonfinite_samples, 0);
-    let q = compare_8bit(&p.image, &s.image);
-    let f = compare(&p.image, &s.image);
-    Agreement { pixels: q.pixels, differing_8bit: q.differing_pixels, max_8bit: q.max_abs, max_float: f.max_abs }
+    assert_eq!(p.stats.trace, s.stats.trace, "{name}: both engines trace the same rays");
+    assert_eq!(p.stats.trace.nonfinite_samples, 0, "{name}");
+    let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
+    let differing = p.image.pixels.iter().zip(&s.image.pixels).filter(|(a, b)| bits(**a) != bits(**b)).count();
+    assert_eq!(differing, 0, "{name}: {differing} of {} pixels differ between the engines", p.image.pixels.len());
 }
 
-fn check(name: &str, a: &Agreement) {
-    let identical = 1.0 - a.differing_8bit as f64 / a.pixels as f64;
-    println!(
-        "{name}: {:.4}% identical 8-bit pixels, max {:.0}/255, max float difference {:.2e}",
-        100.0 * identical,
-        a.max_8bit * 255.0,
-        a.max_float
-    );
-    assert!(identical >= 0.999, "{name}: only {:.4}% identical", 100.0 * identical);
-    assert!(a.max_8bit <= 1.0 / 255.0 + 1e-6, "{name}: a channel is off by {}/255", a.max_8bit * 255.0);
-}
-
-#[test]
-fn every_scene_in_scenes_renders_the_same_with_both_engines() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut seen = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
+/// Every scene file under `dir`, subfolders included, in name order.
+fn scene_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
-        if !matches!(path.extension().and_then(|e| e.to_str()), Some("toml" | "nff")) {
-            continue;
+        if path.is_dir() {
+            out.extend(scene_files(&path));
+        } else if matches!(path.extension().and_then(|e| e.to_str()), Some("toml" | "nff")) {
+            out.push(path);
         }
-        let mut scene = load_scene(&path).unwrap();
-        // A quarter of the size in each direction keeps CI quick; same framing.
-        scene.camera.width /= 4;
-        scene.camera.height /= 4;
-        check(&path.display().to_string(), &agree(&scene));
-        seen += 1;
     }
-    assert!(seen >= 4, "expected the four scenes, found {seen}");
+    out.sort();
+    out
 }
 
 #[test]
-fn two_hundred_random_scenes_render_the_same_with_both_engines() {
-    let (mut pixels, mut differing, mut max) = (0, 0, 0.0f32);
-    for seed in 0..200 {
-        let scene = random_scene(seed, 24, 18);
-        let a = agree(&scene);
-        check(&format!("random scene {seed}"), &a);
-        pixels += a.pixels;
-        differing += a.differing_8bit;
-        max = max.max(a.max_8bit);
+fn every_scene_in_scenes_renders_the_same_bits_with_both_engines() {
+    let files = scene_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"));
+    for path in &files {
+        let mut scene = load_scene(path).unwrap();
+        // A quarter of the size in each direction keeps CI quick; same framing.
+        scene.camera.width = (scene.camera.width / 4).max(1);
+        scene.camera.height = (scene.camera.height / 4).max(1);
+        assert_engines_agree(&path.display().to_string(), &scene);
     }
-    println!(
-        "200 random scenes: {differing} of {pixels} 8-bit pixels differ ({:.5}%), max {:.0}/255",
-        100.0 * differing as f64 / pixels as f64,
-        max * 255.0
-    );
+    assert!(files.len() >= 20, "expected the scenes of scenes/, scenes/bench and scenes/hard, found {}", files.len());
+}
+
+#[test]
+fn two_hundred_random_scenes_render_the_same_bits_with_both_engines() {
+    for seed in 0..200 {
+        assert_engines_agree(&format!("random scene {seed}"), &random_scene(seed, 24, 18));
+    }
 }
 
 #[test]

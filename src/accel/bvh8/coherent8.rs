@@ -11,15 +11,14 @@
 //! 8 triangle tests); in a leaf some lane enters, the frustum tests the 8 triangles' (or
 //! spheres') own boxes (one test for all 8, `PacketFrustum::triangles`), and only those that
 //! pass meet the 8 lanes in the packet leaf kernels (most triangles of a visited leaf hit no
-//! lane: 93% of the tests on the bunny's primary rays did); after it the frustum's tmax
-//! shrinks to the lanes' largest.
+//! lane); after it the frustum's tmax shrinks to the lanes' largest.
 //!
 //! Where the frustum is much wider than the rays (lanes far apart, as where a compacted list
 //! of shadow rays wraps from one image row to the next), it passes leaves no lane enters.
 //! Once more than `HAND_OVER_AFTER` such leaves outnumber the leaves some lane enters, the
 //! packet hands what is left (the current node's children and the stack) to the per-lane
-//! traversal of `bvh8_intersector_packet8`. Without that, such a packet visited most of a
-//! 1M-triangle mesh: sphere1m's shadow rays ran at a tenth of the per-lane traversal's speed.
+//! traversal of `traversal8`. Without that, such a packet visits most of a large mesh and
+//! runs far slower than the per-lane traversal (docs/perf-log.md, 2026-12-16: the hand-over).
 //!
 //! Guarantees: the frustum's bounds are wider than every lane's own conservative slab test
 //! (see `packet_frustum.rs`), so every leaf a lane's own traversal would test is tested here;
@@ -34,7 +33,7 @@
 //!
 //! Costs more than the per-lane traversal when the frustum is wider than the rays but not
 //! enough to hand over, or when the lanes stop at very different distances (one lane missing
-//! the object keeps tmax at infinity for the whole packet). Measured: PERF.md §5.
+//! the object keeps tmax at infinity for the whole packet; PERF.md section 5).
 
 use super::Bvh8;
 use super::frustum::PacketFrustum;

@@ -45,7 +45,8 @@ impl Bvh8 {
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
         // Stack of (child reference, entry distance).
-        // Uninitialised: clearing it cost a few percent per ray.
+        // Uninitialised: every entry is written before it is read, and clearing it for every
+        // ray buys nothing.
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; 8 * 32];
         let mut sp = 0usize;
         // The nearest child of the last node, visited next without a trip through the stack.

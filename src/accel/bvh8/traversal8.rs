@@ -90,12 +90,14 @@ impl Bvh8 {
         // The watertight test's per-ray shear, once per packet (origins and directions stay).
         let sheared = leaves.sheared8(rays);
         let slabs = SlabRays8::new(rays);
-        // Uninitialised: clearing 256 entries per packet cost more than the traversal itself.
+        // Uninitialised: every entry is written before it is read, and zero-filling the stack
+        // for every packet costs more than the traversal it serves.
         let mut stack = [const { MaybeUninit::<(u32, f32x8)>::uninit() }; STACK];
         stack[0].write((root, rays.active().select(rays.tmin, f32x8::INFINITY)));
         let mut sp = 1usize;
         // Children are ordered by one lane's entry distance (a horizontal minimum over the
-        // lanes cost 15% of the traversal): the first lane active at the start.
+        // lanes costs more than the better order gains: docs/perf-log.md): the first lane
+        // active at the start.
         let start = rays.active();
         let lead = start.to_bitmask().trailing_zeros() as usize;
         // One-octant packets cull each node's children with one frustum test first; made at

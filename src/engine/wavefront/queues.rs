@@ -19,8 +19,8 @@ pub(super) const COLUMN_SLACK: usize = 64;
 /// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
 /// 6–11: columns allocated back to back would put element i of every column in one set, and a
 /// queue's 11 to 15 columns (8 ways) would evict each other at every push and every read.
-/// Staggered, they fall in neighbouring sets. (valgrind's cache simulation, cols238: ~13 L1
-/// misses per secondary ray pushed, one per column.)
+/// Staggered, they fall in neighbouring sets (otherwise every push misses L1 once per column:
+/// docs/perf-log.md, eighth pass).
 pub(super) fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
     let slack = COLUMN_SLACK.div_ceil(std::mem::size_of::<T>());
     &mut bump.alloc_slice_fill_copy(cap + slack, T::default())[..cap]
