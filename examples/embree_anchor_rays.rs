@@ -30,30 +30,24 @@
 //! Engines: `--engine scalar` (the scalar BVH, `Bvh::intersect` / `Bvh::occluded`). Another
 //! engine implements [`Engine`] and gets an arm in [`make_engine`]; nothing else changes.
 
+#[path = "support/anchor_engines.rs"]
+mod anchor_engines;
 #[path = "support/embree_spec.rs"]
 mod embree_spec;
 
+use anchor_engines::{Engine, MISS, make_engine};
 use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
-use octoray::accel::config::{PacketCull, PacketTree, TraversalConfig};
-use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet};
-use octoray::geometry::HitPacket;
-use octoray::geometry::Ray;
-use octoray::geometry::RayPacket;
-use octoray::geometry::vec3x8::Vec3x8;
+use octoray::accel::PrimitiveSet;
 use octoray::kernels::TriangleTest;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
-use wide::f32x8;
 
 /// Rays per work item (the anchor's `--chunk` default).
 const CHUNK: usize = 4096;
-/// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
-const MISS: u32 = u32::MAX;
 
 #[derive(Parser)]
 #[command(about = "octoray on the Embree anchor's ray sets")]
@@ -103,252 +97,6 @@ struct Args {
     /// `<scene>_<set>_hits.bin`), for ray-for-ray comparisons.
     #[arg(long)]
     dump: Option<PathBuf>,
-}
-
-// ------------------------------------------------------------------------------------------
-// Engines: the pluggable traced function
-// ------------------------------------------------------------------------------------------
-
-/// One tracing engine. Both calls get a chunk of at most [`CHUNK`] consecutive rays (the
-/// chunk starts at a multiple of 8 in the set; only the set's last chunk may have a length
-/// that is not a multiple of 8) and must fill every output slot: t (+inf on a miss) and
-/// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
-/// `tnear < t < tfar` (Embree: `tnear <= t <= tfar`). Converting the [`SpecRay`]s into the
-/// engine's own ray type happens inside these calls: it is part of the timed region.
-trait Engine: Sync + Send {
-    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
-    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
-    /// Bytes of the acceleration structure and its primitive batches.
-    fn bytes(&self) -> usize;
-}
-
-#[inline]
-fn to_ray(r: &SpecRay) -> Ray {
-    Ray { origin: Vec3::new(r[0], r[1], r[2]), dir: Vec3::new(r[4], r[5], r[6]), tmin: r[3], tmax: r[7] }
-}
-
-/// `--engine scalar`: one ray at a time through the binary BVH.
-struct ScalarEngine<'a> {
-    bvh: Bvh<'a>,
-}
-
-impl Engine for ScalarEngine<'_> {
-    fn bytes(&self) -> usize {
-        self.bvh.memory_bytes()
-            + self.bvh.prims.triangles.len() * std::mem::size_of::<TriangleEdges>()
-            + self.bvh.prims.spheres.len() * 16
-    }
-    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
-        for ((r, t), p) in rays.iter().zip(t).zip(prim) {
-            (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
-                Some(h) => (h.t, h.prim),
-                None => (f32::INFINITY, MISS),
-            };
-        }
-    }
-    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
-        for (r, o) in rays.iter().zip(occ) {
-            *o = self.bvh.occluded(&to_ray(r)) as u8;
-        }
-    }
-}
-
-/// `--engine packet`: packets of 8 consecutive rays through the packet BVH (hybrid: lanes
-/// finish alone once few stay active); `--engine single`: one ray at a time through the same
-/// packet BVH, each leaf's 8 primitives tested at once.
-struct PacketEngine {
-    bvh: PacketBvh,
-    single: bool,
-}
-
-impl Engine for PacketEngine {
-    fn bytes(&self) -> usize {
-        self.bvh.memory_bytes()
-    }
-    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
-        if self.single {
-            for ((r, t), p) in rays.iter().zip(t).zip(prim) {
-                (*t, *p) = match self.bvh.intersect1(&to_ray(r)) {
-                    Some(h) => (h.t, h.prim),
-                    None => (f32::INFINITY, MISS),
-                };
-            }
-            return;
-        }
-        for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
-            let mut packet = packet_of(rs);
-            let mut hits = HitPacket::default();
-            self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
-            let bits = hits.hit.to_bitmask();
-            let t = hits.hit.select(packet.tmax, f32x8::INFINITY).to_array();
-            ts.copy_from_slice(&t[..rs.len()]);
-            for (lane, p) in ps.iter_mut().enumerate() {
-                *p = if bits & (1 << lane) != 0 { hits.prim[lane] } else { MISS };
-            }
-        }
-    }
-    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
-        if self.single {
-            for (r, o) in rays.iter().zip(occ) {
-                *o = self.bvh.occluded1(&to_ray(r)) as u8;
-            }
-            return;
-        }
-        for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
-            let bits = self.bvh.occluded8(&mut packet_of(rs), Coherence::Auto);
-            for (lane, o) in os.iter_mut().enumerate() {
-                *o = (bits >> lane & 1) as u8;
-            }
-        }
-    }
-}
-
-/// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
-/// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
-#[inline]
-fn packet_of(rs: &[SpecRay]) -> RayPacket {
-    let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
-        return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
-    };
-    let c = transpose8(rows);
-    RayPacket::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
-}
-
-/// The columns of an 8×8 matrix given by rows.
-#[inline]
-fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
-    unsafe {
-        use std::arch::x86_64::*;
-        let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
-        let (a, b) = (_mm256_unpacklo_ps(row(0), row(1)), _mm256_unpackhi_ps(row(0), row(1)));
-        let (c, d) = (_mm256_unpacklo_ps(row(2), row(3)), _mm256_unpackhi_ps(row(2), row(3)));
-        let (e, f) = (_mm256_unpacklo_ps(row(4), row(5)), _mm256_unpackhi_ps(row(4), row(5)));
-        let (g, h) = (_mm256_unpacklo_ps(row(6), row(7)), _mm256_unpackhi_ps(row(6), row(7)));
-        let q = [
-            _mm256_shuffle_ps::<0x44>(a, c),
-            _mm256_shuffle_ps::<0xEE>(a, c),
-            _mm256_shuffle_ps::<0x44>(b, d),
-            _mm256_shuffle_ps::<0xEE>(b, d),
-            _mm256_shuffle_ps::<0x44>(e, g),
-            _mm256_shuffle_ps::<0xEE>(e, g),
-            _mm256_shuffle_ps::<0x44>(f, h),
-            _mm256_shuffle_ps::<0xEE>(f, h),
-        ];
-        let mut out = [[0.0f32; 8]; 8];
-        for k in 0..4 {
-            _mm256_storeu_ps(out[k].as_mut_ptr(), _mm256_permute2f128_ps::<0x20>(q[k], q[k + 4]));
-            _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
-        }
-        out.map(f32x8::from)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-    {
-        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
-    }
-}
-
-/// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,
-/// then by the Morton code of the origin (in the scene's bounds), so that packets of
-/// scattered rays become coherent; the sort and the scatter back are timed with the tracing.
-struct SortedEngine {
-    inner: PacketEngine,
-    lo: Vec3,
-    scale: Vec3,
-}
-
-/// Spreads the low 10 bits of x to every third bit (for 30-bit Morton codes).
-fn spread10(mut x: u32) -> u32 {
-    x &= 0x3ff;
-    x = (x | (x << 16)) & 0x030000ff;
-    x = (x | (x << 8)) & 0x0300f00f;
-    x = (x | (x << 4)) & 0x030c30c3;
-    (x | (x << 2)) & 0x09249249
-}
-
-impl SortedEngine {
-    fn key(&self, r: &SpecRay) -> u64 {
-        let oct = ((r[4] < 0.0) as u64) | ((r[5] < 0.0) as u64) << 1 | ((r[6] < 0.0) as u64) << 2;
-        let q = |v: f32, lo: f32, s: f32| ((v - lo) * s).clamp(0.0, 1023.0) as u32;
-        let m = spread10(q(r[0], self.lo.x, self.scale.x))
-            | spread10(q(r[1], self.lo.y, self.scale.y)) << 1
-            | spread10(q(r[2], self.lo.z, self.scale.z)) << 2;
-        oct << 32 | m as u64
-    }
-    fn sorted(&self, rays: &[SpecRay]) -> (Vec<u32>, Vec<SpecRay>) {
-        let mut idx: Vec<(u64, u32)> = rays.iter().enumerate().map(|(i, r)| (self.key(r), i as u32)).collect();
-        idx.sort_unstable();
-        let order: Vec<u32> = idx.iter().map(|x| x.1).collect();
-        let sorted = order.iter().map(|&i| rays[i as usize]).collect();
-        (order, sorted)
-    }
-}
-
-impl Engine for SortedEngine {
-    fn bytes(&self) -> usize {
-        self.inner.bytes()
-    }
-    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
-        let (order, sorted) = self.sorted(rays);
-        let mut st = vec![0.0; rays.len()];
-        let mut sp = vec![0u32; rays.len()];
-        self.inner.intersect(&sorted, &mut st, &mut sp);
-        for (k, &i) in order.iter().enumerate() {
-            t[i as usize] = st[k];
-            prim[i as usize] = sp[k];
-        }
-    }
-    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
-        let (order, sorted) = self.sorted(rays);
-        let mut so = vec![0u8; rays.len()];
-        self.inner.occluded(&sorted, &mut so);
-        for (k, &i) in order.iter().enumerate() {
-            occ[i as usize] = so[k];
-        }
-    }
-}
-
-/// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
-/// times).
-fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
-    let packet_bvh = |config: TraversalConfig| {
-        let max_leaf = args.max_leaf.map_or(BuildOptions::PACKET.max_leaf, |n| n as usize);
-        let mut bvh = PacketBvh::build_with(prims, BuildOptions { max_leaf, ..BuildOptions::PACKET });
-        let single_ray_threshold = args.single_below.unwrap_or(config.single_ray_threshold);
-        bvh.set_config(TraversalConfig { single_ray_threshold, ..config });
-        bvh
-    };
-    let wide = TraversalConfig::default();
-    match name {
-        "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
-        "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: false })),
-        "packet-noleafcull" => Ok(Box::new(PacketEngine {
-            bvh: packet_bvh(TraversalConfig { cull_leaves: false, ..wide }),
-            single: false,
-        })),
-        "packet-nofrustum" | "packet-lanes" => {
-            let cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
-            Ok(Box::new(PacketEngine { bvh: packet_bvh(TraversalConfig { cull, ..wide }), single: false }))
-        }
-        "packet-binary" => Ok(Box::new(PacketEngine {
-            bvh: packet_bvh(TraversalConfig { packet_tree: PacketTree::Binary, ..wide }),
-            single: false,
-        })),
-        "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
-        "sorted" => {
-            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
-            let ext = bounds.extent().max(Vec3::splat(1e-6));
-            Ok(Box::new(SortedEngine {
-                inner: PacketEngine { bvh: packet_bvh(wide), single: false },
-                lo: bounds.min,
-                scale: Vec3::splat(1023.0) / ext,
-            }))
-        }
-        _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted)"
-        )),
-    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -520,6 +268,40 @@ fn main() {
 }
 
 fn run(args: &Args) -> Result<(), String> {
+    let (sd, view, name) = describe(args)?;
+    let test = match args.triangle_test.as_str() {
+        "moeller" => TriangleTest::Moeller,
+        "watertight" => TriangleTest::Watertight,
+        other => return Err(format!("unknown --triangle-test {other:?} (known: moeller, watertight)")),
+    };
+    let prims = primitives(&sd, test);
+    let build_pool =
+        rayon::ThreadPoolBuilder::new().num_threads(args.build_threads).build().map_err(|e| e.to_string())?;
+    let engine = build_timed(args, &prims, &build_pool, name)?;
+    let vs = match &args.vs {
+        Some(b) => Some(build_pool.install(|| make_engine(b, &prims, args))?),
+        None => None,
+    };
+    let sets = ray_sets(args, &sd, &view, name, engine.as_ref())?;
+    for (set, rays, occlusion) in &sets {
+        let (set, occlusion) = (*set, *occlusion);
+        let published = print_set(name, set, rays);
+        let pub_set = if set == "shadow_embree" { "shadow" } else { set };
+        let refs = args.embree_dump.as_ref().and_then(|d| read_ref_hits(d, name, pub_set));
+        for &nt in &args.threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().map_err(|e| e.to_string())?;
+            let timed = Timed { pool: &pool, rays, occlusion };
+            let (mut out, passes) = time_set(args, &timed, engine.as_ref(), (name, set, nt), published, refs.as_ref())?;
+            if let (Some(b), Some(b_name)) = (&vs, &args.vs) {
+                time_pairs(args, &timed, (engine.as_ref(), b.as_ref(), b_name), &mut out, passes, (name, set, nt));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Loads the scene and prints its `SCENE` and `VIEW` records.
+fn describe(args: &Args) -> Result<(SceneData, embree_spec::View, &'static str), String> {
     let preset = embree_spec::preset(&args.scene)
         .ok_or_else(|| format!("unknown scene {:?} (bunny, sphere1m, sphereflake)", args.scene))?;
     let name = preset.name;
@@ -553,22 +335,23 @@ fn run(args: &Args) -> Result<(), String> {
         embree_spec::H
     );
 
-    let test = match args.triangle_test.as_str() {
-        "moeller" => TriangleTest::Moeller,
-        "watertight" => TriangleTest::Watertight,
-        other => return Err(format!("unknown --triangle-test {other:?} (known: moeller, watertight)")),
-    };
-    let prims = primitives(&sd, test);
-    // Build timing: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
-    // `build_threads`); the last is traced.
-    let build_pool =
-        rayon::ThreadPoolBuilder::new().num_threads(args.build_threads).build().map_err(|e| e.to_string())?;
-    let mut engine = build_pool.install(|| make_engine(&args.engine, &prims, args))?;
+    Ok((sd, view, name))
+}
+
+/// Builds the engine: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
+/// `build_threads`); the last is traced. Prints `BUILD` and `MEMORY`.
+fn build_timed<'a>(
+    args: &Args,
+    prims: &'a PrimitiveSet,
+    build_pool: &rayon::ThreadPool,
+    name: &str,
+) -> Result<Box<dyn Engine + 'a>, String> {
+    let mut engine = build_pool.install(|| make_engine(&args.engine, prims, args))?;
     let mut bt = Vec::new();
     for _ in 0..args.build_reps.max(1) {
         drop(engine);
         let t0 = Instant::now();
-        engine = build_pool.install(|| make_engine(&args.engine, &prims, args))?;
+        engine = build_pool.install(|| make_engine(&args.engine, prims, args))?;
         bt.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
@@ -589,21 +372,28 @@ fn run(args: &Args) -> Result<(), String> {
         peak_rss_kb()
     );
 
-    let vs = match &args.vs {
-        Some(b) => Some(build_pool.install(|| make_engine(b, &prims, args))?),
-        None => None,
-    };
+    Ok(engine)
+}
 
+/// The ray sets asked for: (name, rays, occlusion). Shadow rays come from octoray's own 1-thread
+/// primary hits (spec (ii)).
+fn ray_sets(
+    args: &Args,
+    sd: &SceneData,
+    view: &embree_spec::View,
+    name: &str,
+    engine: &dyn Engine,
+) -> Result<Vec<RaySet>, String> {
     let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
-    let primary = embree_spec::gen_primary(&view);
+    let primary = embree_spec::gen_primary(view);
     let want = |s: &str| args.sets.iter().any(|x| x == s);
     let mut sets: Vec<(&str, Vec<SpecRay>, bool)> = Vec::new();
     // Shadow rays come from octoray's own 1-thread primary hits (spec (ii)).
     let mut shadow = Vec::new();
     if want("shadow") {
         let mut out = Out::new(primary.len(), false);
-        run_passes(&pool1, engine.as_ref(), &primary, false, 1, &mut out);
-        shadow = embree_spec::gen_shadow(&view, &primary, &out.t, |i| out.prim[i] != MISS);
+        run_passes(&pool1, engine, &primary, false, 1, &mut out);
+        shadow = embree_spec::gen_shadow(view, &primary, &out.t, |i| out.prim[i] != MISS);
     }
     if want("primary") {
         sets.push(("primary", primary, false));
@@ -619,105 +409,138 @@ fn run(args: &Args) -> Result<(), String> {
         }
     }
     if want("incoherent") {
-        sets.push(("incoherent", embree_spec::gen_incoherent(&sd), false));
+        sets.push(("incoherent", embree_spec::gen_incoherent(sd), false));
     }
 
-    for (set, rays, occlusion) in &sets {
-        let (set, occlusion) = (*set, *occlusion);
-        let hash = embree_spec::ray_hash(rays);
-        let pub_set = if set == "shadow_embree" { "shadow" } else { set };
-        let published = embree_spec::published(name, pub_set);
-        let check = match published {
-            Some(p) if p.ray_hash == hash => "match",
-            Some(_) if set == "shadow" => "differs(depends_on_hits)",
-            Some(_) => "MISMATCH",
-            None => "n/a",
-        };
-        println!(
-            "RAYS scene={name} set={set} n={} ray_hash={hash:016x} published_hash={} hash_check={check}",
-            rays.len(),
-            published.map_or("-".to_string(), |p| format!("{:016x}", p.ray_hash)),
-        );
-        if let (Some(a), Some(b)) = (rays.first(), rays.last()) {
-            let f = |r: &SpecRay| r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
-            println!("RAYSAMPLE scene={name} set={set} first={} last={} (ox,oy,oz,tnear,dx,dy,dz,tfar)", f(a), f(b));
+    Ok(sets)
+}
+
+/// Prints a set's `RAYS` and `RAYSAMPLE` records; returns the anchor's published figures for it.
+fn print_set(name: &str, set: &str, rays: &[SpecRay]) -> Option<&'static embree_spec::Published> {
+    let hash = embree_spec::ray_hash(rays);
+    let pub_set = if set == "shadow_embree" { "shadow" } else { set };
+    let published = embree_spec::published(name, pub_set);
+    let check = match published {
+        Some(p) if p.ray_hash == hash => "match",
+        Some(_) if set == "shadow" => "differs(depends_on_hits)",
+        Some(_) => "MISMATCH",
+        None => "n/a",
+    };
+    println!(
+        "RAYS scene={name} set={set} n={} ray_hash={hash:016x} published_hash={} hash_check={check}",
+        rays.len(),
+        published.map_or("-".to_string(), |p| format!("{:016x}", p.ray_hash)),
+    );
+    if let (Some(a), Some(b)) = (rays.first(), rays.last()) {
+        let f = |r: &SpecRay| r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        println!("RAYSAMPLE scene={name} set={set} first={} last={} (ox,oy,oz,tnear,dx,dy,dz,tfar)", f(a), f(b));
+    }
+    published
+}
+
+/// A ray set: its name, its rays, and whether it asks for occlusion.
+type RaySet = (&'static str, Vec<SpecRay>, bool);
+
+/// One set's rays on one pool.
+struct Timed<'a> {
+    pool: &'a rayon::ThreadPool,
+    rays: &'a [SpecRay],
+    occlusion: bool,
+}
+
+/// Times a set with the anchor's rules and prints its `RESULT`; returns the last pass's
+/// results and the passes per timing.
+fn time_set(
+    args: &Args,
+    timed: &Timed,
+    e: &dyn Engine,
+    (name, set, nt): (&str, &str, usize),
+    published: Option<&embree_spec::Published>,
+    refs: Option<&RefHits>,
+) -> Result<(Out, usize), String> {
+    let Timed { pool, rays, occlusion } = *timed;
+    let mut out = Out::new(rays.len(), occlusion);
+    run_passes(pool, e, rays, occlusion, 1, &mut out);
+    let t1 = run_passes(pool, e, rays, occlusion, 1, &mut out);
+    let mut passes = ((args.min_time * 1.1 / t1.max(1e-6)).ceil() as usize).max(1);
+    let reps = args.reps.max(1);
+    let mut mr = vec![0.0; reps];
+    let mut tmin = f64::MAX;
+    for _attempt in 0..4 {
+        tmin = f64::MAX;
+        for m in mr.iter_mut() {
+            let s = run_passes(pool, e, rays, occlusion, passes, &mut out);
+            tmin = tmin.min(s);
+            *m = (rays.len() * passes) as f64 / s * 1e-6;
         }
-        let refs = args.embree_dump.as_ref().and_then(|d| read_ref_hits(d, name, pub_set));
-        for &nt in &args.threads {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().map_err(|e| e.to_string())?;
-            let mut out = Out::new(rays.len(), occlusion);
-            let e = engine.as_ref();
-            run_passes(&pool, e, rays, occlusion, 1, &mut out);
-            let t1 = run_passes(&pool, e, rays, occlusion, 1, &mut out);
-            let mut passes = ((args.min_time * 1.1 / t1.max(1e-6)).ceil() as usize).max(1);
-            let reps = args.reps.max(1);
-            let mut mr = vec![0.0; reps];
-            let mut tmin = f64::MAX;
-            for _attempt in 0..4 {
-                tmin = f64::MAX;
-                for m in mr.iter_mut() {
-                    let s = run_passes(&pool, e, rays, occlusion, passes, &mut out);
-                    tmin = tmin.min(s);
-                    *m = (rays.len() * passes) as f64 / s * 1e-6;
-                }
-                if tmin >= args.min_time {
-                    break;
-                }
-                passes = (passes as f64 * args.min_time * 1.1 / tmin).ceil() as usize;
-            }
-            let (lo, hi) = mr.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-            let med = median(&mut mr);
-            let c = checksum(&out, occlusion);
-            let mut extra = String::new();
-            if let Some(p) = published {
-                let d_hits = c.hits as i64 - p.hits as i64;
-                extra += &format!(" ref_hits={} d_hits={d_hits}", p.hits);
-                if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
-                    extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
-                }
-            }
-            if let Some(dir) = &args.dump {
-                write_dump(dir, name, set, rays, &out, occlusion)?;
-            }
-            if let Some((m, dt)) = refs.as_ref().and_then(|r| compare(&out, r)) {
-                extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");
-            }
-            println!(
-                "RESULT scene={name} engine={} set={set} threads={nt} rays={} passes={passes} min_timing_s={tmin:.3} \
-                 mrays_median={med:.3} mrays_min={lo:.3} mrays_max={hi:.3} hits={} sum_t={:.6} sum_prim={}{extra}",
-                args.engine,
-                rays.len(),
-                c.hits,
-                c.sum_t,
-                c.sum_prim
-            );
-            if let (Some(b), Some(b_name)) = (&vs, &args.vs) {
-                // Alternating timings of the same passes: the machine's drift hits both alike.
-                let mut out_b = Out::new(rays.len(), occlusion);
-                run_passes(&pool, b.as_ref(), rays, occlusion, 1, &mut out_b);
-                let (mut ma, mut mb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-                for _ in 0..reps {
-                    let ta = run_passes(&pool, e, rays, occlusion, passes, &mut out);
-                    let tb = run_passes(&pool, b.as_ref(), rays, occlusion, passes, &mut out_b);
-                    ma.push((rays.len() * passes) as f64 / ta * 1e-6);
-                    mb.push((rays.len() * passes) as f64 / tb * 1e-6);
-                    ratio.push(ta / tb);
-                }
-                let cb = checksum(&out_b, occlusion);
-                let (rlo, rhi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-                println!(
-                    "VS scene={name} set={set} threads={nt} a={} b={b_name} pairs={reps} a_mrays_median={:.3} \
-                     b_mrays_median={:.3} ratio_median={:.3} ratio_min={rlo:.3} ratio_max={rhi:.3} same_checksum={}",
-                    args.engine,
-                    median(&mut ma),
-                    median(&mut mb),
-                    median(&mut ratio),
-                    c == cb
-                );
-            }
+        if tmin >= args.min_time {
+            break;
+        }
+        passes = (passes as f64 * args.min_time * 1.1 / tmin).ceil() as usize;
+    }
+    let (lo, hi) = mr.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let med = median(&mut mr);
+    let c = checksum(&out, occlusion);
+    let mut extra = String::new();
+    if let Some(p) = published {
+        let d_hits = c.hits as i64 - p.hits as i64;
+        extra += &format!(" ref_hits={} d_hits={d_hits}", p.hits);
+        if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
+            extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
         }
     }
-    Ok(())
+    if let Some(dir) = &args.dump {
+        write_dump(dir, name, set, rays, &out, occlusion)?;
+    }
+    if let Some((m, dt)) = refs.and_then(|r| compare(&out, r)) {
+        extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");
+    }
+    println!(
+        "RESULT scene={name} engine={} set={set} threads={nt} rays={} passes={passes} min_timing_s={tmin:.3} \
+         mrays_median={med:.3} mrays_min={lo:.3} mrays_max={hi:.3} hits={} sum_t={:.6} sum_prim={}{extra}",
+        args.engine,
+        rays.len(),
+        c.hits,
+        c.sum_t,
+        c.sum_prim
+    );
+    Ok((out, passes))
+}
+
+/// `--vs`: alternating timings of the same passes with the second engine (the machine's drift
+/// hits both alike); prints `VS`.
+fn time_pairs(
+    args: &Args,
+    timed: &Timed,
+    (e, b, b_name): (&dyn Engine, &dyn Engine, &str),
+    out: &mut Out,
+    passes: usize,
+    (name, set, nt): (&str, &str, usize),
+) {
+    let Timed { pool, rays, occlusion } = *timed;
+    let reps = args.reps.max(1);
+    // Alternating timings of the same passes: the machine's drift hits both alike.
+    let mut out_b = Out::new(rays.len(), occlusion);
+    run_passes(pool, b, rays, occlusion, 1, &mut out_b);
+    let (mut ma, mut mb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let ta = run_passes(pool, e, rays, occlusion, passes, out);
+        let tb = run_passes(pool, b, rays, occlusion, passes, &mut out_b);
+        ma.push((rays.len() * passes) as f64 / ta * 1e-6);
+        mb.push((rays.len() * passes) as f64 / tb * 1e-6);
+        ratio.push(ta / tb);
+    }
+    let (c, cb) = (checksum(out, occlusion), checksum(&out_b, occlusion));
+    let (rlo, rhi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    println!(
+        "VS scene={name} set={set} threads={nt} a={} b={b_name} pairs={reps} a_mrays_median={:.3} \
+         b_mrays_median={:.3} ratio_median={:.3} ratio_min={rlo:.3} ratio_max={rhi:.3} same_checksum={}",
+        args.engine,
+        median(&mut ma),
+        median(&mut mb),
+        median(&mut ratio),
+        c == cb
+    );
 }
 
 /// Peak resident set of this process so far (VmHWM), in KiB; 0 where /proc is unavailable.

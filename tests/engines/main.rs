@@ -4,10 +4,13 @@
 
 mod effects;
 mod engine_equality;
+mod lights8;
 mod no_nan;
 mod optics;
 mod render_invariants;
 mod sampling;
 mod scenes;
+mod secondaries8;
 mod shading;
 mod stability;
+mod stages8;

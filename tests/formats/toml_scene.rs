@@ -40,11 +40,8 @@ fn close(a: Vec3, b: Vec3) {
     assert!((a - b).abs().max_element() < 1e-5, "{a} != {b}");
 }
 
-#[test]
-fn full_scene_parses_into_the_model() {
-    let dir = tempfile::tempdir().unwrap();
-    write_png(&dir.path().join("textures/checker.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
-    let src = r#"
+/// A scene that uses every key.
+const FULL_SCENE: &str = r#"
 [camera]
 eye = [0, 2.5, 7]
 look_at = [0, 0.8, 0]
@@ -110,7 +107,18 @@ normals = [[0, 2, 0], [0, 1, 0], [0, 1, 0]]
 uvs = [[0, 0], [1, 0], [0, 1]]
 material = "glass"
 "#;
-    let s = load_in(dir.path(), src);
+
+#[test]
+fn full_scene_parses_into_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("textures/checker.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
+    let s = load_in(dir.path(), FULL_SCENE);
+    full_scene_view_and_settings(&s);
+    full_scene_materials(&s);
+    full_scene_objects(&s);
+}
+
+fn full_scene_view_and_settings(s: &Scene) {
     assert_eq!(
         s.camera,
         Camera {
@@ -130,6 +138,9 @@ material = "glass"
     assert_eq!((t.name.as_str(), t.width, t.height), ("checker", 2, 1));
     assert_eq!(t.texels, vec![Vec3::X, Vec3::Z]);
     assert_eq!(t.mode, TextureMode::Blend(Vec3::new(1.0, 1.0, 0.0)));
+}
+
+fn full_scene_materials(s: &Scene) {
     assert_eq!(s.materials.len(), 2);
     let red = &s.materials[0];
     assert_eq!(red.name, "red");
@@ -153,6 +164,9 @@ material = "glass"
             ..Material::default()
         }
     );
+}
+
+fn full_scene_objects(s: &Scene) {
     assert_eq!(
         s.lights,
         vec![

@@ -1,0 +1,256 @@
+//! The engines `embree_anchor_rays` can time: the pluggable traced function.
+
+use super::Args;
+use super::embree_spec::SpecRay;
+use glam::Vec3;
+use octoray::accel::config::{PacketCull, PacketTree, TraversalConfig};
+use octoray::accel::primitives::TriangleEdges;
+use octoray::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet};
+use octoray::geometry::vec3x8::Vec3x8;
+use octoray::geometry::{HitPacket, Ray, RayPacket};
+use wide::f32x8;
+
+/// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
+pub const MISS: u32 = u32::MAX;
+
+/// One tracing engine. Both calls get a chunk of at most 4096 consecutive rays (the
+/// chunk starts at a multiple of 8 in the set; only the set's last chunk may have a length
+/// that is not a multiple of 8) and must fill every output slot: t (+inf on a miss) and
+/// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
+/// `tnear < t < tfar` (Embree: `tnear <= t <= tfar`). Converting the [`SpecRay`]s into the
+/// engine's own ray type happens inside these calls: it is part of the timed region.
+pub trait Engine: Sync + Send {
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]);
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
+    /// Bytes of the acceleration structure and its primitive batches.
+    fn bytes(&self) -> usize;
+}
+
+#[inline]
+fn to_ray(r: &SpecRay) -> Ray {
+    Ray { origin: Vec3::new(r[0], r[1], r[2]), dir: Vec3::new(r[4], r[5], r[6]), tmin: r[3], tmax: r[7] }
+}
+
+/// `--engine scalar`: one ray at a time through the binary BVH.
+struct ScalarEngine<'a> {
+    bvh: Bvh<'a>,
+}
+
+impl Engine for ScalarEngine<'_> {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+            + self.bvh.prims.triangles.len() * std::mem::size_of::<TriangleEdges>()
+            + self.bvh.prims.spheres.len() * 16
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+            (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
+                Some(h) => (h.t, h.prim),
+                None => (f32::INFINITY, MISS),
+            };
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        for (r, o) in rays.iter().zip(occ) {
+            *o = self.bvh.occluded(&to_ray(r)) as u8;
+        }
+    }
+}
+
+/// `--engine packet`: packets of 8 consecutive rays through the packet BVH (hybrid: lanes
+/// finish alone once few stay active); `--engine single`: one ray at a time through the same
+/// packet BVH, each leaf's 8 primitives tested at once.
+struct PacketEngine {
+    bvh: PacketBvh,
+    single: bool,
+}
+
+impl Engine for PacketEngine {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        if self.single {
+            for ((r, t), p) in rays.iter().zip(t).zip(prim) {
+                (*t, *p) = match self.bvh.intersect1(&to_ray(r)) {
+                    Some(h) => (h.t, h.prim),
+                    None => (f32::INFINITY, MISS),
+                };
+            }
+            return;
+        }
+        for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
+            let mut packet = packet_of(rs);
+            let mut hits = HitPacket::default();
+            self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+            let bits = hits.hit.to_bitmask();
+            let t = hits.hit.select(packet.tmax, f32x8::INFINITY).to_array();
+            ts.copy_from_slice(&t[..rs.len()]);
+            for (lane, p) in ps.iter_mut().enumerate() {
+                *p = if bits & (1 << lane) != 0 { hits.prim[lane] } else { MISS };
+            }
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        if self.single {
+            for (r, o) in rays.iter().zip(occ) {
+                *o = self.bvh.occluded1(&to_ray(r)) as u8;
+            }
+            return;
+        }
+        for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
+            let bits = self.bvh.occluded8(&mut packet_of(rs), Coherence::Auto);
+            for (lane, o) in os.iter_mut().enumerate() {
+                *o = (bits >> lane & 1) as u8;
+            }
+        }
+    }
+}
+
+/// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
+/// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
+#[inline]
+fn packet_of(rs: &[SpecRay]) -> RayPacket {
+    let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
+        return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
+    };
+    let c = transpose8(rows);
+    RayPacket::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
+}
+
+/// The columns of an 8×8 matrix given by rows.
+#[inline]
+fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
+    unsafe {
+        use std::arch::x86_64::*;
+        let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
+        let (a, b) = (_mm256_unpacklo_ps(row(0), row(1)), _mm256_unpackhi_ps(row(0), row(1)));
+        let (c, d) = (_mm256_unpacklo_ps(row(2), row(3)), _mm256_unpackhi_ps(row(2), row(3)));
+        let (e, f) = (_mm256_unpacklo_ps(row(4), row(5)), _mm256_unpackhi_ps(row(4), row(5)));
+        let (g, h) = (_mm256_unpacklo_ps(row(6), row(7)), _mm256_unpackhi_ps(row(6), row(7)));
+        let q = [
+            _mm256_shuffle_ps::<0x44>(a, c),
+            _mm256_shuffle_ps::<0xEE>(a, c),
+            _mm256_shuffle_ps::<0x44>(b, d),
+            _mm256_shuffle_ps::<0xEE>(b, d),
+            _mm256_shuffle_ps::<0x44>(e, g),
+            _mm256_shuffle_ps::<0xEE>(e, g),
+            _mm256_shuffle_ps::<0x44>(f, h),
+            _mm256_shuffle_ps::<0xEE>(f, h),
+        ];
+        let mut out = [[0.0f32; 8]; 8];
+        for k in 0..4 {
+            _mm256_storeu_ps(out[k].as_mut_ptr(), _mm256_permute2f128_ps::<0x20>(q[k], q[k + 4]));
+            _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
+        }
+        out.map(f32x8::from)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
+    }
+}
+
+/// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,
+/// then by the Morton code of the origin (in the scene's bounds), so that packets of
+/// scattered rays become coherent; the sort and the scatter back are timed with the tracing.
+struct SortedEngine {
+    inner: PacketEngine,
+    lo: Vec3,
+    scale: Vec3,
+}
+
+/// Spreads the low 10 bits of x to every third bit (for 30-bit Morton codes).
+fn spread10(mut x: u32) -> u32 {
+    x &= 0x3ff;
+    x = (x | (x << 16)) & 0x030000ff;
+    x = (x | (x << 8)) & 0x0300f00f;
+    x = (x | (x << 4)) & 0x030c30c3;
+    (x | (x << 2)) & 0x09249249
+}
+
+impl SortedEngine {
+    fn key(&self, r: &SpecRay) -> u64 {
+        let oct = ((r[4] < 0.0) as u64) | ((r[5] < 0.0) as u64) << 1 | ((r[6] < 0.0) as u64) << 2;
+        let q = |v: f32, lo: f32, s: f32| ((v - lo) * s).clamp(0.0, 1023.0) as u32;
+        let m = spread10(q(r[0], self.lo.x, self.scale.x))
+            | spread10(q(r[1], self.lo.y, self.scale.y)) << 1
+            | spread10(q(r[2], self.lo.z, self.scale.z)) << 2;
+        oct << 32 | m as u64
+    }
+    fn sorted(&self, rays: &[SpecRay]) -> (Vec<u32>, Vec<SpecRay>) {
+        let mut idx: Vec<(u64, u32)> = rays.iter().enumerate().map(|(i, r)| (self.key(r), i as u32)).collect();
+        idx.sort_unstable();
+        let order: Vec<u32> = idx.iter().map(|x| x.1).collect();
+        let sorted = order.iter().map(|&i| rays[i as usize]).collect();
+        (order, sorted)
+    }
+}
+
+impl Engine for SortedEngine {
+    fn bytes(&self) -> usize {
+        self.inner.bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut st = vec![0.0; rays.len()];
+        let mut sp = vec![0u32; rays.len()];
+        self.inner.intersect(&sorted, &mut st, &mut sp);
+        for (k, &i) in order.iter().enumerate() {
+            t[i as usize] = st[k];
+            prim[i as usize] = sp[k];
+        }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        let (order, sorted) = self.sorted(rays);
+        let mut so = vec![0u8; rays.len()];
+        self.inner.occluded(&sorted, &mut so);
+        for (k, &i) in order.iter().enumerate() {
+            occ[i as usize] = so[k];
+        }
+    }
+}
+
+/// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
+/// times).
+pub fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
+    let packet_bvh = |config: TraversalConfig| {
+        let max_leaf = args.max_leaf.map_or(BuildOptions::PACKET.max_leaf, |n| n as usize);
+        let mut bvh = PacketBvh::build_with(prims, BuildOptions { max_leaf, ..BuildOptions::PACKET });
+        let single_ray_threshold = args.single_below.unwrap_or(config.single_ray_threshold);
+        bvh.set_config(TraversalConfig { single_ray_threshold, ..config });
+        bvh
+    };
+    let wide = TraversalConfig::default();
+    match name {
+        "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(prims) })),
+        "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: false })),
+        "packet-noleafcull" => Ok(Box::new(PacketEngine {
+            bvh: packet_bvh(TraversalConfig { cull_leaves: false, ..wide }),
+            single: false,
+        })),
+        "packet-nofrustum" | "packet-lanes" => {
+            let cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
+            Ok(Box::new(PacketEngine { bvh: packet_bvh(TraversalConfig { cull, ..wide }), single: false }))
+        }
+        "packet-binary" => Ok(Box::new(PacketEngine {
+            bvh: packet_bvh(TraversalConfig { packet_tree: PacketTree::Binary, ..wide }),
+            single: false,
+        })),
+        "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
+        "sorted" => {
+            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
+            let ext = bounds.extent().max(Vec3::splat(1e-6));
+            Ok(Box::new(SortedEngine {
+                inner: PacketEngine { bvh: packet_bvh(wide), single: false },
+                lo: bounds.min,
+                scale: Vec3::splat(1023.0) / ext,
+            }))
+        }
+        _ => Err(format!(
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted)"
+        )),
+    }
+}
