@@ -138,7 +138,7 @@ struct Shading8<'q, 'b> {
     throughput: Vec3x8,
     /// The path weight: throughput × the AA weight.
     w: Vec3x8,
-    sp: SurfacePoints8,
+    sp: &'q SurfacePoints8,
     /// Where shadow and reflected rays start: offset from the surface along ng.
     above: Vec3x8,
     /// Lanes with a hit.
@@ -191,6 +191,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Shades rays `start..start + lanes` (lanes ≤ 8) of `queue` (depth d + 1), as [`shade`]
     /// shades each.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn shade8(
         &mut self,
         queue: &RayQueue,
@@ -229,7 +230,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let c = material_colors8(scene, &sp, hit);
         self.add8(&slots, w * Vec3x8::splat(scene.ambient) * cols(c.ambient), hit, st);
         let above = offset_ray_origin8(sp.p, sp.p_error, sp.ng);
-        let s = Shading8 { queue, start, lanes, d, slots, dir, throughput, w, sp, above, hit };
+        let s = Shading8 { queue, start, lanes, d, slots, dir, throughput, w, sp: &sp, above, hit };
         if c.lit != 0 {
             self.lights8(&s, &c, st);
         }
