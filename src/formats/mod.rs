@@ -1,11 +1,17 @@
-//! Scene file formats (TOML, NFF, OBJ/MTL), texture images and output images.
+//! Scene file formats (TOML, NFF), mesh files (OBJ/MTL, PLY, glTF), texture images and output
+//! images.
 //!
 //! Every loader reports bad input as an [`Error`](crate::Error) naming the file, the line and
 //! what was expected; none panics.
 
+mod gltf_data;
+pub mod gltf_mesh;
 pub mod image_out;
+pub mod mesh;
 pub mod nff;
 pub mod obj;
+pub mod ply;
+mod ply_body;
 pub mod texture_io;
 pub mod toml_scene;
 

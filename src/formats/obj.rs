@@ -5,10 +5,11 @@
 //! maps MTL materials to octoray materials and flattens the meshes, transformed, into the
 //! scene's vertex pool.
 
+use crate::formats::mesh::{self, Corners};
 use crate::formats::{read_text, texture_io::load_texture};
-use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode, Triangle};
+use crate::scene::{Material, SceneBuilder, TextureMode};
 use crate::{Error, Result};
-use glam::{Affine3A, Vec2, Vec3, Vec3A};
+use glam::{Affine3A, Vec2, Vec3};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::io::{BufRead, Read};
@@ -100,8 +101,6 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
     let mut textures: HashMap<PathBuf, u32> = HashMap::new();
     let mut default_material: Option<u32> = None;
 
-    let normal_matrix = transform.matrix3.inverse().transpose();
-
     for model in models {
         let mesh = &model.mesh;
         let mat = match (material, mesh.material_id) {
@@ -135,63 +134,24 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
             ));
         }
 
-        let mut p_index = Vec::with_capacity(nverts);
-        for p in mesh.positions.chunks_exact(3) {
-            let q = transform.transform_point3(Vec3::new(p[0], p[1], p[2]));
-            if !q.is_finite() {
-                return Err(Error::file(
-                    path,
-                    format!("vertex ({}, {}, {}) is not finite after the mesh transform", p[0], p[1], p[2]),
-                ));
-            }
-            p_index.push(builder.add_position(q));
+        let positions: &[Vec3] = cast_vec3(&mesh.positions);
+        let normals: &[Vec3] = if has_normals { cast_vec3(&mesh.normals) } else { &[] };
+        let uvs: &[Vec2] = if has_uvs { bytemuck::cast_slice(&mesh.texcoords[..nverts * 2]) } else { &[] };
+        let tris: &[[u32; 3]] = bytemuck::cast_slice(&mesh.indices[..mesh.indices.len() / 3 * 3]);
+        if tris.iter().flatten().any(|&k| k as usize >= nverts) {
+            // The pre-scan rules this out; tobj reporting it anyway is still not a panic.
+            return Err(Error::file(path, "face index out of range"));
         }
-        let n_index: Vec<u32> = if has_normals {
-            mesh.normals
-                .chunks_exact(3)
-                .map(|n| {
-                    let m = Vec3::from(normal_matrix * Vec3A::new(n[0], n[1], n[2]));
-                    builder.add_normal(normalize_or_keep_zero(m))
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let uv_index: Vec<u32> = if has_uvs {
-            mesh.texcoords.chunks_exact(2).map(|t| builder.add_uv(Vec2::new(t[0], t[1]))).collect()
-        } else {
-            Vec::new()
-        };
-
-        for tri in mesh.indices.chunks_exact(3) {
-            let i = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
-            if i.iter().any(|&k| k >= nverts) {
-                // The pre-scan rules this out; tobj reporting it anyway is still not a panic.
-                return Err(Error::file(path, "face index out of range"));
-            }
-            let t = Triangle {
-                p: i.map(|k| p_index[k]),
-                n: if has_normals { i.map(|k| n_index[k]) } else { [NO_INDEX; 3] },
-                uv: if has_uvs { i.map(|k| uv_index[k]) } else { [NO_INDEX; 3] },
-                material: mat,
-            };
-            builder.add_triangle(t);
-        }
+        let base = mesh::add_vertices(builder, path, transform, positions, normals, uvs)?;
+        let corners = |has| if has { Corners::Positions } else { Corners::None };
+        mesh::add_triangles(builder, base, tris, corners(has_normals), corners(has_uvs), mat);
     }
     Ok(())
 }
 
-/// `v / |v|`, or zero where `v` has no usable length (the renderer then falls back to the
-/// geometric normal); never NaN.
-fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
-    let len = v.length();
-    if len > 0.0 && len.is_finite() {
-        let n = v / len;
-        if n.is_finite() {
-            return n;
-        }
-    }
-    Vec3::ZERO
+/// Flat xyz triples as vectors (tobj's arrays are whole triples).
+fn cast_vec3(xyz: &[f32]) -> &[Vec3] {
+    bytemuck::cast_slice(&xyz[..xyz.len() / 3 * 3])
 }
 
 fn map_material(

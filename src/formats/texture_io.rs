@@ -13,6 +13,7 @@ pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Textur
 }
 
 /// A texture file's texels, before a scene names it and gives it a mode.
+#[derive(Clone)]
 pub struct Texels {
     width: u32,
     height: u32,
@@ -28,6 +29,12 @@ impl Texels {
 /// Reads and decodes the image file at `path` ([`load_texture`] without the name and mode).
 pub fn read_texels(path: &Path) -> Result<Texels> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    decode_texels(bytes, path)
+}
+
+/// Decodes the bytes of a PNG or JPEG image ([`read_texels`] after the read: images embedded in
+/// other files); `path` names it in messages and its extension is the first guess of the format.
+pub fn decode_texels(bytes: Vec<u8>, path: &Path) -> Result<Texels> {
     let mut reader = image::ImageReader::new(Cursor::new(bytes));
     if let Ok(format) = image::ImageFormat::from_path(path) {
         reader.set_format(format);

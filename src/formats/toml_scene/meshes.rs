@@ -2,7 +2,7 @@
 //! in parallel.
 
 use super::reader::{Cx, Tbl};
-use crate::formats::{obj, texture_io};
+use crate::formats::{mesh, texture_io};
 use crate::scene::SceneBuilder;
 use crate::{Error, Result};
 use glam::{Affine3A, Vec3};
@@ -24,8 +24,8 @@ pub(super) fn meshes(
 ) -> Result<()> {
     let path = cx.path;
     if let Some(all) = root.get("meshes") {
-        // Each file parsed once (per whether its MTL files are read), however often placed.
-        let mut parsed: HashMap<(PathBuf, bool), obj::ObjFile> = HashMap::new();
+        // Each file parsed once (per whether its materials are read), however often placed.
+        let mut parsed: HashMap<(PathBuf, bool), mesh::MeshFile> = HashMap::new();
         for t in all.array_of_tables(cx, "[[meshes]]")? {
             t.check_keys(cx, MESH_KEYS)?;
             let file_f = t.req(cx, "file")?;
@@ -50,32 +50,33 @@ pub(super) fn meshes(
             let full = cx.dir.join(&file);
             let wrap = |e: Error| {
                 if e.line.is_some() {
-                    // An error inside the OBJ/MTL: it names its own file and line.
+                    // An error inside the mesh file (or its MTL): it names its own file and line.
                     let (line, _) = file_f.line_col(cx);
                     Error { msg: format!("{} (mesh of {}:{line})", e.msg, path.display()), ..e }
                 } else {
                     file_f.err(cx, format!("cannot load mesh file `{file}`: {e}"))
                 }
             };
-            let obj = match parsed.entry((full.clone(), material.is_none())) {
+            let read_materials = material.is_none() && mesh::has_materials(&full);
+            let parsed = match parsed.entry((full.clone(), read_materials)) {
                 Entry::Occupied(e) => e.into_mut(),
-                Entry::Vacant(v) => v.insert(files.obj(&full, material.is_none()).map_err(wrap)?),
+                Entry::Vacant(v) => v.insert(files.mesh(&full, read_materials).map_err(wrap)?),
             };
-            obj::add_obj(obj, b, m, material).map_err(wrap)?;
+            mesh::add(parsed, b, m, material).map_err(wrap)?;
         }
     }
 
     Ok(())
 }
 
-/// The texture images and OBJ files a scene names, read and parsed in parallel (textures beside
+/// The texture images and mesh files a scene names, read and parsed in parallel (textures beside
 /// meshes, each file once) before the tables are read in order. The ordered pass takes each
 /// file's result, or its error, where it would have read the file, so messages and their order
 /// are as without the prefetch; a file named again, or not found by the pre-pass (a malformed
 /// entry, which the ordered pass reports), is read there.
 pub(super) struct Prefetched {
     textures: HashMap<PathBuf, Result<texture_io::Texels>>,
-    objs: HashMap<(PathBuf, bool), Result<obj::ObjFile>>,
+    meshes: HashMap<(PathBuf, bool), Result<mesh::MeshFile>>,
 }
 
 impl Prefetched {
@@ -86,34 +87,39 @@ impl Prefetched {
             .and_then(Item::as_table_like)
             .map(|all| all.iter().filter_map(|(_, t)| t.as_table_like().and_then(file)).collect())
             .unwrap_or_default();
-        // (file, whether its MTL files are read: no `material` key)
-        let mut objs: Vec<(PathBuf, bool)> = match doc.get("meshes") {
-            Some(Item::ArrayOfTables(all)) => {
-                all.iter().filter_map(|t| file(t).map(|f| (f, !t.contains_key("material")))).collect()
-            }
+        // (file, whether its materials are read: no `material` key, and a format that has them)
+        let mut meshes: Vec<(PathBuf, bool)> = match doc.get("meshes") {
+            Some(Item::ArrayOfTables(all)) => all
+                .iter()
+                .filter_map(|t| file(t).map(|f| (f, !t.contains_key("material"))))
+                .map(|(f, read)| {
+                    let read = read && mesh::has_materials(&f);
+                    (f, read)
+                })
+                .collect(),
             _ => Vec::new(),
         };
-        if textures.is_empty() && objs.is_empty() {
+        if textures.is_empty() && meshes.is_empty() {
             // No file to read: no thread pool to wake.
-            return Prefetched { textures: HashMap::new(), objs: HashMap::new() };
+            return Prefetched { textures: HashMap::new(), meshes: HashMap::new() };
         }
         textures.sort();
         textures.dedup();
-        objs.sort();
-        objs.dedup();
-        let (textures, objs) = rayon::join(
+        meshes.sort();
+        meshes.dedup();
+        let (textures, meshes) = rayon::join(
             || textures.into_par_iter().map(|p| (p.clone(), texture_io::read_texels(&p))).collect(),
-            || objs.into_par_iter().map(|(p, mtl)| ((p.clone(), mtl), obj::parse_obj(&p, mtl))).collect(),
+            || meshes.into_par_iter().map(|(p, read)| ((p.clone(), read), mesh::parse(&p, read))).collect(),
         );
-        Prefetched { textures, objs }
+        Prefetched { textures, meshes }
     }
 
     pub(super) fn texels(&mut self, path: &Path) -> Result<texture_io::Texels> {
         self.textures.remove(path).unwrap_or_else(|| texture_io::read_texels(path))
     }
 
-    pub(super) fn obj(&mut self, path: &Path, read_mtl: bool) -> Result<obj::ObjFile> {
-        self.objs.remove(&(path.to_path_buf(), read_mtl)).unwrap_or_else(|| obj::parse_obj(path, read_mtl))
+    pub(super) fn mesh(&mut self, path: &Path, read_materials: bool) -> Result<mesh::MeshFile> {
+        self.meshes.remove(&(path.to_path_buf(), read_materials)).unwrap_or_else(|| mesh::parse(path, read_materials))
     }
 }
 

@@ -1,0 +1,166 @@
+//! Mesh files of every format (OBJ with MTL, PLY, glTF 2.0), chosen by extension in one place
+//! ([`parse`]), parsed once and placed with a transform any number of times ([`add`]); and the
+//! vertex and triangle code the formats share: positions by the placement's matrix, normals by
+//! its inverse transpose, renormalised.
+
+use crate::formats::{gltf_mesh, obj, ply};
+use crate::scene::{NO_INDEX, SceneBuilder, Triangle};
+use crate::{Error, Result};
+use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// A mesh file read and parsed once, to be added to a scene any number of times.
+pub enum MeshFile {
+    Obj(obj::ObjFile),
+    Ply(ply::PlyFile),
+    Gltf(gltf_mesh::GltfFile),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Ply,
+    Gltf,
+}
+
+/// The format named by the extension; anything not `.ply`, `.gltf` or `.glb` is read as OBJ,
+/// as every mesh file was before the other formats.
+fn format(path: &Path) -> Format {
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("ply") => Format::Ply,
+        Some("gltf" | "glb") => Format::Gltf,
+        _ => Format::Obj,
+    }
+}
+
+/// Whether the file's format has materials of its own (PLY has none, so whether a placement
+/// overrides them does not change how it is parsed).
+pub fn has_materials(path: &Path) -> bool {
+    format(path) != Format::Ply
+}
+
+/// Reads and parses the mesh file at `path`; with `read_materials`, also the materials and
+/// textures it has or names (MTL files, glTF base colours and textures). Errors name the file
+/// and the line, element or byte offset at fault.
+pub fn parse(path: &Path, read_materials: bool) -> Result<MeshFile> {
+    Ok(match format(path) {
+        Format::Obj => MeshFile::Obj(obj::parse_obj(path, read_materials)?),
+        Format::Ply => MeshFile::Ply(ply::parse_ply(path)?),
+        Format::Gltf => MeshFile::Gltf(gltf_mesh::parse_gltf(path, read_materials)?),
+    })
+}
+
+/// Adds a parsed mesh to `builder`, every position transformed by `transform` and every normal
+/// by its inverse transpose (renormalised). With `material`, every face uses it; without, faces
+/// use the file's own materials, and faces without one a `Material::default()` added once.
+pub fn add(file: &MeshFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    match file {
+        MeshFile::Obj(f) => obj::add_obj(f, builder, transform, material),
+        MeshFile::Ply(f) => ply::add_ply(f, builder, transform, material),
+        MeshFile::Gltf(f) => gltf_mesh::add_gltf(f, builder, transform, material),
+    }
+}
+
+/// Where a placement's vertices start in the scene's vertex pool.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PoolBase {
+    pub p: u32,
+    pub n: u32,
+    pub uv: u32,
+}
+
+/// Below this many items a loop runs on the calling thread alone.
+const PAR_MIN: usize = 1 << 14;
+
+/// Adds `positions` transformed by `transform`, `normals` by its inverse transpose
+/// (renormalised; a zero or unusable normal stays zero) and `uvs` as they are to the scene's
+/// vertex pool. A position not finite after the transform is an error naming the file.
+pub(crate) fn add_vertices(
+    builder: &mut SceneBuilder,
+    path: &Path,
+    transform: Affine3A,
+    positions: &[Vec3],
+    normals: &[Vec3],
+    uvs: &[Vec2],
+) -> Result<PoolBase> {
+    let pool = &mut builder.scene_mut().vertices;
+    let base = PoolBase { p: pool.positions.len() as u32, n: pool.normals.len() as u32, uv: pool.uvs.len() as u32 };
+    // Indices are u32 and NO_INDEX (u32::MAX) marks a missing one.
+    let fits = |have: usize, more: usize| have.checked_add(more).is_some_and(|n| n < NO_INDEX as usize);
+    if !fits(pool.positions.len(), positions.len())
+        || !fits(pool.normals.len(), normals.len())
+        || !fits(pool.uvs.len(), uvs.len())
+    {
+        return Err(Error::file(
+            path,
+            "the scene would have more than 4294967294 vertices, normals or texture coordinates",
+        ));
+    }
+    let start = pool.positions.len();
+    pool.positions.par_extend(positions.par_iter().with_min_len(PAR_MIN).map(|&p| transform.transform_point3(p)));
+    if let Some(i) = pool.positions[start..].par_iter().with_min_len(PAR_MIN).position_first(|q| !q.is_finite()) {
+        pool.positions.truncate(start);
+        let p = positions[i];
+        return Err(Error::file(
+            path,
+            format!("vertex ({}, {}, {}) is not finite after the mesh transform", p.x, p.y, p.z),
+        ));
+    }
+    let normal_matrix = transform.matrix3.inverse().transpose();
+    pool.normals.par_extend(normals.par_iter().with_min_len(PAR_MIN).map(|&n| transform_normal(normal_matrix, n)));
+    pool.uvs.extend_from_slice(uvs);
+    Ok(base)
+}
+
+/// A normal transformed by the inverse transpose `m`, renormalised.
+pub(crate) fn transform_normal(m: Mat3A, n: Vec3) -> Vec3 {
+    normalize_or_keep_zero(Vec3::from(m * Vec3A::from(n)))
+}
+
+/// `v / |v|`, or zero where `v` has no usable length (the renderer then falls back to the
+/// geometric normal); never NaN.
+pub(crate) fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
+    let len = v.length();
+    if len > 0.0 && len.is_finite() {
+        let n = v / len;
+        if n.is_finite() {
+            return n;
+        }
+    }
+    Vec3::ZERO
+}
+
+/// Where a triangle's normal or UV indices come from.
+#[derive(Clone, Copy)]
+pub(crate) enum Corners {
+    /// It has none.
+    None,
+    /// Its position indices (PLY and glTF vertices carry all their attributes).
+    Positions,
+}
+
+/// Adds triangles whose indices (checked by the parser against the arrays given to
+/// [`add_vertices`]) count from `base`; zero-area ones are skipped and counted by the builder.
+pub(crate) fn add_triangles(
+    builder: &mut SceneBuilder,
+    base: PoolBase,
+    tris: &[[u32; 3]],
+    normals: Corners,
+    uvs: Corners,
+    material: u32,
+) {
+    let corner = |c: Corners, i: usize, from: u32| match c {
+        Corners::None => [NO_INDEX; 3],
+        Corners::Positions => tris[i].map(|k| k + from),
+    };
+    for (i, t) in tris.iter().enumerate() {
+        builder.add_triangle(Triangle {
+            p: t.map(|k| k + base.p),
+            n: corner(normals, i, base.n),
+            uv: corner(uvs, i, base.uv),
+            material,
+        });
+    }
+}
