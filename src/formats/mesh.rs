@@ -134,11 +134,13 @@ pub(crate) fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
 
 /// Where a triangle's normal or UV indices come from.
 #[derive(Clone, Copy)]
-pub(crate) enum Corners {
+pub(crate) enum Corners<'a> {
     /// It has none.
     None,
     /// Its position indices (PLY and glTF vertices carry all their attributes).
     Positions,
+    /// Indices of their own, one triple per triangle (OBJ's `v/vt/vn`).
+    Own(&'a [[u32; 3]]),
 }
 
 /// Adds triangles whose indices (checked by the parser against the arrays given to
@@ -154,6 +156,7 @@ pub(crate) fn add_triangles(
     let corner = |c: Corners, i: usize, from: u32| match c {
         Corners::None => [NO_INDEX; 3],
         Corners::Positions => tris[i].map(|k| k + from),
+        Corners::Own(own) => own[i].map(|k| k + from),
     };
     for (i, t) in tris.iter().enumerate() {
         builder.add_triangle(Triangle {

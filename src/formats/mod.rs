@@ -10,6 +10,7 @@ pub mod image_out;
 pub mod mesh;
 pub mod nff;
 pub mod obj;
+mod obj_reader;
 pub mod ply;
 mod ply_body;
 pub mod texture_io;

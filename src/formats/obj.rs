@@ -1,18 +1,20 @@
-//! Wavefront OBJ meshes with MTL materials, through tobj.
+//! Wavefront OBJ meshes with MTL materials.
 //!
-//! tobj does the parsing and triangulation; this module checks what tobj cannot report with
-//! a line number (face indices out of range, non-finite numbers) in a pre-scan of the text,
-//! maps MTL materials to octoray materials and flattens the meshes, transformed, into the
-//! scene's vertex pool.
+//! `obj_reader` parses the geometry (in parallel, reading every statement as tobj did and
+//! checking face indices and numbers with the line and column); this module reads the MTL
+//! files through tobj, groups the faces into tobj's models (split at `o`/`g` and at material
+//! changes), maps MTL materials to octoray materials and flattens the meshes, transformed,
+//! into the scene's vertex pool.
 
 use crate::formats::mesh::{self, Corners};
+use crate::formats::obj_reader::{Event, ObjGeometry, read_obj};
 use crate::formats::{read_text, texture_io::load_texture};
-use crate::scene::{Material, SceneBuilder, TextureMode};
+use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode};
 use crate::{Error, Result};
-use glam::{Affine3A, Vec2, Vec3};
-use std::cell::RefCell;
+use glam::{Affine3A, Vec3};
 use std::collections::HashMap;
 use std::io::{BufRead, Read};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// Loads the OBJ file at `path` into `builder`, every position transformed by `transform`
@@ -24,12 +26,21 @@ pub fn load_obj(path: &Path, builder: &mut SceneBuilder, transform: Affine3A, ma
     add_obj(&parse_obj(path, material.is_none())?, builder, transform, material)
 }
 
+/// tobj's model: a run of triangles with one name and one material (index into the MTL
+/// materials; None: the default).
+struct Model {
+    name: String,
+    material: Option<usize>,
+    tris: Range<usize>,
+}
+
 /// An OBJ file read, checked and parsed once (with its MTL files when `read_mtl`), to be added
 /// to a scene any number of times ([`add_obj`]): a scene placing one mesh six times parses it
 /// once.
 pub struct ObjFile {
     path: PathBuf,
-    models: Vec<tobj::Model>,
+    geometry: ObjGeometry,
+    models: Vec<Model>,
     materials: Vec<tobj::Material>,
     mtl_files: Vec<(PathBuf, String)>,
 }
@@ -37,62 +48,84 @@ pub struct ObjFile {
 /// Reads, checks and parses the OBJ file at `path` (and, with `read_mtl`, the MTL files it
 /// names); errors name the file and line.
 pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
-    let src = read_text(path)?;
-    let scan = prescan(&src, path)?;
+    let geometry = read_obj(&read_text(path)?, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
-    // tobj asks for each `mtllib`; it is read here so that its errors name the file.
-    let mtl_error: RefCell<Option<Error>> = RefCell::new(None);
-    let mtl_files: RefCell<Vec<(PathBuf, String)>> = RefCell::new(Vec::new());
-    let loader = |name: &Path| {
-        let full = dir.join(name);
-        if !read_mtl {
-            return Err(tobj::LoadError::OpenFileFailed);
+    // Each `mtllib` read in order; its errors name the file (and the OBJ line naming it).
+    let mut libs = Vec::new();
+    let mut mtl_files = Vec::new();
+    if read_mtl {
+        for lib in &geometry.mtllibs {
+            let name = Path::new(&lib.name);
+            let full = dir.join(name);
+            let text = read_text(&full).map_err(|e| {
+                let msg = format!("cannot read material library `{}`: {e}", name.display());
+                Error::at(path, lib.line, Some(lib.col), msg)
+            })?;
+            let mut reader = LineCounter::new(text.as_bytes());
+            let lib = tobj::load_mtl_buf(&mut reader)
+                .map_err(|e| Error::at(&full, reader.line(), None, format!("bad MTL statement: {e}")))?;
+            libs.push(lib);
+            mtl_files.push((full, text));
         }
-        let fail = |e: Error| {
-            let mut slot = mtl_error.borrow_mut();
-            if slot.is_none() {
-                *slot = Some(e);
-            }
-            Err(tobj::LoadError::OpenFileFailed)
-        };
-        let text = match read_text(&full) {
-            Ok(t) => t,
-            Err(e) => {
-                let (line, col) = scan.mtllib_line(name);
-                return fail(Error::at(
-                    path,
-                    line,
-                    Some(col),
-                    format!("cannot read material library `{}`: {e}", name.display()),
-                ));
-            }
-        };
-        let mut reader = LineCounter::new(text.as_bytes());
-        match tobj::load_mtl_buf(&mut reader) {
-            Ok(r) => {
-                mtl_files.borrow_mut().push((full, text.clone()));
-                Ok(r)
-            }
-            Err(e) => fail(Error::at(&full, reader.line(), None, format!("bad MTL statement: {e}"))),
-        }
-    };
-
-    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let mut reader = LineCounter::new(src.as_bytes());
-    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader)
-        .map_err(|e| Error::at(path, reader.line(), None, format!("bad OBJ statement: {e}")))?;
-    if let Some(e) = mtl_error.into_inner() {
-        return Err(e);
     }
-    let materials = if read_mtl { materials.unwrap_or_default() } else { Vec::new() };
-    Ok(ObjFile { path: path.to_path_buf(), models, materials, mtl_files: mtl_files.into_inner() })
+
+    // tobj's models: a new one at `o`/`g` and where `usemtl` changes the material (as the
+    // MTL files named before it resolve the name), each after some faces.
+    let mut materials: Vec<tobj::Material> = Vec::new();
+    let mut names: HashMap<String, usize> = HashMap::new();
+    let mut merged = 0;
+    let mut models = Vec::new();
+    let (mut name, mut material, mut start) = ("unnamed_object".to_string(), None, 0);
+    for (at, event) in &geometry.events {
+        let next_name = match event {
+            Event::Name(n) => Some(n),
+            Event::Usemtl { name: m, libs: before } => {
+                for (mats, map) in libs.iter().take(*before).skip(merged) {
+                    let offset = materials.len();
+                    materials.extend(mats.iter().cloned());
+                    names.extend(map.iter().map(|(k, v)| (k.clone(), v + offset)));
+                }
+                merged = merged.max((*before).min(libs.len()));
+                let m = names.get(m).copied();
+                if m != material && *at > start {
+                    models.push(Model { name: name.clone(), material, tris: start..*at });
+                    start = *at;
+                }
+                material = m;
+                None
+            }
+        };
+        if let Some(n) = next_name {
+            if *at > start {
+                models.push(Model { name: name.clone(), material, tris: start..*at });
+                start = *at;
+            }
+            name = n.clone();
+        }
+    }
+    models.push(Model { name, material, tris: start..geometry.tris.len() });
+    // Libraries after the last `usemtl` still count for the material list.
+    for (mats, _) in libs.iter().skip(merged) {
+        materials.extend(mats.iter().cloned());
+    }
+    Ok(ObjFile { path: path.to_path_buf(), geometry, models, materials, mtl_files })
+}
+
+/// Whether all, and whether any, of the corners of `tris` have an index in `list` (a
+/// per-triangle list, empty when no corner has one).
+fn coverage(list: &[[u32; 3]], tris: &Range<usize>) -> (bool, bool) {
+    if list.is_empty() || tris.is_empty() {
+        return (false, false);
+    }
+    let corners = list[tris.clone()].iter().flatten();
+    (corners.clone().all(|&i| i != NO_INDEX), corners.clone().any(|&i| i != NO_INDEX))
 }
 
 /// Adds a parsed OBJ file to `builder` as [`load_obj`] describes (its MTL materials, when
 /// `material` is None, are added again for each placement, as loading the file again would).
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
-    let (path, models, mtl_files) = (obj.path.as_path(), &obj.models, &obj.mtl_files);
+    let (path, mtl_files, g) = (obj.path.as_path(), &obj.mtl_files, &obj.geometry);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // MTL material i -> scene material, added on first use.
@@ -100,10 +133,11 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
     let mut mapped: Vec<Option<u32>> = vec![None; mtl_materials.len()];
     let mut textures: HashMap<PathBuf, u32> = HashMap::new();
     let mut default_material: Option<u32> = None;
+    // The file's vertices, added before the first model with triangles.
+    let mut base = None;
 
-    for model in models {
-        let mesh = &model.mesh;
-        let mat = match (material, mesh.material_id) {
+    for model in &obj.models {
+        let mat = match (material, model.material) {
             (Some(m), _) => m,
             (None, Some(id)) if id < mtl_materials.len() => match mapped[id] {
                 Some(m) => m,
@@ -116,42 +150,35 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
             (None, _) => *default_material.get_or_insert_with(|| builder.add_material(Material::default())),
         };
 
-        let nverts = mesh.positions.len() / 3;
-        let has_normals = !mesh.normals.is_empty() && mesh.normals.len() == mesh.positions.len();
-        let has_uvs = !mesh.texcoords.is_empty() && mesh.texcoords.len() / 2 == nverts;
-        if !mesh.normals.is_empty() && !has_normals {
+        let (has_normals, some_normals) = coverage(&g.tri_normals, &model.tris);
+        let (has_uvs, some_uvs) = coverage(&g.tri_uvs, &model.tris);
+        if some_normals && !has_normals {
             builder.warn(format!(
                 "{}: object `{}` gives normals for some faces only; its vertex normals are ignored",
                 path.display(),
                 model.name
             ));
         }
-        if !mesh.texcoords.is_empty() && !has_uvs {
+        if some_uvs && !has_uvs {
             builder.warn(format!(
                 "{}: object `{}` gives texture coordinates for some faces only; they are ignored",
                 path.display(),
                 model.name
             ));
         }
-
-        let positions: &[Vec3] = cast_vec3(&mesh.positions);
-        let normals: &[Vec3] = if has_normals { cast_vec3(&mesh.normals) } else { &[] };
-        let uvs: &[Vec2] = if has_uvs { bytemuck::cast_slice(&mesh.texcoords[..nverts * 2]) } else { &[] };
-        let tris: &[[u32; 3]] = bytemuck::cast_slice(&mesh.indices[..mesh.indices.len() / 3 * 3]);
-        if tris.iter().flatten().any(|&k| k as usize >= nverts) {
-            // The pre-scan rules this out; tobj reporting it anyway is still not a panic.
-            return Err(Error::file(path, "face index out of range"));
+        if model.tris.is_empty() {
+            continue;
         }
-        let base = mesh::add_vertices(builder, path, transform, positions, normals, uvs)?;
-        let corners = |has| if has { Corners::Positions } else { Corners::None };
-        mesh::add_triangles(builder, base, tris, corners(has_normals), corners(has_uvs), mat);
+        let base = match base {
+            Some(b) => b,
+            None => *base.insert(mesh::add_vertices(builder, path, transform, &g.positions, &g.normals, &g.uvs)?),
+        };
+        let r = model.tris.clone();
+        let normals = if has_normals { Corners::Own(&g.tri_normals[r.clone()]) } else { Corners::None };
+        let uvs = if has_uvs { Corners::Own(&g.tri_uvs[r.clone()]) } else { Corners::None };
+        mesh::add_triangles(builder, base, &g.tris[r], normals, uvs, mat);
     }
     Ok(())
-}
-
-/// Flat xyz triples as vectors (tobj's arrays are whole triples).
-fn cast_vec3(xyz: &[f32]) -> &[Vec3] {
-    bytemuck::cast_slice(&xyz[..xyz.len() / 3 * 3])
 }
 
 fn map_material(
@@ -241,106 +268,6 @@ fn mtl_error(mtl_files: &[(PathBuf, String)], name: &str, key: &str, msg: String
     Error::at(path, newmtl_line, None, msg)
 }
 
-/// What the pre-scan learnt besides the errors it reports.
-struct Scan {
-    /// (line, column, name) of every `mtllib` statement.
-    mtllibs: Vec<(usize, usize, String)>,
-}
-
-impl Scan {
-    fn mtllib_line(&self, name: &Path) -> (usize, usize) {
-        let name = name.to_string_lossy();
-        self.mtllibs
-            .iter()
-            .find(|(_, _, n)| n.split_whitespace().any(|w| w == name) || *n == name)
-            .or(self.mtllibs.first())
-            .map_or((1, 1), |(l, c, _)| (*l, *c))
-    }
-}
-
-/// Checks every face index against the vertex data (positive indices against the whole
-/// file, as tobj resolves them; negative ones against what precedes the face) and every
-/// v/vt/vn number for finiteness, reporting the line and column of the first bad one.
-fn prescan(src: &str, path: &Path) -> Result<Scan> {
-    let mut total = [0usize; 3]; // v, vt, vn
-    for line in src.lines() {
-        match line.split_whitespace().next() {
-            Some("v") => total[0] += 1,
-            Some("vt") => total[1] += 1,
-            Some("vn") => total[2] += 1,
-            _ => {}
-        }
-    }
-    let mut seen = [0usize; 3];
-    let mut mtllibs = Vec::new();
-    const WHAT: [&str; 3] = ["vertex", "texture coordinate", "normal"];
-    const KEY: [&str; 3] = ["v", "vt", "vn"];
-    for (ln, line) in src.lines().enumerate() {
-        let ln = ln + 1;
-        let col_of = |word: &str| line[..word.as_ptr() as usize - line.as_ptr() as usize].chars().count() + 1;
-        let mut words = line.split_whitespace();
-        let Some(head) = words.next() else { continue };
-        match head {
-            "v" | "vt" | "vn" => {
-                let k = KEY.iter().position(|&h| h == head).unwrap_or(0);
-                seen[k] += 1;
-                for w in words {
-                    if may_be_non_finite(w) && w.parse::<f32>().is_ok_and(|x| !x.is_finite()) {
-                        return Err(Error::at(
-                            path,
-                            ln,
-                            Some(col_of(w)),
-                            format!("{} component `{w}` is not a finite number", WHAT[k]),
-                        ));
-                    }
-                }
-            }
-            "mtllib" => {
-                let rest = line.trim_start()["mtllib".len()..].trim();
-                mtllibs.push((ln, col_of(head), rest.to_string()));
-            }
-            "f" | "l" | "p" => {
-                for w in words {
-                    for (k, part) in w.split('/').enumerate().take(3) {
-                        if part.is_empty() && k > 0 {
-                            continue;
-                        }
-                        let bad = |msg: String| Err(Error::at(path, ln, Some(col_of(w)), msg));
-                        let Ok(i) = part.parse::<i64>() else {
-                            return bad(format!("bad face vertex `{w}`: expected v, v/vt, v//vn or v/vt/vn indices"));
-                        };
-                        let ok = if i > 0 {
-                            (i as u64) <= total[k] as u64
-                        } else {
-                            i != 0 && i.unsigned_abs() <= seen[k] as u64
-                        };
-                        if !ok {
-                            let n = if i > 0 { total[k] } else { seen[k] };
-                            let s = if n == 1 { "" } else { "s" };
-                            let key = KEY[k];
-                            let why = if i > 0 {
-                                format!("the file has {n} `{key}` line{s}")
-                            } else {
-                                format!("{n} `{key}` line{s} precede this face")
-                            };
-                            return bad(format!("face {} index {i} out of range in `{w}`: {why}", WHAT[k]));
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    Ok(Scan { mtllibs })
-}
-
-/// Whether `word` could parse as an infinite or NaN f32: only with a letter (`inf`, `NaN`, an
-/// exponent) or with 39 characters or more (a decimal that overflows). Plain decimals, nearly
-/// every OBJ number, skip the parse: it was half the cost of reading cols238's mesh.
-fn may_be_non_finite(word: &str) -> bool {
-    word.len() >= 39 || !word.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.'))
-}
-
 /// A reader over a text that knows which line its consumer has read up to: tobj stops at the
 /// statement it fails on, so this gives that statement's line.
 struct LineCounter<'a> {
@@ -376,48 +303,5 @@ impl BufRead for LineCounter<'_> {
     }
     fn consume(&mut self, amt: usize) {
         self.pos = (self.pos + amt).min(self.data.len());
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::may_be_non_finite;
-
-    /// The pre-scan skips parsing the words this rejects: none of them may parse non-finite.
-    #[test]
-    fn only_words_that_may_be_non_finite_are_parsed() {
-        let mut words: Vec<String> = [
-            "inf",
-            "-inf",
-            "+infinity",
-            "NaN",
-            "nan",
-            "1e39",
-            "-3.5e38",
-            "1E-50",
-            "0",
-            "-0",
-            "+1.5",
-            ".5",
-            "5.",
-            "-",
-            "1.2.3",
-            "--1",
-        ]
-        .map(String::from)
-        .to_vec();
-        // Around f32::MAX (3.4028235e38): 39 digits can overflow, 38 cannot.
-        words.push("340282356779733661637539395458142568448".into());
-        words.push("340282346638528859811704183484516925440".into());
-        words.push("9".repeat(38));
-        words.push(format!("-{}.9", "9".repeat(37)));
-        words.push("9".repeat(39));
-        words.extend((0..5000u64).map(crate::sampling::mix64).map(|h| format!("{}", f32::from_bits(h as u32))));
-        for w in &words {
-            if w.parse::<f32>().is_ok_and(|x| !x.is_finite()) {
-                assert!(may_be_non_finite(w), "`{w}` parses non-finite but would be skipped");
-            }
-        }
-        assert!(!may_be_non_finite("-0.125") && !may_be_non_finite(&"9".repeat(38)));
     }
 }
