@@ -306,3 +306,39 @@ fn a_material_override_skips_gltf_materials_and_their_textures() {
     let msg = load_scene(&path).unwrap_err().to_string();
     assert!(msg.contains("image 0: cannot load texture `missing.png`") && msg.contains("file not found"), "{msg}");
 }
+
+#[test]
+fn binary_ply_of_triangles_alone_reads_as_the_obj() {
+    // One list per face record, every face a triangle: the parallel path of the reader.
+    let dir = tempfile::tempdir().unwrap();
+    let mut m = sample();
+    m.faces = writers::fan(&m.faces).iter().map(|t| t.to_vec()).collect();
+    std::fs::write(dir.path().join("m.obj"), writers::obj(&m, "")).unwrap();
+    let reference = corners(&load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"m.obj\"\n")));
+    for be in [false, true] {
+        let mut bytes = format!(
+            "ply\nformat {} 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+             property float nx\nproperty float ny\nproperty float nz\nproperty float u\nproperty float v\n\
+             element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+            if be { "binary_big_endian" } else { "binary_little_endian" },
+            m.positions.len(),
+            m.faces.len()
+        )
+        .into_bytes();
+        let f32b = |x: f32| if be { x.to_be_bytes() } else { x.to_le_bytes() };
+        for ((p, n), t) in m.positions.iter().zip(&m.normals).zip(&m.uvs) {
+            for c in p.iter().chain(n).chain(t) {
+                bytes.extend(f32b(*c));
+            }
+        }
+        for f in &m.faces {
+            bytes.push(3);
+            for &i in f {
+                bytes.extend(if be { i.to_be_bytes() } else { i.to_le_bytes() });
+            }
+        }
+        std::fs::write(dir.path().join("t.ply"), bytes).unwrap();
+        let s = load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"t.ply\"\n"));
+        assert_eq!(corners(&s), reference, "big-endian {be}");
+    }
+}

@@ -3,6 +3,7 @@
 //! view in its buffer, an accessor in its view) is checked here before it is read, so a bad
 //! file is an error naming the object at fault, never a panic or an out-of-range read.
 
+use crate::formats::file_bytes::{FileBytes, map_file};
 use crate::{Error, Result};
 use std::cell::OnceCell;
 use std::path::{Path, PathBuf};
@@ -55,7 +56,7 @@ pub(crate) struct Buffers<'a> {
     path: &'a Path,
     dir: PathBuf,
     bin: Option<&'a [u8]>,
-    loaded: Vec<OnceCell<Vec<u8>>>,
+    loaded: Vec<OnceCell<FileBytes>>,
 }
 
 impl<'a> Buffers<'a> {
@@ -81,7 +82,7 @@ impl<'a> Buffers<'a> {
                     let bytes = self.uri_bytes(uri, &format!("buffer {i}"))?;
                     let _ = cell.set(bytes);
                 }
-                cell.get().map(Vec::as_slice).unwrap_or_default()
+                cell.get().map(|b| &**b).unwrap_or_default()
             }
         };
         if data.len() < want {
@@ -94,19 +95,17 @@ impl<'a> Buffers<'a> {
     }
 
     /// The bytes a URI names: a base64 data URI, or a file relative to the glTF file.
-    pub(crate) fn uri_bytes(&self, uri: &str, what: &str) -> Result<Vec<u8>> {
+    pub(crate) fn uri_bytes(&self, uri: &str, what: &str) -> Result<FileBytes> {
         if let Some(rest) = uri.strip_prefix("data:") {
             let Some((_, data)) = rest.split_once(";base64,") else {
                 return Err(Error::file(self.path, format!("{what}: only base64 data URIs are read")));
             };
             return base64_decode(data)
+                .map(FileBytes::Read)
                 .ok_or_else(|| Error::file(self.path, format!("{what}: the data URI is not valid base64")));
         }
         let file = self.uri_path(uri, what)?;
-        std::fs::read(&file).map_err(|e| {
-            let e = Error::io(&file, &e);
-            Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}"))
-        })
+        map_file(&file).map_err(|e| Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}")))
     }
 
     /// The file a relative URI names (percent-decoded, relative to the glTF file).

@@ -10,6 +10,7 @@
 //! colour factor scales the default diffuse and ambient colours (as a TOML `color` does), and
 //! the base colour texture becomes a modulating texture. Everything else is ignored.
 
+use crate::formats::file_bytes::map_file;
 use crate::formats::gltf_data::{Buffers, Elements, split_glb};
 use crate::formats::mesh::{self, Corners};
 use crate::formats::texture_io::{Texels, decode_texels, read_texels};
@@ -50,7 +51,7 @@ pub struct GltfFile {
 /// Reads and parses the glTF file at `path` (and its buffers; with `read_materials`, its base
 /// colours and textures). Errors name the file and the object at fault.
 pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    let bytes = map_file(path)?;
     let (json, bin) = split_glb(&bytes, path)?;
     let root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
         // serde_json's message ends with its own "at line L column C".
@@ -312,7 +313,7 @@ fn read_image(buffers: &Buffers, image: &gltf::Image, path: &Path) -> Result<Tex
             decode_texels(bytes, path).map_err(in_gltf)
         }
         gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
-            decode_texels(buffers.uri_bytes(uri, &what)?, path).map_err(in_gltf)
+            decode_texels(buffers.uri_bytes(uri, &what)?.to_vec(), path).map_err(in_gltf)
         }
         gltf::image::Source::Uri { uri, .. } => {
             let file = buffers.uri_path(uri, &what)?;

@@ -158,12 +158,11 @@ pub(crate) fn add_triangles(
         Corners::Positions => tris[i].map(|k| k + from),
         Corners::Own(own) => own[i].map(|k| k + from),
     };
-    for (i, t) in tris.iter().enumerate() {
-        builder.add_triangle(Triangle {
-            p: t.map(|k| k + base.p),
-            n: corner(normals, i, base.n),
-            uv: corner(uvs, i, base.uv),
-            material,
-        });
-    }
+    let triangle = |i: usize| Triangle {
+        p: tris[i].map(|k| k + base.p),
+        n: corner(normals, i, base.n),
+        uv: corner(uvs, i, base.uv),
+        material,
+    };
+    builder.add_triangles((0..tris.len()).into_par_iter().with_min_len(PAR_MIN).map(triangle));
 }

@@ -4,6 +4,7 @@
 //! Every loader reports bad input as an [`Error`](crate::Error) naming the file, the line and
 //! what was expected; none panics.
 
+mod file_bytes;
 mod gltf_data;
 pub mod gltf_mesh;
 pub mod image_out;

@@ -8,7 +8,7 @@
 
 use crate::formats::mesh::{self, Corners};
 use crate::formats::obj_reader::{Event, ObjGeometry, read_obj};
-use crate::formats::{read_text, texture_io::load_texture};
+use crate::formats::{file_bytes, read_text, texture_io::load_texture};
 use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec3};
@@ -48,7 +48,7 @@ pub struct ObjFile {
 /// Reads, checks and parses the OBJ file at `path` (and, with `read_mtl`, the MTL files it
 /// names); errors name the file and line.
 pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
-    let geometry = read_obj(&read_text(path)?, path)?;
+    let geometry = read_obj(file_bytes::as_text(&file_bytes::map_file(path)?, path)?, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // Each `mtllib` read in order; its errors name the file (and the OBJ line naming it).

@@ -8,7 +8,7 @@
 //! element and property is skipped. PLY has no materials.
 
 use crate::formats::mesh::{self, Corners};
-use crate::formats::ply_body;
+use crate::formats::{file_bytes, ply_body};
 use crate::scene::{Material, SceneBuilder};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3};
@@ -138,7 +138,7 @@ pub struct PlyFile {
 /// Reads and parses the PLY file at `path`. Errors name the file and the header line, body
 /// line (ASCII) or byte offset (binary) at fault.
 pub fn parse_ply(path: &Path) -> Result<PlyFile> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    let bytes = file_bytes::map_file(path)?;
     let header = parse_header(&bytes, path)?;
     check_sizes(&header, bytes.len(), path)?;
     let layout = layout(&header, path)?;

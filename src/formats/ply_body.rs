@@ -46,7 +46,7 @@ fn vertex_slots(e: &Element, layout: &Layout) -> Vec<Option<usize>> {
 // ---------------------------------------------------------------------------------------------
 // Binary
 
-#[inline]
+#[inline(always)]
 fn bytes_n<const N: usize, const BE: bool>(b: &[u8]) -> [u8; N] {
     let mut a = [0u8; N];
     a.copy_from_slice(&b[..N]);
@@ -57,7 +57,7 @@ fn bytes_n<const N: usize, const BE: bool>(b: &[u8]) -> [u8; N] {
 }
 
 /// The scalar of type `ty` at the start of `b` (at least `ty.size()` bytes), as f32.
-#[inline]
+#[inline(always)]
 fn read_f32<const BE: bool>(b: &[u8], ty: Scalar) -> f32 {
     match ty {
         Scalar::F32 => f32::from_le_bytes(bytes_n::<4, BE>(b)),
@@ -68,7 +68,7 @@ fn read_f32<const BE: bool>(b: &[u8], ty: Scalar) -> f32 {
 
 /// The integer of type `ty` at the start of `b` (at least `ty.size()` bytes); float types
 /// (never a list count or an index: the header reader rules them out) read as their value.
-#[inline]
+#[inline(always)]
 fn read_int<const BE: bool>(b: &[u8], ty: Scalar) -> i64 {
     match ty {
         Scalar::I8 => b[0] as i8 as i64,
@@ -129,7 +129,13 @@ fn binary_body<const BE: bool>(bytes: &[u8], h: &Header, layout: &Layout, path: 
         if ei == layout.vertex {
             binary_vertices::<BE>(&mut c, e, layout, &mut body)?;
         } else if let Some((_, list)) = layout.face.filter(|&(f, _)| f == ei) {
-            body.tris = binary_faces::<BE>(&mut c, e, list, nverts)?;
+            body.tris = match binary_triangles::<BE>(&c, e, nverts) {
+                Some((tris, len)) => {
+                    c.pos += len;
+                    tris
+                }
+                None => binary_faces::<BE>(&mut c, e, list, nverts)?,
+            };
         } else if let Some(size) = e.fixed_size() {
             let n = e.count.checked_mul(size).filter(|&n| n <= bytes.len() - c.pos);
             match n {
@@ -291,6 +297,28 @@ fn fan(tris: &mut Vec<[u32; 3]>, index: impl Fn(usize) -> Result<u32>, n: usize)
 fn index_error(e: &Element, r: usize, place: &str, i: i64, nverts: usize) -> String {
     let s = if nverts == 1 { "vertex" } else { "vertices" };
     format!("element `{}` record {r}{place}: vertex index {i} out of range: the file has {nverts} {s}", e.name)
+}
+
+/// The common face element, one list per record and every face a triangle with indices in
+/// range, checked and read in parallel as fixed-size records: the triangles and the bytes they
+/// took. None for any other element or record (the sequential walk reads it, and names the
+/// record at fault).
+fn binary_triangles<const BE: bool>(c: &Cursor, e: &Element, nverts: usize) -> Option<(Vec<[u32; 3]>, usize)> {
+    let [p] = e.props.as_slice() else { return None };
+    let Kind::List { count, item } = p.kind else { return None };
+    let (cs, is) = (count.size(), item.size());
+    let stride = cs + 3 * is;
+    let len = e.count.checked_mul(stride)?;
+    let data = c.bytes.get(c.pos..c.pos.checked_add(len)?)?;
+    let index = |r: &[u8], k: usize| read_int::<BE>(&r[cs + k * is..], item);
+    let records = || data.par_chunks_exact(stride).with_min_len(PAR_MIN);
+    let bad = |r: &[u8]| read_int::<BE>(r, count) != 3 || (0..3).any(|k| !(0..nverts as i64).contains(&index(r, k)));
+    if records().any(bad) {
+        return None;
+    }
+    let mut tris = Vec::new();
+    records().map(|r| [0, 1, 2].map(|k| index(r, k) as u32)).collect_into_vec(&mut tris);
+    Some((tris, len))
 }
 
 fn binary_faces<const BE: bool>(c: &mut Cursor, e: &Element, list: usize, nverts: usize) -> Result<Vec<[u32; 3]>> {

@@ -110,6 +110,13 @@ impl Scene {
     }
 }
 
+/// Whether a triangle has an area (a finite, nonzero one): the builder skips the others.
+fn has_area(v: &VertexPool, t: &Triangle) -> bool {
+    let [a, b, c] = v.corners(t);
+    let area2 = (b - a).cross(c - a).length_squared();
+    area2 > 0.0 && area2.is_finite()
+}
+
 /// Collects a scene from any format: parsers add materials, lights and primitives, and the
 /// builder checks what every format shares (zero-area triangles are skipped and counted).
 #[derive(Debug)]
@@ -177,14 +184,34 @@ impl SceneBuilder {
     /// (including one with repeated or collinear corners) is skipped and counted. Returns
     /// whether it was kept.
     pub fn add_triangle(&mut self, t: Triangle) -> bool {
-        let [a, b, c] = self.scene.vertices.corners(&t);
-        let area2 = (b - a).cross(c - a).length_squared();
-        if area2 <= 0.0 || !area2.is_finite() {
+        if !has_area(&self.scene.vertices, &t) {
             self.zero_area += 1;
             return false;
         }
         self.scene.triangles.push(t);
         true
+    }
+
+    /// [`add_triangle`](Self::add_triangle) for many triangles, checked in parallel (mesh
+    /// files); the kept ones are appended in order.
+    pub fn add_triangles(&mut self, tris: impl rayon::iter::IndexedParallelIterator<Item = Triangle>) {
+        use rayon::iter::{IntoParallelRefIterator, ParallelExtend, ParallelIterator};
+        let (vertices, triangles) = (&self.scene.vertices, &mut self.scene.triangles);
+        let before = triangles.len();
+        // Written in place, then the (rare) zero-area ones squeezed out.
+        triangles.par_extend(tris);
+        let zero = triangles[before..].par_iter().filter(|t| !has_area(vertices, t)).count();
+        if zero > 0 {
+            let mut kept = before;
+            for i in before..triangles.len() {
+                if has_area(vertices, &triangles[i]) {
+                    triangles[kept] = triangles[i];
+                    kept += 1;
+                }
+            }
+            triangles.truncate(kept);
+        }
+        self.zero_area += zero;
     }
 
     /// Adds a triangle from its corners alone (no normals or UVs).
