@@ -187,8 +187,9 @@ impl Chunk {
         let mut ln = self.before.lines;
         for line in text.lines() {
             ln += 1;
-            if line.is_ascii() {
-                self.statement(ln, line, AsciiWords(line));
+            // ASCII whitespace is `split_whitespace`'s (tobj's) but for the vertical tab.
+            if line.is_ascii() && !line.as_bytes().contains(&0x0b) {
+                self.statement(ln, line, line.split_ascii_whitespace());
             } else {
                 self.statement(ln, line, line.split_whitespace());
             }
@@ -293,10 +294,6 @@ impl Chunk {
         corners.clear();
         let mut rejected = false;
         for w in words {
-            if let Some(c) = self.plain_corner(w) {
-                corners.push(c);
-                continue;
-            }
             let mut c = [NO_INDEX; 3];
             for (k, part) in w.split('/').enumerate() {
                 if part.is_empty() {
@@ -343,51 +340,6 @@ impl Chunk {
         self.corners = corners;
     }
 
-    /// The corner `w` when it is the common case, read byte by byte: one to three parts of
-    /// an optional `-` and up to 18 digits, separated by `/` (the middle one may be empty), each
-    /// in range. Anything else (and every error) is left to the general reading.
-    #[inline]
-    fn plain_corner(&self, w: &str) -> Option<[u32; 3]> {
-        let mut c = [NO_INDEX; 3];
-        let mut k = 0;
-        let b = w.as_bytes();
-        let mut i = 0;
-        loop {
-            let neg = b.get(i) == Some(&b'-');
-            i += neg as usize;
-            let start = i;
-            let mut v: i64 = 0;
-            while let Some(d) = b.get(i).filter(|d| d.is_ascii_digit()) {
-                v = v * 10 + (d - b'0') as i64;
-                i += 1;
-            }
-            let digits = i - start;
-            if digits > 18 || (digits == 0 && (neg || k != 1)) {
-                return None;
-            }
-            if digits > 0 {
-                let v = if neg { -v } else { v };
-                let ok = if v > 0 {
-                    v as u64 <= self.total[k] as u64
-                } else {
-                    v != 0 && v.unsigned_abs() <= self.seen[k] as u64
-                };
-                if !ok {
-                    return None;
-                }
-                c[k] = if v > 0 { (v - 1) as u32 } else { (self.seen[k] as i64 + v) as u32 };
-            }
-            match b.get(i) {
-                None => return (k != 1 || digits > 0).then_some(c),
-                Some(b'/') if k < 2 => {
-                    k += 1;
-                    i += 1;
-                }
-                _ => return None,
-            }
-        }
-    }
-
     fn out_of_range(&self, k: usize, i: i64, w: &str) -> String {
         let n = if i > 0 { self.total[k] } else { self.seen[k] };
         let s = if n == 1 { "" } else { "s" };
@@ -425,25 +377,6 @@ impl Chunk {
                 list.push(idx);
             }
         }
-    }
-}
-
-/// The words of an ASCII line, split at the ASCII characters `char::is_whitespace` accepts
-/// (tab, line feed, vertical tab, form feed, carriage return, space): `split_whitespace`
-/// without its UTF-8 decoding.
-struct AsciiWords<'a>(&'a str);
-
-impl<'a> Iterator for AsciiWords<'a> {
-    type Item = &'a str;
-    #[inline]
-    fn next(&mut self) -> Option<&'a str> {
-        let ws = |b: &u8| matches!(b, b'\t' | b'\n' | 0x0b | 0x0c | b'\r' | b' ');
-        let b = self.0.as_bytes();
-        let start = b.iter().position(|c| !ws(c))?;
-        let end = b[start..].iter().position(ws).map_or(b.len(), |e| start + e);
-        let (word, rest) = (&self.0[start..end], &self.0[end..]);
-        self.0 = rest;
-        Some(word)
     }
 }
 
