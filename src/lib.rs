@@ -2,6 +2,7 @@
 //!
 //! * [`formats`]: scene files (TOML, NFF, OBJ/MTL) and images in and out;
 //! * [`scene`]: the scene model every format loads into;
+//! * [`memory`]: memory that input asks for, checked before it is allocated;
 //! * [`geometry`]: rays, boxes and the scalar intersection kernels;
 //! * [`accel`]: the BVH over all primitives (and the brute-force loop it is tested against);
 //! * [`sampling`]: deterministic keyed random numbers and the jittered grids;
@@ -13,6 +14,7 @@
 
 pub mod error;
 pub mod formats;
+pub mod memory;
 pub mod scene;
 
 pub use error::{Error, Result};

@@ -68,20 +68,43 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
     }
 }
 
-/// Reads a PNG, JPEG, PFM or EXR image as linear values (8-bit values divided by 255).
+/// Largest width or height of an image read back: the largest image octoray renders.
+pub const MAX_READ_SIDE: u32 = 32768;
+
+/// Reads a PNG, JPEG, PFM or EXR image as linear values (8-bit values divided by 255). The size
+/// in the header is checked (at most [`MAX_READ_SIDE`] a side, and memory for it) before the
+/// pixels are decoded.
 pub fn read_image(path: &Path) -> Result<Framebuffer> {
+    use super::input::{FileKind, read_regular_file};
+    use image::ImageDecoder;
+    let bytes = read_regular_file(path, FileKind::Image)?;
     let is_pfm = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("pfm"));
     if is_pfm {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
-        return read_pfm(&bytes).map_err(|m| Error::file(path, m));
+        return read_pfm(&bytes).map_err(|e| e.in_file(path));
     }
-    let img = image::ImageReader::open(path)
-        .map_err(|e| Error::io(path, &e))?
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
         .with_guessed_format()
-        .map_err(|e| Error::io(path, &e))?
-        .decode()
+        .map_err(|e| Error::io(path, &e))?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = None;
+    reader.limits(limits.clone());
+    let mut decoder = reader.into_decoder().map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
+    let (width, height) = decoder.dimensions();
+    if width > MAX_READ_SIDE || height > MAX_READ_SIDE {
+        return Err(Error::file(
+            path,
+            format!("image is {width}x{height}: octoray reads images of at most {MAX_READ_SIDE} pixels a side"),
+        ));
+    }
+    limits.max_image_width = Some(MAX_READ_SIDE);
+    limits.max_image_height = Some(MAX_READ_SIDE);
+    decoder.set_limits(limits).map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
+    // The decoded image, its conversion and the framebuffer: at most 16 + 16 + 12 bytes a pixel.
+    let need = decoder.total_bytes().saturating_mul(2).saturating_add(width as u64 * height as u64 * 12);
+    crate::memory::check_available(&format!("reading the {width}x{height} image"), need)
+        .map_err(|e| e.in_file(path))?;
+    let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
-    let (width, height) = (img.width(), img.height());
     let pixels = if matches!(img, image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)) {
         img.to_rgb32f().pixels().map(|p| Vec3::from(p.0)).collect()
     } else {
@@ -90,10 +113,11 @@ pub fn read_image(path: &Path) -> Result<Framebuffer> {
     Ok(Framebuffer { width, height, pixels })
 }
 
-fn read_pfm(bytes: &[u8]) -> std::result::Result<Framebuffer, String> {
+fn read_pfm(bytes: &[u8]) -> Result<Framebuffer> {
     // Header: three whitespace-separated text tokens after "PF", then one whitespace byte.
     let mut pos = 0;
-    let mut token = || -> std::result::Result<String, String> {
+    let bad = |m: &str| Error::msg(m);
+    let mut token = || -> Result<String> {
         while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
             pos += 1;
         }
@@ -102,22 +126,27 @@ fn read_pfm(bytes: &[u8]) -> std::result::Result<Framebuffer, String> {
             pos += 1;
         }
         if start == pos {
-            return Err("truncated PFM header".into());
+            return Err(Error::msg("truncated PFM header"));
         }
         Ok(String::from_utf8_lossy(&bytes[start..pos]).into_owned())
     };
     if token()? != "PF" {
-        return Err("not a colour PFM file (expected `PF`)".into());
+        return Err(bad("not a colour PFM file (expected `PF`)"));
     }
-    let width: u32 = token()?.parse().map_err(|_| "bad PFM width")?;
-    let height: u32 = token()?.parse().map_err(|_| "bad PFM height")?;
-    let scale: f32 = token()?.parse().map_err(|_| "bad PFM scale")?;
+    let width: u32 = token()?.parse().map_err(|_| bad("bad PFM width"))?;
+    let height: u32 = token()?.parse().map_err(|_| bad("bad PFM height"))?;
+    let scale: f32 = token()?.parse().map_err(|_| bad("bad PFM scale"))?;
+    if width > MAX_READ_SIDE || height > MAX_READ_SIDE {
+        return Err(Error::msg(format!(
+            "PFM image is {width}x{height}: expected at most {MAX_READ_SIDE} pixels a side"
+        )));
+    }
     let data = &bytes[(pos + 1).min(bytes.len())..];
     let n = width as usize * height as usize;
     if data.len() < n * 12 {
-        return Err(format!("PFM data truncated: expected {} bytes, found {}", n * 12, data.len()));
+        return Err(Error::msg(format!("PFM data truncated: expected {} bytes, found {}", n * 12, data.len())));
     }
-    let mut fb = Framebuffer::new(width, height);
+    let mut fb = Framebuffer::try_new(width, height)?;
     for (i, c) in data[..n * 12].chunks_exact(4).enumerate() {
         let b = [c[0], c[1], c[2], c[3]];
         let v = if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) };

@@ -4,6 +4,7 @@
 //! what was expected; none panics.
 
 pub mod image_out;
+pub mod input;
 pub mod nff;
 pub mod obj;
 pub mod texture_io;
@@ -22,11 +23,10 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
     }
 }
 
-/// Reads a whole text file, mapping I/O failures to an error naming the file.
+/// Reads a whole text file (a regular file of at most [`input::MAX_TEXT_BYTES`], UTF-8, a
+/// leading byte-order mark dropped), mapping every failure to an error naming the file.
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
-    String::from_utf8(bytes)
-        .map_err(|e| Error::file(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+    input::read_text_file(path)
 }
 
 /// Writes a file atomically: `write` fills a temporary file in the target's directory, which is

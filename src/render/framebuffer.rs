@@ -17,6 +17,15 @@ impl Framebuffer {
     pub fn new(width: u32, height: u32) -> Self {
         Framebuffer { width, height, pixels: bytemuck::zeroed_vec(width as usize * height as usize) }
     }
+    /// [`Self::new`], or an error saying how much memory the image needs.
+    pub fn try_new(width: u32, height: u32) -> crate::Result<Self> {
+        let n = width as usize * height as usize;
+        Ok(Framebuffer {
+            width,
+            height,
+            pixels: crate::memory::try_zeroed_vec(n, &format!("a {width}x{height} image"))?,
+        })
+    }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[y as usize * self.width as usize + x as usize]

@@ -1,0 +1,154 @@
+//! Reading input files: the one place every loader opens a file (scenes, meshes, MTL files,
+//! textures, images to compare). Only regular files are read (a symlink to one is fine): a
+//! device such as `/dev/zero` or `/dev/urandom`, a FIFO, a socket or a directory is refused by
+//! name before a byte is read, so no input can be read forever or until memory runs out. Every
+//! kind of file has a size cap ([`FileKind::max_bytes`], documented in docs/scene-format.md),
+//! checked against the file's size before reading and enforced while reading (a file that
+//! grows meanwhile stops at the cap).
+
+use crate::{Error, Result};
+use std::io::Read;
+use std::path::Path;
+
+/// What a file is read as; each kind has its own size cap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// TOML or NFF scene, OBJ mesh, MTL material library.
+    Text,
+    /// PNG or JPEG texture.
+    Texture,
+    /// An image read back (`octoray diff`): PNG, JPEG, PFM or EXR, up to 32768×32768 pixels.
+    Image,
+}
+
+/// Largest scene, mesh or MTL file: 1 GiB.
+pub const MAX_TEXT_BYTES: u64 = 1 << 30;
+/// Largest texture file: 1 GiB (a texture of the largest size, 8192×8192 16-bit RGBA, is
+/// 512 MiB uncompressed).
+pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
+/// Largest image read back: a 32768×32768 PFM (12 bytes a pixel) and its header.
+pub const MAX_IMAGE_BYTES: u64 = 32768 * 32768 * 12 + 4096;
+
+impl FileKind {
+    pub fn max_bytes(self) -> u64 {
+        match self {
+            FileKind::Text => MAX_TEXT_BYTES,
+            FileKind::Texture => MAX_TEXTURE_BYTES,
+            FileKind::Image => MAX_IMAGE_BYTES,
+        }
+    }
+    fn what(self) -> &'static str {
+        match self {
+            FileKind::Text => "a scene, mesh or material file",
+            FileKind::Texture => "a texture",
+            FileKind::Image => "an image",
+        }
+    }
+}
+
+/// What a path that is not a regular file is, for the message.
+fn file_type_name(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() { "a directory" } else { "not a file" }
+}
+
+fn not_regular(path: &Path, t: std::fs::FileType) -> Error {
+    Error::file(path, format!("not a regular file ({}): octoray reads only regular files", file_type_name(t)))
+}
+
+/// "1.5 GiB", "12.0 MiB", "300 bytes".
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
+    if n < 1024 {
+        return format!("{n} bytes");
+    }
+    let mut v = n as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    format!("{v:.1} {}", UNITS[unit])
+}
+
+fn too_big(path: &Path, kind: FileKind, size: u64) -> Error {
+    Error::file(
+        path,
+        format!(
+            "file too large: {} ({size} bytes); the largest {} octoray reads is {}",
+            human_bytes(size),
+            kind.what(),
+            human_bytes(kind.max_bytes())
+        ),
+    )
+}
+
+/// Reads the whole of the regular file at `path` (following symlinks), refusing anything else
+/// and anything larger than `kind`'s cap; errors name the file.
+pub fn read_regular_file(path: &Path, kind: FileKind) -> Result<Vec<u8>> {
+    // The type is checked before opening: opening a FIFO for reading would wait for a writer.
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, &e))?;
+    if !meta.is_file() {
+        return Err(not_regular(path, meta.file_type()));
+    }
+    let max = kind.max_bytes();
+    if meta.len() > max {
+        return Err(too_big(path, kind, meta.len()));
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        // Non-blocking, in case the path was swapped for a FIFO since the check; it changes
+        // nothing for a regular file.
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(|e| Error::io(path, &e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, &e))?;
+    if !meta.is_file() {
+        return Err(not_regular(path, meta.file_type()));
+    }
+    let mut bytes = Vec::new();
+    bytes
+        .try_reserve_exact(meta.len() as usize)
+        .map_err(|_| Error::file(path, format!("not enough memory to read the file ({})", human_bytes(meta.len()))))?;
+    // One byte past the cap tells a file that grew past it from one that ends there.
+    file.take(max + 1).read_to_end(&mut bytes).map_err(|e| Error::io(path, &e))?;
+    if bytes.len() as u64 > max {
+        return Err(too_big(path, kind, bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// [`read_regular_file`] as UTF-8 text: a byte-order mark at the start is dropped, and text
+/// that is not UTF-8 is an error at the line and column of the first bad byte.
+pub fn read_text_file(path: &Path) -> Result<String> {
+    let mut bytes = read_regular_file(path, FileKind::Text)?;
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        // The valid prefix is text: its lines and characters give the position.
+        let before = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let (line, col) = crate::error::line_col(before, at);
+        Error::at(path, line, Some(col), format!("not UTF-8 text: byte 0x{:02X} is not valid UTF-8 here", bytes[at]))
+    })
+}
