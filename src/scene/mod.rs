@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod effects;
 pub mod light;
+pub mod limits;
 pub mod material;
 pub mod shape;
 pub mod texture;
@@ -69,6 +70,10 @@ pub struct Scene {
     pub vertices: VertexPool,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
+    /// Every file the scene was read from: the scene file first, then the meshes, MTL files and
+    /// textures it named (as their paths were written, joined to the directory they are
+    /// relative to). No output may replace one of them.
+    pub inputs: Vec<PathBuf>,
 }
 
 impl Scene {
@@ -120,9 +125,11 @@ pub struct SceneBuilder {
 
 impl SceneBuilder {
     pub fn new(source: impl Into<PathBuf>, camera: Camera) -> Self {
+        let source = source.into();
         SceneBuilder {
             scene: Scene {
-                source: source.into(),
+                inputs: vec![source.clone()],
+                source,
                 camera,
                 settings: RenderSettings::default(),
                 background: Vec3::ZERO,
@@ -179,7 +186,9 @@ impl SceneBuilder {
     pub fn add_triangle(&mut self, t: Triangle) -> bool {
         let [a, b, c] = self.scene.vertices.corners(&t);
         let area2 = (b - a).cross(c - a).length_squared();
-        if area2 <= 0.0 || !area2.is_finite() {
+        // An overflowing square (edges beyond ~1e10) is a large area, not none; NaN (from
+        // non-finite corners) is none.
+        if !(area2 > 0.0) {
             self.zero_area += 1;
             return false;
         }
@@ -193,11 +202,42 @@ impl SceneBuilder {
         self.add_triangle(Triangle { p: i, n: [NO_INDEX; 3], uv: [NO_INDEX; 3], material })
     }
 
+    /// Records a file the scene was read from (once).
+    pub fn add_input(&mut self, path: impl Into<PathBuf>) {
+        let path = path.into();
+        if !self.scene.inputs.contains(&path) {
+            self.scene.inputs.push(path);
+        }
+    }
+
+    /// A warning naming the first value beyond [`limits::MAX_COORDINATE`] (the loaders report
+    /// them as errors; this catches what reached the scene another way).
+    fn beyond_bounds(&self) -> Option<String> {
+        let s = &self.scene;
+        let c = &s.camera;
+        let camera = [("the eye", c.eye), ("look_at", c.look_at), ("up", c.up)];
+        let lights = s.lights.iter().map(|l| ("a light", l.position()));
+        let spheres = s.spheres.iter().flat_map(|sp| [("a sphere", sp.center), ("a sphere", Vec3::splat(sp.radius))]);
+        let vertices = s.vertices.positions.iter().map(|&p| ("a vertex", p));
+        let (what, p) = camera
+            .into_iter()
+            .chain(lights)
+            .chain(spheres)
+            .chain(vertices)
+            .find(|(_, p)| limits::point_error("", *p).is_some())?;
+        let (i, _) = limits::point_error("", p)?;
+        let msg = limits::coordinate_error(format_args!("{what} ({}, {}, {})", p.x, p.y, p.z), p[i])?;
+        Some(format!("{msg}; it may not render"))
+    }
+
     pub fn warn(&mut self, w: impl Into<String>) {
         self.scene.warnings.push(w.into());
     }
 
     pub fn finish(mut self) -> Scene {
+        if let Some(w) = self.beyond_bounds() {
+            self.scene.warnings.push(w);
+        }
         if self.zero_area > 0 {
             let n = self.zero_area;
             let what = if n == 1 { "triangle" } else { "triangles" };
