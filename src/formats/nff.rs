@@ -10,7 +10,7 @@
 
 use crate::{
     Error, Result,
-    scene::{Camera, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle},
+    scene::{Camera, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
 };
 use glam::Vec3;
 use std::path::Path;
@@ -50,6 +50,15 @@ struct Line<'a> {
     /// 1-based line number.
     no: usize,
     toks: Vec<Tok<'a>>,
+}
+
+/// Line number (1-based) and byte range of a line, tokenised when the parser reaches it
+/// ([`Parser::line`]): 12 bytes a line rather than its tokens (about 20 times that). Files are
+/// at most 1 GiB (`input::MAX_TEXT_BYTES`), so 32 bits hold the offsets.
+struct RawLine {
+    no: u32,
+    start: u32,
+    len: u32,
 }
 
 impl<'a> Line<'a> {
@@ -114,8 +123,9 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 struct Parser<'a> {
     path: &'a Path,
+    src: &'a str,
     /// Non-blank, non-comment lines.
-    lines: Vec<Line<'a>>,
+    lines: Vec<RawLine>,
     pos: usize,
     /// Where the end of the file is (for "unexpected end of file").
     eof: (usize, usize),
@@ -128,31 +138,57 @@ struct Parser<'a> {
 
 impl<'a> Parser<'a> {
     fn new(src: &'a str, path: &'a Path) -> Self {
-        let mut lines = Vec::new();
+        // Sized once (an upper bound: blank and comment lines are not kept).
+        let mut lines = Vec::with_capacity(src.bytes().filter(|&b| b == b'\n').count() + 1);
         let mut count = 0;
+        // Lights and spheres are counted as the lines are found, and their vectors sized once.
+        let (mut lights, mut spheres) = (0, 0);
         for (i, l) in src.split('\n').enumerate() {
             count = i + 1;
-            let toks = tokenize(l);
-            if toks.is_empty() || toks[0].text.starts_with('#') {
+            // What `tokenize` splits at (char::is_whitespace) is what trim_start trims.
+            let first = l.trim_start();
+            if first.is_empty() || first.starts_with('#') {
                 continue;
             }
-            lines.push(Line { no: i + 1, toks });
+            let key = first.split_whitespace().next();
+            (lights, spheres) = (lights + (key == Some("l")) as usize, spheres + (key == Some("s")) as usize);
+            let start = l.as_ptr() as usize - src.as_ptr() as usize;
+            lines.push(RawLine { no: (i + 1) as u32, start: start as u32, len: l.len() as u32 });
         }
         let last = src.rsplit('\n').next().unwrap_or("");
         let eof = (count.max(1), last.chars().count() + 1);
         let placeholder =
             Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        let mut builder = SceneBuilder::new(path, placeholder);
+        builder.scene_mut().lights.reserve(lights);
+        builder.scene_mut().spheres.reserve(spheres);
         Parser {
             path,
+            src,
             lines,
             pos: 0,
             eof,
-            builder: SceneBuilder::new(path, placeholder),
+            builder,
             camera: None,
             background: Vec3::ZERO,
             current: None,
             nff_materials: 0,
         }
+    }
+
+    /// Line `i` of [`Self::lines`], tokenised.
+    fn line(&self, i: usize) -> Line<'a> {
+        Line { no: self.lines[i].no as usize, toks: tokenize(self.text(i)) }
+    }
+
+    fn text(&self, i: usize) -> &'a str {
+        let l = &self.lines[i];
+        &self.src[l.start as usize..(l.start + l.len) as usize]
+    }
+
+    /// The first word of line `i`.
+    fn first_word(&self, i: usize) -> &'a str {
+        self.text(i).split_whitespace().next().unwrap_or("")
     }
 
     fn err(&self, line: usize, col: usize, msg: impl Into<String>) -> Error {
@@ -207,6 +243,17 @@ impl<'a> Parser<'a> {
         Ok(v)
     }
 
+    /// Checks that the first `names.len()` values (read from `toks`) are within
+    /// [`MAX_COORDINATE`](crate::scene::limits::MAX_COORDINATE).
+    fn bounded(&self, line: usize, toks: &[Tok<'_>], v: &[f32], who: &str, names: &[&str]) -> Result<()> {
+        for i in 0..names.len() {
+            if let Some(msg) = limits::coordinate_error(format_args!("{who} {}", names[i]), v[i]) {
+                return Err(self.err(line, toks[i].col, msg));
+            }
+        }
+        Ok(())
+    }
+
     fn vec3(v: &[f32]) -> Vec3 {
         Vec3::new(v[0], v[1], v[2])
     }
@@ -231,7 +278,7 @@ impl<'a> Parser<'a> {
 
     fn run(mut self) -> Result<Scene> {
         while let Some(i) = self.next_line() {
-            let line = &self.lines[i];
+            let line = &self.line(i);
             let (no, key) = (line.no, line.key());
             match key.text {
                 "v" => self.view(i)?,
@@ -247,6 +294,7 @@ impl<'a> Parser<'a> {
                     let args = line.args();
                     self.count(no, key.col, args, 4, "`s`", "x y z radius")?;
                     let v = self.nums::<4>(no, args, "`s`", &["x", "y", "z", "radius"])?;
+                    self.bounded(no, args, &v, "`s`", &["x", "y", "z", "radius"])?;
                     if v[3] <= 0.0 {
                         return Err(self.err(
                             no,
@@ -296,11 +344,12 @@ impl<'a> Parser<'a> {
 
     /// `v` followed by from/at/up/angle/[hither]/resolution lines, in any order.
     fn view(&mut self, i: usize) -> Result<()> {
-        let (vno, vkey) = (self.lines[i].no, self.lines[i].key());
+        let vline = self.line(i);
+        let (vno, vkey) = (vline.no, vline.key());
         if let Some((first, _)) = &self.camera {
             return Err(self.err(vno, vkey.col, format!("a second `v` view block (the first is at line {first})")));
         }
-        if let Some(t) = self.lines[i].args().first() {
+        if let Some(t) = vline.args().first() {
             return Err(self.err(
                 vno,
                 t.col,
@@ -314,8 +363,8 @@ impl<'a> Parser<'a> {
         let mut angle = None;
         let mut hither = None;
         let mut res = None;
-        while self.pos < self.lines.len() && VIEW_KEYS.contains(&self.lines[self.pos].key().text) {
-            let line = &self.lines[self.pos];
+        while self.pos < self.lines.len() && VIEW_KEYS.contains(&self.first_word(self.pos)) {
+            let line = &self.line(self.pos);
             self.pos += 1;
             let (no, key, args) = (line.no, line.key(), line.args());
             let seen = match key.text {
@@ -333,7 +382,9 @@ impl<'a> Parser<'a> {
             match key.text {
                 "from" | "at" | "up" => {
                     self.count(no, key.col, args, 3, &who, "x y z")?;
-                    let v = Self::vec3(&self.nums::<3>(no, args, &who, &["x", "y", "z"])?);
+                    let v = self.nums::<3>(no, args, &who, &["x", "y", "z"])?;
+                    self.bounded(no, args, &v, &who, &["x", "y", "z"])?;
+                    let v = Self::vec3(&v);
                     let slot = match key.text {
                         "from" => &mut from,
                         "at" => &mut at,
@@ -415,7 +466,7 @@ impl<'a> Parser<'a> {
 
     /// `l x y z [r g b]`; colours are scaled by 1/sqrt(#lights) at the end.
     fn light(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         if args.len() != 3 && args.len() != 6 {
             let col = if args.len() > 6 {
@@ -428,6 +479,7 @@ impl<'a> Parser<'a> {
             return Err(self.err(no, col, format!("`l` expects 3 or 6 numbers (x y z [r g b]), found {}", args.len())));
         }
         let v = self.nums::<6>(no, args, "`l`", &["x", "y", "z", "red", "green", "blue"])?;
+        self.bounded(no, args, &v, "`l`", &["x", "y", "z"])?;
         let color = if args.len() == 6 { Vec3::new(v[3], v[4], v[5]) } else { Vec3::ONE };
         if color.min_element() < 0.0 {
             let k = 3 + v[3..].iter().position(|c| *c < 0.0).unwrap_or(0);
@@ -439,7 +491,7 @@ impl<'a> Parser<'a> {
 
     /// `f r g b Kd Ks Shine T ior`.
     fn fill(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         self.count(no, key.col, args, 8, "`f`", "r g b Kd Ks Shine T ior")?;
         let v = self.nums::<8>(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
@@ -491,17 +543,21 @@ impl<'a> Parser<'a> {
                     j
                 )));
             };
-            let line = &self.lines[i];
+            let line = &self.line(i);
             let item = format!("{who} line {} of {n}", j + 1);
             self.count(line.no, line.toks[0].col, &line.toks, names.len(), &item, desc)?;
-            rows.push(self.nums::<6>(line.no, &line.toks, &item, names)?);
+            let row = self.nums::<6>(line.no, &line.toks, &item, names)?;
+            // Positions and radii; a `pp` normal (nx ny nz) is only a direction.
+            let lengths = names.iter().take_while(|n| !n.starts_with('n')).count();
+            self.bounded(line.no, &line.toks, &row, &item, &names[..lengths])?;
+            rows.push(row);
         }
         Ok(rows)
     }
 
     /// `p n` or `pp n` followed by n vertex lines; fan-triangulated.
     fn polygon(&mut self, i: usize, patch: bool) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         let who = if patch { "`pp`" } else { "`p`" };
         if args.len() != 1 {
@@ -523,8 +579,11 @@ impl<'a> Parser<'a> {
         let nrm: Vec<u32> = if patch {
             let mut out = Vec::with_capacity(n);
             for (j, r) in rows.iter().enumerate() {
-                let Some(v) = Vec3::new(r[3], r[4], r[5]).try_normalize() else {
-                    let l = &self.lines[i + 1 + j];
+                let n = Vec3::new(r[3], r[4], r[5]);
+                // A normal too long or too short to square still has its direction.
+                let Some(v) = n.try_normalize().or_else(|| Some(limits::unit_or_zero(n)).filter(|u| *u != Vec3::ZERO))
+                else {
+                    let l = &self.line(i + 1 + j);
                     return Err(self.err(l.no, l.toks[3].col, "`pp` vertex normal is zero"));
                 };
                 out.push(self.builder.add_normal(v));
@@ -543,7 +602,7 @@ impl<'a> Parser<'a> {
     /// `c` followed by `base.x base.y base.z base_radius` and `apex.x apex.y apex.z apex_radius`:
     /// an open frustum tessellated into [`CONE_SEGMENTS`] segments with smooth normals.
     fn cone(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         if let Some(t) = args.first() {
             return Err(self.err(no, t.col, "`c` takes no values: base and apex go on the next two lines"));
