@@ -5,6 +5,7 @@
 
 pub mod image_out;
 pub mod input;
+pub mod mtl;
 pub mod nff;
 pub mod obj;
 pub mod texture_io;

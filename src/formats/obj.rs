@@ -6,7 +6,7 @@
 //! scene's vertex pool.
 
 use crate::formats::{read_text, texture_io::load_texture};
-use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode, Triangle};
+use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode, Triangle, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3, Vec3A};
 use std::cell::RefCell;
@@ -67,20 +67,29 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
                 ));
             }
         };
-        let mut reader = LineCounter::new(text.as_bytes());
+        let normal = match super::mtl::normalise(&text) {
+            Ok(t) => t,
+            Err((line, msg)) => return fail(Error::at(&full, line, None, msg)),
+        };
+        let mut reader = LineCounter::new(normal.as_bytes());
         match tobj::load_mtl_buf(&mut reader) {
             Ok(r) => {
                 mtl_files.borrow_mut().push((full, text.clone()));
                 Ok(r)
             }
-            Err(e) => fail(Error::at(&full, reader.line(), None, format!("bad MTL statement: {e}"))),
+            Err(e) => {
+                let line = reader.line();
+                fail(Error::at(&full, line, None, statement_error("MTL", &text, line, &e, super::mtl::expected_mtl)))
+            }
         }
     };
 
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     let mut reader = LineCounter::new(src.as_bytes());
-    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader)
-        .map_err(|e| Error::at(path, reader.line(), None, format!("bad OBJ statement: {e}")))?;
+    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader).map_err(|e| {
+        let line = reader.line();
+        Error::at(path, line, None, statement_error("OBJ", &src, line, &e, super::mtl::expected_obj))
+    })?;
     if let Some(e) = mtl_error.into_inner() {
         return Err(e);
     }
@@ -101,6 +110,12 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
     let mut default_material: Option<u32> = None;
 
     let normal_matrix = transform.matrix3.inverse().transpose();
+    builder.add_input(path);
+    if material.is_none() {
+        for (p, _) in mtl_files {
+            builder.add_input(p);
+        }
+    }
 
     for model in models {
         let mesh = &model.mesh;
@@ -144,6 +159,15 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
                     format!("vertex ({}, {}, {}) is not finite after the mesh transform", p[0], p[1], p[2]),
                 ));
             }
+            if let Some((_, msg)) = limits::point_error(
+                format_args!(
+                    "vertex ({}, {}, {}) after the mesh transform: ({}, {}, {})",
+                    p[0], p[1], p[2], q.x, q.y, q.z
+                ),
+                q,
+            ) {
+                return Err(Error::file(path, msg));
+            }
             p_index.push(builder.add_position(q));
         }
         let n_index: Vec<u32> = if has_normals {
@@ -181,17 +205,21 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
     Ok(())
 }
 
-/// `v / |v|`, or zero where `v` has no usable length (the renderer then falls back to the
-/// geometric normal); never NaN.
+/// tobj's error about line `line` of `src` (a `format` file), with the line's text and what a
+/// statement of its kind should look like.
+fn statement_error(format: &str, src: &str, line: usize, e: &tobj::LoadError, expected: fn(&str) -> &str) -> String {
+    let text = src.lines().nth(line.saturating_sub(1)).unwrap_or("").trim();
+    let shown: String = text.chars().take(60).collect();
+    let ellipsis = if shown.len() < text.len() { "..." } else { "" };
+    let key = text.split_whitespace().next().unwrap_or("");
+    format!("bad {format} statement `{shown}{ellipsis}`: {e}; expected {}", expected(key))
+}
+
+/// `v / |v|`, or zero where `v` has no direction (the renderer then falls back to the
+/// geometric normal); never NaN, and a normal too long or too short to square keeps its
+/// direction.
 fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
-    let len = v.length();
-    if len > 0.0 && len.is_finite() {
-        let n = v / len;
-        if n.is_finite() {
-            return n;
-        }
-    }
-    Vec3::ZERO
+    limits::unit_or_zero(v)
 }
 
 fn map_material(
@@ -237,6 +265,7 @@ fn map_material(
                     mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
                 })?;
                 let i = builder.add_texture(t);
+                builder.add_input(&full);
                 textures.insert(full, i);
                 i
             }
@@ -333,6 +362,14 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
                             format!("{} component `{w}` is not a finite number", WHAT[k]),
                         ));
                     }
+                    // Positions only: texture coordinates wrap, normals are normalised.
+                    if k == 0
+                        && may_exceed_coordinate(w)
+                        && let Some(msg) =
+                            w.parse::<f32>().ok().and_then(|x| limits::coordinate_error("a vertex component", x))
+                    {
+                        return Err(Error::at(path, ln, Some(col_of(w)), msg));
+                    }
                 }
             }
             "mtllib" => {
@@ -349,6 +386,13 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
                         let Ok(i) = part.parse::<i64>() else {
                             return bad(format!("bad face vertex `{w}`: expected v, v/vt, v//vn or v/vt/vn indices"));
                         };
+                        if i == 0 {
+                            return bad(format!(
+                                "face {} index 0 in `{w}`: OBJ indices start at 1 (negative ones count back from the \
+                                 last `{}` line)",
+                                WHAT[k], KEY[k]
+                            ));
+                        }
                         let ok = if i > 0 {
                             (i as u64) <= total[k] as u64
                         } else {
@@ -379,6 +423,15 @@ fn prescan(src: &str, path: &Path) -> Result<Scan> {
 /// every OBJ number, skip the parse: it was half the cost of reading cols238's mesh.
 fn may_be_non_finite(word: &str) -> bool {
     word.len() >= 39 || !word.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.'))
+}
+
+/// Whether `word` could parse beyond [`limits::MAX_COORDINATE`] (1e11): only with a letter (an
+/// exponent, `inf`) or with 12 digits or more before its decimal point.
+fn may_exceed_coordinate(word: &str) -> bool {
+    if !word.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.')) {
+        return true;
+    }
+    word.trim_start_matches(['-', '+']).split('.').next().is_some_and(|int| int.len() >= 12)
 }
 
 /// A reader over a text that knows which line its consumer has read up to: tobj stops at the
