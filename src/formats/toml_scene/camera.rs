@@ -19,15 +19,15 @@ pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
     let camera = camera.table(cx, "[camera]")?;
     camera.check_keys(cx, CAMERA_KEYS)?;
     let eye_f = camera.req(cx, "eye")?;
-    let eye = eye_f.vec3(cx)?;
+    let eye = eye_f.point(cx)?;
     let look_f = camera.req(cx, "look_at")?;
-    let look_at = look_f.vec3(cx)?;
+    let look_at = look_f.point(cx)?;
     if (look_at - eye).normalize_or_zero() == Vec3::ZERO {
         return Err(look_f.err(cx, "`camera.look_at` must differ from `camera.eye`"));
     }
     let up = match camera.get("up") {
         Some(f) => {
-            let up = f.vec3(cx)?;
+            let up = f.point(cx)?;
             let forward = (look_at - eye).normalize();
             let u = up.normalize_or_zero();
             if u == Vec3::ZERO || forward.cross(u).length_squared() < 1e-12 {

@@ -69,10 +69,12 @@ pub(super) fn textures(
                     ));
                 }
             };
+            let full = cx.dir.join(&file);
             let tex = files
-                .texels(&cx.dir.join(&file))
+                .texels(&full)
                 .map(|t| t.into_texture(&name, mode))
                 .map_err(|e| file_f.err(cx, format!("cannot load texture file `{file}`: {e}")))?;
+            b.add_input(full);
             textures.insert(name, b.add_texture(tex));
         }
     }

@@ -1,6 +1,7 @@
 //! `[[meshes]]`: mesh files placed with a transform, and the files a scene names, read ahead
 //! in parallel.
 
+use super::chunks::Streamed;
 use super::reader::{Cx, Tbl};
 use crate::formats::{obj, texture_io};
 use crate::scene::SceneBuilder;
@@ -18,15 +19,16 @@ const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate"]
 pub(super) fn meshes(
     cx: &Cx,
     root: &Tbl,
+    arrays: &Streamed,
     materials: &HashMap<String, u32>,
     files: &mut Prefetched,
     b: &mut SceneBuilder,
 ) -> Result<()> {
     let path = cx.path;
-    if let Some(all) = root.get("meshes") {
-        // Each file parsed once (per whether its MTL files are read), however often placed.
-        let mut parsed: HashMap<(PathBuf, bool), obj::ObjFile> = HashMap::new();
-        for t in all.array_of_tables(cx, "[[meshes]]")? {
+    // Each file parsed once (per whether its MTL files are read), however often placed.
+    let mut parsed: HashMap<(PathBuf, bool), obj::ObjFile> = HashMap::new();
+    arrays.each(cx, root, "meshes", "[[meshes]]", |cx, t| {
+        {
             t.check_keys(cx, MESH_KEYS)?;
             let file_f = t.req(cx, "file")?;
             let file = file_f.string(cx)?;
@@ -45,7 +47,7 @@ pub(super) fn meshes(
                 }
             };
             let rotate = t.get("rotate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
-            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
+            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.point(cx))?;
             let m = mesh_transform(scale, rotate, translate);
             let full = cx.dir.join(&file);
             let wrap = |e: Error| {
@@ -63,9 +65,8 @@ pub(super) fn meshes(
             };
             obj::add_obj(obj, b, m, material).map_err(wrap)?;
         }
-    }
-
-    Ok(())
+        Ok(())
+    })
 }
 
 /// The texture images and OBJ files a scene names, read and parsed in parallel (textures beside
@@ -79,7 +80,7 @@ pub(super) struct Prefetched {
 }
 
 impl Prefetched {
-    pub(super) fn read(doc: &Document<&str>, dir: &Path) -> Prefetched {
+    pub(super) fn read(doc: &Document<&str>, streamed: &Streamed, dir: &Path) -> Prefetched {
         let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
         let mut textures: Vec<PathBuf> = doc
             .get("textures")
@@ -93,6 +94,7 @@ impl Prefetched {
             }
             _ => Vec::new(),
         };
+        streamed.each_mesh_table(|t| objs.extend(file(t).map(|f| (f, !t.contains_key("material")))));
         if textures.is_empty() && objs.is_empty() {
             // No file to read: no thread pool to wake.
             return Prefetched { textures: HashMap::new(), objs: HashMap::new() };

@@ -1,6 +1,7 @@
 //! octoray's native scene format (TOML); every key is documented in docs/scene-format.md.
 //!
-//! The file is parsed with toml_edit's span-preserving [`Document`], and read by hand rather
+//! The file is parsed with toml_edit's span-preserving `Document` (the long arrays of tables
+//! one element at a time: `chunks`), and read by hand rather
 //! than through serde so that every error (unknown key, missing key, wrong type, bad value)
 //! names the line and column of the key or value at fault and the key's full path
 //! (`spheres[2].radius`). One file per part of the document: the reader of spans and values
@@ -8,6 +9,7 @@
 //! and primitives (`objects`), mesh files (`meshes`).
 
 mod camera;
+mod chunks;
 mod materials;
 mod meshes;
 mod objects;
@@ -15,14 +17,13 @@ mod reader;
 
 pub use meshes::mesh_transform;
 
-use crate::error::line_col;
+use crate::formats::input::human_bytes;
 use crate::formats::read_text;
 use crate::scene::{Scene, SceneBuilder};
 use crate::{Error, Result};
 use meshes::Prefetched;
 use reader::{Cx, Tbl};
 use std::path::Path;
-use toml_edit::Document;
 
 /// Reads and parses the TOML scene file at `path`.
 pub fn load(path: &Path) -> Result<Scene> {
@@ -40,22 +41,46 @@ const MAX_SAMPLES: i64 = 64;
 /// Parses a TOML scene; `path` names the file in messages, and every file path in the scene
 /// is relative to its directory.
 pub fn parse(src: &str, path: &Path) -> Result<Scene> {
-    let doc = Document::parse(src).map_err(|e| {
-        let (line, col) = line_col(src, e.span().map_or(0, |s| s.start));
-        Error::at(path, line, Some(col), format!("TOML syntax error: {}", e.message().trim_end()))
-    })?;
-    let cx = Cx { src, path, dir: path.parent().unwrap_or(Path::new("")) };
-    let mut files = Prefetched::read(&doc, cx.dir);
+    let dir = path.parent().unwrap_or(Path::new(""));
+    // The long arrays of tables are read one element at a time (chunks.rs): memory stays a
+    // small multiple of the file's size.
+    let split = chunks::split(src);
+    let head_bytes = split.head.len();
+    if head_bytes > chunks::MAX_HEAD_BYTES {
+        return Err(Error::file(
+            path,
+            format!(
+                "the scene's tables other than [[lights]], [[spheres]], [[triangles]] and [[meshes]] take {} of \
+                 text, more than the {} octoray reads as one document (write long lists of primitives as \
+                 [[spheres]] tables, not inline arrays)",
+                human_bytes(head_bytes as u64),
+                human_bytes(chunks::MAX_HEAD_BYTES as u64)
+            ),
+        ));
+    }
+    let head_text = split.head.text(src);
+    let head_map = split.head.map();
+    let cx = Cx { src, path, dir, map: &head_map };
+    let doc = chunks::parse_doc(&cx, &head_text)?;
+    chunks::check_duplicates(&cx, &doc, &split)?;
+    let streamed = chunks::Streamed { split: &split, src, path, dir };
+    let mut files = Prefetched::read(&doc, &streamed, cx.dir);
     let root = Tbl { t: doc.as_table(), display: "the top level".into(), path: String::new(), loc: None };
     root.check_keys(&cx, ROOT_KEYS)?;
     let mut b = SceneBuilder::new(path, camera::camera(&cx, &root)?);
+    // The streamed arrays' sizes are known: no growth by doubling (and its transient copy).
+    let scene = b.scene_mut();
+    scene.lights.reserve(split.count(0));
+    scene.spheres.reserve(split.count(1));
+    scene.triangles.reserve(split.count(2));
+    scene.vertices.positions.reserve(3 * split.count(2));
     camera::render_settings(&cx, &root, &mut b)?;
     camera::world(&cx, &root, &mut b)?;
     let textures = materials::textures(&cx, &root, &mut files, &mut b)?;
     let materials = materials::materials(&cx, &root, &textures, &mut b)?;
-    objects::lights(&cx, &root, &mut b)?;
-    objects::spheres(&cx, &root, &materials, &mut b)?;
-    objects::triangles(&cx, &root, &materials, &mut b)?;
-    meshes::meshes(&cx, &root, &materials, &mut files, &mut b)?;
+    objects::lights(&cx, &root, &streamed, &mut b)?;
+    objects::spheres(&cx, &root, &streamed, &materials, &mut b)?;
+    objects::triangles(&cx, &root, &streamed, &materials, &mut b)?;
+    meshes::meshes(&cx, &root, &streamed, &materials, &mut files, &mut b)?;
     Ok(b.finish())
 }

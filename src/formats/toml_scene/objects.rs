@@ -1,7 +1,8 @@
 //! `[[lights]]`, `[[spheres]]` and `[[triangles]]`.
 
 use super::MAX_SAMPLES;
-use super::reader::{Cx, Tbl, vecn};
+use super::chunks::Streamed;
+use super::reader::{Cx, Tbl, point, vecn};
 use crate::Result;
 use crate::scene::{Light, NO_INDEX, SceneBuilder, Triangle};
 use glam::{Vec2, Vec3};
@@ -12,9 +13,9 @@ const SPHERE_KEYS: &[&str] = &["center", "radius", "material"];
 const TRIANGLE_KEYS: &[&str] = &["vertices", "normals", "uvs", "material"];
 
 /// `[[lights]]`: point and sphere lights.
-pub(super) fn lights(cx: &Cx, root: &Tbl, b: &mut SceneBuilder) -> Result<()> {
-    if let Some(all) = root.get("lights") {
-        for t in all.array_of_tables(cx, "[[lights]]")? {
+pub(super) fn lights(cx: &Cx, root: &Tbl, arrays: &Streamed, b: &mut SceneBuilder) -> Result<()> {
+    arrays.each(cx, root, "lights", "[[lights]]", |cx, t| {
+        {
             // Every key a light may have first (a misspelt `type` is reported as such),
             // then the sphere-only ones on point lights.
             t.check_keys(cx, SPHERE_LIGHT_KEYS)?;
@@ -39,11 +40,11 @@ pub(super) fn lights(cx: &Cx, root: &Tbl, b: &mut SceneBuilder) -> Result<()> {
                     }
                 }
             }
-            let position = t.req(cx, "position")?.vec3(cx)?;
+            let position = t.req(cx, "position")?.point(cx)?;
             let color = t.get("color").map_or(Ok(Vec3::ONE), |f| f.colour(cx))?;
             if sphere {
                 let rf = t.req(cx, "radius")?;
-                let radius = rf.number(cx)?;
+                let radius = rf.length(cx)?;
                 if radius < 0.0 {
                     return Err(rf.err(cx, format!("`{}` must be >= 0, found {radius}", rf.path)));
                 }
@@ -53,36 +54,46 @@ pub(super) fn lights(cx: &Cx, root: &Tbl, b: &mut SceneBuilder) -> Result<()> {
                 b.add_light(Light::Point { position, color });
             }
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// `[[spheres]]`.
-pub(super) fn spheres(cx: &Cx, root: &Tbl, materials: &HashMap<String, u32>, b: &mut SceneBuilder) -> Result<()> {
-    if let Some(all) = root.get("spheres") {
-        for t in all.array_of_tables(cx, "[[spheres]]")? {
+pub(super) fn spheres(
+    cx: &Cx,
+    root: &Tbl,
+    arrays: &Streamed,
+    materials: &HashMap<String, u32>,
+    b: &mut SceneBuilder,
+) -> Result<()> {
+    arrays.each(cx, root, "spheres", "[[spheres]]", |cx, t| {
+        {
             t.check_keys(cx, SPHERE_KEYS)?;
-            let center = t.req(cx, "center")?.vec3(cx)?;
+            let center = t.req(cx, "center")?.point(cx)?;
             let rf = t.req(cx, "radius")?;
-            let radius = rf.number(cx)?;
+            let radius = rf.length(cx)?;
             if radius <= 0.0 {
                 return Err(rf.err(cx, format!("`{}` must be > 0, found {radius}", rf.path)));
             }
             let material = t.req(cx, "material")?.lookup(cx, "material", "materials", materials)?;
             b.add_sphere(center, radius, material);
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// `[[triangles]]`: vertices, and optional per-vertex normals and UVs.
-pub(super) fn triangles(cx: &Cx, root: &Tbl, materials: &HashMap<String, u32>, b: &mut SceneBuilder) -> Result<()> {
-    if let Some(all) = root.get("triangles") {
-        for t in all.array_of_tables(cx, "[[triangles]]")? {
+pub(super) fn triangles(
+    cx: &Cx,
+    root: &Tbl,
+    arrays: &Streamed,
+    materials: &HashMap<String, u32>,
+    b: &mut SceneBuilder,
+) -> Result<()> {
+    arrays.each(cx, root, "triangles", "[[triangles]]", |cx, t| {
+        {
             t.check_keys(cx, TRIANGLE_KEYS)?;
-            let p = t
-                .req(cx, "vertices")?
-                .triple(cx, |cx, v, what, loc| vecn::<3>(cx, v, what, loc).map(Vec3::from_array))?;
+            let p = t.req(cx, "vertices")?.triple(cx, point)?;
             let normals = match t.get("normals") {
                 Some(f) => Some(f.triple(cx, |cx, v, what, loc| vecn::<3>(cx, v, what, loc).map(Vec3::from_array))?),
                 None => None,
@@ -97,11 +108,11 @@ pub(super) fn triangles(cx: &Cx, root: &Tbl, materials: &HashMap<String, u32>, b
             let ui = uvs.map_or([NO_INDEX; 3], |u| u.map(|v| b.add_uv(v)));
             b.add_triangle(Triangle { p: pi, n: ni, uv: ui, material });
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
+/// `v / |v|`, or zero where `v` has no direction (the renderer then uses the geometric normal).
 fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
-    let len = v.length();
-    if len > 0.0 && len.is_finite() && (v / len).is_finite() { v / len } else { Vec3::ZERO }
+    crate::scene::limits::unit_or_zero(v)
 }

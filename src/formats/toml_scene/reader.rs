@@ -1,6 +1,7 @@
 //! Reading toml_edit's span-preserving document: tables and fields with their key paths, and
 //! errors that name the line and column of the key or value at fault.
 
+use super::chunks;
 use crate::error::line_col;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -11,20 +12,28 @@ use toml_edit::{Item, TableLike, Value};
 
 /// What every reader needs: the source (for spans), the file name and its directory.
 pub(super) struct Cx<'a> {
+    /// The whole file.
     pub(super) src: &'a str,
     pub(super) path: &'a Path,
     pub(super) dir: &'a Path,
+    /// Where the text of the document being read lies in the file ([`chunks::Piece::map`]):
+    /// spans are offsets into that text.
+    pub(super) map: &'a [(usize, usize)],
 }
 
 impl Cx<'_> {
     pub(super) fn err(&self, loc: Option<Range<usize>>, msg: impl Into<String>) -> Error {
         match loc {
             Some(r) => {
-                let (line, col) = line_col(self.src, r.start);
+                let (line, col) = self.line_col(r.start);
                 Error::at(self.path, line, Some(col), msg)
             }
             None => Error::file(self.path, msg),
         }
+    }
+    /// Line and column in the file of an offset into the document's text.
+    pub(super) fn line_col(&self, offset: usize) -> (usize, usize) {
+        line_col(self.src, chunks::to_file(self.map, offset))
     }
 }
 
@@ -93,7 +102,7 @@ impl<'a> Field<'a> {
         self.item.span().or_else(|| self.key_loc.clone())
     }
     pub(super) fn line_col(&self, cx: &Cx) -> (usize, usize) {
-        line_col(cx.src, self.loc().map_or(0, |r| r.start))
+        cx.line_col(self.loc().map_or(0, |r| r.start))
     }
     pub(super) fn err(&self, cx: &Cx, msg: impl Into<String>) -> Error {
         cx.err(self.loc(), msg)
@@ -164,6 +173,22 @@ impl<'a> Field<'a> {
     pub(super) fn vec3(&self, cx: &Cx) -> Result<Vec3> {
         let v = self.value(cx, "an array of 3 numbers")?;
         vecn::<3>(cx, v, &self.path, self.loc()).map(Vec3::from_array)
+    }
+
+    /// A point or direction: [`Self::vec3`] with every component within
+    /// [`MAX_COORDINATE`](crate::scene::limits::MAX_COORDINATE).
+    pub(super) fn point(&self, cx: &Cx) -> Result<Vec3> {
+        point(cx, self.value(cx, "an array of 3 numbers")?, &self.path, self.loc())
+    }
+
+    /// A length (a radius): [`Self::number`] within
+    /// [`MAX_COORDINATE`](crate::scene::limits::MAX_COORDINATE).
+    pub(super) fn length(&self, cx: &Cx) -> Result<f32> {
+        let x = self.number(cx)?;
+        match crate::scene::limits::coordinate_error(format_args!("`{}`", self.path), x) {
+            Some(m) => Err(self.err(cx, m)),
+            None => Ok(x),
+        }
     }
 
     pub(super) fn vec3_or_scalar(&self, cx: &Cx, expected: &str) -> Result<Vec3> {
@@ -250,6 +275,19 @@ pub(super) fn vecn<const N: usize>(cx: &Cx, v: &Value, what: &str, loc: Option<R
         *o = number(cx, e, &format!("{what}[{i}]"), loc.clone())?;
     }
     Ok(out)
+}
+
+/// [`vecn`] of a point: every component within
+/// [`MAX_COORDINATE`](crate::scene::limits::MAX_COORDINATE), or an error at the one beyond it.
+pub(super) fn point(cx: &Cx, v: &Value, what: &str, loc: Option<Range<usize>>) -> Result<Vec3> {
+    let p = Vec3::from_array(vecn::<3>(cx, v, what, loc.clone())?);
+    for i in 0..3 {
+        if let Some(msg) = crate::scene::limits::coordinate_error(format_args!("`{what}[{i}]`"), p[i]) {
+            let at = v.as_array().and_then(|a| a.get(i)).and_then(Value::span).or(v.span()).or(loc);
+            return Err(cx.err(at, msg));
+        }
+    }
+    Ok(p)
 }
 
 pub(super) fn item_kind(item: &Item) -> &'static str {
