@@ -18,6 +18,15 @@ pub struct DiffArgs {
 }
 
 pub fn run(args: DiffArgs) -> Result<ExitCode> {
+    if let Some(h) = &args.heatmap {
+        // Before reading: the heat map must not replace an image it compares.
+        octoray::formats::output::check_output(
+            h,
+            "--heatmap",
+            &[args.a.clone(), args.b.clone()],
+            "the images compared",
+        )?;
+    }
     let a = read_image(&args.a)?;
     let b = read_image(&args.b)?;
     if (a.width, a.height) != (b.width, b.height) {
@@ -53,7 +62,7 @@ pub fn run(args: DiffArgs) -> Result<ExitCode> {
     }
     if let Some(path) = args.heatmap {
         let scale = if d.max_abs > 0.0 { 1.0 / d.max_abs } else { 0.0 };
-        let mut heat = Framebuffer::new(a.width, a.height);
+        let mut heat = Framebuffer::try_new(a.width, a.height)?;
         for (h, (p, q)) in heat.pixels.iter_mut().zip(a.pixels.iter().zip(&b.pixels)) {
             // Black → red → yellow → white as the difference grows.
             let t = ((*p - *q).abs().max_element() * scale).clamp(0.0, 1.0);

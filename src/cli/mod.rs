@@ -3,6 +3,7 @@
 mod diff;
 mod info;
 mod render;
+mod signals;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,7 @@ enum Command {
 }
 
 pub fn main() -> ExitCode {
+    signals::install();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render::run(args),

@@ -86,15 +86,26 @@ fn parse_patterns(s: &str) -> Result<Vec<SamplePattern>> {
     Ok(v)
 }
 
+/// Before a sweep renders: its output files replace no input of the scene and can be created,
+/// and the images it keeps (every setting's and the reference, 12 bytes a pixel) fit in memory.
+fn check_before_sweep(scene: &octoray::scene::Scene, cfg: &SweepConfig, outputs: &[PathBuf], save: bool) -> Result<()> {
+    for out in outputs {
+        octoray::formats::output::check_output(out, "-o", &scene.inputs, "the scene's input files")?;
+    }
+    let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
+    let images = (cfg.values.len() * cfg.patterns.len()) as u64 + 1;
+    // The kept images, and the 8-bit copy of one while it is written.
+    let bytes = (w * h).saturating_mul(images * 12 + if save { 3 } else { 0 });
+    octoray::memory::check_available(&format!("a sweep of {images} {w}x{h} images"), bytes)
+}
+
 pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let vary = Vary::parse(a.vary.trim())?;
     let values = sweep::parse_values(&a.values)?;
     if !(1..=64).contains(&a.reference) {
         return Err(Error::msg(format!("--reference {}: expected a whole number from 1 to 64", a.reference)));
     }
-    if a.threads == Some(0) {
-        return Err(Error::msg("--threads 0: expected at least 1"));
-    }
+    super::render::check_threads(a.threads)?;
     if a.repeat == 0 {
         return Err(Error::msg("--repeat 0: expected at least 1"));
     }
@@ -137,15 +148,24 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         threads: a.threads,
         engine: octoray::render::Engine::Packet,
     };
-    let s = sweep::run(&scene, &cfg, &mut |line| eprintln!("{line}"))?;
-
     let base = a.output.join(format!("{name}_{}", vary.name()));
     let csv_path = base.with_extension("csv");
+    let time_png = PathBuf::from(format!("{}_time.png", base.display()));
+    let samples_png = PathBuf::from(format!("{}_samples.png", base.display()));
+    let mut outputs = vec![csv_path.clone(), time_png.clone(), samples_png.clone()];
+    if a.save_images {
+        outputs.push(PathBuf::from(format!("{}_reference.png", base.display())));
+        for p in &cfg.patterns {
+            outputs
+                .extend(cfg.values.iter().map(|v| PathBuf::from(format!("{}_{}_{v}.png", base.display(), p.name()))));
+        }
+    }
+    check_before_sweep(&scene, &cfg, &outputs, a.save_images)?;
+    let s = sweep::run(&scene, &cfg, &mut |line| eprintln!("{line}"))?;
+
     let csv = s.csv(&name, vary);
     octoray::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
-    let time_png = PathBuf::from(format!("{}_time.png", base.display()));
     s.time_plot(&name, vary).write_png(&time_png)?;
-    let samples_png = PathBuf::from(format!("{}_samples.png", base.display()));
     s.samples_plot(&name, vary).write_png(&samples_png)?;
     if a.save_images {
         write_image(&PathBuf::from(format!("{}_reference.png", base.display())), &s.reference)?;

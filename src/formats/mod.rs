@@ -8,6 +8,7 @@ pub mod input;
 pub mod mtl;
 pub mod nff;
 pub mod obj;
+pub mod output;
 pub mod texture_io;
 pub mod toml_scene;
 
@@ -32,18 +33,21 @@ pub fn read_text(path: &Path) -> Result<String> {
 
 /// Writes a file atomically: `write` fills a temporary file in the target's directory, which is
 /// then synced and renamed over the target. A failure at any point leaves the target as it was
-/// (absent, or the old file) and removes the temporary file.
+/// (absent, or the old file) and removes the temporary file. Where `path` is a symlink, its
+/// target is written (the link stays). The temporary file is registered for the signal
+/// handler ([`output::remove_partials`]), and ones a killed run left for the same output are
+/// removed first ([`output::remove_stale_partials`]).
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
     use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    let target = output::resolve_output(path)?;
+    let dir = output::folder_of(&target);
+    output::remove_stale_partials(&target);
     let mut builder = tempfile::Builder::new();
-    builder.prefix(".octoray-").suffix(".partial");
+    let prefix = output::partial_prefix(&target, std::process::id());
+    builder.prefix(&prefix).suffix(".partial");
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -53,13 +57,19 @@ pub fn write_atomically(
     let mut tmp = builder
         .tempfile_in(dir)
         .map_err(|e| Error::file(path, format!("cannot create a file in {}: {e}", dir.display())))?;
-    {
-        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
-        write(&mut w).map_err(|e| Error::file(path, format!("cannot write: {e}")))?;
-        w.flush().map_err(|e| Error::io(path, &e))?;
-    }
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, &e))?;
-    tmp.persist(path)
-        .map_err(|e| Error::file(path, format!("cannot move the finished file into place: {}", e.error)))?;
-    Ok(())
+    let tmp_path = tmp.path().to_path_buf();
+    output::register_partial(&tmp_path);
+    let result = (|| {
+        {
+            let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+            write(&mut w).map_err(|e| Error::file(path, format!("cannot write: {e}")))?;
+            w.flush().map_err(|e| Error::io(path, &e))?;
+        }
+        tmp.as_file().sync_all().map_err(|e| Error::io(path, &e))?;
+        tmp.persist(&target)
+            .map_err(|e| Error::file(path, format!("cannot move the finished file into place: {}", e.error)))?;
+        Ok(())
+    })();
+    output::unregister_partial(&tmp_path);
+    result
 }

@@ -1,5 +1,6 @@
 //! `octoray render SCENE [-o OUT] [options]`.
 
+mod checks;
 mod overrides;
 mod report;
 
@@ -10,6 +11,7 @@ use octoray::geometry::TriangleTest;
 use octoray::render::{self, Engine, Region, RenderOptions};
 use octoray::sampling::SamplePattern;
 use octoray::{Error, Result};
+pub(crate) use overrides::check_threads;
 use overrides::{apply_overrides, choose_samples};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -39,7 +41,7 @@ pub struct RenderArgs {
     width: Option<u32>,
     #[arg(long)]
     height: Option<u32>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; 1 to 1024).
     #[arg(long)]
     threads: Option<usize>,
     /// Seed of every random number (the image is a pure function of it).
@@ -156,9 +158,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     {
         return Err(Error::file(s, "--stats expects a .json file name"));
     }
-    if a.threads == Some(0) {
-        return Err(Error::msg("--threads 0: expected at least 1"));
-    }
+    check_threads(a.threads)?;
     // Loading reads textures and meshes in parallel: within --threads too.
     let mut scene = render::with_threads(a.threads, || load_scene(&a.scene))??;
     for w in &scene.warnings {
@@ -171,6 +171,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     };
     let (w, h) = (scene.camera.width, scene.camera.height);
     let region = a.region.as_deref().map(|r| Region::parse(r, w, h)).transpose()?;
+    checks::before_render(&a, &scene, &output, region)?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
     let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);

@@ -12,6 +12,20 @@ pub(super) fn check_range(name: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
     Ok(v)
 }
 
+/// Most worker threads `--threads` may ask for: far more than any machine's cores, and few
+/// enough to start in a moment.
+pub(crate) const MAX_THREADS: usize = 1024;
+
+/// `--threads N`: 1 to [`MAX_THREADS`].
+pub(crate) fn check_threads(threads: Option<usize>) -> Result<()> {
+    match threads {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => {
+            Err(Error::msg(format!("--threads {n}: expected a whole number from 1 to {MAX_THREADS}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Applies the command-line overrides to a loaded scene.
 pub(super) fn apply_overrides(scene: &mut Scene, a: &RenderArgs) -> Result<()> {
     if let Some(n) = a.aa {
