@@ -1,0 +1,343 @@
+//! Mutations of a seed file, drawn by proptest: line and token edits with each format's own
+//! words for text, byte edits (with PNG chunk checksums repaired afterwards, and image sizes
+//! set to the interesting ones) for images. Every index is taken modulo what it indexes, so
+//! any drawn mutation applies to any input, and proptest can shrink a failing list.
+
+use proptest::prelude::*;
+
+/// Numbers that break arithmetic: zeros, overflow and underflow of f32, the documented limits
+/// and one past them, NaN and infinities, integers beyond 32 and 64 bits.
+pub const NUMBERS: &[&str] = &[
+    "0",
+    "-0",
+    "1",
+    "-1",
+    "0.5",
+    "1e30",
+    "-1e30",
+    "3e38",
+    "-3.4e38",
+    "1e39",
+    "1e-45",
+    "1e-40",
+    "nan",
+    "inf",
+    "-inf",
+    "1e11",
+    "1.5e11",
+    "2e19",
+    "1e18",
+    "32768",
+    "32769",
+    "64",
+    "65",
+    "1024",
+    "16384",
+    "16385",
+    "4294967296",
+    "-2147483649",
+    "99999999999999999999",
+    "1.5",
+    "-7",
+    "0x10",
+    "1_000",
+    "+5",
+    ".5",
+    "5.",
+    "1e",
+    "--1",
+];
+
+/// Bytes that text readers trip on.
+const ODD_BYTES: &[&[u8]] = &[
+    b"\0",
+    "\u{feff}".as_bytes(),
+    b"\xff",
+    b"\xc3",
+    b"\r",
+    b"\r\n",
+    b"\t",
+    b"\x0b",
+    "é".as_bytes(),
+    "\u{2003}".as_bytes(),
+    b"\\",
+    b"\"",
+    b"#",
+    b" ",
+    b"\n\n\n",
+];
+
+/// Image sides worth trying in a PNG header.
+const SIDES: &[u32] = &[0, 1, 2, 255, 8192, 8193, 16384, 16385, 32768, 65535, 1 << 24, 0x7fff_ffff, u32::MAX];
+
+#[derive(Debug, Clone)]
+pub enum Mutation {
+    /// Replace token `tok` of line `line` with dictionary word or number `word`.
+    ReplaceToken {
+        line: u32,
+        tok: u32,
+        word: u32,
+    },
+    /// Insert a word before token `tok` of line `line`.
+    InsertToken {
+        line: u32,
+        tok: u32,
+        word: u32,
+    },
+    DeleteLine {
+        line: u32,
+    },
+    /// Repeat line `line` `times` more times.
+    DuplicateLine {
+        line: u32,
+        times: u8,
+    },
+    SwapLines {
+        a: u32,
+        b: u32,
+    },
+    /// Insert a line of 1 to 4 dictionary words.
+    InsertLine {
+        line: u32,
+        words: Vec<u32>,
+    },
+    /// Insert line `from` of another seed (splicing).
+    SpliceLine {
+        line: u32,
+        seed: u32,
+        from: u32,
+    },
+    Truncate {
+        at: u32,
+    },
+    InsertBytes {
+        at: u32,
+        which: u32,
+    },
+    FlipBit {
+        at: u32,
+        bit: u8,
+    },
+    SetByte {
+        at: u32,
+        value: u8,
+    },
+    /// Overwrite 4 bytes with a big-endian side from `SIDES` (hits IHDR fields, lengths).
+    SetU32 {
+        at: u32,
+        which: u32,
+    },
+    /// PNG: set the header's width or height.
+    PngSide {
+        height: bool,
+        which: u32,
+    },
+    /// Copy a range of bytes to another place.
+    CopyBytes {
+        from: u32,
+        to: u32,
+        len: u16,
+    },
+}
+
+/// Mutations for text formats.
+pub fn text_mutation() -> impl Strategy<Value = Mutation> {
+    let u = any::<u32>;
+    prop_oneof![
+        4 => (u(), u(), u()).prop_map(|(line, tok, word)| Mutation::ReplaceToken { line, tok, word }),
+        2 => (u(), u(), u()).prop_map(|(line, tok, word)| Mutation::InsertToken { line, tok, word }),
+        2 => u().prop_map(|line| Mutation::DeleteLine { line }),
+        1 => (u(), 1..32u8).prop_map(|(line, times)| Mutation::DuplicateLine { line, times }),
+        1 => (u(), u()).prop_map(|(a, b)| Mutation::SwapLines { a, b }),
+        2 => (u(), prop::collection::vec(u(), 1..5)).prop_map(|(line, words)| Mutation::InsertLine { line, words }),
+        1 => (u(), u(), u()).prop_map(|(line, seed, from)| Mutation::SpliceLine { line, seed, from }),
+        1 => u().prop_map(|at| Mutation::Truncate { at }),
+        1 => (u(), u()).prop_map(|(at, which)| Mutation::InsertBytes { at, which }),
+        1 => (u(), 0..8u8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
+    ]
+}
+
+/// Mutations for binary formats (images).
+pub fn binary_mutation() -> impl Strategy<Value = Mutation> {
+    let u = any::<u32>;
+    prop_oneof![
+        3 => (u(), 0..8u8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
+        3 => (u(), any::<u8>()).prop_map(|(at, value)| Mutation::SetByte { at, value }),
+        2 => (u(), u()).prop_map(|(at, which)| Mutation::SetU32 { at, which }),
+        3 => (any::<bool>(), u()).prop_map(|(height, which)| Mutation::PngSide { height, which }),
+        1 => u().prop_map(|at| Mutation::Truncate { at }),
+        1 => (u(), u(), any::<u16>()).prop_map(|(from, to, len)| Mutation::CopyBytes { from, to, len }),
+    ]
+}
+
+/// What mutations draw from: the format's words and the other seeds (for splicing).
+pub struct Context<'a> {
+    pub words: &'a [&'a str],
+    pub seeds: &'a [Vec<u8>],
+}
+
+impl Context<'_> {
+    fn word(&self, i: u32) -> &[u8] {
+        let n = self.words.len() + NUMBERS.len();
+        let i = i as usize % n;
+        if i < self.words.len() { self.words[i].as_bytes() } else { NUMBERS[i - self.words.len()].as_bytes() }
+    }
+}
+
+fn lines(bytes: &[u8]) -> Vec<Vec<u8>> {
+    bytes.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect()
+}
+
+fn join(lines: &[Vec<u8>]) -> Vec<u8> {
+    lines.join(&b'\n')
+}
+
+/// Byte ranges of the whitespace-separated tokens of `line`.
+fn tokens(line: &[u8]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < line.len() {
+        if line[i].is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < line.len() && !line[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        out.push((s, i));
+    }
+    out
+}
+
+fn pick(i: u32, n: usize) -> usize {
+    if n == 0 { 0 } else { i as usize % n }
+}
+
+/// Applies one line- or token-level mutation.
+fn apply_lines(m: &Mutation, data: &mut Vec<u8>, cx: &Context) -> bool {
+    let mut ls = lines(data);
+    let n = ls.len();
+    match m {
+        Mutation::ReplaceToken { line, tok, word } | Mutation::InsertToken { line, tok, word } => {
+            let l = &mut ls[pick(*line, n)];
+            let toks = tokens(l);
+            let w = cx.word(*word).to_vec();
+            match toks.get(pick(*tok, toks.len().max(1))) {
+                Some(&(s, e)) if matches!(m, Mutation::ReplaceToken { .. }) => {
+                    l.splice(s..e, w);
+                }
+                Some(&(s, _)) => {
+                    l.splice(s..s, w.into_iter().chain([b' ']));
+                }
+                None => l.extend(w),
+            }
+        }
+        Mutation::DeleteLine { line } if n > 1 => {
+            ls.remove(pick(*line, n));
+        }
+        Mutation::DuplicateLine { line, times } => {
+            let i = pick(*line, n);
+            let copy = ls[i].clone();
+            for _ in 0..*times {
+                ls.insert(i, copy.clone());
+            }
+        }
+        Mutation::SwapLines { a, b } => ls.swap(pick(*a, n), pick(*b, n)),
+        Mutation::InsertLine { line, words } => {
+            let l: Vec<u8> = words.iter().map(|&w| cx.word(w)).collect::<Vec<_>>().join(&b' ');
+            ls.insert(pick(*line, n + 1), l);
+        }
+        Mutation::SpliceLine { line, seed, from } => {
+            let other = lines(&cx.seeds[pick(*seed, cx.seeds.len())]);
+            let l = other[pick(*from, other.len())].clone();
+            ls.insert(pick(*line, n + 1), l);
+        }
+        _ => return false,
+    }
+    *data = join(&ls);
+    true
+}
+
+/// Applies `m` to `data`.
+pub fn apply(m: &Mutation, data: &mut Vec<u8>, cx: &Context) {
+    if apply_lines(m, data, cx) {
+        return;
+    }
+    let n = data.len();
+    match m {
+        Mutation::Truncate { at } => data.truncate(pick(*at, n + 1)),
+        Mutation::InsertBytes { at, which } => {
+            let b = ODD_BYTES[pick(*which, ODD_BYTES.len())];
+            let at = pick(*at, n + 1);
+            data.splice(at..at, b.iter().copied());
+        }
+        Mutation::FlipBit { at, bit } if n > 0 => data[pick(*at, n)] ^= 1 << bit,
+        Mutation::SetByte { at, value } if n > 0 => data[pick(*at, n)] = *value,
+        Mutation::SetU32 { at, which } if n >= 4 => {
+            let at = pick(*at, n - 3);
+            data[at..at + 4].copy_from_slice(&SIDES[pick(*which, SIDES.len())].to_be_bytes());
+        }
+        Mutation::PngSide { height, which } if data.starts_with(b"\x89PNG") && n >= 24 => {
+            // IHDR's data starts at byte 16: width, then height.
+            let at = if *height { 20 } else { 16 };
+            data[at..at + 4].copy_from_slice(&SIDES[pick(*which, SIDES.len())].to_be_bytes());
+        }
+        Mutation::CopyBytes { from, to, len } if n > 0 => {
+            let from = pick(*from, n);
+            let end = (from + *len as usize).min(n);
+            let chunk = data[from..end].to_vec();
+            let to = pick(*to, n + 1);
+            data.splice(to..to, chunk);
+        }
+        _ => {}
+    }
+}
+
+/// CRC-32 (ISO 3309, PNG's).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
+}
+
+/// Rewrites the checksum of every whole chunk of a PNG, so that mutated chunks reach the
+/// decoder instead of failing its CRC check.
+pub fn fix_png_crcs(data: &mut [u8]) {
+    if !data.starts_with(b"\x89PNG\r\n\x1a\n") {
+        return;
+    }
+    let mut at = 8;
+    while at + 12 <= data.len() {
+        let len = u32::from_be_bytes(data[at..at + 4].try_into().unwrap()) as usize;
+        let Some(end) = (at + 8).checked_add(len).filter(|&e| e + 4 <= data.len()) else { break };
+        let crc = crc32(&data[at + 4..end]);
+        data[end..end + 4].copy_from_slice(&crc.to_be_bytes());
+        at = end + 4;
+    }
+}
+
+/// The seed `seed` (modulo their number) with `mutations` applied.
+pub fn mutated(seed: usize, mutations: &[Mutation], cx: &Context) -> Vec<u8> {
+    let mut data = cx.seeds[seed % cx.seeds.len()].clone();
+    for m in mutations {
+        apply(m, &mut data, cx);
+    }
+    fix_png_crcs(&mut data);
+    data
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc_of_iend_is_pngs() {
+        assert_eq!(crc32(b"IEND"), 0xAE42_6082);
+    }
+}

@@ -1,0 +1,280 @@
+//! The parsers under fuzzing: one [`Target`] a line in [`TARGETS`]. A new format (PLY, glTF)
+//! is one more line: its name, the extension of its files, its loader, and the words its
+//! mutations may insert; its seeds are the files of that extension under scenes/ and in
+//! tests/fuzz/corpus/NAME/.
+
+use glam::{Affine3A, Vec3};
+use octoray::formats::{nff, obj, texture_io, toml_scene};
+use octoray::scene::{Camera, SceneBuilder, TextureMode};
+use std::path::Path;
+
+pub struct Target {
+    /// Names the corpus and regression folders (tests/fuzz/corpus/NAME, .../regressions/NAME).
+    pub name: &'static str,
+    /// Extension of the fuzzed file (`case.EXT` in the case folder).
+    pub ext: &'static str,
+    /// Extensions of the seed files under scenes/.
+    pub seed_exts: &'static [&'static str],
+    /// Byte mutations (images) rather than line and token ones (text).
+    pub binary: bool,
+    /// Words of the format that mutations insert (numbers come from `mutate::NUMBERS`).
+    pub words: &'static [&'static str],
+    /// Loads the file at the path as octoray would.
+    pub load: fn(&Path) -> octoray::Result<()>,
+    /// Files written beside every case (name, contents).
+    pub companions: &'static [(&'static str, &'static str)],
+    /// Most bytes a case may allocate, given its size.
+    pub memory_limit: fn(usize) -> usize,
+    /// Cases of a CI run (`cargo test`: about a minute for all targets on 2 cores).
+    pub ci_cases: u32,
+}
+
+/// Text formats: the documented multiple of the input (at most 4 times) with room for the
+/// meshes and textures a scene names (scenes/ has a 2104-triangle mesh and 512×512 textures).
+fn text_memory(len: usize) -> usize {
+    (256 << 20) + 16 * len
+}
+
+/// Textures: the largest texture's decode buffer and texels (8192×8192 at 8 + 12 bytes a
+/// pixel) and the decoder's own buffers.
+fn texture_memory(_: usize) -> usize {
+    (8192 * 8192 * 20) + (128 << 20)
+}
+
+const CAMERA: Camera = Camera { eye: Vec3::Z, look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width: 8, height: 8 };
+
+fn load_toml(p: &Path) -> octoray::Result<()> {
+    toml_scene::load(p).map(drop)
+}
+
+fn load_nff(p: &Path) -> octoray::Result<()> {
+    nff::load(p).map(drop)
+}
+
+fn load_obj(p: &Path) -> octoray::Result<()> {
+    obj::load_obj(p, &mut SceneBuilder::new(p, CAMERA), Affine3A::IDENTITY, None)
+}
+
+/// The MTL file is read through the OBJ that names it (the `mtl_host.obj` companion).
+fn load_mtl(p: &Path) -> octoray::Result<()> {
+    let host = p.with_file_name("mtl_host.obj");
+    obj::load_obj(&host, &mut SceneBuilder::new(&host, CAMERA), Affine3A::IDENTITY, None)
+}
+
+fn load_texture(p: &Path) -> octoray::Result<()> {
+    texture_io::load_texture(p, "t", TextureMode::Modulate).map(drop)
+}
+
+const TOML_WORDS: &[&str] = &[
+    "[camera]",
+    "[render]",
+    "[world]",
+    "[[lights]]",
+    "[[spheres]]",
+    "[[triangles]]",
+    "[[meshes]]",
+    "[textures.t]",
+    "[materials.m]",
+    "[materials.m.gloss]",
+    "[lights.x]",
+    "camera",
+    "eye",
+    "look_at",
+    "up",
+    "fov",
+    "width",
+    "height",
+    "aa",
+    "max_depth",
+    "cutoff",
+    "seed",
+    "background",
+    "ambient",
+    "file",
+    "mode",
+    "blend_color",
+    "color",
+    "diffuse",
+    "specular",
+    "shininess",
+    "reflectivity",
+    "transmission",
+    "ior",
+    "gloss",
+    "radius",
+    "samples",
+    "texture",
+    "type",
+    "position",
+    "center",
+    "material",
+    "vertices",
+    "normals",
+    "uvs",
+    "scale",
+    "rotate",
+    "translate",
+    "=",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    ".",
+    "\"",
+    "'",
+    "\"\"\"",
+    "#",
+    "\"point\"",
+    "\"sphere\"",
+    "\"blend\"",
+    "\"modulate\"",
+    "\"m\"",
+    "\"t\"",
+    "true",
+    "1979-05-27T07:32:00Z",
+    "[]",
+    "[0, 0, 0]",
+    "[[0, 0, 0], [1, 0, 0], [0, 1, 0]]",
+    "{ radius = 1, samples = 2 }",
+    "\"meshes/column.obj\"",
+    "\"textures/checker.png\"",
+    "\"checker.png\"",
+    "\"fuzz.obj\"",
+    "\"missing.png\"",
+    "\"/dev/zero\"",
+    "\"/dev/urandom\"",
+    "\".\"",
+    "\"\"",
+    "\"\\u0000\"",
+    "lights = [{ type = \"point\", position = [0, 1, 0] }]",
+];
+
+const NFF_WORDS: &[&str] = &[
+    "v",
+    "b",
+    "l",
+    "f",
+    "c",
+    "s",
+    "p",
+    "pp",
+    "from",
+    "at",
+    "up",
+    "angle",
+    "hither",
+    "resolution",
+    "#",
+    "3",
+    "4",
+    "100",
+];
+
+const OBJ_WORDS: &[&str] = &[
+    "v",
+    "vt",
+    "vn",
+    "f",
+    "l",
+    "p",
+    "o",
+    "g",
+    "s",
+    "mtllib",
+    "usemtl",
+    "a",
+    "fuzz.mtl",
+    "missing.mtl",
+    "/dev/zero",
+    "1/1/1",
+    "1//1",
+    "1/1",
+    "-1",
+    "-1/-1/-1",
+    "2/",
+    "/1",
+    "1/2/3/4",
+    "0/0/0",
+    "-99999",
+    "4294967297",
+];
+
+const MTL_WORDS: &[&str] = &[
+    "newmtl",
+    "Ka",
+    "Kd",
+    "Ks",
+    "Ke",
+    "Tf",
+    "Ns",
+    "Ni",
+    "d",
+    "Tr",
+    "illum",
+    "map_Kd",
+    "map_Ka",
+    "map_Ks",
+    "bump",
+    "a",
+    "b",
+    "spectral",
+    "xyz",
+    "-s",
+    "-o",
+    "checker.png",
+    "missing.png",
+    "/dev/zero",
+    "textures",
+    "case.mtl",
+];
+
+/// Companions: an MTL file for OBJ seeds that name `fuzz.mtl`, an OBJ for TOML seeds that name
+/// `fuzz.obj`, and the OBJ that reads the fuzzed MTL file.
+const MESH_COMPANIONS: &[(&str, &str)] = &[
+    ("fuzz.mtl", "newmtl a\nKa 0.1 0.1 0.1\nKd 0.5\nKs 1 1 1\nNs 20\nmap_Kd checker.png\nnewmtl b\nKd 1 0 0\n"),
+    ("fuzz.obj", "mtllib fuzz.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"),
+    (
+        "mtl_host.obj",
+        "mtllib case.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
+         usemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 2 4 3\nusemtl grey\nf 1 2 4\nusemtl marble\nf 1 3 4\n",
+    ),
+];
+
+/// Every parser. One line each.
+#[rustfmt::skip]
+pub const TARGETS: &[Target] = &[
+    Target { name: "toml", ext: "toml", seed_exts: &["toml"], binary: false, words: TOML_WORDS, load: load_toml, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2500 },
+    Target { name: "nff", ext: "nff", seed_exts: &["nff"], binary: false, words: NFF_WORDS, load: load_nff, companions: &[], memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "obj", ext: "obj", seed_exts: &["obj"], binary: false, words: OBJ_WORDS, load: load_obj, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "mtl", ext: "mtl", seed_exts: &["mtl"], binary: false, words: MTL_WORDS, load: load_mtl, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "texture", ext: "png", seed_exts: &["png", "jpg", "jpeg"], binary: true, words: &[], load: load_texture, companions: &[], memory_limit: texture_memory, ci_cases: 2000 },
+];
+
+impl Target {
+    /// The seed inputs: files of the target's extensions under scenes/ (recursively) and in
+    /// tests/fuzz/corpus/NAME/, in name order.
+    pub fn seeds(&self) -> Vec<Vec<u8>> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = Vec::new();
+        collect(&root.join("scenes"), self.seed_exts, &mut files);
+        let corpus = root.join("tests/fuzz/corpus").join(self.name);
+        if let Ok(entries) = std::fs::read_dir(&corpus) {
+            files.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file()));
+        }
+        files.sort();
+        files.iter().map(|f| std::fs::read(f).expect("a seed file")).collect()
+    }
+}
+
+fn collect(dir: &Path, exts: &[&str], out: &mut Vec<std::path::PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect(&p, exts, out);
+        } else if p.extension().and_then(|x| x.to_str()).is_some_and(|x| exts.contains(&x)) {
+            out.push(p);
+        }
+    }
+}
