@@ -309,11 +309,10 @@ fn read_image(buffers: &Buffers, image: &gltf::Image, path: &Path) -> Result<Tex
     let in_gltf = |e: Error| Error::file(path, format!("{what}: {}", e.msg));
     match image.source() {
         gltf::image::Source::View { view, .. } => {
-            let bytes = buffers.view(&view)?.to_vec();
-            decode_texels(bytes, path).map_err(in_gltf)
+            decode_texels(buffers.view(&view)?, path).map_err(in_gltf)
         }
         gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
-            decode_texels(buffers.uri_bytes(uri, &what)?.to_vec(), path).map_err(in_gltf)
+            decode_texels(&buffers.uri_bytes(uri, &what)?, path).map_err(in_gltf)
         }
         gltf::image::Source::Uri { uri, .. } => {
             let file = buffers.uri_path(uri, &what)?;

@@ -218,6 +218,7 @@ fn map_material(
                     mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
                 })?;
                 let i = builder.add_texture(t);
+                builder.add_input(&full);
                 textures.insert(full, i);
                 i
             }

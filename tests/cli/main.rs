@@ -1,5 +1,8 @@
 //! The `octoray` command end to end: render, info, diff, sweep and `--target-psnr`.
 
 mod commands;
+mod hostile_input;
+mod load_memory;
+mod output_safety;
 mod pictures;
 mod sweep;

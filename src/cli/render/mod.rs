@@ -1,5 +1,6 @@
 //! `octoray render SCENE [-o OUT] [options]`.
 
+mod checks;
 mod overrides;
 mod report;
 
@@ -11,6 +12,7 @@ use crate::kernels::TriangleTest;
 use crate::sampling::SamplePattern;
 use crate::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+pub(crate) use overrides::check_threads;
 use overrides::{apply_overrides, choose_samples};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -40,7 +42,7 @@ pub struct RenderArgs {
     width: Option<u32>,
     #[arg(long)]
     height: Option<u32>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; 1 to 1024).
     #[arg(long)]
     threads: Option<usize>,
     /// Seed of every random number (the image is a pure function of it).
@@ -157,9 +159,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     {
         return Err(Error::file(s, "--stats expects a .json file name"));
     }
-    if a.threads == Some(0) {
-        return Err(Error::msg("--threads 0: expected at least 1"));
-    }
+    check_threads(a.threads)?;
     // Loading reads textures and meshes in parallel: within --threads too.
     let mut scene = engine::with_threads(a.threads, || load_scene(&a.scene))??;
     for w in &scene.warnings {
@@ -172,6 +172,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     };
     let (w, h) = (scene.camera.width, scene.camera.height);
     let region = a.region.as_deref().map(|r| parse_region(r, w, h)).transpose()?;
+    checks::before_render(&a, &scene, &output, region)?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
     let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);

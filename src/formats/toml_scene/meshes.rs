@@ -1,6 +1,7 @@
 //! `[[meshes]]`: mesh files placed with a transform, and the files a scene names, read ahead
 //! in parallel.
 
+use super::chunks::Streamed;
 use super::reader::{Cx, Tbl};
 use crate::formats::{mesh, texture_io};
 use crate::scene::SceneBuilder;
@@ -18,15 +19,16 @@ const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate"]
 pub(super) fn meshes(
     cx: &Cx,
     root: &Tbl,
+    arrays: &Streamed,
     materials: &HashMap<String, u32>,
     files: &mut Prefetched,
     b: &mut SceneBuilder,
 ) -> Result<()> {
     let path = cx.path;
-    if let Some(all) = root.get("meshes") {
-        // Each file parsed once (per whether its materials are read), however often placed.
-        let mut parsed: HashMap<(PathBuf, bool), mesh::MeshFile> = HashMap::new();
-        for t in all.array_of_tables(cx, "[[meshes]]")? {
+    // Each file parsed once (per whether its materials are read), however often placed.
+    let mut parsed: HashMap<(PathBuf, bool), mesh::MeshFile> = HashMap::new();
+    arrays.each(cx, root, "meshes", "[[meshes]]", |cx, t| {
+        {
             t.check_keys(cx, MESH_KEYS)?;
             let file_f = t.req(cx, "file")?;
             let file = file_f.string(cx)?;
@@ -45,7 +47,7 @@ pub(super) fn meshes(
                 }
             };
             let rotate = t.get("rotate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
-            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
+            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.point(cx))?;
             let m = mesh_transform(scale, rotate, translate);
             let full = cx.dir.join(&file);
             let wrap = |e: Error| {
@@ -64,9 +66,8 @@ pub(super) fn meshes(
             };
             mesh::add(parsed, b, m, material).map_err(wrap)?;
         }
-    }
-
-    Ok(())
+        Ok(())
+    })
 }
 
 /// The texture images and mesh files a scene names, read and parsed in parallel (textures beside
@@ -80,7 +81,7 @@ pub(super) struct Prefetched {
 }
 
 impl Prefetched {
-    pub(super) fn read(doc: &Document<&str>, dir: &Path) -> Prefetched {
+    pub(super) fn read(doc: &Document<&str>, streamed: &Streamed, dir: &Path) -> Prefetched {
         let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
         let mut textures: Vec<PathBuf> = doc
             .get("textures")
@@ -99,6 +100,12 @@ impl Prefetched {
                 .collect(),
             _ => Vec::new(),
         };
+        streamed.each_mesh_table(|t| {
+            meshes.extend(file(t).map(|f| {
+                let read = !t.contains_key("material") && mesh::has_materials(&f);
+                (f, read)
+            }))
+        });
         if textures.is_empty() && meshes.is_empty() {
             // No file to read: no thread pool to wake.
             return Prefetched { textures: HashMap::new(), meshes: HashMap::new() };
