@@ -2,15 +2,18 @@
 //! depth first) and the packet engine (`wavefront`, SIMD packets through wavefront stages), both
 //! taking tiles from one queue (`tiles`) and summing pixels into the film.
 
+mod prepared;
 pub mod scalar;
 pub mod tiles;
 pub mod wavefront;
 
-use crate::accel::{PacketBvh, PrimitiveSet};
+pub use prepared::{PacketScene, render_planned};
+
+use crate::accel::PrimitiveSet;
 use crate::film::tile_sink::TileSink;
-use crate::film::{Framebuffer, Region, StageTimes, TraceStats};
+use crate::film::{Framebuffer, PixelSum, Region, SampleRange, StageTimes, TraceStats};
 use crate::kernels::TriangleTest;
-use crate::scene::Scene;
+use crate::scene::{CameraFrame, Scene};
 use crate::{Error, Result};
 use scalar::render_scalar;
 use std::time::Instant;
@@ -69,6 +72,27 @@ pub struct RenderOptions {
     pub engine: Engine,
     /// Ray–triangle test of both engines' aggregates.
     pub triangle_test: TriangleTest,
+    /// Render only these AA samples of each pixel's grid (None: all of them), each weighted
+    /// 1/aa² as in the whole render, so that renders of ranges add up to it.
+    pub samples: Option<SampleRange>,
+    /// Keep the pixels' fixed-point sums in [`RenderOutput::sums`] (for a partial file).
+    pub keep_sums: bool,
+    /// Render through this view instead of the scene camera's: the same framing at another
+    /// resolution, for the low-resolution preview that balances a frame's jobs
+    /// (`distributed::jobs`). Pixels are numbered in it, so its image is not a crop of the
+    /// camera's.
+    pub view: Option<CameraFrame>,
+}
+
+impl RenderOptions {
+    /// The AA samples to render for an `aa`×`aa` grid.
+    pub fn sample_range(&self, aa: u32) -> SampleRange {
+        self.samples.unwrap_or(SampleRange::all(aa))
+    }
+    /// The view rendered: [`Self::view`] or the scene's camera.
+    pub fn frame(&self, scene: &Scene) -> CameraFrame {
+        self.view.unwrap_or_else(|| scene.camera.frame())
+    }
 }
 
 impl Default for RenderOptions {
@@ -82,6 +106,9 @@ impl Default for RenderOptions {
             accel: AccelKind::Bvh,
             engine: Engine::Packet,
             triangle_test: TriangleTest::default(),
+            samples: None,
+            keep_sums: false,
+            view: None,
         }
     }
 }
@@ -107,13 +134,36 @@ impl RenderStats {
 
 pub struct RenderOutput {
     pub image: Framebuffer,
+    /// With [`RenderOptions::keep_sums`]: the region's pixel sums, row-major.
+    pub sums: Option<Vec<PixelSum>>,
+    /// Rays traced per row of the region, top row first (a tile's rays spread evenly over its
+    /// rows, the remainder on its first): what the preview of a split measures.
+    pub row_rays: Vec<u64>,
     pub stats: RenderStats,
 }
 
 /// Renders `scene` (or its region) with the scalar reference engine. `progress` is called with
 /// the number of pixels each finished tile covered.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+    check_options(scene, opts)?;
     with_threads(opts.threads, || render_inner(scene, opts, progress))
+}
+
+/// The sample range and region of `opts` fit the scene's grid and view.
+fn check_options(scene: &Scene, opts: &RenderOptions) -> Result<()> {
+    let (aa, cam) = (scene.settings.aa, opts.frame(scene));
+    if let Some(s) = opts.samples
+        && (s.is_empty() || s.end > aa * aa)
+    {
+        return Err(Error::msg(format!("samples {s}: expected a range A..B with A < B <= {} (aa {aa})", aa * aa)));
+    }
+    if let Some(r) = opts.region
+        && (r.x0 >= r.x1 || r.y0 >= r.y1 || r.x1 > cam.width || r.y1 > cam.height)
+    {
+        let (w, h) = (cam.width, cam.height);
+        return Err(Error::msg(format!("region {r:?} is empty or outside the {w}x{h} image")));
+    }
+    Ok(())
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (None: rayon's global pool, all cores).
@@ -132,32 +182,31 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
 
 fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
     let t0 = Instant::now();
-    let region = opts.region.unwrap_or(Region::full(scene.camera.width, scene.camera.height));
-    let mut stats = RenderStats::default();
-    let sink = TileSink::new(region);
     match opts.engine {
-        Engine::Packet => {
-            let prims = PrimitiveSet::from_scene_with(scene, opts.triangle_test);
-            let bvh = PacketBvh::build(&prims);
-            stats.build_seconds = t0.elapsed().as_secs_f64();
-            stats.bvh_nodes = bvh.binary_nodes();
-            stats.bvh_bytes = bvh.memory_bytes();
-            let t1 = Instant::now();
-            let (queues, stages) = wavefront::render_region(scene, &prims, &bvh, region, opts, progress, &sink);
-            stats.render_seconds = t1.elapsed().as_secs_f64();
-            stats.queues = queues;
-            stats.stages = stages;
-        }
+        Engine::Packet => PacketScene::build(scene, opts.triangle_test).render(opts, progress),
         Engine::Scalar => {
             let prims = PrimitiveSet::<f32>::from_scene_in(scene, opts.triangle_test);
-            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats, &sink)
+            film_pass(scene, opts, |sink, stats| render_scalar(scene, &prims, opts, progress, t0, stats, sink))
         }
         Engine::Scalar64 => {
             let prims = PrimitiveSet::<f64>::from_scene_in(scene, opts.triangle_test);
-            render_scalar(scene, &prims, region, opts, progress, t0, &mut stats, &sink)
+            film_pass(scene, opts, |sink, stats| render_scalar(scene, &prims, opts, progress, t0, stats, sink))
         }
-    };
-    let (image, trace) = sink.finish();
+    }
+}
+
+/// The region `opts` renders: its region, or the whole view.
+fn region_of(scene: &Scene, opts: &RenderOptions) -> Region {
+    let f = opts.frame(scene);
+    opts.region.unwrap_or(Region::full(f.width, f.height))
+}
+
+/// Runs `render` into a fresh film of `opts`' region and collects the output.
+fn film_pass(scene: &Scene, opts: &RenderOptions, render: impl FnOnce(&TileSink, &mut RenderStats)) -> RenderOutput {
+    let sink = TileSink::new(region_of(scene, opts), opts.keep_sums);
+    let mut stats = RenderStats::default();
+    render(&sink, &mut stats);
+    let (image, sums, row_rays, trace) = sink.finish();
     stats.trace = trace;
-    RenderOutput { image, stats }
+    RenderOutput { image, sums, row_rays, stats }
 }

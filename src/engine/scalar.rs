@@ -69,7 +69,6 @@ impl<A: Aggregate<R>, R: Real> ScalarTracer<'_, A, R> {
 pub(super) fn render_scalar<R: Real>(
     scene: &Scene,
     prims: &PrimitiveSet<R>,
-    region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
     t0: Instant,
@@ -81,6 +80,7 @@ pub(super) fn render_scalar<R: Real>(
     stats.bvh_nodes = bvh.nodes.len();
     stats.bvh_bytes = bvh.memory_bytes();
     let t1 = Instant::now();
+    let region = super::region_of(scene, opts);
     match opts.accel {
         AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
         AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
@@ -97,12 +97,13 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
     progress: &(dyn Fn(u64) + Sync),
     sink: &TileSink,
 ) {
-    let cam = &scene.camera;
     let tracer = ScalarTracer { scene, prims, agg };
-    let frame = cam.frame();
+    let frame = opts.frame(scene);
+    let width = frame.width;
     let aa = scene.settings.aa;
     let aa_weight = R::ONE / R::from_u32(aa * aa);
     let seed = scene.settings.seed;
+    let samples = opts.sample_range(aa);
     let queue = TileQueue::new(region, opts.tile_size, opts.tile_order);
     (0..queue.workers()).into_par_iter().for_each(|_| {
         let mut px = Vec::new();
@@ -112,11 +113,11 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
                     let mut acc = PixelSum::default();
-                    for s in 0..aa * aa {
-                        let (ray, key) = camera_ray::<R>(&frame, seed, cam.width, x, y, s, aa, scene.settings.pattern);
+                    for s in samples.start..samples.end {
+                        let (ray, key) = camera_ray::<R>(&frame, seed, width, x, y, s, aa, scene.settings.pattern);
                         tracer.trace(&PathRay::camera(ray, key), aa_weight, &mut acc, &mut stats);
                     }
-                    px.push(acc.value());
+                    px.push(acc);
                 }
             }
             sink.put(tile, &px, stats);

@@ -72,7 +72,11 @@ impl Framebuffer {
 /// contribution is rounded to 2⁻⁴⁰ ≈ 9·10⁻¹³, far below f32's resolution near 1; values up to
 /// 2²³ per pixel are exact, larger ones saturate.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[repr(transparent)]
 pub struct PixelSum([i64; 3]);
+
+// SAFETY: a PixelSum is three i64s, and all-zero bits are the empty sum.
+unsafe impl bytemuck::Zeroable for PixelSum {}
 
 const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
@@ -148,6 +152,22 @@ impl PixelSum {
         for (s, v) in self.0.iter_mut().zip(f) {
             *s = s.saturating_add(v);
         }
+    }
+    /// A sum from its fixed-point channels (2⁻⁴⁰ units), as a partial file stores them.
+    #[inline]
+    pub fn from_fixed(f: [i64; 3]) -> Self {
+        PixelSum(f)
+    }
+    /// The fixed-point channels (2⁻⁴⁰ units).
+    #[inline]
+    pub fn fixed(&self) -> [i64; 3] {
+        self.0
+    }
+    /// Adds another pixel's sum (the merge of partial renders): the same saturating integer
+    /// addition as [`Self::add_fixed`], so a pixel summed in parts equals the pixel summed whole.
+    #[inline]
+    pub fn add_sum(&mut self, o: PixelSum) {
+        self.add_fixed(o.0);
     }
     #[inline]
     pub fn value(&self) -> Vec3 {

@@ -7,5 +7,5 @@ pub mod stats;
 pub mod tile_sink;
 
 pub use framebuffer::{Framebuffer, PixelSum};
-pub use region::Region;
+pub use region::{Region, SampleRange};
 pub use stats::{RayCounts, Stage, StageTimes, TraceStats};

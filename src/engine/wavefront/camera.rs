@@ -1,4 +1,4 @@
-//! The camera stage: per AA sub-sample, the tile's 4×2 pixel blocks, one packet of camera
+//! The camera stage: per AA sub-sample of the render's range, the tile's 4×2 pixel blocks, one packet of camera
 //! rays each, into the depth-1 queue.
 
 use super::TileEngine;
@@ -11,10 +11,11 @@ impl TileEngine<'_, '_> {
     /// Fills the depth-1 queue with the camera rays of `tile` (processing it whenever full).
     pub(super) fn camera_stage(&mut self, frame: &CameraFrame, tile: Region) {
         let (scene, capacity) = (self.scene, self.capacity);
-        let (aa, seed, width, pattern) = (scene.settings.aa, scene.settings.seed, scene.camera.width, scene.settings.pattern);
+        let (aa, seed, width, pattern) = (scene.settings.aa, scene.settings.seed, frame.width, scene.settings.pattern);
         let w = tile.width();
         let timer = self.clock.start();
-        for s in 0..aa * aa {
+        let samples = self.samples;
+        for s in samples.start..samples.end {
             for by in (tile.y0..tile.y1).step_by(2) {
                 for bx in (tile.x0..tile.x1).step_by(4) {
                     if self.queues[0].len() + 8 > capacity {

@@ -39,7 +39,7 @@ use crate::accel::{PacketBvh, PrimitiveSet};
 use crate::engine::RenderOptions;
 use crate::engine::tiles::TileQueue;
 use crate::film::tile_sink::TileSink;
-use crate::film::{PixelSum, Region, StageTimes, TraceStats};
+use crate::film::{PixelSum, Region, SampleRange, StageTimes, TraceStats};
 use crate::sampling::light::has_disk;
 use crate::scene::{CameraFrame, Scene};
 use crate::shading::secondary8::SecondaryRays8;
@@ -47,7 +47,6 @@ use crate::shading::shade::RayKind;
 use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use clock::StageClock;
-use glam::Vec3;
 use queues::{RayQueue, ShadowQueue};
 use rayon::prelude::*;
 
@@ -61,6 +60,8 @@ struct TileEngine<'a, 'b> {
     prims: &'a PrimitiveSet,
     bvh: &'a PacketBvh,
     aa_weight: f32,
+    /// The AA samples rendered (all of the grid, or a job's range).
+    samples: SampleRange,
     capacity: usize,
     /// queues[d] holds rays of depth d + 1.
     queues: BVec<'b, RayQueue<'b>>,
@@ -141,6 +142,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         scene: &'a Scene,
         prims: &'a PrimitiveSet,
         bvh: &'a PacketBvh,
+        samples: SampleRange,
         capacity: usize,
         tile_pixels: usize,
         bump: &'b Bump,
@@ -154,6 +156,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             prims,
             bvh,
             aa_weight: 1.0 / (aa * aa) as f32,
+            samples,
             capacity,
             queues,
             shadows: BVec::from_iter_in((0..shadow_queues(scene)).map(|_| ShadowQueue::new(bump, capacity)), bump),
@@ -167,14 +170,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
     }
 
-    /// Renders one tile (every queue is empty before and after); its pixels, row by row, go
-    /// to `pixels`.
-    fn render_tile(
-        &mut self,
-        frame: &CameraFrame,
-        tile: Region,
-        pixels: &mut Vec<Vec3>,
-    ) -> (TraceStats, QueueMemory, StageTimes) {
+    /// Renders one tile (every queue is empty before and after); its pixel sums, row by row,
+    /// are left in `self.fb`.
+    fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (TraceStats, QueueMemory, StageTimes) {
         self.fb.clear();
         self.fb.resize((tile.width() * tile.height()) as usize, PixelSum::default());
         self.stats = TraceStats::default();
@@ -187,8 +185,6 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             arena_bytes: self.bump.allocated_bytes(),
             ray_queues: self.queues.len(),
         };
-        pixels.clear();
-        pixels.extend(self.fb.iter().map(PixelSum::value));
         (self.stats, memory, self.clock.times)
     }
 }
@@ -203,7 +199,7 @@ pub(super) fn render_region(
     progress: &(dyn Fn(u64) + Sync),
     sink: &TileSink,
 ) -> (QueueMemory, StageTimes) {
-    let frame = scene.camera.frame();
+    let frame = opts.frame(scene);
     // The camera stage adds 8 rays at a time, so a queue holds at least that.
     let queue_len = opts.queue_capacity.max(8);
     // One chunk big enough for the worst tile: the arena never grows after the first tile.
@@ -217,12 +213,12 @@ pub(super) fn render_region(
         .into_par_iter()
         .map(|_| {
             let bump = Bump::with_capacity(capacity);
-            let mut engine = TileEngine::new(scene, prims, bvh, queue_len, ts * ts, &bump);
+            let samples = opts.sample_range(scene.settings.aa);
+            let mut engine = TileEngine::new(scene, prims, bvh, samples, queue_len, ts * ts, &bump);
             let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
-            let mut pixels = Vec::with_capacity(ts * ts);
             while let Some(tile) = queue.next() {
-                let (st, m, t) = engine.render_tile(&frame, tile, &mut pixels);
-                sink.put(tile, &pixels, st);
+                let (st, m, t) = engine.render_tile(&frame, tile);
+                sink.put(tile, &engine.fb, st);
                 progress((tile.width() * tile.height()) as u64);
                 memory = memory.max(m);
                 times += t;

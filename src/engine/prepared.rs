@@ -1,0 +1,80 @@
+//! The packet engine's primitives and BVH built once for several renders of one scene: a
+//! job's low-resolution preview (which balances the split of a frame) and then its band,
+//! so a job pays for one build.
+
+use super::{Engine, RenderOptions, RenderOutput, check_options, film_pass, render_inner, wavefront, with_threads};
+use crate::accel::{PacketBvh, PrimitiveSet};
+use crate::kernels::TriangleTest;
+use crate::scene::Scene;
+use crate::Result;
+use std::time::Instant;
+
+/// A scene ready for the packet engine.
+pub struct PacketScene<'s> {
+    scene: &'s Scene,
+    prims: PrimitiveSet,
+    bvh: PacketBvh,
+    triangle_test: TriangleTest,
+    build_seconds: f64,
+}
+
+impl<'s> PacketScene<'s> {
+    /// Builds the primitives and BVH of `scene` (on the current rayon pool).
+    pub fn build(scene: &'s Scene, triangle_test: TriangleTest) -> Self {
+        let t0 = Instant::now();
+        let prims = PrimitiveSet::from_scene_with(scene, triangle_test);
+        let bvh = PacketBvh::build(&prims);
+        PacketScene { scene, prims, bvh, triangle_test, build_seconds: t0.elapsed().as_secs_f64() }
+    }
+
+    pub fn scene(&self) -> &'s Scene {
+        self.scene
+    }
+
+    /// Renders with the packet engine (whatever `opts.engine` says) on the current rayon pool.
+    /// The stats' build time is the build's, for every render of it.
+    pub fn render(&self, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
+        let opts = RenderOptions { triangle_test: self.triangle_test, ..*opts };
+        film_pass(self.scene, &opts, |sink, stats| {
+            stats.build_seconds = self.build_seconds;
+            stats.bvh_nodes = self.bvh.binary_nodes();
+            stats.bvh_bytes = self.bvh.memory_bytes();
+            let t1 = Instant::now();
+            let region = super::region_of(self.scene, &opts);
+            let (queues, stages) =
+                wavefront::render_region(self.scene, &self.prims, &self.bvh, region, &opts, progress, sink);
+            stats.render_seconds = t1.elapsed().as_secs_f64();
+            stats.queues = queues;
+            stats.stages = stages;
+        })
+    }
+
+    /// [`Self::render`] after checking `opts` against the scene (region, samples).
+    pub fn try_render(&self, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+        check_options(self.scene, opts)?;
+        Ok(self.render(opts, progress))
+    }
+}
+
+/// Renders `scene` with the options `plan` chooses, given the scene built for the packet
+/// engine (for a preview): with the packet engine the render reuses that build; with a scalar
+/// engine `plan` still gets the packet build (so that every engine plans alike) and the render
+/// builds its own. Returns the options chosen and the render.
+pub fn render_planned(
+    scene: &Scene,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    plan: &(dyn Fn(&PacketScene) -> Result<RenderOptions> + Sync),
+) -> Result<(RenderOptions, RenderOutput)> {
+    with_threads(opts.threads, || {
+        let built = PacketScene::build(scene, opts.triangle_test);
+        let chosen = plan(&built)?;
+        check_options(scene, &chosen)?;
+        if chosen.engine == Engine::Packet {
+            Ok((chosen, built.render(&chosen, progress)))
+        } else {
+            drop(built);
+            Ok((chosen, render_inner(scene, &chosen, progress)))
+        }
+    })?
+}
