@@ -10,7 +10,7 @@
 
 use crate::{
     Error, Result,
-    scene::{Camera, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle},
+    scene::{Camera, InputFile, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle},
 };
 use glam::Vec3;
 use std::path::Path;
@@ -36,7 +36,9 @@ pub fn load(path: &Path) -> Result<Scene> {
 
 /// Parses NFF text; `path` names the file in messages and becomes `Scene::source`.
 pub fn parse(src: &str, path: &Path) -> Result<Scene> {
-    Parser::new(src, path).run()
+    let mut parser = Parser::new(src, path);
+    parser.builder.add_input(InputFile::of(path, src.as_bytes()));
+    parser.run()
 }
 
 #[derive(Clone, Copy)]

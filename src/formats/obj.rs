@@ -5,8 +5,8 @@
 //! maps MTL materials to octoray materials and flattens the meshes, transformed, into the
 //! scene's vertex pool.
 
-use crate::formats::{read_text, texture_io::load_texture};
-use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode, Triangle};
+use crate::formats::{read_text, texture_io::read_texels};
+use crate::scene::{InputFile, Material, NO_INDEX, SceneBuilder, TextureMode, Triangle};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3, Vec3A};
 use std::cell::RefCell;
@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 /// once.
 pub struct ObjFile {
     path: PathBuf,
+    /// The OBJ file and the digest of its bytes (its MTL files' are made when it is added).
+    source: InputFile,
     models: Vec<tobj::Model>,
     materials: Vec<tobj::Material>,
     mtl_files: Vec<(PathBuf, String)>,
@@ -76,7 +78,8 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
         return Err(e);
     }
     let materials = if read_mtl { materials.unwrap_or_default() } else { Vec::new() };
-    Ok(ObjFile { path: path.to_path_buf(), models, materials, mtl_files: mtl_files.into_inner() })
+    let source = InputFile::of(path, src.as_bytes());
+    Ok(ObjFile { path: path.to_path_buf(), source, models, materials, mtl_files: mtl_files.into_inner() })
 }
 
 /// Adds a parsed OBJ file to `builder`, every position transformed by `transform` and every
@@ -86,6 +89,10 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
 /// `Material::default()` added once.
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let (path, models, mtl_files) = (obj.path.as_path(), &obj.models, &obj.mtl_files);
+    builder.add_input(obj.source.clone());
+    for (p, text) in mtl_files {
+        builder.add_input(InputFile::of(p, text.as_bytes()));
+    }
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // MTL material i -> scene material, added on first use.
@@ -227,10 +234,11 @@ fn map_material(
         let index = match textures.get(&full) {
             Some(&i) => i,
             None => {
-                let t = load_texture(&full, file, TextureMode::Modulate).map_err(|e| {
+                let t = read_texels(&full).map_err(|e| {
                     mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
                 })?;
-                let i = builder.add_texture(t);
+                builder.add_input(t.source.clone());
+                let i = builder.add_texture(t.into_texture(file, TextureMode::Modulate));
                 textures.insert(full, i);
                 i
             }

@@ -1,6 +1,6 @@
 //! Texture images in: PNG and JPEG.
 
-use crate::scene::{Texture, TextureMode};
+use crate::scene::{InputFile, Texture, TextureMode};
 use crate::{Error, Result};
 use glam::Vec3;
 use std::io::Cursor;
@@ -14,6 +14,8 @@ pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Textur
 
 /// A texture file's texels, before a scene names it and gives it a mode.
 pub struct Texels {
+    /// The file and the digest of its bytes.
+    pub source: InputFile,
     width: u32,
     height: u32,
     texels: Vec<Vec3>,
@@ -28,6 +30,7 @@ impl Texels {
 /// Reads and decodes the image file at `path` ([`load_texture`] without the name and mode).
 pub fn read_texels(path: &Path) -> Result<Texels> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    let source = InputFile::of(path, &bytes);
     let mut reader = image::ImageReader::new(Cursor::new(bytes));
     if let Ok(format) = image::ImageFormat::from_path(path) {
         reader.set_format(format);
@@ -50,5 +53,5 @@ pub fn read_texels(path: &Path) -> Result<Texels> {
     }
     let rgb = img.to_rgb32f();
     let texels = rgb.pixels().map(|p| Vec3::from_array(p.0).clamp(Vec3::ZERO, Vec3::ONE)).collect();
-    Ok(Texels { width, height, texels })
+    Ok(Texels { source, width, height, texels })
 }

@@ -16,3 +16,10 @@ pub use hash8::{mix64x8, uniform2x8};
 pub use jitter::{concentric_disk, concentric_disk8};
 pub use key::{Branch, SampleKey, light_dim, mix64};
 pub use pattern::{SamplePattern, grid_cells8};
+
+/// The version of everything that decides a pixel's bits besides the scene and settings:
+/// sampling keys and patterns, the shading model, intersection and the fixed-point sum. Part
+/// of every render's fingerprint (docs/distributed.md), so that parts of a frame rendered by
+/// octoray builds that would not agree are never merged. Raise it with any change that alters
+/// any image.
+pub const SAMPLING_VERSION: u32 = 1;

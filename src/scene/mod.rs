@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod effects;
+pub mod input;
 pub mod light;
 pub mod material;
 pub mod shape;
@@ -12,6 +13,7 @@ pub mod texture;
 
 pub use camera::{Camera, CameraFrame};
 pub use effects::Effects;
+pub use input::{Digest, InputFile};
 pub use light::Light;
 pub use material::{Gloss, Material};
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
@@ -69,6 +71,9 @@ pub struct Scene {
     pub vertices: VertexPool,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
+    /// Every file the loader read (scene, meshes, MTL, textures), each once, in the order
+    /// first used: a render's fingerprint (docs/distributed.md). Empty for a scene built in code.
+    pub inputs: Vec<InputFile>,
 }
 
 impl Scene {
@@ -134,6 +139,7 @@ impl SceneBuilder {
                 triangles: Vec::new(),
                 vertices: VertexPool::default(),
                 warnings: Vec::new(),
+                inputs: Vec::new(),
             },
             zero_area: 0,
         }
@@ -191,6 +197,13 @@ impl SceneBuilder {
     pub fn add_flat_triangle(&mut self, p: [Vec3; 3], material: u32) -> bool {
         let i = p.map(|v| self.add_position(v));
         self.add_triangle(Triangle { p: i, n: [NO_INDEX; 3], uv: [NO_INDEX; 3], material })
+    }
+
+    /// Records a file the scene was read from (once: a file used again is not added again).
+    pub fn add_input(&mut self, f: InputFile) {
+        if !self.scene.inputs.iter().any(|g| g.path == f.path) {
+            self.scene.inputs.push(f);
+        }
     }
 
     pub fn warn(&mut self, w: impl Into<String>) {

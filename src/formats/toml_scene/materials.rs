@@ -71,7 +71,10 @@ pub(super) fn textures(
             };
             let tex = files
                 .texels(&cx.dir.join(&file))
-                .map(|t| t.into_texture(&name, mode))
+                .map(|t| {
+                    b.add_input(t.source.clone());
+                    t.into_texture(&name, mode)
+                })
                 .map_err(|e| file_f.err(cx, format!("cannot load texture file `{file}`: {e}")))?;
             textures.insert(name, b.add_texture(tex));
         }

@@ -16,7 +16,7 @@ mod reader;
 
 use crate::error::line_col;
 use crate::formats::read_text;
-use crate::scene::{Scene, SceneBuilder};
+use crate::scene::{InputFile, Scene, SceneBuilder};
 use crate::{Error, Result};
 use meshes::Prefetched;
 use reader::{Cx, Tbl};
@@ -48,6 +48,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     let root = Tbl { t: doc.as_table(), display: "the top level".into(), path: String::new(), loc: None };
     root.check_keys(&cx, ROOT_KEYS)?;
     let mut b = SceneBuilder::new(path, camera::camera(&cx, &root)?);
+    b.add_input(InputFile::of(path, src.as_bytes()));
     camera::render_settings(&cx, &root, &mut b)?;
     camera::world(&cx, &root, &mut b)?;
     let textures = materials::textures(&cx, &root, &mut files, &mut b)?;
