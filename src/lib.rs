@@ -73,7 +73,7 @@ macro_rules! internal_modules {
     )*};
 }
 
-internal_modules!(accel, engine, film, formats, geometry, kernels, metrics, sampling, shading, sweep);
+internal_modules!(accel, distributed, engine, film, formats, geometry, kernels, metrics, sampling, shading, sweep);
 
 pub mod error;
 mod intersect;

@@ -2,6 +2,7 @@
 
 mod diff;
 mod info;
+mod merge;
 mod render;
 mod sweep;
 
@@ -18,8 +19,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene (.toml or .nff) to an image (.png, .pfm or .exr).
+    /// Render a scene (.toml or .nff) to an image (.png, .pfm or .exr), or a share of it to a
+    /// partial file (.partial) for `merge`.
     Render(render::RenderArgs),
+    /// Put the partial files of a frame's jobs together: the image one render makes, byte for
+    /// byte (or, with --partial, a bigger part).
+    Merge(merge::MergeArgs),
     /// Describe a scene: primitives, lights, materials, bounds, effects.
     Info { scene: PathBuf },
     /// Compare two images: mean and max difference, PSNR, differing pixels.
@@ -33,6 +38,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Info { scene } => info::run(&scene),
         Command::Diff(args) => diff::run(args),
         Command::Sweep(args) => sweep::run(args),

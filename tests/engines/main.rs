@@ -4,6 +4,7 @@
 
 mod effects;
 mod engine_equality;
+mod jobs;
 mod no_nan;
 mod optics;
 mod render_invariants;

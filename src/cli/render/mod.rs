@@ -1,11 +1,14 @@
 //! `octoray render SCENE [-o OUT] [options]`.
 
+mod job;
 mod overrides;
 mod report;
 
+pub(crate) use job::is_partial;
+
 use crate::engine::{self, Engine, RenderOptions};
 use crate::film::Region;
-use crate::formats::image_out::{ImageFormat, write_image};
+use crate::formats::image_out::write_image;
 use crate::formats::load_scene;
 use crate::kernels::TriangleTest;
 use crate::sampling::SamplePattern;
@@ -93,6 +96,20 @@ pub struct RenderArgs {
     /// No progress bar and no summary.
     #[arg(long, short)]
     quiet: bool,
+    /// Render job K (0-based, as SLURM_ARRAY_TASK_ID) of N into a partial file (-o FILE.partial)
+    /// for `octoray merge`: a band of rows of about equal cost, or with --split samples a range
+    /// of the AA grid's samples.
+    #[arg(long, value_name = "K/N")]
+    job: Option<String>,
+    /// How --job splits the frame: `rows` (bands of whole tiles, the default) or `samples`
+    /// (contiguous ranges of the AA grid's samples, for frames whose cost is one object).
+    #[arg(long, value_enum)]
+    split: Option<job::SplitArg>,
+    /// Render only the AA samples A <= s < B of the aa×aa grid (each weighted 1/aa² as in the
+    /// whole render) into a partial file: parts of ranges that together make 0..aa² merge into
+    /// the whole render.
+    #[arg(long, value_name = "A..B")]
+    samples: Option<String>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -150,8 +167,8 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         PathBuf::from(a.scene.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "out".into()))
             .with_extension("png")
     });
-    // Fail on a bad output name before spending time on the render.
-    ImageFormat::from_path(&output)?;
+    // Fail on a bad output name or job before spending time on the render.
+    let (job, partial) = job::check_args(&a, &output)?;
     if let Some(s) = &a.stats
         && s.extension().and_then(|e| e.to_str()) != Some("json")
     {
@@ -172,19 +189,16 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     };
     let (w, h) = (scene.camera.width, scene.camera.height);
     let region = a.region.as_deref().map(|r| parse_region(r, w, h)).transpose()?;
+    let (share, job_label) = job::share(&a, &scene, job, region)?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
-    let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);
-    let bar = if !a.quiet && std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(pixels);
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {eta} left")
-                .expect("valid template"),
-        );
-        Some(b)
-    } else {
-        None
+    let pixels = match share {
+        job::Share::Fixed(Some(r), _) => r.width() as u64 * r.height() as u64,
+        job::Share::Fixed(None, _) => w as u64 * h as u64,
+        // A band's size is known once its preview has run: the bar shows the frame's rows.
+        job::Share::Band(j, _) => (w as u64 * h as u64).div_ceil(j.n as u64),
     };
+    let bar = progress_bar(&a, pixels);
     let progress = |n: u64| {
         if let Some(b) = &bar {
             b.inc(n);
@@ -192,20 +206,24 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     };
     let opts = RenderOptions {
         threads: a.threads,
-        region,
         engine: a.engine.engine(),
         triangle_test: a.triangle_test.test(),
         tile_size: a.tile_size,
         queue_capacity: a.queue_capacity as usize,
+        keep_sums: partial,
         ..Default::default()
     };
-    let out = engine::render(&scene, &opts, &progress)?;
+    let (opts, out) = job::render_share(&scene, share, opts, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
 
     let t_write = Instant::now();
-    write_image(&output, &out.image)?;
+    if partial {
+        job::write_part(&output, &scene, &opts, &out, job_label)?;
+    } else {
+        write_image(&output, &out.image)?;
+    }
     let seconds = report::Seconds {
         load: load_seconds,
         write: t_write.elapsed().as_secs_f64(),
@@ -222,6 +240,19 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         report.check_reference()?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A progress bar of `pixels` on a terminal (none with --quiet or when stderr is not one).
+fn progress_bar(a: &RenderArgs, pixels: u64) -> Option<ProgressBar> {
+    if a.quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = ProgressBar::new(pixels);
+    b.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {eta} left")
+            .expect("valid template"),
+    );
+    Some(b)
 }
 
 /// Parses `--region x0,y0,x1,y1` and checks it lies inside a `width`×`height` image.

@@ -40,6 +40,7 @@ impl Report<'_> {
             "width": scene.camera.width,
             "height": scene.camera.height,
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),
+            "samples": self.opts.samples.map(|s| [s.start, s.end]),
             "threads": a.threads.unwrap_or_else(rayon::current_num_threads),
             "settings": {
                 "aa": scene.settings.aa,
