@@ -150,28 +150,35 @@ pub fn job_band(job: Job, width: u32, row_cost: &[f64], tile: u32) -> Result<Reg
     Ok(Region { x0: 0, y0, x1: width, y1 })
 }
 
-/// The preview's size for a `width`×`height` frame: a quarter of the rows (each band edge is
-/// placed to within 4 rows) and a sixteenth of the columns (a row's cost is a sum along it:
-/// fewer samples of it do), at one sample a pixel.
-pub fn preview_size(width: u32, height: u32) -> (u32, u32) {
-    (width.div_ceil(16), height.div_ceil(4))
+/// The preview's size for N jobs of a `width`×`height` frame with `samples` samples a pixel:
+/// 8 rows per job and an eighth of the frame's at least (at most all of them), and as many
+/// columns as keep its pixels, at one sample
+/// each, under 1/16 of one job's samples (at least 8 columns, at most the frame's). Every job
+/// renders it, so it must cost little beside the job's share.
+pub fn preview_size(width: u32, height: u32, samples: u32, n: u32) -> (u32, u32) {
+    let rows = height.min((8 * n).max(height / 8)).max(1);
+    let budget = width as u64 * height as u64 * samples as u64 / (16 * n as u64);
+    let cols = (budget / rows as u64).clamp(8, width as u64) as u32;
+    (cols.min(width), rows)
 }
 
-/// Estimated cost of each row of the frame: the rays traced per row of a low-resolution
-/// preview of the same view (sample 0 of each pixel only), on the job's own build. Rays are a
+/// Estimated cost of each row of the frame for N jobs: the rays traced per row of a
+/// low-resolution preview of the same view ([`preview_size`]; sample 0 of each pixel only),
+/// on the job's own build. Rays are a
 /// pure function of the scene and settings, so every job estimates the same costs and makes
 /// the same bands.
-pub fn row_costs(built: &PacketScene, opts: &RenderOptions) -> Vec<f64> {
+pub fn row_costs(built: &PacketScene, opts: &RenderOptions, n: u32) -> Vec<f64> {
     let scene = built.scene();
     let full = scene.camera.frame();
-    let (pw, ph) = preview_size(full.width, full.height);
+    let samples = opts.sample_range(scene.settings.aa).len();
+    let (pw, ph) = preview_size(full.width, full.height, samples, n);
     let view = CameraFrame { width: pw, height: ph, ..full };
     let preview = RenderOptions {
         view: Some(view),
         region: None,
         samples: Some(SampleRange { start: 0, end: 1 }),
         keep_sums: false,
-        // Tiles of 2×2: a row's cost is known to 2 preview rows (8 of the frame's).
+        // Tiles of 2×2: a row's cost is known to 2 preview rows (a quarter of a job's).
         tile_size: 2,
         ..*opts
     };

@@ -117,6 +117,8 @@ impl Default for RenderOptions {
 pub struct RenderStats {
     pub trace: TraceStats,
     pub build_seconds: f64,
+    /// Planning a job's share on the build (its preview) before the render; 0 without one.
+    pub preview_seconds: f64,
     pub render_seconds: f64,
     pub bvh_nodes: usize,
     pub bvh_bytes: usize,

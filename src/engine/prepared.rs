@@ -68,13 +68,21 @@ pub fn render_planned(
 ) -> Result<(RenderOptions, RenderOutput)> {
     with_threads(opts.threads, || {
         let built = PacketScene::build(scene, opts.triangle_test);
+        let t0 = Instant::now();
         let chosen = plan(&built)?;
+        let preview_seconds = t0.elapsed().as_secs_f64();
         check_options(scene, &chosen)?;
-        if chosen.engine == Engine::Packet {
-            Ok((chosen, built.render(&chosen, progress)))
+        let mut out = if chosen.engine == Engine::Packet {
+            built.render(&chosen, progress)
         } else {
+            let build_seconds = built.build_seconds;
             drop(built);
-            Ok((chosen, render_inner(scene, &chosen, progress)))
-        }
+            let mut out = render_inner(scene, &chosen, progress);
+            // Both builds were paid for.
+            out.stats.build_seconds += build_seconds;
+            out
+        };
+        out.stats.preview_seconds = preview_seconds;
+        Ok((chosen, out))
     })?
 }

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 /// A 256-bit digest of some bytes: four 64-bit lanes, each folding in every fourth 8-byte word
 /// with SplitMix64's finaliser, then mixed together with the length (docs/distributed.md gives
 /// the exact definition). Not cryptographic: it tells files and renders apart, it does not
-/// resist forgery. About as fast as memory on one core, so hashing a mesh costs little beside
-/// parsing it.
+/// resist forgery. Four independent lanes of one multiply-xorshift chain each, so hashing a
+/// mesh costs little beside parsing it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Digest(pub [u64; 4]);
 

@@ -116,7 +116,7 @@ pub(super) fn render_share(
             let costs = if std::env::var_os("OCTORAY_EQUAL_BANDS").is_some() {
                 vec![1.0; scene.camera.height as usize]
             } else {
-                jobs::row_costs(built, &opts)
+                jobs::row_costs(built, &RenderOptions { samples, ..opts }, job.n)
             };
             let band = jobs::job_band(job, scene.camera.width, &costs, opts.tile_size)?;
             Ok(RenderOptions { region: Some(band), samples, ..opts })

@@ -58,7 +58,8 @@ impl Report<'_> {
             "nonfinite_samples": st.trace.nonfinite_samples,
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
             "seconds": {
-                "load": self.seconds.load, "build": st.build_seconds, "render": st.render_seconds,
+                "load": self.seconds.load, "build": st.build_seconds, "preview": st.preview_seconds,
+                "render": st.render_seconds,
                 "write": self.seconds.write, "total": self.seconds.total,
             },
             "stage_seconds": stage_json(&st.stages),
@@ -86,13 +87,14 @@ impl Report<'_> {
         let (st, s) = (&self.out.stats, &self.seconds);
         let r = &st.trace.rays;
         eprintln!(
-            "{}: {}x{} in {:.3} s (load {:.3}, build {:.3}, render {:.3}, write {:.3})",
+            "{}: {}x{} in {:.3} s (load {:.3}, build {:.3}, {}render {:.3}, write {:.3})",
             self.output.display(),
             self.out.image.width,
             self.out.image.height,
             s.total,
             s.load,
             st.build_seconds,
+            if st.preview_seconds > 0.0 { format!("preview {:.3}, ", st.preview_seconds) } else { String::new() },
             st.render_seconds,
             s.write
         );
