@@ -30,7 +30,7 @@ fn fails(dir: &Path, args: &str, output: &str, message: &str) {
 }
 
 /// A folder with soft_shadow as ss.toml and parts of it rendered at 64×48, aa 4: rows a.partial
-/// (job 0/2) and b.partial (1/2), samples s05 (0..5), s316 (3..16), s616 (6..16); small.partial
+/// (rows 0..32) and b.partial (32..48), samples s05 (0..5), s316 (3..16), s616 (6..16); small.partial
 /// (a 32×48 image), aa2.partial (aa 2) and img.png.
 fn setup() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
@@ -38,8 +38,8 @@ fn setup() -> tempfile::TempDir {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/soft_shadow.toml");
     std::fs::copy(scene, d.join("ss.toml")).unwrap();
     for args in [
-        "--width 64 --aa 4 --job 0/2 -o a.partial",
-        "--width 64 --aa 4 --job 1/2 -o b.partial",
+        "--width 64 --aa 4 --region 0,0,64,32 -o a.partial",
+        "--width 64 --aa 4 --region 0,32,64,48 -o b.partial",
         "--width 64 --aa 4 --samples 0..5 -o s05.partial",
         "--width 64 --aa 4 --samples 3..16 -o s316.partial",
         "--width 64 --aa 4 --samples 6..16 -o s616.partial",
