@@ -18,7 +18,7 @@
 #   MAX_PARALLEL   at most this many render tasks at once (sbatch --array=0-(N-1)%M)
 #
 # Logs go to OUT_DIR/logs/, and OUT_DIR/slurm-jobs.env records the submission for
-# retry_failed.sh OUT_DIR (requeues failed tasks and re-arms the merge; see README.md).
+# retry_failed.sh OUT_DIR (requeues failed tasks and re-arms the merge; see docs/distributed.md).
 set -euo pipefail
 # shellcheck source=lib.sh
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"

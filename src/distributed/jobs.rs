@@ -137,8 +137,13 @@ pub fn bands(row_cost: &[f64], tile: u32, n: u32) -> Vec<(u32, u32)> {
     out
 }
 
-/// Job `job`'s band of a `width`×`height` image with the per-row costs `row_cost`.
-pub fn job_band(job: Job, width: u32, row_cost: &[f64], tile: u32) -> Result<Region> {
+/// The tile edge band edges are aligned to: the default tile size, whatever `--tile-size` a
+/// job is given (which must not change the split: it is not part of the fingerprint).
+pub const BAND_TILE: u32 = 16;
+
+/// Job `job`'s band of a `width`×`height` image with the per-row costs `row_cost`, its edges
+/// on whole tiles of [`BAND_TILE`] rows where there are enough of them ([`bands`]).
+pub fn job_band(job: Job, width: u32, row_cost: &[f64]) -> Result<Region> {
     let height = row_cost.len() as u32;
     if job.n > height {
         return Err(Error::msg(format!(
@@ -146,7 +151,7 @@ pub fn job_band(job: Job, width: u32, row_cost: &[f64], tile: u32) -> Result<Reg
             job.n
         )));
     }
-    let (y0, y1) = bands(row_cost, tile, job.n)[job.k as usize];
+    let (y0, y1) = bands(row_cost, BAND_TILE, job.n)[job.k as usize];
     Ok(Region { x0: 0, y0, x1: width, y1 })
 }
 

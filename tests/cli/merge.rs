@@ -157,14 +157,14 @@ fn samples_added_later_complete_the_frame() {
 }
 
 #[test]
-fn partial_files_are_the_same_bytes_for_any_threads_tiles_and_engine() {
+fn partial_files_are_the_same_bytes_for_any_threads_tile_size_and_engine() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let sc = scene("cols238.toml");
     let variants: [&[&str]; 5] = [
         &["--threads", "1"],
         &["--threads", "2"],
-        &["--threads", "3", "--queue-capacity", "64"],
+        &["--threads", "3", "--queue-capacity", "64", "--tile-size", "7"],
         &["--engine", "scalar", "--threads", "2"],
         &["--threads", "1"],
     ];

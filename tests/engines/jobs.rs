@@ -123,7 +123,7 @@ fn job_bands_add_up_to_the_whole_render() {
         for k in 0..n {
             let opts = RenderOptions { engine, keep_sums: true, ..Default::default() };
             let (chosen, out) = render_planned(&scene, &opts, &|_| {}, &|built| {
-                let band = job_band(Job { k, n }, scene.camera.width, &row_costs(built, &opts, n), opts.tile_size)?;
+                let band = job_band(Job { k, n }, scene.camera.width, &row_costs(built, &opts, n))?;
                 Ok(RenderOptions { region: Some(band), ..opts })
             })
             .unwrap();

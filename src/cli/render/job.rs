@@ -92,7 +92,7 @@ pub(super) fn share(
             let h = scene.camera.height;
             if job.n > h {
                 // Checked here too, before the scene is built.
-                jobs::job_band(job, scene.camera.width, &vec![1.0; h as usize], a.tile_size)?;
+                jobs::job_band(job, scene.camera.width, &vec![1.0; h as usize])?;
             }
             Ok((Share::Band(job, samples), label))
         }
@@ -118,7 +118,7 @@ pub(super) fn render_share(
             } else {
                 jobs::row_costs(built, &RenderOptions { samples, ..opts }, job.n)
             };
-            let band = jobs::job_band(job, scene.camera.width, &costs, opts.tile_size)?;
+            let band = jobs::job_band(job, scene.camera.width, &costs)?;
             Ok(RenderOptions { region: Some(band), samples, ..opts })
         }),
     }
