@@ -90,7 +90,7 @@ fn parse_patterns(s: &str) -> Result<Vec<SamplePattern>> {
 /// and the images it keeps (every setting's and the reference, 12 bytes a pixel) fit in memory.
 fn check_before_sweep(scene: &crate::scene::Scene, cfg: &SweepConfig, outputs: &[PathBuf], save: bool) -> Result<()> {
     for out in outputs {
-        crate::formats::output::check_output(out, "-o", &scene.inputs, "the scene's input files")?;
+        crate::formats::output::check_output(out, "-o", &scene.input_paths(), "the scene's input files")?;
     }
     let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
     let images = (cfg.values.len() * cfg.patterns.len()) as u64 + 1;

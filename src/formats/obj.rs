@@ -8,8 +8,8 @@
 
 use crate::formats::mesh::{self, Corners};
 use crate::formats::obj_reader::{Event, ObjGeometry, read_obj};
-use crate::formats::{file_bytes, read_text, texture_io::load_texture};
-use crate::scene::{Material, NO_INDEX, SceneBuilder, TextureMode};
+use crate::formats::{file_bytes, read_text, texture_io::read_texels};
+use crate::scene::{InputFile, Material, NO_INDEX, SceneBuilder, TextureMode};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec3};
 use std::collections::HashMap;
@@ -32,6 +32,8 @@ pub struct ObjFile {
     path: PathBuf,
     geometry: ObjGeometry,
     models: Vec<Model>,
+    /// The OBJ file and the digest of its bytes (its MTL files' are made when it is added).
+    source: InputFile,
     materials: Vec<tobj::Material>,
     mtl_files: Vec<(PathBuf, String)>,
 }
@@ -39,7 +41,9 @@ pub struct ObjFile {
 /// Reads, checks and parses the OBJ file at `path` (and, with `read_mtl`, the MTL files it
 /// names); errors name the file and line.
 pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
-    let geometry = read_obj(file_bytes::as_text(&file_bytes::map_file(path)?, path)?, path)?;
+    let bytes = file_bytes::map_file(path)?;
+    let source = InputFile::of(path, &bytes);
+    let geometry = read_obj(file_bytes::as_text(&bytes, path)?, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // Each `mtllib` read in order; its errors name the file (and the OBJ line naming it).
@@ -100,7 +104,7 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
     for (mats, _) in libs.iter().skip(merged) {
         materials.extend(mats.iter().cloned());
     }
-    Ok(ObjFile { path: path.to_path_buf(), geometry, models, materials, mtl_files })
+    Ok(ObjFile { path: path.to_path_buf(), source, geometry, models, materials, mtl_files })
 }
 
 /// Whether all, and whether any, of the corners of `tris` have an index in `list` (a
@@ -120,6 +124,10 @@ fn coverage(list: &[[u32; 3]], tris: &Range<usize>) -> (bool, bool) {
 /// `Material::default()` added once.
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let (path, mtl_files, g) = (obj.path.as_path(), &obj.mtl_files, &obj.geometry);
+    builder.add_input(obj.source.clone());
+    for (p, text) in mtl_files {
+        builder.add_input(InputFile::of(p, text.as_bytes()));
+    }
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // MTL material i -> scene material, added on first use.
@@ -214,11 +222,11 @@ fn map_material(
         let index = match textures.get(&full) {
             Some(&i) => i,
             None => {
-                let t = load_texture(&full, file, TextureMode::Modulate).map_err(|e| {
+                let t = read_texels(&full).map_err(|e| {
                     mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
                 })?;
-                let i = builder.add_texture(t);
-                builder.add_input(&full);
+                builder.add_input(t.source.clone());
+                let i = builder.add_texture(t.into_texture(file, TextureMode::Modulate));
                 textures.insert(full, i);
                 i
             }

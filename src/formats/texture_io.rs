@@ -7,7 +7,7 @@
 //! name and size, not decoded.
 
 use crate::formats::input::{FileKind, human_bytes, read_regular_file};
-use crate::scene::{Texture, TextureMode};
+use crate::scene::{InputFile, Texture, TextureMode};
 use crate::{Error, Result};
 use glam::Vec3;
 use image::ImageDecoder;
@@ -35,6 +35,8 @@ pub fn load_texture(path: &Path, name: &str, mode: TextureMode) -> Result<Textur
 /// A texture file's texels, before a scene names it and gives it a mode.
 #[derive(Clone)]
 pub struct Texels {
+    /// The file and the digest of its bytes.
+    pub source: InputFile,
     width: u32,
     height: u32,
     texels: Vec<Vec3>,
@@ -110,5 +112,5 @@ pub fn decode_texels(bytes: &[u8], path: &Path) -> Result<Texels> {
         let strip = img.crop_imm(0, y, width, STRIP_ROWS.min(height - y)).to_rgb32f();
         texels.extend(strip.pixels().map(|p| Vec3::from_array(p.0).clamp(Vec3::ZERO, Vec3::ONE)));
     }
-    Ok(Texels { width, height, texels })
+    Ok(Texels { source: InputFile::of(path, bytes), width, height, texels })
 }

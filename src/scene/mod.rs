@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod effects;
+pub mod input;
 pub mod light;
 pub mod limits;
 pub mod material;
@@ -13,6 +14,7 @@ pub mod texture;
 
 pub use camera::{Camera, CameraFrame};
 pub use effects::Effects;
+pub use input::{Digest, InputFile};
 pub use light::Light;
 pub use material::{Gloss, Material};
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
@@ -70,13 +72,17 @@ pub struct Scene {
     pub vertices: VertexPool,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
-    /// Every file the scene was read from: the scene file first, then the meshes, MTL files and
-    /// textures it named (as their paths were written, joined to the directory they are
-    /// relative to). No output may replace one of them.
-    pub inputs: Vec<PathBuf>,
+    /// Every file the loader read (scene, meshes, MTL, textures), each once, in the order
+    /// first used: a render's fingerprint (docs/distributed.md). Empty for a scene built in code.
+    pub inputs: Vec<InputFile>,
 }
 
 impl Scene {
+    /// The paths of [`Scene::inputs`] (no output may replace one of them).
+    pub fn input_paths(&self) -> Vec<PathBuf> {
+        self.inputs.iter().map(|f| f.path.clone()).collect()
+    }
+
     pub fn effects(&self) -> Effects {
         Effects::of(self)
     }
@@ -137,7 +143,6 @@ impl SceneBuilder {
         let source = source.into();
         SceneBuilder {
             scene: Scene {
-                inputs: vec![source.clone()],
                 source,
                 camera,
                 settings: RenderSettings::default(),
@@ -150,6 +155,7 @@ impl SceneBuilder {
                 triangles: Vec::new(),
                 vertices: VertexPool::default(),
                 warnings: Vec::new(),
+                inputs: Vec::new(),
             },
             zero_area: 0,
         }
@@ -229,11 +235,10 @@ impl SceneBuilder {
         self.add_triangle(Triangle { p: i, n: [NO_INDEX; 3], uv: [NO_INDEX; 3], material })
     }
 
-    /// Records a file the scene was read from (once).
-    pub fn add_input(&mut self, path: impl Into<PathBuf>) {
-        let path = path.into();
-        if !self.scene.inputs.contains(&path) {
-            self.scene.inputs.push(path);
+    /// Records a file the scene was read from (once: a file used again is not added again).
+    pub fn add_input(&mut self, f: InputFile) {
+        if !self.scene.inputs.iter().any(|g| g.path == f.path) {
+            self.scene.inputs.push(f);
         }
     }
 

@@ -3,6 +3,8 @@
 mod commands;
 mod hostile_input;
 mod load_memory;
+mod merge;
+mod merge_errors;
 mod output_safety;
 mod pictures;
 mod sweep;

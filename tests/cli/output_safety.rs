@@ -55,7 +55,7 @@ fn the_scene_records_every_file_it_read() {
     let dir = tempfile::tempdir().unwrap();
     let scene = octoray::formats::load_scene(&textured_scene(dir.path())).unwrap();
     let names: Vec<String> =
-        scene.inputs.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        scene.inputs.iter().map(|p| p.path.file_name().unwrap().to_string_lossy().into_owned()).collect();
     assert_eq!(names, ["scene.toml", "tex.png", "m.obj", "m.mtl"]);
 }
 

@@ -22,9 +22,9 @@ fn write_bytes_per_pixel(format: ImageFormat) -> u64 {
 /// Checks `-o` and `--stats` (neither may replace an input of the scene, nor each other; each
 /// folder must take a new file) and the memory of the image, before any rendering.
 pub(super) fn before_render(a: &RenderArgs, scene: &Scene, output: &Path, region: Option<Region>) -> Result<()> {
-    let image = check_output(output, "-o", &scene.inputs, "the scene's input files")?;
+    let image = check_output(output, "-o", &scene.input_paths(), "the scene's input files")?;
     if let Some(stats) = &a.stats {
-        let mut taken = scene.inputs.clone();
+        let mut taken = scene.input_paths();
         taken.push(image);
         check_output(stats, "--stats", &taken, "the scene's input files and the image")?;
     }

@@ -72,9 +72,11 @@ pub(super) fn textures(
             let full = cx.dir.join(&file);
             let tex = files
                 .texels(&full)
-                .map(|t| t.into_texture(&name, mode))
+                .map(|t| {
+                    b.add_input(t.source.clone());
+                    t.into_texture(&name, mode)
+                })
                 .map_err(|e| file_f.err(cx, format!("cannot load texture file `{file}`: {e}")))?;
-            b.add_input(full);
             textures.insert(name, b.add_texture(tex));
         }
     }

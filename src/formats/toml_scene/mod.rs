@@ -18,7 +18,7 @@ mod reader;
 
 use crate::formats::input::human_bytes;
 use crate::formats::read_text;
-use crate::scene::{Scene, SceneBuilder};
+use crate::scene::{InputFile, Scene, SceneBuilder};
 use crate::{Error, Result};
 use meshes::Prefetched;
 use reader::{Cx, Tbl};
@@ -73,6 +73,7 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     scene.spheres.reserve(split.count(1));
     scene.triangles.reserve(split.count(2));
     scene.vertices.positions.reserve(3 * split.count(2));
+    b.add_input(InputFile::of(path, src.as_bytes()));
     camera::render_settings(&cx, &root, &mut b)?;
     camera::world(&cx, &root, &mut b)?;
     let textures = materials::textures(&cx, &root, &mut files, &mut b)?;
