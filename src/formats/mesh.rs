@@ -12,9 +12,9 @@ use std::path::Path;
 
 /// A mesh file read and parsed once, to be added to a scene any number of times.
 pub enum MeshFile {
-    Obj(obj::ObjFile),
-    Ply(ply::PlyFile),
-    Gltf(gltf_mesh::GltfFile),
+    Obj(Box<obj::ObjFile>),
+    Ply(Box<ply::PlyFile>),
+    Gltf(Box<gltf_mesh::GltfFile>),
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -46,9 +46,9 @@ pub fn has_materials(path: &Path) -> bool {
 /// and the line, element or byte offset at fault.
 pub fn parse(path: &Path, read_materials: bool) -> Result<MeshFile> {
     Ok(match format(path) {
-        Format::Obj => MeshFile::Obj(obj::parse_obj(path, read_materials)?),
-        Format::Ply => MeshFile::Ply(ply::parse_ply(path)?),
-        Format::Gltf => MeshFile::Gltf(gltf_mesh::parse_gltf(path, read_materials)?),
+        Format::Obj => MeshFile::Obj(Box::new(obj::parse_obj(path, read_materials)?)),
+        Format::Ply => MeshFile::Ply(Box::new(ply::parse_ply(path)?)),
+        Format::Gltf => MeshFile::Gltf(Box::new(gltf_mesh::parse_gltf(path, read_materials)?)),
     })
 }
 
