@@ -72,7 +72,7 @@ struct Args {
     /// Threads of the BVH build (the tree does not depend on it).
     #[arg(long, default_value_t = 1)]
     build_threads: usize,
-    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | sorted.
+    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | stream | sorted.
     #[arg(long, default_value = "scalar")]
     engine: String,
     /// Packet engines: subtrees entered by this many lanes or fewer are finished one ray at a

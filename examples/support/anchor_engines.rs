@@ -3,6 +3,7 @@
 use super::Args;
 use super::embree_spec::SpecRay;
 use glam::Vec3;
+use octoray::accel::bvh8::stream::StreamRays;
 use octoray::accel::config::{PacketCull, PacketTree, TraversalConfig};
 use octoray::accel::primitives::TriangleEdges;
 use octoray::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet};
@@ -104,6 +105,58 @@ impl Engine for PacketEngine {
                 *o = (bits >> lane & 1) as u8;
             }
         }
+    }
+}
+
+/// `--engine stream`: each chunk traced as one stream through the 8-wide tree
+/// (`PacketBvh::trace_stream`), its rays first copied into columns.
+struct StreamEngine {
+    bvh: PacketBvh,
+}
+
+impl StreamEngine {
+    /// The chunk's columns (ox, oy, oz, tnear, dx, dy, dz, tfar), traced, and the hits to `f`.
+    fn trace(&self, rays: &[SpecRay], any_hit: bool, f: impl FnOnce(&[Option<octoray::accel::Hit>])) {
+        thread_local! {
+            static COLUMNS: std::cell::RefCell<(Vec<Vec<f32>>, Vec<Option<octoray::accel::Hit>>)> =
+                std::cell::RefCell::new((vec![Vec::new(); 8], Vec::new()));
+        }
+        COLUMNS.with_borrow_mut(|(cols, hits)| {
+            for (k, c) in cols.iter_mut().enumerate() {
+                c.clear();
+                c.extend(rays.iter().map(|r| r[k]));
+            }
+            hits.clear();
+            hits.resize(rays.len(), None);
+            let s = StreamRays {
+                origin: [&cols[0], &cols[1], &cols[2]],
+                dir: [&cols[4], &cols[5], &cols[6]],
+                tmin: &cols[3],
+                tmax: &cols[7],
+            };
+            self.bvh.trace_stream(&s, hits, any_hit);
+            f(hits);
+        });
+    }
+}
+
+impl Engine for StreamEngine {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        self.trace(rays, false, |hits| {
+            for ((h, t), p) in hits.iter().zip(t).zip(prim) {
+                (*t, *p) = h.map_or((f32::INFINITY, MISS), |h| (h.t, h.prim));
+            }
+        });
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        self.trace(rays, true, |hits| {
+            for (h, o) in hits.iter().zip(occ) {
+                *o = h.is_some() as u8;
+            }
+        });
     }
 }
 
@@ -240,6 +293,7 @@ pub fn make_engine<'a>(name: &str, prims: &'a PrimitiveSet, args: &Args) -> Resu
             single: false,
         })),
         "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
+        "stream" => Ok(Box::new(StreamEngine { bvh: packet_bvh(wide) })),
         "sorted" => {
             let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
             let ext = bounds.extent().max(Vec3::splat(1e-6));

@@ -17,6 +17,7 @@
 use super::bvh2::packet8::{intersect1 as binary_intersect1, traverse_packet8};
 use super::bvh2::{self, BvhNode};
 use super::bvh8::Bvh8;
+use super::bvh8::stream::{StreamRays, StreamScratch};
 use super::config::{BUNDLE_COS, BuildOptions, Coherence, PacketTree, SCATTERED_SHADOW_COS, TraversalConfig};
 use super::leaves::{Leaf, Leaves, NONE};
 use super::{Hit, PrimitiveSet};
@@ -187,6 +188,15 @@ impl PacketBvh {
         for lane in (0..8).filter(|l| active & (1 << l) != 0) {
             self.bvh8.single_lane(&self.leaves, self.bvh8.root, rays, hits, lane, any_hit);
         }
+    }
+
+    /// The closest hits (or, with `any_hit`, the hits that occlude) of a stream of rays, traced
+    /// through the 8-wide tree together (`bvh8::stream`), into `hits`.
+    pub fn trace_stream(&self, rays: &StreamRays, hits: &mut [Option<Hit>], any_hit: bool) {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<StreamScratch> = std::cell::RefCell::default();
+        }
+        SCRATCH.with_borrow_mut(|s| self.bvh8.trace_stream(&self.leaves, rays, hits, any_hit, s));
     }
 
     /// Closest hit of a single ray (through the 8-wide tree).

@@ -14,7 +14,7 @@ use proptest::prelude::*;
 const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
 
 /// Same hit: same primitive and t bit for bit, or a different primitive at exactly the same t.
-fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Option<Hit>) -> Result<(), String> {
+pub(super) fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Option<Hit>) -> Result<(), String> {
     match (a, b) {
         (None, None) => Ok(()),
         (Some(a), Some(b)) if a == b => Ok(()),
@@ -130,17 +130,17 @@ fn edge_scale() -> impl Strategy<Value = f32> {
     prop_oneof![4 => Just(1.0f32), 1 => Just(1e-3f32), 1 => Just(50.0f32)]
 }
 
-fn sphere() -> impl Strategy<Value = (Vec3, f32)> {
+pub(super) fn sphere() -> impl Strategy<Value = (Vec3, f32)> {
     (vec3(30.0), radius())
 }
 
-fn triangle() -> impl Strategy<Value = TriangleEdges> {
+pub(super) fn triangle() -> impl Strategy<Value = TriangleEdges> {
     (vec3(30.0), vec3(3.0), vec3(3.0), edge_scale())
         .prop_filter("non-degenerate", |(_, a, b, s)| (*a * *s).cross(*b * *s).length_squared() > 0.0)
         .prop_map(|(v0, e1, e2, s)| TriangleEdges { v0, e1: e1 * s, e2: e2 * s })
 }
 
-fn ray() -> impl Strategy<Value = Ray> {
+pub(super) fn ray() -> impl Strategy<Value = Ray> {
     let dir = prop_oneof![
         3 => vec3(1.0).prop_filter("non-zero", |d| d.length() > 1e-3).prop_map(|d| d.normalize()),
         1 => (0usize..3, any::<bool>()).prop_map(|(a, s)| {
@@ -159,7 +159,7 @@ fn ray() -> impl Strategy<Value = Ray> {
 }
 
 /// Rays aimed at the primitives' centres (so that most of them hit), plus the random ones.
-fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
+pub(super) fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
     let mut out = rays.to_vec();
     for (i, r) in rays.iter().enumerate() {
         let p = (i % prims.len().max(1)) as u32;

@@ -4,3 +4,4 @@
 mod api;
 mod bvh;
 mod embree_spec;
+mod stream;

@@ -14,6 +14,7 @@ mod collapse;
 pub(crate) mod coherent8;
 pub(crate) mod frustum;
 pub(crate) mod node;
+pub mod stream;
 mod traversal1;
 pub(crate) mod traversal8;
 

@@ -6,7 +6,8 @@ use super::node::{EMPTY, INDEX, LEAF_BIT, MIXED, SPHERES_ONLY, leaf_of};
 use crate::accel::Hit;
 use crate::accel::leaves::Leaves;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Ray, RayPacket, Vec3x8};
+use glam::Vec3;
 use std::mem::MaybeUninit;
 use wide::f32x8;
 
@@ -23,15 +24,31 @@ impl Bvh8 {
         // An infinite reciprocal (a zero direction component, or one so small that 1/d
         // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
         // test; only such rays pay for the NaN guard.
-        if !(crate::geometry::ray::reciprocal(ray.dir) * SLAB_FAR_SCALE).is_finite() {
-            self.traverse::<true>(leaves, root, ray, any_hit)
+        let inv = crate::geometry::ray::reciprocal(ray.dir);
+        if !(inv * SLAB_FAR_SCALE).is_finite() {
+            self.traverse::<true>(leaves, root, ray, inv, any_hit)
         } else {
-            self.traverse::<false>(leaves, root, ray, any_hit)
+            self.traverse::<false>(leaves, root, ray, inv, any_hit)
         }
     }
 
-    fn traverse<const GUARD: bool>(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
-        let packet = RayPacket::splat(ray);
+    /// The traversal of `ray`, whose reciprocal direction is `inv` (made once, by
+    /// [`Bvh8::intersect_from`]: the same value in every lane as the packet's own division).
+    fn traverse<const GUARD: bool>(
+        &self,
+        leaves: &Leaves,
+        root: u32,
+        ray: &Ray,
+        inv: Vec3,
+        any_hit: bool,
+    ) -> Option<Hit> {
+        let packet = RayPacket {
+            origin: Vec3x8::splat(ray.origin),
+            dir: Vec3x8::splat(ray.dir),
+            inv_dir: Vec3x8::splat(inv),
+            tmin: f32x8::splat(ray.tmin),
+            tmax: f32x8::splat(ray.tmax),
+        };
         let sheared = leaves.sheared1(ray);
         let o = [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)];
         let inv = packet.inv_dir;
