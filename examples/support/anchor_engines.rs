@@ -114,11 +114,14 @@ struct StreamEngine {
     bvh: PacketBvh,
 }
 
+/// A chunk's ray columns and the stream's hits, kept per thread between chunks.
+type StreamBuffers = (Vec<Vec<f32>>, Vec<Option<octoray::accel::Hit>>);
+
 impl StreamEngine {
     /// The chunk's columns (ox, oy, oz, tnear, dx, dy, dz, tfar), traced, and the hits to `f`.
     fn trace(&self, rays: &[SpecRay], any_hit: bool, f: impl FnOnce(&[Option<octoray::accel::Hit>])) {
         thread_local! {
-            static COLUMNS: std::cell::RefCell<(Vec<Vec<f32>>, Vec<Option<octoray::accel::Hit>>)> =
+            static COLUMNS: std::cell::RefCell<StreamBuffers> =
                 std::cell::RefCell::new((vec![Vec::new(); 8], Vec::new()));
         }
         COLUMNS.with_borrow_mut(|(cols, hits)| {
