@@ -129,9 +129,16 @@ impl Accel {
         (self.bvh.occluded8(&mut packet, coherence) as u8) & valid
     }
 
-    /// The closest hit of every ray of `rays` into `hits` (which must be as long).
+    /// The closest hit of every ray of `rays` into `hits` (which must be as long). Incoherent
+    /// streams are traced one ray at a time; others 8 consecutive rays to a packet.
     pub fn intersect_stream(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherence: Coherence) {
         assert_eq!(rays.len(), hits.len(), "intersect_stream: one hit slot per ray");
+        if coherence == Coherence::Incoherent {
+            for (ray, hit) in rays.iter().zip(hits) {
+                *hit = self.intersect1(ray);
+            }
+            return;
+        }
         for (rays, hits) in rays.chunks(8).zip(hits.chunks_mut(8)) {
             let mut packet = RayPacket::from_rays(rays);
             let mut h = crate::geometry::HitPacket::default();
@@ -143,9 +150,16 @@ impl Accel {
         }
     }
 
-    /// Whether each ray of `rays` hits anything, into `occluded` (which must be as long).
+    /// Whether each ray of `rays` hits anything, into `occluded` (which must be as long), one ray
+    /// at a time or 8 to a packet as [`Accel::intersect_stream`].
     pub fn occluded_stream(&self, rays: &[Ray], occluded: &mut [bool], coherence: Coherence) {
         assert_eq!(rays.len(), occluded.len(), "occluded_stream: one slot per ray");
+        if coherence == Coherence::Incoherent {
+            for (ray, o) in rays.iter().zip(occluded) {
+                *o = self.occluded1(ray);
+            }
+            return;
+        }
         for (rays, out) in rays.chunks(8).zip(occluded.chunks_mut(8)) {
             let bits = self.bvh.occluded8(&mut RayPacket::from_rays(rays), coherence);
             for (lane, o) in out.iter_mut().enumerate() {
