@@ -72,8 +72,8 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
 pub const MAX_READ_SIDE: u32 = 32768;
 
 /// Reads a PNG, JPEG, PFM or EXR image as linear values (8-bit values divided by 255). The size
-/// in the header is checked (at most [`MAX_READ_SIDE`] a side, and memory for it) before the
-/// pixels are decoded.
+/// in the header is checked (at most 32768 pixels a side, `MAX_READ_SIDE`, and memory for it)
+/// before the pixels are decoded.
 pub fn read_image(path: &Path) -> Result<Framebuffer> {
     use super::input::{FileKind, read_regular_file};
     use image::ImageDecoder;
