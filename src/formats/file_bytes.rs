@@ -1,7 +1,10 @@
 //! A mesh file's bytes, memory-mapped: the readers parse the page cache in place, with no copy
-//! into a buffer of our own (which costs its page faults and zeroing on top of the copy).
+//! into a buffer of our own (which costs its page faults and zeroing on top of the copy). The
+//! file is opened through [`input`](crate::formats::input) first, so only a regular file within
+//! the mesh size cap is ever mapped.
 
-use crate::{Error, Result};
+use crate::Result;
+use crate::formats::input::{FileKind, open_regular_file, read_regular_file};
 use std::ops::Deref;
 use std::path::Path;
 
@@ -21,23 +24,19 @@ impl Deref for FileBytes {
     }
 }
 
-/// Maps the file at `path` read-only; I/O errors name the file.
+/// Maps the regular file at `path` (a mesh file or glTF buffer, at most
+/// [`FileKind::Mesh`]'s cap) read-only; errors name the file.
 pub(crate) fn map_file(path: &Path) -> Result<FileBytes> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
-    let len = file.metadata().map_err(|e| Error::io(path, &e))?.len();
+    let (file, len) = open_regular_file(path, FileKind::Mesh)?;
     if len == 0 {
         return Ok(FileBytes::Read(Vec::new()));
     }
-    // SAFETY: the map is read-only and private to this process. Another process truncating the
-    // file while it is read would fault the reader (SIGBUS), as it would any program that maps
-    // its input; octoray never writes the files it reads.
-    match unsafe { memmap2::Mmap::map(&file) } {
+    // SAFETY: the map is read-only and private to this process, of a regular file (checked
+    // above). Another process truncating the file while it is read would fault the reader
+    // (SIGBUS), as it would any program that maps its input; octoray never writes the files it
+    // reads.
+    match unsafe { memmap2::MmapOptions::new().len(len as usize).map(&file) } {
         Ok(m) => Ok(FileBytes::Mapped(m)),
-        Err(_) => std::fs::read(path).map(FileBytes::Read).map_err(|e| Error::io(path, &e)),
+        Err(_) => read_regular_file(path, FileKind::Mesh).map(FileBytes::Read),
     }
-}
-
-/// The bytes as UTF-8 text, or the error [`read_text`](crate::formats::read_text) gives.
-pub(crate) fn as_text<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str> {
-    std::str::from_utf8(bytes).map_err(|e| Error::file(path, format!("not UTF-8 text (byte {})", e.valid_up_to())))
 }

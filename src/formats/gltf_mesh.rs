@@ -12,6 +12,7 @@
 
 use crate::formats::file_bytes::map_file;
 use crate::formats::gltf_data::{Buffers, Elements, split_glb};
+use crate::formats::input::strip_bom;
 use crate::formats::mesh::{self, Corners};
 use crate::formats::texture_io::{Texels, decode_texels, read_texels};
 use crate::scene::{Material, SceneBuilder, TextureMode};
@@ -53,6 +54,9 @@ pub struct GltfFile {
 pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
     let bytes = map_file(path)?;
     let (json, bin) = split_glb(&bytes, path)?;
+    // glTF forbids writers a byte-order mark and lets readers ignore one: it is skipped (and
+    // JSON positions count from the character after it).
+    let json = strip_bom(json);
     let root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
         // serde_json's message ends with its own "at line L column C".
         let text = e.to_string();

@@ -58,6 +58,23 @@ pub fn normalise(text: &str) -> Result<Cow<'_, str>, (usize, String)> {
     })
 }
 
+/// The error `e` about line `line` of `src` (a `format` file, `OBJ` or `MTL`), with the line's
+/// text (its first 60 characters) and what a statement of its kind should look like
+/// ([`expected_obj`], [`expected_mtl`]).
+pub fn statement_error(
+    format: &str,
+    src: &str,
+    line: usize,
+    e: &dyn std::fmt::Display,
+    expected: fn(&str) -> &str,
+) -> String {
+    let text = src.lines().nth(line.saturating_sub(1)).unwrap_or("").trim();
+    let shown: String = text.chars().take(60).collect();
+    let ellipsis = if shown.len() < text.len() { "..." } else { "" };
+    let key = text.split_whitespace().next().unwrap_or("");
+    format!("bad {format} statement `{shown}{ellipsis}`: {e}; expected {}", expected(key))
+}
+
 /// What a statement starting with `key` should look like, for tobj's errors.
 pub fn expected_mtl(key: &str) -> &'static str {
     match key {
@@ -86,7 +103,15 @@ pub fn expected_obj(key: &str) -> &'static str {
 
 #[cfg(test)]
 mod tests {
-    use super::normalise;
+    use super::{expected_obj, normalise, statement_error};
+
+    #[test]
+    fn statement_errors_show_the_line_shortened() {
+        let src = format!("v 1 2 3\nvn {}\n", "1 ".repeat(40));
+        let e = statement_error("OBJ", &src, 2, &"normal parse error", expected_obj);
+        assert!(e.starts_with("bad OBJ statement `vn 1 1 "), "{e}");
+        assert!(e.ends_with("...`: normal parse error; expected `vn x y z` with 3 numbers"), "{e}");
+    }
 
     #[test]
     fn one_number_colours_become_three() {

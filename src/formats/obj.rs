@@ -8,7 +8,8 @@
 
 use crate::formats::mesh::{self, Corners};
 use crate::formats::obj_reader::{Event, ObjGeometry, read_obj};
-use crate::formats::{file_bytes, read_text, texture_io::read_texels};
+use crate::formats::input::{FileKind, read_regular_file, text_of};
+use crate::formats::{file_bytes, mtl, texture_io::read_texels};
 use crate::scene::{InputFile, Material, NO_INDEX, SceneBuilder, TextureMode};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec3};
@@ -32,8 +33,9 @@ pub struct ObjFile {
     path: PathBuf,
     geometry: ObjGeometry,
     models: Vec<Model>,
-    /// The OBJ file and the digest of its bytes (its MTL files' are made when it is added).
+    /// The OBJ file and its MTL files, each with the digest of its bytes.
     source: InputFile,
+    mtl_sources: Vec<InputFile>,
     materials: Vec<tobj::Material>,
     mtl_files: Vec<(PathBuf, String)>,
 }
@@ -43,25 +45,33 @@ pub struct ObjFile {
 pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
     let bytes = file_bytes::map_file(path)?;
     let source = InputFile::of(path, &bytes);
-    let geometry = read_obj(file_bytes::as_text(&bytes, path)?, path)?;
+    let geometry = read_obj(text_of(&bytes, path)?, path)?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 
     // Each `mtllib` read in order; its errors name the file (and the OBJ line naming it).
     let mut libs = Vec::new();
     let mut mtl_files = Vec::new();
+    let mut mtl_sources = Vec::new();
     if read_mtl {
         for lib in &geometry.mtllibs {
             let name = Path::new(&lib.name);
             let full = dir.join(name);
-            let text = read_text(&full).map_err(|e| {
+            let cannot_read = |e: Error| {
                 let msg = format!("cannot read material library `{}`: {e}", name.display());
                 Error::at(path, lib.line, Some(lib.col), msg)
+            };
+            let bytes = read_regular_file(&full, FileKind::Text).map_err(cannot_read)?;
+            let text = text_of(&bytes, &full)?;
+            // tobj reads a colour as three numbers: one-number colours are written out first.
+            let normal = mtl::normalise(text).map_err(|(line, msg)| Error::at(&full, line, None, msg))?;
+            let mut reader = LineCounter::new(normal.as_bytes());
+            let lib = tobj::load_mtl_buf(&mut reader).map_err(|e| {
+                let line = reader.line();
+                Error::at(&full, line, None, mtl::statement_error("MTL", text, line, &e, mtl::expected_mtl))
             })?;
-            let mut reader = LineCounter::new(text.as_bytes());
-            let lib = tobj::load_mtl_buf(&mut reader)
-                .map_err(|e| Error::at(&full, reader.line(), None, format!("bad MTL statement: {e}")))?;
             libs.push(lib);
-            mtl_files.push((full, text));
+            mtl_sources.push(InputFile::of(&full, &bytes));
+            mtl_files.push((full, text.to_string()));
         }
     }
 
@@ -104,7 +114,7 @@ pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {
     for (mats, _) in libs.iter().skip(merged) {
         materials.extend(mats.iter().cloned());
     }
-    Ok(ObjFile { path: path.to_path_buf(), source, geometry, models, materials, mtl_files })
+    Ok(ObjFile { path: path.to_path_buf(), source, mtl_sources, geometry, models, materials, mtl_files })
 }
 
 /// Whether all, and whether any, of the corners of `tris` have an index in `list` (a
@@ -125,8 +135,8 @@ fn coverage(list: &[[u32; 3]], tris: &Range<usize>) -> (bool, bool) {
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let (path, mtl_files, g) = (obj.path.as_path(), &obj.mtl_files, &obj.geometry);
     builder.add_input(obj.source.clone());
-    for (p, text) in mtl_files {
-        builder.add_input(InputFile::of(p, text.as_bytes()));
+    for f in &obj.mtl_sources {
+        builder.add_input(f.clone());
     }
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
 

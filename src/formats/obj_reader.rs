@@ -5,8 +5,10 @@
 //! It reads every statement as tobj (which parsed OBJ files before) reads it, and reports the
 //! same errors with the same messages and precedence: first the checks of numbers and face
 //! indices, which name the line and column (the first in the file wins), then the statements
-//! tobj rejects, as `bad OBJ statement: <tobj's message>` at their line.
+//! tobj rejects, at their line, with the statement's text, tobj's message and what was expected
+//! (`bad OBJ statement `vn 1 2`: normal parse error; expected `vn x y z` with 3 numbers`).
 
+use crate::formats::mtl::{expected_obj, statement_error};
 use crate::formats::ply_body::{CHUNK, line_chunks};
 use crate::scene::NO_INDEX;
 use crate::{Error, Result};
@@ -119,7 +121,7 @@ pub(crate) fn read_obj(src: &str, path: &Path) -> Result<ObjGeometry> {
         return Err(Error::at(path, line, Some(col), msg));
     }
     if let Some((line, msg)) = outs.iter().find_map(|c| c.statement_error) {
-        return Err(Error::at(path, line, None, format!("bad OBJ statement: {msg}")));
+        return Err(Error::at(path, line, None, statement_error("OBJ", src, line, &msg, expected_obj)));
     }
     Ok(merge(outs))
 }
@@ -314,10 +316,19 @@ impl Chunk {
                     rejected = true;
                     continue;
                 }
+                if i == 0 {
+                    let msg = format!(
+                        "face {} index 0 in `{w}`: OBJ indices start at 1 (negative ones count back from the last \
+                         `{}` line)",
+                        WHAT[k], KEY[k]
+                    );
+                    self.scan_fail(ln, line, w, msg);
+                    continue;
+                }
                 let ok = if i > 0 {
                     (i as u64) <= self.total[k] as u64
                 } else {
-                    i != 0 && i.unsigned_abs() <= self.seen[k] as u64
+                    i.unsigned_abs() <= self.seen[k] as u64
                 };
                 if !ok {
                     let msg = self.out_of_range(k, i, w);

@@ -8,6 +8,7 @@
 //! element and property is skipped. PLY has no materials.
 
 use crate::formats::mesh::{self, Corners};
+use crate::formats::input::strip_bom;
 use crate::formats::{file_bytes, ply_body};
 use crate::scene::{Material, SceneBuilder};
 use crate::{Error, Result};
@@ -168,9 +169,11 @@ pub fn add_ply(ply: &PlyFile, builder: &mut SceneBuilder, transform: Affine3A, m
     Ok(())
 }
 
-/// Reads the header up to and including its `end_header` line.
+/// Reads the header up to and including its `end_header` line. A UTF-8 byte-order mark before
+/// the `ply` line is skipped (the header is text in every encoding, and an editor saving an
+/// ASCII file may add one); byte offsets still count from the start of the file.
 pub(crate) fn parse_header(bytes: &[u8], path: &Path) -> Result<Header> {
-    let mut pos = 0;
+    let mut pos = bytes.len() - strip_bom(bytes).len();
     let mut line_no = 0;
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();

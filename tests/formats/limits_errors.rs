@@ -31,6 +31,12 @@ fn files_beyond_their_cap_are_refused_before_reading() {
     let big = sparse(dir.path(), "big.toml", (1 << 30) + 1);
     let e = load_scene(&big).map(drop).unwrap_err().to_string();
     assert!(e.contains("big.toml: file too large: 1.0 GiB (1073741825 bytes); the largest a scene, mesh or material file octoray reads is 1.0 GiB"), "{e}");
+    for name in ["big.obj", "big.ply", "big.glb"] {
+        let mesh = sparse(dir.path(), name, (1 << 30) + 1);
+        let e = octoray::formats::mesh::parse(&mesh, true).map(drop).unwrap_err().to_string();
+        let want = "file too large: 1.0 GiB (1073741825 bytes); the largest a mesh file or glTF buffer octoray reads is 1.0 GiB";
+        assert!(e.contains(&format!("{name}: {want}")), "{e}");
+    }
     let tex = sparse(dir.path(), "big.png", (1 << 30) + 1);
     let e = read_texels(&tex).map(drop).unwrap_err().to_string();
     assert!(e.contains("file too large") && e.contains("the largest a texture octoray reads is 1.0 GiB"), "{e}");

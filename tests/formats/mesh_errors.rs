@@ -391,3 +391,32 @@ fn truncated_and_corrupted_files_never_panic() {
         }
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn devices_and_fifos_are_refused_as_meshes_buffers_and_images() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert!(std::process::Command::new("mkfifo").arg(d.join("fifo")).status().unwrap().success());
+    for name in ["zero.ply", "zero.glb", "zero.obj"] {
+        std::os::unix::fs::symlink("/dev/zero", d.join(name)).unwrap();
+        let e = mesh::parse(&d.join(name), true).map(drop).unwrap_err().to_string();
+        let want = format!("{name}: not a regular file (a character device): octoray reads only regular files");
+        assert!(e.ends_with(&want), "{e}");
+    }
+    // Opening the FIFO would wait for a writer: it is refused before.
+    let msg = gltf_error(d, |doc| doc["buffers"][0]["uri"] = json!("fifo"));
+    assert_eq!(
+        msg,
+        "DIR/m.gltf: buffer 0: cannot read `fifo`: DIR/fifo: not a regular file (a FIFO): octoray reads only regular files"
+    );
+    let msg = gltf_error(d, |doc| {
+        doc["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+        doc["textures"] = json!([{"source": 0}]);
+        doc["images"] = json!([{"uri": "fifo"}]);
+    });
+    assert_eq!(
+        msg,
+        "DIR/m.gltf: image 0: cannot load texture `fifo`: DIR/fifo: not a regular file (a FIFO): octoray reads only regular files"
+    );
+}

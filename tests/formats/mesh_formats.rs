@@ -4,7 +4,7 @@
 use super::mesh_writers as writers;
 
 use glam::{Vec2, Vec3};
-use octoray::formats::load_scene;
+use octoray::formats::{load_scene, mesh};
 use octoray::scene::Scene;
 use octoray::{RenderOptions, render};
 use serde_json::json;
@@ -339,5 +339,34 @@ fn binary_ply_of_triangles_alone_reads_as_the_obj() {
         std::fs::write(dir.path().join("t.ply"), bytes).unwrap();
         let s = load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"t.ply\"\n"));
         assert_eq!(corners(&s), reference, "big-endian {be}");
+    }
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_in_every_mesh_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_png(&d.join("tex.png"));
+    const BOM: &[u8] = "\u{feff}".as_bytes();
+    for f in write_all_formats(d, &sample()) {
+        let plain = placed(d, &f);
+        let bytes = if f.ends_with(".glb") {
+            // The mark starts the JSON chunk.
+            let (doc, bin) = writers::gltf_parts(&sample(), &GltfOptions::default(), None);
+            writers::glb_of_json([BOM, &serde_json::to_vec(&doc).unwrap()].concat(), &bin)
+        } else {
+            [BOM, &std::fs::read(d.join(&f)).unwrap()].concat()
+        };
+        std::fs::write(d.join(format!("bom_{f}")), bytes).unwrap();
+        let s = placed(d, &format!("bom_{f}"));
+        assert_eq!(corners(&s), corners(&plain), "{f}");
+    }
+    // Positions in the text count from the character after the mark.
+    for (name, text) in [("p.ply", "ply\nformat ascii 1.0\nelement vertex x\n"), ("j.gltf", "{\n  \"asset\": 1}")] {
+        let path = d.join(name);
+        std::fs::write(&path, text).unwrap();
+        let without = mesh::parse(&path, true).map(drop).unwrap_err().to_string();
+        std::fs::write(&path, [BOM, text.as_bytes()].concat()).unwrap();
+        assert_eq!(mesh::parse(&path, true).map(drop).unwrap_err().to_string(), without);
     }
 }

@@ -305,7 +305,11 @@ pub fn base64(data: &[u8]) -> String {
 
 /// A GLB container of a JSON document and a binary chunk.
 pub fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
-    let mut json = serde_json::to_vec(doc).unwrap();
+    glb_of_json(serde_json::to_vec(doc).unwrap(), bin)
+}
+
+/// A GLB container of JSON text (as it is) and a binary chunk.
+pub fn glb_of_json(mut json: Vec<u8>, bin: &[u8]) -> Vec<u8> {
     pad4(&mut json, b' ');
     let mut bin = bin.to_vec();
     pad4(&mut bin, 0);

@@ -1,10 +1,12 @@
 //! octoray's parallel OBJ reader against tobj (which read OBJ files before it): random files
 //! of every statement form (positions with w or colours, relative indices, points, lines,
 //! polygons, objects, groups, materials that change or do not resolve, malformed statements)
-//! give the same triangles, materials, warnings and `bad OBJ statement` errors.
+//! give the same triangles, materials, warnings and `bad OBJ statement` errors (tobj's message
+//! at its line, shown with the line's text and what was expected).
 
 use glam::{Vec2, Vec3};
 use octoray::formats::load_scene;
+use octoray::formats::mtl::{expected_obj, statement_error};
 use std::fmt::Write as _;
 use std::io::{BufRead, Read};
 use std::path::Path;
@@ -154,8 +156,9 @@ fn with_tobj(text: &str) -> Result<(Vec<Tri>, Vec<String>), String> {
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     let mut reader = Lines { data: text.as_bytes(), pos: 0 };
     let loader = |_: &Path| tobj::load_mtl_buf(&mut MTL.as_bytes());
-    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader)
-        .map_err(|e| format!("m.obj:{}: bad OBJ statement: {e}", reader.line()))?;
+    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, loader).map_err(|e| {
+        format!("m.obj:{}: {}", reader.line(), statement_error("OBJ", text, reader.line(), &e, expected_obj))
+    })?;
     let materials = materials.unwrap_or_default();
     let (mut tris, mut warnings, mut zero) = (Vec::new(), Vec::new(), 0);
     for m in &models {
@@ -226,7 +229,7 @@ fn random_obj_files_read_as_tobj_reads_them() {
         let got = with_octoray(dir.path(), &text);
         // A face without corners ("f" alone) fails in tobj where its model ends (after any
         // later statement error); octoray names the face's own line.
-        if got.as_ref().is_err_and(|g| g.ends_with("invalid polygon")) {
+        if got.as_ref().is_err_and(|g| g.contains(": invalid polygon; expected")) {
             assert!(want.is_err(), "case {case}:\n{text}");
             continue;
         }
