@@ -5,7 +5,8 @@
 
 use crate::formats::file_bytes::{FileBytes, map_file};
 use crate::{Error, Result};
-use std::cell::OnceCell;
+use crate::scene::InputFile;
+use std::cell::{OnceCell, RefCell};
 use std::path::{Path, PathBuf};
 
 const GLB_JSON: u32 = 0x4E4F_534A;
@@ -57,12 +58,20 @@ pub(crate) struct Buffers<'a> {
     dir: PathBuf,
     bin: Option<&'a [u8]>,
     loaded: Vec<OnceCell<FileBytes>>,
+    /// The files read (external buffers), each with the digest of its bytes.
+    files: RefCell<Vec<InputFile>>,
 }
 
 impl<'a> Buffers<'a> {
     pub(crate) fn new(path: &'a Path, doc: &'a gltf::Document, bin: Option<&'a [u8]>) -> Self {
         let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        Buffers { path, dir, bin, loaded: (0..doc.buffers().len()).map(|_| OnceCell::new()).collect() }
+        let loaded = (0..doc.buffers().len()).map(|_| OnceCell::new()).collect();
+        Buffers { path, dir, bin, loaded, files: RefCell::new(Vec::new()) }
+    }
+
+    /// The external buffer files read so far, in the order they were read.
+    pub(crate) fn files(&self) -> Vec<InputFile> {
+        self.files.borrow().clone()
     }
 
     /// The bytes of buffer `i` (exactly its `byteLength`).
@@ -105,7 +114,10 @@ impl<'a> Buffers<'a> {
                 .ok_or_else(|| Error::file(self.path, format!("{what}: the data URI is not valid base64")));
         }
         let file = self.uri_path(uri, what)?;
-        map_file(&file).map_err(|e| Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}")))
+        let bytes =
+            map_file(&file).map_err(|e| Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}")))?;
+        self.files.borrow_mut().push(InputFile::of(&file, &bytes));
+        Ok(bytes)
     }
 
     /// The file a relative URI names (percent-decoded, relative to the glTF file).

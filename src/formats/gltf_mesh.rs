@@ -15,7 +15,7 @@ use crate::formats::gltf_data::{Buffers, Elements, split_glb};
 use crate::formats::input::strip_bom;
 use crate::formats::mesh::{self, Corners};
 use crate::formats::texture_io::{Texels, decode_texels, read_texels};
-use crate::scene::{Material, SceneBuilder, TextureMode};
+use crate::scene::{InputFile, Material, SceneBuilder, TextureMode, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
 use std::collections::HashMap;
@@ -45,6 +45,9 @@ pub struct GltfFile {
     /// By glTF material index; empty when materials were not read.
     materials: Vec<Option<MappedMaterial>>,
     textures: Vec<(String, Texels)>,
+    /// Every file read: the glTF file, its external images and buffers, each with the digest
+    /// of its bytes.
+    inputs: Vec<InputFile>,
     /// Primitives of other modes (points, lines, strips, fans), ignored.
     skipped: usize,
 }
@@ -84,6 +87,7 @@ pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
         materials: Vec::new(),
         textures: Vec::new(),
         skipped: 0,
+        inputs: vec![InputFile::of(path, &bytes)],
     };
     if read_materials {
         read_materials_of(&doc, &buffers, &mut file)?;
@@ -109,6 +113,7 @@ pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
             file.instances.push((i, world));
         }
     }
+    file.inputs.extend(buffers.files());
     Ok(file)
 }
 
@@ -223,6 +228,11 @@ fn read_primitive(buffers: &Buffers, p: &gltf::Primitive, file: &GltfFile, label
     if let Some(k) = positions.iter().position(|v| !v.is_finite()) {
         return Err(bad("POSITION", k));
     }
+    if let Some((_, msg)) = positions.iter().enumerate().find_map(|(k, &v)| {
+        limits::point_error(format_args!("POSITION element {k}"), v)
+    }) {
+        return Err(fail(msg));
+    }
     if let Some(k) = normals.iter().position(|v| !v.is_finite()) {
         return Err(bad("NORMAL", k));
     }
@@ -291,6 +301,11 @@ fn read_materials_of(doc: &gltf::Document, buffers: &Buffers, file: &mut GltfFil
                     Some(&t) => t,
                     None => {
                         let texels = read_image(buffers, &image, &path)?;
+                        if let gltf::image::Source::Uri { uri, .. } = image.source()
+                            && !uri.starts_with("data:")
+                        {
+                            file.inputs.push(texels.source.clone());
+                        }
                         let name = image.name().map_or_else(|| format!("gltf image {k}"), str::to_string);
                         file.textures.push((name, texels));
                         images.insert(k, file.textures.len() - 1);
@@ -328,6 +343,9 @@ fn read_image(buffers: &Buffers, image: &gltf::Image, path: &Path) -> Result<Tex
 /// Adds a parsed glTF file to `builder` (see [`mesh::add`]): each primitive instance under
 /// `transform` times its node's world transform; materials and textures added on first use.
 pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    for input in &f.inputs {
+        builder.add_input(input.clone());
+    }
     if f.skipped > 0 {
         let s = if f.skipped == 1 { "" } else { "s" };
         builder.warn(format!(

@@ -4,7 +4,7 @@
 //! its inverse transpose, renormalised.
 
 use crate::formats::{gltf_mesh, obj, ply};
-use crate::scene::{NO_INDEX, SceneBuilder, Triangle};
+use crate::scene::{NO_INDEX, SceneBuilder, Triangle, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -75,8 +75,11 @@ pub(crate) struct PoolBase {
 const PAR_MIN: usize = 1 << 14;
 
 /// Adds `positions` transformed by `transform`, `normals` by its inverse transpose
-/// (renormalised; a zero or unusable normal stays zero) and `uvs` as they are to the scene's
-/// vertex pool. A position not finite after the transform is an error naming the file.
+/// (renormalised by [`limits::unit_or_zero`]: a zero or unusable normal stays zero, a huge or
+/// tiny one keeps its direction) and `uvs` as they are to the scene's vertex pool. A position
+/// that is not finite, or beyond [`limits::MAX_COORDINATE`], after the transform is an error
+/// naming the file: the one check of every mesh format's vertices as the scene will hold them
+/// (each reader checks the file's own numbers where they are written).
 pub(crate) fn add_vertices(
     builder: &mut SceneBuilder,
     path: &Path,
@@ -100,13 +103,11 @@ pub(crate) fn add_vertices(
     }
     let start = pool.positions.len();
     pool.positions.par_extend(positions.par_iter().with_min_len(PAR_MIN).map(|&p| transform.transform_point3(p)));
-    if let Some(i) = pool.positions[start..].par_iter().with_min_len(PAR_MIN).position_first(|q| !q.is_finite()) {
+    let bad = |q: &Vec3| !q.is_finite() || q.abs().max_element() > limits::MAX_COORDINATE;
+    if let Some(i) = pool.positions[start..].par_iter().with_min_len(PAR_MIN).position_first(bad) {
+        let (p, q) = (positions[i], pool.positions[start + i]);
         pool.positions.truncate(start);
-        let p = positions[i];
-        return Err(Error::file(
-            path,
-            format!("vertex ({}, {}, {}) is not finite after the mesh transform", p.x, p.y, p.z),
-        ));
+        return Err(Error::file(path, vertex_error(p, q)));
     }
     let normal_matrix = transform.matrix3.inverse().transpose();
     pool.normals.par_extend(normals.par_iter().with_min_len(PAR_MIN).map(|&n| transform_normal(normal_matrix, n)));
@@ -114,22 +115,18 @@ pub(crate) fn add_vertices(
     Ok(base)
 }
 
-/// A normal transformed by the inverse transpose `m`, renormalised.
-pub(crate) fn transform_normal(m: Mat3A, n: Vec3) -> Vec3 {
-    normalize_or_keep_zero(Vec3::from(m * Vec3A::from(n)))
+/// Why vertex `p`, `q` after the mesh transform, cannot be in the scene.
+fn vertex_error(p: Vec3, q: Vec3) -> String {
+    let what = format!("vertex ({}, {}, {}) after the mesh transform: ({}, {}, {})", p.x, p.y, p.z, q.x, q.y, q.z);
+    match limits::point_error(what, q) {
+        Some((_, msg)) if q.is_finite() => msg,
+        _ => format!("vertex ({}, {}, {}) is not finite after the mesh transform", p.x, p.y, p.z),
+    }
 }
 
-/// `v / |v|`, or zero where `v` has no usable length (the renderer then falls back to the
-/// geometric normal); never NaN.
-pub(crate) fn normalize_or_keep_zero(v: Vec3) -> Vec3 {
-    let len = v.length();
-    if len > 0.0 && len.is_finite() {
-        let n = v / len;
-        if n.is_finite() {
-            return n;
-        }
-    }
-    Vec3::ZERO
+/// A normal transformed by the inverse transpose `m`, renormalised.
+pub(crate) fn transform_normal(m: Mat3A, n: Vec3) -> Vec3 {
+    limits::unit_or_zero(Vec3::from(m * Vec3A::from(n)))
 }
 
 /// Where a triangle's normal or UV indices come from.

@@ -10,7 +10,7 @@
 
 use crate::formats::mtl::{expected_obj, statement_error};
 use crate::formats::ply_body::{CHUNK, line_chunks};
-use crate::scene::NO_INDEX;
+use crate::scene::{NO_INDEX, limits};
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -216,15 +216,22 @@ impl Chunk {
             "v" | "vt" | "vn" => {
                 let k = KEY.iter().position(|&h| h == head).unwrap_or(0);
                 self.seen[k] += 1;
-                // Up to 7 numbers matter to tobj; every one is checked for finiteness.
+                // Up to 7 numbers matter to tobj; every one is checked for finiteness, and a
+                // position's x, y and z against the coordinate bound (texture coordinates wrap,
+                // normals are normalised; the mesh transform's result is checked in `mesh`).
                 let mut vals = [Err(()); 8];
                 let mut n = 0;
                 for w in words {
                     let r = w.parse::<f32>();
-                    if let Ok(x) = r
-                        && !x.is_finite()
-                    {
-                        self.scan_fail(ln, line, w, format!("{} component `{w}` is not a finite number", WHAT[k]));
+                    if let Ok(x) = r {
+                        if !x.is_finite() {
+                            self.scan_fail(ln, line, w, format!("{} component `{w}` is not a finite number", WHAT[k]));
+                        } else if k == 0
+                            && n < 3
+                            && let Some(msg) = limits::coordinate_error("a vertex component", x)
+                        {
+                            self.scan_fail(ln, line, w, msg);
+                        }
                     }
                     if n < vals.len() {
                         vals[n] = r.map_err(|_| ());

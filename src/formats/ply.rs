@@ -10,7 +10,7 @@
 use crate::formats::mesh::{self, Corners};
 use crate::formats::input::strip_bom;
 use crate::formats::{file_bytes, ply_body};
-use crate::scene::{Material, SceneBuilder};
+use crate::scene::{InputFile, Material, SceneBuilder};
 use crate::{Error, Result};
 use glam::{Affine3A, Vec2, Vec3};
 use std::path::{Path, PathBuf};
@@ -127,6 +127,8 @@ pub(crate) struct Layout {
 /// A PLY file read and parsed, to be added to a scene any number of times ([`add_ply`]).
 pub struct PlyFile {
     pub(crate) path: PathBuf,
+    /// The file and the digest of its bytes.
+    pub(crate) source: InputFile,
     pub(crate) positions: Vec<Vec3>,
     /// Empty, or one per position.
     pub(crate) normals: Vec<Vec3>,
@@ -146,6 +148,7 @@ pub fn parse_ply(path: &Path) -> Result<PlyFile> {
     let body = ply_body::read_body(&bytes, &header, &layout, path)?;
     Ok(PlyFile {
         path: path.to_path_buf(),
+        source: InputFile::of(path, &bytes),
         positions: body.positions,
         normals: body.normals,
         uvs: body.uvs,
@@ -157,6 +160,7 @@ pub fn parse_ply(path: &Path) -> Result<PlyFile> {
 /// Adds a parsed PLY file to `builder` (see [`mesh::add`]): every face uses `material`, or a
 /// `Material::default()` added once.
 pub fn add_ply(ply: &PlyFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    builder.add_input(ply.source.clone());
     if !ply.has_faces {
         builder.warn(format!("{}: no `face` element: the mesh has no triangles", ply.path.display()));
         return Ok(());

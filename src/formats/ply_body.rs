@@ -2,6 +2,7 @@
 //! with no allocation per record; ASCII read in parallel chunks of lines.
 
 use crate::formats::ply::{Element, Encoding, Header, Kind, Layout, Scalar};
+use crate::scene::limits;
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -244,17 +245,28 @@ fn push_vertex(body: &mut Body, layout: &Layout, v: &[f32; 8]) {
     }
 }
 
-/// An error naming the first vertex with a value that is not finite.
+/// An error naming the first vertex with a value that is not finite, or a position beyond
+/// [`limits::MAX_COORDINATE`].
 fn check_finite(body: &Body, e: &Element, at: &dyn Fn(usize) -> String, path: &Path) -> Result<()> {
     let bad3 = |a: &[Vec3]| a.par_iter().with_min_len(PAR_MIN).position_first(|p| !p.is_finite());
     let bad2 = |a: &[Vec2]| a.par_iter().with_min_len(PAR_MIN).position_first(|p| !p.is_finite());
+    const FAR: &str = "position beyond the bound";
+    let beyond = |p: &Vec3| p.abs().max_element() > limits::MAX_COORDINATE;
+    let far = body.positions.par_iter().with_min_len(PAR_MIN).position_first(|p| p.is_finite() && beyond(p));
     let found = [
         bad3(&body.positions).map(|r| (r, "position", body.positions[r].to_array().to_vec())),
         bad3(&body.normals).map(|r| (r, "normal", body.normals[r].to_array().to_vec())),
         bad2(&body.uvs).map(|r| (r, "texture coordinate", body.uvs[r].to_array().to_vec())),
+        far.map(|r| (r, FAR, Vec::new())),
     ];
     match found.into_iter().flatten().min_by_key(|f| f.0) {
         None => Ok(()),
+        Some((r, FAR, _)) => {
+            let p = body.positions[r];
+            let what = format!("element `{}` record {r} ({}): position ({}, {}, {})", e.name, at(r), p.x, p.y, p.z);
+            let (_, msg) = limits::point_error(what, p).unwrap_or_default();
+            Err(Error::file(path, msg))
+        }
         Some((r, what, v)) => {
             let v: Vec<String> = v.iter().map(f32::to_string).collect();
             Err(Error::file(
@@ -520,6 +532,12 @@ impl AsciiCx<'_> {
                             w.parse().map_err(|_| format!("{}: `{}` value `{w}` is not a number", at(), p.name))?;
                         if !x.is_finite() {
                             return Err(format!("{}: `{}` value `{w}` is not finite", at(), p.name));
+                        }
+                        // Slots 0 to 2 are the position's x, y and z.
+                        if k < 3
+                            && let Some(msg) = limits::coordinate_error(format_args!("{}: `{}`", at(), p.name), x)
+                        {
+                            return Err(msg);
                         }
                         v[k] = x;
                     }

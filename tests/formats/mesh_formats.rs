@@ -5,7 +5,7 @@ use super::mesh_writers as writers;
 
 use glam::{Vec2, Vec3};
 use octoray::formats::{load_scene, mesh};
-use octoray::scene::Scene;
+use octoray::scene::{InputFile, Scene};
 use octoray::{RenderOptions, render};
 use serde_json::json;
 use std::path::Path;
@@ -368,5 +368,32 @@ fn a_byte_order_mark_is_skipped_in_every_mesh_format() {
         let without = mesh::parse(&path, true).map(drop).unwrap_err().to_string();
         std::fs::write(&path, [BOM, text.as_bytes()].concat()).unwrap();
         assert_eq!(mesh::parse(&path, true).map(drop).unwrap_err().to_string(), without);
+    }
+}
+
+#[test]
+fn every_file_a_mesh_reads_is_a_scene_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let m = sample();
+    write_png(&d.join("tex.png"));
+    std::fs::copy(d.join("tex.png"), d.join("img.png")).unwrap();
+    std::fs::write(d.join("m.mtl"), "newmtl paint\nmap_Kd tex.png\n").unwrap();
+    std::fs::write(d.join("m.obj"), writers::obj(&m, "mtllib m.mtl\nusemtl paint\n")).unwrap();
+    std::fs::write(d.join("a.ply"), writers::ply_ascii(&m)).unwrap();
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "img.png"}],
+    });
+    let o = GltfOptions { kind: GltfKind::External, extra, material: true, ..Default::default() };
+    let gltf = writers::write_gltf(d, "g", &m, &o);
+    let meshes: String = ["m.obj", "a.ply", &gltf].iter().map(|f| format!("[[meshes]]\nfile = \"{f}\"\n")).collect();
+    let s = load(d, &format!("{SCENE}{meshes}"));
+    let names: Vec<String> = s.inputs.iter().map(|f| f.path.file_name().unwrap().to_string_lossy().into()).collect();
+    assert_eq!(names, ["scene.toml", "m.obj", "m.mtl", "tex.png", "a.ply", "g.gltf", "img.png", "g.bin"]);
+    // Each with the digest of its bytes, for the render's fingerprint.
+    for f in &s.inputs {
+        assert_eq!(*f, InputFile::of(&f.path, &std::fs::read(&f.path).unwrap()), "{}", f.path.display());
     }
 }

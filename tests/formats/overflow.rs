@@ -1,7 +1,9 @@
 //! Numbers whose arithmetic overflows f32 are errors that say so (or, for a scene built in
 //! code, a named warning), never primitives that silently vanish, triangles called
-//! "zero-area" or an eye "equal" to its look-at point; in TOML, NFF and OBJ alike.
+//! "zero-area" or an eye "equal" to its look-at point; in TOML, NFF and every mesh format
+//! (OBJ, PLY, glTF) alike.
 
+use super::mesh_writers::{self as writers, GltfKind, GltfOptions, TestMesh};
 use octoray::formats::{load_scene, nff, toml_scene};
 use octoray::scene::{Camera, Material, SceneBuilder};
 use std::path::{Path, PathBuf};
@@ -119,6 +121,79 @@ fn obj_vertices_beyond_the_bound_are_errors_before_and_after_the_transform() {
     says(&scene("long.obj", "").unwrap_err().to_string(), "long.obj:2:3: a vertex component is 1e14");
     assert_eq!(scene("ok.obj", "").unwrap().triangles.len(), 1);
     says(&scene("ok.obj", "scale = 100\n").unwrap_err().to_string(), "after the mesh transform");
+}
+
+/// A triangle whose second vertex is `x` along x, with normals `n`.
+fn triangle(x: f32, n: [f32; 3]) -> TestMesh {
+    TestMesh {
+        positions: vec![[0.0, 0.0, 0.0], [x, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        normals: vec![n; 3],
+        uvs: vec![[0.0, 0.0]; 3],
+        faces: vec![vec![0, 1, 2]],
+    }
+}
+
+/// `m` written as ASCII and binary PLY, and as glTF: the file names.
+fn ply_and_gltf(dir: &Path, m: &TestMesh) -> [String; 4] {
+    std::fs::write(dir.join("a.ply"), writers::ply_ascii(m)).unwrap();
+    std::fs::write(dir.join("b.ply"), writers::ply_binary(m, true, "uchar", "int")).unwrap();
+    let o = |kind| GltfOptions { kind, index_bytes: 2, ..Default::default() };
+    let gltf = writers::write_gltf(dir, "g", m, &o(GltfKind::External));
+    let glb = writers::write_gltf(dir, "h", m, &o(GltfKind::Glb));
+    ["a.ply".into(), "b.ply".into(), gltf, glb]
+}
+
+#[test]
+fn ply_and_gltf_vertices_beyond_the_bound_are_errors_before_and_after_the_transform() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = |file: &str, extra: &str| {
+        std::fs::write(d.join("s.toml"), format!("{CAM}[[meshes]]\nfile = \"{file}\"\nmaterial = \"m\"\n{extra}"))
+            .unwrap();
+        load_scene(&d.join("s.toml"))
+    };
+    // In the file: at the ASCII line, the binary byte, the glTF accessor element.
+    let [ascii, binary, gltf, glb] = ply_and_gltf(d, &triangle(2e19, [0.0, 0.0, 1.0]));
+    says(&scene(&ascii, "").unwrap_err().to_string(), "a.ply:25: element `vertex` record 1: `x` is 2e19");
+    let bytes = std::fs::read(d.join(&binary)).unwrap();
+    let header = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    // A vertex record: x, y, z, red (uchar), nx, ny, nz (floats), s, t (doubles).
+    says(
+        &scene(&binary, "").unwrap_err().to_string(),
+        &format!(
+            "b.ply: element `vertex` record 1 (byte {}): position (20000000000000000000, 0, 0)[0] is 2e19",
+            header + 41
+        ),
+    );
+    for file in [gltf, glb] {
+        says(&scene(&file, "").unwrap_err().to_string(), "mesh 0 primitive 0: POSITION element 1[0] is 2e19");
+    }
+    // After the transform: the one check every format's vertices pass through.
+    for file in ply_and_gltf(d, &triangle(1e10, [0.0, 0.0, 1.0])) {
+        assert_eq!(scene(&file, "").unwrap().triangles.len(), 1, "{file}");
+        says(
+            &scene(&file, "scale = 100\n").unwrap_err().to_string(),
+            "vertex (10000000000, 0, 0) after the mesh transform: (1000000000000, 0, 0)[0] is 1e12",
+        );
+    }
+}
+
+#[test]
+fn huge_and_tiny_normals_keep_their_direction_in_every_mesh_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for n in [[0.0, 3e30, 0.0], [0.0, 2e-30, 0.0]] {
+        let m = triangle(1.0, n);
+        std::fs::write(d.join("m.obj"), writers::obj(&m, "")).unwrap();
+        let mut files = ply_and_gltf(d, &m).to_vec();
+        files.push("m.obj".into());
+        for file in files {
+            std::fs::write(d.join("s.toml"), format!("{CAM}[[meshes]]\nfile = \"{file}\"\nmaterial = \"m\"\n"))
+                .unwrap();
+            let s = load_scene(&d.join("s.toml")).unwrap();
+            assert_eq!(s.vertices.normals, vec![glam::Vec3::Y; 3], "{file}: {n:?}");
+        }
+    }
 }
 
 #[test]
