@@ -2,7 +2,6 @@
 
 mod commands;
 mod hostile_input;
-mod load_memory;
 mod merge;
 mod merge_errors;
 mod output_safety;
