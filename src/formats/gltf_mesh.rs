@@ -300,12 +300,7 @@ fn read_materials_of(doc: &gltf::Document, buffers: &Buffers, file: &mut GltfFil
                 Some(match images.get(&k) {
                     Some(&t) => t,
                     None => {
-                        let texels = read_image(buffers, &image, &path)?;
-                        if let gltf::image::Source::Uri { uri, .. } = image.source()
-                            && !uri.starts_with("data:")
-                        {
-                            file.inputs.push(texels.source.clone());
-                        }
+                        let texels = read_image(doc, buffers, &image, &path, &mut file.inputs)?;
                         let name = image.name().map_or_else(|| format!("gltf image {k}"), str::to_string);
                         file.textures.push((name, texels));
                         images.insert(k, file.textures.len() - 1);
@@ -323,20 +318,37 @@ fn read_materials_of(doc: &gltf::Document, buffers: &Buffers, file: &mut GltfFil
     Ok(())
 }
 
-fn read_image(buffers: &Buffers, image: &gltf::Image, path: &Path) -> Result<Texels> {
+/// Decodes an image: from a buffer view, a data URI or a file (recorded in `inputs`). The JSON
+/// is read here, not through `gltf::Image::source`, which panics on an image with neither a
+/// `uri` nor a `bufferView` (and on a `bufferView` without a `mimeType`: the bytes tell PNG
+/// from JPEG, so none is needed).
+fn read_image(
+    doc: &gltf::Document,
+    buffers: &Buffers,
+    image: &gltf::Image,
+    path: &Path,
+    inputs: &mut Vec<InputFile>,
+) -> Result<Texels> {
     let what = format!("image {}", image.index());
     let in_gltf = |e: Error| Error::file(path, format!("{what}: {}", e.msg));
-    match image.source() {
-        gltf::image::Source::View { view, .. } => {
+    let json = &doc.as_json().images[image.index()];
+    match (&json.buffer_view, json.uri.as_deref()) {
+        (Some(view), _) => {
+            // The index was validated with the document.
+            let view = doc.views().nth(view.value()).ok_or_else(|| in_gltf(Error::msg("no such buffer view")))?;
             decode_texels(buffers.view(&view)?, path).map_err(in_gltf)
         }
-        gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+        (None, Some(uri)) if uri.starts_with("data:") => {
             decode_texels(&buffers.uri_bytes(uri, &what)?, path).map_err(in_gltf)
         }
-        gltf::image::Source::Uri { uri, .. } => {
+        (None, Some(uri)) => {
             let file = buffers.uri_path(uri, &what)?;
-            read_texels(&file).map_err(|e| Error::file(path, format!("{what}: cannot load texture `{uri}`: {e}")))
+            let texels = read_texels(&file)
+                .map_err(|e| Error::file(path, format!("{what}: cannot load texture `{uri}`: {e}")))?;
+            inputs.push(texels.source.clone());
+            Ok(texels)
         }
+        (None, None) => Err(Error::file(path, format!("{what} has neither a `uri` nor a `bufferView`"))),
     }
 }
 

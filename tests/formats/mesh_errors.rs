@@ -261,6 +261,15 @@ fn gltf_content_errors() {
         ),
         (
             Box::new(|doc| {
+                doc["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+                doc["textures"] = json!([{"source": 0}]);
+                doc["images"] = json!([{"name": "neither"}]);
+            }),
+            // The gltf crate panicked on it.
+            "DIR/m.gltf: image 0 has neither a `uri` nor a `bufferView`",
+        ),
+        (
+            Box::new(|doc| {
                 doc["nodes"] = json!([{"children": [1]}, {"children": [0], "mesh": 0}]);
             }),
             "DIR/m.gltf: node 0 appears twice in the scene's node hierarchy (glTF nodes form trees)",

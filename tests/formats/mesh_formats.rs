@@ -109,6 +109,9 @@ fn gltf_base_colour_and_texture_match_the_same_mtl() {
             Vec::new(),
         ),
         (GltfKind::Glb, material(json!({"bufferView": 4, "mimeType": "image/png"})), png.clone()),
+        // Without the mimeType glTF requires beside a bufferView (the gltf crate panicked on
+        // it): the bytes say PNG.
+        (GltfKind::Glb, material(json!({"bufferView": 4})), png.clone()),
     ];
     let scene = |file: &str| load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"{file}\"\nrotate = [0, 30, 0]\n"));
     let obj = scene("m.obj");
