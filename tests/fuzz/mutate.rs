@@ -1,6 +1,9 @@
 //! Mutations of a seed file, drawn by proptest: line and token edits with each format's own
 //! words for text, byte edits (with PNG chunk checksums repaired afterwards, and image sizes
-//! set to the interesting ones) for images. Every index is taken modulo what it indexes, so
+//! set to the interesting ones) for images, both for formats of text and binary parts (PLY's
+//! header and body), and for JSON (glTF) edits of numbers and strings that keep the syntax, so
+//! that most cases get past the JSON parser; GLB's container lengths are repaired after the
+//! mutations unless a case asks to keep them. Every index is taken modulo what it indexes, so
 //! any drawn mutation applies to any input, and proptest can shrink a failing list.
 
 use proptest::prelude::*;
@@ -78,6 +81,14 @@ pub enum Mutation {
         tok: u32,
         word: u32,
     },
+    /// Replace number `which` of line `line` (a run of digits, signs, points and exponents in
+    /// any token: `178,` or `[0,`) with number `word`, keeping the punctuation around it, so
+    /// that JSON and TOML arrays stay well-formed.
+    ReplaceNumber {
+        line: u32,
+        which: u32,
+        word: u32,
+    },
     /// Insert a word before token `tok` of line `line`.
     InsertToken {
         line: u32,
@@ -138,14 +149,67 @@ pub enum Mutation {
         to: u32,
         len: u16,
     },
+    /// Replace JSON string `which` of line `line` (`"..."`, a key or a value) with one of the
+    /// dictionary's quoted words.
+    ReplaceString {
+        line: u32,
+        which: u32,
+        word: u32,
+    },
+    /// GLB: leave the container's lengths as the other mutations made them (without it, they
+    /// are set to what the chunks hold, so that mutations reach the JSON and accessor readers).
+    KeepGlbLengths,
+}
+
+/// Which mutations a target's inputs get.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Line and token edits (text formats).
+    Text,
+    /// Byte edits (images).
+    Binary,
+    /// Both: a text header and a binary body (PLY).
+    Mixed,
+    /// Mostly edits that keep JSON well-formed, some line and token edits (.gltf).
+    Json,
+    /// JSON, line and token, and byte edits, the container's lengths repaired or not (GLB).
+    Glb,
+}
+
+/// The mutations of `kind`.
+pub fn mutation(kind: Kind) -> BoxedStrategy<Mutation> {
+    match kind {
+        Kind::Text => text_mutation().boxed(),
+        Kind::Binary => binary_mutation().boxed(),
+        Kind::Mixed => prop_oneof![3 => text_mutation(), 2 => binary_mutation()].boxed(),
+        Kind::Json => prop_oneof![3 => json_mutation(), 1 => text_mutation()].boxed(),
+        // A case of four mutations keeps the container's lengths about one time in four.
+        Kind::Glb => prop_oneof![
+            6 => json_mutation(),
+            2 => text_mutation(),
+            4 => binary_mutation(),
+            1 => Just(Mutation::KeepGlbLengths),
+        ]
+        .boxed(),
+    }
+}
+
+/// Edits of JSON numbers and strings that keep the text well-formed.
+fn json_mutation() -> impl Strategy<Value = Mutation> {
+    let u = any::<u32>;
+    prop_oneof![
+        (u(), u(), u()).prop_map(|(line, which, word)| Mutation::ReplaceNumber { line, which, word }),
+        (u(), u(), u()).prop_map(|(line, which, word)| Mutation::ReplaceString { line, which, word }),
+    ]
 }
 
 /// Mutations for text formats.
-pub fn text_mutation() -> impl Strategy<Value = Mutation> {
+fn text_mutation() -> impl Strategy<Value = Mutation> {
     let u = any::<u32>;
     prop_oneof![
         4 => (u(), u(), u()).prop_map(|(line, tok, word)| Mutation::ReplaceToken { line, tok, word }),
         2 => (u(), u(), u()).prop_map(|(line, tok, word)| Mutation::InsertToken { line, tok, word }),
+        2 => (u(), u(), u()).prop_map(|(line, which, word)| Mutation::ReplaceNumber { line, which, word }),
         2 => u().prop_map(|line| Mutation::DeleteLine { line }),
         1 => (u(), 1..32u8).prop_map(|(line, times)| Mutation::DuplicateLine { line, times }),
         1 => (u(), u()).prop_map(|(a, b)| Mutation::SwapLines { a, b }),
@@ -158,7 +222,7 @@ pub fn text_mutation() -> impl Strategy<Value = Mutation> {
 }
 
 /// Mutations for binary formats (images).
-pub fn binary_mutation() -> impl Strategy<Value = Mutation> {
+fn binary_mutation() -> impl Strategy<Value = Mutation> {
     let u = any::<u32>;
     prop_oneof![
         3 => (u(), 0..8u8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
@@ -177,6 +241,18 @@ pub struct Context<'a> {
 }
 
 impl Context<'_> {
+    /// Dictionary word `i` (modulo) among the quoted ones, without a trailing `:`.
+    fn quoted_word(&self, i: u32) -> Option<&[u8]> {
+        let quoted = || {
+            self.words
+                .iter()
+                .map(|w| w.strip_suffix(':').unwrap_or(w))
+                .filter(|w| w.len() >= 2 && w.starts_with('"') && w.ends_with('"') && !w[1..w.len() - 1].contains('"'))
+        };
+        let n = quoted().count();
+        quoted().nth(pick(i, n)).map(str::as_bytes)
+    }
+
     fn word(&self, i: u32) -> &[u8] {
         let n = self.words.len() + NUMBERS.len();
         let i = i as usize % n;
@@ -210,6 +286,35 @@ fn tokens(line: &[u8]) -> Vec<(usize, usize)> {
     out
 }
 
+/// Byte ranges of the numbers in `line`: runs of digits, `-`, `+`, `.`, `e` and `E` that hold
+/// a digit.
+fn numbers(line: &[u8]) -> Vec<(usize, usize)> {
+    let in_number = |b: u8| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.' | b'e' | b'E');
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < line.len() {
+        if !in_number(line[i]) {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < line.len() && in_number(line[i]) {
+            i += 1;
+        }
+        if line[s..i].iter().any(u8::is_ascii_digit) {
+            out.push((s, i));
+        }
+    }
+    out
+}
+
+/// Byte ranges of the JSON strings of `line`, quotes included (escapes are not followed: a
+/// string with `\"` in it splits, which is one more way to mutate).
+fn strings(line: &[u8]) -> Vec<(usize, usize)> {
+    let quotes: Vec<usize> = line.iter().enumerate().filter(|(_, b)| **b == b'"').map(|(i, _)| i).collect();
+    quotes.chunks_exact(2).map(|q| (q[0], q[1] + 1)).collect()
+}
+
 fn pick(i: u32, n: usize) -> usize {
     if n == 0 { 0 } else { i as usize % n }
 }
@@ -231,6 +336,20 @@ fn apply_lines(m: &Mutation, data: &mut Vec<u8>, cx: &Context) -> bool {
                     l.splice(s..s, w.into_iter().chain([b' ']));
                 }
                 None => l.extend(w),
+            }
+        }
+        Mutation::ReplaceNumber { line, which, word } => {
+            let l = &mut ls[pick(*line, n)];
+            let nums = numbers(l);
+            if let Some(&(s, e)) = nums.get(pick(*which, nums.len())) {
+                l.splice(s..e, NUMBERS[pick(*word, NUMBERS.len())].bytes());
+            }
+        }
+        Mutation::ReplaceString { line, which, word } => {
+            let l = &mut ls[pick(*line, n)];
+            let found = strings(l);
+            if let (Some(&(s, e)), Some(w)) = (found.get(pick(*which, found.len())), cx.quoted_word(*word)) {
+                l.splice(s..e, w.iter().copied());
             }
         }
         Mutation::DeleteLine { line } if n > 1 => {
@@ -294,6 +413,45 @@ pub fn apply(m: &Mutation, data: &mut Vec<u8>, cx: &Context) {
     }
 }
 
+/// Rebuilds a GLB container around what its chunks hold now: the JSON chunk runs from its
+/// `JSON` chunk type (looked for in the first 64 bytes: edits of the header's bytes may have
+/// moved it) to the first `BIN\0` chunk type after it (or the end), each chunk is padded to 4
+/// bytes, and the header's and chunks' lengths are set; the version stays as it is. Anything
+/// that does not start with the GLB magic and hold a `JSON` chunk type is left alone.
+fn repair_glb(data: &mut Vec<u8>) {
+    if data.len() < 12 || !data.starts_with(b"glTF") {
+        return;
+    }
+    let head = &data[12..data.len().min(64)];
+    let Some(json_at) = head.windows(4).position(|w| w == b"JSON").map(|i| i + 16) else { return };
+    let bin_at =
+        data[json_at..].windows(4).position(|w| w == b"BIN\0").map(|i| i + json_at).filter(|&i| i >= json_at + 4);
+    let (json_end, bin) = match bin_at {
+        Some(i) => (i - 4, Some(data[i + 4..].to_vec())),
+        None => (data.len(), None),
+    };
+    let mut json = data[json_at..json_end].to_vec();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut out = data[..8].to_vec();
+    out.extend_from_slice(&[0; 4]);
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    if let Some(mut bin) = bin {
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
+    let total = out.len() as u32;
+    out[8..12].copy_from_slice(&total.to_le_bytes());
+    *data = out;
+}
+
 /// CRC-32 (ISO 3309, PNG's).
 fn crc32(bytes: &[u8]) -> u32 {
     let mut c = !0u32;
@@ -329,6 +487,9 @@ pub fn mutated(seed: usize, mutations: &[Mutation], cx: &Context) -> Vec<u8> {
         apply(m, &mut data, cx);
     }
     fix_png_crcs(&mut data);
+    if !mutations.iter().any(|m| matches!(m, Mutation::KeepGlbLengths)) {
+        repair_glb(&mut data);
+    }
     data
 }
 
@@ -339,5 +500,30 @@ mod tests {
     #[test]
     fn crc_of_iend_is_pngs() {
         assert_eq!(crc32(b"IEND"), 0xAE42_6082);
+    }
+
+    #[test]
+    fn json_strings_are_found_with_their_quotes() {
+        let line = br#"  "uri": "a b.bin", "x""#;
+        let found: Vec<&[u8]> = strings(line).iter().map(|&(s, e)| &line[s..e]).collect();
+        assert_eq!(found, [&br#""uri""#[..], br#""a b.bin""#, br#""x""#]);
+    }
+
+    #[test]
+    fn numbers_are_found_inside_punctuation() {
+        let line = b"  \"count\": 178, [0.5,-1e3] TEXCOORD_0 e-";
+        let found: Vec<&[u8]> = numbers(line).iter().map(|&(s, e)| &line[s..e]).collect();
+        assert_eq!(found, [&b"178"[..], b"0.5", b"-1e3", b"0"]);
+    }
+
+    #[test]
+    fn a_repaired_glb_has_the_lengths_of_its_chunks() {
+        let mut glb = b"glTF\x02\0\0\0\x99\0\0\0\x04\0\0\0JSON{\"a\":1}\x07\0\0\0BIN\0abc".to_vec();
+        repair_glb(&mut glb);
+        let want = b"glTF\x02\0\0\0\x28\0\0\0\x08\0\0\0JSON{\"a\":1} \x04\0\0\0BIN\0abc\0";
+        assert_eq!(glb, want.to_vec());
+        let mut text = b"{\"asset\": 1}".to_vec();
+        repair_glb(&mut text);
+        assert_eq!(text, b"{\"asset\": 1}");
     }
 }

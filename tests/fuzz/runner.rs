@@ -136,8 +136,8 @@ pub fn case_dir(target: &Target) -> tempfile::TempDir {
     for sub in ["meshes", "textures"] {
         std::os::unix::fs::symlink(scenes.join(sub), dir.path().join(sub)).expect("a symlink");
     }
-    for (name, text) in target.companions {
-        std::fs::write(dir.path().join(name), text).expect("a companion file");
+    for (name, bytes) in target.companions {
+        std::fs::write(dir.path().join(name), bytes).expect("a companion file");
     }
     std::fs::copy(scenes.join("textures/checker.png"), dir.path().join("checker.png")).expect("a texture");
     dir
@@ -177,8 +177,7 @@ pub fn fuzz(target: &Target, budget: &Budget) -> u64 {
     assert!(!seeds.is_empty(), "{}: no seed files", target.name);
     let dir = case_dir(target);
     let cx = Context { words: target.words, seeds: &seeds };
-    let mutation = if target.binary { mutate::binary_mutation().boxed() } else { mutate::text_mutation().boxed() };
-    let strategy = (any::<u32>(), prop::collection::vec(mutation, 1..8));
+    let strategy = (any::<u32>(), prop::collection::vec(mutate::mutation(target.mutations), 1..8));
     let start = Instant::now();
     let per_round = budget.cases.unwrap_or(target.ci_cases);
     let mut total = 0u64;

@@ -1,8 +1,9 @@
-//! The parsers under fuzzing: one [`Target`] a line in [`TARGETS`]. A new format (PLY, glTF)
-//! is one more line: its name, the extension of its files, its loader, and the words its
-//! mutations may insert; its seeds are the files of that extension under scenes/ and in
+//! The parsers under fuzzing: one [`Target`] a line in [`TARGETS`]. A new format is one more
+//! line: its name, the extension of its files, its loader, and the words its mutations may
+//! insert; its seeds are the files of that extension under scenes/ and in
 //! tests/fuzz/corpus/NAME/.
 
+use super::mutate::Kind;
 use glam::{Affine3A, Vec3};
 use octoray::formats::{mesh, nff, texture_io, toml_scene};
 use octoray::scene::{Camera, SceneBuilder, TextureMode};
@@ -15,14 +16,15 @@ pub struct Target {
     pub ext: &'static str,
     /// Extensions of the seed files under scenes/.
     pub seed_exts: &'static [&'static str],
-    /// Byte mutations (images) rather than line and token ones (text).
-    pub binary: bool,
+    /// Line and token mutations (text), byte mutations (images), both (PLY), or mostly ones
+    /// that keep JSON well-formed (glTF).
+    pub mutations: Kind,
     /// Words of the format that mutations insert (numbers come from `mutate::NUMBERS`).
     pub words: &'static [&'static str],
     /// Loads the file at the path as octoray would.
     pub load: fn(&Path) -> octoray::Result<()>,
     /// Files written beside every case (name, contents).
-    pub companions: &'static [(&'static str, &'static str)],
+    pub companions: &'static [(&'static str, &'static [u8])],
     /// Most bytes a case may allocate, given its size.
     pub memory_limit: fn(usize) -> usize,
     /// Cases of a CI run (`cargo test`: about a minute for all targets on 2 cores).
@@ -55,10 +57,6 @@ fn load_nff(p: &Path) -> octoray::Result<()> {
 fn load_mesh(p: &Path) -> octoray::Result<()> {
     let file = mesh::parse(p, mesh::has_materials(p))?;
     mesh::add(&file, &mut SceneBuilder::new(p, CAMERA), Affine3A::IDENTITY, None)
-}
-
-fn load_obj(p: &Path) -> octoray::Result<()> {
-    load_mesh(p)
 }
 
 /// The MTL file is read through the OBJ that names it (the `mtl_host.obj` companion).
@@ -234,26 +232,181 @@ const MTL_WORDS: &[&str] = &[
     "case.mtl",
 ];
 
+const PLY_WORDS: &[&str] = &[
+    "ply",
+    "format",
+    "ascii",
+    "binary_little_endian",
+    "binary_big_endian",
+    "1.0",
+    "comment",
+    "obj_info",
+    "element",
+    "property",
+    "list",
+    "end_header",
+    "vertex",
+    "face",
+    "edge",
+    "char",
+    "uchar",
+    "short",
+    "ushort",
+    "int",
+    "uint",
+    "float",
+    "double",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "float32",
+    "float64",
+    "x",
+    "y",
+    "z",
+    "nx",
+    "ny",
+    "nz",
+    "s",
+    "t",
+    "u",
+    "v",
+    "texture_u",
+    "texture_v",
+    "vertex_indices",
+    "vertex_index",
+    "3",
+    "4",
+    "255",
+    "256",
+    "65535",
+    "2147483647",
+];
+
+/// JSON keys and values of glTF (with the quotes and colons the seeds write them with), and
+/// JSON's own tokens.
+const GLTF_WORDS: &[&str] = &[
+    "\"asset\":",
+    "\"version\":",
+    "\"2.0\"",
+    "\"1.0\"",
+    "\"scene\":",
+    "\"scenes\":",
+    "\"nodes\":",
+    "\"mesh\":",
+    "\"children\":",
+    "\"matrix\":",
+    "\"translation\":",
+    "\"rotation\":",
+    "\"scale\":",
+    "\"meshes\":",
+    "\"primitives\":",
+    "\"attributes\":",
+    "\"POSITION\":",
+    "\"NORMAL\":",
+    "\"TEXCOORD_0\":",
+    "\"TEXCOORD_1\":",
+    "\"indices\":",
+    "\"material\":",
+    "\"mode\":",
+    "\"buffers\":",
+    "\"buffer\":",
+    "\"byteLength\":",
+    "\"byteOffset\":",
+    "\"byteStride\":",
+    "\"uri\":",
+    "\"bufferViews\":",
+    "\"bufferView\":",
+    "\"accessors\":",
+    "\"componentType\":",
+    "\"normalized\":",
+    "\"count\":",
+    "\"type\":",
+    "\"min\":",
+    "\"max\":",
+    "\"sparse\":",
+    "\"materials\":",
+    "\"pbrMetallicRoughness\":",
+    "\"baseColorFactor\":",
+    "\"baseColorTexture\":",
+    "\"index\":",
+    "\"texCoord\":",
+    "\"textures\":",
+    "\"source\":",
+    "\"images\":",
+    "\"mimeType\":",
+    "\"extensionsUsed\":",
+    "\"extensionsRequired\":",
+    "\"SCALAR\"",
+    "\"VEC2\"",
+    "\"VEC3\"",
+    "\"VEC4\"",
+    "\"MAT4\"",
+    "\"image/png\"",
+    "\"image/jpeg\"",
+    "\"fuzz.bin\"",
+    "\"checker.png\"",
+    "\"missing.bin\"",
+    "\"/dev/zero\"",
+    "\"case.gltf\"",
+    "\"a%20b.bin\"",
+    "\"http://example.com/a.bin\"",
+    "\"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA\"",
+    "\"data:image/png;base64,iVBORw0KGgo=\"",
+    "\"data:,x\"",
+    "5120",
+    "5121",
+    "5122",
+    "5123",
+    "5125",
+    "5126",
+    "34962",
+    "34963",
+    "{",
+    "}",
+    "[",
+    "]",
+    ",",
+    ":",
+    "null",
+    "true",
+    "false",
+    "\"\"",
+    "[]",
+    "{}",
+    "[0, 0, 0]",
+    "[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0]",
+];
+
 /// Companions: an MTL file for OBJ seeds that name `fuzz.mtl`, an OBJ for TOML seeds that name
 /// `fuzz.obj`, and the OBJ that reads the fuzzed MTL file.
-const MESH_COMPANIONS: &[(&str, &str)] = &[
-    ("fuzz.mtl", "newmtl a\nKa 0.1 0.1 0.1\nKd 0.5\nKs 1 1 1\nNs 20\nmap_Kd checker.png\nnewmtl b\nKd 1 0 0\n"),
-    ("fuzz.obj", "mtllib fuzz.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"),
+const MESH_COMPANIONS: &[(&str, &[u8])] = &[
+    ("fuzz.mtl", b"newmtl a\nKa 0.1 0.1 0.1\nKd 0.5\nKs 1 1 1\nNs 20\nmap_Kd checker.png\nnewmtl b\nKd 1 0 0\n"),
+    ("fuzz.obj", b"mtllib fuzz.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"),
     (
         "mtl_host.obj",
-        "mtllib case.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
+        b"mtllib case.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
          usemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 2 4 3\nusemtl grey\nf 1 2 4\nusemtl marble\nf 1 3 4\n",
     ),
 ];
 
+/// The external buffer of the .gltf seeds (`"uri": "fuzz.bin"`).
+const GLTF_COMPANIONS: &[(&str, &[u8])] = &[("fuzz.bin", include_bytes!("companions/fuzz.bin"))];
+
 /// Every parser. One line each.
 #[rustfmt::skip]
 pub const TARGETS: &[Target] = &[
-    Target { name: "toml", ext: "toml", seed_exts: &["toml"], binary: false, words: TOML_WORDS, load: load_toml, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2500 },
-    Target { name: "nff", ext: "nff", seed_exts: &["nff"], binary: false, words: NFF_WORDS, load: load_nff, companions: &[], memory_limit: text_memory, ci_cases: 2000 },
-    Target { name: "obj", ext: "obj", seed_exts: &["obj"], binary: false, words: OBJ_WORDS, load: load_obj, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
-    Target { name: "mtl", ext: "mtl", seed_exts: &["mtl"], binary: false, words: MTL_WORDS, load: load_mtl, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
-    Target { name: "texture", ext: "png", seed_exts: &["png", "jpg", "jpeg"], binary: true, words: &[], load: load_texture, companions: &[], memory_limit: texture_memory, ci_cases: 2000 },
+    Target { name: "toml", ext: "toml", seed_exts: &["toml"], mutations: Kind::Text, words: TOML_WORDS, load: load_toml, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2500 },
+    Target { name: "nff", ext: "nff", seed_exts: &["nff"], mutations: Kind::Text, words: NFF_WORDS, load: load_nff, companions: &[], memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "obj", ext: "obj", seed_exts: &["obj"], mutations: Kind::Text, words: OBJ_WORDS, load: load_mesh, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "mtl", ext: "mtl", seed_exts: &["mtl"], mutations: Kind::Text, words: MTL_WORDS, load: load_mtl, companions: MESH_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "texture", ext: "png", seed_exts: &["png", "jpg", "jpeg"], mutations: Kind::Binary, words: &[], load: load_texture, companions: &[], memory_limit: texture_memory, ci_cases: 2000 },
+    Target { name: "ply", ext: "ply", seed_exts: &["ply"], mutations: Kind::Mixed, words: PLY_WORDS, load: load_mesh, companions: &[], memory_limit: text_memory, ci_cases: 3000 },
+    Target { name: "gltf", ext: "gltf", seed_exts: &["gltf"], mutations: Kind::Json, words: GLTF_WORDS, load: load_mesh, companions: GLTF_COMPANIONS, memory_limit: text_memory, ci_cases: 3000 },
+    Target { name: "glb", ext: "glb", seed_exts: &["glb"], mutations: Kind::Glb, words: GLTF_WORDS, load: load_mesh, companions: &[], memory_limit: text_memory, ci_cases: 3000 },
 ];
 
 impl Target {
