@@ -25,7 +25,7 @@
 //! rays) and ray-for-ray comparisons (`mismatch_vs_embree`) with Embree's reference hits.
 //!
 //! Output: one `key=value` record per line, as embree_bench: `SCENE`, `VIEW`, `RAYS`,
-//! `RAYSAMPLE`, `BUILD`, `RESULT`.
+//! `RAYSAMPLE`, `BUILD`, `MEMORY`, `RESULT` (and `RSS` with `--build-only`).
 //!
 //! Engines: `--engine scalar` (the scalar BVH, `Bvh::intersect` / `Bvh::occluded`). Another
 //! engine implements [`Engine`] and gets an arm in [`make_engine`]; nothing else changes.
@@ -37,18 +37,20 @@ mod anchor_results;
 #[path = "support/embree_spec.rs"]
 mod embree_spec;
 
-use anchor_engines::{AnchorMesh, CHUNK, Engine, MISS, PacketEngine, Prims, ScalarEngine, SortedEngine};
-use anchor_results::{Out, checksum, compare, median, peak_rss_kb, read_ref_hits, write_dump};
+use anchor_engines::{AnchorMesh, Engine, MISS, Prims, make_engine};
+use anchor_results::{Out, RefHits, checksum, compare, median, peak_rss_kb, read_ref_hits, write_dump};
 use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
-use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
-use octoray::accel::{BuildOptions, Bvh, PacketBvh, PrimitiveSet, Primitives};
+use octoray::accel::{PrimitiveSet, Primitives};
 use octoray::kernels::TriangleTest;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+/// Rays per work item (the anchor's `--chunk` default).
+const CHUNK: usize = 4096;
 
 #[derive(Parser)]
 #[command(about = "octoray on the Embree anchor's ray sets")]
@@ -77,7 +79,7 @@ struct Args {
     /// `embree_bench --build-only`): no rays are made or traced.
     #[arg(long)]
     build_only: bool,
-    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | sorted;
+    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | stream | sorted;
     /// a packet engine + "+packed" packs its leaves (LeafLayout::Packed), + "+quantised" quantises
     /// its nodes (NodeLayout::Quantised), + "+compact" both.
     #[arg(long, default_value = "scalar")]
@@ -104,68 +106,6 @@ struct Args {
     /// `<scene>_<set>_hits.bin`), for ray-for-ray comparisons.
     #[arg(long)]
     dump: Option<PathBuf>,
-}
-
-// ------------------------------------------------------------------------------------------
-// Engines: the pluggable traced function
-// ------------------------------------------------------------------------------------------
-
-/// Builds the named engine's acceleration structure over `prims` (this call is what `BUILD`
-/// times).
-fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
-    let prims = &all.mesh;
-    // A packet engine's name + "+packed": its leaves packed (LeafLayout::Packed); +quantised:
-    // its nodes quantised (NodeLayout::Quantised); +compact: both (AccelLayout::Compact).
-    let mut parts = name.split('+');
-    let name = parts.next().unwrap_or_default();
-    let (mut leaves, mut nodes) = (LeafLayout::Batches, NodeLayout::Exact);
-    for p in parts {
-        match p {
-            "packed" => leaves = LeafLayout::Packed,
-            "quantised" => nodes = NodeLayout::Quantised,
-            "compact" => (leaves, nodes) = (LeafLayout::Packed, NodeLayout::Quantised),
-            _ => return Err(format!("unknown engine option +{p} (+packed, +quantised, +compact)")),
-        }
-    }
-    let packet_bvh = |config: TraversalConfig| {
-        let max_leaf = args.max_leaf.map_or(BuildOptions::PACKET.max_leaf, |n| n as usize);
-        // The binary tree is kept only where the engine traverses it.
-        let layout = PacketLayout { leaves, nodes, keep_binary: config.packet_tree == PacketTree::Binary };
-        let mut bvh = PacketBvh::build_layout(prims, BuildOptions { max_leaf, ..BuildOptions::PACKET }, layout);
-        let single_ray_threshold = args.single_below.unwrap_or(config.single_ray_threshold);
-        bvh.set_config(TraversalConfig { single_ray_threshold, ..config });
-        bvh
-    };
-    let wide = TraversalConfig::default();
-    match name {
-        "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(all.set.as_ref().expect("made for scalar engines")) })),
-        "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: false })),
-        "packet-noleafcull" => Ok(Box::new(PacketEngine {
-            bvh: packet_bvh(TraversalConfig { cull_leaves: false, ..wide }),
-            single: false,
-        })),
-        "packet-nofrustum" | "packet-lanes" => {
-            let cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
-            Ok(Box::new(PacketEngine { bvh: packet_bvh(TraversalConfig { cull, ..wide }), single: false }))
-        }
-        "packet-binary" => Ok(Box::new(PacketEngine {
-            bvh: packet_bvh(TraversalConfig { packet_tree: PacketTree::Binary, ..wide }),
-            single: false,
-        })),
-        "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
-        "sorted" => {
-            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
-            let ext = bounds.extent().max(Vec3::splat(1e-6));
-            Ok(Box::new(SortedEngine {
-                inner: PacketEngine { bvh: packet_bvh(wide), single: false },
-                lo: bounds.min,
-                scale: Vec3::splat(1023.0) / ext,
-            }))
-        }
-        _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, sorted; each but scalar also +packed, +quantised or +compact)"
-        )),
-    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -236,17 +176,7 @@ fn main() {
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    let preset = embree_spec::preset(&args.scene)
-        .ok_or_else(|| format!("unknown scene {:?} (bunny, sphere1m, sphereflake)", args.scene))?;
-    let name = preset.name;
-    for s in &args.sets {
-        if !["primary", "shadow", "incoherent"].contains(&s.as_str()) {
-            return Err(format!("unknown set {s:?}"));
-        }
-    }
-    let sd = embree_spec::load_scene(&args.file)?;
-    let view = embree_spec::make_view(&sd, preset);
-    print_scene(name, &sd, &view);
+    let (sd, view, name) = describe(args)?;
     let test = match args.triangle_test.as_str() {
         "moeller" => TriangleTest::Moeller,
         "watertight" => TriangleTest::Watertight,
@@ -256,7 +186,7 @@ fn run(args: &Args) -> Result<(), String> {
     let prims = Prims { mesh: AnchorMesh { sd: &sd, test }, set: scalar.then(|| primitives(&sd, test)) };
     let build_pool =
         rayon::ThreadPoolBuilder::new().num_threads(args.build_threads).build().map_err(|e| e.to_string())?;
-    let engine = time_builds(args, name, &build_pool, &prims)?;
+    let engine = build_timed(args, &prims, &build_pool, name)?;
     if args.build_only {
         println!("RSS scene={name} engine={} mode=build-only peak_rss_kb={}", args.engine, peak_rss_kb());
         return Ok(());
@@ -265,20 +195,20 @@ fn run(args: &Args) -> Result<(), String> {
         Some(b) => Some(build_pool.install(|| make_engine(b, &prims, args))?),
         None => None,
     };
-    for (set, rays, occlusion) in &ray_sets(args, name, &sd, &view, engine.as_ref())? {
+    let sets = ray_sets(args, &sd, &view, name, engine.as_ref())?;
+    for (set, rays, occlusion) in &sets {
         let (set, occlusion) = (*set, *occlusion);
-        let pub_set = if set == "shadow_embree" { "shadow" } else { set };
         // The published figures belong to the anchor's own file (the presets also serve other
         // meshes, as the big-scene benchmark's).
-        let published = embree_spec::published(name, pub_set).filter(|_| is_anchor_file(name, sd.prims()));
-        print_rays(name, set, rays, published.map(|p| p.ray_hash));
+        let published = print_set(name, set, rays, is_anchor_file(name, sd.prims()));
+        let pub_set = if set == "shadow_embree" { "shadow" } else { set };
         let refs = args.embree_dump.as_ref().and_then(|d| read_ref_hits(d, name, pub_set));
         for &nt in &args.threads {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build().map_err(|e| e.to_string())?;
-            let t = SetRun { name, set, rays, occlusion, threads: nt, pool: &pool };
-            let (mut out, passes) = t.time(args, engine.as_ref(), published, refs.as_ref())?;
+            let timed = Timed { pool: &pool, rays, occlusion };
+            let (mut out, passes) = time_set(args, &timed, engine.as_ref(), (name, set, nt), published, refs.as_ref())?;
             if let (Some(b), Some(b_name)) = (&vs, &args.vs) {
-                t.versus(args, engine.as_ref(), &mut out, b.as_ref(), b_name, passes);
+                time_pairs(args, &timed, (engine.as_ref(), b.as_ref(), b_name), &mut out, passes, (name, set, nt));
             }
         }
     }
@@ -290,7 +220,18 @@ fn is_anchor_file(name: &str, prims: usize) -> bool {
     matches!((name, prims), ("bunny", 3674) | ("sphere1m", 1_046_528) | ("sphereflake", 7381))
 }
 
-fn print_scene(name: &str, sd: &SceneData, view: &embree_spec::View) {
+/// Loads the scene and prints its `SCENE` and `VIEW` records.
+fn describe(args: &Args) -> Result<(SceneData, embree_spec::View, &'static str), String> {
+    let preset = embree_spec::preset(&args.scene)
+        .ok_or_else(|| format!("unknown scene {:?} (bunny, sphere1m, sphereflake)", args.scene))?;
+    let name = preset.name;
+    for s in &args.sets {
+        if !["primary", "shadow", "incoherent"].contains(&s.as_str()) {
+            return Err(format!("unknown set {s:?}"));
+        }
+    }
+    let sd = embree_spec::load_scene(&args.file)?;
+    let view = embree_spec::make_view(&sd, preset);
     println!(
         "SCENE scene={name} type={} prims={} verts={} bbox_lo={:.9},{:.9},{:.9} bbox_hi={:.9},{:.9},{:.9} D={:.6}",
         if sd.is_spheres { "spheres" } else { "triangles" },
@@ -313,15 +254,17 @@ fn print_scene(name: &str, sd: &SceneData, view: &embree_spec::View) {
         embree_spec::W,
         embree_spec::H
     );
+
+    Ok((sd, view, name))
 }
 
-/// Build timing: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
-/// `build_threads`); the last is returned, to be traced.
-fn time_builds<'a>(
+/// Builds the engine: one untimed warm-up build, then `build_reps` timed ones (each in a pool of
+/// `build_threads`); the last is traced. Prints `BUILD` and `MEMORY`.
+fn build_timed<'a>(
     args: &Args,
-    name: &str,
-    build_pool: &rayon::ThreadPool,
     prims: &'a Prims,
+    build_pool: &rayon::ThreadPool,
+    name: &str,
 ) -> Result<Box<dyn Engine + 'a>, String> {
     let mut engine = build_pool.install(|| make_engine(&args.engine, prims, args))?;
     let mut bt = Vec::new();
@@ -348,25 +291,24 @@ fn time_builds<'a>(
         bytes as f64 / prims.mesh.len().max(1) as f64,
         peak_rss_kb()
     );
+
     Ok(engine)
 }
 
-/// One ray set: (name, rays, whether they are occlusion rays).
-type RaySet = (&'static str, Vec<SpecRay>, bool);
-
-/// The ray sets asked for. Shadow rays come from octoray's own
-/// 1-thread primary hits (spec (ii)); `shadow_embree` are Embree's, from its dump.
+/// The ray sets asked for: (name, rays, occlusion). Shadow rays come from octoray's own 1-thread
+/// primary hits (spec (ii)).
 fn ray_sets(
     args: &Args,
-    name: &str,
     sd: &SceneData,
     view: &embree_spec::View,
+    name: &str,
     engine: &dyn Engine,
 ) -> Result<Vec<RaySet>, String> {
     let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
     let primary = embree_spec::gen_primary(view);
     let want = |s: &str| args.sets.iter().any(|x| x == s);
-    let mut sets = Vec::new();
+    let mut sets: Vec<(&str, Vec<SpecRay>, bool)> = Vec::new();
+    // Shadow rays come from octoray's own 1-thread primary hits (spec (ii)).
     let mut shadow = Vec::new();
     if want("shadow") {
         let mut out = Out::new(primary.len(), false);
@@ -389,14 +331,18 @@ fn ray_sets(
     if want("incoherent") {
         sets.push(("incoherent", embree_spec::gen_incoherent(sd), false));
     }
+
     Ok(sets)
 }
 
-/// The `RAYS` and `RAYSAMPLE` records of a set.
-fn print_rays(name: &str, set: &str, rays: &[SpecRay], published: Option<u64>) {
+/// Prints a set's `RAYS` and `RAYSAMPLE` records; returns the anchor's published figures for it
+/// (none unless `anchor_file`).
+fn print_set(name: &str, set: &str, rays: &[SpecRay], anchor_file: bool) -> Option<&'static embree_spec::Published> {
     let hash = embree_spec::ray_hash(rays);
+    let pub_set = if set == "shadow_embree" { "shadow" } else { set };
+    let published = embree_spec::published(name, pub_set).filter(|_| anchor_file);
     let check = match published {
-        Some(p) if p == hash => "match",
+        Some(p) if p.ray_hash == hash => "match",
         Some(_) if set == "shadow" => "differs(depends_on_hits)",
         Some(_) => "MISMATCH",
         None => "n/a",
@@ -404,110 +350,116 @@ fn print_rays(name: &str, set: &str, rays: &[SpecRay], published: Option<u64>) {
     println!(
         "RAYS scene={name} set={set} n={} ray_hash={hash:016x} published_hash={} hash_check={check}",
         rays.len(),
-        published.map_or("-".to_string(), |p| format!("{p:016x}")),
+        published.map_or("-".to_string(), |p| format!("{:016x}", p.ray_hash)),
     );
     if let (Some(a), Some(b)) = (rays.first(), rays.last()) {
         let f = |r: &SpecRay| r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
         println!("RAYSAMPLE scene={name} set={set} first={} last={} (ox,oy,oz,tnear,dx,dy,dz,tfar)", f(a), f(b));
     }
+    published
 }
 
-/// One set traced on one pool.
-struct SetRun<'a> {
-    name: &'a str,
-    set: &'a str,
+/// A ray set: its name, its rays, and whether it asks for occlusion.
+type RaySet = (&'static str, Vec<SpecRay>, bool);
+
+/// One set's rays on one pool.
+struct Timed<'a> {
+    pool: &'a rayon::ThreadPool,
     rays: &'a [SpecRay],
     occlusion: bool,
-    threads: usize,
-    pool: &'a rayon::ThreadPool,
 }
 
-impl SetRun<'_> {
-    /// The anchor's timing (passes per timing so that each lasts `--min-time`, `--reps`
-    /// timings) and its `RESULT` record; returns the last pass's results and the passes per
-    /// timing.
-    fn time(
-        &self,
-        args: &Args,
-        e: &dyn Engine,
-        published: Option<&embree_spec::Published>,
-        refs: Option<&anchor_results::RefHits>,
-    ) -> Result<(Out, usize), String> {
-        let (name, set, rays, occlusion, nt) = (self.name, self.set, self.rays, self.occlusion, self.threads);
-        let mut out = Out::new(rays.len(), occlusion);
-        run_passes(self.pool, e, rays, occlusion, 1, &mut out);
-        let t1 = run_passes(self.pool, e, rays, occlusion, 1, &mut out);
-        let mut passes = ((args.min_time * 1.1 / t1.max(1e-6)).ceil() as usize).max(1);
-        let mut mr = vec![0.0; args.reps.max(1)];
-        let mut tmin = f64::MAX;
-        for _attempt in 0..4 {
-            tmin = f64::MAX;
-            for m in mr.iter_mut() {
-                let s = run_passes(self.pool, e, rays, occlusion, passes, &mut out);
-                tmin = tmin.min(s);
-                *m = (rays.len() * passes) as f64 / s * 1e-6;
-            }
-            if tmin >= args.min_time {
-                break;
-            }
-            passes = (passes as f64 * args.min_time * 1.1 / tmin).ceil() as usize;
+/// Times a set with the anchor's rules and prints its `RESULT`; returns the last pass's
+/// results and the passes per timing.
+fn time_set(
+    args: &Args,
+    timed: &Timed,
+    e: &dyn Engine,
+    (name, set, nt): (&str, &str, usize),
+    published: Option<&embree_spec::Published>,
+    refs: Option<&RefHits>,
+) -> Result<(Out, usize), String> {
+    let Timed { pool, rays, occlusion } = *timed;
+    let mut out = Out::new(rays.len(), occlusion);
+    run_passes(pool, e, rays, occlusion, 1, &mut out);
+    let t1 = run_passes(pool, e, rays, occlusion, 1, &mut out);
+    let mut passes = ((args.min_time * 1.1 / t1.max(1e-6)).ceil() as usize).max(1);
+    let reps = args.reps.max(1);
+    let mut mr = vec![0.0; reps];
+    let mut tmin = f64::MAX;
+    for _attempt in 0..4 {
+        tmin = f64::MAX;
+        for m in mr.iter_mut() {
+            let s = run_passes(pool, e, rays, occlusion, passes, &mut out);
+            tmin = tmin.min(s);
+            *m = (rays.len() * passes) as f64 / s * 1e-6;
         }
-        let (lo, hi) = mr.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-        let med = median(&mut mr);
-        let c = checksum(&out, occlusion);
-        let mut extra = String::new();
-        if let Some(p) = published {
-            let d_hits = c.hits as i64 - p.hits as i64;
-            extra += &format!(" ref_hits={} d_hits={d_hits}", p.hits);
-            if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
-                extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
-            }
+        if tmin >= args.min_time {
+            break;
         }
-        if let Some(dir) = &args.dump {
-            write_dump(dir, name, set, rays, &out, occlusion)?;
-        }
-        if let Some((m, dt)) = refs.and_then(|r| compare(&out, r)) {
-            extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");
-        }
-        println!(
-            "RESULT scene={name} engine={} set={set} threads={nt} rays={} passes={passes} min_timing_s={tmin:.3} \
-             mrays_median={med:.3} mrays_min={lo:.3} mrays_max={hi:.3} hits={} sum_t={:.6} sum_prim={}{extra}",
-            args.engine,
-            rays.len(),
-            c.hits,
-            c.sum_t,
-            c.sum_prim
-        );
-        Ok((out, passes))
+        passes = (passes as f64 * args.min_time * 1.1 / tmin).ceil() as usize;
     }
+    let (lo, hi) = mr.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let med = median(&mut mr);
+    let c = checksum(&out, occlusion);
+    let mut extra = String::new();
+    if let Some(p) = published {
+        let d_hits = c.hits as i64 - p.hits as i64;
+        extra += &format!(" ref_hits={} d_hits={d_hits}", p.hits);
+        if let (Some(st), Some(sp)) = (p.sum_t, p.sum_prim) {
+            extra += &format!(" ref_sum_t={st:.6} sum_t_rel={:.3e} ref_sum_prim={sp}", (c.sum_t - st) / st);
+        }
+    }
+    if let Some(dir) = &args.dump {
+        write_dump(dir, name, set, rays, &out, occlusion)?;
+    }
+    if let Some((m, dt)) = refs.and_then(|r| compare(&out, r)) {
+        extra += &format!(" mismatch_vs_embree={m} max_dt_vs_embree={dt:.3e}");
+    }
+    println!(
+        "RESULT scene={name} engine={} set={set} threads={nt} rays={} passes={passes} min_timing_s={tmin:.3} \
+         mrays_median={med:.3} mrays_min={lo:.3} mrays_max={hi:.3} hits={} sum_t={:.6} sum_prim={}{extra}",
+        args.engine,
+        rays.len(),
+        c.hits,
+        c.sum_t,
+        c.sum_prim
+    );
+    Ok((out, passes))
+}
 
-    /// `--vs`: alternating timings of the same passes against engine `b` (the machine's drift
-    /// hits both alike), as a `VS` record.
-    fn versus(&self, args: &Args, e: &dyn Engine, out: &mut Out, b: &dyn Engine, b_name: &str, passes: usize) {
-        let (rays, occlusion) = (self.rays, self.occlusion);
-        let mut out_b = Out::new(rays.len(), occlusion);
-        run_passes(self.pool, b, rays, occlusion, 1, &mut out_b);
-        let (mut ma, mut mb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-        let reps = args.reps.max(1);
-        for _ in 0..reps {
-            let ta = run_passes(self.pool, e, rays, occlusion, passes, out);
-            let tb = run_passes(self.pool, b, rays, occlusion, passes, &mut out_b);
-            ma.push((rays.len() * passes) as f64 / ta * 1e-6);
-            mb.push((rays.len() * passes) as f64 / tb * 1e-6);
-            ratio.push(ta / tb);
-        }
-        let same = checksum(out, occlusion) == checksum(&out_b, occlusion);
-        let (rlo, rhi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-        println!(
-            "VS scene={} set={} threads={} a={} b={b_name} pairs={reps} a_mrays_median={:.3} \
-             b_mrays_median={:.3} ratio_median={:.3} ratio_min={rlo:.3} ratio_max={rhi:.3} same_checksum={same}",
-            self.name,
-            self.set,
-            self.threads,
-            args.engine,
-            median(&mut ma),
-            median(&mut mb),
-            median(&mut ratio),
-        );
+/// `--vs`: alternating timings of the same passes with the second engine (the machine's drift
+/// hits both alike); prints `VS`.
+fn time_pairs(
+    args: &Args,
+    timed: &Timed,
+    (e, b, b_name): (&dyn Engine, &dyn Engine, &str),
+    out: &mut Out,
+    passes: usize,
+    (name, set, nt): (&str, &str, usize),
+) {
+    let Timed { pool, rays, occlusion } = *timed;
+    let reps = args.reps.max(1);
+    // Alternating timings of the same passes: the machine's drift hits both alike.
+    let mut out_b = Out::new(rays.len(), occlusion);
+    run_passes(pool, b, rays, occlusion, 1, &mut out_b);
+    let (mut ma, mut mb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let ta = run_passes(pool, e, rays, occlusion, passes, out);
+        let tb = run_passes(pool, b, rays, occlusion, passes, &mut out_b);
+        ma.push((rays.len() * passes) as f64 / ta * 1e-6);
+        mb.push((rays.len() * passes) as f64 / tb * 1e-6);
+        ratio.push(ta / tb);
     }
+    let (c, cb) = (checksum(out, occlusion), checksum(&out_b, occlusion));
+    let (rlo, rhi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    println!(
+        "VS scene={name} set={set} threads={nt} a={} b={b_name} pairs={reps} a_mrays_median={:.3} \
+         b_mrays_median={:.3} ratio_median={:.3} ratio_min={rlo:.3} ratio_max={rhi:.3} same_checksum={}",
+        args.engine,
+        median(&mut ma),
+        median(&mut mb),
+        median(&mut ratio),
+        c == cb
+    );
 }

@@ -1,22 +1,22 @@
-//! The engines `examples/embree_anchor_rays.rs` times on the anchor's rays: the scalar BVH,
-//! the packet BVH (packets of 8, or one ray at a time), the packet BVH on rays sorted into
-//! Morton order, and the anchor's scene arrays read in place as octoray's primitives.
+//! The engines `embree_anchor_rays` can time (the pluggable traced function), and the anchor's
+//! scene arrays read in place as octoray's primitives.
 
+use super::Args;
 use super::embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
+use octoray::accel::bvh8::stream::StreamRays;
+use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
+use octoray::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
 use octoray::geometry::vec3x8::Vec3x8;
 use octoray::geometry::{HitPacket, Ray, RayPacket};
 use octoray::kernels::TriangleTest;
 use wide::f32x8;
 
-/// Rays per work item (the anchor's `--chunk` default).
-pub const CHUNK: usize = 4096;
 /// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
 pub const MISS: u32 = u32::MAX;
 
-/// One tracing engine. Both calls get a chunk of at most [`CHUNK`] consecutive rays (the
+/// One tracing engine. Both calls get a chunk of at most 4096 consecutive rays (the
 /// chunk starts at a multiple of 8 in the set; only the set's last chunk may have a length
 /// that is not a multiple of 8) and must fill every output slot: t (+inf on a miss) and
 /// primID ([`MISS`] on a miss), or the occlusion flag (1 = occluded). A hit counts when
@@ -30,13 +30,13 @@ pub trait Engine: Sync + Send {
 }
 
 #[inline]
-pub fn to_ray(r: &SpecRay) -> Ray {
+fn to_ray(r: &SpecRay) -> Ray {
     Ray { origin: Vec3::new(r[0], r[1], r[2]), dir: Vec3::new(r[4], r[5], r[6]), tmin: r[3], tmax: r[7] }
 }
 
 /// `--engine scalar`: one ray at a time through the binary BVH.
-pub struct ScalarEngine<'a> {
-    pub bvh: Bvh<'a>,
+struct ScalarEngine<'a> {
+    bvh: Bvh<'a>,
 }
 
 impl Engine for ScalarEngine<'_> {
@@ -63,9 +63,9 @@ impl Engine for ScalarEngine<'_> {
 /// `--engine packet`: packets of 8 consecutive rays through the packet BVH (hybrid: lanes
 /// finish alone once few stay active); `--engine single`: one ray at a time through the same
 /// packet BVH, each leaf's 8 primitives tested at once.
-pub struct PacketEngine {
-    pub bvh: PacketBvh,
-    pub single: bool,
+struct PacketEngine {
+    bvh: PacketBvh,
+    single: bool,
 }
 
 impl Engine for PacketEngine {
@@ -110,10 +110,65 @@ impl Engine for PacketEngine {
     }
 }
 
+/// `--engine stream`: each chunk traced as one stream through the 8-wide tree
+/// (`PacketBvh::trace_stream`), its rays first copied into columns.
+struct StreamEngine {
+    bvh: PacketBvh,
+}
+
+/// A chunk's ray columns and the stream's hits, kept per thread between chunks.
+type StreamBuffers = (Vec<Vec<f32>>, Vec<Option<octoray::accel::Hit>>);
+
+impl StreamEngine {
+    /// The chunk's columns (ox, oy, oz, tnear, dx, dy, dz, tfar), traced, and the hits to `f`.
+    fn trace(&self, rays: &[SpecRay], any_hit: bool, f: impl FnOnce(&[Option<octoray::accel::Hit>])) {
+        thread_local! {
+            static COLUMNS: std::cell::RefCell<StreamBuffers> =
+                std::cell::RefCell::new((vec![Vec::new(); 8], Vec::new()));
+        }
+        COLUMNS.with_borrow_mut(|(cols, hits)| {
+            for (k, c) in cols.iter_mut().enumerate() {
+                c.clear();
+                c.extend(rays.iter().map(|r| r[k]));
+            }
+            hits.clear();
+            hits.resize(rays.len(), None);
+            let s = StreamRays {
+                origin: [&cols[0], &cols[1], &cols[2]],
+                dir: [&cols[4], &cols[5], &cols[6]],
+                tmin: &cols[3],
+                tmax: &cols[7],
+            };
+            self.bvh.trace_stream(&s, hits, any_hit);
+            f(hits);
+        });
+    }
+}
+
+impl Engine for StreamEngine {
+    fn bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        self.trace(rays, false, |hits| {
+            for ((h, t), p) in hits.iter().zip(t).zip(prim) {
+                (*t, *p) = h.map_or((f32::INFINITY, MISS), |h| (h.t, h.prim));
+            }
+        });
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        self.trace(rays, true, |hits| {
+            for (h, o) in hits.iter().zip(occ) {
+                *o = h.is_some() as u8;
+            }
+        });
+    }
+}
+
 /// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
 /// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
 #[inline]
-pub fn packet_of(rs: &[SpecRay]) -> RayPacket {
+fn packet_of(rs: &[SpecRay]) -> RayPacket {
     let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
         return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
     };
@@ -123,7 +178,7 @@ pub fn packet_of(rs: &[SpecRay]) -> RayPacket {
 
 /// The columns of an 8×8 matrix given by rows.
 #[inline]
-pub fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
+fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
     unsafe {
@@ -159,14 +214,14 @@ pub fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
 /// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,
 /// then by the Morton code of the origin (in the scene's bounds), so that packets of
 /// scattered rays become coherent; the sort and the scatter back are timed with the tracing.
-pub struct SortedEngine {
-    pub inner: PacketEngine,
-    pub lo: Vec3,
-    pub scale: Vec3,
+struct SortedEngine {
+    inner: PacketEngine,
+    lo: Vec3,
+    scale: Vec3,
 }
 
 /// Spreads the low 10 bits of x to every third bit (for 30-bit Morton codes).
-pub fn spread10(mut x: u32) -> u32 {
+fn spread10(mut x: u32) -> u32 {
     x &= 0x3ff;
     x = (x | (x << 16)) & 0x030000ff;
     x = (x | (x << 8)) & 0x0300f00f;
@@ -249,5 +304,70 @@ impl Primitives for AnchorMesh<'_> {
     }
     fn triangle_test(&self) -> TriangleTest {
         self.test
+    }
+}
+
+/// A packet engine's name + "+packed": its leaves packed (LeafLayout::Packed); +quantised: its
+/// nodes quantised (NodeLayout::Quantised); +compact: both (AccelLayout::Compact). Returns the
+/// base name and the layouts.
+fn layout_of(name: &str) -> Result<(&str, LeafLayout, NodeLayout), String> {
+    let mut parts = name.split('+');
+    let base = parts.next().unwrap_or_default();
+    let (mut leaves, mut nodes) = (LeafLayout::Batches, NodeLayout::Exact);
+    for p in parts {
+        match p {
+            "packed" => leaves = LeafLayout::Packed,
+            "quantised" => nodes = NodeLayout::Quantised,
+            "compact" => (leaves, nodes) = (LeafLayout::Packed, NodeLayout::Quantised),
+            _ => return Err(format!("unknown engine option +{p} (+packed, +quantised, +compact)")),
+        }
+    }
+    Ok((base, leaves, nodes))
+}
+
+/// Builds the named engine's acceleration structure over `all` (this call is what `BUILD`
+/// times).
+pub fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dyn Engine + 'a>, String> {
+    let prims = &all.mesh;
+    let (name, leaves, nodes) = layout_of(name)?;
+    let packet_bvh = |config: TraversalConfig| {
+        let max_leaf = args.max_leaf.map_or(BuildOptions::PACKET.max_leaf, |n| n as usize);
+        // The binary tree is kept only where the engine traverses it.
+        let layout = PacketLayout { leaves, nodes, keep_binary: config.packet_tree == PacketTree::Binary };
+        let mut bvh = PacketBvh::build_layout(prims, BuildOptions { max_leaf, ..BuildOptions::PACKET }, layout);
+        let single_ray_threshold = args.single_below.unwrap_or(config.single_ray_threshold);
+        bvh.set_config(TraversalConfig { single_ray_threshold, ..config });
+        bvh
+    };
+    let wide = TraversalConfig::default();
+    match name {
+        "scalar" => Ok(Box::new(ScalarEngine { bvh: Bvh::build(all.set.as_ref().expect("made for scalar engines")) })),
+        "packet" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: false })),
+        "packet-noleafcull" => Ok(Box::new(PacketEngine {
+            bvh: packet_bvh(TraversalConfig { cull_leaves: false, ..wide }),
+            single: false,
+        })),
+        "packet-nofrustum" | "packet-lanes" => {
+            let cull = if name == "packet-lanes" { PacketCull::FrustumThenLanes } else { PacketCull::Lanes };
+            Ok(Box::new(PacketEngine { bvh: packet_bvh(TraversalConfig { cull, ..wide }), single: false }))
+        }
+        "packet-binary" => Ok(Box::new(PacketEngine {
+            bvh: packet_bvh(TraversalConfig { packet_tree: PacketTree::Binary, ..wide }),
+            single: false,
+        })),
+        "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
+        "stream" => Ok(Box::new(StreamEngine { bvh: packet_bvh(wide) })),
+        "sorted" => {
+            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
+            let ext = bounds.extent().max(Vec3::splat(1e-6));
+            Ok(Box::new(SortedEngine {
+                inner: PacketEngine { bvh: packet_bvh(wide), single: false },
+                lo: bounds.min,
+                scale: Vec3::splat(1023.0) / ext,
+            }))
+        }
+        _ => Err(format!(
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, stream, sorted; each but scalar also +packed, +quantised or +compact)"
+        )),
     }
 }

@@ -2,7 +2,9 @@
 
 mod diff;
 mod info;
+mod merge;
 mod render;
+mod signals;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -18,8 +20,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene (.toml or .nff) to an image (.png, .pfm or .exr).
+    /// Render a scene (.toml or .nff) to an image (.png, .pfm or .exr), or a share of it to a
+    /// partial file (.partial) for `merge`.
     Render(render::RenderArgs),
+    /// Put the partial files of a frame's jobs together: the image one render makes, byte for
+    /// byte (or, with --partial, a bigger part).
+    Merge(merge::MergeArgs),
     /// Describe a scene: primitives, lights, materials, bounds, effects.
     Info { scene: PathBuf },
     /// Compare two images: mean and max difference, PSNR, differing pixels.
@@ -30,9 +36,11 @@ enum Command {
 }
 
 pub fn main() -> ExitCode {
+    signals::install();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Info { scene } => info::run(&scene),
         Command::Diff(args) => diff::run(args),
         Command::Sweep(args) => sweep::run(args),

@@ -17,6 +17,15 @@ impl Framebuffer {
     pub fn new(width: u32, height: u32) -> Self {
         Framebuffer { width, height, pixels: bytemuck::zeroed_vec(width as usize * height as usize) }
     }
+    /// [`Self::new`], or an error saying how much memory the image needs.
+    pub fn try_new(width: u32, height: u32) -> crate::Result<Self> {
+        let n = width as usize * height as usize;
+        Ok(Framebuffer {
+            width,
+            height,
+            pixels: crate::memory::try_zeroed_vec(n, &format!("a {width}x{height} image"))?,
+        })
+    }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[y as usize * self.width as usize + x as usize]
@@ -36,8 +45,8 @@ impl Framebuffer {
         out
     }
     /// The pixels as 8-bit RGB, row by row: [`Self::to_u8`] of each channel, 8 channels at a
-    /// time (the scalar loop does not vectorise; as an iterator chain with no size hint it
-    /// took 5–6 ms of the 800×600 PNG write).
+    /// time (the scalar loop does not vectorise, and an iterator chain with no size hint was a
+    /// visible part of the PNG write: docs/perf-log.md, tenth pass).
     pub fn to_rgb8(&self) -> Vec<u8> {
         let channels: &[f32] = bytemuck::cast_slice(&self.pixels);
         let mut bytes = vec![0u8; channels.len()];
@@ -72,7 +81,11 @@ impl Framebuffer {
 /// contribution is rounded to 2⁻⁴⁰ ≈ 9·10⁻¹³, far below f32's resolution near 1; values up to
 /// 2²³ per pixel are exact, larger ones saturate.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[repr(transparent)]
 pub struct PixelSum([i64; 3]);
+
+// SAFETY: a PixelSum is three i64s, and all-zero bits are the empty sum.
+unsafe impl bytemuck::Zeroable for PixelSum {}
 
 const FIXED_ONE: f64 = (1u64 << 40) as f64;
 
@@ -81,8 +94,8 @@ const FIXED_MAX: f64 = 9_223_372_036_854_774_784.0;
 
 /// x (finite: shading drops non-finite contributions) rounded to the nearest integer, ties to
 /// even, clamped to i64's range. On x86-64 one `cvtsd2si` (which rounds to nearest even under
-/// the default MXCSR) after the clamp: Rust's saturating `as` with `round()` cost ~9% of a
-/// render with 9 point lights (one add per shadow ray).
+/// the default MXCSR) after the clamp: Rust's saturating `as` with `round()` is several
+/// instructions and a branch on every shadow ray's add (docs/perf-log.md, 2026-12-16).
 #[inline]
 fn to_fixed(x: f64) -> i64 {
     debug_assert!(x.is_finite());
@@ -148,6 +161,22 @@ impl PixelSum {
         for (s, v) in self.0.iter_mut().zip(f) {
             *s = s.saturating_add(v);
         }
+    }
+    /// A sum from its fixed-point channels (2⁻⁴⁰ units), as a partial file stores them.
+    #[inline]
+    pub fn from_fixed(f: [i64; 3]) -> Self {
+        PixelSum(f)
+    }
+    /// The fixed-point channels (2⁻⁴⁰ units).
+    #[inline]
+    pub fn fixed(&self) -> [i64; 3] {
+        self.0
+    }
+    /// Adds another pixel's sum (the merge of partial renders): the same saturating integer
+    /// addition as [`Self::add_fixed`], so a pixel summed in parts equals the pixel summed whole.
+    #[inline]
+    pub fn add_sum(&mut self, o: PixelSum) {
+        self.add_fixed(o.0);
     }
     #[inline]
     pub fn value(&self) -> Vec3 {

@@ -5,13 +5,16 @@
 
 pub mod camera;
 pub mod effects;
+pub mod input;
 pub mod light;
+pub mod limits;
 pub mod material;
 pub mod shape;
 pub mod texture;
 
 pub use camera::{Camera, CameraFrame};
 pub use effects::Effects;
+pub use input::{Digest, InputFile};
 pub use light::Light;
 pub use material::{Gloss, Material};
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
@@ -81,9 +84,17 @@ pub struct Scene {
     pub vertices: VertexPool,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
+    /// Every file the loader read (scene, meshes, MTL, textures), each once, in the order
+    /// first used: a render's fingerprint (docs/distributed.md). Empty for a scene built in code.
+    pub inputs: Vec<InputFile>,
 }
 
 impl Scene {
+    /// The paths of [`Scene::inputs`] (no output may replace one of them).
+    pub fn input_paths(&self) -> Vec<PathBuf> {
+        self.inputs.iter().map(|f| f.path.clone()).collect()
+    }
+
     pub fn effects(&self) -> Effects {
         Effects::of(self)
     }
@@ -140,6 +151,15 @@ impl Scene {
     }
 }
 
+/// Whether a triangle has an area (a finite, nonzero one): the builder skips the others.
+fn has_area(v: &VertexPool, t: &Triangle) -> bool {
+    let [a, b, c] = v.corners(t);
+    let area2 = (b - a).cross(c - a).length_squared();
+    // An overflowing square (edges beyond ~1e10) is a large area, not none; NaN (from
+    // non-finite corners) is none.
+    area2 > 0.0
+}
+
 /// Collects a scene from any format: parsers add materials, lights and primitives, and the
 /// builder checks what every format shares (zero-area triangles are skipped and counted).
 #[derive(Debug)]
@@ -150,9 +170,10 @@ pub struct SceneBuilder {
 
 impl SceneBuilder {
     pub fn new(source: impl Into<PathBuf>, camera: Camera) -> Self {
+        let source = source.into();
         SceneBuilder {
             scene: Scene {
-                source: source.into(),
+                source,
                 camera,
                 settings: RenderSettings::default(),
                 background: Vec3::ZERO,
@@ -164,6 +185,7 @@ impl SceneBuilder {
                 triangles: Vec::new(),
                 vertices: VertexPool::default(),
                 warnings: Vec::new(),
+                inputs: Vec::new(),
             },
             zero_area: 0,
         }
@@ -207,14 +229,34 @@ impl SceneBuilder {
     /// (including one with repeated or collinear corners) is skipped and counted. Returns
     /// whether it was kept.
     pub fn add_triangle(&mut self, t: Triangle) -> bool {
-        let [a, b, c] = self.scene.vertices.corners(&t);
-        let area2 = (b - a).cross(c - a).length_squared();
-        if area2 <= 0.0 || !area2.is_finite() {
+        if !has_area(&self.scene.vertices, &t) {
             self.zero_area += 1;
             return false;
         }
         self.scene.triangles.push(t);
         true
+    }
+
+    /// [`add_triangle`](Self::add_triangle) for many triangles, checked in parallel (mesh
+    /// files); the kept ones are appended in order.
+    pub fn add_triangles(&mut self, tris: impl rayon::iter::IndexedParallelIterator<Item = Triangle>) {
+        use rayon::iter::{IntoParallelRefIterator, ParallelExtend, ParallelIterator};
+        let (vertices, triangles) = (&self.scene.vertices, &mut self.scene.triangles);
+        let before = triangles.len();
+        // Written in place, then the (rare) zero-area ones squeezed out.
+        triangles.par_extend(tris);
+        let zero = triangles[before..].par_iter().filter(|t| !has_area(vertices, t)).count();
+        if zero > 0 {
+            let mut kept = before;
+            for i in before..triangles.len() {
+                if has_area(vertices, &triangles[i]) {
+                    triangles[kept] = triangles[i];
+                    kept += 1;
+                }
+            }
+            triangles.truncate(kept);
+        }
+        self.zero_area += zero;
     }
 
     /// Adds a triangle from its corners alone (no normals or UVs).
@@ -223,11 +265,41 @@ impl SceneBuilder {
         self.add_triangle(Triangle { p: i, n: [NO_INDEX; 3], uv: [NO_INDEX; 3], material })
     }
 
+    /// Records a file the scene was read from (once: a file used again is not added again).
+    pub fn add_input(&mut self, f: InputFile) {
+        if !self.scene.inputs.iter().any(|g| g.path == f.path) {
+            self.scene.inputs.push(f);
+        }
+    }
+
+    /// A warning naming the first value beyond [`limits::MAX_COORDINATE`] (the loaders report
+    /// them as errors; this catches what reached the scene another way).
+    fn beyond_bounds(&self) -> Option<String> {
+        let s = &self.scene;
+        let c = &s.camera;
+        let camera = [("the eye", c.eye), ("look_at", c.look_at), ("up", c.up)];
+        let lights = s.lights.iter().map(|l| ("a light", l.position()));
+        let spheres = s.spheres.iter().flat_map(|sp| [("a sphere", sp.center), ("a sphere", Vec3::splat(sp.radius))]);
+        let vertices = s.vertices.positions.iter().map(|&p| ("a vertex", p));
+        let (what, p) = camera
+            .into_iter()
+            .chain(lights)
+            .chain(spheres)
+            .chain(vertices)
+            .find(|(_, p)| limits::point_error("", *p).is_some())?;
+        let (i, _) = limits::point_error("", p)?;
+        let msg = limits::coordinate_error(format_args!("{what} ({}, {}, {})", p.x, p.y, p.z), p[i])?;
+        Some(format!("{msg}; it may not render"))
+    }
+
     pub fn warn(&mut self, w: impl Into<String>) {
         self.scene.warnings.push(w.into());
     }
 
     pub fn finish(mut self) -> Scene {
+        if let Some(w) = self.beyond_bounds() {
+            self.scene.warnings.push(w);
+        }
         if self.zero_area > 0 {
             let n = self.zero_area;
             let what = if n == 1 { "triangle" } else { "triangles" };

@@ -5,3 +5,4 @@ mod api;
 mod bvh;
 mod embree_spec;
 mod memory;
+mod stream;

@@ -1,4 +1,9 @@
 //! The `octoray` command end to end: render, info, diff, sweep and `--target-psnr`.
 
 mod commands;
+mod hostile_input;
+mod merge;
+mod merge_errors;
+mod output_safety;
+mod pictures;
 mod sweep;

@@ -5,10 +5,14 @@
 mod big_scene;
 mod effects;
 mod engine_equality;
+mod jobs;
+mod lights8;
 mod no_nan;
 mod optics;
 mod render_invariants;
 mod sampling;
 mod scenes;
+mod secondaries8;
 mod shading;
 mod stability;
+mod stages8;

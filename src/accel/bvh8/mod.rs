@@ -15,6 +15,7 @@ pub(crate) mod coherent8;
 pub(crate) mod frustum;
 pub(crate) mod node;
 pub(crate) mod quantised;
+pub mod stream;
 mod traversal1;
 pub(crate) mod traversal8;
 

@@ -69,9 +69,13 @@ pub(super) fn textures(
                     ));
                 }
             };
+            let full = cx.dir.join(&file);
             let tex = files
-                .texels(&cx.dir.join(&file))
-                .map(|t| t.into_texture(&name, mode))
+                .texels(&full)
+                .map(|t| {
+                    b.add_input(t.source.clone());
+                    t.into_texture(&name, mode)
+                })
                 .map_err(|e| file_f.err(cx, format!("cannot load texture file `{file}`: {e}")))?;
             textures.insert(name, b.add_texture(tex));
         }

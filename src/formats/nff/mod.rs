@@ -10,10 +10,13 @@
 
 use crate::{
     Error, Result,
-    scene::{Camera, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle},
+    scene::{Camera, InputFile, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
 };
 use glam::Vec3;
 use std::path::Path;
+use tokens::{Line, RawLine, Tok, tokenize};
+
+mod tokens;
 
 /// Segments around the axis of a tessellated `c` cone or cylinder (2 triangles each for a
 /// frustum, 1 for a cone whose apex or base radius is 0).
@@ -36,76 +39,9 @@ pub fn load(path: &Path) -> Result<Scene> {
 
 /// Parses NFF text; `path` names the file in messages and becomes `Scene::source`.
 pub fn parse(src: &str, path: &Path) -> Result<Scene> {
-    Parser::new(src, path).run()
-}
-
-#[derive(Clone, Copy)]
-struct Tok<'a> {
-    text: &'a str,
-    /// 1-based column in characters.
-    col: usize,
-}
-
-struct Line<'a> {
-    /// 1-based line number.
-    no: usize,
-    toks: Vec<Tok<'a>>,
-}
-
-impl<'a> Line<'a> {
-    fn key(&self) -> Tok<'a> {
-        self.toks[0]
-    }
-    fn args(&self) -> &[Tok<'a>] {
-        &self.toks[1..]
-    }
-}
-
-fn tokenize(line: &str) -> Vec<Tok<'_>> {
-    if line.is_ascii() { tokenize_ascii(line) } else { tokenize_chars(line) }
-}
-
-/// Words split at `char::is_whitespace`, columns counted in characters.
-fn tokenize_chars(line: &str) -> Vec<Tok<'_>> {
-    let mut toks = Vec::new();
-    let mut start: Option<(usize, usize)> = None; // (byte offset, column)
-    let mut col = 0;
-    for (i, ch) in line.char_indices() {
-        col += 1;
-        if ch.is_whitespace() {
-            if let Some((s, c)) = start.take() {
-                toks.push(Tok { text: &line[s..i], col: c });
-            }
-        } else if start.is_none() {
-            start = Some((i, col));
-        }
-    }
-    if let Some((s, c)) = start {
-        toks.push(Tok { text: &line[s..], col: c });
-    }
-    toks
-}
-
-/// [`tokenize`] for an ASCII line, byte by byte: a column is its byte offset + 1, and the
-/// separators are the ASCII characters that `char::is_whitespace` accepts (vertical tab
-/// included, which `u8::is_ascii_whitespace` leaves out).
-fn tokenize_ascii(line: &str) -> Vec<Tok<'_>> {
-    let bytes = line.as_bytes();
-    let space = |b: u8| matches!(b, b' ' | b'\t' | b'\n' | b'\x0B' | b'\x0C' | b'\r');
-    let mut toks = Vec::with_capacity(8);
-    let mut i = 0;
-    while i < bytes.len() {
-        if space(bytes[i]) {
-            i += 1;
-            continue;
-        }
-        let s = i;
-        while i < bytes.len() && !space(bytes[i]) {
-            i += 1;
-        }
-        toks.push(Tok { text: &line[s..i], col: s + 1 });
-    }
-    toks
+    let mut parser = Parser::new(src, path);
+    parser.builder.add_input(InputFile::of(path, src.as_bytes()));
+    parser.run()
 }
 
 fn plural(n: usize, one: &str, many: &str) -> String {
@@ -114,8 +50,9 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 struct Parser<'a> {
     path: &'a Path,
+    src: &'a str,
     /// Non-blank, non-comment lines.
-    lines: Vec<Line<'a>>,
+    lines: Vec<RawLine>,
     pos: usize,
     /// Where the end of the file is (for "unexpected end of file").
     eof: (usize, usize),
@@ -128,31 +65,57 @@ struct Parser<'a> {
 
 impl<'a> Parser<'a> {
     fn new(src: &'a str, path: &'a Path) -> Self {
-        let mut lines = Vec::new();
+        // Sized once (an upper bound: blank and comment lines are not kept).
+        let mut lines = Vec::with_capacity(src.bytes().filter(|&b| b == b'\n').count() + 1);
         let mut count = 0;
+        // Lights and spheres are counted as the lines are found, and their vectors sized once.
+        let (mut lights, mut spheres) = (0, 0);
         for (i, l) in src.split('\n').enumerate() {
             count = i + 1;
-            let toks = tokenize(l);
-            if toks.is_empty() || toks[0].text.starts_with('#') {
+            // What `tokenize` splits at (char::is_whitespace) is what trim_start trims.
+            let first = l.trim_start();
+            if first.is_empty() || first.starts_with('#') {
                 continue;
             }
-            lines.push(Line { no: i + 1, toks });
+            let key = first.split_whitespace().next();
+            (lights, spheres) = (lights + (key == Some("l")) as usize, spheres + (key == Some("s")) as usize);
+            let start = l.as_ptr() as usize - src.as_ptr() as usize;
+            lines.push(RawLine { no: (i + 1) as u32, start: start as u32, len: l.len() as u32 });
         }
         let last = src.rsplit('\n').next().unwrap_or("");
         let eof = (count.max(1), last.chars().count() + 1);
         let placeholder =
             Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        let mut builder = SceneBuilder::new(path, placeholder);
+        builder.scene_mut().lights.reserve(lights);
+        builder.scene_mut().spheres.reserve(spheres);
         Parser {
             path,
+            src,
             lines,
             pos: 0,
             eof,
-            builder: SceneBuilder::new(path, placeholder),
+            builder,
             camera: None,
             background: Vec3::ZERO,
             current: None,
             nff_materials: 0,
         }
+    }
+
+    /// Line `i` of [`Self::lines`], tokenised.
+    fn line(&self, i: usize) -> Line<'a> {
+        Line { no: self.lines[i].no as usize, toks: tokenize(self.text(i)) }
+    }
+
+    fn text(&self, i: usize) -> &'a str {
+        let l = &self.lines[i];
+        &self.src[l.start as usize..(l.start + l.len) as usize]
+    }
+
+    /// The first word of line `i`.
+    fn first_word(&self, i: usize) -> &'a str {
+        self.text(i).split_whitespace().next().unwrap_or("")
     }
 
     fn err(&self, line: usize, col: usize, msg: impl Into<String>) -> Error {
@@ -207,6 +170,17 @@ impl<'a> Parser<'a> {
         Ok(v)
     }
 
+    /// Checks that the first `names.len()` values (read from `toks`) are within
+    /// [`MAX_COORDINATE`](crate::scene::limits::MAX_COORDINATE).
+    fn bounded(&self, line: usize, toks: &[Tok<'_>], v: &[f32], who: &str, names: &[&str]) -> Result<()> {
+        for i in 0..names.len() {
+            if let Some(msg) = limits::coordinate_error(format_args!("{who} {}", names[i]), v[i]) {
+                return Err(self.err(line, toks[i].col, msg));
+            }
+        }
+        Ok(())
+    }
+
     fn vec3(v: &[f32]) -> Vec3 {
         Vec3::new(v[0], v[1], v[2])
     }
@@ -231,7 +205,7 @@ impl<'a> Parser<'a> {
 
     fn run(mut self) -> Result<Scene> {
         while let Some(i) = self.next_line() {
-            let line = &self.lines[i];
+            let line = &self.line(i);
             let (no, key) = (line.no, line.key());
             match key.text {
                 "v" => self.view(i)?,
@@ -247,6 +221,7 @@ impl<'a> Parser<'a> {
                     let args = line.args();
                     self.count(no, key.col, args, 4, "`s`", "x y z radius")?;
                     let v = self.nums::<4>(no, args, "`s`", &["x", "y", "z", "radius"])?;
+                    self.bounded(no, args, &v, "`s`", &["x", "y", "z", "radius"])?;
                     if v[3] <= 0.0 {
                         return Err(self.err(
                             no,
@@ -296,11 +271,12 @@ impl<'a> Parser<'a> {
 
     /// `v` followed by from/at/up/angle/[hither]/resolution lines, in any order.
     fn view(&mut self, i: usize) -> Result<()> {
-        let (vno, vkey) = (self.lines[i].no, self.lines[i].key());
+        let vline = self.line(i);
+        let (vno, vkey) = (vline.no, vline.key());
         if let Some((first, _)) = &self.camera {
             return Err(self.err(vno, vkey.col, format!("a second `v` view block (the first is at line {first})")));
         }
-        if let Some(t) = self.lines[i].args().first() {
+        if let Some(t) = vline.args().first() {
             return Err(self.err(
                 vno,
                 t.col,
@@ -314,8 +290,8 @@ impl<'a> Parser<'a> {
         let mut angle = None;
         let mut hither = None;
         let mut res = None;
-        while self.pos < self.lines.len() && VIEW_KEYS.contains(&self.lines[self.pos].key().text) {
-            let line = &self.lines[self.pos];
+        while self.pos < self.lines.len() && VIEW_KEYS.contains(&self.first_word(self.pos)) {
+            let line = &self.line(self.pos);
             self.pos += 1;
             let (no, key, args) = (line.no, line.key(), line.args());
             let seen = match key.text {
@@ -333,7 +309,9 @@ impl<'a> Parser<'a> {
             match key.text {
                 "from" | "at" | "up" => {
                     self.count(no, key.col, args, 3, &who, "x y z")?;
-                    let v = Self::vec3(&self.nums::<3>(no, args, &who, &["x", "y", "z"])?);
+                    let v = self.nums::<3>(no, args, &who, &["x", "y", "z"])?;
+                    self.bounded(no, args, &v, &who, &["x", "y", "z"])?;
+                    let v = Self::vec3(&v);
                     let slot = match key.text {
                         "from" => &mut from,
                         "at" => &mut at,
@@ -415,7 +393,7 @@ impl<'a> Parser<'a> {
 
     /// `l x y z [r g b]`; colours are scaled by 1/sqrt(#lights) at the end.
     fn light(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         if args.len() != 3 && args.len() != 6 {
             let col = if args.len() > 6 {
@@ -428,6 +406,7 @@ impl<'a> Parser<'a> {
             return Err(self.err(no, col, format!("`l` expects 3 or 6 numbers (x y z [r g b]), found {}", args.len())));
         }
         let v = self.nums::<6>(no, args, "`l`", &["x", "y", "z", "red", "green", "blue"])?;
+        self.bounded(no, args, &v, "`l`", &["x", "y", "z"])?;
         let color = if args.len() == 6 { Vec3::new(v[3], v[4], v[5]) } else { Vec3::ONE };
         if color.min_element() < 0.0 {
             let k = 3 + v[3..].iter().position(|c| *c < 0.0).unwrap_or(0);
@@ -439,7 +418,7 @@ impl<'a> Parser<'a> {
 
     /// `f r g b Kd Ks Shine T ior`.
     fn fill(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         self.count(no, key.col, args, 8, "`f`", "r g b Kd Ks Shine T ior")?;
         let v = self.nums::<8>(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
@@ -491,17 +470,21 @@ impl<'a> Parser<'a> {
                     j
                 )));
             };
-            let line = &self.lines[i];
+            let line = &self.line(i);
             let item = format!("{who} line {} of {n}", j + 1);
             self.count(line.no, line.toks[0].col, &line.toks, names.len(), &item, desc)?;
-            rows.push(self.nums::<6>(line.no, &line.toks, &item, names)?);
+            let row = self.nums::<6>(line.no, &line.toks, &item, names)?;
+            // Positions and radii; a `pp` normal (nx ny nz) is only a direction.
+            let lengths = names.iter().take_while(|n| !n.starts_with('n')).count();
+            self.bounded(line.no, &line.toks, &row, &item, &names[..lengths])?;
+            rows.push(row);
         }
         Ok(rows)
     }
 
     /// `p n` or `pp n` followed by n vertex lines; fan-triangulated.
     fn polygon(&mut self, i: usize, patch: bool) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         let who = if patch { "`pp`" } else { "`p`" };
         if args.len() != 1 {
@@ -523,8 +506,11 @@ impl<'a> Parser<'a> {
         let nrm: Vec<u32> = if patch {
             let mut out = Vec::with_capacity(n);
             for (j, r) in rows.iter().enumerate() {
-                let Some(v) = Vec3::new(r[3], r[4], r[5]).try_normalize() else {
-                    let l = &self.lines[i + 1 + j];
+                let n = Vec3::new(r[3], r[4], r[5]);
+                // A normal too long or too short to square still has its direction.
+                let Some(v) = n.try_normalize().or_else(|| Some(limits::unit_or_zero(n)).filter(|u| *u != Vec3::ZERO))
+                else {
+                    let l = &self.line(i + 1 + j);
                     return Err(self.err(l.no, l.toks[3].col, "`pp` vertex normal is zero"));
                 };
                 out.push(self.builder.add_normal(v));
@@ -543,7 +529,7 @@ impl<'a> Parser<'a> {
     /// `c` followed by `base.x base.y base.z base_radius` and `apex.x apex.y apex.z apex_radius`:
     /// an open frustum tessellated into [`CONE_SEGMENTS`] segments with smooth normals.
     fn cone(&mut self, i: usize) -> Result<()> {
-        let line = &self.lines[i];
+        let line = &self.line(i);
         let (no, key, args) = (line.no, line.key(), line.args());
         if let Some(t) = args.first() {
             return Err(self.err(no, t.col, "`c` takes no values: base and apex go on the next two lines"));
@@ -604,37 +590,5 @@ impl<'a> Parser<'a> {
             }
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn words(t: &[Tok<'_>]) -> Vec<(String, usize)> {
-        t.iter().map(|t| (t.text.to_string(), t.col)).collect()
-    }
-
-    #[test]
-    fn ascii_tokenizer_splits_as_the_char_tokenizer() {
-        // Every ASCII separator char::is_whitespace knows (\x0B and \x0C too), runs of them,
-        // leading and trailing ones, and bytes next to them that are not separators.
-        let alphabet = [b' ', b'\t', b'\n', b'\x0B', b'\x0C', b'\r', b'\x1F', b'\x00', b'a', b'1', b'.', b'-', b'#'];
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        for _ in 0..20_000 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let len = (state >> 58) as usize;
-            let mut bits = state;
-            let line: String = (0..len)
-                .map(|_| {
-                    bits = bits.rotate_left(7).wrapping_mul(0x2545_F491_4F6C_DD1D);
-                    alphabet[(bits >> 60) as usize % alphabet.len()] as char
-                })
-                .collect();
-            assert_eq!(words(&tokenize_ascii(&line)), words(&tokenize_chars(&line)), "line {line:?}");
-        }
-        // A non-ASCII line takes the char path: columns in characters, U+00A0 and U+2003 separate.
-        let t = tokenize("s\u{a0}1 \u{e9}2\u{2003}3");
-        assert_eq!(words(&t), [("s", 1), ("1", 3), ("\u{e9}2", 5), ("3", 8)].map(|(w, c)| (w.to_string(), c)));
     }
 }
