@@ -110,7 +110,7 @@ pub(super) fn build_leaves<P: Primitives>(prims: &P, nodes: &mut [BvhNode], orde
 }
 
 /// Packs the triangle leaves `tri_leaves` (whose triangles `triangles` gives) into `packed`, in
-/// order, followed by the spare words unpacking reads past the last leaf; returns each leaf's
+/// order, followed (where there is one) by the spare words unpacking reads past the last leaf; returns each leaf's
 /// word offset. Two parallel passes: each leaf's size, then each leaf into its own slice.
 fn pack_leaves<F>(tri_leaves: &[u32], triangles: &F, test: TriangleTest, packed: &mut Vec<u32>) -> Vec<u32>
 where
@@ -133,7 +133,8 @@ where
         total <= LEAF_INDEX_LIMIT,
         "{total} words of packed leaves: more than a leaf reference addresses (use LeafLayout::Batches)"
     );
-    *packed = vec![0u32; total + PAD];
+    // No leaf, no spare words: the leaves of an empty scene stay empty.
+    *packed = if total == 0 { Vec::new() } else { vec![0u32; total + PAD] };
     let mut slices = Vec::with_capacity(sizes.len());
     let mut rest = &mut packed[..total];
     for &s in &sizes {

@@ -6,7 +6,8 @@
 use super::bvh::{aimed, ray, same_hit, sphere, triangle};
 use glam::Vec3;
 use octoray::accel::bvh8::stream::StreamRays;
-use octoray::accel::{PacketBvh, PrimitiveSet};
+use octoray::accel::config::{LeafLayout, NodeLayout, PacketLayout};
+use octoray::accel::{BuildOptions, PacketBvh, PrimitiveSet};
 use octoray::geometry::Ray;
 use octoray::kernels::TriangleTest;
 use octoray::testutil::SceneRng;
@@ -28,9 +29,18 @@ fn columns(rays: &[Ray]) -> [Vec<f32>; 8] {
 }
 
 /// Traces `rays` as one stream, for closest hits and for occlusion, and compares each ray with
-/// its single-ray traversal.
+/// its single-ray traversal, in the fast layout and the compact one (packed leaves, quantised
+/// nodes).
 fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
-    let bvh = PacketBvh::build(prims);
+    let compact = PacketLayout { leaves: LeafLayout::Packed, nodes: NodeLayout::Quantised, keep_binary: false };
+    for layout in [PacketLayout::default(), compact] {
+        check_layout(prims, rays, layout).map_err(|e| format!("{layout:?}: {e}"))?;
+    }
+    Ok(())
+}
+
+fn check_layout(prims: &PrimitiveSet, rays: &[Ray], layout: PacketLayout) -> Result<(), String> {
+    let bvh = PacketBvh::build_layout(prims, BuildOptions::PACKET, layout);
     let c = columns(rays);
     let stream = StreamRays { origin: [&c[0], &c[1], &c[2]], dir: [&c[3], &c[4], &c[5]], tmin: &c[6], tmax: &c[7] };
     let mut hits = vec![None; rays.len()];
