@@ -4,7 +4,7 @@
 #
 # usage: scripts/bench_big_scenes.sh [OUT]        (OUT defaults to ./anchors-out, which git ignores)
 #
-# Makes the lumpy-torus meshes with examples/make_mesh.rs into scenes/bench/generated/ (git
+# Makes the lumpy-torus meshes with examples/make_mesh.rs into benches/big_scenes/generated/ (git
 # ignored; kept for later runs), builds the Embree anchor's embree_bench as
 # scripts/embree_compare.sh does (needs libembree-dev), then per size:
 #   * BVH build time and memory, 1 and 2 build threads: embree_bench --build-only (MEDIUM,
@@ -13,12 +13,13 @@
 #   * Mrays/s on the anchor's ray sets for the mesh (primary, shadow, incoherent; the sphere1m
 #     camera preset), 2 threads: embree_bench rtcIntersect8/rtcOccluded8 and rtcIntersect1,
 #     octoray's packet engine (fast and compact) on the same rays (Embree's shadow rays);
-#   * the whole renderer: octoray render scenes/bench/big_torus_N.toml (load, build, render,
+#   * the whole renderer: octoray render benches/big_scenes/big_torus_N.toml (load, build, render,
 #     Mrays/s, bytes of the structure, peak RSS from /usr/bin/time -v);
 # and prints a markdown table (OUT/big/table.md; the raw logs are beside it).
 #
-# Env knobs: SIZES="1m 10m 30m"  MIN_TIME=0.5  REPS=3  BUILD_REPS=3  FORMAT=obj (the scenes'
-#            mesh format; ply once the PLY loader reads it)  TRACE=1 (0: builds and renders only)
+# Env knobs: SIZES="1m 10m 30m"  MIN_TIME=0.5  REPS=3  BUILD_REPS=3  FORMAT=ply (the rendered
+#            scenes' mesh format: ply or obj; Embree and the anchor harness read the OBJ)
+#            TRACE=1 (0: builds and renders only)
 set -euo pipefail
 
 ROOT=$(git rev-parse --show-toplevel)
@@ -29,14 +30,14 @@ mkdir -p "$OUT_ROOT/embree" "$OUT_ROOT/big"
 OUT_ROOT=$(cd "$OUT_ROOT" && pwd)
 E="$OUT_ROOT/embree"
 B="$OUT_ROOT/big"
-GEN="$ROOT/scenes/bench/generated"
+GEN="$ROOT/benches/big_scenes/generated"
 mkdir -p "$GEN"
 
 SIZES=${SIZES:-"1m 10m 30m"}
 MIN_TIME=${MIN_TIME:-0.5}
 REPS=${REPS:-3}
 BUILD_REPS=${BUILD_REPS:-3}
-FORMAT=${FORMAT:-obj}
+FORMAT=${FORMAT:-ply}
 TRACE=${TRACE:-1}
 
 triangles_of() {
@@ -104,9 +105,9 @@ for s in $SIZES; do
     rm -f "$B/dumps_$s"/*_rays.bin
   fi
   echo "== octoray render, $s" >&2
-  scene="$ROOT/scenes/bench/big_torus_$s.toml"
-  if [ "$FORMAT" != obj ]; then
-    sed "s/torus_$s\.obj/torus_$s.$FORMAT/" "$scene" > "$GEN/big_torus_$s.toml"
+  scene="$ROOT/benches/big_scenes/big_torus_$s.toml"
+  if [ "$FORMAT" != ply ]; then
+    sed "s#generated/torus_$s\.ply#torus_$s.$FORMAT#" "$scene" > "$GEN/big_torus_$s.toml"
     scene="$GEN/big_torus_$s.toml"
   fi
   /usr/bin/time -v "$OCTORAY" render "$scene" -o "$B/render_$s.png" -q --stats "$B/render_$s.json" \
