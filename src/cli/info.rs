@@ -13,9 +13,9 @@ fn v3(v: glam::Vec3) -> String {
     format!("({}, {}, {})", v.x, v.y, v.z)
 }
 
-/// The geometry's sizes, and the packet engine's acceleration structure in each layout, built
-/// here to measure it (its leaves depend on the tree).
-fn print_memory(scene: &Scene) {
+/// The geometry's sizes, and (with `accel`) the packet engine's acceleration structure in each
+/// layout, built here to measure it (its leaves depend on the tree).
+fn print_memory(scene: &Scene, accel: bool) {
     let g = scene.geometry_sizes();
     let mb = |b: usize| b as f64 * 1e-6;
     println!(
@@ -27,6 +27,9 @@ fn print_memory(scene: &Scene) {
         g.spheres,
         mb(g.bytes)
     );
+    if !accel {
+        return;
+    }
     let prims = ScenePrimitives::new(scene, TriangleTest::default());
     for layout in [AccelLayout::Fast, AccelLayout::Compact] {
         let t0 = Instant::now();
@@ -42,7 +45,9 @@ fn print_memory(scene: &Scene) {
     }
 }
 
-pub fn run(path: &Path) -> crate::Result<ExitCode> {
+/// Describes the scene at `path`; with `accel`, also builds its acceleration structure in each
+/// layout and reports their memory.
+pub fn run(path: &Path, accel: bool) -> crate::Result<ExitCode> {
     let scene = load_scene(path)?;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", path.display());
@@ -69,7 +74,7 @@ pub fn run(path: &Path) -> crate::Result<ExitCode> {
     let (lo, hi) = scene.bounds();
     if scene.primitive_count() > 0 {
         println!("bounds      {} .. {}", v3(lo), v3(hi));
-        print_memory(&scene);
+        print_memory(&scene, accel);
     }
     println!("lights      {}", scene.lights.len());
     for l in &scene.lights {

@@ -26,8 +26,14 @@ enum Command {
     /// Put the partial files of a frame's jobs together: the image one render makes, byte for
     /// byte (or, with --partial, a bigger part).
     Merge(merge::MergeArgs),
-    /// Describe a scene: primitives, lights, materials, bounds, effects.
-    Info { scene: PathBuf },
+    /// Describe a scene: primitives, lights, materials, bounds, effects, the geometry's memory
+    /// and the acceleration structure's in each `--accel` layout (built to measure it).
+    Info {
+        scene: PathBuf,
+        /// Only load the scene: no acceleration structure is built or reported.
+        #[arg(long)]
+        no_accel: bool,
+    },
     /// Compare two images: mean and max difference, PSNR, differing pixels.
     Diff(diff::DiffArgs),
     /// Accuracy against time: render at several sample counts of one effect, measure time, rays
@@ -41,7 +47,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),
-        Command::Info { scene } => info::run(&scene),
+        Command::Info { scene, no_accel } => info::run(&scene, !no_accel),
         Command::Diff(args) => diff::run(args),
         Command::Sweep(args) => sweep::run(args),
     };

@@ -1,5 +1,5 @@
 //! Loading a scene takes memory in proportion to the file: a small, stated multiple of its size
-//! (docs/scene-format.md, "Memory"), measured as the peak resident set of `octoray info` on
+//! (docs/scene-format.md, "Memory"), measured as the peak resident set of `octoray info --no-accel` on
 //! large generated TOML and NFF scenes and OBJ, PLY (ASCII and binary) and GLB meshes.
 //!
 //! A binary of its own, and every file written straight to disk: a child's peak as `wait4`
@@ -129,7 +129,7 @@ fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
     g.triangles().flatten().try_for_each(|i| w.write_all(&i.to_le_bytes()))
 }
 
-/// Peak resident bytes of `octoray info PATH`.
+/// Peak resident bytes of `octoray info --no-accel PATH` (loading only).
 #[cfg(target_os = "linux")]
 fn peak_of_info(path: &Path) -> u64 {
     use std::process::{Command, Stdio};
@@ -137,6 +137,7 @@ fn peak_of_info(path: &Path) -> u64 {
     #[allow(clippy::zombie_processes)]
     let child = Command::new(env!("CARGO_BIN_EXE_octoray"))
         .arg("info")
+        .arg("--no-accel")
         .arg(path)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
