@@ -157,6 +157,10 @@ leak_check_files() {
     [[ -e $marker ]] || return 0
     found=$(find / /run /tmp /var/tmp /dev/shm -xdev \( -path /proc -o -path /sys -o -path "$TMP" \) -prune \
         -o -newer "$marker" -print 2>/dev/null | sort -u | grep -vxF -e /tmp -e /run -e /dev/shm || true)
+    # The files this script's own output goes to (a CI log named ci-slurm.log, say) are not leaks.
+    local own
+    own=$(readlink -f /proc/$$/fd/1 /proc/$$/fd/2 2>/dev/null | grep '^/' || true)
+    [[ -z $own ]] || found=$(grep -vxF -f <(printf '%s\n' "$own") <<<"$found" || true)
     leaks=$(grep -E '^/etc(/|$)|[Ss][Ll][Uu][Rr][Mm]|[Mm][Uu][Nn][Gg][Ee]' <<<"$found" | grep -vE "${LEAK_IGNORE:-^$}" || true)
     others=$(grep -vE '^/etc(/|$)|[Ss][Ll][Uu][Rr][Mm]|[Mm][Uu][Nn][Gg][Ee]' <<<"$found" | sed '/^$/d' || true)
     if [[ -n $leaks ]]; then
