@@ -68,6 +68,31 @@ fn render_writes_png_and_stats() {
     }
 }
 
+/// `--accel compact` renders the same image as the default layout in less BVH memory, and says so
+/// in the stats.
+#[test]
+fn accel_flag_picks_the_layout_and_keeps_the_image() {
+    let (dir, _) = setup();
+    let mut bytes = Vec::new();
+    for layout in ["fast", "compact"] {
+        let out = format!("{layout}.pfm");
+        let stats = format!("{layout}.json");
+        let o = octoray(&["render", "ball.nff", "-o", &out, "--stats", &stats, "--accel", layout, "-q"], dir.path());
+        assert!(o.status.success(), "{}", stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join(&stats)).unwrap()).unwrap();
+        assert_eq!(s["bvh"]["layout"], layout);
+        bytes.push(s["bvh"]["bytes"].as_u64().unwrap());
+    }
+    assert_eq!(
+        std::fs::read(dir.path().join("fast.pfm")).unwrap(),
+        std::fs::read(dir.path().join("compact.pfm")).unwrap()
+    );
+    assert!(bytes[1] < bytes[0], "compact takes less: {bytes:?}");
+    let o = octoray(&["render", "ball.nff", "-o", "x.png", "--accel", "small", "-q"], dir.path());
+    assert!(!o.status.success() && stderr(&o).contains("--accel"), "{}", stderr(&o));
+}
+
 #[test]
 fn triangle_test_flag_is_reported_in_the_stats() {
     let (dir, _) = setup();

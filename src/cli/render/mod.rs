@@ -7,7 +7,7 @@ mod report;
 
 pub(crate) use job::is_partial;
 
-use crate::engine::{self, Engine, RenderOptions};
+use crate::engine::{self, AccelLayout, Engine, RenderOptions};
 use crate::film::Region;
 use crate::formats::image_out::write_image;
 use crate::formats::load_scene;
@@ -68,6 +68,11 @@ pub struct RenderArgs {
     /// reference, one ray at a time) or `scalar64` (the reference in double precision).
     #[arg(long, value_enum, default_value_t = EngineArg::Packet)]
     engine: EngineArg,
+    /// Packet engine: the layout of its acceleration structure, `fast` (leaves of ready SoA
+    /// batches, exact 8-wide nodes) or `compact` (leaves storing shared corners once, child
+    /// boxes quantised to bytes: less memory, somewhat slower tracing). Same image either way.
+    #[arg(long, value_enum, default_value_t = AccelArg::Fast)]
+    accel: AccelArg,
     /// Sampling pattern of pixels, sphere lights and gloss: `jittered` (the default), `uniform`
     /// (independent random points) or `regular` (cell centres), for experiments.
     #[arg(long, value_enum)]
@@ -135,6 +140,21 @@ impl PatternArg {
 enum TriangleTestArg {
     Moeller,
     Watertight,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AccelArg {
+    Fast,
+    Compact,
+}
+
+impl AccelArg {
+    fn layout(self) -> AccelLayout {
+        match self {
+            AccelArg::Fast => AccelLayout::Fast,
+            AccelArg::Compact => AccelLayout::Compact,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -208,6 +228,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let opts = RenderOptions {
         threads: a.threads,
         engine: a.engine.engine(),
+        layout: a.accel.layout(),
         triangle_test: a.triangle_test.test(),
         tile_size: a.tile_size,
         queue_capacity: a.queue_capacity as usize,
