@@ -13,7 +13,7 @@
 //! ```
 //!
 //! `--triangles N` must be even: the grid is the pair of divisors U·V = N/2 whose ratio is
-//! closest to the torus's 2.5 : 1 (10^6: 1000 × 500, 10^7: 4000 × 1250, 3·10^7: 6000 × 2500).
+//! closest to the torus's 2.5 : 1 (10^6: 1000 × 500, 10^7: 3125 × 1600, 3·10^7: 6250 × 2400).
 //! Formats: `ply` (binary little-endian: float x, y, z per vertex, `uchar int` index lists) or
 //! `obj` (`v` and `f` lines; every coordinate printed so that it reads back to the same f32).
 

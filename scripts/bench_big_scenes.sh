@@ -13,7 +13,7 @@
 #   * Mrays/s on the anchor's ray sets for the mesh (primary, shadow, incoherent; the sphere1m
 #     camera preset), 2 threads: embree_bench rtcIntersect8/rtcOccluded8 and rtcIntersect1,
 #     octoray's packet engine (fast and compact) on the same rays (Embree's shadow rays);
-#   * the whole renderer: octoray render benches/big_scenes/big_torus_N.toml (load, build, render,
+#   * the whole renderer, both --accel layouts: octoray render benches/big_scenes/big_torus_N.toml (load, build, render,
 #     Mrays/s, bytes of the structure, peak RSS from /usr/bin/time -v);
 # and prints a markdown table (OUT/big/table.md; the raw logs are beside it).
 #
@@ -110,9 +110,13 @@ for s in $SIZES; do
     sed "s#generated/torus_$s\.ply#torus_$s.$FORMAT#" "$scene" > "$GEN/big_torus_$s.toml"
     scene="$GEN/big_torus_$s.toml"
   fi
-  /usr/bin/time -v "$OCTORAY" render "$scene" -o "$B/render_$s.png" -q --stats "$B/render_$s.json" \
-    2> "$B/render_$s.time"
-  echo "RENDER peak_rss_kb=$(grep 'Maximum resident' "$B/render_$s.time" | awk '{print $NF}')" >> "$log"
+  for l in fast compact; do
+    /usr/bin/time -v "$OCTORAY" render "$scene" --accel "$l" --threads 2 -o "$B/render_${s}_$l.pfm" -q \
+      --stats "$B/render_${s}_$l.json" 2> "$B/render_${s}_$l.time"
+    echo "RENDER layout=$l peak_rss_kb=$(grep 'Maximum resident' "$B/render_${s}_$l.time" | awk '{print $NF}')" >> "$log"
+  done
+  cmp -s "$B/render_${s}_fast.pfm" "$B/render_${s}_compact.pfm" || echo "WARNING: $s: the layouts' images differ" >&2
+  rm -f "$B/render_${s}"_*.pfm
 done
 
 # ------------------------------------------------------------------ table
@@ -137,7 +141,7 @@ def mb(b):
 
 print(open(bdir + '/header.txt').read().strip().replace('\n', '  \n'))
 print()
-print('| triangles | build 1T / 2T, s: Embree MEDIUM | octoray fast | octoray compact | bytes/triangle: Embree / Embree COMPACT | octoray fast / compact | peak RSS MB, build only: Embree / octoray fast / compact | octoray render: load / build / render s, Mrays/s, peak RSS MB |')
+print('| triangles | build 1T / 2T, s: Embree MEDIUM | octoray fast | octoray compact | bytes/triangle: Embree / Embree COMPACT | octoray fast / compact | peak RSS MB, build only: Embree / octoray fast / compact | octoray render (fast): load / build / render s, Mrays/s, peak RSS MB |')
 print('|---:|---|---|---|---|---|---|---|')
 for s in sizes:
     recs = records('%s/%s.log' % (bdir, s))
@@ -148,8 +152,8 @@ for s in sizes:
     om = {kv['engine']: kv for who, t, kv in recs if who == 'OCTORAY' and t == 'MEMORY'}
     ers = [kv for who, t, kv in recs if who == 'EMBREE' and 'peak_rss_kb' in kv and kv.get('mode') == 'build-only' and kv.get('scene_flags') is None]
     ors = {kv['engine']: kv for who, t, kv in recs if who == 'OCTORAY' and t == 'RSS' and kv.get('mode') == 'build-only'}
-    rj = json.load(open('%s/render_%s.json' % (bdir, s)))
-    rss = [kv for who, t, kv in recs if who == 'RENDER'][0]
+    rj = json.load(open('%s/render_%s_fast.json' % (bdir, s)))
+    rss = [kv for who, t, kv in recs if who == 'RENDER' and kv.get('layout') == 'fast'][0]
     sec = lambda kv: '%.2f' % (float(kv['median_ms']) / 1e3)
     n = int(emem['default']['prims'])
     print('| %s | %s / %s | %s / %s | %s / %s | %s / %s | %.1f / %.1f | %s / %s / %s | %.2f / %.2f / %.2f, %.2f, %s |' % (
