@@ -41,6 +41,8 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     } else {
         ImageFormat::from_path(&a.output)?;
     }
+    // Merging a tree of parts in place must never overwrite one of them.
+    crate::formats::output::check_output(&a.output, "-o", &a.parts, "the parts being merged")?;
     let (header, sums) = merge::merge(&a.parts, !a.partial)?;
     if a.partial {
         write_partial(&a.output, &header, &sums)?;

@@ -257,3 +257,18 @@ fn merge_names_the_input_file_that_differs() {
     );
     assert!(!d.join("x.png").exists());
 }
+
+#[test]
+fn merge_never_writes_over_one_of_its_parts() {
+    let dir = setup();
+    let d = dir.path();
+    let before = std::fs::read(d.join("a.partial")).unwrap();
+    let o = octoray(&["merge", "a.partial", "b.partial", "--partial", "-o", "a.partial"], d);
+    assert!(!o.status.success(), "merge onto one of its parts succeeded");
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        msg.trim_end().ends_with("one of the parts being merged: refusing (choose another output file)"),
+        "{msg}"
+    );
+    assert_eq!(std::fs::read(d.join("a.partial")).unwrap(), before, "the part was changed");
+}

@@ -30,10 +30,10 @@ pub(super) fn before_render(a: &RenderArgs, scene: &Scene, output: &Path, region
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = region.map_or(w as u64 * h as u64, |r| r.width() as u64 * r.height() as u64);
-    // The framebuffer (12 bytes a pixel), the copy the writer makes, and with
-    // --check-reference the reference engine's image beside the first.
-    let per_pixel =
-        12 + write_bytes_per_pixel(ImageFormat::from_path(output)?) + if a.check_reference { 12 } else { 0 };
+    // The framebuffer (12 bytes a pixel), the copy the writer makes (a partial file's 24 bytes
+    // of sums), and with --check-reference the reference engine's image beside the first.
+    let write = if super::is_partial(output) { 24 } else { write_bytes_per_pixel(ImageFormat::from_path(output)?) };
+    let per_pixel = 12 + write + if a.check_reference { 12 } else { 0 };
     let what = match region {
         Some(r) => format!("a {}x{} region of a {w}x{h} render", r.width(), r.height()),
         None => format!("a {w}x{h} render"),
