@@ -62,6 +62,7 @@ impl Fingerprint {
             ("light_samples", runs(light_samples)),
             ("gloss_samples", runs(scene.materials.iter().map(|m| m.gloss.samples))),
             ("max_depth", s.max_depth.to_string()),
+            ("gloss_budget", s.gloss_budget.to_string()),
             ("cutoff", s.cutoff.to_string()),
             ("seed", s.seed.to_string()),
             ("pattern", s.pattern.name().into()),

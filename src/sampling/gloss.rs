@@ -54,7 +54,24 @@ impl<R: Real<V3 = V>, V: RealVec3<R>> GlossLobe<R, V> {
     /// Sample k of the N×N grid of `pattern` (N > 1), with random numbers `xi`.
     #[inline]
     pub fn direction(&self, pattern: SamplePattern, k: u32, n: u32, xi: (f32, f32)) -> V {
-        let c = pattern.point(k, n, xi) * 2.0 - 1.0;
+        self.direction_at(pattern.point(k, n, xi))
+    }
+
+    /// The direction through point `p` of the unit square ((0.5, 0.5) is r's direction).
+    #[inline]
+    pub fn direction_at(&self, p: glam::Vec2) -> V {
+        let c = p * 2.0 - 1.0;
         (self.r + (self.u * R::from_f32(c.x) + self.v * R::from_f32(c.y)) * self.half).normalize()
+    }
+
+    /// The one ray of a lobe the gloss budget lowered to N = 1: a uniform random point of the
+    /// whole square (the grid's one cell), or its centre for the regular pattern.
+    #[inline]
+    pub fn single_direction(&self, pattern: SamplePattern, xi: (f32, f32)) -> V {
+        let p = match pattern {
+            SamplePattern::Regular => glam::Vec2::splat(0.5),
+            SamplePattern::Jittered | SamplePattern::Uniform => glam::Vec2::new(xi.0, xi.1),
+        };
+        self.direction_at(p)
     }
 }

@@ -41,7 +41,22 @@ pub struct RenderSettings {
     /// Count secondary rays that hit their own surface (`TraceStats::self_hits`; one primitive
     /// test per secondary ray, so off unless asked for: `octoray render --self-hits`, tests).
     pub count_self_hits: bool,
+    /// The most gloss rays one camera sample's path may fan out into: a path's first glossy
+    /// lobe keeps its N×N, and the lobes behind it get the largest N that keeps the product of
+    /// the N² along the path at most this (or the first lobe's N², if more). At N = 1 a lobe
+    /// traces one ray at a random point of it (the blur stays, as noise the pixel's other
+    /// samples average). Without it gloss multiplies at every bounce, N^(2·depth) rays per
+    /// camera sample; with it a path's rays grow with depth, not exponentially. Default
+    /// [`DEFAULT_GLOSS_BUDGET`].
+    pub gloss_budget: u32,
 }
+
+/// [`RenderSettings::gloss_budget`]'s default: a 3×3 lobe behind a 3×3 lobe, then one ray per
+/// glossy bounce (docs/scene-format.md#gloss-budget).
+pub const DEFAULT_GLOSS_BUDGET: u32 = 81;
+
+/// The largest [`RenderSettings::gloss_budget`]: 4096² (two 64×64 lobes).
+pub const MAX_GLOSS_BUDGET: u32 = 16_777_216;
 
 impl Default for RenderSettings {
     fn default() -> Self {
@@ -52,6 +67,7 @@ impl Default for RenderSettings {
             seed: 0,
             pattern: SamplePattern::Jittered,
             count_self_hits: false,
+            gloss_budget: DEFAULT_GLOSS_BUDGET,
         }
     }
 }

@@ -27,8 +27,11 @@ pub struct Reflection<R: Real = f32> {
     pub ng: R::V3,
     /// The mirror direction.
     pub r: R::V3,
-    /// N of the N×N lobe (1: the mirror ray alone).
+    /// N of the N×N lobe (1: one ray, the mirror ray unless `glossy`).
     pub n: u32,
+    /// Whether the rays sample the lobe (a glossy material, whose N the per-path gloss budget
+    /// may have lowered to 1: its one ray goes to a random point of the lobe).
+    pub glossy: bool,
     /// The lobe's square half size, in units of |r|.
     pub radius: f32,
     pub pattern: SamplePattern,
@@ -48,13 +51,18 @@ impl<R: Real> Reflection<R> {
     pub fn spawn<S: ShadeSink<R>>(&self, prims: &PrimitiveSet<R>, sink: &mut S, stats: &mut TraceStats) {
         let key = self.key;
         // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
-        let gloss = (self.n > 1).then(|| (GlossLobe::new(self.r, self.radius), key.prefix()));
+        let gloss = self.glossy.then(|| (GlossLobe::new(self.r, self.radius), key.prefix()));
         for k in 0..self.n * self.n {
             let (ckey, dir, kind) = match &gloss {
                 None => (key.child(Branch::Reflect), self.r, RayKind::Reflection),
                 Some((gloss, prefix)) => {
                     let ckey = key.child(Branch::Gloss(k));
-                    let mut d = gloss.direction(self.pattern, k, self.n, ckey.uniform2_after(*prefix, 0));
+                    let xi = ckey.uniform2_after(*prefix, 0);
+                    let mut d = if self.n == 1 {
+                        gloss.single_direction(self.pattern, xi)
+                    } else {
+                        gloss.direction(self.pattern, k, self.n, xi)
+                    };
                     // A perturbed direction below the surface is folded back above it.
                     let below = d.dot(self.ng);
                     if below < R::ZERO {

@@ -231,6 +231,30 @@ pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
     }
 }
 
+/// N of a glossy lobe of N×N `n` on a path whose gloss splits so far multiply to `split`
+/// (1/(N₁²·N₂²·…)), under the per-path `budget` ([`RenderSettings::gloss_budget`]): the first
+/// lobe of a path keeps its N (what the scene or `--gloss-samples` asks for); a lobe behind
+/// others gets the largest N ≤ `n` with N²·N₁²·N₂²·… ≤ budget, at least 1. The splits' product
+/// is the reciprocal of a whole number, rounded back to it (every N² is exact in f32, and
+/// their products stay below 2^25 under any budget, so f32 and f64 paths agree).
+///
+/// [`RenderSettings::gloss_budget`]: crate::scene::RenderSettings::gloss_budget
+#[inline]
+pub fn budget_n<R: Real>(n: u32, split: R, budget: u32) -> u32 {
+    if n <= 1 {
+        return n;
+    }
+    let so_far = (1.0 / split.to_f64()).round().max(1.0) as u64;
+    if so_far == 1 {
+        return n;
+    }
+    let allowed = budget as u64 / so_far;
+    if allowed >= (n * n) as u64 {
+        return n;
+    }
+    (allowed.isqrt() as u32).clamp(1, n)
+}
+
 /// The reflected rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`), leaving
 /// from `above` (the point offset along ng): the mirror ray or the glossy lobe, or None where
 /// the material does not reflect or the lobe is cut off (its rays counted as cut).
@@ -252,7 +276,8 @@ pub fn reflection<R: Real>(
         return None;
     }
     let r = reflect(pr.ray.dir, sp.ns);
-    let n = m.gloss.grid_n();
+    let glossy = m.gloss.grid_n() > 1;
+    let n = budget_n(m.gloss.grid_n(), pr.split, scene.settings.gloss_budget);
     let lobe = pr.throughput * R::V3::from_vec3(reflectivity);
     let share = R::ONE / R::from_u32(n * n);
     let (t, split) = (lobe * share, pr.split * share);
@@ -267,6 +292,7 @@ pub fn reflection<R: Real>(
         ng: sp.ng,
         r,
         n,
+        glossy,
         radius: m.gloss.radius,
         pattern: scene.settings.pattern,
         key: pr.key,

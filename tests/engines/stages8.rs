@@ -98,6 +98,7 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
             ng,
             r,
             n: 2 + rng.below(7),
+            glossy: true,
             radius: rng.range(0.01, 1.0),
             pattern: SamplePattern::ALL[case % 3],
             key: SampleKey { path: rng.next_u64(), ..SampleKey::camera(case as u64, rng.below(999), rng.below(4)) },
