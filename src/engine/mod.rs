@@ -2,11 +2,13 @@
 //! depth first) and the packet engine (`wavefront`, SIMD packets through wavefront stages), both
 //! taking tiles from one queue (`tiles`) and summing pixels into the film.
 
+pub mod estimate;
 mod prepared;
 pub mod scalar;
 pub mod tiles;
 pub mod wavefront;
 
+pub use estimate::{RayEstimate, estimate_rays};
 pub use prepared::{PacketScene, render_planned};
 
 use crate::accel::PrimitiveSet;

@@ -31,6 +31,11 @@ impl<'s> PacketScene<'s> {
         self.scene
     }
 
+    /// The primitives and BVH (what [`estimate_rays`](super::estimate::estimate_rays) probes).
+    pub fn geometry(&self) -> (&PrimitiveSet, &PacketBvh) {
+        (&self.prims, &self.bvh)
+    }
+
     /// Renders with the packet engine (whatever `opts.engine` says) on the current rayon pool.
     /// The stats' build time is the build's, for every render of it.
     pub fn render(&self, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {

@@ -4,6 +4,7 @@
 
 mod effects;
 mod engine_equality;
+mod estimate;
 mod jobs;
 mod lights8;
 mod no_nan;

@@ -1,0 +1,130 @@
+//! The rays a render is estimated to trace before it runs (`engine::estimate`), against the
+//! rays it then traces, on every scene in scenes/; and the per-path gloss budget that keeps
+//! gloss from multiplying at every bounce, the same in both engines.
+
+use glam::Vec3;
+use octoray::engine::estimate::{RayEstimate, estimate_scene};
+use octoray::formats::load_scene;
+use octoray::scene::{Camera, DEFAULT_GLOSS_BUDGET, Gloss, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder};
+use octoray::shading::shade::budget_n;
+use octoray::{Engine, RenderOptions, render};
+use std::path::{Path, PathBuf};
+
+fn scene_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            scene_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "toml" || e == "nff") {
+            out.push(p);
+        }
+    }
+}
+
+/// How far the traced total may be from the estimate: three standard errors or 10%,
+/// whichever is more.
+fn close(e: &RayEstimate, traced: u64) -> bool {
+    let allowed = (3.0 * e.std_error).max(0.1 * e.total());
+    (traced as f64 - e.total()).abs() <= allowed
+}
+
+#[test]
+fn the_estimate_matches_the_traced_rays_on_every_scene() {
+    let mut files = Vec::new();
+    scene_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"), &mut files);
+    assert!(files.len() >= 20, "{files:?}");
+    for f in files {
+        let mut scene = load_scene(&f).unwrap();
+        (scene.camera.width, scene.camera.height) = (80, 60);
+        let opts = RenderOptions::default();
+        let e = estimate_scene(&scene, &opts);
+        let traced = render(&scene, &opts, &|_| {}).unwrap().stats.trace.rays;
+        assert_eq!(e.counts().camera, traced.camera, "{}: camera rays are counted, not estimated", f.display());
+        assert!(close(&e, traced.total()), "{}: estimated {}, traced {}", f.display(), e.describe(), traced.total());
+        assert_eq!(e, estimate_scene(&scene, &opts), "{}: the estimate is a pure function", f.display());
+    }
+}
+
+/// Two parallel glossy mirrors (Kr 1: the cutoff never stops them) facing each other, seen
+/// between them, `depth` bounces deep.
+fn facing_mirrors(depth: u32, budget: u32) -> Scene {
+    let cam = Camera {
+        eye: Vec3::new(0.0, 0.0, 0.0),
+        look_at: Vec3::new(0.0, 0.0, -1.0),
+        up: Vec3::Y,
+        vfov_deg: 30.0,
+        width: 12,
+        height: 9,
+    };
+    let mut b = SceneBuilder::new("mirrors", cam);
+    let m = b.add_material(Material {
+        diffuse: Vec3::splat(0.1),
+        reflectivity: Vec3::ONE,
+        gloss: Gloss { radius: 0.02, samples: 3 },
+        ..Material::default()
+    });
+    for z in [-2.0f32, 2.0] {
+        let s = 100.0;
+        let [a, bb, c, d] = [(-s, -s), (s, -s), (s, s), (-s, s)].map(|(x, y)| Vec3::new(x, y, z));
+        b.add_flat_triangle([a, bb, c], m);
+        b.add_flat_triangle([a, c, d], m);
+    }
+    b.add_light(Light::Point { position: Vec3::new(0.0, 1.0, 0.0), color: Vec3::ONE });
+    let mut scene = b.finish();
+    scene.settings.max_depth = depth;
+    scene.settings.gloss_budget = budget;
+    scene
+}
+
+#[test]
+fn the_gloss_budget_bounds_the_rays_of_facing_glossy_mirrors() {
+    // Unbounded, 9^(depth - 1) gloss rays per camera ray: 9^63 at depth 64.
+    let opts = RenderOptions::default();
+    let scene = facing_mirrors(64, DEFAULT_GLOSS_BUDGET);
+    let out = render(&scene, &opts, &|_| {}).unwrap();
+    let camera = out.stats.trace.rays.camera;
+    // 9 rays behind the first lobe's 9, then one per path: at most 81 per depth.
+    assert!(out.stats.trace.rays.gloss <= camera * 81 * 63, "{:?}", out.stats.trace.rays);
+    assert!(out.stats.trace.rays.gloss > camera * 81 * 50, "the paths do go on bouncing: {:?}", out.stats.trace.rays);
+    let e = estimate_scene(&scene, &opts);
+    assert!(close(&e, out.stats.trace.rays.total()), "{} vs {:?}", e.describe(), out.stats.trace.rays);
+    // With the largest budget (9^7.6 rays per path) the estimate says what the render would
+    // cost, thousands of times more (and the command refuses it).
+    let huge = estimate_scene(&facing_mirrors(64, MAX_GLOSS_BUDGET), &opts);
+    assert!(huge.total() > 1e3 * out.stats.trace.rays.total() as f64, "{}", huge.describe());
+    // And at a small depth, where the budget does not apply, nothing changes.
+    let shallow = |budget| render(&facing_mirrors(3, budget), &opts, &|_| {}).unwrap();
+    let (a, b) = (shallow(DEFAULT_GLOSS_BUDGET), shallow(MAX_GLOSS_BUDGET));
+    assert_eq!(a.stats.trace.rays.gloss, camera * (9 + 81));
+    assert!(a.image == b.image);
+}
+
+#[test]
+fn the_budget_is_the_same_in_both_engines_when_it_lowers_a_lobe() {
+    for (budget, gloss) in [(1, 3), (20, 3), (81, 4), (81, 9)] {
+        let mut scene = facing_mirrors(6, budget);
+        scene.materials[0].gloss.samples = gloss;
+        let run = |engine| render(&scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap();
+        let (p, s) = (run(Engine::Packet), run(Engine::Scalar));
+        assert_eq!(p.stats.trace, s.stats.trace, "budget {budget}, gloss {gloss}");
+        assert!(p.image.pixels == s.image.pixels, "budget {budget}, gloss {gloss}: the engines differ");
+    }
+}
+
+#[test]
+fn a_lobe_behind_others_gets_the_largest_n_within_the_budget() {
+    // The first lobe of a path keeps its N whatever the budget.
+    assert_eq!(budget_n(8, 1.0f32, 1), 8);
+    assert_eq!(budget_n(3, 1.0f64, 81), 3);
+    // Behind a 3x3 lobe (split 1/9): 81/9 = 9 rays, a 3x3 lobe fits; behind 81 only 1.
+    assert_eq!(budget_n(3, 1.0f32 / 9.0, 81), 3);
+    assert_eq!(budget_n(4, 1.0f32 / 9.0, 81), 3);
+    assert_eq!(budget_n(3, 1.0f32 / 81.0, 81), 1);
+    assert_eq!(budget_n(5, 1.0f32 / 16.0, 81), 2);
+    // A mirror stays a mirror; a huge budget changes nothing.
+    assert_eq!(budget_n(1, 1.0f32 / 81.0, 1), 1);
+    assert_eq!(budget_n(64, 1.0f32 / 4096.0, MAX_GLOSS_BUDGET), 64);
+    let split = (1.0f32 / 4096.0) * (1.0 / 4096.0);
+    assert_eq!(budget_n(64, split, MAX_GLOSS_BUDGET), 1);
+}
