@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # Regenerates the pictures in docs/images: the renders listed in docs/images/pictures.txt
 # (deterministic: tests/cli/pictures.rs checks them), and with --sweeps also the sweep plots in
-# docs/images/sweep and their tables in docs/sweeps (measurements: their time axes differ from
-# run to run; the commands are PERF.md section 8's).
-#   scripts/make_pictures.sh [--sweeps]
+# docs/images/sweep (PNG and SVG, drawn with plotters) and their tables in docs/sweeps
+# (measurements: their time axes differ from run to run; the commands are PERF.md section 8's).
+#   scripts/make_pictures.sh [--sweeps] [OCTORAY]   (default: a release build of this tree)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet
-bin=target/release/octoray
+if [ -n "${2:-}" ]; then
+    bin=$2
+else
+    cargo build --release --quiet
+    bin=target/release/octoray
+fi
 grep -v '^#' docs/images/pictures.txt | while read -r picture args; do
     [ -n "$picture" ] || continue
     echo "docs/images/$picture: octoray render $args" >&2
@@ -17,14 +21,14 @@ done
 if [ "${1:-}" = "--sweeps" ]; then
     out=$(mktemp -d)
     trap 'rm -rf "$out"' EXIT
-    S=(--size 200x150 --reference 16 --values 1,2,3,4,6,8 --repeat 3 -o "$out")
+    S=(--width 200 --height 150 --reference 16 --values 1,2,3,4,6,8 --repeat 3 -o "$out")
     "$bin" sweep scenes/soft_shadow.toml --vary light --pattern all "${S[@]}"
     "$bin" sweep scenes/glossy_balls.toml --vary gloss --pattern all --aa 1 --max-depth 2 --cutoff 0 "${S[@]}"
     for s in soft_shadow.toml glossy_balls.toml cols238.toml sphereflake.nff; do
         "$bin" sweep "scenes/$s" --vary aa "${S[@]}"
     done
     cp "$out"/*.csv docs/sweeps/
-    for f in "$out"/*.png; do
-        case "$f" in *_light_samples.png | *_gloss_samples.png | *_time.png) cp "$f" docs/images/sweep/ ;; esac
+    for f in "$out"/*.png "$out"/*.svg; do
+        case "$f" in *_light_samples.* | *_gloss_samples.* | *_time.*) cp "$f" docs/images/sweep/ ;; esac
     done
 fi

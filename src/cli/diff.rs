@@ -1,29 +1,55 @@
-//! `octoray diff A B [--heatmap OUT.png]`.
+//! `octoray diff A B [--heatmap OUT]`: exits 0 when the images are identical, 1 when they
+//! differ, 2 on an error (as `cmp` does).
 
 use crate::film::Framebuffer;
-use crate::formats::image_out::{read_image, write_image};
+use crate::formats::image_out::{ImageFormat, read_image, write_image};
 use crate::metrics::compare;
+use crate::metrics::heatmap::{heat_map, value_label};
 use crate::{Error, Result};
-use glam::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct DiffArgs {
+    /// First image: .png (8-bit), .pfm or .exr (linear float).
     a: PathBuf,
+    /// Second image, of the same size: .png, .pfm or .exr.
     b: PathBuf,
-    /// Write a heat map of the per-pixel difference (black: equal, white: the largest difference).
-    #[arg(long)]
+    /// Write a heat map of each pixel's largest channel difference (black: equal, then red and
+    /// yellow to white: the largest difference; magenta: non-finite), with its colour scale and
+    /// values in a strip below the image: .png, .pfm or .exr [default: none].
+    #[arg(long, value_name = "OUT")]
     heatmap: Option<PathBuf>,
 }
 
+/// Whether `path` is an 8-bit image (a PNG), whose values are clamped to [0, 1].
+fn is_8bit(path: &Path) -> Result<bool> {
+    Ok(ImageFormat::from_path(path)? == ImageFormat::Png)
+}
+
+/// Clamps `img` to [0, 1]; returns how many pixels had a finite channel outside it.
+fn clamp_to_unit(img: &mut Framebuffer) -> usize {
+    let mut n = 0;
+    for p in &mut img.pixels {
+        let c = p.clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
+        if p.is_finite() && c != *p {
+            n += 1;
+            *p = c;
+        }
+    }
+    n
+}
+
 pub fn run(args: DiffArgs) -> Result<ExitCode> {
+    // Before reading anything: the inputs' and heat map's formats, and the heat map must not
+    // replace an image it compares.
+    let (a8, b8) = (is_8bit(&args.a)?, is_8bit(&args.b)?);
     if let Some(h) = &args.heatmap {
-        // Before reading: the heat map must not replace an image it compares.
+        ImageFormat::from_path(h)?;
         crate::formats::output::check_output(h, "--heatmap", &[args.a.clone(), args.b.clone()], "the images compared")?;
     }
-    let a = read_image(&args.a)?;
-    let b = read_image(&args.b)?;
+    let mut a = read_image(&args.a)?;
+    let mut b = read_image(&args.b)?;
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::msg(format!(
             "images differ in size: {} is {}x{}, {} is {}x{}",
@@ -35,36 +61,58 @@ pub fn run(args: DiffArgs) -> Result<ExitCode> {
             b.height
         )));
     }
+    // An 8-bit PNG holds values clamped to [0, 1]: a float image is compared as the PNG would
+    // hold it, and the clamping is reported.
+    let clamped = match (a8, b8) {
+        (true, false) => Some((&args.b, clamp_to_unit(&mut b), &args.a)),
+        (false, true) => Some((&args.a, clamp_to_unit(&mut a), &args.b)),
+        _ => None,
+    };
     let d = compare(&a, &b);
+    let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
     println!("pixels            {}", d.pixels);
-    println!(
-        "differing pixels  {} ({:.4}%)",
-        d.differing_pixels,
-        100.0 * d.differing_pixels as f64 / d.pixels.max(1) as f64
-    );
+    println!("differing pixels  {} ({:.4}%)", d.differing_pixels, share(d.differing_pixels));
+    if let Some((float, n, png)) = clamped
+        && n > 0
+    {
+        println!(
+            "clamped           {n} pixels of {} had values outside [0, 1]: compared clamped, as the 8-bit {} holds them",
+            float.display(),
+            png.display()
+        );
+    }
+    if d.nonfinite_pixels > 0 {
+        println!(
+            "non-finite pixels {} ({:.4}%: {} in {}, {} in {}), left out of the figures below",
+            d.nonfinite_pixels,
+            share(d.nonfinite_pixels),
+            d.nonfinite[0],
+            args.a.display(),
+            d.nonfinite[1],
+            args.b.display()
+        );
+    }
     println!("mean |difference| {:.6} ({:.3}/255)", d.mean_abs, d.mean_abs * 255.0);
     println!("max |difference|  {:.6} ({:.3}/255)", d.max_abs, d.max_abs * 255.0);
     println!("RMSE              {:.6}", d.rmse);
-    println!(
-        "off by > 1/255    {} pixels ({:.4}%)",
-        d.pixels_over_1_255,
-        100.0 * d.pixels_over_1_255 as f64 / d.pixels.max(1) as f64
-    );
+    println!("off by > 1/255    {} pixels ({:.4}%)", d.pixels_over_1_255, share(d.pixels_over_1_255));
     if d.psnr.is_finite() {
         println!("PSNR              {:.2} dB", d.psnr);
     } else {
         println!("PSNR              inf (identical)");
     }
     if let Some(path) = args.heatmap {
-        let scale = if d.max_abs > 0.0 { 1.0 / d.max_abs } else { 0.0 };
-        let mut heat = Framebuffer::try_new(a.width, a.height)?;
-        for (h, (p, q)) in heat.pixels.iter_mut().zip(a.pixels.iter().zip(&b.pixels)) {
-            // Black → red → yellow → white as the difference grows.
-            let t = ((*p - *q).abs().max_element() * scale).clamp(0.0, 1.0);
-            *h = Vec3::new((3.0 * t).min(1.0), (3.0 * t - 1.0).clamp(0.0, 1.0), (3.0 * t - 2.0).clamp(0.0, 1.0));
-        }
+        let heat = heat_map(&a, &b, d.max_abs)?;
         write_image(&path, &heat)?;
-        println!("heat map          {}", path.display());
+        let m = d.max_abs as f64;
+        println!(
+            "heat map          {}: black 0, red {}, yellow {}, white {} (the largest difference){}",
+            path.display(),
+            value_label(m / 3.0),
+            value_label(2.0 * m / 3.0),
+            value_label(m),
+            if d.nonfinite_pixels > 0 { ", magenta non-finite" } else { "" }
+        );
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(if d.identical() { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }

@@ -5,8 +5,27 @@ use crate::scene::{Light, TextureMode};
 use std::path::Path;
 use std::process::ExitCode;
 
+/// A scene value as a person wrote it: 6 significant digits, trailing zeros dropped. The
+/// loader's products of f32 values (a material's `ambient × color`) carry a rounding error in
+/// the last of f32's ~7 digits (0.1 × 0.9 is 0.089999996 in f32): it is not shown.
+pub(crate) fn num(v: f32) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let v = v as f64;
+    let exp = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&exp) {
+        let s = format!("{v:.5e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        return format!("{m}e{e}");
+    }
+    let s = format!("{:.*}", (5 - exp).max(0) as usize, v);
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
 fn v3(v: glam::Vec3) -> String {
-    format!("({}, {}, {})", v.x, v.y, v.z)
+    format!("({}, {}, {})", num(v.x), num(v.y), num(v.z))
 }
 
 pub fn run(path: &Path) -> crate::Result<ExitCode> {
@@ -21,12 +40,19 @@ pub fn run(path: &Path) -> crate::Result<ExitCode> {
         v3(c.eye),
         v3(c.look_at),
         v3(c.up),
-        c.vfov_deg,
+        num(c.vfov_deg),
         c.width,
         c.height
     );
     let s = &scene.settings;
-    println!("settings    aa {} max_depth {} cutoff {} seed {}", s.aa, s.max_depth, s.cutoff, s.seed);
+    println!(
+        "settings    aa {} max_depth {} cutoff {} seed {} gloss_budget {}",
+        s.aa,
+        s.max_depth,
+        num(s.cutoff),
+        s.seed,
+        s.gloss_budget
+    );
     println!(
         "primitives  {} ({} spheres, {} triangles)",
         scene.primitive_count(),
@@ -42,8 +68,9 @@ pub fn run(path: &Path) -> crate::Result<ExitCode> {
         match l {
             Light::Point { position, color } => println!("  point   at {} colour {}", v3(*position), v3(*color)),
             Light::Sphere { center, radius, color, samples } => println!(
-                "  sphere  at {} radius {radius} colour {} samples {samples}x{samples} ({} shadow rays)",
+                "  sphere  at {} radius {} colour {} samples {samples}x{samples} ({} shadow rays)",
                 v3(*center),
+                num(*radius),
                 v3(*color),
                 l.grid_n() * l.grid_n()
             ),
@@ -54,16 +81,16 @@ pub fn run(path: &Path) -> crate::Result<ExitCode> {
     for (m, used) in scene.materials.iter().zip(used) {
         let mut parts = vec![format!("ka {} kd {}", v3(m.ambient), v3(m.diffuse))];
         if m.specular.max_element() > 0.0 {
-            parts.push(format!("ks {} n {}", v3(m.specular), m.shininess));
+            parts.push(format!("ks {} n {}", v3(m.specular), num(m.shininess)));
         }
         if m.reflects() {
             parts.push(format!("kr {}", v3(m.reflectivity)));
         }
         if m.is_glossy() {
-            parts.push(format!("gloss {}x{} radius {}", m.gloss.samples, m.gloss.samples, m.gloss.radius));
+            parts.push(format!("gloss {}x{} radius {}", m.gloss.samples, m.gloss.samples, num(m.gloss.radius)));
         }
         if m.transmits() {
-            parts.push(format!("kt {} ior {}", v3(m.transmission), m.ior));
+            parts.push(format!("kt {} ior {}", v3(m.transmission), num(m.ior)));
         }
         if let Some(t) = m.texture {
             let t = &scene.textures[t as usize];

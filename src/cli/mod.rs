@@ -1,8 +1,10 @@
 //! Argument parsing and the subcommands.
 
+mod args;
 mod diff;
 mod info;
 mod merge;
+mod overrides;
 mod render;
 mod signals;
 mod sweep;
@@ -26,22 +28,32 @@ enum Command {
     /// Put the partial files of a frame's jobs together: the image one render makes, byte for
     /// byte (or, with --partial, a bigger part).
     Merge(merge::MergeArgs),
-    /// Describe a scene: primitives, lights, materials, bounds, effects.
-    Info { scene: PathBuf },
-    /// Compare two images: mean and max difference, PSNR, differing pixels.
+    /// Describe a scene: camera, settings, primitives, bounds, lights, materials, effects.
+    Info(InfoArgs),
+    /// Compare two images: differing pixels, mean and max difference, RMSE, PSNR, non-finite
+    /// pixels; exits 0 when they are identical, 1 when they differ, 2 on an error (as `cmp`).
     Diff(diff::DiffArgs),
     /// Accuracy against time: render at several sample counts of one effect, measure time, rays
     /// and error against a high-sample reference; write a CSV and log-log plots.
     Sweep(sweep::SweepArgs),
 }
 
+#[derive(clap::Args)]
+struct InfoArgs {
+    /// Scene file to describe: .toml (octoray's format) or .nff (Eric Haines' NFF).
+    scene: PathBuf,
+}
+
 pub fn main() -> ExitCode {
     signals::install();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => return args::report(e),
+    };
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),
-        Command::Info { scene } => info::run(&scene),
+        Command::Info(a) => info::run(&a.scene),
         Command::Diff(args) => diff::run(args),
         Command::Sweep(args) => sweep::run(args),
     };
@@ -49,7 +61,7 @@ pub fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(args::ERROR_EXIT)
         }
     }
 }

@@ -1,56 +1,46 @@
 //! `octoray sweep SCENE --vary aa|light|gloss --values 1,2,3,4,6,8 [--reference N] [-o DIR]`:
 //! accuracy against time for one effect's sample count (see `crate::sweep`).
 
+use super::args::whole_u32;
+use super::overrides::Overrides;
 use crate::formats::image_out::write_image;
 use crate::formats::load_scene;
 use crate::sampling::SamplePattern;
-use crate::sweep::{self, SweepConfig, Vary};
+use crate::sweep::{self, SweepConfig, Vary, slope_text};
 use crate::{Error, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
-    /// Scene file (.toml or .nff).
+    /// Scene file: .toml (octoray's format) or .nff (Eric Haines' NFF).
     scene: PathBuf,
     /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light) or
-    /// `gloss` (every glossy material).
+    /// `gloss` (every glossy material) [required].
     #[arg(long)]
     vary: String,
-    /// The values of N, comma-separated (1 to 64).
-    #[arg(long, default_value = "1,2,3,4,6,8")]
+    /// The values of N, comma-separated, each 1 to 64 (sorted, repeats dropped).
+    #[arg(long, value_name = "N,N,...", default_value = "1,2,3,4,6,8")]
     values: String,
-    /// N of the reference render (jittered grid).
-    #[arg(long, default_value_t = 16)]
+    /// N of the reference render (jittered grid), 1 to 64.
+    #[arg(long, value_name = "N", default_value_t = 16, value_parser = whole_u32(1, 64))]
     reference: u32,
     /// Output folder for the CSV and the plots (made if missing).
-    #[arg(short, long, default_value = "sweep")]
+    #[arg(short, long, value_name = "DIR", default_value = "sweep")]
     output: PathBuf,
     /// Sampling patterns to sweep, comma-separated: `jittered`, `uniform`, `regular`, or `all`.
     #[arg(long, default_value = "jittered")]
     pattern: String,
-    /// Image size WxH (default: the scene's).
-    #[arg(long, value_name = "WxH")]
+    /// Image size WxH: the same as --width W --height H [default: the scene file's].
+    #[arg(long, value_name = "WxH", conflicts_with_all = ["width", "height"])]
     size: Option<String>,
-    /// Renders per setting; the shortest time is kept.
-    #[arg(long, default_value_t = 1)]
+    /// Renders per setting, 1 to 1000; the shortest time is kept.
+    #[arg(long, value_name = "R", default_value_t = 1, value_parser = whole_u32(1, 1000))]
     repeat: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Pixel samples N×N for every render when AA is not what varies (default: the scene's).
-    /// The pattern applies to every sampled effect, so a pattern comparison of light or gloss
-    /// wants `--aa 1` (the pixel centre, the same for every pattern).
-    #[arg(long)]
-    aa: Option<u32>,
-    /// Longest ray path for every render (default: the scene's).
-    #[arg(long)]
-    max_depth: Option<u32>,
-    /// Throughput cutoff for every render (default: the scene's). It compares a path's material
-    /// coefficients without the 1/N² gloss split, so every N traces the same paths.
-    #[arg(long)]
-    cutoff: Option<f32>,
-    /// Also write every render (and the reference) as PNG into the output folder.
+    #[command(flatten)]
+    overrides: Overrides,
+    /// Also write every render (and the reference) as PNG into the output folder [default: off].
     #[arg(long)]
     save_images: bool,
 }
@@ -102,40 +92,19 @@ fn check_before_sweep(scene: &crate::scene::Scene, cfg: &SweepConfig, outputs: &
 pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let vary = Vary::parse(a.vary.trim())?;
     let values = sweep::parse_values(&a.values)?;
-    if !(1..=64).contains(&a.reference) {
-        return Err(Error::msg(format!("--reference {}: expected a whole number from 1 to 64", a.reference)));
-    }
-    super::render::check_threads(a.threads)?;
-    if a.repeat == 0 {
-        return Err(Error::msg("--repeat 0: expected at least 1"));
-    }
     let patterns = parse_patterns(&a.pattern)?;
     let size = a.size.as_deref().map(parse_size).transpose()?;
-    let mut scene = load_scene(&a.scene)?;
+    if vary == Vary::Aa && a.overrides.aa.is_some() {
+        return Err(Error::msg("--aa: not with --vary aa (the sweep sets the AA samples itself)"));
+    }
+    let o = &a.overrides;
+    let mut scene = crate::engine::with_threads(o.threads, || load_scene(&a.scene))??;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
+    o.apply(&mut scene)?;
     if let Some((w, h)) = size {
-        scene.camera.width = w;
-        scene.camera.height = h;
-    }
-    if let Some(n) = a.aa {
-        if !(1..=64).contains(&n) || vary == Vary::Aa {
-            return Err(Error::msg(format!("--aa {n}: expected 1 to 64, and not with --vary aa")));
-        }
-        scene.settings.aa = n;
-    }
-    if let Some(d) = a.max_depth {
-        if !(1..=64).contains(&d) {
-            return Err(Error::msg(format!("--max-depth {d}: expected a whole number from 1 to 64")));
-        }
-        scene.settings.max_depth = d;
-    }
-    if let Some(c) = a.cutoff {
-        if !(0.0..1.0).contains(&c) {
-            return Err(Error::msg(format!("--cutoff {c}: expected a number in [0, 1)")));
-        }
-        scene.settings.cutoff = c;
+        (scene.camera.width, scene.camera.height) = (w, h);
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, &e))?;
     let name = a.scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
@@ -145,14 +114,17 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         reference: a.reference,
         patterns,
         repeat: a.repeat,
-        threads: a.threads,
+        threads: o.threads,
         engine: crate::engine::Engine::Packet,
+        max_rays: o.max_rays,
     };
     let base = a.output.join(format!("{name}_{}", vary.name()));
     let csv_path = base.with_extension("csv");
     let time_png = PathBuf::from(format!("{}_time.png", base.display()));
     let samples_png = PathBuf::from(format!("{}_samples.png", base.display()));
-    let mut outputs = vec![csv_path.clone(), time_png.clone(), samples_png.clone()];
+    let (time_svg, samples_svg) = (time_png.with_extension("svg"), samples_png.with_extension("svg"));
+    let mut outputs =
+        vec![csv_path.clone(), time_png.clone(), samples_png.clone(), time_svg.clone(), samples_svg.clone()];
     if a.save_images {
         outputs.push(PathBuf::from(format!("{}_reference.png", base.display())));
         for p in &cfg.patterns {
@@ -165,8 +137,11 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
 
     let csv = s.csv(&name, vary);
     crate::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
-    s.time_plot(&name, vary).write_png(&time_png)?;
-    s.samples_plot(&name, vary).write_png(&samples_png)?;
+    let (time_plot, samples_plot) = (s.time_plot(&name, vary), s.samples_plot(&name, vary));
+    time_plot.write_png(&time_png)?;
+    time_plot.write_svg(&time_svg)?;
+    samples_plot.write_png(&samples_png)?;
+    samples_plot.write_svg(&samples_svg)?;
     if a.save_images {
         write_image(&PathBuf::from(format!("{}_reference.png", base.display())), &s.reference)?;
         for (r, img) in s.rows.iter().zip(&s.images) {
@@ -205,8 +180,8 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         );
     }
     for (p, slope) in s.slopes() {
-        println!("slope of log(region RMSE) vs log(samples), N > 1, {}: {slope:.3}", p.name());
+        println!("slope of log(region RMSE) vs log(samples), N > 1, {}: {}", p.name(), slope_text(slope));
     }
-    println!("wrote {}, {}, {}", csv_path.display(), time_png.display(), samples_png.display());
+    println!("wrote {}, {} and {} (and .svg)", csv_path.display(), time_png.display(), samples_png.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,7 @@
 //! Image metrics: how two images differ (differing pixels, largest difference, RMSE, PSNR), for
-//! `octoray diff`, `--check-reference` and the sweeps.
+//! `octoray diff`, `--check-reference` and the sweeps; the heat map `diff` draws.
 
 pub mod diff;
 
 pub use diff::{compare, compare_8bit};
+pub mod heatmap;

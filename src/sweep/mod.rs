@@ -14,10 +14,13 @@
 //! converged image all patterns should reach. Convergence rates are least-squares slopes of
 //! log(RMSE) against log(samples) ([`fit_slope`]).
 
-pub mod font;
 pub mod plot;
+pub mod target;
 
-use crate::engine::{Engine, RenderOptions, render};
+pub use target::{SampleChoice, TargetConfig, choose_samples};
+
+use crate::engine::estimate::short;
+use crate::engine::{Engine, PacketScene, RayEstimate, RenderOptions, estimate_rays, render, with_threads};
 use crate::film::{Framebuffer, RayCounts, StageTimes};
 use crate::sampling::SamplePattern;
 use crate::scene::{Light, Scene};
@@ -174,6 +177,11 @@ pub fn effect_region(reference: &Framebuffer, one: &Framebuffer) -> Vec<bool> {
         .collect()
 }
 
+/// A slope for people: `-0.52`, or why there is none (fewer than two values of N above 1).
+pub fn slope_text(slope: f64) -> String {
+    if slope.is_finite() { format!("{slope:.2}") } else { "n/a: needs two values of N above 1".into() }
+}
+
 /// Least-squares slope of log(y) against log(x) over the points with x, y > 0 and finite;
 /// NaN with fewer than two.
 pub fn fit_slope(points: &[(f64, f64)]) -> f64 {
@@ -203,6 +211,8 @@ pub struct SweepConfig {
     pub repeat: u32,
     pub threads: Option<usize>,
     pub engine: Engine,
+    /// Refuse the sweep when its renders are estimated at more rays than this in all.
+    pub max_rays: f64,
 }
 
 /// One rendered setting.
@@ -235,18 +245,56 @@ pub struct Sweep {
     pub region: Vec<bool>,
 }
 
-/// Renders `scene` once; returns the image, the build + render seconds, rays and stage times.
-fn render_once(scene: &Scene, cfg: &SweepConfig) -> Result<(Framebuffer, f64, RayCounts, StageTimes)> {
-    let opts = RenderOptions { threads: cfg.threads, engine: cfg.engine, ..Default::default() };
+/// Renders `scene` once per repeat with `opts`; returns the image, the shortest build + render
+/// seconds, rays and stage times.
+pub(crate) fn render_once_with(
+    scene: &Scene,
+    opts: &RenderOptions,
+    repeat: u32,
+) -> Result<(Framebuffer, f64, RayCounts, StageTimes)> {
     let mut best: Option<(Framebuffer, f64, RayCounts, StageTimes)> = None;
-    for _ in 0..cfg.repeat.max(1) {
-        let out = render(scene, &opts, &|_| {})?;
+    for _ in 0..repeat.max(1) {
+        let out = render(scene, opts, &|_| {})?;
         let secs = out.stats.build_seconds + out.stats.render_seconds;
         if best.as_ref().is_none_or(|b| secs < b.1) {
             best = Some((out.image, secs, out.stats.trace.rays, out.stats.stages));
         }
     }
     Ok(best.expect("at least one render"))
+}
+
+fn render_once(scene: &Scene, cfg: &SweepConfig) -> Result<(Framebuffer, f64, RayCounts, StageTimes)> {
+    let opts = RenderOptions { threads: cfg.threads, engine: cfg.engine, ..Default::default() };
+    render_once_with(scene, &opts, cfg.repeat)
+}
+
+/// Each render's estimated rays (the reference, the 1-sample render, then the rows in order),
+/// on one build of the scene; refused as a whole past `cfg.max_rays`.
+fn estimates(scene: &Scene, cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -> Scene) -> Result<Vec<RayEstimate>> {
+    let opts = RenderOptions { threads: cfg.threads, engine: cfg.engine, ..Default::default() };
+    let mut scenes = vec![at(cfg.reference, SamplePattern::Jittered), at(1, SamplePattern::Jittered)];
+    for &p in &cfg.patterns {
+        scenes.extend(cfg.values.iter().map(|&n| at(n, p)));
+    }
+    let est: Vec<RayEstimate> = with_threads(cfg.threads, || {
+        let built = PacketScene::build(scene, opts.triangle_test);
+        scenes.iter().map(|s| estimate_rays(&built, s, &opts)).collect()
+    })?;
+    let mut all = est[0].clone();
+    for e in &est[1..] {
+        all += e;
+    }
+    let what = format!("a sweep of {} renders ({} reference, 1-sample, {} rows)", est.len(), cfg.vary.name(), est.len() - 2);
+    crate::engine::estimate::check_max_rays(&what, &all, cfg.max_rays)?;
+    Ok(est)
+}
+
+/// "about 12 s left": the rays still to trace at the rate measured so far.
+fn time_left(done_rays: u64, done_seconds: f64, left_rays: f64) -> String {
+    if done_rays == 0 || done_seconds <= 0.0 {
+        return String::new();
+    }
+    format!("; about {:.0} s left", left_rays * done_seconds / done_rays as f64)
 }
 
 /// Runs the sweep; `progress` is told about each finished render.
@@ -268,10 +316,32 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
         s.settings.pattern = pattern;
         s
     };
-    let (reference, reference_seconds, _, _) = render_once(&at(cfg.reference, SamplePattern::Jittered), cfg)?;
-    progress(&format!("reference {}={}: {:.3} s", cfg.vary.name(), cfg.reference, reference_seconds));
+    let est = estimates(scene, cfg, &at)?;
+    let total: f64 = est.iter().map(RayEstimate::total).sum();
+    progress(&format!(
+        "{} renders of {}x{}: estimated {} rays in all, the {}={} reference {}",
+        est.len(),
+        scene.camera.width,
+        scene.camera.height,
+        short(total),
+        cfg.vary.name(),
+        cfg.reference,
+        est[0].describe()
+    ));
+    let (mut done_rays, mut done_seconds, mut left) = (0u64, 0.0f64, total);
+    let mut tick = |i: usize, rays: &RayCounts, seconds: f64| {
+        done_rays += rays.total();
+        done_seconds += seconds * cfg.repeat.max(1) as f64;
+        left -= est[i].total();
+        time_left(done_rays, done_seconds, left.max(0.0))
+    };
+    let (reference, reference_seconds, rays, _) = render_once(&at(cfg.reference, SamplePattern::Jittered), cfg)?;
+    let eta = tick(0, &rays, reference_seconds);
+    progress(&format!("reference {}={}: {:.3} s, {} rays{eta}", cfg.vary.name(), cfg.reference, reference_seconds, rays.total()));
     // N = 1 is the same image for every pattern (the centre sample).
-    let (one, ..) = render_once(&at(1, SamplePattern::Jittered), cfg)?;
+    let (one, one_seconds, rays, _) = render_once(&at(1, SamplePattern::Jittered), cfg)?;
+    let eta = tick(1, &rays, one_seconds);
+    progress(&format!("1-sample {}: {one_seconds:.3} s{eta}", cfg.vary.name()));
     let region = effect_region(&reference, &one);
     let region_pixels = region.iter().filter(|r| **r).count();
     let mut rows = Vec::new();
@@ -290,8 +360,9 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
                 region: error(&img, &reference, Some(&region)),
                 region_lowpass_rmse: lowpass_error(&img, &reference, &region),
             };
+            let eta = tick(2 + rows.len(), &rays, seconds);
             progress(&format!(
-                "{} {}={n}: {:.3} s, {} rays, region rmse {:.5} psnr {:.2} dB",
+                "{} {}={n}: {:.3} s, {} rays, region rmse {:.5} psnr {:.2} dB{eta}",
                 pattern.name(),
                 cfg.vary.name(),
                 seconds,
@@ -394,9 +465,9 @@ impl Sweep {
             });
         }
         plot::Plot {
-            title: format!("{scene_name}: {} samples n x n", vary.name()),
-            x_label: "seconds (build + render)".into(),
-            y_label: "rmse vs reference".into(),
+            title: format!("{scene_name}: {} samples N×N", vary.name()),
+            x_label: "seconds (build + render, log)".into(),
+            y_label: "RMSE against the reference (log)".into(),
             series,
         }
     }
@@ -411,7 +482,7 @@ impl Sweep {
                 let rows: Vec<&SweepRow> = self.rows.iter().filter(|r| r.pattern == p).collect();
                 let slope = slopes.iter().find(|s| s.0 == p).map_or(f64::NAN, |s| s.1);
                 plot::Series {
-                    name: format!("{} {:.2}", p.name(), slope),
+                    name: format!("{} (slope {})", p.name(), slope_text(slope)),
                     points: rows.iter().map(|r| (r.samples as f64, r.region.rmse)).collect(),
                     labels: rows.iter().map(|r| format!("{}", r.value)).collect(),
                 }
@@ -419,124 +490,9 @@ impl Sweep {
             .collect();
         plot::Plot {
             title: format!("{scene_name}: {} region error", vary.name()),
-            x_label: "samples (n x n)".into(),
-            y_label: "region rmse".into(),
+            x_label: "samples N×N (log)".into(),
+            y_label: "region RMSE (log)".into(),
             series,
         }
     }
-}
-
-/// The sample counts `render --target-psnr` picked, and what they reached on the preview.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SampleChoice {
-    /// N per effect that the scene has (AA always; light and gloss when they apply).
-    pub settings: Vec<(&'static str, u32)>,
-    /// PSNR of the preview at these settings against the preview reference (dB).
-    pub psnr: f64,
-    pub reached: bool,
-    pub preview_width: u32,
-    pub preview_height: u32,
-    pub preview_renders: u32,
-}
-
-impl SampleChoice {
-    /// Applies the chosen counts to `scene`.
-    pub fn apply(&self, scene: &mut Scene) {
-        for &(name, n) in &self.settings {
-            let v = Vary::parse(name).expect("a sweep name");
-            v.apply(scene, n);
-        }
-    }
-}
-
-/// The N a search steps through.
-const LADDER: [u32; 10] = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16];
-
-/// `scene` at a preview size: `width` pixels wide (or the scene's width if smaller), same framing.
-pub fn preview_of(scene: &Scene, width: u32) -> Scene {
-    let mut s = scene.clone();
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    if w > width {
-        s.camera.width = width;
-        s.camera.height = ((h as u64 * width as u64 + w as u64 / 2) / w as u64).max(1) as u32;
-    }
-    s
-}
-
-/// Picks small sample counts that reach `target_psnr` (dB, over the whole image) on a preview
-/// `preview_width` pixels wide, against a preview reference with every effect at N =
-/// `reference` (jittered). Greedy: from N = 1 for every effect the scene has (AA, sphere-light
-/// samples, gloss samples), it repeatedly takes the one step up the ladder 1, 2, 3, 4, 5, 6, 8,
-/// 10, 12, 16 (not past `reference`) that gains the most PSNR per added ray, until the target
-/// is reached; rays, not seconds, so the choice is deterministic. With every effect at the
-/// reference the preview equals the reference, so the search always ends.
-pub fn choose_samples(
-    scene: &Scene,
-    target_psnr: f64,
-    preview_width: u32,
-    reference: u32,
-    threads: Option<usize>,
-) -> Result<SampleChoice> {
-    if !(target_psnr.is_finite() && target_psnr > 0.0) {
-        return Err(Error::msg(format!("--target-psnr {target_psnr}: expected a positive number of dB, e.g. 40")));
-    }
-    let preview = preview_of(scene, preview_width.max(1));
-    let dims: Vec<Vary> = [Vary::Aa, Vary::Light, Vary::Gloss].into_iter().filter(|v| v.applies_to(scene)).collect();
-    let cfg = SweepConfig {
-        vary: Vary::Aa,
-        values: vec![1],
-        reference,
-        patterns: vec![preview.settings.pattern],
-        repeat: 1,
-        threads,
-        engine: Engine::Packet,
-    };
-    let at = |ns: &[u32], pattern: SamplePattern| {
-        let mut s = preview.clone();
-        for (v, n) in dims.iter().zip(ns) {
-            v.apply(&mut s, *n);
-        }
-        s.settings.pattern = pattern;
-        s
-    };
-    let mut renders = 0;
-    let mut eval = |ns: &[u32], reference_img: Option<&Framebuffer>| -> Result<(Framebuffer, f64, u64)> {
-        renders += 1;
-        let pattern = if reference_img.is_none() { SamplePattern::Jittered } else { preview.settings.pattern };
-        let (img, _, rays, _) = render_once(&at(ns, pattern), &cfg)?;
-        let psnr = reference_img.map_or(f64::INFINITY, |r| error(&img, r, None).psnr);
-        Ok((img, psnr, rays.total()))
-    };
-    let top = reference.clamp(1, 64);
-    let (reference_img, ..) = eval(&vec![top; dims.len()], None)?;
-    let mut cur = vec![1u32; dims.len()];
-    let (_, mut psnr, mut rays) = eval(&cur, Some(&reference_img))?;
-    let next = |n: u32| LADDER.iter().copied().find(|&m| m > n).unwrap_or(top).min(top);
-    while psnr < target_psnr {
-        let mut best: Option<(f64, Vec<u32>, f64, u64)> = None;
-        for d in 0..dims.len() {
-            if cur[d] >= top {
-                continue;
-            }
-            let mut cand = cur.clone();
-            cand[d] = next(cur[d]).max(cur[d] + 1).min(top);
-            let (_, p, r) = eval(&cand, Some(&reference_img))?;
-            let score = (p - psnr) / (r.saturating_sub(rays).max(1) as f64);
-            if best.as_ref().is_none_or(|b| score > b.0) {
-                best = Some((score, cand, p, r));
-            }
-        }
-        match best {
-            Some((_, cand, p, r)) => (cur, psnr, rays) = (cand, p, r),
-            None => break,
-        }
-    }
-    Ok(SampleChoice {
-        settings: dims.iter().map(|v| v.name()).zip(cur).collect(),
-        psnr,
-        reached: psnr >= target_psnr,
-        preview_width: preview.camera.width,
-        preview_height: preview.camera.height,
-        preview_renders: renders,
-    })
 }

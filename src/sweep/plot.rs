@@ -1,10 +1,13 @@
-//! Log-log line plots as PNG, drawn pixel by pixel with the `image` crate and the built-in 5×7
-//! font: decade grid lines (and 2, 5 between decades when the range is short), one coloured
-//! polyline with square markers per series, an optional label at each point, a legend.
+//! Log-log line plots of a sweep, drawn with `plotters`: as SVG (text left to the viewer's
+//! sans-serif font) and as PNG (text rasterised from the embedded DejaVu Sans subset in
+//! `fonts/`, so a PNG is the same on every machine and needs no system fonts). Axis labels,
+//! logarithmic axes with their ticks, one coloured line with round markers per series, an
+//! optional label at each point, and a legend.
 
-use super::font::{ADVANCE, GLYPH_H, GLYPH_W, glyph, text_width};
 use crate::{Error, Result};
-use image::{Rgb, RgbImage};
+use image::RgbImage;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 use std::path::Path;
 
 pub struct Series {
@@ -22,100 +25,30 @@ pub struct Plot {
     pub series: Vec<Series>,
 }
 
-const WIDTH: u32 = 640;
-const HEIGHT: u32 = 420;
-const LEFT: u32 = 64;
-const RIGHT: u32 = 170;
-const TOP: u32 = 30;
-const BOTTOM: u32 = 44;
+/// The plots' size in pixels (SVG user units).
+pub const SIZE: (u32, u32) = (640, 420);
 
-const COLORS: [[u8; 3]; 6] =
-    [[31, 119, 180], [214, 39, 40], [44, 160, 44], [255, 127, 14], [148, 103, 189], [23, 190, 207]];
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+];
 
-struct Canvas {
-    img: RgbImage,
-}
+/// The font family every text of a plot names.
+const FAMILY: &str = "sans-serif";
 
-impl Canvas {
-    fn put(&mut self, x: i64, y: i64, c: [u8; 3]) {
-        if x >= 0 && y >= 0 && (x as u32) < self.img.width() && (y as u32) < self.img.height() {
-            self.img.put_pixel(x as u32, y as u32, Rgb(c));
-        }
-    }
-    fn rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: [u8; 3]) {
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                self.put(x, y, c);
-            }
-        }
-    }
-    /// A line `width` pixels thick (Bresenham with a square brush).
-    fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), width: i64, c: [u8; 3]) {
-        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
-        let h = width / 2;
-        loop {
-            self.rect(x - h, y - h, x - h + width - 1, y - h + width - 1, c);
-            if x == x1 && y == y1 {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
-            }
-        }
-    }
-    fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: [u8; 3]) {
-        for (i, ch) in s.chars().enumerate() {
-            let rows = glyph(ch);
-            let gx = x + i as i64 * ADVANCE as i64 * scale;
-            for (r, bits) in rows.iter().enumerate() {
-                for col in 0..GLYPH_W {
-                    if bits & (1 << (GLYPH_W - 1 - col)) != 0 {
-                        let (px, py) = (gx + col as i64 * scale, y + r as i64 * scale);
-                        self.rect(px, py, px + scale - 1, py + scale - 1, c);
-                    }
-                }
-            }
-        }
-    }
-    /// Text turned 90° counter-clockwise, reading bottom to top, its first character at (x, y).
-    fn text_up(&mut self, x: i64, y: i64, s: &str, c: [u8; 3]) {
-        for (i, ch) in s.chars().enumerate() {
-            let rows = glyph(ch);
-            let gy = y - i as i64 * ADVANCE as i64;
-            for (r, bits) in rows.iter().enumerate() {
-                for col in 0..GLYPH_W {
-                    if bits & (1 << (GLYPH_W - 1 - col)) != 0 {
-                        self.put(x + r as i64, gy - col as i64, c);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Tick values of a log axis over [lo, hi] (decades; 1, 2, 5 per decade when it spans less than
-/// two decades).
-fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    let mantissas: &[f64] = if hi / lo < 100.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
-    let mut t = Vec::new();
-    for e in a..=b {
-        for m in mantissas {
-            let v = m * 10f64.powi(e);
-            if v >= lo * 0.999 && v <= hi * 1.001 {
-                t.push(v);
-            }
-        }
-    }
-    t
+/// Registers the embedded font for `plotters` (once): the bitmap backend draws with it, and
+/// both backends measure text with it (for the legend's box and the axes' label areas).
+pub(crate) fn register_font() -> Result<()> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        let bytes: &'static [u8] = include_bytes!("fonts/DejaVuSans-subset.ttf");
+        plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).is_ok()
+    });
+    if ok { Ok(()) } else { Err(Error::msg("the plots' embedded font does not load")) }
 }
 
 /// A short label for a tick: 0.002, 0.05, 1, 20, 1e-4, 3e5.
@@ -130,90 +63,125 @@ pub fn tick_label(v: f64) -> String {
     }
 }
 
+/// Tick values of a log axis over [lo, hi]: decades, with 2 and 5 between them when it spans
+/// less than two decades and every whole mantissa when it spans less than a factor 5, so a
+/// short range still has a few labels.
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let mantissas: &[f64] = match hi / lo {
+        r if r >= 100.0 => &[1.0],
+        r if r >= 5.0 => &[1.0, 2.0, 5.0],
+        _ => &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    };
+    let mut t = Vec::new();
+    for e in a..=b {
+        for m in mantissas {
+            let v = m * 10f64.powi(e);
+            if v >= lo * 0.999 && v <= hi * 1.001 {
+                t.push(v);
+            }
+        }
+    }
+    t
+}
+
+/// The points of `s` a log axis can show.
+fn drawable(s: &Series) -> impl Iterator<Item = (usize, (f64, f64))> + '_ {
+    s.points.iter().copied().enumerate().filter(|(_, (x, y))| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+}
+
+/// The range of the plots' points, padded by 8% of the log range (at least a factor 1.25)
+/// on each side; None when there is no point to draw.
+fn ranges(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
+    let (mut xlo, mut xhi, mut ylo, mut yhi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (_, (x, y)) in series.iter().flat_map(drawable) {
+        (xlo, xhi, ylo, yhi) = (xlo.min(x), xhi.max(x), ylo.min(y), yhi.max(y));
+    }
+    if xlo > xhi {
+        return None;
+    }
+    let pad = |lo: f64, hi: f64| {
+        let f = 10f64.powf((hi / lo).log10().max(0.1) * 0.08).max(1.25);
+        (lo / f, hi * f)
+    };
+    Some((pad(xlo, xhi), pad(ylo, yhi)))
+}
+
 impl Plot {
-    /// Draws the plot; fails when no series has a positive point.
-    pub fn render(&self) -> Result<RgbImage> {
-        let pts = || self.series.iter().flat_map(|s| s.points.iter()).filter(|(x, y)| *x > 0.0 && *y > 0.0);
-        let (mut xlo, mut xhi, mut ylo, mut yhi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in pts() {
-            if !(x.is_finite() && y.is_finite()) {
-                continue;
-            }
-            xlo = xlo.min(x);
-            xhi = xhi.max(x);
-            ylo = ylo.min(y);
-            yhi = yhi.max(y);
-        }
-        if xlo > xhi {
-            return Err(Error::msg(format!("plot `{}`: no positive points to draw", self.title)));
-        }
-        // Pad by 8% of the log range (and at least a factor 1.25) on each side.
-        let pad = |lo: f64, hi: f64| {
-            let r = (hi / lo).log10().max(0.1) * 0.08;
-            let f = 10f64.powf(r).max(1.25);
-            (lo / f, hi * f)
-        };
-        let (xlo, xhi) = pad(xlo, xhi);
-        let (ylo, yhi) = pad(ylo, yhi);
-        let (pw, ph) = ((WIDTH - LEFT - RIGHT) as f64, (HEIGHT - TOP - BOTTOM) as f64);
-        let map = |x: f64, y: f64| -> (i64, i64) {
-            let u = (x / xlo).log10() / (xhi / xlo).log10();
-            let v = (y / ylo).log10() / (yhi / ylo).log10();
-            ((LEFT as f64 + u * pw).round() as i64, (TOP as f64 + (1.0 - v) * ph).round() as i64)
-        };
-        let mut c = Canvas { img: RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255])) };
-        let (grey, dark, black) = ([225, 225, 225], [90, 90, 90], [0, 0, 0]);
-        let (l, r, t, b) = (LEFT as i64, (WIDTH - RIGHT) as i64, TOP as i64, (HEIGHT - BOTTOM) as i64);
-        for v in log_ticks(xlo, xhi) {
-            let (x, _) = map(v, ylo);
-            c.line((x, t), (x, b), 1, grey);
-            let s = tick_label(v);
-            c.text(x - text_width(&s) as i64 / 2, b + 6, &s, 1, dark);
-        }
-        for v in log_ticks(ylo, yhi) {
-            let (_, y) = map(xlo, v);
-            c.line((l, y), (r, y), 1, grey);
-            let s = tick_label(v);
-            c.text(l - 6 - text_width(&s) as i64, y - GLYPH_H as i64 / 2, &s, 1, dark);
-        }
-        c.line((l, t), (l, b), 1, black);
-        c.line((l, b), (r, b), 1, black);
-        c.line((r, t), (r, b), 1, black);
-        c.line((l, t), (r, t), 1, black);
-        c.text(l, 8, &self.title, 2, black);
-        let xl = &self.x_label;
-        c.text((l + r) / 2 - text_width(xl) as i64 / 2, b + 22, xl, 1, black);
-        c.text_up(8, (t + b) / 2 + text_width(&self.y_label) as i64 / 2, &self.y_label, black);
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let failed = |e: &dyn std::fmt::Display| Error::msg(format!("plot `{}`: {e}", self.title));
+        let ((xlo, xhi), (ylo, yhi)) =
+            ranges(&self.series).ok_or_else(|| Error::msg(format!("plot `{}`: no positive points to draw", self.title)))?;
+        root.fill(&WHITE).map_err(|e| failed(&e))?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FAMILY, 18))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(
+                (xlo..xhi).log_scale().with_key_points(log_ticks(xlo, xhi)),
+                (ylo..yhi).log_scale().with_key_points(log_ticks(ylo, yhi)),
+            )
+            .map_err(|e| failed(&e))?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
+            .label_style((FAMILY, 12))
+            .axis_desc_style((FAMILY, 13))
+            .draw()
+            .map_err(|e| failed(&e))?;
         for (i, s) in self.series.iter().enumerate() {
-            let col = COLORS[i % COLORS.len()];
-            let p: Vec<(usize, (i64, i64))> = s
-                .points
-                .iter()
-                .enumerate()
-                .filter(|(_, (x, y))| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
-                .map(|(k, &(x, y))| (k, map(x, y)))
-                .collect();
-            for w in p.windows(2) {
-                c.line(w[0].1, w[1].1, 2, col);
-            }
-            for &(k, (x, y)) in &p {
-                c.rect(x - 3, y - 3, x + 3, y + 3, col);
-                if let Some(lab) = s.labels.get(k) {
-                    c.text(x + 5, y - 10, lab, 1, dark);
-                }
-            }
-            // Legend: a swatch and the name, one line per series.
-            let ly = t + 6 + i as i64 * 16;
-            c.rect(r + 10, ly, r + 22, ly + 6, col);
-            c.text(r + 28, ly, &s.name, 1, black);
+            let c = COLORS[i % COLORS.len()];
+            let pts: Vec<(usize, (f64, f64))> = drawable(s).collect();
+            chart
+                .draw_series(LineSeries::new(pts.iter().map(|p| p.1), c.stroke_width(2)))
+                .map_err(|e| failed(&e))?
+                .label(&s.name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(pts.iter().map(|p| Circle::new(p.1, 3, c.filled()))).map_err(|e| failed(&e))?;
+            let labelled = pts.iter().filter_map(|(k, p)| s.labels.get(*k).map(|l| (l.clone(), *p)));
+            chart
+                .draw_series(labelled.map(|(l, p)| EmptyElement::at(p) + Text::new(l, (5, -15), (FAMILY, 12))))
+                .map_err(|e| failed(&e))?;
         }
-        Ok(c.img)
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 12))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| failed(&e))?;
+        root.present().map_err(|e| failed(&e))
+    }
+
+    /// The plot as SVG text.
+    pub fn svg(&self) -> Result<String> {
+        register_font()?;
+        let mut s = String::new();
+        self.draw(&SVGBackend::with_string(&mut s, SIZE).into_drawing_area())?;
+        Ok(s)
+    }
+
+    /// The plot as an RGB image.
+    pub fn render(&self) -> Result<RgbImage> {
+        register_font()?;
+        let mut buf = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+        self.draw(&BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area())?;
+        RgbImage::from_raw(SIZE.0, SIZE.1, buf).ok_or_else(|| Error::msg("plot: the bitmap has the wrong size"))
     }
 
     pub fn write_png(&self, path: &Path) -> Result<()> {
         let img = self.render()?;
-        crate::formats::write_atomically(path, |w| {
-            img.write_to(w, image::ImageFormat::Png).map_err(std::io::Error::other)
-        })
+        crate::formats::write_atomically(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(std::io::Error::other))
+    }
+
+    pub fn write_svg(&self, path: &Path) -> Result<()> {
+        let svg = self.svg()?;
+        crate::formats::write_atomically(path, |w| std::io::Write::write_all(w, svg.as_bytes()))
     }
 }

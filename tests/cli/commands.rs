@@ -87,13 +87,13 @@ fn float_outputs_round_trip_through_diff() {
     }
     let o = octoray(&["diff", "a.pfm", "a.exr"], dir.path());
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(o.status.success());
+    assert!(o.status.success(), "identical images: exit 0");
     assert!(text.contains("differing pixels  0 "), "{text}");
     assert!(text.contains("PSNR              inf"), "{text}");
     // 8-bit quantisation: at most half a level from the float image.
     let o = octoray(&["diff", "a.pfm", "a.png", "--heatmap", "heat.png"], dir.path());
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(1), "8-bit quantisation differs: exit 1 {}", stderr(&o));
     let max: f32 = text
         .lines()
         .find(|l| l.starts_with("max |difference|"))
@@ -145,7 +145,10 @@ fn bad_command_line_values_are_errors() {
         (&["render", "ball.nff", "--threads", "0"], "--threads 0"),
         (&["render", "ball.nff", "--tile-size", "0"], "--tile-size"),
         (&["render", "ball.nff", "--queue-capacity", "4"], "--queue-capacity"),
-        (&["render", "ball.nff", "--triangle-test", "plucker"], "possible values: moeller, watertight"),
+        (
+            &["render", "ball.nff", "--triangle-test", "plucker"],
+            "--triangle-test `plucker`: expected `moeller` or `watertight`",
+        ),
         (&["render", "missing.nff"], "missing.nff: file not found"),
         (&["render", "ball.obj"], "expected a .toml or .nff file"),
         (&["diff", "nope.png", "nope2.png"], "nope.png: file not found"),
@@ -199,5 +202,5 @@ fn check_reference_reports_identical_engines() {
     let o = octoray(&["diff", "p.png", "s.png"], dir.path());
     assert!(String::from_utf8_lossy(&o.stdout).contains("differing pixels  0 "));
     let o = octoray(&["render", "ball.nff", "--engine", "gpu"], dir.path());
-    assert!(!o.status.success() && stderr(&o).contains("invalid value 'gpu'"), "{}", stderr(&o));
+    assert!(!o.status.success() && stderr(&o).contains("--engine `gpu`"), "{}", stderr(&o));
 }

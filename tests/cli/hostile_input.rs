@@ -66,7 +66,7 @@ fn fails_with(dir: &Path, args: &[&str], mem: bool, want: &str) {
     let o = octoray_limited(dir, args, mem.then_some(2 << 20), Duration::from_secs(20))
         .unwrap_or_else(|| panic!("{args:?} still ran after 20 s"));
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{args:?}: expected a clean failure, got {:?}: {err}", o.status);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: expected a clean failure, got {:?}: {err}", o.status);
     assert!(err.contains(want), "{args:?}: expected `{want}` in: {err}");
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
 }
@@ -233,7 +233,7 @@ fn an_image_of_the_largest_size_is_an_error_saying_how_much_memory_it_needs() {
     let args = ["render", "ball.nff", "--width", "32768", "--height", "32768", "-o", "big.png", "-q"];
     let o = octoray_limited(dir.path(), &args, Some(4 << 20), Duration::from_secs(60)).expect("fails at once");
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{:?}: {err}", o.status);
+    assert_eq!(o.status.code(), Some(2), "{:?}: {err}", o.status);
     assert!(err.contains("a 32768x32768 render needs 15.0 GiB of memory"), "{err}");
     assert!(!dir.path().join("big.png").exists());
 }

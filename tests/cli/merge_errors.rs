@@ -266,9 +266,6 @@ fn merge_never_writes_over_one_of_its_parts() {
     let o = octoray(&["merge", "a.partial", "b.partial", "--partial", "-o", "a.partial"], d);
     assert!(!o.status.success(), "merge onto one of its parts succeeded");
     let msg = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        msg.trim_end().ends_with("one of the parts being merged: refusing (choose another output file)"),
-        "{msg}"
-    );
+    assert!(msg.trim_end().ends_with("one of the parts being merged: refusing (choose another output file)"), "{msg}");
     assert_eq!(std::fs::read(d.join("a.partial")).unwrap(), before, "the part was changed");
 }

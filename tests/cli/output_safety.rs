@@ -25,7 +25,7 @@ fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
 #[track_caller]
 fn refused(dir: &Path, args: &[&str], want: &str) {
     let o = octoray(args, dir);
-    assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
     assert!(stderr(&o).contains(want), "{args:?}: expected `{want}` in: {}", stderr(&o));
 }
 

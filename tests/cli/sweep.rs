@@ -5,7 +5,8 @@ use glam::Vec2;
 use octoray::formats::load_scene;
 use octoray::sampling::SamplePattern;
 use octoray::sampling::jitter::jittered_cell;
-use octoray::sweep::{self, CSV_HEADER, Vary, choose_samples, error, fit_slope, preview_of};
+use octoray::sweep::target::preview_of;
+use octoray::sweep::{self, CSV_HEADER, TargetConfig, Vary, choose_samples, error, fit_slope};
 use octoray::{RenderOptions, render};
 use std::path::Path;
 use std::process::{Command, Output};
@@ -189,6 +190,7 @@ fn sweep_library_fits_slopes_and_measures_regions() {
         repeat: 1,
         threads: Some(1),
         engine: octoray::Engine::Packet,
+        max_rays: f64::INFINITY,
     };
     let s = sweep::run(&scene, &cfg, &mut |_| {}).unwrap();
     assert_eq!(s.rows.len(), 4);
@@ -205,15 +207,17 @@ fn sweep_library_fits_slopes_and_measures_regions() {
 fn target_psnr_picks_counts_that_reach_it_on_the_preview() {
     let scene = load_scene(&setup().path().join("tiny.toml")).unwrap();
     for target in [25.0, 38.0] {
-        let c = choose_samples(&scene, target, 24, 6, Some(1)).unwrap();
+        let cfg = TargetConfig { target_psnr: target, preview_width: 24, reference: 6, threads: Some(1) };
+        let c = choose_samples(&scene, &cfg, &mut |_| {}).unwrap();
         assert!(c.reached && c.psnr >= target, "{c:?}");
         assert_eq!(c.settings.iter().map(|s| s.0).collect::<Vec<_>>(), ["aa", "light", "gloss"]);
         // Check the claim independently: the chosen counts on the preview against the reference.
         let preview = preview_of(&scene, 24);
         assert_eq!((preview.camera.width, preview.camera.height), (24, 18));
         let mut reference = preview.clone();
-        for v in [Vary::Aa, Vary::Light, Vary::Gloss] {
-            v.apply(&mut reference, 6);
+        assert!(c.reference.iter().all(|(_, n)| *n <= 6) && c.reference_multiple <= 1024.0, "{c:?}");
+        for (name, n) in &c.reference {
+            Vary::parse(name).unwrap().apply(&mut reference, *n);
         }
         let mut chosen = preview.clone();
         c.apply(&mut chosen);
@@ -222,7 +226,8 @@ fn target_psnr_picks_counts_that_reach_it_on_the_preview() {
         let b = render(&reference, &opts, &|_| {}).unwrap().image;
         assert!(error(&a, &b, None).psnr >= target);
     }
-    assert!(choose_samples(&scene, f64::NAN, 24, 6, None).is_err());
+    let nan = TargetConfig { target_psnr: f64::NAN, preview_width: 24, reference: 6, threads: None };
+    assert!(choose_samples(&scene, &nan, &mut |_| {}).is_err());
 }
 
 #[test]
@@ -246,6 +251,7 @@ fn render_target_psnr_reports_its_choice() {
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("target PSNR 30 dB: aa ") && e.contains("reaches it"), "{e}");
+    assert!(e.contains("light region") && e.contains("gloss region"), "each effect's region is measured: {e}");
     let o = octoray(&["render", "tiny.toml", "--target-psnr", "30", "--aa", "2", "-o", "t.png"], dir.path());
     assert!(!o.status.success(), "--target-psnr picks aa itself");
 }

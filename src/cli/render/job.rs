@@ -5,7 +5,7 @@ use super::RenderArgs;
 use crate::distributed::fingerprint::Fingerprint;
 use crate::distributed::jobs::{self, Job, Split};
 use crate::distributed::partial::{PartHeader, write_partial};
-use crate::engine::{self, RenderOptions, RenderOutput};
+use crate::engine::{self, PacketScene, RenderOptions, RenderOutput};
 use crate::film::{Region, SampleRange};
 use crate::formats::image_out::ImageFormat;
 use crate::scene::Scene;
@@ -99,29 +99,32 @@ pub(super) fn share(
     }
 }
 
-/// Renders `share` with `opts` (whose region and samples it sets); a band is chosen on the
+/// Renders `share` with `opts` (whose region and samples it sets), after `check` has seen
+/// the build and the options chosen (the estimate, which may refuse); a band is chosen on the
 /// job's own build, from the costs of a low-resolution preview.
 pub(super) fn render_share(
     scene: &Scene,
     share: Share,
     opts: RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
+    check: &(dyn Fn(&PacketScene, &RenderOptions) -> Result<()> + Sync),
 ) -> Result<(RenderOptions, RenderOutput)> {
-    match share {
-        Share::Fixed(region, samples) => {
-            let opts = RenderOptions { region, samples, ..opts };
-            Ok((opts, engine::render(scene, &opts, progress)?))
-        }
-        Share::Band(job, samples) => engine::render_planned(scene, &opts, progress, &|built| {
-            let costs = if std::env::var_os("OCTORAY_EQUAL_BANDS").is_some() {
-                vec![1.0; scene.camera.height as usize]
-            } else {
-                jobs::row_costs(built, &RenderOptions { samples, ..opts }, job.n)
-            };
-            let band = jobs::job_band(job, scene.camera.width, &costs)?;
-            Ok(RenderOptions { region: Some(band), samples, ..opts })
-        }),
-    }
+    engine::render_planned(scene, &opts, progress, &|built| {
+        let chosen = match share {
+            Share::Fixed(region, samples) => RenderOptions { region, samples, ..opts },
+            Share::Band(job, samples) => {
+                let costs = if std::env::var_os("OCTORAY_EQUAL_BANDS").is_some() {
+                    vec![1.0; scene.camera.height as usize]
+                } else {
+                    jobs::row_costs(built, &RenderOptions { samples, ..opts }, job.n)
+                };
+                let band = jobs::job_band(job, scene.camera.width, &costs)?;
+                RenderOptions { region: Some(band), samples, ..opts }
+            }
+        };
+        check(built, &chosen)?;
+        Ok(chosen)
+    })
 }
 
 /// Writes the render's sums as a partial file.

@@ -2,9 +2,11 @@
 
 use super::RenderArgs;
 use crate::Result;
-use crate::engine::{self, Engine, RenderOptions, RenderOutput};
+use crate::engine::estimate::short;
+use crate::engine::{self, Engine, RayEstimate, RenderOptions, RenderOutput};
 use crate::film::StageTimes;
 use crate::metrics;
+use crate::scene::Light;
 use crate::scene::Scene;
 use crate::sweep::SampleChoice;
 use std::path::Path;
@@ -12,6 +14,8 @@ use std::path::Path;
 /// Wall seconds of the phases the command times itself (build and render come from the engine).
 pub(super) struct Seconds {
     pub load: f64,
+    /// Estimating the rays before the render (part of the engine's preview time).
+    pub estimate: f64,
     pub write: f64,
     pub total: f64,
 }
@@ -24,6 +28,8 @@ pub(super) struct Report<'a> {
     pub opts: &'a RenderOptions,
     pub out: &'a RenderOutput,
     pub seconds: Seconds,
+    /// The rays estimated before the render.
+    pub estimate: Option<&'a RayEstimate>,
 }
 
 impl Report<'_> {
@@ -41,14 +47,18 @@ impl Report<'_> {
             "height": scene.camera.height,
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),
             "samples": self.opts.samples.map(|s| [s.start, s.end]),
-            "threads": a.threads.unwrap_or_else(rayon::current_num_threads),
+            "threads": a.overrides.threads.unwrap_or_else(rayon::current_num_threads),
             "settings": {
                 "aa": scene.settings.aa,
+                "light_samples": light_samples(scene),
+                "gloss_samples": gloss_samples(scene),
+                "gloss_budget": scene.settings.gloss_budget,
                 "max_depth": scene.settings.max_depth,
-                "cutoff": scene.settings.cutoff,
+                "cutoff": f32_json(scene.settings.cutoff),
                 "seed": scene.settings.seed,
                 "pattern": scene.settings.pattern.name(),
             },
+            "estimate": self.estimate.map(estimate_json),
             "rays": {
                 "camera": r.camera, "shadow": r.shadow, "reflection": r.reflection,
                 "gloss": r.gloss, "refraction": r.refraction, "total": r.total(),
@@ -58,7 +68,8 @@ impl Report<'_> {
             "nonfinite_samples": st.trace.nonfinite_samples,
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
             "seconds": {
-                "load": self.seconds.load, "build": st.build_seconds, "preview": st.preview_seconds,
+                "load": self.seconds.load, "build": st.build_seconds, "estimate": self.seconds.estimate,
+                "preview": (st.preview_seconds - self.seconds.estimate).max(0.0),
                 "render": st.render_seconds,
                 "write": self.seconds.write, "total": self.seconds.total,
             },
@@ -75,9 +86,14 @@ impl Report<'_> {
             "target_psnr": choice.map(|c| serde_json::json!({
                 "target_db": a.target_psnr,
                 "settings": c.settings.iter().map(|(n, v)| (n.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-                "preview_psnr_db": c.psnr,
+                "preview_psnr_db": json_db(c.psnr),
+                "regions": c.regions.iter().map(|r| serde_json::json!({
+                    "effect": r.effect, "pixels": r.pixels, "psnr_db": json_db(r.psnr),
+                })).collect::<Vec<_>>(),
                 "reached": c.reached,
                 "preview": [c.preview_width, c.preview_height],
+                "reference": c.reference.iter().map(|(n, v)| (n.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+                "reference_multiple": c.reference_multiple,
             })),
         })
     }
@@ -86,15 +102,17 @@ impl Report<'_> {
     pub fn print_summary(&self) {
         let (st, s) = (&self.out.stats, &self.seconds);
         let r = &st.trace.rays;
+        let preview = st.preview_seconds - s.estimate;
         eprintln!(
-            "{}: {}x{} in {:.3} s (load {:.3}, build {:.3}, {}render {:.3}, write {:.3})",
+            "{}: {}x{} in {:.3} s (load {:.3}, build {:.3}, estimate {:.3}, {}render {:.3}, write {:.3})",
             self.output.display(),
             self.out.image.width,
             self.out.image.height,
             s.total,
             s.load,
             st.build_seconds,
-            if st.preview_seconds > 0.0 { format!("preview {:.3}, ", st.preview_seconds) } else { String::new() },
+            s.estimate,
+            if preview > 5e-4 { format!("preview {preview:.3}, ") } else { String::new() },
             st.render_seconds,
             s.write
         );
@@ -107,14 +125,26 @@ impl Report<'_> {
             r.refraction,
             st.mrays_per_second()
         );
+        if let Some(e) = self.estimate {
+            let traced = r.total() as f64;
+            eprintln!(
+                "estimated before the render: {}; traced {} ({:.2}x the estimate)",
+                e.describe(),
+                short(traced),
+                traced / e.total().max(1.0)
+            );
+        }
         if let Some(line) = stage_summary(&st.stages) {
             eprintln!("{line}");
         }
         if st.trace.nonfinite_samples > 0 {
             eprintln!("warning: {} non-finite samples were dropped", st.trace.nonfinite_samples);
         }
-        if st.trace.self_hits > 0 {
-            eprintln!("warning: {} secondary rays hit their own surface (self-intersection)", st.trace.self_hits);
+        if self.scene.settings.count_self_hits {
+            let n = st.trace.self_hits;
+            let what = if n == 1 { "ray" } else { "rays" };
+            let line = format!("{n} secondary {what} hit their own surface (self-intersection)");
+            eprintln!("{}{line}", if n > 0 { "warning: " } else { "self hits: " });
         }
     }
 
@@ -156,6 +186,53 @@ impl Report<'_> {
         println!("  rays                      {} vs {}", st.trace.rays.total(), other.stats.trace.rays.total());
         Ok(())
     }
+}
+
+/// Each sphere light's N (of its N×N shadow rays), in the scene's order of lights.
+fn light_samples(scene: &Scene) -> Vec<u32> {
+    scene
+        .lights
+        .iter()
+        .filter_map(|l| if let Light::Sphere { samples, .. } = l { Some(*samples) } else { None })
+        .collect()
+}
+
+/// Each glossy material's N (of its N×N gloss rays) by name, the unused ones left out.
+fn gloss_samples(scene: &Scene) -> serde_json::Map<String, serde_json::Value> {
+    let used = scene.used_materials();
+    scene
+        .materials
+        .iter()
+        .zip(used)
+        .filter(|(m, u)| *u && m.is_glossy())
+        .map(|(m, _)| (m.name.clone(), m.gloss.samples.into()))
+        .collect()
+}
+
+/// An f32 as JSON in its shortest form (0.003921569, not the f64 0.003921568859368563).
+fn f32_json(v: f32) -> serde_json::Value {
+    format!("{v}").parse::<f64>().map_or(serde_json::Value::Null, serde_json::Value::from)
+}
+
+/// dB as JSON: a number, or the string "inf" (JSON has no infinity).
+fn json_db(v: f64) -> serde_json::Value {
+    if v.is_finite() { v.into() } else { format!("{v}").into() }
+}
+
+/// The estimate as JSON: rays per kind and in all, their standard error, per depth.
+fn estimate_json(e: &RayEstimate) -> serde_json::Value {
+    let c = e.counts();
+    serde_json::json!({
+        "rays": {
+            "camera": c.camera, "shadow": c.shadow, "reflection": c.reflection,
+            "gloss": c.gloss, "refraction": c.refraction, "total": e.total().round(),
+        },
+        "std_error": e.std_error,
+        "probes": e.probes,
+        "by_depth": e.by_depth.iter().map(|d| {
+            RayEstimate::KINDS.iter().zip(d).map(|(k, v)| (k.to_string(), serde_json::json!(v.round()))).collect::<serde_json::Map<_, _>>()
+        }).collect::<Vec<_>>(),
+    })
 }
 
 /// Writes JSON atomically, like images.
