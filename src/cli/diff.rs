@@ -3,6 +3,7 @@
 
 use crate::film::Framebuffer;
 use crate::formats::image_out::{ImageFormat, read_image, write_image};
+use crate::formats::input::{FileKind, open_regular_file};
 use crate::metrics::compare;
 use crate::metrics::heatmap::{heat_map, value_label};
 use crate::{Error, Result};
@@ -22,9 +23,14 @@ pub struct DiffArgs {
     heatmap: Option<PathBuf>,
 }
 
-/// Whether `path` is an 8-bit image (a PNG), whose values are clamped to [0, 1].
+/// Whether the image read from `path` is 8-bit (a PNG or JPEG, by its first bytes), whose
+/// values are clamped to [0, 1].
 fn is_8bit(path: &Path) -> Result<bool> {
-    Ok(ImageFormat::from_path(path)? == ImageFormat::Png)
+    use std::io::Read;
+    let (file, _) = open_regular_file(path, FileKind::Image)?;
+    let mut head = Vec::with_capacity(4);
+    file.take(4).read_to_end(&mut head).map_err(|e| Error::io(path, &e))?;
+    Ok(head.starts_with(b"\x89PNG") || head.starts_with(&[0xff, 0xd8, 0xff]))
 }
 
 /// Clamps `img` to [0, 1]; returns how many pixels had a finite channel outside it.
@@ -41,15 +47,15 @@ fn clamp_to_unit(img: &mut Framebuffer) -> usize {
 }
 
 pub fn run(args: DiffArgs) -> Result<ExitCode> {
-    // Before reading anything: the inputs' and heat map's formats, and the heat map must not
-    // replace an image it compares.
-    let (a8, b8) = (is_8bit(&args.a)?, is_8bit(&args.b)?);
+    // Before reading anything: the heat map's format, and it must not replace an image it
+    // compares.
     if let Some(h) = &args.heatmap {
         ImageFormat::from_path(h)?;
         crate::formats::output::check_output(h, "--heatmap", &[args.a.clone(), args.b.clone()], "the images compared")?;
     }
     let mut a = read_image(&args.a)?;
     let mut b = read_image(&args.b)?;
+    let (a8, b8) = (is_8bit(&args.a)?, is_8bit(&args.b)?);
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::msg(format!(
             "images differ in size: {} is {}x{}, {} is {}x{}",

@@ -12,9 +12,10 @@
 
 use crate::formats::file_bytes::map_file;
 use crate::formats::gltf_data::{Buffers, Elements, split_glb};
+use crate::formats::input::strip_bom;
 use crate::formats::mesh::{self, Corners};
 use crate::formats::texture_io::{Texels, decode_texels, read_texels};
-use crate::scene::{Material, SceneBuilder, TextureMode};
+use crate::scene::{InputFile, Material, SceneBuilder, TextureMode, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
 use std::collections::HashMap;
@@ -44,6 +45,9 @@ pub struct GltfFile {
     /// By glTF material index; empty when materials were not read.
     materials: Vec<Option<MappedMaterial>>,
     textures: Vec<(String, Texels)>,
+    /// Every file read: the glTF file, its external images and buffers, each with the digest
+    /// of its bytes.
+    inputs: Vec<InputFile>,
     /// Primitives of other modes (points, lines, strips, fans), ignored.
     skipped: usize,
 }
@@ -53,6 +57,9 @@ pub struct GltfFile {
 pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
     let bytes = map_file(path)?;
     let (json, bin) = split_glb(&bytes, path)?;
+    // glTF forbids writers a byte-order mark and lets readers ignore one: it is skipped (and
+    // JSON positions count from the character after it).
+    let json = strip_bom(json);
     let root: gltf::json::Root = gltf::json::deserialize::from_slice(json).map_err(|e| {
         // serde_json's message ends with its own "at line L column C".
         let text = e.to_string();
@@ -80,6 +87,7 @@ pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
         materials: Vec::new(),
         textures: Vec::new(),
         skipped: 0,
+        inputs: vec![InputFile::of(path, &bytes)],
     };
     if read_materials {
         read_materials_of(&doc, &buffers, &mut file)?;
@@ -105,6 +113,7 @@ pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
             file.instances.push((i, world));
         }
     }
+    file.inputs.extend(buffers.files());
     Ok(file)
 }
 
@@ -219,6 +228,11 @@ fn read_primitive(buffers: &Buffers, p: &gltf::Primitive, file: &GltfFile, label
     if let Some(k) = positions.iter().position(|v| !v.is_finite()) {
         return Err(bad("POSITION", k));
     }
+    if let Some((_, msg)) = positions.iter().enumerate().find_map(|(k, &v)| {
+        limits::point_error(format_args!("POSITION element {k}"), v)
+    }) {
+        return Err(fail(msg));
+    }
     if let Some(k) = normals.iter().position(|v| !v.is_finite()) {
         return Err(bad("NORMAL", k));
     }
@@ -286,7 +300,7 @@ fn read_materials_of(doc: &gltf::Document, buffers: &Buffers, file: &mut GltfFil
                 Some(match images.get(&k) {
                     Some(&t) => t,
                     None => {
-                        let texels = read_image(buffers, &image, &path)?;
+                        let texels = read_image(doc, buffers, &image, &path, &mut file.inputs)?;
                         let name = image.name().map_or_else(|| format!("gltf image {k}"), str::to_string);
                         file.textures.push((name, texels));
                         images.insert(k, file.textures.len() - 1);
@@ -304,26 +318,46 @@ fn read_materials_of(doc: &gltf::Document, buffers: &Buffers, file: &mut GltfFil
     Ok(())
 }
 
-fn read_image(buffers: &Buffers, image: &gltf::Image, path: &Path) -> Result<Texels> {
+/// Decodes an image: from a buffer view, a data URI or a file (recorded in `inputs`). The JSON
+/// is read here, not through `gltf::Image::source`, which panics on an image with neither a
+/// `uri` nor a `bufferView` (and on a `bufferView` without a `mimeType`: the bytes tell PNG
+/// from JPEG, so none is needed).
+fn read_image(
+    doc: &gltf::Document,
+    buffers: &Buffers,
+    image: &gltf::Image,
+    path: &Path,
+    inputs: &mut Vec<InputFile>,
+) -> Result<Texels> {
     let what = format!("image {}", image.index());
     let in_gltf = |e: Error| Error::file(path, format!("{what}: {}", e.msg));
-    match image.source() {
-        gltf::image::Source::View { view, .. } => {
+    let json = &doc.as_json().images[image.index()];
+    match (&json.buffer_view, json.uri.as_deref()) {
+        (Some(view), _) => {
+            // The index was validated with the document.
+            let view = doc.views().nth(view.value()).ok_or_else(|| in_gltf(Error::msg("no such buffer view")))?;
             decode_texels(buffers.view(&view)?, path).map_err(in_gltf)
         }
-        gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+        (None, Some(uri)) if uri.starts_with("data:") => {
             decode_texels(&buffers.uri_bytes(uri, &what)?, path).map_err(in_gltf)
         }
-        gltf::image::Source::Uri { uri, .. } => {
+        (None, Some(uri)) => {
             let file = buffers.uri_path(uri, &what)?;
-            read_texels(&file).map_err(|e| Error::file(path, format!("{what}: cannot load texture `{uri}`: {e}")))
+            let texels = read_texels(&file)
+                .map_err(|e| Error::file(path, format!("{what}: cannot load texture `{uri}`: {e}")))?;
+            inputs.push(texels.source.clone());
+            Ok(texels)
         }
+        (None, None) => Err(Error::file(path, format!("{what} has neither a `uri` nor a `bufferView`"))),
     }
 }
 
 /// Adds a parsed glTF file to `builder` (see [`mesh::add`]): each primitive instance under
 /// `transform` times its node's world transform; materials and textures added on first use.
 pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    for input in &f.inputs {
+        builder.add_input(input.clone());
+    }
     if f.skipped > 0 {
         let s = if f.skipped == 1 { "" } else { "s" };
         builder.warn(format!(

@@ -5,10 +5,12 @@
 //! It reads every statement as tobj (which parsed OBJ files before) reads it, and reports the
 //! same errors with the same messages and precedence: first the checks of numbers and face
 //! indices, which name the line and column (the first in the file wins), then the statements
-//! tobj rejects, as `bad OBJ statement: <tobj's message>` at their line.
+//! tobj rejects, at their line, with the statement's text, tobj's message and what was expected
+//! (`bad OBJ statement `vn 1 2`: normal parse error; expected `vn x y z` with 3 numbers`).
 
+use crate::formats::mtl::{expected_obj, statement_error};
 use crate::formats::ply_body::{CHUNK, line_chunks};
-use crate::scene::NO_INDEX;
+use crate::scene::{NO_INDEX, limits};
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -119,7 +121,7 @@ pub(crate) fn read_obj(src: &str, path: &Path) -> Result<ObjGeometry> {
         return Err(Error::at(path, line, Some(col), msg));
     }
     if let Some((line, msg)) = outs.iter().find_map(|c| c.statement_error) {
-        return Err(Error::at(path, line, None, format!("bad OBJ statement: {msg}")));
+        return Err(Error::at(path, line, None, statement_error("OBJ", src, line, &msg, expected_obj)));
     }
     Ok(merge(outs))
 }
@@ -214,15 +216,22 @@ impl Chunk {
             "v" | "vt" | "vn" => {
                 let k = KEY.iter().position(|&h| h == head).unwrap_or(0);
                 self.seen[k] += 1;
-                // Up to 7 numbers matter to tobj; every one is checked for finiteness.
+                // Up to 7 numbers matter to tobj; every one is checked for finiteness, and a
+                // position's x, y and z against the coordinate bound (texture coordinates wrap,
+                // normals are normalised; the mesh transform's result is checked in `mesh`).
                 let mut vals = [Err(()); 8];
                 let mut n = 0;
                 for w in words {
                     let r = w.parse::<f32>();
-                    if let Ok(x) = r
-                        && !x.is_finite()
-                    {
-                        self.scan_fail(ln, line, w, format!("{} component `{w}` is not a finite number", WHAT[k]));
+                    if let Ok(x) = r {
+                        if !x.is_finite() {
+                            self.scan_fail(ln, line, w, format!("{} component `{w}` is not a finite number", WHAT[k]));
+                        } else if k == 0
+                            && n < 3
+                            && let Some(msg) = limits::coordinate_error("a vertex component", x)
+                        {
+                            self.scan_fail(ln, line, w, msg);
+                        }
                     }
                     if n < vals.len() {
                         vals[n] = r.map_err(|_| ());
@@ -314,10 +323,19 @@ impl Chunk {
                     rejected = true;
                     continue;
                 }
+                if i == 0 {
+                    let msg = format!(
+                        "face {} index 0 in `{w}`: OBJ indices start at 1 (negative ones count back from the last \
+                         `{}` line)",
+                        WHAT[k], KEY[k]
+                    );
+                    self.scan_fail(ln, line, w, msg);
+                    continue;
+                }
                 let ok = if i > 0 {
                     (i as u64) <= self.total[k] as u64
                 } else {
-                    i != 0 && i.unsigned_abs() <= self.seen[k] as u64
+                    i.unsigned_abs() <= self.seen[k] as u64
                 };
                 if !ok {
                     let msg = self.out_of_range(k, i, w);

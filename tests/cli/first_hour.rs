@@ -282,6 +282,10 @@ fn diff_says_when_a_float_image_is_clamped_against_a_png() {
     let t = stdout(&o);
     assert!(t.contains("clamped           1 pixels of bright.pfm had values outside [0, 1]"), "{t}");
     assert!(t.contains("max |difference|  0.00"), "only quantisation is left: {t}");
+    // The PNG is known by its bytes, not its name: images without the extension are compared.
+    std::fs::copy(dir.path().join("bright.png"), dir.path().join("bright_png")).unwrap();
+    let o = octoray(&["diff", "bright.pfm", "bright_png"], dir.path());
+    assert!(stdout(&o).contains("clamped           1 pixels of bright.pfm"), "{}{}", stdout(&o), stderr(&o));
 }
 
 #[test]

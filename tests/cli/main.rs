@@ -3,7 +3,6 @@
 mod commands;
 mod first_hour;
 mod hostile_input;
-mod load_memory;
 mod merge;
 mod merge_errors;
 mod output_safety;

@@ -4,8 +4,8 @@
 use super::mesh_writers as writers;
 
 use glam::{Vec2, Vec3};
-use octoray::formats::load_scene;
-use octoray::scene::Scene;
+use octoray::formats::{load_scene, mesh};
+use octoray::scene::{InputFile, Scene};
 use octoray::{RenderOptions, render};
 use serde_json::json;
 use std::path::Path;
@@ -109,6 +109,9 @@ fn gltf_base_colour_and_texture_match_the_same_mtl() {
             Vec::new(),
         ),
         (GltfKind::Glb, material(json!({"bufferView": 4, "mimeType": "image/png"})), png.clone()),
+        // Without the mimeType glTF requires beside a bufferView (the gltf crate panicked on
+        // it): the bytes say PNG.
+        (GltfKind::Glb, material(json!({"bufferView": 4})), png.clone()),
     ];
     let scene = |file: &str| load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"{file}\"\nrotate = [0, 30, 0]\n"));
     let obj = scene("m.obj");
@@ -339,5 +342,61 @@ fn binary_ply_of_triangles_alone_reads_as_the_obj() {
         std::fs::write(dir.path().join("t.ply"), bytes).unwrap();
         let s = load(dir.path(), &format!("{SCENE}[[meshes]]\nfile = \"t.ply\"\n"));
         assert_eq!(corners(&s), reference, "big-endian {be}");
+    }
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_in_every_mesh_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_png(&d.join("tex.png"));
+    const BOM: &[u8] = "\u{feff}".as_bytes();
+    for f in write_all_formats(d, &sample()) {
+        let plain = placed(d, &f);
+        let bytes = if f.ends_with(".glb") {
+            // The mark starts the JSON chunk.
+            let (doc, bin) = writers::gltf_parts(&sample(), &GltfOptions::default(), None);
+            writers::glb_of_json([BOM, &serde_json::to_vec(&doc).unwrap()].concat(), &bin)
+        } else {
+            [BOM, &std::fs::read(d.join(&f)).unwrap()].concat()
+        };
+        std::fs::write(d.join(format!("bom_{f}")), bytes).unwrap();
+        let s = placed(d, &format!("bom_{f}"));
+        assert_eq!(corners(&s), corners(&plain), "{f}");
+    }
+    // Positions in the text count from the character after the mark.
+    for (name, text) in [("p.ply", "ply\nformat ascii 1.0\nelement vertex x\n"), ("j.gltf", "{\n  \"asset\": 1}")] {
+        let path = d.join(name);
+        std::fs::write(&path, text).unwrap();
+        let without = mesh::parse(&path, true).map(drop).unwrap_err().to_string();
+        std::fs::write(&path, [BOM, text.as_bytes()].concat()).unwrap();
+        assert_eq!(mesh::parse(&path, true).map(drop).unwrap_err().to_string(), without);
+    }
+}
+
+#[test]
+fn every_file_a_mesh_reads_is_a_scene_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let m = sample();
+    write_png(&d.join("tex.png"));
+    std::fs::copy(d.join("tex.png"), d.join("img.png")).unwrap();
+    std::fs::write(d.join("m.mtl"), "newmtl paint\nmap_Kd tex.png\n").unwrap();
+    std::fs::write(d.join("m.obj"), writers::obj(&m, "mtllib m.mtl\nusemtl paint\n")).unwrap();
+    std::fs::write(d.join("a.ply"), writers::ply_ascii(&m)).unwrap();
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "img.png"}],
+    });
+    let o = GltfOptions { kind: GltfKind::External, extra, material: true, ..Default::default() };
+    let gltf = writers::write_gltf(d, "g", &m, &o);
+    let meshes: String = ["m.obj", "a.ply", &gltf].iter().map(|f| format!("[[meshes]]\nfile = \"{f}\"\n")).collect();
+    let s = load(d, &format!("{SCENE}{meshes}"));
+    let names: Vec<String> = s.inputs.iter().map(|f| f.path.file_name().unwrap().to_string_lossy().into()).collect();
+    assert_eq!(names, ["scene.toml", "m.obj", "m.mtl", "tex.png", "a.ply", "g.gltf", "img.png", "g.bin"]);
+    // Each with the digest of its bytes, for the render's fingerprint.
+    for f in &s.inputs {
+        assert_eq!(*f, InputFile::of(&f.path, &std::fs::read(&f.path).unwrap()), "{}", f.path.display());
     }
 }
