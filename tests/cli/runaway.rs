@@ -157,7 +157,7 @@ fn the_estimate_is_printed_before_the_render_and_with_the_summary() {
 fn target_psnr_keeps_the_gloss_states_its_reference_cost_and_shows_progress() {
     let dir = setup();
     let o = octoray(
-        &["render", "ball.toml", "--target-psnr", "35", "--preview-width", "48", "-o", "t.png", "--stats", "t.json"],
+        &["render", "ball.toml", "--target-psnr", "30", "--preview-width", "48", "-o", "t.png", "--stats", "t.json"],
         dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -166,7 +166,8 @@ fn target_psnr_keeps_the_gloss_states_its_reference_cost_and_shows_progress() {
     assert!(e.contains("step 1: "), "progress, step by step: {e}");
     let s = json(dir.path(), "t.json");
     let t = &s["target_psnr"];
-    // N = 1 would be a mirror: the blur, the point of the ball, would be gone.
+    // Over the whole preview, aa 1 and gloss 1 reach 30 dB already: measured there alone, the
+    // search would stop at N = 1, a mirror, and the blur, the point of the ball, would be gone.
     assert!(t["settings"]["gloss"].as_u64().unwrap() >= 2, "{t}");
     assert!(t["reference_multiple"].as_f64().unwrap() <= 1024.0, "{t}");
     let regions = t["regions"].as_array().unwrap();
@@ -174,7 +175,7 @@ fn target_psnr_keeps_the_gloss_states_its_reference_cost_and_shows_progress() {
     assert!(gloss["pixels"].as_u64().unwrap() > 0);
     for r in regions {
         let db = r["psnr_db"].as_f64().unwrap_or(f64::INFINITY);
-        assert!(db >= 35.0, "every region reaches the target: {t}");
+        assert!(db >= 30.0, "every region reaches the target: {t}");
     }
 }
 
