@@ -34,6 +34,13 @@ impl Bvh8 {
 
     /// The traversal of `ray`, whose reciprocal direction is `inv` (made once, by
     /// [`Bvh8::intersect_from`]: the same value in every lane as the packet's own division).
+    ///
+    /// The far planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s)
+    /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds. Empty
+    /// child slots never pass (an all-+inf box passes a ray with tmax = inf and a positive
+    /// direction, so they are masked out). A node with two or more hit children pushes them
+    /// farthest first, so the nearest is popped next (for any hit, in slot order: the order
+    /// does not change whether a hit is found, and sorting cost more than it saved, PERF.md §5).
     fn traverse<const GUARD: bool>(
         &self,
         leaves: &Leaves,
@@ -56,14 +63,11 @@ impl Bvh8 {
         let neg = [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0];
         let tmin = f32x8::splat(ray.tmin);
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
-        // The far planes' reciprocal with the conservative scale folded in: (far − o)·(inv·s)
-        // carries the same three roundings as ((far − o)·inv)·s, so the same bound holds.
         let inv_far = inv.map(|i| i * far_scale);
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
-        // Stack of (child reference, entry distance).
-        // Uninitialised: every entry is written before it is read, and clearing it for every
-        // ray buys nothing.
+        // Stack of (child reference, entry distance), uninitialised: every entry is written
+        // before it is read, and clearing it for every ray buys nothing.
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; 8 * 32];
         let mut sp = 0usize;
         // The nearest child of the last node, visited next without a trip through the stack.
@@ -110,8 +114,6 @@ impl Bvh8 {
                     exit = exit.fast_min((f32x8::from(*far) - o[a]) * inv_far[a]);
                 }
             }
-            // Empty slots never pass (an all-+inf box passes a ray with tmax = inf and a
-            // positive direction, so they are masked out here).
             let mut bits = enter.simd_le(exit).to_bitmask() & n.occupied();
             if bits == 0 {
                 continue;
@@ -126,9 +128,7 @@ impl Bvh8 {
                 next = Some((c, tn[i0]));
                 continue;
             }
-            // Two or more: pushed farthest first, so the nearest is popped next (for any hit,
-            // in slot order: the order does not change whether a hit is found, and sorting
-            // cost more than it saved, PERF.md §5).
+            // Two or more: pushed farthest first (see above).
             let mut order = [(0.0f32, 0u32); 8];
             order[0] = (tn[i0], n.child[i0]);
             let mut k = 1;
