@@ -1,8 +1,10 @@
 //! Argument parsing and the subcommands.
 
+mod args;
 mod diff;
 mod info;
 mod merge;
+mod overrides;
 mod render;
 mod signals;
 mod sweep;
@@ -26,28 +28,37 @@ enum Command {
     /// Put the partial files of a frame's jobs together: the image one render makes, byte for
     /// byte (or, with --partial, a bigger part).
     Merge(merge::MergeArgs),
-    /// Describe a scene: primitives, lights, materials, bounds, effects, the geometry's memory
-    /// and the acceleration structure's in each `--accel` layout (built to measure it).
-    Info {
-        scene: PathBuf,
-        /// Only load the scene: no acceleration structure is built or reported.
-        #[arg(long)]
-        no_accel: bool,
-    },
-    /// Compare two images: mean and max difference, PSNR, differing pixels.
+    /// Describe a scene: camera, settings, primitives, bounds, lights, materials, effects, the
+    /// geometry's memory and the acceleration structure's in each `--accel` layout (built to
+    /// measure it).
+    Info(InfoArgs),
+    /// Compare two images: differing pixels, mean and max difference, RMSE, PSNR, non-finite
+    /// pixels; exits 0 when they are identical, 1 when they differ, 2 on an error (as `cmp`).
     Diff(diff::DiffArgs),
     /// Accuracy against time: render at several sample counts of one effect, measure time, rays
     /// and error against a high-sample reference; write a CSV and log-log plots.
     Sweep(sweep::SweepArgs),
 }
 
+#[derive(clap::Args)]
+struct InfoArgs {
+    /// Scene file to describe: .toml (octoray's format) or .nff (Eric Haines' NFF).
+    scene: PathBuf,
+    /// Only load the scene: no acceleration structure is built or reported.
+    #[arg(long)]
+    no_accel: bool,
+}
+
 pub fn main() -> ExitCode {
     signals::install();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => return args::report(e),
+    };
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),
-        Command::Info { scene, no_accel } => info::run(&scene, !no_accel),
+        Command::Info(a) => info::run(&a.scene, !a.no_accel),
         Command::Diff(args) => diff::run(args),
         Command::Sweep(args) => sweep::run(args),
     };
@@ -55,7 +66,7 @@ pub fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(args::ERROR_EXIT)
         }
     }
 }

@@ -39,6 +39,12 @@ impl<'s> PacketScene<'s> {
         self.scene
     }
 
+    /// The scene's primitives and the BVH (what [`estimate_rays`](super::estimate::estimate_rays)
+    /// probes).
+    pub fn geometry(&self) -> (&ScenePrimitives<'s>, &PacketBvh) {
+        (&self.prims, &self.bvh)
+    }
+
     /// Renders with the packet engine (whatever `opts.engine` says) on the current rayon pool;
     /// the triangle test and layout are the build's. The stats' build time is the build's, for
     /// every render of it.

@@ -5,6 +5,7 @@
 mod big_scene;
 mod effects;
 mod engine_equality;
+mod estimate;
 mod jobs;
 mod lights8;
 mod no_nan;
