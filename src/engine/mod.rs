@@ -29,7 +29,7 @@ pub enum AccelKind {
     BruteForce,
 }
 
-/// How the packet engine's acceleration structure stores its leaves (PERF.md section 5). Both
+/// How the packet engine's acceleration structure stores its nodes and leaves (`--accel`). Both
 /// give the same images, bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AccelLayout {
@@ -38,7 +38,8 @@ pub enum AccelLayout {
     Fast,
     /// Leaves with their triangles' shared corners stored once (`LeafLayout::Packed`), unpacked
     /// when a ray reaches them, and 8-wide nodes with their child boxes quantised to bytes
-    /// (`NodeLayout::Quantised`): about 55% of the memory, a little slower.
+    /// (`NodeLayout::Quantised`): less memory, slower tracing and build (the figures:
+    /// docs/perf-big-scenes.md).
     Compact,
 }
 

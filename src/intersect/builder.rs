@@ -83,8 +83,8 @@ impl AccelBuilder {
         self
     }
 
-    /// The layout (default [`AccelLayout::Fast`]; [`AccelLayout::Compact`] stores about 60% of
-    /// the bytes and traces a little slower, with the same hits).
+    /// The layout (default [`AccelLayout::Fast`]; [`AccelLayout::Compact`] stores fewer bytes
+    /// and traces slower, with the same hits).
     pub fn layout(mut self, layout: AccelLayout) -> Self {
         self.layout = layout;
         self
