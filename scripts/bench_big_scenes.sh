@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Big scenes: octoray beside Embree 3 on the same generated meshes of 10^6, 10^7 and 3·10^7
-# triangles (docs/perf-big-scenes.md), in one run.
+# triangles (PERF.md section 5.1), in one run.
 #
 # usage: scripts/bench_big_scenes.sh [OUT]        (OUT defaults to ./anchors-out, which git ignores)
 #

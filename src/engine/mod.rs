@@ -39,7 +39,7 @@ pub enum AccelLayout {
     /// Leaves with their triangles' shared corners stored once (`LeafLayout::Packed`), unpacked
     /// when a ray reaches them, and 8-wide nodes with their child boxes quantised to bytes
     /// (`NodeLayout::Quantised`): less memory, slower tracing and build (the figures:
-    /// docs/perf-big-scenes.md).
+    /// PERF.md section 5.1).
     Compact,
 }
 
