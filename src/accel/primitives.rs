@@ -115,8 +115,13 @@ pub trait Primitives<R: Real = f32>: Sync {
     fn triangle_count(&self) -> usize;
     /// Sphere `i`'s centre and radius.
     fn sphere(&self, i: usize) -> (R::V3, R);
-    /// Triangle `j` (0-based among the triangles) in Möller–Trumbore's form.
-    fn triangle(&self, j: usize) -> TriangleEdges<R>;
+    /// Triangle `j` (0-based among the triangles) in Möller–Trumbore's form: by default the
+    /// edges from its first corner; a source that stores the edges returns them instead.
+    #[inline]
+    fn triangle(&self, j: usize) -> TriangleEdges<R> {
+        let [a, b, c] = self.corners(j);
+        TriangleEdges { v0: a, e1: b - a, e2: c - a }
+    }
     /// Triangle `j`'s corners as given.
     fn corners(&self, j: usize) -> [R::V3; 3];
     /// The triangle test every tree and [`intersect`](Self::intersect) run.

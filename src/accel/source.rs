@@ -5,7 +5,6 @@
 //! (edges computed from the corners by the same subtraction).
 
 use super::Primitives;
-use super::primitives::TriangleEdges;
 use crate::kernels::TriangleTest;
 use crate::scene::Scene;
 use glam::Vec3;
@@ -36,11 +35,6 @@ impl Primitives for ScenePrimitives<'_> {
     fn sphere(&self, i: usize) -> (Vec3, f32) {
         let s = &self.scene.spheres[i];
         (s.center, s.radius)
-    }
-    #[inline]
-    fn triangle(&self, j: usize) -> TriangleEdges {
-        let [a, b, c] = self.corners(j);
-        TriangleEdges { v0: a, e1: b - a, e2: c - a }
     }
     #[inline]
     fn corners(&self, j: usize) -> [Vec3; 3] {
@@ -75,11 +69,6 @@ impl Primitives for MeshBuffers {
     #[inline]
     fn sphere(&self, i: usize) -> (Vec3, f32) {
         self.spheres[i]
-    }
-    #[inline]
-    fn triangle(&self, j: usize) -> TriangleEdges {
-        let [a, b, c] = self.corners(j);
-        TriangleEdges { v0: a, e1: b - a, e2: c - a }
     }
     #[inline]
     fn corners(&self, j: usize) -> [Vec3; 3] {
