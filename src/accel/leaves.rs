@@ -75,11 +75,18 @@ impl Leaves {
     /// Calls `f` with triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked.
     #[inline(always)]
     pub fn with_triangles<T>(&self, i: u32, f: impl FnOnce(&TriangleBatch) -> T) -> T {
+        let mut slot = None;
+        f(self.batch(i, &mut slot))
+    }
+
+    /// Triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked into `slot`.
+    #[inline(always)]
+    fn batch<'a>(&'a self, i: u32, slot: &'a mut Option<TriangleBatch>) -> &'a TriangleBatch {
         if self.packed.is_empty() {
-            f(&self.triangles[i as usize])
+            &self.triangles[i as usize]
         } else {
             let test = if self.watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
-            f(&unpack(&self.packed, i as usize, test))
+            slot.insert(unpack(&self.packed, i as usize, test))
         }
     }
 
@@ -135,11 +142,12 @@ impl Leaves {
     /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
     /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
     /// closer than `tmax`.
-    #[inline]
+    #[inline(always)]
     pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
+        let mut slot = None;
         if leaf.triangles != NONE
-            && let Some(h) = self.with_triangles(leaf.triangles, |b| b.intersect1(packet, sheared, tmax))
+            && let Some(h) = self.batch(leaf.triangles, &mut slot).intersect1(packet, sheared, tmax)
         {
             tmax = h.t;
             best = Some(h);

@@ -167,7 +167,7 @@ impl TriangleBatch {
     /// One ray (broadcast in `packet`, with its watertight shear `sheared` for a watertight
     /// batch, see [`ShearedRays8::splat`]) against the 8 triangles at once: the closest hit
     /// below `tmax`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect1(&self, packet: &RayPacket, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
         let b = self;
     let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
