@@ -6,7 +6,7 @@
 //! so the layout is the sequential one whatever the thread count.
 
 use super::Bvh8;
-use super::node::{Bvh8Node, EMPTY, LEAF_BIT, leaf_ref};
+use super::node::{Bvh8Node, EMPTY, EMPTY_HI, EMPTY_LO, LEAF_BIT, leaf_ref};
 use crate::accel::bvh2::BvhNode;
 use crate::accel::leaves::{Leaf, Leaves};
 use rayon::prelude::*;
@@ -17,7 +17,7 @@ const PARALLEL_LEVELS: u32 = 2;
 
 /// A node with no child yet: empty slots hold a box at +inf in every axis, which no finite ray
 /// enters.
-const NO_CHILDREN: Bvh8Node = Bvh8Node { lo: [[f32::INFINITY; 8]; 3], hi: [[f32::INFINITY; 8]; 3], child: [EMPTY; 8] };
+const NO_CHILDREN: Bvh8Node = Bvh8Node { lo: [[EMPTY_LO; 8]; 3], hi: [[EMPTY_HI; 8]; 3], child: [EMPTY; 8] };
 
 impl Bvh8 {
     /// Collapses the binary tree `bin`, whose leaves encode their batches in `leaves`

@@ -38,10 +38,18 @@ pub(crate) fn leaf_of(leaves: &Leaves, r: u32) -> Leaf {
 }
 pub(crate) const EMPTY: u32 = u32::MAX;
 
+/// An empty slot's planes: an inverted box, low at +inf and high at -inf, which the ordered
+/// slab test of any ray with a finite reciprocal rejects (the entry is +inf, the exit -inf),
+/// so the one-ray traversal needs no occupancy mask. (The order-free test would accept it:
+/// the traversals that use it mask the empty slots.)
+pub(crate) const EMPTY_LO: f32 = f32::INFINITY;
+pub(crate) const EMPTY_HI: f32 = f32::NEG_INFINITY;
+
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
 pub struct Bvh8Node {
-    /// Child boxes, SoA: `lo[axis][child]`, `hi[axis][child]`. Empty slots hold a box at +inf.
+    /// Child boxes, SoA: `lo[axis][child]`, `hi[axis][child]`. Empty slots hold
+    /// [`EMPTY_LO`] and [`EMPTY_HI`].
     pub lo: [[f32; 8]; 3],
     pub hi: [[f32; 8]; 3],
     pub child: [u32; 8],

@@ -55,8 +55,8 @@ impl Bvh8 {
                 debug_assert!((cur as usize) < self.nodes.len());
                 // SAFETY: inner references index `nodes` (the tree was built so).
                 let n = unsafe { self.nodes.get_unchecked(cur as usize) };
-                let (enter, bits) = slabs.test(n, tmax);
-                let mut bits = bits & n.occupied();
+                // Empty slots are inverted boxes, which the ordered test rejects: no mask.
+                let (enter, mut bits) = slabs.test(n, tmax);
                 if bits == 0 {
                     match pop_within(&stack, &mut sp, tmax) {
                         Some(c) => {
@@ -434,6 +434,7 @@ impl Bvh8 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::node::{EMPTY_HI, EMPTY_LO};
     use super::*;
     use proptest::prelude::*;
 
@@ -443,7 +444,8 @@ mod tests {
 
     proptest! {
         /// The octant form reads the same planes as the per-node choice of `slab_test8`, so
-        /// entry distances and hit bits agree bit for bit, for every slot (empty ones too).
+        /// entry distances and hit bits agree bit for bit, for every slot; empty slots (the
+        /// inverted box) never pass, whatever tmax.
         #[test]
         fn octant_offsets_equal_the_per_node_choice(
             lo in prop::array::uniform24(coord()),
@@ -456,7 +458,7 @@ mod tests {
             let mut n = Bvh8Node { lo: [[0.0; 8]; 3], hi: [[0.0; 8]; 3], child: [0; 8] };
             for a in 0..3 {
                 for i in 0..8 {
-                    let (l, h) = if empty & 1 << i != 0 { (f32::INFINITY, f32::INFINITY) } else { (lo[a * 8 + i], lo[a * 8 + i] + ext[a * 8 + i]) };
+                    let (l, h) = if empty & 1 << i != 0 { (EMPTY_LO, EMPTY_HI) } else { (lo[a * 8 + i], lo[a * 8 + i] + ext[a * 8 + i]) };
                     n.lo[a][i] = l;
                     n.hi[a][i] = h;
                 }
@@ -467,6 +469,7 @@ mod tests {
             let (got_t, got) = OctantSlabs::new(&packet, &ray).test(&n, tmax);
             prop_assert_eq!(want, got);
             prop_assert_eq!(want_t.to_array().map(f32::to_bits), got_t.to_array().map(f32::to_bits));
+            prop_assert_eq!(got & empty, 0, "an empty slot passed");
         }
     }
 }
