@@ -25,6 +25,7 @@ use super::config::{
 use super::leaves::Leaves;
 use super::packet_build::build_leaves;
 use super::{Hit, Primitives};
+use crate::geometry::ray8::set_lanes;
 use crate::geometry::{HitPacket, Ray, RayPacket, Vec3x8};
 use wide::f32x8;
 
@@ -216,7 +217,7 @@ impl PacketBvh {
     #[inline]
     fn each_lane_alone(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
         let active = rays.active().to_bitmask();
-        for lane in (0..8).filter(|l| active & (1 << l) != 0) {
+        for lane in set_lanes(active) {
             self.bvh8.single_lane(&self.leaves, self.bvh8.root, rays, hits, lane, any_hit);
         }
     }

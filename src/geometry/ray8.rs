@@ -123,6 +123,19 @@ impl RayPacket {
     }
 }
 
+/// The lanes whose bits are set in `bits`, in increasing order (one step per set bit, not
+/// per lane).
+#[inline(always)]
+pub(crate) fn set_lanes(mut bits: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (bits != 0).then(|| {
+            let lane = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            lane
+        })
+    })
+}
+
 /// Puts a single ray's hit `found` (if any) back into lane `lane`: its t becomes the lane's
 /// tmax, its primitive and barycentrics the lane's hit.
 #[inline]

@@ -28,6 +28,7 @@ use crate::accel::leaves::Leaves;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::HitPacket;
 use crate::geometry::RayPacket;
+use crate::geometry::ray8::set_lanes;
 use std::mem::MaybeUninit;
 use wide::f32x8;
 
@@ -116,7 +117,7 @@ impl Bvh8 {
                 continue;
             }
             if want_bits.count_ones() <= cfg.single_ray_threshold {
-                for lane in (0..8).filter(|l| want_bits & (1 << l) != 0) {
+                for lane in set_lanes(want_bits) {
                     self.single_lane(leaves, r, rays, hits, lane, any_hit);
                 }
             } else if r & LEAF_BIT != 0 {
@@ -164,7 +165,7 @@ impl Bvh8 {
                         sp += 1;
                     } else {
                         let lanes = t.simd_le(rays.tmax).to_bitmask();
-                        for lane in (0..8).filter(|l| lanes & (1 << l) != 0) {
+                        for lane in set_lanes(lanes) {
                             self.single_lane(leaves, c, rays, hits, lane, any_hit);
                         }
                     }
