@@ -15,8 +15,8 @@ use rayon::prelude::*;
 /// 64 of them).
 const PARALLEL_LEVELS: u32 = 2;
 
-/// A node with no child yet: empty slots hold a box at +inf in every axis, which no finite ray
-/// enters.
+/// A node with no child yet: empty slots hold the inverted box of [`EMPTY_LO`] and
+/// [`EMPTY_HI`].
 const NO_CHILDREN: Bvh8Node = Bvh8Node { lo: [[EMPTY_LO; 8]; 3], hi: [[EMPTY_HI; 8]; 3], child: [EMPTY; 8] };
 
 impl Bvh8 {

@@ -170,8 +170,8 @@ impl Bvh8 {
     ///
     /// The far planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s)
     /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds. Empty
-    /// child slots never pass (an all-+inf box passes a ray with tmax = inf and a positive
-    /// direction, so they are masked out). A node with two or more hit children pushes them
+    /// child slots are masked out (the order-free test of `GUARD` accepts the inverted box, and
+    /// a quantised node's empty slots decode to a box at its origin). A node with two or more hit children pushes them
     /// farthest first, so the nearest is popped next (for any hit, in slot order: the order
     /// does not change whether a hit is found, and sorting cost more than it saved, PERF.md §5).
     fn traverse<const GUARD: bool>(
@@ -219,8 +219,7 @@ impl Bvh8 {
             }
             let n = self.node(r);
             let (enter, bits) = slab_test8::<GUARD>(&slabs, n.boxes(), tmax);
-            // Empty slots never pass (an all-+inf box passes a ray with tmax = inf and a
-            // positive direction, so they are masked out here).
+            // Empty slots masked out (see above).
             let mut bits = bits & n.occupied();
             if bits == 0 {
                 continue;
