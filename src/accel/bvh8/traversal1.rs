@@ -171,9 +171,10 @@ impl Bvh8 {
     /// The far planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s)
     /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds. Empty
     /// child slots are masked out (the order-free test of `GUARD` accepts the inverted box, and
-    /// a quantised node's empty slots decode to a box at its origin). A node with two or more hit children pushes them
-    /// farthest first, so the nearest is popped next (for any hit, in slot order: the order
-    /// does not change whether a hit is found, and sorting cost more than it saved, PERF.md §5).
+    /// a quantised node's empty slots decode to a box at its origin). A node with two or more
+    /// hit children pushes them farthest first, so the nearest is popped next (for any hit, in
+    /// slot order: the order does not change whether a hit is found, and sorting cost more
+    /// than it saved, PERF.md §5).
     fn traverse<const GUARD: bool>(
         &self,
         leaves: &Leaves,
