@@ -52,9 +52,7 @@ impl Bvh8 {
         'pop: loop {
             // Descend through inner nodes until a leaf, or until no child is hit.
             while cur & LEAF_BIT == 0 {
-                debug_assert!((cur as usize) < self.nodes.len());
-                // SAFETY: inner references index `nodes` (the tree was built so).
-                let n = unsafe { self.nodes.get_unchecked(cur as usize) };
+                let n = &self.nodes[cur as usize];
                 // Empty slots are inverted boxes, which the ordered test rejects: no mask.
                 let (enter, mut bits) = slabs.test(n, tmax);
                 if bits == 0 {
