@@ -6,13 +6,13 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use octoray::Ray;
-use octoray::accel::primitives::TriangleEdges;
-use octoray::geometry::HitPacket;
-use octoray::geometry::RayPacket;
-use octoray::kernels::SphereBatch;
-use octoray::kernels::TriangleBatch;
-use octoray::kernels::sphere::intersect_sphere;
-use octoray::kernels::triangle_moeller::intersect_triangle;
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::kernels::SphereBatch;
+use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::kernels::sphere::intersect_sphere;
+use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
+use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
 use std::hint::black_box;
 
 fn rays() -> Vec<Ray> {

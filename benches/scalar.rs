@@ -4,12 +4,13 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use octoray::accel::{Aggregate, Bvh, PrimitiveSet};
+use octoray::engine::ScenePrimitiveSet;
 use octoray::formats::load_scene;
-use octoray::geometry::offset::offset_ray_origin_fixed;
-use octoray::geometry::{Ray, offset_ray_origin};
-use octoray::kernels::sphere::intersect_sphere;
-use octoray::kernels::triangle_moeller::intersect_triangle;
+use octoray_intersect::accel::{Aggregate, Bvh, PrimitiveSet};
+use octoray_intersect::geometry::offset::offset_ray_origin_fixed;
+use octoray_intersect::geometry::{Ray, offset_ray_origin};
+use octoray_intersect::kernels::sphere::intersect_sphere;
+use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -64,7 +65,7 @@ fn kernels(c: &mut Criterion) {
 fn traversal(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sphereflake.nff");
     let scene = load_scene(&path).expect("sphereflake loads");
-    let prims = PrimitiveSet::from_scene(&scene);
+    let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let frame = scene.camera.frame();
     let (w, h) = (200u32, 150u32);
     let rays: Vec<Ray> = (0..w * h)

@@ -42,8 +42,8 @@ use anchor_results::{Out, RefHits, checksum, compare, median, peak_rss_kb, read_
 use clap::Parser;
 use embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
-use octoray::accel::{PrimitiveSet, Primitives};
-use octoray::kernels::TriangleTest;
+use octoray_intersect::accel::{PrimitiveSet, Primitives};
+use octoray_intersect::kernels::TriangleTest;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -71,3 +71,9 @@ pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     let col = src[line_start..offset].chars().count() + 1;
     (line, col)
 }
+
+impl From<octoray_intersect::BuildError> for Error {
+    fn from(e: octoray_intersect::BuildError) -> Self {
+        Error::msg(e.message())
+    }
+}

@@ -7,7 +7,6 @@
 //! free swap) and tried (reserved and released: untouched, that costs no pages) before the
 //! work that needs it starts; a request that fails says how much memory it needs.
 
-use crate::formats::input::human_bytes;
 use crate::{Error, Result};
 
 /// Memory the system can give this process now (Linux: `MemAvailable` + `SwapFree` of
@@ -52,4 +51,19 @@ pub fn try_zeroed_vec<T: bytemuck::Zeroable>(n: usize, what: &str) -> Result<Vec
         let bytes = (n as u64).saturating_mul(std::mem::size_of::<T>() as u64);
         Error::msg(format!("{what} needs {} of memory: the allocation failed", human_bytes(bytes)))
     })
+}
+
+/// "1.5 GiB", "12.0 MiB", "300 bytes".
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
+    if n < 1024 {
+        return format!("{n} bytes");
+    }
+    let mut v = n as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    format!("{v:.1} {}", UNITS[unit])
 }

@@ -1,7 +1,13 @@
-//! Scenes and meshes made in code, for tests, benchmarks and property tests.
+//! Scenes and meshes made in code, for tests, benchmarks and property tests. One file, included
+//! by path where it is needed: as a module of the crate's own unit tests, and of each
+//! integration test and benchmark binary (it names the crate `octoray` in both).
 
-use crate::scene::{Camera, Gloss, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
+#[path = "../crates/intersect/src/test_rng.rs"]
+mod test_rng;
+pub use test_rng::TestRng as SceneRng;
+
 use glam::{Vec2, Vec3};
+use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
 
 pub fn camera(eye: Vec3, look_at: Vec3, width: u32, height: u32) -> Camera {
     Camera { eye, look_at, up: Vec3::Y, vfov_deg: 45.0, width, height }
@@ -92,37 +98,11 @@ pub fn showcase(width: u32, height: u32) -> Scene {
     b.finish()
 }
 
-/// A small deterministic generator for random scenes (no external RNG: keyed hashes).
-pub struct SceneRng(u64);
-
-impl SceneRng {
-    pub fn new(seed: u64) -> Self {
-        SceneRng(crate::sampling::key::mix64(seed ^ 0x5EED))
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = crate::sampling::key::mix64(self.0);
-        self.0
-    }
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * ((self.next_u64() >> 40) as f32 / (1u64 << 24) as f32)
-    }
-    pub fn below(&mut self, n: u32) -> u32 {
-        (self.next_u64() % n as u64) as u32
-    }
-    pub fn chance(&mut self, p: f32) -> bool {
-        self.range(0.0, 1.0) < p
-    }
-    pub fn vec3(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
-    }
-}
-
 /// A random scene using any mix of every effect: spheres, flat and smooth triangles, mesh
 /// spheres, point and sphere lights, mirror, glossy and glass materials, solid-colour
 /// textures in both modes, AA 1 to 3. Same seed, same scene.
 pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
-    use crate::scene::{Texture, TextureMode};
+    use octoray::scene::{Texture, TextureMode};
     let mut r = SceneRng::new(seed);
     let mut b = builder(width, height);
     let cam = camera(r.vec3(-1.0, 1.0) + Vec3::new(0.0, 2.5, 7.0), r.vec3(-0.5, 0.5), width, height);

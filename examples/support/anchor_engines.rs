@@ -4,13 +4,13 @@
 use super::Args;
 use super::embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
-use octoray::accel::bvh8::stream::StreamRays;
-use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
-use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
-use octoray::geometry::vec3x8::Vec3x8;
-use octoray::geometry::{HitPacket, Ray, RayPacket};
-use octoray::kernels::TriangleTest;
+use octoray_intersect::accel::bvh8::stream::StreamRays;
+use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
+use octoray_intersect::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
+use octoray_intersect::geometry::vec3x8::Vec3x8;
+use octoray_intersect::geometry::{HitPacket, Ray, RayPacket};
+use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use wide::f32x8;
 
 /// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
@@ -117,11 +117,11 @@ struct StreamEngine {
 }
 
 /// A chunk's ray columns and the stream's hits, kept per thread between chunks.
-type StreamBuffers = (Vec<Vec<f32>>, Vec<Option<octoray::accel::Hit>>);
+type StreamBuffers = (Vec<Vec<f32>>, Vec<Option<octoray_intersect::geometry::Hit>>);
 
 impl StreamEngine {
     /// The chunk's columns (ox, oy, oz, tnear, dx, dy, dz, tfar), traced, and the hits to `f`.
-    fn trace(&self, rays: &[SpecRay], any_hit: bool, f: impl FnOnce(&[Option<octoray::accel::Hit>])) {
+    fn trace(&self, rays: &[SpecRay], any_hit: bool, f: impl FnOnce(&[Option<octoray_intersect::geometry::Hit>])) {
         thread_local! {
             static COLUMNS: std::cell::RefCell<StreamBuffers> =
                 std::cell::RefCell::new((vec![Vec::new(); 8], Vec::new()));
@@ -358,7 +358,8 @@ pub fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dy
         "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
         "stream" => Ok(Box::new(StreamEngine { bvh: packet_bvh(wide) })),
         "sorted" => {
-            let bounds = (0..prims.len() as u32).fold(octoray::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
+            let bounds =
+                (0..prims.len() as u32).fold(octoray_intersect::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
             let ext = bounds.extent().max(Vec3::splat(1e-6));
             Ok(Box::new(SortedEngine {
                 inner: PacketEngine { bvh: packet_bvh(wide), single: false },

@@ -4,15 +4,15 @@
 //! It covers the files the scene was read from (their bytes, by digest: the scene file, every
 //! mesh, MTL library and texture), the settings after the command line's overrides (image
 //! size, AA, light and gloss samples, depth, cutoff, seed, pattern, triangle test, precision)
-//! and [`SAMPLING_VERSION`]. Not the thread count, tile size, queue capacity or engine (packet
+//! and the sampling version (`sampling::SAMPLING_VERSION`). Not the thread count, tile size, queue capacity or engine (packet
 //! or scalar): the image does not depend on them. File names are kept to name a differing
 //! file in messages but are not part of the digest, so a scene copied elsewhere renders parts
 //! that merge with the original's.
 
 use crate::engine::{Engine, RenderOptions};
 use crate::sampling::SAMPLING_VERSION;
-use crate::scene::{Digest, Light, Scene};
 use crate::scene::input::Digester;
+use crate::scene::{Digest, Light, Scene};
 use std::path::Path;
 
 /// One input file as a fingerprint records it.
@@ -40,7 +40,8 @@ fn runs(values: impl IntoIterator<Item = u32>) -> String {
             _ => out.push((v, 1)),
         }
     }
-    let parts: Vec<String> = out.iter().map(|&(v, n)| if n == 1 { v.to_string() } else { format!("{v}*{n}") }).collect();
+    let parts: Vec<String> =
+        out.iter().map(|&(v, n)| if n == 1 { v.to_string() } else { format!("{v}*{n}") }).collect();
     if parts.is_empty() { "none".into() } else { parts.join(",") }
 }
 
@@ -74,7 +75,9 @@ impl Fingerprint {
             .iter()
             .map(|f| {
                 let name = if f.path == scene.source {
-                    f.path.file_name().map_or_else(|| f.path.display().to_string(), |n| n.to_string_lossy().into_owned())
+                    f.path
+                        .file_name()
+                        .map_or_else(|| f.path.display().to_string(), |n| n.to_string_lossy().into_owned())
                 } else {
                     f.path.strip_prefix(dir).unwrap_or(&f.path).display().to_string()
                 };
@@ -105,7 +108,8 @@ impl Fingerprint {
         }
         for (i, (a, b)) in self.inputs.iter().zip(&other.inputs).enumerate() {
             if a.bytes != b.bytes || a.digest != b.digest {
-                let names = if a.name == b.name { a.name.clone() } else { format!("{} here, {} there", a.name, b.name) };
+                let names =
+                    if a.name == b.name { a.name.clone() } else { format!("{} here, {} there", a.name, b.name) };
                 return Some(format!(
                     "input file {} ({names}) differs: {} bytes, digest {} here; {} bytes, digest {} there",
                     i + 1,

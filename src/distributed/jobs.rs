@@ -222,7 +222,10 @@ mod tests {
     #[test]
     fn job_samples_partition_the_grid() {
         let ranges: Vec<SampleRange> = (0..5).map(|k| job_samples(Job { k, n: 5 }, 4).unwrap()).collect();
-        assert_eq!(ranges.iter().map(|r| (r.start, r.end)).collect::<Vec<_>>(), [(0, 3), (3, 6), (6, 9), (9, 12), (12, 16)]);
+        assert_eq!(
+            ranges.iter().map(|r| (r.start, r.end)).collect::<Vec<_>>(),
+            [(0, 3), (3, 6), (6, 9), (9, 12), (12, 16)]
+        );
         assert!(job_samples(Job { k: 0, n: 17 }, 4).is_err());
     }
 }

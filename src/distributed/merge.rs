@@ -126,7 +126,10 @@ pub fn plan(paths: &[PathBuf], whole: bool) -> Result<(Vec<Part>, PartHeader)> {
             let (x, y) = (span(r.x0, r.x1), span(r.y0, r.y1));
             format!(" of the box they span (rows {y}, columns {x}, samples {})", target.samples)
         };
-        return Err(Error::msg(format!("merge: the parts leave a gap{within}: no part covers {}", gap.describe(&target))));
+        return Err(Error::msg(format!(
+            "merge: the parts leave a gap{within}: no part covers {}",
+            gap.describe(&target)
+        )));
     }
     let header = PartHeader { region: target.region, samples: target.samples, job: None, ..f.clone() };
     Ok((parts, header))
@@ -179,8 +182,12 @@ fn find_gap(covers: &[Cover], target: &Cover) -> Option<Cover> {
                 // Widen to the whole run of rows missing the same (for "rows 16..48").
                 let mut region = Region { x0: v[0], y0: w[0], x1: v[1], y1: w[1] };
                 let holds = |c: &Cover, y0: u32, y1: u32| {
-                    c.region.y0 < y1 && c.region.y1 > y0 && c.region.x0 < region.x1 && c.region.x1 > region.x0
-                        && c.samples.start < samples.end && c.samples.end > samples.start
+                    c.region.y0 < y1
+                        && c.region.y1 > y0
+                        && c.region.x0 < region.x1
+                        && c.region.x1 > region.x0
+                        && c.samples.start < samples.end
+                        && c.samples.end > samples.start
                 };
                 while let Some(&y1) = ys.iter().find(|&&y| y > region.y1) {
                     if covers.iter().any(|c| holds(c, region.y1, y1)) {

@@ -76,9 +76,11 @@ impl PartHeader {
             .as_array()
             .ok_or("`settings` is not an array")?
             .iter()
-            .map(|p| match p.as_array().map(|a| (a.first().and_then(Value::as_str), a.get(1).and_then(Value::as_str))) {
-                Some((Some(k), Some(v))) => Ok((k.to_string(), v.to_string())),
-                _ => Err("`settings` holds something other than pairs of strings".to_string()),
+            .map(|p| {
+                match p.as_array().map(|a| (a.first().and_then(Value::as_str), a.get(1).and_then(Value::as_str))) {
+                    Some((Some(k), Some(v))) => Ok((k.to_string(), v.to_string())),
+                    _ => Err("`settings` holds something other than pairs of strings".to_string()),
+                }
             })
             .collect::<std::result::Result<Vec<_>, String>>()?;
         let inputs = v["inputs"]
@@ -110,7 +112,10 @@ impl PartHeader {
             return Err(format!("image {}x{} with aa {}: out of range", h.width, h.height, h.aa));
         }
         if g.x0 >= g.x1 || g.y0 >= g.y1 || g.x1 > h.width || g.y1 > h.height {
-            return Err(format!("region {},{},{},{} is empty or outside the {}x{} image", g.x0, g.y0, g.x1, g.y1, h.width, h.height));
+            return Err(format!(
+                "region {},{},{},{} is empty or outside the {}x{} image",
+                g.x0, g.y0, g.x1, g.y1, h.width, h.height
+            ));
         }
         if s.is_empty() || s.end > h.aa * h.aa {
             return Err(format!("samples {s} are empty or outside the {0}x{0} grid", h.aa));
@@ -172,7 +177,7 @@ pub fn write_partial(path: &Path, header: &PartHeader, sums: &[PixelSum]) -> Res
 }
 
 /// Reads a partial file's header, checking its magic, version and size (not its checksum:
-/// [`read_body`] does, reading every byte).
+/// the body's reader does, reading every byte).
 pub fn read_header(path: &Path) -> Result<PartHeader> {
     let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
     let len = f.metadata().map_err(|e| Error::io(path, &e))?.len();
@@ -243,7 +248,11 @@ pub fn read_partial(path: &Path) -> Result<(PartHeader, Vec<PixelSum>)> {
     let body = &data[data.len() - body_len..];
     let sums = body
         .chunks_exact(PIXEL_BYTES as usize)
-        .map(|p| PixelSum::from_fixed(std::array::from_fn(|c| i64::from_le_bytes(p[c * 8..c * 8 + 8].try_into().expect("8 bytes")))))
+        .map(|p| {
+            PixelSum::from_fixed(std::array::from_fn(|c| {
+                i64::from_le_bytes(p[c * 8..c * 8 + 8].try_into().expect("8 bytes"))
+            }))
+        })
         .collect();
     Ok((header, sums))
 }

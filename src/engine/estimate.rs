@@ -2,7 +2,7 @@
 //! costs: Knuth's estimator of the size of a tree ("Estimating the efficiency of backtrack
 //! programs", 1975) on the tree of rays of each of a few thousand probe camera samples.
 //!
-//! A probe traces its camera ray, shades the hit as the engines do ([`shade`], the same code,
+//! A probe traces its camera ray, shades the hit as the engines do (`shading::shade`, the same code,
 //! so the same cutoff, depth limit, gloss budget and light samples), counts the shadow rays and
 //! children that hit asks for, then follows ONE child picked at random, weighted by the number
 //! of children: the expected count of rays at each depth is then exactly the tree's. A probe
@@ -17,14 +17,14 @@
 //! the accuracy on every scene in scenes/ is in docs/estimate.md.
 
 use super::{PacketScene, RenderOptions};
-use crate::accel::{Aggregate, Primitives};
 use crate::film::{RayCounts, Region, TraceStats};
-use crate::geometry::Ray;
 use crate::sampling::pixel::camera_ray;
 use crate::scene::Scene;
-use crate::{Error, Result};
 use crate::shading::shade::{PathRay, RayKind, ShadeSink, shade};
+use crate::{Error, Result};
 use glam::Vec3;
+use octoray_intersect::accel::{Aggregate, Primitives};
+use octoray_intersect::geometry::Ray;
 use rayon::prelude::*;
 
 /// Probe camera samples per estimate (fewer when the render has fewer camera rays).
@@ -63,7 +63,13 @@ impl RayEstimate {
     /// Expected rays of each kind (summed over depths), each as a whole number.
     pub fn counts(&self) -> RayCounts {
         let k = |i: usize| self.by_depth.iter().map(|d| d[i]).sum::<f64>().round() as u64;
-        RayCounts { camera: k(CAMERA), shadow: k(SHADOW), reflection: k(REFLECTION), gloss: k(GLOSS), refraction: k(REFRACTION) }
+        RayCounts {
+            camera: k(CAMERA),
+            shadow: k(SHADOW),
+            reflection: k(REFLECTION),
+            gloss: k(GLOSS),
+            refraction: k(REFRACTION),
+        }
     }
 
     /// Expected rays in all.
@@ -145,7 +151,14 @@ fn kind_index(k: RayKind) -> usize {
 
 /// One probe's walk from the camera ray `pr`: the expected rays per depth it stands for (per
 /// camera sample), added into `out`.
-fn walk<A: Aggregate>(scene: &Scene, prims: &impl Primitives, agg: &A, mut pr: PathRay, probe: u64, out: &mut Vec<[f64; 5]>) {
+fn walk<A: Aggregate>(
+    scene: &Scene,
+    prims: &impl Primitives,
+    agg: &A,
+    mut pr: PathRay,
+    probe: u64,
+    out: &mut Vec<[f64; 5]>,
+) {
     let mut weight = 1.0f64;
     let mut stats = TraceStats::default();
     let mut sink = ProbeSink::default();

@@ -5,19 +5,22 @@
 pub mod estimate;
 mod prepared;
 pub mod scalar;
+mod scene_primitives;
 pub mod tiles;
 pub mod wavefront;
 
 pub use estimate::{RayEstimate, estimate_rays};
+pub use octoray_intersect::AccelLayout;
 pub use prepared::{PacketScene, render_planned};
+pub use scene_primitives::{ScenePrimitiveSet, ScenePrimitives};
 
-use crate::accel::PrimitiveSet;
-use crate::accel::config::{LeafLayout, NodeLayout, PacketLayout};
+use octoray_intersect::accel::PrimitiveSet;
+
 use crate::film::tile_sink::TileSink;
 use crate::film::{Framebuffer, PixelSum, Region, SampleRange, StageTimes, TraceStats};
-use crate::kernels::TriangleTest;
 use crate::scene::{CameraFrame, Scene};
 use crate::{Error, Result};
+use octoray_intersect::kernels::TriangleTest;
 use scalar::render_scalar;
 use std::time::Instant;
 
@@ -27,38 +30,6 @@ pub enum AccelKind {
     #[default]
     Bvh,
     BruteForce,
-}
-
-/// How the packet engine's acceleration structure stores its nodes and leaves (`--accel`). Both
-/// give the same images, bit for bit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum AccelLayout {
-    /// Leaves of SoA batches of 8 triangles, ready for the SIMD kernels: the faster.
-    #[default]
-    Fast,
-    /// Leaves with their triangles' shared corners stored once (`LeafLayout::Packed`), unpacked
-    /// when a ray reaches them, and 8-wide nodes with their child boxes quantised to bytes
-    /// (`NodeLayout::Quantised`): less memory, slower tracing and build (the figures:
-    /// PERF.md section 5.1).
-    Compact,
-}
-
-impl AccelLayout {
-    pub fn name(self) -> &'static str {
-        match self {
-            AccelLayout::Fast => "fast",
-            AccelLayout::Compact => "compact",
-        }
-    }
-
-    pub(crate) fn packet_layout(self) -> PacketLayout {
-        match self {
-            AccelLayout::Fast => PacketLayout::default(),
-            AccelLayout::Compact => {
-                PacketLayout { leaves: LeafLayout::Packed, nodes: NodeLayout::Quantised, keep_binary: false }
-            }
-        }
-    }
 }
 
 /// Which engine renders: the SIMD packet engine (default), the scalar reference, or the scalar

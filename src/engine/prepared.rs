@@ -2,13 +2,14 @@
 //! job's low-resolution preview (which balances the split of a frame) and then its band,
 //! so a job pays for one build.
 
+use super::ScenePrimitives;
 use super::{
     AccelLayout, Engine, RenderOptions, RenderOutput, check_options, film_pass, render_inner, wavefront, with_threads,
 };
-use crate::accel::{BuildOptions, PacketBvh, ScenePrimitives};
-use crate::kernels::TriangleTest;
-use crate::scene::Scene;
 use crate::Result;
+use crate::scene::Scene;
+use octoray_intersect::accel::{BuildOptions, PacketBvh};
+use octoray_intersect::kernels::TriangleTest;
 use std::time::Instant;
 
 /// A scene ready for the packet engine: its BVH over the scene's own primitives (no copy of

@@ -8,15 +8,15 @@
 
 use super::tiles::TileQueue;
 use super::{AccelKind, RenderOptions, RenderStats};
-use crate::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
+use crate::film::Region;
 use crate::film::framebuffer::PixelSum;
 use crate::film::stats::TraceStats;
 use crate::film::tile_sink::TileSink;
-use crate::film::Region;
-use crate::geometry::{Ray, Real};
 use crate::sampling::pixel::camera_ray;
 use crate::scene::Scene;
 use crate::shading::shade::{PathRay, ShadeSink, count_ray, shade};
+use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
+use octoray_intersect::geometry::{Ray, Real};
 use rayon::prelude::*;
 use std::time::Instant;
 

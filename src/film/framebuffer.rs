@@ -1,7 +1,7 @@
 //! Linear RGB pixels of a rendered image (or region), row-major, top row first.
 
-use crate::geometry::{Real, RealVec3};
 use glam::Vec3;
+use octoray_intersect::geometry::{Real, RealVec3};
 use wide::f32x8;
 
 #[derive(Debug, Clone, PartialEq)]

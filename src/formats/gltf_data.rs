@@ -4,8 +4,8 @@
 //! file is an error naming the object at fault, never a panic or an out-of-range read.
 
 use crate::formats::file_bytes::{FileBytes, map_file};
-use crate::{Error, Result};
 use crate::scene::InputFile;
+use crate::{Error, Result};
 use std::cell::{OnceCell, RefCell};
 use std::path::{Path, PathBuf};
 
@@ -114,8 +114,7 @@ impl<'a> Buffers<'a> {
                 .ok_or_else(|| Error::file(self.path, format!("{what}: the data URI is not valid base64")));
         }
         let file = self.uri_path(uri, what)?;
-        let bytes =
-            map_file(&file).map_err(|e| Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}")))?;
+        let bytes = map_file(&file).map_err(|e| Error::file(self.path, format!("{what}: cannot read `{uri}`: {e}")))?;
         self.files.borrow_mut().push(InputFile::of(&file, &bytes));
         Ok(bytes)
     }

@@ -228,9 +228,9 @@ fn read_primitive(buffers: &Buffers, p: &gltf::Primitive, file: &GltfFile, label
     if let Some(k) = positions.iter().position(|v| !v.is_finite()) {
         return Err(bad("POSITION", k));
     }
-    if let Some((_, msg)) = positions.iter().enumerate().find_map(|(k, &v)| {
-        limits::point_error(format_args!("POSITION element {k}"), v)
-    }) {
+    if let Some((_, msg)) =
+        positions.iter().enumerate().find_map(|(k, &v)| limits::point_error(format_args!("POSITION element {k}"), v))
+    {
         return Err(fail(msg));
     }
     if let Some(k) = normals.iter().position(|v| !v.is_finite()) {

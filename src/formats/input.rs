@@ -7,6 +7,7 @@
 //! checked against the file's size before reading and enforced while reading (a file that
 //! grows meanwhile stops at the cap).
 
+use crate::memory::human_bytes;
 use crate::{Error, Result};
 use std::io::Read;
 use std::path::Path;
@@ -76,21 +77,6 @@ fn file_type_name(t: std::fs::FileType) -> &'static str {
 
 fn not_regular(path: &Path, t: std::fs::FileType) -> Error {
     Error::file(path, format!("not a regular file ({}): octoray reads only regular files", file_type_name(t)))
-}
-
-/// "1.5 GiB", "12.0 MiB", "300 bytes".
-pub fn human_bytes(n: u64) -> String {
-    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
-    if n < 1024 {
-        return format!("{n} bytes");
-    }
-    let mut v = n as f64 / 1024.0;
-    let mut unit = 0;
-    while v >= 1024.0 && unit + 1 < UNITS.len() {
-        v /= 1024.0;
-        unit += 1;
-    }
-    format!("{v:.1} {}", UNITS[unit])
 }
 
 fn too_big(path: &Path, kind: FileKind, size: u64) -> Error {

@@ -1,7 +1,7 @@
 //! Scene file formats (TOML, NFF), mesh files (OBJ/MTL, PLY, glTF), texture images and output
 //! images.
 //!
-//! Every loader reports bad input as an [`Error`](crate::Error) naming the file, the line and
+//! Every loader reports bad input as an [`Error`] naming the file, the line and
 //! what was expected; none panics.
 
 mod file_bytes;

@@ -6,9 +6,9 @@
 //! changes), maps MTL materials to octoray materials and flattens the meshes, transformed,
 //! into the scene's vertex pool.
 
+use crate::formats::input::{FileKind, read_regular_file, text_of};
 use crate::formats::mesh::{self, Corners};
 use crate::formats::obj_reader::{Event, ObjGeometry, read_obj};
-use crate::formats::input::{FileKind, read_regular_file, text_of};
 use crate::formats::{file_bytes, mtl, texture_io::read_texels};
 use crate::scene::{InputFile, Material, NO_INDEX, SceneBuilder, TextureMode};
 use crate::{Error, Result};

@@ -332,11 +332,8 @@ impl Chunk {
                     self.scan_fail(ln, line, w, msg);
                     continue;
                 }
-                let ok = if i > 0 {
-                    (i as u64) <= self.total[k] as u64
-                } else {
-                    i.unsigned_abs() <= self.seen[k] as u64
-                };
+                let ok =
+                    if i > 0 { (i as u64) <= self.total[k] as u64 } else { i.unsigned_abs() <= self.seen[k] as u64 };
                 if !ok {
                     let msg = self.out_of_range(k, i, w);
                     self.scan_fail(ln, line, w, msg);

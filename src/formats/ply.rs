@@ -7,8 +7,8 @@
 //! `vertex_indices` (or `vertex_index`) list, fan-triangulated as OBJ polygons are. Every other
 //! element and property is skipped. PLY has no materials.
 
-use crate::formats::mesh::{self, Corners};
 use crate::formats::input::strip_bom;
+use crate::formats::mesh::{self, Corners};
 use crate::formats::{file_bytes, ply_body};
 use crate::scene::{InputFile, Material, SceneBuilder};
 use crate::{Error, Result};

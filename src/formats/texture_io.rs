@@ -6,7 +6,8 @@
 //! so a small file that claims to decode to gigabytes (a decompression bomb) is refused by
 //! name and size, not decoded.
 
-use crate::formats::input::{FileKind, human_bytes, read_regular_file};
+use crate::formats::input::{FileKind, read_regular_file};
+use crate::memory::human_bytes;
 use crate::scene::{InputFile, Texture, TextureMode};
 use crate::{Error, Result};
 use glam::Vec3;

@@ -65,7 +65,7 @@ pub fn heat_map(a: &Framebuffer, b: &Framebuffer, max_abs: f32) -> Result<Frameb
 /// The strip: the colour ramp with its values at 0, ⅓, ⅔ and 1 of `max_abs`, and the
 /// magenta swatch of non-finite pixels where there are some; RGB bytes, `width`×STRIP_HEIGHT.
 fn scale_strip(width: u32, max_abs: f32, nonfinite: bool) -> Result<Vec<u8>> {
-    crate::sweep::plot::register_font()?;
+    crate::metrics::font::register_font()?;
     let mut buf = vec![0u8; width as usize * STRIP_HEIGHT as usize * 3];
     let failed = |e: &dyn std::fmt::Display| Error::msg(format!("heat map scale: {e}"));
     {

@@ -2,17 +2,20 @@
 //! default, see [`SamplePattern`]) of the square [−radius, radius]² (in units of |r|)
 //! perpendicular to r.
 
-use crate::geometry::{Real, RealVec3};
 use crate::sampling::SamplePattern;
+use octoray_intersect::geometry::{Real, RealVec3};
 
-/// The mirror direction r perturbed for gloss sample k of an N×N grid: a point of the jittered
+/// The mirror direction r perturbed for gloss sample k of an N×N grid (the tests' one-sample
+/// reference for the lobes of `GlossLobe`): a point of the jittered
 /// grid on the square [−radius, radius]² (in units of |r|) perpendicular to r.
+#[cfg(test)]
 #[inline]
 pub fn gloss_direction<R: Real<V3 = V>, V: RealVec3<R>>(r: V, radius: f32, k: u32, n: u32, xi: (f32, f32)) -> V {
     gloss_direction_in(SamplePattern::Jittered, r, radius, k, n, xi)
 }
 
 /// [`gloss_direction`] with the grid of `pattern`.
+#[cfg(test)]
 #[inline]
 pub fn gloss_direction_in<R: Real<V3 = V>, V: RealVec3<R>>(
     pattern: SamplePattern,

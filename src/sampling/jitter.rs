@@ -5,6 +5,7 @@ use wide::f32x8;
 
 /// Sample k (k = j·N + i) of an N×N jittered grid on [0, 1)²: one point at offset `xi` inside
 /// cell (i, j). N = 1 is the centre, not jittered.
+#[cfg(test)]
 #[inline]
 pub fn jittered_cell(k: u32, n: u32, xi: (f32, f32)) -> Vec2 {
     if n == 1 {

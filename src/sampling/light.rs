@@ -2,18 +2,20 @@
 //! the shaded point, sampled on an N×N grid (jittered by default, see [`SamplePattern`]) mapped
 //! concentrically onto the disk.
 
-use crate::geometry::{Real, RealVec3};
 use crate::sampling::{SamplePattern, concentric_disk};
 use crate::scene::Light;
+use octoray_intersect::geometry::{Real, RealVec3};
 
 /// Sample k of the light's N×N jittered grid as seen from `p`, with jitter `xi`, in p's precision (the
 /// disk sample itself is made in f32 and converted, so both precisions sample the same points).
+#[cfg(test)]
 #[inline]
 pub fn light_point<R: Real<V3 = V>, V: RealVec3<R>>(light: &Light, k: u32, xi: (f32, f32), p: V) -> V {
     light_point_in(SamplePattern::Jittered, light, k, xi, p)
 }
 
 /// Sample k of the light's N×N grid of `pattern` as seen from `p`, with random numbers `xi`.
+#[cfg(test)]
 #[inline]
 pub fn light_point_in<R: Real<V3 = V>, V: RealVec3<R>>(
     pattern: SamplePattern,

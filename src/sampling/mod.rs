@@ -23,3 +23,6 @@ pub use pattern::{SamplePattern, grid_cells8};
 /// octoray builds that would not agree are never merged. Raise it with any change that alters
 /// any image.
 pub const SAMPLING_VERSION: u32 = 1;
+
+#[cfg(test)]
+mod tests;

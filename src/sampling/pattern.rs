@@ -13,36 +13,11 @@
 //! Shirley 1991).
 
 use super::jitter::JitterCell;
+pub use crate::scene::SamplePattern;
 use glam::Vec2;
 use wide::{f32x8, i32x8, u32x8};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum SamplePattern {
-    /// One uniform point in each of the N×N cells.
-    #[default]
-    Jittered,
-    /// N² independent uniform points on the whole square.
-    Uniform,
-    /// The centres of the N×N cells (no randomness).
-    Regular,
-}
-
 impl SamplePattern {
-    pub const ALL: [SamplePattern; 3] = [SamplePattern::Jittered, SamplePattern::Uniform, SamplePattern::Regular];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            SamplePattern::Jittered => "jittered",
-            SamplePattern::Uniform => "uniform",
-            SamplePattern::Regular => "regular",
-        }
-    }
-
-    /// Parses a pattern's name (`jittered`, `uniform`, `regular`).
-    pub fn parse(s: &str) -> Option<SamplePattern> {
-        SamplePattern::ALL.into_iter().find(|p| p.name() == s)
-    }
-
     /// Sample k (k = j·N + i) of N² on [0, 1)², from the key's numbers `xi`.
     #[inline]
     pub fn point(self, k: u32, n: u32, xi: (f32, f32)) -> Vec2 {

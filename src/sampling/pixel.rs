@@ -1,9 +1,9 @@
 //! Camera rays from the pixels' N×N sample grids (jittered by default, see [`SamplePattern`]):
 //! one ray at a time in precision R, or 8 pixels' rays at once.
 
-use crate::geometry::{Ray, Real, RealVec3, Vec3x8};
 use crate::sampling::{SampleKey, SamplePattern, mix64};
 use crate::scene::CameraFrame;
+use octoray_intersect::geometry::{Ray, Real, RealVec3, Vec3x8};
 use wide::f32x8;
 
 /// Camera ray (and its sampling key) of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y)

@@ -1,7 +1,7 @@
 //! Pinhole camera: eye, look-at point, up vector and vertical field of view.
 
-use crate::geometry::{Real, RealVec3};
 use glam::Vec3;
+use octoray_intersect::geometry::{Real, RealVec3};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {

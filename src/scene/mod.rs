@@ -9,6 +9,7 @@ pub mod input;
 pub mod light;
 pub mod limits;
 pub mod material;
+pub mod pattern;
 pub mod shape;
 pub mod texture;
 
@@ -17,10 +18,10 @@ pub use effects::Effects;
 pub use input::{Digest, InputFile};
 pub use light::Light;
 pub use material::{Gloss, Material};
+pub use pattern::SamplePattern;
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
 pub use texture::{Texture, TextureMode};
 
-use crate::sampling::SamplePattern;
 use glam::{Vec2, Vec3};
 use std::path::PathBuf;
 

@@ -9,14 +9,14 @@
 //! the scalar engine); the packet engine's 8-lane twin, bit-equal to it, is in
 //! `direct_lighting8`.
 
-use crate::sampling::light::LightFrame;
 use super::secondary::reflect;
 use super::shade::{ShadeSink, self_hit};
 use crate::film::TraceStats;
-use crate::accel::Primitives;
-use crate::geometry::{Ray, Real, RealVec3};
+use crate::sampling::light::LightFrame;
 use crate::sampling::{SampleKey, light_dim};
 use crate::scene::{Light, Scene};
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::{Ray, Real, RealVec3};
 
 /// What every light sample of one shading point shares.
 #[derive(Debug, Clone, Copy)]

@@ -9,15 +9,15 @@
 //!
 //! [`DirectLighting::sample`]: super::direct_lighting::DirectLighting::sample
 
-use super::direct_lighting::light_share;
 #[cfg(doc)]
 use super::direct_lighting::DirectLighting;
+use super::direct_lighting::light_share;
 use crate::film::TraceStats;
-use crate::geometry::vec3x8::{Vec3x8, gather_lanes, select3};
 use crate::sampling::light::{LightFrame, has_disk};
 use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x8};
 use crate::scene::Scene;
 use glam::Vec3;
+use octoray_intersect::geometry::vec3x8::{Vec3x8, gather_lanes, select3};
 use wide::f32x8;
 
 /// Up to 8 shadow rays (of one shading point, or one per shading point of a packet): lanes in

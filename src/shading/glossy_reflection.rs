@@ -6,13 +6,13 @@
 //! operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines'
 //! gloss rays have the same bits (tests/engine_equality.rs).
 
-use crate::sampling::gloss::GlossLobe;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
-use crate::accel::Primitives;
-use crate::geometry::{Ray, Real, RealVec3};
-use crate::geometry::vec3x8::{Vec3x8, select3};
+use crate::sampling::gloss::GlossLobe;
 use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
+use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use wide::f32x8;
 
 /// What every reflected ray of one shading point shares.

@@ -15,3 +15,6 @@ pub mod surface;
 pub mod surface8;
 pub mod texture;
 pub mod texture8;
+
+#[cfg(test)]
+mod tests;

@@ -1,7 +1,7 @@
 //! The directions of secondary rays: mirror reflection and Snell refraction (their 8-lane
 //! twins, with the rays' origins, throughputs and keys, are in `secondary8`).
 
-use crate::geometry::{Real, RealVec3};
+use octoray_intersect::geometry::{Real, RealVec3};
 
 /// Mirror reflection of direction d about unit normal n.
 #[inline]

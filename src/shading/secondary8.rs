@@ -10,9 +10,9 @@
 //!
 //! [`spawn_secondaries`]: super::shade::spawn_secondaries
 
-use crate::geometry::offset_ray_origin8;
-use crate::geometry::vec3x8::{Vec3x8, select3};
 use crate::sampling::{Branch, SampleKey};
+use octoray_intersect::geometry::offset_ray_origin8;
+use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use wide::f32x8;
 
 /// The rays that hit at 8 shading points, and where they hit: what their secondary rays are

@@ -16,12 +16,13 @@ use super::direct_lighting::DirectLighting;
 use super::glossy_reflection::Reflection;
 use super::secondary::{reflect, refract};
 use super::surface::{SurfacePoint, surface_point};
-use crate::accel::{Hit, Primitives};
 use crate::film::TraceStats;
-use crate::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 use crate::sampling::{Branch, SampleKey};
 use crate::scene::{Material, Scene};
 use glam::Vec3;
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 
 /// What kind of ray a traced ray is, for the counters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -301,4 +302,27 @@ pub fn reflection<R: Real>(
         depth: pr.depth + 1,
         count_self_hits_of: scene.settings.count_self_hits.then_some(prim),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::budget_n;
+    use crate::scene::MAX_GLOSS_BUDGET;
+
+    #[test]
+    fn a_lobe_behind_others_gets_the_largest_n_within_the_budget() {
+        // The first lobe of a path keeps its N whatever the budget.
+        assert_eq!(budget_n(8, 1.0f32, 1), 8);
+        assert_eq!(budget_n(3, 1.0f64, 81), 3);
+        // Behind a 3x3 lobe (split 1/9): 81/9 = 9 rays, a 3x3 lobe fits; behind 81 only 1.
+        assert_eq!(budget_n(3, 1.0f32 / 9.0, 81), 3);
+        assert_eq!(budget_n(4, 1.0f32 / 9.0, 81), 3);
+        assert_eq!(budget_n(3, 1.0f32 / 81.0, 81), 1);
+        assert_eq!(budget_n(5, 1.0f32 / 16.0, 81), 2);
+        // A mirror stays a mirror; a huge budget changes nothing.
+        assert_eq!(budget_n(1, 1.0f32 / 81.0, 1), 1);
+        assert_eq!(budget_n(64, 1.0f32 / 4096.0, MAX_GLOSS_BUDGET), 64);
+        let split = (1.0f32 / 4096.0) * (1.0 / 4096.0);
+        assert_eq!(budget_n(64, split, MAX_GLOSS_BUDGET), 1);
+    }
 }

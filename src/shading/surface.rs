@@ -1,10 +1,11 @@
 //! What shading needs of a hit: position, geometric and shading normals facing the incoming
 //! ray, texture coordinates and material. Shared by every engine.
 
-use crate::accel::{Hit, Primitives};
-use crate::geometry::{Ray, Real, RealVec3};
 use crate::scene::{Scene, Triangle};
 use glam::{Vec2, Vec3};
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::{Ray, Real, RealVec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfacePoint<R: Real = f32> {
@@ -12,7 +13,7 @@ pub struct SurfacePoint<R: Real = f32> {
     pub p: R::V3,
     /// Per-coordinate bound on |p − p_exact|, p_exact a point of the exact surface: the forward
     /// error of the operations that built p (the offset of secondary rays is derived from it,
-    /// [`crate::geometry::offset_ray_origin`]).
+    /// [`octoray_intersect::geometry::offset_ray_origin`]).
     pub p_error: R::V3,
     /// Unit geometric normal on the side the ray came from.
     pub ng: R::V3,
@@ -48,7 +49,12 @@ pub fn triangle_uv(scene: &Scene, t: &Triangle, u: f32, v: f32, w: f32) -> Vec2 
 
 /// The surface point of `hit` in the ray's precision (texture coordinates in f32: they only
 /// index textures).
-pub fn surface_point<R: Real>(scene: &Scene, prims: &impl Primitives<R>, hit: &Hit<R>, ray: &Ray<R>) -> SurfacePoint<R> {
+pub fn surface_point<R: Real>(
+    scene: &Scene,
+    prims: &impl Primitives<R>,
+    hit: &Hit<R>,
+    ray: &Ray<R>,
+) -> SurfacePoint<R> {
     let i = hit.prim as usize;
     let (p, p_error, outward, shading, uv, material) = if i < prims.sphere_count() {
         let s = &scene.spheres[i];

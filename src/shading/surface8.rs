@@ -9,11 +9,12 @@
 //! with the scalar code, and only for textured materials, as there.
 
 use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
-use crate::accel::{Hit, Primitives};
-use crate::geometry::Real;
-use crate::geometry::vec3x8::{Vec3x8, lane_mask, select3};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::Real;
+use octoray_intersect::geometry::vec3x8::{Vec3x8, lane_mask, select3};
 use wide::f32x8;
 
 /// Up to 8 hits of one packet: the lanes of `lanes` are hits (the others are ignored).

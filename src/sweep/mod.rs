@@ -284,7 +284,8 @@ fn estimates(scene: &Scene, cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -
     for e in &est[1..] {
         all += e;
     }
-    let what = format!("a sweep of {} renders ({} reference, 1-sample, {} rows)", est.len(), cfg.vary.name(), est.len() - 2);
+    let what =
+        format!("a sweep of {} renders ({} reference, 1-sample, {} rows)", est.len(), cfg.vary.name(), est.len() - 2);
     crate::engine::estimate::check_max_rays(&what, &all, cfg.max_rays)?;
     Ok(est)
 }
@@ -337,7 +338,13 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
     };
     let (reference, reference_seconds, rays, _) = render_once(&at(cfg.reference, SamplePattern::Jittered), cfg)?;
     let eta = tick(0, &rays, reference_seconds);
-    progress(&format!("reference {}={}: {:.3} s, {} rays{eta}", cfg.vary.name(), cfg.reference, reference_seconds, rays.total()));
+    progress(&format!(
+        "reference {}={}: {:.3} s, {} rays{eta}",
+        cfg.vary.name(),
+        cfg.reference,
+        reference_seconds,
+        rays.total()
+    ));
     // N = 1 is the same image for every pattern (the centre sample).
     let (one, one_seconds, rays, _) = render_once(&at(1, SamplePattern::Jittered), cfg)?;
     let eta = tick(1, &rays, one_seconds);

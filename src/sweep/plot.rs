@@ -1,9 +1,10 @@
 //! Log-log line plots of a sweep, drawn with `plotters`: as SVG (text left to the viewer's
 //! sans-serif font) and as PNG (text rasterised from the embedded DejaVu Sans subset in
-//! `fonts/`, so a PNG is the same on every machine and needs no system fonts). Axis labels,
+//! `metrics/fonts/`, so a PNG is the same on every machine and needs no system fonts). Axis labels,
 //! logarithmic axes with their ticks, one coloured line with round markers per series, an
 //! optional label at each point, and a legend.
 
+use crate::metrics::font::{FAMILY, register_font};
 use crate::{Error, Result};
 use image::RgbImage;
 use plotters::coord::Shift;
@@ -36,20 +37,6 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
 ];
-
-/// The font family every text of a plot names.
-const FAMILY: &str = "sans-serif";
-
-/// Registers the embedded font for `plotters` (once): the bitmap backend draws with it, and
-/// both backends measure text with it (for the legend's box and the axes' label areas).
-pub(crate) fn register_font() -> Result<()> {
-    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *DONE.get_or_init(|| {
-        let bytes: &'static [u8] = include_bytes!("fonts/DejaVuSans-subset.ttf");
-        plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).is_ok()
-    });
-    if ok { Ok(()) } else { Err(Error::msg("the plots' embedded font does not load")) }
-}
 
 /// A short label for a tick: 0.002, 0.05, 1, 20, 1e-4, 3e5.
 pub fn tick_label(v: f64) -> String {
@@ -110,8 +97,8 @@ fn ranges(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
 impl Plot {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let failed = |e: &dyn std::fmt::Display| Error::msg(format!("plot `{}`: {e}", self.title));
-        let ((xlo, xhi), (ylo, yhi)) =
-            ranges(&self.series).ok_or_else(|| Error::msg(format!("plot `{}`: no positive points to draw", self.title)))?;
+        let ((xlo, xhi), (ylo, yhi)) = ranges(&self.series)
+            .ok_or_else(|| Error::msg(format!("plot `{}`: no positive points to draw", self.title)))?;
         root.fill(&WHITE).map_err(|e| failed(&e))?;
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FAMILY, 18))
@@ -177,7 +164,9 @@ impl Plot {
 
     pub fn write_png(&self, path: &Path) -> Result<()> {
         let img = self.render()?;
-        crate::formats::write_atomically(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(std::io::Error::other))
+        crate::formats::write_atomically(path, |w| {
+            img.write_to(w, image::ImageFormat::Png).map_err(std::io::Error::other)
+        })
     }
 
     pub fn write_svg(&self, path: &Path) -> Result<()> {

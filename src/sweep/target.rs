@@ -217,7 +217,11 @@ pub fn choose_samples(scene: &Scene, cfg: &TargetConfig, progress: &mut dyn FnMu
     for (d, v) in dims.iter().enumerate() {
         let mut ns = ones.clone();
         ns[d] = ref_ns[d];
-        let mask = if ns == ones { vec![false; one.pixels.len()] } else { effect_region(&render_once_with(&at(&ns), &opts, 1)?.0, &one) };
+        let mask = if ns == ones {
+            vec![false; one.pixels.len()]
+        } else {
+            effect_region(&render_once_with(&at(&ns), &opts, 1)?.0, &one)
+        };
         if mask.iter().any(|m| *m) {
             regions.push((*v, mask));
         }

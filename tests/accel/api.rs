@@ -2,11 +2,11 @@
 //! every query form (one ray, 8 rays, streams; each coherence hint) gives the same answers as
 //! brute force over the same buffers, and bad buffers are errors naming what is wrong.
 
+use crate::testutil::SceneRng;
 use octoray::glam::Vec3;
-use octoray::kernels::sphere::intersect_sphere;
-use octoray::kernels::triangle_watertight::intersect_triangle_watertight;
-use octoray::testutil::SceneRng;
 use octoray::{Accel, BuildQuality, Coherence, GeometryKind, Ray, Ray8};
+use octoray_intersect::kernels::sphere::intersect_sphere;
+use octoray_intersect::kernels::triangle_watertight::intersect_triangle_watertight;
 
 /// A triangle mesh's vertex and index buffers.
 type Mesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
@@ -119,7 +119,7 @@ fn ray8_lanes_round_trip_and_an_empty_structure_hits_nothing() {
 #[test]
 fn bad_buffers_are_errors_naming_the_geometry_and_element() {
     let mut b = Accel::builder();
-    let msg = |r: octoray::Result<u32>| r.unwrap_err().to_string();
+    let msg = |r: Result<u32, octoray::BuildError>| r.unwrap_err().to_string();
     let v = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     assert_eq!(
         msg(b.triangles(&v, &[[0, 1, 2], [0, 1, 3]])),

@@ -1,18 +1,20 @@
 //! The BVH answers every query exactly as the brute-force loop does.
 
 use glam::Vec3;
-use octoray::accel::BuildOptions;
+use octoray::engine::ScenePrimitiveSet;
+use octoray_intersect::accel::BuildOptions;
 
 /// The packet BVH with its binary tree kept, which [`PacketTree::Binary`] traverses.
 const KEEP_BINARY: PacketLayout =
     PacketLayout { leaves: LeafLayout::Batches, nodes: NodeLayout::Exact, keep_binary: true };
-use octoray::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
-use octoray::accel::primitives::TriangleEdges;
-use octoray::accel::{Aggregate, BruteForce, Bvh, Coherence, Hit, PacketBvh, PrimitiveSet};
-use octoray::geometry::HitPacket;
-use octoray::geometry::Ray;
-use octoray::geometry::RayPacket;
-use octoray::kernels::TriangleTest;
+use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
+use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, Coherence, PacketBvh, PrimitiveSet};
+use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Ray;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use proptest::prelude::*;
 
 const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
@@ -383,8 +385,8 @@ fn deep_chain_of_geometric_spheres() {
 
 #[test]
 fn presets_give_identical_hits_on_a_mesh() {
-    let scene = octoray::testutil::showcase(8, 8);
-    let prims = PrimitiveSet::from_scene(&scene);
+    let scene = crate::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let rays = aimed(&prims, &random_rays(500, 8.0));
     check(&prims, &rays).unwrap();
     let hits: Vec<Vec<Option<Hit>>> = PRESETS
@@ -436,11 +438,11 @@ fn parallel_build_is_independent_of_the_thread_count() {
     // A mesh far above the sizes at which the build splits into parallel tasks (4096
     // primitives) and bins and partitions ranges in parallel chunks (65536), plus spheres, some
     // sharing leaves with triangles.
-    let mut b = octoray::testutil::builder(8, 8);
-    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
-    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 200, 220, m);
-    octoray::testutil::add_uv_sphere(&mut b, Vec3::new(3.0, 0.5, -1.0), 0.5, 40, 60, m);
-    let mut rng = octoray::testutil::SceneRng::new(5);
+    let mut b = crate::testutil::builder(8, 8);
+    let m = b.add_material(crate::testutil::material(Vec3::ONE));
+    crate::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 200, 220, m);
+    crate::testutil::add_uv_sphere(&mut b, Vec3::new(3.0, 0.5, -1.0), 0.5, 40, 60, m);
+    let mut rng = crate::testutil::SceneRng::new(5);
     for _ in 0..3000 {
         b.add_sphere(rng.vec3(-5.0, 5.0), 0.05, m);
     }
@@ -448,12 +450,12 @@ fn parallel_build_is_independent_of_the_thread_count() {
         b.add_sphere(rng.vec3(-1.0, 1.0).normalize_or_zero() * 1.001, 0.002, m);
     }
     let scene = b.scene();
-    let prims = PrimitiveSet::from_scene(scene);
+    let prims = PrimitiveSet::<f32>::from_scene(scene);
     assert!(prims.len() > 90_000);
     let in_pool = |threads: usize, f: &(dyn Fn() -> Vec<u32> + Sync)| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
     };
-    for opt in PRESETS.into_iter().chain([octoray::accel::BuildOptions::PACKET]) {
+    for opt in PRESETS.into_iter().chain([octoray_intersect::accel::BuildOptions::PACKET]) {
         let binary = || {
             let bvh = Bvh::build_with(&prims, opt);
             let nodes = bvh
@@ -480,7 +482,7 @@ fn parallel_build_is_independent_of_the_thread_count() {
         );
     }
     // Built from the scene in place, the packet BVH is the one built from the copy.
-    let in_place = octoray::accel::ScenePrimitives::new(scene, prims.triangle_test);
+    let in_place = octoray::engine::ScenePrimitives::new(scene, prims.triangle_test);
     assert!(one == packet_tree_bits(&PacketBvh::build(&in_place)), "built from the scene in place");
     let mixed = PacketBvh::build(&prims).leaves().mixed.len();
     assert!(mixed > 0, "no leaf holds both kinds: the mixed table is not tested");
@@ -490,9 +492,9 @@ fn parallel_build_is_independent_of_the_thread_count() {
 
 /// Both frustum traversals (the cull before the lanes' box tests, and the frustum alone at
 /// inner nodes) give every lane the hit, t, u, v and occlusion of the per-lane traversal.
-fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut octoray::testutil::SceneRng) -> Vec<Ray>) -> u32 {
+fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut crate::testutil::SceneRng) -> Vec<Ray>) -> u32 {
     let mut off = PacketBvh::build(prims);
-    let mut rng = octoray::testutil::SceneRng::new(11);
+    let mut rng = crate::testutil::SceneRng::new(11);
     let (mut hit_lanes, mut packets_seen) = (0, 0);
     for cull in [PacketCull::FrustumThenLanes, PacketCull::Frustum] {
         let mut on = PacketBvh::build(prims);
@@ -547,8 +549,8 @@ fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut octoray::t
 /// nearby origins, with some lanes clipped by tmax).
 #[test]
 fn frustum_traversal_changes_no_hit() {
-    let scene = octoray::testutil::showcase(8, 8);
-    let prims = PrimitiveSet::from_scene(&scene);
+    let scene = crate::testutil::showcase(8, 8);
+    let prims = PrimitiveSet::<f32>::from_scene(&scene);
     frustum_changes_no_hit(&prims, |rng| {
         let eye = rng.vec3(-6.0, 6.0) + Vec3::new(0.0, 0.0, 8.0);
         // Half the packets aim at a mesh vertex, which lies on its leaf's box: a cull that
@@ -585,10 +587,10 @@ fn frustum_traversal_changes_no_hit() {
 /// over to the lanes' own traversal part-way; the hits stay those of the per-lane traversal.
 #[test]
 fn frustum_traversal_hands_over_far_apart_lanes() {
-    let mut b = octoray::testutil::builder(8, 8);
-    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
-    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 64, 96, m);
-    let prims = PrimitiveSet::from_scene(b.scene());
+    let mut b = crate::testutil::builder(8, 8);
+    let m = b.add_material(crate::testutil::material(Vec3::ONE));
+    crate::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 64, 96, m);
+    let prims = PrimitiveSet::<f32>::from_scene(b.scene());
     frustum_changes_no_hit(&prims, |rng| {
         let d = Vec3::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2), -1.0).normalize();
         let tmax = if rng.chance(0.5) { f32::INFINITY } else { rng.range(3.0, 6.0) };
@@ -607,8 +609,8 @@ fn frustum_traversal_hands_over_far_apart_lanes() {
 /// brute force's answer and `occluded8`'s. Both kinds of packet occur below.
 #[test]
 fn scattered_shadow_packets_are_occluded_as_each_ray_alone() {
-    use octoray::accel::config::SCATTERED_SHADOW_COS;
-    let mut rng = octoray::testutil::SceneRng::new(7);
+    use octoray_intersect::accel::config::SCATTERED_SHADOW_COS;
+    let mut rng = crate::testutil::SceneRng::new(7);
     let spheres: Vec<(Vec3, f32)> = (0..300).map(|_| (rng.vec3(-4.0, 4.0), rng.range(0.02, 0.4))).collect();
     let triangles: Vec<TriangleEdges> = (0..300)
         .map(|_| {

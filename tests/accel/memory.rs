@@ -4,8 +4,9 @@
 //! returns is the structure.
 
 use glam::Vec3;
-use octoray::accel::config::{LeafLayout, NodeLayout, PacketLayout};
-use octoray::accel::{BuildOptions, PacketBvh, PrimitiveSet, ScenePrimitives};
+use octoray::engine::{ScenePrimitiveSet, ScenePrimitives};
+use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketLayout};
+use octoray_intersect::accel::{BuildOptions, PacketBvh, PrimitiveSet};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -51,15 +52,15 @@ fn built(f: impl FnOnce() -> PacketBvh + Send) -> (isize, PacketBvh) {
 
 #[test]
 fn memory_bytes_is_what_the_structure_holds() {
-    let mut b = octoray::testutil::builder(8, 8);
-    let m = b.add_material(octoray::testutil::material(Vec3::ONE));
-    octoray::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 90, 120, m);
-    let mut rng = octoray::testutil::SceneRng::new(9);
+    let mut b = crate::testutil::builder(8, 8);
+    let m = b.add_material(crate::testutil::material(Vec3::ONE));
+    crate::testutil::add_uv_sphere(&mut b, Vec3::ZERO, 1.0, 90, 120, m);
+    let mut rng = crate::testutil::SceneRng::new(9);
     for _ in 0..500 {
         b.add_sphere(rng.vec3(-1.0, 1.0).normalize_or_zero() * 1.01, 0.01, m);
     }
     let scene = b.scene();
-    let copy = PrimitiveSet::from_scene(scene);
+    let copy = PrimitiveSet::<f32>::from_scene(scene);
     let in_place = ScenePrimitives::new(scene, copy.triangle_test);
     let mut checked = 0;
     for leaves in [LeafLayout::Batches, LeafLayout::Packed] {

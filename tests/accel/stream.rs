@@ -4,13 +4,13 @@
 //! to the guarded single-ray test), and rays whose interval is empty.
 
 use super::bvh::{aimed, ray, same_hit, sphere, triangle};
+use crate::testutil::SceneRng;
 use glam::Vec3;
-use octoray::accel::bvh8::stream::StreamRays;
-use octoray::accel::config::{LeafLayout, NodeLayout, PacketLayout};
-use octoray::accel::{BuildOptions, PacketBvh, PrimitiveSet};
-use octoray::geometry::Ray;
-use octoray::kernels::TriangleTest;
-use octoray::testutil::SceneRng;
+use octoray_intersect::accel::bvh8::stream::StreamRays;
+use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketLayout};
+use octoray_intersect::accel::{BuildOptions, PacketBvh, PrimitiveSet};
+use octoray_intersect::geometry::Ray;
+use octoray_intersect::kernels::TriangleTest;
 use proptest::prelude::*;
 
 /// The stream's columns of `rays`.

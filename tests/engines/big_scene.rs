@@ -2,9 +2,9 @@
 //! count (the tree does not depend on it) and the packet BVH's layout, and the packet engine's
 //! equals the scalar reference's. Rendered small, so the test stays quick.
 
+use crate::testutil::{add_floor, add_uv_sphere, builder, material};
 use glam::Vec3;
 use octoray::scene::{Light, Material};
-use octoray::testutil::{add_floor, add_uv_sphere, builder, material};
 use octoray::{AccelLayout, Engine, RenderOptions, render};
 
 /// A UV sphere of 1000 slices × 501 stacks (10^6 triangles, smooth-shaded) over a reflective

@@ -2,11 +2,12 @@
 //! engines; zero-weight effects trace nothing and change nothing; stages and kernels that a
 //! scene does not need are not built.
 
+use crate::testutil::{add_floor, builder, material};
 use glam::Vec3;
-use octoray::accel::{PacketBvh, PrimitiveSet};
+use octoray::engine::ScenePrimitiveSet;
 use octoray::scene::{Gloss, Light, Material, Scene, SceneBuilder};
-use octoray::testutil::{add_floor, builder, material};
 use octoray::{Engine, RenderOptions, RenderOutput, render};
+use octoray_intersect::accel::{PacketBvh, PrimitiveSet};
 
 const W: u32 = 24;
 const H: u32 = 18;
@@ -152,13 +153,13 @@ fn refraction_rays_only_from_transmissive_materials() {
 #[test]
 fn no_sphere_batches_without_spheres_and_no_triangle_batches_without_triangles() {
     let tris = floor_scene(&[point(0.0)], material(Vec3::ONE)).finish();
-    let bvh = PacketBvh::build(&PrimitiveSet::from_scene(&tris));
+    let bvh = PacketBvh::build(&PrimitiveSet::<f32>::from_scene(&tris));
     assert!(bvh.leaves().spheres.is_empty() && !bvh.leaves().triangles.is_empty());
     let mut b = builder(W, H);
     let m = b.add_material(material(Vec3::ONE));
     b.add_sphere(Vec3::ZERO, 1.0, m);
     let spheres = b.finish();
-    let bvh = PacketBvh::build(&PrimitiveSet::from_scene(&spheres));
+    let bvh = PacketBvh::build(&PrimitiveSet::<f32>::from_scene(&spheres));
     assert!(bvh.leaves().triangles.is_empty() && !bvh.leaves().spheres.is_empty());
     assert_eq!(spheres.effects().names(), ["spheres"]);
 }

@@ -3,9 +3,9 @@
 //! identical, and both engines tracing the same rays. Then the 8-wide stages against the
 //! reference's one-ray code, lane for lane.
 
+use crate::testutil::random_scene;
 use octoray::formats::load_scene;
 use octoray::scene::Scene;
-use octoray::testutil::random_scene;
 use octoray::{Engine, RenderOptions, render};
 use std::path::{Path, PathBuf};
 
@@ -61,7 +61,7 @@ fn queues_stay_bounded_whatever_the_sample_counts() {
     use octoray::engine::wavefront::{QUEUE_CAPACITY, arena_bound, shadow_queues};
     // 8×8 AA, 8×8 sphere-light samples and 8×8 gloss: 64 camera rays per pixel, 64 shadow rays
     // per light per hit, 64 gloss rays per glossy hit.
-    let mut scene = octoray::testutil::showcase(32, 32);
+    let mut scene = crate::testutil::showcase(32, 32);
     scene.settings.aa = 8;
     for l in &mut scene.lights {
         if let octoray::scene::Light::Sphere { samples, .. } = l {

@@ -6,7 +6,6 @@ use glam::Vec3;
 use octoray::engine::estimate::{RayEstimate, estimate_scene};
 use octoray::formats::load_scene;
 use octoray::scene::{Camera, DEFAULT_GLOSS_BUDGET, Gloss, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder};
-use octoray::shading::shade::budget_n;
 use octoray::{Engine, RenderOptions, render};
 use std::path::{Path, PathBuf};
 
@@ -110,21 +109,4 @@ fn the_budget_is_the_same_in_both_engines_when_it_lowers_a_lobe() {
         assert_eq!(p.stats.trace, s.stats.trace, "budget {budget}, gloss {gloss}");
         assert!(p.image.pixels == s.image.pixels, "budget {budget}, gloss {gloss}: the engines differ");
     }
-}
-
-#[test]
-fn a_lobe_behind_others_gets_the_largest_n_within_the_budget() {
-    // The first lobe of a path keeps its N whatever the budget.
-    assert_eq!(budget_n(8, 1.0f32, 1), 8);
-    assert_eq!(budget_n(3, 1.0f64, 81), 3);
-    // Behind a 3x3 lobe (split 1/9): 81/9 = 9 rays, a 3x3 lobe fits; behind 81 only 1.
-    assert_eq!(budget_n(3, 1.0f32 / 9.0, 81), 3);
-    assert_eq!(budget_n(4, 1.0f32 / 9.0, 81), 3);
-    assert_eq!(budget_n(3, 1.0f32 / 81.0, 81), 1);
-    assert_eq!(budget_n(5, 1.0f32 / 16.0, 81), 2);
-    // A mirror stays a mirror; a huge budget changes nothing.
-    assert_eq!(budget_n(1, 1.0f32 / 81.0, 1), 1);
-    assert_eq!(budget_n(64, 1.0f32 / 4096.0, MAX_GLOSS_BUDGET), 64);
-    let split = (1.0f32 / 4096.0) * (1.0 / 4096.0);
-    assert_eq!(budget_n(64, split, MAX_GLOSS_BUDGET), 1);
 }

@@ -3,12 +3,12 @@
 //! up to the whole render's sums; the bands of a split partition the rows, are the same for
 //! every thread count, and their renders add up too.
 
+use crate::testutil::random_scene;
 use octoray::distributed::jobs::{Job, bands, job_band, job_samples, row_costs};
 use octoray::engine::{PacketScene, render_planned};
 use octoray::film::{PixelSum, SampleRange};
 use octoray::formats::load_scene;
 use octoray::scene::Scene;
-use octoray::testutil::random_scene;
 use octoray::{Engine, RenderOptions, render};
 use std::path::Path;
 

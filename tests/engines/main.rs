@@ -2,18 +2,17 @@
 //! the scene and seed, shading and optics against closed forms, only the effects a scene asks
 //! for are traced, sampling, numerical stability, and the example scenes.
 
+// The test scenes, shared with the unit tests and benchmarks (each binary uses some).
+#[allow(dead_code)]
+#[path = "../../src/testutil.rs"]
+mod testutil;
+
 mod big_scene;
 mod effects;
 mod engine_equality;
 mod estimate;
 mod jobs;
-mod lights8;
 mod no_nan;
-mod optics;
 mod render_invariants;
-mod sampling;
 mod scenes;
-mod secondaries8;
 mod shading;
-mod stability;
-mod stages8;

@@ -6,11 +6,11 @@
 //! and the renderer's count of non-finite samples (which it drops, and reports in the summary
 //! and `--stats`) is 0.
 
+use crate::testutil::{SceneRng, random_scene};
 use glam::Vec3;
-use octoray::kernels::TriangleTest;
 use octoray::scene::{Camera, NO_INDEX, Scene, Triangle};
-use octoray::testutil::{SceneRng, random_scene};
 use octoray::{Engine, RenderOptions, render};
+use octoray_intersect::kernels::TriangleTest;
 use proptest::prelude::*;
 
 /// Adds degenerate geometry to `scene` directly (the builder would drop the zero-area pieces).

@@ -1,7 +1,7 @@
 //! The image is a pure function of the scene and seed: same bits for any thread count, tile
 //! size, tile order, BVH or brute force; a region is exactly the crop of the full image.
 
-use octoray::testutil::showcase;
+use crate::testutil::showcase;
 use octoray::{AccelKind, AccelLayout, Engine, Region, RenderOptions, TileOrder, render};
 
 fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::RenderOutput {
@@ -12,8 +12,7 @@ fn run(scene: &octoray::scene::Scene, opts: RenderOptions) -> octoray::RenderOut
 /// showcase and on random scenes.
 #[test]
 fn compact_layout_does_not_change_a_bit() {
-    let scenes =
-        [showcase(64, 48)].into_iter().chain((0..12).map(|seed| octoray::testutil::random_scene(seed, 40, 30)));
+    let scenes = [showcase(64, 48)].into_iter().chain((0..12).map(|seed| crate::testutil::random_scene(seed, 40, 30)));
     for (i, scene) in scenes.enumerate() {
         let fast = run(&scene, RenderOptions { threads: Some(2), ..Default::default() });
         let compact =

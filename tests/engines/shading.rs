@@ -1,12 +1,12 @@
 //! End-to-end shading: small scenes made in code, rendered with `render::render`, against
 //! closed-form answers or against equivalent scenes.
 
+use crate::testutil::{add_floor, builder, material};
 use glam::{Vec2, Vec3};
-use octoray::geometry::{Ray, offset_ray_origin};
-use octoray::kernels::sphere::intersect_sphere;
 use octoray::scene::{Camera, Gloss, Light, Material, Scene, SceneBuilder, Texture, TextureMode};
-use octoray::testutil::{add_floor, builder, material};
 use octoray::{Framebuffer, RenderOptions, RenderOutput, render};
+use octoray_intersect::geometry::{Ray, offset_ray_origin};
+use octoray_intersect::kernels::sphere::intersect_sphere;
 
 fn run(scene: &Scene) -> RenderOutput {
     let out = render(scene, &RenderOptions { threads: Some(2), ..Default::default() }, &|_| {}).unwrap();
@@ -228,7 +228,7 @@ fn blend_texture_of_black_specular_and_reflectivity() {
 /// Camera at z = 6 looking at a glass sphere at the origin; optionally a checkerboard wall
 /// (ambient-only, so no shadows) at z = −3 behind it.
 fn glass_scene(ior: f32, sphere: bool, wall: bool) -> Scene {
-    let cam = octoray::testutil::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 40, 30);
+    let cam = crate::testutil::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 40, 30);
     let mut b = SceneBuilder::new("<test>", cam);
     b.scene_mut().background = Vec3::new(0.1, 0.2, 0.3);
     let glass = b.add_material(Material {

@@ -2,10 +2,10 @@
 //! test and the ray-origin offset; plus property tests that reported hits lie on the surface.
 
 use glam::Vec3;
-use octoray::geometry::ray::reciprocal;
-use octoray::geometry::{Aabb, Ray, Real, offset_ray_origin};
-use octoray::kernels::sphere::intersect_sphere;
-use octoray::kernels::triangle_moeller::{TriangleHit, intersect_triangle};
+use octoray_intersect::geometry::ray::reciprocal;
+use octoray_intersect::geometry::{Aabb, Ray, Real, offset_ray_origin};
+use octoray_intersect::kernels::sphere::intersect_sphere;
+use octoray_intersect::kernels::triangle_moeller::{TriangleHit, intersect_triangle};
 use proptest::prelude::*;
 
 fn ulps(a: f32, b: f32) -> u32 {
@@ -218,7 +218,7 @@ fn degenerate_collinear_triangle_never_hits() {
 
 #[test]
 fn scene_builder_drops_the_degenerate_triangles() {
-    let mut b = octoray::testutil::builder(4, 4);
+    let mut b = crate::testutil::builder(4, 4);
     let m = b.add_material(octoray::scene::Material::default());
     for p in [
         [Vec3::ONE; 3],

@@ -6,16 +6,17 @@
 //! (tests/kernels.rs holds the single-kernel cases of Möller–Trumbore and the slab test.)
 
 use glam::Vec3;
-use octoray::accel::Coherence;
-use octoray::accel::{Aggregate, BruteForce, Bvh, Hit, PacketBvh, PrimitiveSet};
-use octoray::geometry::HitPacket;
-use octoray::geometry::Ray;
-use octoray::geometry::RayPacket;
-use octoray::kernels::TriangleBatch;
-use octoray::kernels::TriangleTest;
-use octoray::kernels::triangle_moeller::intersect_triangle;
-use octoray::kernels::triangle_watertight::intersect_triangle_watertight;
 use octoray::{Engine, RenderOptions, render};
+use octoray_intersect::accel::Coherence;
+use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
+use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Ray;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
+use octoray_intersect::kernels::triangle_watertight::intersect_triangle_watertight;
 
 const TESTS: [TriangleTest; 2] = [TriangleTest::Moeller, TriangleTest::Watertight];
 
@@ -28,9 +29,10 @@ fn kernels(test: TriangleTest, ray: &Ray, [a, b, c]: [Vec3; 3]) -> Option<(f32, 
     }
     .map(|h| (h.t, h.u, h.v));
     let batch = match test {
-        TriangleTest::Moeller => {
-            TriangleBatch::new(&[(0, octoray::accel::primitives::TriangleEdges { v0: a, e1: b - a, e2: c - a })])
-        }
+        TriangleTest::Moeller => TriangleBatch::new(&[(
+            0,
+            octoray_intersect::kernels::triangle_moeller::TriangleEdges { v0: a, e1: b - a, e2: c - a },
+        )]),
         TriangleTest::Watertight => TriangleBatch::new_watertight(&[(0, [a, b, c])]),
     };
     let mut p = RayPacket::splat(ray);
@@ -55,8 +57,8 @@ fn kernels(test: TriangleTest, ray: &Ray, [a, b, c]: [Vec3; 3]) -> Option<(f32, 
 fn all_paths(prims: &PrimitiveSet, ray: &Ray) -> Option<Hit> {
     let want = BruteForce { prims }.intersect(ray);
     let bvh = Bvh::build(prims);
-    let layout = octoray::accel::config::PacketLayout { keep_binary: true, ..Default::default() };
-    let pbvh = PacketBvh::build_layout(prims, octoray::accel::BuildOptions::PACKET, layout);
+    let layout = octoray_intersect::accel::config::PacketLayout { keep_binary: true, ..Default::default() };
+    let pbvh = PacketBvh::build_layout(prims, octoray_intersect::accel::BuildOptions::PACKET, layout);
     let mut got = vec![("scalar BVH", bvh.intersect(ray)), ("8-wide tree", pbvh.intersect1(ray))];
     got.push(("binary tree, single ray", pbvh.intersect1_binary(ray)));
     let lane = |p: &RayPacket, h: &HitPacket| {
@@ -114,7 +116,7 @@ fn zero_area_triangles_hit_only_within_their_depth_span() {
             let target = tri[0] + (tri[2] - tri[0]) * (i as f32 * 0.618).fract();
             let ray = Ray::new(target - d * 3.0, d);
             // Depth as the kernel measures it: along the direction's dominant axis.
-            let k = octoray::kernels::triangle_watertight::dominant_axis(d);
+            let k = octoray_intersect::kernels::triangle_watertight::dominant_axis(d);
             let depth = tri.map(|v| (v - ray.origin)[k] / d[k]);
             let (near, far) =
                 (depth.iter().copied().fold(f32::INFINITY, f32::min), depth.iter().copied().fold(0.0, f32::max));
@@ -257,7 +259,7 @@ fn rays_in_a_box_face_plane_hit_what_the_box_holds() {
         // gives 0·inf = NaN there too.
         for s in [1.0f32, -1.0] {
             let ray = Ray::new(Vec3::new(-5.0, s, 0.5), Vec3::new(1.0, -s * 1e-39, 1e-3));
-            assert!(!octoray::geometry::ray::reciprocal(ray.dir).is_finite());
+            assert!(!octoray_intersect::geometry::ray::reciprocal(ray.dir).is_finite());
             let h = all_paths(&prims, &ray);
             assert!(h.is_some_and(|h| (h.t - 6.0).abs() < 1e-5), "{test:?} {ray:?}: {h:?}");
         }

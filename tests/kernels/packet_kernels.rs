@@ -3,14 +3,14 @@
 
 use glam::Vec3;
 use octoray::Ray;
-use octoray::accel::primitives::TriangleEdges;
-use octoray::geometry::HitPacket;
-use octoray::geometry::RayPacket;
-use octoray::kernels::SphereBatch;
-use octoray::kernels::TriangleBatch;
-use octoray::kernels::sphere::intersect_sphere;
-use octoray::kernels::triangle_moeller::intersect_triangle;
-use octoray::kernels::triangle_watertight::intersect_triangle_watertight;
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::kernels::SphereBatch;
+use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::kernels::sphere::intersect_sphere;
+use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
+use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
+use octoray_intersect::kernels::triangle_watertight::intersect_triangle_watertight;
 use proptest::prelude::*;
 
 fn v3() -> impl Strategy<Value = Vec3> {
@@ -206,9 +206,9 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
 /// lane and in eight, over magnitudes from 1e-20 to 1e20 where a lost rounding would show.
 #[test]
 fn fused_products_agree_lane_for_lane() {
-    use octoray::geometry::real::RealVec3;
-    use octoray::geometry::vec3x8::Vec3x8;
-    let mut rng = octoray::testutil::SceneRng::new(3);
+    use octoray_intersect::geometry::real::RealVec3;
+    use octoray_intersect::geometry::vec3x8::Vec3x8;
+    let mut rng = crate::testutil::SceneRng::new(3);
     for _ in 0..2000 {
         let scale = 10f32.powi(rng.below(41) as i32 - 20);
         let mut v = || rng.vec3(-1.0, 1.0);
@@ -231,7 +231,7 @@ fn fused_products_agree_lane_for_lane() {
 /// which a rounded product loses.
 #[test]
 fn fmadd_rounds_once_on_fma_targets() {
-    use octoray::geometry::real::fmadd;
+    use octoray_intersect::geometry::real::fmadd;
     let a = 1.0 + 2f32.powi(-12);
     let r = fmadd(a, a, -(1.0 + 2f32.powi(-11)));
     let fused = cfg!(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"));

@@ -3,18 +3,18 @@
 //! complete, a ground sphere of radius 1e6 is hit at the analytic distance (no banding), and
 //! rays from inside and from the surface find the far side. Both engines, scalar and 8-wide.
 
+use crate::testutil::builder;
 use glam::Vec3;
-use octoray::accel::Coherence;
-use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray::geometry::HitPacket;
-use octoray::geometry::RayPacket;
-use octoray::geometry::{Ray, offset_ray_origin};
-use octoray::kernels::SphereBatch;
-use octoray::kernels::TriangleTest;
-use octoray::kernels::sphere::intersect_sphere;
 use octoray::scene::{Camera, Material};
-use octoray::testutil::builder;
 use octoray::{Engine, RenderOptions, render};
+use octoray_intersect::accel::Coherence;
+use octoray_intersect::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::geometry::{Ray, offset_ray_origin};
+use octoray_intersect::kernels::SphereBatch;
+use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::kernels::sphere::intersect_sphere;
 
 /// The far root of the ray against the sphere, in f64.
 fn roots64(o: Vec3, d: Vec3, c: Vec3, r: f32) -> Option<(f64, f64)> {
@@ -166,7 +166,7 @@ fn origins_inside_and_on_the_surface_find_the_far_side() {
         let inward = if d.dot(n) < 0.0 { d } else { -d };
         let chord = 2.0 * r as f64 * inward.dot(n).abs() as f64;
         // The sphere hit point's error bound, as surface.rs computes it.
-        let p_error = (c.abs() + (n * r).abs()) * <f32 as octoray::geometry::Real>::gamma(6);
+        let p_error = (c.abs() + (n * r).abs()) * <f32 as octoray_intersect::geometry::Real>::gamma(6);
         let o = offset_ray_origin(p, p_error, -n);
         let (_, far) = roots64(o, inward, c, r).unwrap();
         let t = sphere_t(&Ray::new(o, inward), c, r).expect("far side");

@@ -13,12 +13,12 @@
 //! comparison, leaks (about 4% of them).
 
 use glam::{DVec3, Vec3};
-use octoray::accel::Coherence;
-use octoray::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray::geometry::HitPacket;
-use octoray::geometry::Ray;
-use octoray::geometry::RayPacket;
-use octoray::kernels::TriangleTest;
+use octoray_intersect::accel::Coherence;
+use octoray_intersect::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
+use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Ray;
+use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::kernels::TriangleTest;
 use rayon::prelude::*;
 use std::collections::HashMap;
 

@@ -25,4 +25,3 @@ impl StageClock {
         self.attributed += own;
     }
 }
-

@@ -3,10 +3,10 @@
 
 use super::TileEngine;
 use super::queues::{RayQueue, packet_of};
-use crate::accel::Coherence;
 use crate::film::Stage;
-use crate::geometry::HitPacket;
 use crate::shading::surface8::Hits8;
+use octoray_intersect::accel::Coherence;
+use octoray_intersect::geometry::HitPacket;
 
 impl TileEngine<'_, '_> {
     /// The closest hits of every ray of `queue` (rays of depth d + 1), into `queue.hits`.

@@ -54,4 +54,3 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_q
     // 4096: the arena's own chunk headers and alignment.
     (max_depth as usize + 1) * queue + shadow_queues * shadow + pixels + 4096
 }
-

@@ -35,8 +35,8 @@ mod shadow;
 
 pub use memory::{QUEUE_CAPACITY, QueueMemory, arena_bound, shadow_queues};
 
-use crate::accel::{PacketBvh, ScenePrimitives};
 use crate::engine::RenderOptions;
+use crate::engine::ScenePrimitives;
 use crate::engine::tiles::TileQueue;
 use crate::film::tile_sink::TileSink;
 use crate::film::{PixelSum, Region, SampleRange, StageTimes, TraceStats};
@@ -47,6 +47,7 @@ use crate::shading::shade::RayKind;
 use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use clock::StageClock;
+use octoray_intersect::accel::PacketBvh;
 use queues::{RayQueue, ShadowQueue};
 use rayon::prelude::*;
 

@@ -1,8 +1,6 @@
 //! The stage queues: rays of one depth, and shadow rays, as structure-of-arrays columns of one
 //! fixed capacity in the worker's arena, and the packets of 8 read from them.
 
-use crate::geometry::vec3x8::{lanes_in, store_packed, store_packed_u32};
-use crate::geometry::{Ray, RayPacket, Vec3x8};
 use crate::sampling::SampleKey;
 use crate::sampling::pixel::CameraRays8;
 use crate::shading::secondary8::SecondaryRays8;
@@ -10,6 +8,8 @@ use crate::shading::shade::{PathRay, RayKind};
 use crate::shading::surface8::Hits8;
 use bumpalo::Bump;
 use glam::Vec3;
+use octoray_intersect::geometry::vec3x8::{lanes_in, store_packed, store_packed_u32};
+use octoray_intersect::geometry::{Ray, RayPacket, Vec3x8};
 use wide::f32x8;
 
 /// Bytes left unused after each queue column (one cache line).
@@ -136,7 +136,14 @@ impl<'b> RayQueue<'b> {
     /// (`pixel[i]`, `sample[i]`, `rays.path[i]`), as their [`push`](Self::push)es in lane order
     /// would; the caller has left room for 8.
     #[inline]
-    pub(super) fn push8(&mut self, rays: &SecondaryRays8, kind: RayKind, slots: &[u32; 8], pixel: &[u32; 8], sample: &[u32; 8]) {
+    pub(super) fn push8(
+        &mut self,
+        rays: &SecondaryRays8,
+        kind: RayKind,
+        slots: &[u32; 8],
+        pixel: &[u32; 8],
+        sample: &[u32; 8],
+    ) {
         let (i, m) = (self.len, rays.mask);
         let (o, d, t) = (&rays.origin, &rays.dir, &rays.throughput);
         for (c, (o, (d, t))) in [(o.x, (d.x, t.x)), (o.y, (d.y, t.y)), (o.z, (d.z, t.z))].into_iter().enumerate() {
@@ -235,4 +242,3 @@ pub(super) fn packet_of(
     }
     RayPacket::from_rays(&rays[..n])
 }
-

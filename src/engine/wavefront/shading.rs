@@ -8,11 +8,8 @@
 
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
-use crate::accel::Primitives;
 use crate::film::framebuffer::to_fixed8;
 use crate::film::{Stage, TraceStats};
-use crate::geometry::vec3x8::{lane_mask, lanes_in};
-use crate::geometry::{Ray, Vec3x8, offset_ray_origin8};
 use crate::scene::Scene;
 use crate::shading::colors::shading_colors_with;
 use crate::shading::direct_lighting8::{Receivers8, disk_lights8, point_lights8};
@@ -22,6 +19,9 @@ use crate::shading::shade::{PathRay, RayKind, ShadeSink, count_ray, reflection, 
 use crate::shading::surface8::{SurfacePoints8, surface_points8};
 use crate::shading::texture8::texels8;
 use glam::Vec3;
+use octoray_intersect::accel::Primitives;
+use octoray_intersect::geometry::vec3x8::{lane_mask, lanes_in};
+use octoray_intersect::geometry::{Ray, Vec3x8, offset_ray_origin8};
 use wide::f32x8;
 
 /// The sink of one shading call: which pixel and which depth the results belong to.

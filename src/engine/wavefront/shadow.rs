@@ -4,12 +4,12 @@
 
 use super::queues::packet_of;
 use super::{FROM_SECONDARY, TileEngine};
-use crate::accel::Coherence;
 use crate::film::Stage;
 use crate::film::framebuffer::to_fixed8;
-use crate::geometry::vec3x8::{store_packed, store_packed_u32};
 use crate::shading::direct_lighting8::ShadowRays8;
 use glam::Vec3;
+use octoray_intersect::accel::Coherence;
+use octoray_intersect::geometry::vec3x8::{store_packed, store_packed_u32};
 
 impl TileEngine<'_, '_> {
     /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the

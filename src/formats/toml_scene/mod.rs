@@ -15,9 +15,8 @@ pub mod meshes;
 mod objects;
 mod reader;
 
-
-use crate::formats::input::human_bytes;
 use crate::formats::read_text;
+use crate::memory::human_bytes;
 use crate::scene::{InputFile, Scene, SceneBuilder};
 use crate::{Error, Result};
 use meshes::Prefetched;

@@ -1,0 +1,149 @@
+//! `octoray info SCENE`.
+
+use octoray::AccelLayout;
+use octoray::TriangleTest;
+use octoray::engine::ScenePrimitives;
+use octoray::formats::load_scene;
+use octoray::scene::{Light, Scene, TextureMode};
+use octoray_intersect::accel::{BuildOptions, PacketBvh};
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// A scene value as a person wrote it: 6 significant digits, trailing zeros dropped. The
+/// loader's products of f32 values (a material's `ambient × color`) carry a rounding error in
+/// the last of f32's ~7 digits (0.1 × 0.9 is 0.089999996 in f32): it is not shown.
+pub(crate) fn num(v: f32) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let v = v as f64;
+    let exp = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&exp) {
+        let s = format!("{v:.5e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        return format!("{m}e{e}");
+    }
+    let s = format!("{:.*}", (5 - exp).max(0) as usize, v);
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+fn v3(v: octoray::glam::Vec3) -> String {
+    format!("({}, {}, {})", num(v.x), num(v.y), num(v.z))
+}
+
+/// The geometry's sizes, and (with `accel`) the packet engine's acceleration structure in each
+/// layout, built here to measure it (its leaves depend on the tree).
+fn print_memory(scene: &Scene, accel: bool) {
+    let g = scene.geometry_sizes();
+    let mb = |b: usize| b as f64 * 1e-6;
+    println!(
+        "geometry    {} triangles, {} positions, {} normals, {} uvs, {} spheres: {:.1} MB",
+        g.triangles,
+        g.positions,
+        g.normals,
+        g.uvs,
+        g.spheres,
+        mb(g.bytes)
+    );
+    if !accel {
+        return;
+    }
+    let prims = ScenePrimitives::new(scene, TriangleTest::default());
+    for layout in [AccelLayout::Fast, AccelLayout::Compact] {
+        let t0 = Instant::now();
+        let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout.packet_layout());
+        let bytes = bvh.memory_bytes();
+        println!(
+            "accel       {:<8} {:.1} MB, {:.1} bytes a primitive (packet BVH, built in {:.2} s)",
+            layout.name(),
+            mb(bytes),
+            bytes as f64 / scene.primitive_count() as f64,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+}
+
+/// Describes the scene at `path`; with `accel`, also builds its acceleration structure in each
+/// layout and reports their memory.
+pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
+    let scene = load_scene(path)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    let c = &scene.camera;
+    println!("scene       {}", path.display());
+    println!(
+        "camera      eye {} look_at {} up {} fov {}° {}x{}",
+        v3(c.eye),
+        v3(c.look_at),
+        v3(c.up),
+        num(c.vfov_deg),
+        c.width,
+        c.height
+    );
+    let s = &scene.settings;
+    println!(
+        "settings    aa {} max_depth {} cutoff {} seed {} gloss_budget {}",
+        s.aa,
+        s.max_depth,
+        num(s.cutoff),
+        s.seed,
+        s.gloss_budget
+    );
+    println!(
+        "primitives  {} ({} spheres, {} triangles)",
+        scene.primitive_count(),
+        scene.spheres.len(),
+        scene.triangles.len()
+    );
+    let (lo, hi) = scene.bounds();
+    if scene.primitive_count() > 0 {
+        println!("bounds      {} .. {}", v3(lo), v3(hi));
+        print_memory(&scene, accel);
+    }
+    println!("lights      {}", scene.lights.len());
+    for l in &scene.lights {
+        match l {
+            Light::Point { position, color } => println!("  point   at {} colour {}", v3(*position), v3(*color)),
+            Light::Sphere { center, radius, color, samples } => println!(
+                "  sphere  at {} radius {} colour {} samples {samples}x{samples} ({} shadow rays)",
+                v3(*center),
+                num(*radius),
+                v3(*color),
+                l.grid_n() * l.grid_n()
+            ),
+        }
+    }
+    let used = scene.used_materials();
+    println!("materials   {}", scene.materials.len());
+    for (m, used) in scene.materials.iter().zip(used) {
+        let mut parts = vec![format!("ka {} kd {}", v3(m.ambient), v3(m.diffuse))];
+        if m.specular.max_element() > 0.0 {
+            parts.push(format!("ks {} n {}", v3(m.specular), num(m.shininess)));
+        }
+        if m.reflects() {
+            parts.push(format!("kr {}", v3(m.reflectivity)));
+        }
+        if m.is_glossy() {
+            parts.push(format!("gloss {}x{} radius {}", m.gloss.samples, m.gloss.samples, num(m.gloss.radius)));
+        }
+        if m.transmits() {
+            parts.push(format!("kt {} ior {}", v3(m.transmission), num(m.ior)));
+        }
+        if let Some(t) = m.texture {
+            let t = &scene.textures[t as usize];
+            let mode = match t.mode {
+                TextureMode::Modulate => "modulate".to_string(),
+                TextureMode::Blend(c) => format!("blend {}", v3(c)),
+            };
+            parts.push(format!("texture {} {}x{} {mode}", t.name, t.width, t.height));
+        }
+        let unused = if used { "" } else { " (unused)" };
+        println!("  {:<10} {}{unused}", m.name, parts.join(", "));
+    }
+    let fx = scene.effects().names();
+    println!("effects     {}", if fx.is_empty() { "none".into() } else { fx.join(" ") });
+    Ok(ExitCode::SUCCESS)
+}

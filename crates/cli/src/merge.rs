@@ -1,0 +1,70 @@
+//! `octoray merge PARTS... -o OUT.png|exr|pfm` (or `--partial -o OUT.partial`): the parts of a
+//! frame put together, the same bytes as one render of it (docs/distributed.md).
+
+use octoray::distributed::merge;
+use octoray::distributed::partial::write_partial;
+use octoray::film::{Framebuffer, PixelSum};
+use octoray::formats::image_out::{ImageFormat, write_image};
+use octoray::{Error, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// Partial files: what `octoray render --job K/N`, `--samples A..B` or `-o FILE.partial`
+    /// writes, or an earlier `merge --partial`.
+    parts: Vec<PathBuf>,
+    /// The merged image (.png, .pfm or .exr), or with --partial a bigger part (.partial).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Write a partial file of the box the parts cover (a step of a tree of merges) instead of
+    /// an image of the whole frame.
+    #[arg(long)]
+    partial: bool,
+    /// No summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+pub fn run(a: MergeArgs) -> Result<ExitCode> {
+    let t0 = Instant::now();
+    if a.partial {
+        if !super::render::is_partial(&a.output) {
+            return Err(Error::file(&a.output, "merge --partial writes a partial file: expected a .partial name"));
+        }
+    } else if super::render::is_partial(&a.output) {
+        return Err(Error::file(
+            &a.output,
+            "merge writes an image (.png, .pfm or .exr): add --partial to write a bigger part instead",
+        ));
+    } else {
+        ImageFormat::from_path(&a.output)?;
+    }
+    // Merging a tree of parts in place must never overwrite one of them.
+    octoray::formats::output::check_output(&a.output, "-o", &a.parts, "the parts being merged")?;
+    let (header, sums) = merge::merge(&a.parts, !a.partial)?;
+    if a.partial {
+        write_partial(&a.output, &header, &sums)?;
+    } else {
+        let pixels = sums.iter().map(PixelSum::value).collect();
+        write_image(&a.output, &Framebuffer { width: header.width, height: header.height, pixels })?;
+    }
+    if !a.quiet {
+        let r = header.region;
+        eprintln!(
+            "{}: {} parts merged ({}x{} image; rows {}..{}, columns {}..{}, samples {}) in {:.3} s",
+            a.output.display(),
+            a.parts.len(),
+            header.width,
+            header.height,
+            r.y0,
+            r.y1,
+            r.x0,
+            r.x1,
+            header.samples,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,479 @@
+//! One ray through the 8-wide tree: all 8 child boxes of a node in one SIMD slab test, the
+//! nearest hit child visited next, the others stacked farthest first.
+
+use super::Bvh8;
+use super::Bvh8Node;
+use super::node::{EMPTY, INDEX, LEAF_BIT, MIXED, SPHERES_ONLY, leaf_of};
+use crate::accel::leaves::Leaves;
+use crate::geometry::Hit;
+use crate::geometry::aabb::SLAB_FAR_SCALE;
+use crate::geometry::{Ray, RayPacket, Vec3x8};
+use glam::Vec3;
+use std::mem::MaybeUninit;
+use wide::f32x8;
+
+impl Bvh8 {
+    /// Closest hit (or, with `any_hit`, the first hit found) of one ray.
+    pub fn intersect(&self, leaves: &Leaves, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        if self.root == EMPTY {
+            return None;
+        }
+        self.intersect_from(leaves, self.root, ray, any_hit)
+    }
+
+    pub(crate) fn intersect_from(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        // An infinite reciprocal (a zero direction component, or one so small that 1/d
+        // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
+        // test; only such rays pay for the NaN guard.
+        let inv = crate::geometry::ray::reciprocal(ray.dir);
+        if !(inv * SLAB_FAR_SCALE).is_finite() {
+            self.traverse::<true>(leaves, root, ray, inv, any_hit)
+        } else if self.qnodes.is_empty() {
+            self.traverse_exact(leaves, root, ray, inv, any_hit)
+        } else {
+            self.traverse::<false>(leaves, root, ray, inv, any_hit)
+        }
+    }
+
+    /// [`Bvh8::traverse`] for exact nodes and a ray with a finite reciprocal, the common case:
+    /// the near and far planes of the ray's octant read at fixed offsets into the node (no
+    /// per-node choice), a node's hit children handled by count (one: descend; two: one
+    /// comparison; more: pushed and sorted on the stack), and the stack entries' entry
+    /// distances checked as they are popped. Visits nodes in the same order as `traverse`.
+    fn traverse_exact(&self, leaves: &Leaves, root: u32, ray: &Ray, inv: Vec3, any_hit: bool) -> Option<Hit> {
+        let packet = splat_with_reciprocal(ray, inv);
+        let sheared = leaves.sheared1(ray);
+        let slabs = OctantSlabs::new(&packet, ray);
+        let mut tmax = ray.tmax;
+        let mut best: Option<Hit> = None;
+        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
+        let mut sp = 0usize;
+        let mut cur = root;
+        'pop: loop {
+            // Descend through inner nodes until a leaf, or until no child is hit.
+            while cur & LEAF_BIT == 0 {
+                let n = &self.nodes[cur as usize];
+                // Empty slots are inverted boxes, which the ordered test rejects: no mask.
+                let (enter, mut bits) = slabs.test(n, tmax);
+                if bits == 0 {
+                    match pop_within(&stack, &mut sp, tmax) {
+                        Some(c) => {
+                            cur = c;
+                            continue;
+                        }
+                        None => break 'pop,
+                    }
+                }
+                let tn = enter.to_array();
+                let i0 = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if bits == 0 {
+                    cur = n.child[i0];
+                    self.prefetch_child(leaves, cur);
+                    continue;
+                }
+                let i1 = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if bits == 0 && sp + 1 < STACK {
+                    // Equal entries: the later slot first, as the stable sort of `traverse`.
+                    let (near, far) = if !any_hit && tn[i0] < tn[i1] { (i0, i1) } else { (i1, i0) };
+                    stack[sp].write((n.child[far], tn[far]));
+                    sp += 1;
+                    self.prefetch_child(leaves, n.child[far]);
+                    cur = n.child[near];
+                    self.prefetch_child(leaves, cur);
+                    continue;
+                }
+                if sp + 8 > STACK {
+                    // Stack full (a pathological tree): this node's children by recursion.
+                    if self.overflow(leaves, n, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit) {
+                        return best;
+                    }
+                    match pop_within(&stack, &mut sp, tmax) {
+                        Some(c) => {
+                            cur = c;
+                            continue;
+                        }
+                        None => break 'pop,
+                    }
+                }
+                let base = sp;
+                for i in [i0, i1] {
+                    stack[sp].write((n.child[i], tn[i]));
+                    sp += 1;
+                }
+                while bits != 0 {
+                    let i = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    stack[sp].write((n.child[i], tn[i]));
+                    sp += 1;
+                }
+                // SAFETY: entries base..sp were just written.
+                let pushed = unsafe {
+                    std::slice::from_raw_parts_mut(stack[base..sp].as_mut_ptr().cast::<(u32, f32)>(), sp - base)
+                };
+                if !any_hit {
+                    sort_farthest_first(pushed, |o| o.1);
+                }
+                for &(c, _) in pushed.iter() {
+                    self.prefetch_child(leaves, c);
+                }
+                sp -= 1;
+                // SAFETY: written above.
+                cur = unsafe { stack[sp].assume_init_read() }.0;
+            }
+            if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), &packet, sheared.as_ref(), tmax) {
+                tmax = h.t;
+                best = Some(h);
+                if any_hit {
+                    return best;
+                }
+            }
+            match pop_within(&stack, &mut sp, tmax) {
+                Some(c) => cur = c,
+                None => break,
+            }
+        }
+        best
+    }
+
+    /// The children in `bits` of node `n` by recursion, the closest hit kept in `best` and
+    /// `tmax`: what a full stack falls back on. True when `any_hit` found one.
+    #[allow(clippy::too_many_arguments)]
+    #[cold]
+    fn overflow(
+        &self,
+        leaves: &Leaves,
+        n: &Bvh8Node,
+        mut bits: u32,
+        ray: &Ray,
+        tmax: &mut f32,
+        best: &mut Option<Hit>,
+        any_hit: bool,
+    ) -> bool {
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if let Some(h) = self.intersect_from(leaves, n.child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) {
+                *tmax = h.t;
+                *best = Some(h);
+                if any_hit {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The traversal of `ray`, whose reciprocal direction is `inv` (made once, by
+    /// [`Bvh8::intersect_from`]: the same value in every lane as the packet's own division).
+    ///
+    /// The far planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s)
+    /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds. Empty
+    /// child slots are masked out (the order-free test of `GUARD` accepts the inverted box, and
+    /// a quantised node's empty slots decode to a box at its origin). A node with two or more
+    /// hit children pushes them farthest first, so the nearest is popped next (for any hit, in
+    /// slot order: the order does not change whether a hit is found, and sorting cost more
+    /// than it saved, PERF.md §5).
+    fn traverse<const GUARD: bool>(
+        &self,
+        leaves: &Leaves,
+        root: u32,
+        ray: &Ray,
+        inv: Vec3,
+        any_hit: bool,
+    ) -> Option<Hit> {
+        let packet = splat_with_reciprocal(ray, inv);
+        let sheared = leaves.sheared1(ray);
+        let slabs = RaySlabs::from_packet(&packet, ray);
+        let mut tmax = ray.tmax;
+        let mut best: Option<Hit> = None;
+        // Stack of (child reference, entry distance), uninitialised: every entry is written
+        // before it is read, and clearing it for every ray buys nothing.
+        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
+        let mut sp = 0usize;
+        // The nearest child of the last node, visited next without a trip through the stack.
+        let mut next = Some((root, ray.tmin));
+        loop {
+            let (r, tnear) = match next.take() {
+                Some(e) => e,
+                None if sp == 0 => break,
+                None => {
+                    sp -= 1;
+                    // SAFETY: every entry below `sp` was written before `sp` passed it.
+                    unsafe { stack[sp].assume_init_read() }
+                }
+            };
+            if tnear > tmax {
+                continue;
+            }
+            if r & LEAF_BIT != 0 {
+                let leaf = &leaf_of(leaves, r);
+                if let Some(h) = leaves.leaf1(leaf, &packet, sheared.as_ref(), tmax) {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+                continue;
+            }
+            let n = self.node(r);
+            let (enter, bits) = slab_test8::<GUARD>(&slabs, n.boxes(), tmax);
+            // Empty slots masked out (see above).
+            let mut bits = bits & n.occupied();
+            if bits == 0 {
+                continue;
+            }
+            let tn = enter.to_array();
+            let i0 = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if bits == 0 {
+                // One child: visited next, nothing stacked (most nodes).
+                let c = n.children()[i0];
+                self.prefetch_child(leaves, c);
+                next = Some((c, tn[i0]));
+                continue;
+            }
+            // Two or more: pushed farthest first (see above).
+            let mut order = [(0.0f32, 0u32); 8];
+            order[0] = (tn[i0], n.children()[i0]);
+            let mut k = 1;
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                order[k] = (tn[i], n.children()[i]);
+                k += 1;
+            }
+            let order = &mut order[..k];
+            if !any_hit {
+                sort_farthest_first(order, |o| o.0);
+            }
+            let (&(t_near, nearest), farther) = order.split_last().expect("two or more children");
+            self.prefetch_child(leaves, nearest);
+            next = Some((nearest, t_near));
+            for &(t, c) in farther.iter() {
+                self.prefetch_child(leaves, c);
+                if sp < stack.len() {
+                    stack[sp].write((c, t));
+                    sp += 1;
+                } else if let Some(h) = self.intersect_from(leaves, c, &Ray { tmax, ..*ray }, any_hit) {
+                    tmax = h.t;
+                    best = Some(h);
+                    if any_hit {
+                        return best;
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// `ray` broadcast to 8 lanes with its reciprocal direction `inv` (the packet's own
+/// division's value, made once by the caller).
+#[inline(always)]
+fn splat_with_reciprocal(ray: &Ray, inv: Vec3) -> RayPacket {
+    RayPacket {
+        origin: Vec3x8::splat(ray.origin),
+        dir: Vec3x8::splat(ray.dir),
+        inv_dir: Vec3x8::splat(inv),
+        tmin: f32x8::splat(ray.tmin),
+        tmax: f32x8::splat(ray.tmax),
+    }
+}
+
+/// Stack entries of the one-ray traversals: far more than a tree's depth times 7.
+const STACK: usize = 8 * 32;
+
+/// Pops stack entries until one whose entry distance is within `tmax`: its child reference.
+#[inline(always)]
+fn pop_within(stack: &[MaybeUninit<(u32, f32)>; STACK], sp: &mut usize, tmax: f32) -> Option<u32> {
+    while *sp > 0 {
+        *sp -= 1;
+        // SAFETY: every entry below `sp` was written before `sp` passed it.
+        let (c, t) = unsafe { stack.get_unchecked(*sp).assume_init_read() };
+        if t <= tmax {
+            return Some(c);
+        }
+    }
+    None
+}
+
+/// One ray, broadcast, with the byte offsets in a [`Bvh8Node`] of its octant's near and far
+/// planes per axis (`lo` for a positive direction, `hi` for a negative one).
+#[derive(Clone, Copy)]
+struct OctantSlabs {
+    o: [f32x8; 3],
+    inv: [f32x8; 3],
+    /// As [`RaySlabs::inv_far`].
+    inv_far: [f32x8; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+    tmin: f32x8,
+}
+
+impl OctantSlabs {
+    #[inline(always)]
+    fn new(packet: &RayPacket, ray: &Ray) -> Self {
+        let r = RaySlabs::from_packet(packet, ray);
+        const LANES: usize = std::mem::size_of::<[f32; 8]>();
+        const HI: usize = std::mem::offset_of!(Bvh8Node, hi);
+        let near = std::array::from_fn(|a| if r.neg[a] { HI } else { 0 } + a * LANES);
+        let far = std::array::from_fn(|a| if r.neg[a] { 0 } else { HI } + a * LANES);
+        OctantSlabs { o: r.o, inv: r.inv, inv_far: r.inv_far, near, far, tmin: r.tmin }
+    }
+
+    /// [`slab_test8`] without the guard, on node `n`'s planes.
+    #[inline(always)]
+    fn test(&self, n: &Bvh8Node, tmax: f32) -> (f32x8, u32) {
+        let base = (n as *const Bvh8Node).cast::<u8>();
+        // SAFETY: the offsets name `lo[a]` or `hi[a]`, 32-byte aligned rows of 8 floats.
+        let plane = |off: usize| unsafe { *base.add(off).cast::<f32x8>() };
+        let mut enter = self.tmin;
+        let mut exit = f32x8::splat(tmax);
+        for a in 0..3 {
+            enter = enter.fast_max((plane(self.near[a]) - self.o[a]) * self.inv[a]);
+            exit = exit.fast_min((plane(self.far[a]) - self.o[a]) * self.inv_far[a]);
+        }
+        (enter, enter.simd_le(exit).to_bitmask())
+    }
+}
+
+/// One ray, broadcast, as the 8-child slab test reads it.
+#[derive(Clone, Copy)]
+pub(crate) struct RaySlabs {
+    o: [f32x8; 3],
+    inv: [f32x8; 3],
+    /// The far planes' reciprocal with the conservative scale folded in: (far − o)·(inv·s)
+    /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds.
+    inv_far: [f32x8; 3],
+    far_scale: f32x8,
+    neg: [bool; 3],
+    tmin: f32x8,
+}
+
+impl RaySlabs {
+    #[cfg(test)]
+    pub fn new(ray: &Ray) -> Self {
+        Self::from_packet(&RayPacket::splat(ray), ray)
+    }
+
+    /// The slabs of `ray`, broadcast in `packet` (its reciprocal made once).
+    #[inline(always)]
+    pub fn from_packet(packet: &RayPacket, ray: &Ray) -> Self {
+        let inv = packet.inv_dir;
+        let inv = [inv.x, inv.y, inv.z];
+        let far_scale = f32x8::splat(SLAB_FAR_SCALE);
+        RaySlabs {
+            o: [f32x8::splat(ray.origin.x), f32x8::splat(ray.origin.y), f32x8::splat(ray.origin.z)],
+            inv,
+            inv_far: inv.map(|i| i * far_scale),
+            far_scale,
+            neg: [ray.dir.x < 0.0, ray.dir.y < 0.0, ray.dir.z < 0.0],
+            tmin: f32x8::splat(ray.tmin),
+        }
+    }
+}
+
+/// One ray against 8 child boxes (`boxes`: low and high planes per axis) within (tmin, `tmax`):
+/// each child's entry distance, and bit i set where the ray enters child i. Conservative: the
+/// far distances carry [`SLAB_FAR_SCALE`]; with `GUARD` the order-free test, in which a NaN slab
+/// (0·inf: the ray lies in the slab's plane) does not constrain the ray, for rays with an
+/// infinite reciprocal; without, the near and far planes of the ray's octant.
+#[inline(always)]
+pub(crate) fn slab_test8<const GUARD: bool>(
+    r: &RaySlabs,
+    (lo, hi): ([f32x8; 3], [f32x8; 3]),
+    tmax: f32,
+) -> (f32x8, u32) {
+    let RaySlabs { o, inv, inv_far, far_scale, neg, tmin } = *r;
+    let mut enter = tmin;
+    let mut exit = f32x8::splat(tmax);
+    for a in 0..3 {
+        if GUARD {
+            let t0 = (lo[a] - o[a]) * inv[a];
+            let t1 = (hi[a] - o[a]) * inv[a];
+            let flat = t0.is_nan() | t1.is_nan();
+            enter = enter.fast_max(flat.select(f32x8::NEG_INFINITY, t0.fast_min(t1)));
+            exit = exit.fast_min(flat.select(f32x8::INFINITY, t0.fast_max(t1) * far_scale));
+        } else {
+            let (near, far) = if neg[a] { (hi[a], lo[a]) } else { (lo[a], hi[a]) };
+            enter = enter.fast_max((near - o[a]) * inv[a]);
+            exit = exit.fast_min((far - o[a]) * inv_far[a]);
+        }
+    }
+    (enter, enter.simd_le(exit).to_bitmask())
+}
+
+/// Sorts a node's hit children by entry distance, farthest first (so the nearest is pushed
+/// last and popped next): insertion sort, at most 8 entries, usually 1 to 3.
+#[inline]
+pub(crate) fn sort_farthest_first<T>(order: &mut [T], entry: impl Fn(&T) -> f32) {
+    for i in 1..order.len() {
+        let mut j = i;
+        while j > 0 && entry(&order[j - 1]) < entry(&order[j]) {
+            order.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+impl Bvh8 {
+    /// Starts loading a child's node (or its leaf's triangle batch) while the current node
+    /// finishes.
+    #[inline(always)]
+    pub(crate) fn prefetch_child(&self, leaves: &Leaves, r: u32) {
+        if r & LEAF_BIT == 0 {
+            if self.qnodes.is_empty() {
+                crate::accel::prefetch_lines(self.nodes.as_ptr().wrapping_add(r as usize), 4);
+            } else {
+                crate::accel::prefetch_lines(self.qnodes.as_ptr().wrapping_add(r as usize), 2);
+            }
+        } else if r & (MIXED | SPHERES_ONLY) == 0 {
+            leaves.prefetch_triangles(r & INDEX, 4);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::node::{EMPTY_HI, EMPTY_LO};
+    use super::*;
+    use proptest::prelude::*;
+
+    fn coord() -> impl Strategy<Value = f32> {
+        prop_oneof![-10.0f32..10.0, Just(0.0), Just(1.0), Just(-1.0)]
+    }
+
+    proptest! {
+        /// The octant form reads the same planes as the per-node choice of `slab_test8`, so
+        /// entry distances and hit bits agree bit for bit, for every slot; empty slots (the
+        /// inverted box) never pass, whatever tmax.
+        #[test]
+        fn octant_offsets_equal_the_per_node_choice(
+            lo in prop::array::uniform24(coord()),
+            ext in prop::array::uniform24(0.0f32..5.0),
+            o in prop::array::uniform3(coord()),
+            d in prop::array::uniform3(prop_oneof![-1.0f32..-1e-3, 1e-3f32..1.0]),
+            empty in 0u32..256,
+            tmax in prop_oneof![Just(f32::INFINITY), 0.0f32..20.0],
+        ) {
+            let mut n = Bvh8Node { lo: [[0.0; 8]; 3], hi: [[0.0; 8]; 3], child: [0; 8] };
+            for a in 0..3 {
+                for i in 0..8 {
+                    let (l, h) = if empty & 1 << i != 0 { (EMPTY_LO, EMPTY_HI) } else { (lo[a * 8 + i], lo[a * 8 + i] + ext[a * 8 + i]) };
+                    n.lo[a][i] = l;
+                    n.hi[a][i] = h;
+                }
+            }
+            let ray = Ray { origin: Vec3::from(o), dir: Vec3::from(d), tmin: 0.0, tmax };
+            let packet = RayPacket::splat(&ray);
+            let (want_t, want) = slab_test8::<false>(&RaySlabs::from_packet(&packet, &ray), (n.lo.map(f32x8::from), n.hi.map(f32x8::from)), tmax);
+            let (got_t, got) = OctantSlabs::new(&packet, &ray).test(&n, tmax);
+            prop_assert_eq!(want, got);
+            prop_assert_eq!(want_t.to_array().map(f32::to_bits), got_t.to_array().map(f32::to_bits));
+            prop_assert_eq!(got & empty, 0, "an empty slot passed");
+        }
+    }
+}

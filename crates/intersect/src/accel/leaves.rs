@@ -1,0 +1,159 @@
+//! The packet BVH's leaves: SoA batches of up to 8 triangles and 8 spheres, and the leaf tests
+//! every traversal of both trees (binary and 8-wide, one ray or 8) runs.
+//!
+//! Guarantee: the batch kernels are bit-equal to the scalar kernels, so whichever traversal
+//! reaches a leaf, a lane's closest hit has the scalar t, u, v (the primitive may differ only
+//! where two primitives give exactly the same t).
+
+use super::frustum::PacketFrustum;
+use crate::geometry::Hit;
+use crate::geometry::{HitPacket, Ray, RayPacket};
+use crate::kernels::triangle_packed::unpack;
+use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
+use crate::kernels::{SphereBatch, TriangleBatch, TriangleTest};
+
+/// No batch of that kind.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// The largest triangle index (batch, or packed word offset) a leaf reference of the 8-wide
+/// tree holds (`bvh8::node`'s index bits).
+pub(crate) const LEAF_INDEX_LIMIT: usize = (1 << 29) - 1;
+
+/// The batches of one leaf (NONE where it has no primitive of that kind). In the binary tree a
+/// leaf node encodes them in its own fields (`BvhNode::packet_leaf`): `first` is the triangle batch,
+/// `count` the sphere batch + 1 (u32::MAX for none), so a leaf costs no more than its node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leaf {
+    pub triangles: u32,
+    pub spheres: u32,
+}
+
+/// Every leaf's primitives. A leaf's triangles are a batch of `triangles` (the SoA layout,
+/// [`LeafLayout::Batches`](super::config::LeafLayout)), or packed in `packed` at a word offset
+/// ([`LeafLayout::Packed`](super::config::LeafLayout), `kernels::triangle_packed`): the
+/// triangle index of a [`Leaf`] is one or the other, and one of the two vectors is empty.
+#[derive(Debug, Clone, Default)]
+pub struct Leaves {
+    pub triangles: Vec<TriangleBatch>,
+    /// The packed leaves, followed by `triangle_packed::PAD` spare words.
+    pub packed: Vec<u32>,
+    pub spheres: Vec<SphereBatch>,
+    /// The leaves that hold both kinds, which the 8-wide tree names by their index here.
+    pub mixed: Vec<Leaf>,
+    /// The triangle batches hold corners for the watertight test (which needs each ray's shear;
+    /// Möller–Trumbore batches do not, so their traversals skip computing it).
+    pub watertight: bool,
+}
+
+impl Leaves {
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty() && self.packed.is_empty() && self.spheres.is_empty()
+    }
+
+    /// Bytes allocated for the batches, the packed leaves and the mixed-leaf table.
+    pub fn memory_bytes(&self) -> usize {
+        self.triangles.capacity() * std::mem::size_of::<TriangleBatch>()
+            + self.packed.capacity() * 4
+            + self.spheres.capacity() * std::mem::size_of::<SphereBatch>()
+            + self.mixed.capacity() * std::mem::size_of::<Leaf>()
+    }
+
+    /// Calls `f` with triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked.
+    #[inline(always)]
+    pub fn with_triangles<T>(&self, i: u32, f: impl FnOnce(&TriangleBatch) -> T) -> T {
+        let mut slot = None;
+        f(self.batch(i, &mut slot))
+    }
+
+    /// Triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked into `slot`.
+    #[inline(always)]
+    fn batch<'a>(&'a self, i: u32, slot: &'a mut Option<TriangleBatch>) -> &'a TriangleBatch {
+        if self.packed.is_empty() {
+            &self.triangles[i as usize]
+        } else {
+            let test = if self.watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
+            slot.insert(unpack(&self.packed, i as usize, test))
+        }
+    }
+
+    /// The watertight test's per-ray shear of a packet, once per traversal (origins and
+    /// directions stay); None for Möller–Trumbore batches.
+    #[inline]
+    pub fn sheared8(&self, rays: &RayPacket) -> Option<ShearedRays8> {
+        self.watertight.then(|| ShearedRays8::new(rays))
+    }
+
+    /// One ray's shear broadcast to 8 lanes, for the one-ray leaf test.
+    #[inline]
+    pub fn sheared1(&self, ray: &Ray) -> Option<ShearedRays8> {
+        self.watertight.then(|| ShearedRays8::splat(&ShearedRay::new(ray)))
+    }
+
+    /// The 8 lanes against a leaf: closest hits shorten the lanes' tmax and go into `hits`;
+    /// with `any_hit`, the lanes that hit anything are set in `hits.hit`. With a frustum, the
+    /// primitives whose boxes it misses are skipped.
+    #[inline]
+    pub(crate) fn leaf_packet(
+        &self,
+        leaf: &Leaf,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: Option<&ShearedRays8>,
+        any_hit: bool,
+        frustum: Option<&PacketFrustum>,
+    ) {
+        let triangles = |b: &TriangleBatch| frustum.map_or(u32::MAX, |f| f.triangles(b));
+        let spheres = |b: &SphereBatch| frustum.map_or(u32::MAX, |f| f.spheres(b));
+        if any_hit {
+            let mut occ = hits.hit;
+            if leaf.triangles != NONE {
+                self.with_triangles(leaf.triangles, |b| b.occluded_packet_with(rays, &mut occ, sheared, triangles(b)));
+            }
+            if leaf.spheres != NONE {
+                let b = &self.spheres[leaf.spheres as usize];
+                b.occluded_packet_with(rays, &mut occ, spheres(b));
+            }
+            hits.hit = occ;
+        } else {
+            if leaf.triangles != NONE {
+                self.with_triangles(leaf.triangles, |b| b.intersect_packet_with(rays, hits, sheared, triangles(b)));
+            }
+            if leaf.spheres != NONE {
+                let b = &self.spheres[leaf.spheres as usize];
+                b.intersect_packet_with(rays, hits, spheres(b));
+            }
+        }
+    }
+
+    /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
+    /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
+    /// closer than `tmax`.
+    #[inline(always)]
+    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
+        let mut best = None;
+        let mut slot = None;
+        if leaf.triangles != NONE
+            && let Some(h) = self.batch(leaf.triangles, &mut slot).intersect1(packet, sheared, tmax)
+        {
+            tmax = h.t;
+            best = Some(h);
+        }
+        if leaf.spheres != NONE
+            && let Some(h) = self.spheres[leaf.spheres as usize].intersect1(packet, tmax)
+        {
+            best = Some(h);
+        }
+        best
+    }
+
+    /// Starts loading triangle leaf `i`: `lines` cache lines of its batch, or the 3 lines a
+    /// packed leaf mostly fits (a hint: any index is safe).
+    #[inline(always)]
+    pub fn prefetch_triangles(&self, i: u32, lines: usize) {
+        if self.packed.is_empty() {
+            super::prefetch_lines(self.triangles.as_ptr().wrapping_add(i as usize), lines);
+        } else {
+            super::prefetch_lines(self.packed.as_ptr().wrapping_add(i as usize), 3);
+        }
+    }
+}

@@ -1,0 +1,210 @@
+//! The intersection API: an acceleration structure built from plain buffers, and closest-hit
+//! and occlusion queries for one ray, 8 rays, or a stream of rays, as a benchmark author uses
+//! Embree's `rtcIntersect1`/`rtcIntersect8`/`rtcOccluded8`.
+//!
+//! Geometries are added in order and numbered from 0; a [`Hit`] names its geometry and the
+//! primitive's index in that geometry's buffers. The 8-wide types are plain arrays (SoA, as
+//! `RTCRay8`), so callers need neither `wide` nor any SIMD type.
+
+mod builder;
+mod packet;
+
+pub use builder::AccelBuilder;
+pub use packet::{Hit8, Ray8};
+
+use crate::accel::{Coherence, PacketBvh};
+use crate::geometry::{Ray, RayPacket};
+
+/// Which kind of primitive a geometry holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeometryKind {
+    Triangles,
+    Spheres,
+}
+
+/// The closest hit of one ray: distance, the geometry and the primitive in it, and the
+/// barycentrics (u, v) of a triangle's second and third vertex (0 for spheres), so the hit
+/// point is v0 + u·(v1 − v0) + v·(v2 − v0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+    /// The geometry's number, in the order geometries were added (from 0).
+    pub geometry: u32,
+    /// The primitive's index in its geometry: the triangle's index in the index buffer, or
+    /// the sphere's in the centre and radius buffers.
+    pub primitive: u32,
+}
+
+/// One geometry's range of the structure's primitive numbering (spheres first, then
+/// triangles, each in the order added).
+#[derive(Debug, Clone, Copy)]
+struct GeometryRange {
+    kind: GeometryKind,
+    first: u32,
+    count: u32,
+}
+
+/// An acceleration structure over triangle meshes and spheres (the packet engine's 8-wide BVH
+/// with SoA leaves), built by [`AccelBuilder`].
+pub struct Accel {
+    bvh: PacketBvh,
+    /// Geometries in the order added.
+    geometries: Vec<GeometryRange>,
+    /// (first primitive, geometry) of every non-empty geometry, by first primitive.
+    starts: Vec<(u32, u32)>,
+    primitives: u32,
+}
+
+impl Accel {
+    /// A builder with no geometry, [`crate::BuildQuality::Medium`] and the watertight
+    /// triangle test.
+    pub fn builder() -> AccelBuilder {
+        AccelBuilder::default()
+    }
+
+    fn new(primitives: u32, bvh: PacketBvh, geometries: Vec<GeometryRange>) -> Self {
+        let mut starts: Vec<(u32, u32)> =
+            geometries.iter().enumerate().filter(|(_, g)| g.count > 0).map(|(i, g)| (g.first, i as u32)).collect();
+        starts.sort_unstable();
+        Accel { bvh, geometries, starts, primitives }
+    }
+
+    /// Geometries added, in order.
+    pub fn geometry_count(&self) -> usize {
+        self.geometries.len()
+    }
+
+    /// Triangles and spheres over all geometries.
+    pub fn primitive_count(&self) -> usize {
+        self.primitives as usize
+    }
+
+    /// Bytes of the tree's nodes and leaves (not the caller's buffers).
+    pub fn memory_bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+
+    /// The geometry and the index in it of the structure's primitive `prim`.
+    fn name(&self, prim: u32) -> (u32, u32) {
+        let k = self.starts.partition_point(|&(first, _)| first <= prim) - 1;
+        let (first, geometry) = self.starts[k];
+        (geometry, prim - first)
+    }
+
+    /// The kind of geometry `geometry` (None past the last one).
+    pub fn geometry_kind(&self, geometry: u32) -> Option<GeometryKind> {
+        self.geometries.get(geometry as usize).map(|g| g.kind)
+    }
+
+    fn hit(&self, h: crate::geometry::Hit) -> Hit {
+        let (geometry, primitive) = self.name(h.prim);
+        Hit { t: h.t, u: h.u, v: h.v, geometry, primitive }
+    }
+
+    /// The closest hit of `ray` within (tmin, tmax).
+    pub fn intersect1(&self, ray: &Ray) -> Option<Hit> {
+        self.bvh.intersect1(ray).map(|h| self.hit(h))
+    }
+
+    /// Whether anything lies on `ray` within (tmin, tmax).
+    pub fn occluded1(&self, ray: &Ray) -> bool {
+        self.bvh.occluded1(ray)
+    }
+
+    /// The closest hits of the lanes of `rays` whose bit is set in `valid` (bit i: lane i);
+    /// `coherence` says how the rays relate ([`Coherence::Auto`] decides from the rays).
+    pub fn intersect8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> Hit8 {
+        let mut packet = rays.packet(valid);
+        let mut hits = crate::geometry::HitPacket::default();
+        self.bvh.intersect8(&mut packet, &mut hits, coherence);
+        self.hit8(&packet, &hits)
+    }
+
+    /// The lanes of `rays` (of those set in `valid`) that hit anything within (tmin, tmax),
+    /// as a bit mask.
+    pub fn occluded8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> u8 {
+        let mut packet = rays.packet(valid);
+        (self.bvh.occluded8(&mut packet, coherence) as u8) & valid
+    }
+
+    /// The closest hit of every ray of `rays` into `hits` (which must be as long). Incoherent
+    /// streams are traced one ray at a time; others 8 consecutive rays to a packet.
+    pub fn intersect_stream(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherence: Coherence) {
+        assert_eq!(rays.len(), hits.len(), "intersect_stream: one hit slot per ray");
+        if coherence == Coherence::Incoherent {
+            for (ray, hit) in rays.iter().zip(hits) {
+                *hit = self.intersect1(ray);
+            }
+            return;
+        }
+        for (rays, hits) in rays.chunks(8).zip(hits.chunks_mut(8)) {
+            let mut packet = RayPacket::from_rays(rays);
+            let mut h = crate::geometry::HitPacket::default();
+            self.bvh.intersect8(&mut packet, &mut h, coherence);
+            let h8 = self.hit8(&packet, &h);
+            for (lane, slot) in hits.iter_mut().enumerate() {
+                *slot = h8.lane(lane);
+            }
+        }
+    }
+
+    /// Whether each ray of `rays` hits anything, into `occluded` (which must be as long), one ray
+    /// at a time or 8 to a packet as [`Accel::intersect_stream`].
+    pub fn occluded_stream(&self, rays: &[Ray], occluded: &mut [bool], coherence: Coherence) {
+        assert_eq!(rays.len(), occluded.len(), "occluded_stream: one slot per ray");
+        if coherence == Coherence::Incoherent {
+            for (ray, o) in rays.iter().zip(occluded) {
+                *o = self.occluded1(ray);
+            }
+            return;
+        }
+        for (rays, out) in rays.chunks(8).zip(occluded.chunks_mut(8)) {
+            let bits = self.bvh.occluded8(&mut RayPacket::from_rays(rays), coherence);
+            for (lane, o) in out.iter_mut().enumerate() {
+                *o = bits & (1 << lane) != 0;
+            }
+        }
+    }
+
+    fn hit8(&self, packet: &RayPacket, hits: &crate::geometry::HitPacket) -> Hit8 {
+        let mut out = Hit8 { valid: hits.hit.to_bitmask() as u8, ..Hit8::default() };
+        let (t, u, v) = (packet.tmax.to_array(), hits.u.to_array(), hits.v.to_array());
+        for lane in 0..8 {
+            if out.valid & (1 << lane) != 0 {
+                let (g, p) = self.name(hits.prim[lane]);
+                (out.t[lane], out.u[lane], out.v[lane]) = (t[lane], u[lane], v[lane]);
+                (out.geometry[lane], out.primitive[lane]) = (g, p);
+            }
+        }
+        out
+    }
+}
+
+/// Buffers an [`AccelBuilder`] cannot build from: the message names the geometry and the first
+/// bad element (a non-finite vertex, an index past the vertices, a bad radius, too many
+/// primitives).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BuildError {
+    msg: String,
+}
+
+impl BuildError {
+    fn new(msg: impl Into<String>) -> Self {
+        BuildError { msg: msg.into() }
+    }
+
+    /// The message, as `Display` prints it.
+    pub fn message(&self) -> &str {
+        &self.msg
+    }
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.msg)
+    }
+}
+
+impl std::error::Error for BuildError {}

@@ -1,0 +1,190 @@
+//! SoA batches of up to 8 triangles, the leaves of the packet BVH: 8 rays against every
+//! triangle of a batch (Möller–Trumbore or watertight, lane for lane the scalar kernels), and
+//! one ray against all 8 triangles at once.
+
+use super::triangle_watertight::{self, ShearedRays8};
+use super::{LANES_BELOW, TriangleTest, closest_lane, triangle_moeller::intersect8_normal};
+use crate::geometry::Hit;
+use crate::geometry::vec3x8::{Vec3x8, lanes_in};
+use crate::geometry::{HitPacket, RayPacket};
+use crate::kernels::triangle_moeller::TriangleEdges;
+use glam::Vec3;
+use wide::f32x8;
+
+/// Up to 8 triangles in SoA form with their primitive ids, in the form their test needs:
+/// Möller–Trumbore: `p0, p1, p2` = v0, e1, e2; watertight: the corners v0, v1, v2. Unused
+/// lanes hold NaN, which never hits either test: every comparison with NaN is false. (Not a
+/// degenerate triangle at the origin: its three equal corners make the watertight edge
+/// functions exactly 0, which sends the lane to the f64 fallback on every single-ray test of a
+/// part-filled batch, which is slow.)
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleBatch {
+    pub p0: [[f32; 8]; 3],
+    pub p1: [[f32; 8]; 3],
+    pub p2: [[f32; 8]; 3],
+    pub prim: [u32; 8],
+    pub len: u32,
+    pub test: TriangleTest,
+}
+
+impl TriangleBatch {
+    /// A Möller–Trumbore batch.
+    pub fn new(tris: &[(u32, TriangleEdges)]) -> Self {
+        Self::collect(TriangleTest::Moeller, tris.iter().map(|(id, t)| (*id, [t.v0, t.e1, t.e2])))
+    }
+
+    /// A watertight batch of triangles given by their corners.
+    pub fn new_watertight(tris: &[(u32, [Vec3; 3])]) -> Self {
+        Self::collect(TriangleTest::Watertight, tris.iter().copied())
+    }
+
+    /// The batch of at most 8 (asserted) triangles (id, vectors), the vectors in the form
+    /// `test` needs: (v0, e1, e2) for Möller–Trumbore, the corners for the watertight test.
+    pub fn collect(test: TriangleTest, tris: impl IntoIterator<Item = (u32, [Vec3; 3])>) -> Self {
+        let mut b = TriangleBatch {
+            p0: [[f32::NAN; 8]; 3],
+            p1: [[f32::NAN; 8]; 3],
+            p2: [[f32::NAN; 8]; 3],
+            prim: [u32::MAX; 8],
+            len: 0,
+            test,
+        };
+        for (i, (id, [p0, p1, p2])) in tris.into_iter().enumerate() {
+            assert!(i < 8, "a batch holds at most 8 triangles");
+            for c in 0..3 {
+                b.p0[c][i] = p0[c];
+                b.p1[c][i] = p1[c];
+                b.p2[c][i] = p2[c];
+            }
+            b.prim[i] = id;
+            b.len = i as u32 + 1;
+        }
+        b
+    }
+
+    #[inline]
+    fn splat(a: &[[f32; 8]; 3], i: usize) -> Vec3x8 {
+        Vec3x8 { x: f32x8::splat(a[0][i]), y: f32x8::splat(a[1][i]), z: f32x8::splat(a[2][i]) }
+    }
+
+    /// The three stored vectors of every lane.
+    #[inline]
+    pub fn lanes(&self) -> (Vec3x8, Vec3x8, Vec3x8) {
+        let v = |a: &[[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+        (v(&self.p0), v(&self.p1), v(&self.p2))
+    }
+
+    /// Runs the test of every triangle in `triangles` (bit i: lane i) against the 8 rays, in
+    /// lane order, and hands each result (hit mask, t, u, v) to `f` with the rays, which `f`
+    /// may shorten before the next test. A batch with no triangle left computes nothing.
+    #[inline(always)]
+    fn each_test(
+        &self,
+        triangles: u32,
+        rays: &mut RayPacket,
+        sheared: Option<&ShearedRays8>,
+        mut f: impl FnMut(&mut RayPacket, usize, (f32x8, f32x8, f32x8, f32x8)),
+    ) {
+        let mut lanes = lanes_in(triangles, self.len).peekable();
+        if lanes.peek().is_none() {
+            // Every triangle culled: no normals needed.
+            return;
+        }
+        let normals = self.normals();
+        for i in lanes {
+            let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
+            let result = match (self.test, sheared) {
+                (TriangleTest::Watertight, Some(s)) => {
+                    triangle_watertight::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
+                }
+                (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
+                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)),
+            };
+            f(rays, i, result);
+        }
+    }
+
+    /// Möller–Trumbore's normals e1 × e2 of the 8 lanes (zeros for a watertight batch, which
+    /// needs none): one SIMD cross product per leaf instead of one per triangle test.
+    #[inline]
+    fn normals(&self) -> [[f32; 8]; 3] {
+        if self.test == TriangleTest::Watertight {
+            return [[0.0; 8]; 3];
+        }
+        let (_, e1, e2) = self.lanes();
+        let n = e1.cross_fused(e2);
+        [n.x.to_array(), n.y.to_array(), n.z.to_array()]
+    }
+
+    /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
+    #[inline]
+    pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+        let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
+        self.intersect_packet_with(rays, hits, sheared.as_ref(), u32::MAX);
+    }
+
+    /// [`intersect_packet`](Self::intersect_packet) with the packet's watertight shear
+    /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches),
+    /// for the triangles in `triangles` only (bit i: lane i; the others are skipped).
+    #[inline]
+    pub fn intersect_packet_with(
+        &self,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        sheared: Option<&ShearedRays8>,
+        triangles: u32,
+    ) {
+        self.each_test(triangles, rays, sheared, |rays, i, (mask, t, u, v)| {
+            rays.tmax = mask.select(t, rays.tmax);
+            hits.record(mask, self.prim[i], u, v);
+        });
+    }
+
+    /// Shadow rays: lanes of `occluded` become set when any triangle lies within (tmin, tmax).
+    #[inline]
+    pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
+        let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
+        self.occluded_packet_with(rays, occluded, sheared.as_ref(), u32::MAX);
+    }
+
+    /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller, for
+    /// the triangles in `triangles` only.
+    #[inline]
+    pub fn occluded_packet_with(
+        &self,
+        rays: &RayPacket,
+        occluded: &mut f32x8,
+        sheared: Option<&ShearedRays8>,
+        triangles: u32,
+    ) {
+        // A copy the tests only read (inlined, it stays in registers).
+        let mut rays = *rays;
+        self.each_test(triangles, &mut rays, sheared, |_, _, (mask, ..)| *occluded |= mask);
+    }
+}
+
+impl TriangleBatch {
+    /// One ray (broadcast in `packet`, with its watertight shear `sheared` for a watertight
+    /// batch, see [`ShearedRays8::splat`]) against the 8 triangles at once: the closest hit
+    /// below `tmax`.
+    #[inline(always)]
+    pub fn intersect1(&self, packet: &RayPacket, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
+        let b = self;
+        let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
+        let (p0, p1, p2) = b.lanes();
+        let (mut mask, t, u, vv) = match b.test {
+            TriangleTest::Moeller => super::triangle_moeller::intersect8(&r, p0, p1, p2),
+            TriangleTest::Watertight => {
+                let s = sheared.expect("a watertight batch needs the ray's shear");
+                triangle_watertight::intersect8(s, r.tmin, r.tmax, p0, p1, p2)
+            }
+        };
+        mask &= LANES_BELOW[b.len as usize];
+        closest_lane(mask, t).map(|i| Hit {
+            t: t.as_array()[i],
+            prim: b.prim[i],
+            u: u.as_array()[i],
+            v: vv.as_array()[i],
+        })
+    }
+}
