@@ -35,7 +35,8 @@
 //! # Ok::<(), octoray_intersect::BuildError>(())
 //! ```
 //!
-//! [`Accel::intersect_stream`] and [`Accel::occluded_stream`] take slices of rays.
+//! [`Accel::intersect_stream`] and [`Accel::occluded_stream`] take slices of rays;
+//! [`Accel::intersect_all1`] lists every hit along one ray, one per surface crossing.
 //! `examples/trace_mesh.rs` in the repository is a complete program
 //! (`cargo run --release --example trace_mesh`).
 //!
@@ -66,7 +67,7 @@ mod test_rng;
 
 pub use accel::config::AccelLayout;
 pub use accel::{BuildQuality, Coherence};
-pub use api::{Accel, AccelBuilder, BuildError, GeometryKind, Hit, Hit8, Ray8};
+pub use api::{Accel, AccelBuilder, AllHitsScratch, BuildError, GeometryKind, Hit, Hit8, Ray8};
 pub use geometry::{Ray, Real, RealVec3};
 pub use kernels::TriangleTest;
 

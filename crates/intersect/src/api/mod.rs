@@ -6,9 +6,11 @@
 //! primitive's index in that geometry's buffers. The 8-wide types are plain arrays (SoA, as
 //! `RTCRay8`), so callers need neither `wide` nor any SIMD type.
 
+mod all_hits;
 mod builder;
 mod packet;
 
+pub use all_hits::AllHitsScratch;
 pub use builder::AccelBuilder;
 pub use packet::{Hit8, Ray8};
 

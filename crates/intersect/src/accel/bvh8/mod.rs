@@ -10,6 +10,7 @@
 //! One file per traversal: one ray (`traversal1`), 8 rays lane by lane against each child box
 //! (`traversal8`), 8 coherent rays by their interval frustum (`coherent8`, `frustum`).
 
+pub(crate) mod all_hits;
 pub(crate) mod coherent8;
 mod collapse;
 pub(crate) mod node;
