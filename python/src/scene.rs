@@ -202,14 +202,20 @@ impl Scene {
                 .collect();
             rays.par_chunks(CHUNK).zip(parts).for_each(|(rays, ((((t, g), p), uv), nrm))| {
                 for (i, r) in rays.iter().enumerate() {
-                    let ray = ray(r, 0.0, f32::INFINITY);
-                    match accel.intersect1(&ray) {
+                    match accel.intersect1(&ray(r, 0.0, f32::INFINITY)) {
                         Some(h) => {
                             (t[i], g[i], p[i]) = (h.t, h.geometry, h.primitive);
                             (uv[2 * i], uv[2 * i + 1]) = (h.u, h.v);
-                            nrm[3 * i..3 * i + 3].copy_from_slice(&self.normal(&ray, &h));
                         }
                         None => (t[i], g[i], p[i]) = (f32::INFINITY, INVALID_ID, INVALID_ID),
+                    }
+                }
+                // The normals in a pass of their own: their loads (a cache miss each on a large
+                // mesh) are independent, so they overlap, where between traversals they would
+                // wait one by one.
+                for (i, r) in rays.iter().enumerate() {
+                    if g[i] != INVALID_ID {
+                        nrm[3 * i..3 * i + 3].copy_from_slice(&self.normal(r, g[i], p[i], t[i]));
                     }
                 }
             });
@@ -352,13 +358,15 @@ impl Scene {
         self.accel.get_or_init(|| self.builder.clone().build())
     }
 
-    /// The unit normal of hit `h` of `ray`: its triangle's, or the sphere's at the hit point.
-    fn normal(&self, ray: &Ray, h: &Hit) -> [f32; 3] {
-        match &self.geometries[h.geometry as usize] {
-            Geometry::Triangles(n) => n[h.primitive as usize],
+    /// The unit normal of the hit of ray `r` on `primitive` of `geometry` at `t`: the triangle's,
+    /// or the sphere's at the hit point.
+    fn normal(&self, r: &[f32; 6], geometry: u32, primitive: u32, t: f32) -> [f32; 3] {
+        match &self.geometries[geometry as usize] {
+            Geometry::Triangles(n) => n[primitive as usize],
             Geometry::Spheres(s) => {
-                let (c, _) = s[h.primitive as usize];
-                (ray.origin + ray.dir * h.t - Vec3::from(c)).normalize_or_zero().to_array()
+                let ray = ray(r, 0.0, f32::INFINITY);
+                let (c, _) = s[primitive as usize];
+                (ray.origin + ray.dir * t - Vec3::from(c)).normalize_or_zero().to_array()
             }
         }
     }
