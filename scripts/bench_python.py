@@ -7,11 +7,12 @@ and 10^6 incoherent rays, on 1 and 2 threads; then every hit along each ray: oct
 list_intersections, and trimesh's multi-hit loop over embreex (its embree backend's
 intersects_id(multiple_hits=True)) beside octoray's trimesh backend doing the same.
 
-Each figure is the median of --repeat runs, from numpy arrays in to numpy arrays out (the crossing
-from Python included); the spread is the lowest and highest run. Builds are timed to the first
+Each figure is the median of --repeat runs, the engines timed in turn round by round, from numpy
+arrays in to numpy arrays out (the crossing from Python included); the spread is the lowest and
+highest run. Builds are timed to the first
 answer (adding the mesh and casting one ray: each engine builds its tree on the first query).
 The numpy backend traces a --numpy-rays subset (it is slower by orders of magnitude) and is
-scaled to rays per second. Prints the tables of PERF.md section 7 as markdown.
+scaled to rays per second. Prints the tables of PERF.md section 10 as markdown.
 
 Needs: pip install ./python embreex open3d trimesh rtree scipy (open3d needs Debian's
 libusb-1.0-0). Engines that do not import are left out of the tables.
@@ -105,6 +106,22 @@ def timed(f, repeat):
         out = f()
         times.append(time.perf_counter() - t0)
     return (statistics.median(times), min(times), max(times)), out
+
+
+def alternating(runs, repeat):
+    """[(name, (median, lowest, highest), last result)] of each (name, f, argument) of `runs`,
+    timed in turn, `repeat` rounds (trimesh's numpy backend once: it is slow), so that the
+    machine's drift falls on all alike."""
+    times = {name: [] for name, _, _ in runs}
+    out = {}
+    for r in range(repeat):
+        for name, f, arg in runs:
+            if r > 0 and name == "trimesh (numpy)":
+                continue
+            t0 = time.perf_counter()
+            out[name] = f(arg)
+            times[name].append(time.perf_counter() - t0)
+    return [(name, (statistics.median(times[name]), min(times[name]), max(times[name])), out[name]) for name, _, _ in runs]
 
 
 class Engines:
@@ -223,16 +240,17 @@ def main():
     print("| --- | --- | --- | --- | --- | --- |")
     for mname, v, f in meshes:
         for rname, rays in (("primary", primary_rays(v, args.rays)), ("incoherent", incoherent_rays(v, args.rays, rng))):
-            for ename in engines.builders(v, f):
-                for threads in (1, 2):
+            for threads in (1, 2):
+                runs = []
+                for ename in engines.builders(v, f):
                     trace = engines.tracers(ename, built[(mname, ename)], threads)
-                    if trace is None:
-                        continue
-                    sub = rays[: args.numpy_rays] if ename == "trimesh (numpy)" else rays
-                    reps = 1 if ename == "trimesh (numpy)" else args.repeat
-                    spread, out = timed(lambda: trace(sub), reps)
-                    hits = np.count_nonzero(np.asarray(out) >= 0) if ename == "trimesh (numpy)" else np.count_nonzero(np.asarray(out) < 1e30)
-                    print(f"| {mname} | {len(sub)} {rname} | {ename} | {threads} | {fmt(spread, len(sub))} | {hits / len(sub):.3f} |", flush=True)
+                    if trace is not None:
+                        sub = rays[: args.numpy_rays] if ename == "trimesh (numpy)" else rays
+                        runs.append((ename, trace, sub))
+                for (ename, spread, out), (_, _, sub) in zip(alternating(runs, args.repeat), runs):
+                    valid = np.asarray(out) >= 0 if ename == "trimesh (numpy)" else np.asarray(out) < 1e30
+                    hits = np.count_nonzero(valid) / len(sub)
+                    print(f"| {mname} | {len(sub)} {rname} | {ename} | {threads} | {fmt(spread, len(sub))} | {hits:.3f} |", flush=True)
 
     multi_hits(engines, meshes, args, rng)
     crossing(meshes, args, rng)
@@ -262,9 +280,11 @@ def multi_hits(engines, meshes, args, rng):
             from trimesh.ray import ray_pyembree
 
             backends.append(("trimesh embree backend intersects_id(multiple_hits=True)", ray_pyembree.RayMeshIntersector(mesh)))
-        for qname, backend in backends:
-            backend.intersects_first(rays[:1, :3], rays[:1, 3:])  # builds
-            spread, (tri, ray) = timed(lambda: backend.intersects_id(rays[:, :3], rays[:, 3:], multiple_hits=True), args.repeat)
+        for _, backend in backends:
+            # Builds the structure and computes the mesh's cached triangles and face normals.
+            backend.intersects_id(rays[:100, :3], rays[:100, 3:], multiple_hits=True)
+        runs = [(q, lambda r, b=b: b.intersects_id(r[:, :3], r[:, 3:], multiple_hits=True), rays) for q, b in backends]
+        for qname, spread, (tri, _) in alternating(runs, args.repeat):
             print(f"| {mname} | {len(rays)} incoherent | {qname} | 1 | {fmt(spread, len(rays))} | {len(tri) / len(rays):.3f} |", flush=True)
 
 
