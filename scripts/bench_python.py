@@ -11,14 +11,15 @@ Each figure is the median of --repeat runs, the engines timed in turn round by r
 arrays in to numpy arrays out (the crossing from Python included); the spread is the lowest and
 highest run. Builds are timed to the first
 answer (adding the mesh and casting one ray: each engine builds its tree on the first query).
-The numpy backend traces a --numpy-rays subset (it is slower by orders of magnitude) and is
-scaled to rays per second. Prints the tables of PERF.md section 10 as markdown.
+The numpy backend traces an evenly spaced --numpy-rays subset, --numpy-chunk rays a call (it is
+slower by orders of magnitude, and its memory grows with the rays a call), scaled to rays per
+second. Prints the tables of PERF.md section 10 as markdown.
 
 Needs: pip install ./python embreex open3d trimesh rtree scipy (open3d needs Debian's
 libusb-1.0-0). Engines that do not import are left out of the tables.
 
-Usage: python3 scripts/bench_python.py [--repeat 5] [--rays 1000000] [--numpy-rays 2000]
-       [--multi-rays 100000] [--bunny PATH]
+Usage: python3 scripts/bench_python.py [--repeat 5] [--rays 1000000] [--numpy-rays 500]
+       [--numpy-chunk 10] [--multi-rays 100000] [--bunny PATH]
 """
 
 import argparse
@@ -191,14 +192,19 @@ class Engines:
         if name == "trimesh (numpy)":
             if threads != 1:
                 return None
-            return lambda rays: scene.intersects_first(rays[:, :3], rays[:, 3:])
+            # A few rays a call: its candidate lists (every triangle whose box a ray's box meets)
+            # grow with the rays' length, to gigabytes for long incoherent rays on 10^6 triangles.
+            step = self.args.numpy_chunk
+            return lambda rays: np.concatenate(
+                [scene.intersects_first(rays[i : i + step, :3], rays[i : i + step, 3:]) for i in range(0, len(rays), step)]
+            )
         raise KeyError(name)
 
 
 def fmt(spread, count=1):
     """Median (lowest–highest) of `count` / seconds, in millions."""
     m, lo, hi = spread
-    return f"{count / m / 1e6:.2f} ({count / hi / 1e6:.2f}–{count / lo / 1e6:.2f})"
+    return f"{count / m / 1e6:.3g} ({count / hi / 1e6:.3g}–{count / lo / 1e6:.3g})"
 
 
 def fmt_time(spread):
@@ -210,7 +216,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rays", type=int, default=1_000_000)
-    ap.add_argument("--numpy-rays", type=int, default=2000)
+    ap.add_argument("--numpy-rays", type=int, default=500)
+    ap.add_argument("--numpy-chunk", type=int, default=10)
     ap.add_argument("--multi-rays", type=int, default=100_000)
     ap.add_argument("--bunny", default=os.path.join(ROOT, "..", "shared", "anchors", "embree", "data", "bunny.obj"))
     args = ap.parse_args()
@@ -245,7 +252,7 @@ def main():
                 for ename in engines.builders(v, f):
                     trace = engines.tracers(ename, built[(mname, ename)], threads)
                     if trace is not None:
-                        sub = rays[: args.numpy_rays] if ename == "trimesh (numpy)" else rays
+                        sub = rays[:: max(1, len(rays) // args.numpy_rays)] if ename == "trimesh (numpy)" else rays
                         runs.append((ename, trace, sub))
                 for (ename, spread, out), (_, _, sub) in zip(alternating(runs, args.repeat), runs):
                     valid = np.asarray(out) >= 0 if ename == "trimesh (numpy)" else np.asarray(out) < 1e30
