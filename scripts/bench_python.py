@@ -219,6 +219,7 @@ def main():
     ap.add_argument("--numpy-rays", type=int, default=500)
     ap.add_argument("--numpy-chunk", type=int, default=10)
     ap.add_argument("--multi-rays", type=int, default=100_000)
+    ap.add_argument("--tables", default="build,rays,multi,many,crossing", help="which tables, comma-separated")
     ap.add_argument("--bunny", default=os.path.join(ROOT, "..", "shared", "anchors", "embree", "data", "bunny.obj"))
     args = ap.parse_args()
     rng = np.random.default_rng(1)
@@ -234,6 +235,9 @@ def main():
           f"embreex {getattr(engines.embreex, '__version__', '-')}, open3d {getattr(engines.o3d, '__version__', '-')}, "
           f"trimesh {getattr(engines.trimesh, '__version__', '-')}; median (lowest–highest) of {args.repeat}")
 
+    tables = set(args.tables.split(","))
+    if "build" not in tables and "rays" not in tables:
+        return after(engines, meshes, args, rng, tables)
     print("\n| mesh | triangles | engine | build ms |")
     print("| --- | --- | --- | --- |")
     built = {}
@@ -243,6 +247,8 @@ def main():
             built[(mname, ename)] = scene
             print(f"| {mname} | {len(f)} | {ename} | {fmt_time(spread)} |", flush=True)
 
+    if "rays" not in tables:
+        return after(engines, meshes, args, rng, tables)
     print("\n| mesh | rays | engine | threads | Mrays/s | hits |")
     print("| --- | --- | --- | --- | --- | --- |")
     for mname, v, f in meshes:
@@ -258,16 +264,24 @@ def main():
                     valid = np.asarray(out) >= 0 if ename == "trimesh (numpy)" else np.asarray(out) < 1e30
                     hits = np.count_nonzero(valid) / len(sub)
                     print(f"| {mname} | {len(sub)} {rname} | {ename} | {threads} | {fmt(spread, len(sub))} | {hits:.3f} |", flush=True)
+    after(engines, meshes, args, rng, tables)
 
-    multi_hits(engines, meshes, args, rng)
-    crossing(meshes, args, rng)
+
+def after(engines, meshes, args, rng, tables):
+    if "multi" in tables or "many" in tables:
+        print("\n| mesh | rays | query | threads | Mrays/s | hits a ray |")
+        print("| --- | --- | --- | --- | --- | --- |")
+    if "multi" in tables:
+        multi_hits(engines, meshes, args, rng)
+    if "many" in tables:
+        many_hits(engines, args, rng)
+    if "crossing" in tables:
+        crossing(meshes, args, rng)
 
 
 def multi_hits(engines, meshes, args, rng):
     """Every hit along each ray, one thread: octoray's list_intersections and its trimesh
     backend against trimesh's multi-hit loop over embreex."""
-    print("\n| mesh | rays | query | threads | Mrays/s | hits a ray |")
-    print("| --- | --- | --- | --- | --- | --- |")
     tm = engines.trimesh
     for mname, v, f in meshes:
         rays = incoherent_rays(v, args.multi_rays, rng)
@@ -295,11 +309,51 @@ def multi_hits(engines, meshes, args, rng):
             print(f"| {mname} | {len(rays)} incoherent | {qname} | 1 | {fmt(spread, len(rays))} | {len(tri) / len(rays):.3f} |", flush=True)
 
 
-def crossing(meshes, args, rng):
-    """Where octoray's time goes from Python: the whole call, the extension's call alone (no
-    conversion or check), and the ray check alone."""
-    from octoray import _octoray
+def layers(n_layers=32, side=64):
+    """`n_layers` parallel square sheets of side x side cells (2 triangles each), 1 apart in z: a
+    ray along z crosses every one (the many-hits case)."""
+    x, y = np.meshgrid(np.arange(side + 1, dtype=np.float32), np.arange(side + 1, dtype=np.float32))
+    grid = np.column_stack([x.ravel(), y.ravel()])
+    i, j = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    a = (i * (side + 1) + j).ravel()
+    quad = np.stack([a, a + 1, a + side + 2, a + side + 1], -1)
+    faces = np.concatenate([quad[:, [0, 1, 2]], quad[:, [0, 2, 3]]])
+    v = np.concatenate([np.column_stack([grid, np.full(len(grid), k, np.float32)]) for k in range(n_layers)])
+    f = np.concatenate([faces + k * len(grid) for k in range(n_layers)])
+    return v, f.astype(np.int32)
 
+
+def many_hits(engines, args, rng):
+    """The many-hits case: rays through a stack of sheets, every hit listed, one thread."""
+    tm = engines.trimesh
+    v, f = layers()
+    n = args.multi_rays // 10
+    origins = np.column_stack([rng.uniform(0.5, 63.5, size=(n, 2)), np.full(n, -1.0)])
+    dirs = np.column_stack([rng.uniform(-0.2, 0.2, size=(n, 2)), np.ones(n)])
+    rays = np.hstack([origins, dirs]).astype(np.float32)
+    scene = octoray.Scene()
+    scene.add_triangles(v, f)
+    scene.commit()
+    runs = [("octoray list_intersections", lambda r: scene.list_intersections(r, nthreads=1)["ray_ids"], rays)]
+    if tm is not None:
+        import octoray.trimesh as otm
+
+        mesh = tm.Trimesh(v.astype(np.float64), f, process=False)
+        backends = [("octoray.trimesh intersects_id(multiple_hits=True)", otm.RayMeshIntersector(mesh, nthreads=1))]
+        if engines.embreex:
+            from trimesh.ray import ray_pyembree
+
+            backends.append(("trimesh embree backend intersects_id(multiple_hits=True)", ray_pyembree.RayMeshIntersector(mesh)))
+        for qname, b in backends:
+            b.intersects_id(rays[:100, :3], rays[:100, 3:], multiple_hits=True)
+            runs.append((qname, lambda r, b=b: b.intersects_id(r[:, :3], r[:, 3:], multiple_hits=True)[1], rays))
+    for qname, spread, ray_ids in alternating(runs, args.repeat):
+        print(f"| {len(f)}-triangle stack of {32} sheets | {len(rays)} through it | {qname} | 1 | {fmt(spread, len(rays))} | {len(ray_ids) / len(rays):.3f} |", flush=True)
+
+
+def crossing(meshes, args, rng):
+    """Where octoray's time goes from Python: the whole call against the extension's call alone
+    (no conversion, no reshaping, no dict)."""
     print("\n| mesh | rays | part | threads | ms |")
     print("| --- | --- | --- | --- | --- |")
     mname, v, f = meshes[-1]
@@ -311,7 +365,6 @@ def crossing(meshes, args, rng):
         for part, call in (
             ("Scene.cast_rays (all of it)", lambda: scene.cast_rays(rays, nthreads=threads)),
             ("the extension's cast_rays alone", lambda: scene._scene.cast_rays(rays, threads)),
-            ("the ray check alone", lambda: _octoray.first_bad_ray(rays)),
         ):
             spread, _ = timed(call, args.repeat)
             print(f"| {mname} | {len(rays)} incoherent | {part} | {threads} | {fmt_time(spread)} |", flush=True)

@@ -109,18 +109,23 @@ def _threads(nthreads):
 
 
 def _rays(rays):
-    """The rays as a C-contiguous float32 (n, 6) array and their batch shape."""
+    """The rays as a C-contiguous float32 (n, 6) array and their batch shape. The queries check
+    the rays' values as they trace them (:func:`_traced`)."""
     a = _floats("rays", rays, "(..., 6)")
     if a.shape[-1] != 6:
         raise ValueError(f"rays: shape {a.shape}, expected (..., 6): origin and direction")
-    batch = a.shape[:-1]
-    flat = _float32(a).reshape(-1, 6)
-    bad = _octoray.first_bad_ray(flat)
-    if bad is not None:
-        i, why = bad
-        where = ", ".join(str(int(k)) for k in np.unravel_index(i, batch)) if len(batch) > 1 else str(i)
-        raise ValueError(f"rays[{where}] = {flat[i].tolist()} {why}")
-    return flat, batch
+    return _float32(a).reshape(-1, 6), a.shape[:-1]
+
+
+def _traced(query, flat, batch, *args):
+    """`query(flat, *args)`, its BadRay (a ray with a non-finite component or a zero direction)
+    raised as a ValueError naming the ray by its index in the batch and its values."""
+    try:
+        return query(flat, *args)
+    except _octoray.BadRay as e:
+        i, why = e.args
+    where = ", ".join(str(int(k)) for k in np.unravel_index(i, batch)) if len(batch) > 1 else str(i)
+    raise ValueError(f"rays[{where}] = {flat[i].tolist()} {why}")
 
 
 class Scene:
@@ -206,7 +211,7 @@ class Scene:
             hit, outward for a sphere, 0 on a miss.
         """
         flat, batch = _rays(rays)
-        t, g, p, uv, n = self._scene.cast_rays(flat, _threads(nthreads))
+        t, g, p, uv, n = _traced(self._scene.cast_rays, flat, batch, _threads(nthreads))
         return {
             "t_hit": _out(t, batch),
             "geometry_ids": _out(g, batch),
@@ -221,7 +226,7 @@ class Scene:
         for name, x in (("tnear", tnear), ("tfar", tfar)):
             if isinstance(x, bool) or not isinstance(x, numbers.Real):
                 raise ValueError(f"{name}: {x!r} is not a number")
-        occluded = self._scene.test_occlusions(flat, float(tnear), float(tfar), _threads(nthreads))
+        occluded = _traced(self._scene.test_occlusions, flat, batch, float(tnear), float(tfar), _threads(nthreads))
         return _out(occluded, batch)
 
     def count_intersections(self, rays, nthreads=0):
@@ -232,7 +237,7 @@ class Scene:
         passes through it and starts outside.
         """
         flat, batch = _rays(rays)
-        return _out(self._scene.count_intersections(flat, _threads(nthreads)), batch)
+        return _out(_traced(self._scene.count_intersections, flat, batch, _threads(nthreads)), batch)
 
     def list_intersections(self, rays, nthreads=0):
         """Every hit along each ray, nearest first, as Open3D's ``list_intersections``.
@@ -250,8 +255,8 @@ class Scene:
             uint32; ``geometry_ids``, ``primitive_ids`` (m,) uint32; ``primitive_uvs`` (m, 2)
             float32; ``t_hit`` (m,) float32.
         """
-        flat, _ = _rays(rays)
-        splits, ray_ids, g, p, uv, t = self._scene.list_intersections(flat, _threads(nthreads))
+        flat, batch = _rays(rays)
+        splits, ray_ids, g, p, uv, t = _traced(self._scene.list_intersections, flat, batch, _threads(nthreads))
         return {
             "ray_splits": _out(splits),
             "ray_ids": _out(ray_ids),

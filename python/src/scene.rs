@@ -11,6 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Rays a task of the pool traces.
 const CHUNK: usize = 1024;
@@ -54,9 +55,45 @@ fn non_finite<const K: usize>(name: &str, rows: &[[f32; K]]) -> PyResult<()> {
 #[pyfunction]
 pub fn first_bad_ray(py: Python<'_>, rays: PyReadonlyArray2<'_, f32>) -> PyResult<Option<(usize, &'static str)>> {
     let rays = rows::<f32, 6>("rays", &rays)?;
-    pool::run(py, 0, || {
-        rays.par_iter().position_first(|r| ray_fault(r).is_some()).map(|i| (i, ray_fault(&rays[i]).expect("found")))
+    pool::detached(py, || {
+        rays.iter().position(|r| ray_fault(r).is_some()).map(|i| (i, ray_fault(&rays[i]).expect("found")))
     })
+}
+
+pyo3::create_exception!(
+    _octoray,
+    BadRay,
+    PyValueError,
+    "A ray with a non-finite component or a zero direction: args (its index, what is wrong)."
+);
+
+/// The first bad ray the chunks of a query found (each chunk checks its rays before tracing them,
+/// in the same pass, so a query reads its rays once).
+struct Faults(AtomicUsize);
+
+impl Faults {
+    fn new() -> Self {
+        Faults(AtomicUsize::new(usize::MAX))
+    }
+
+    /// Whether chunk `k` (rays `k * CHUNK ..`) is free of bad rays; if not, notes the first.
+    fn check(&self, k: usize, rays: &[[f32; 6]]) -> bool {
+        match rays.iter().position(|r| ray_fault(r).is_some()) {
+            None => true,
+            Some(i) => {
+                self.0.fetch_min(k * CHUNK + i, Ordering::Relaxed);
+                false
+            }
+        }
+    }
+
+    /// `BadRay` for the first bad ray, if a chunk found one.
+    fn result(&self, rays: &[[f32; 6]]) -> PyResult<()> {
+        match self.0.load(Ordering::Relaxed) {
+            usize::MAX => Ok(()),
+            i => Err(BadRay::new_err((i, ray_fault(&rays[i]).unwrap_or("is bad")))),
+        }
+    }
 }
 
 fn ray_fault(r: &[f32; 6]) -> Option<&'static str> {
@@ -191,6 +228,7 @@ impl Scene {
         let (ts, gs, ps, uvs, ns) = unsafe {
             (t.as_slice_mut()?, g.as_slice_mut()?, p.as_slice_mut()?, uv.as_slice_mut()?, nrm.as_slice_mut()?)
         };
+        let faults = Faults::new();
         pool::run(py, nthreads, || {
             let accel = self.accel();
             let parts: Vec<_> = ts
@@ -200,7 +238,10 @@ impl Scene {
                 .zip(uvs.chunks_mut(2 * CHUNK))
                 .zip(ns.chunks_mut(3 * CHUNK))
                 .collect();
-            rays.par_chunks(CHUNK).zip(parts).for_each(|(rays, ((((t, g), p), uv), nrm))| {
+            rays.par_chunks(CHUNK).zip(parts).enumerate().for_each(|(k, (rays, ((((t, g), p), uv), nrm)))| {
+                if !faults.check(k, rays) {
+                    return;
+                }
                 for (i, r) in rays.iter().enumerate() {
                     match accel.intersect1(&ray(r, 0.0, f32::INFINITY)) {
                         Some(h) => {
@@ -220,6 +261,7 @@ impl Scene {
                 }
             });
         })?;
+        faults.result(rays)?;
         Ok((t, g, p, uv, nrm))
     }
 
@@ -242,14 +284,18 @@ impl Scene {
         let out = PyArray1::<bool>::zeros(py, rays.len(), false);
         // SAFETY: made here, contiguous, held by nothing else.
         let o = unsafe { out.as_slice_mut()? };
+        let faults = Faults::new();
         pool::run(py, nthreads, || {
             let accel = self.accel();
-            rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).for_each(|(rays, o)| {
-                for (r, o) in rays.iter().zip(o) {
-                    *o = accel.occluded1(&ray(r, tnear, tfar));
+            rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).enumerate().for_each(|(k, (rays, o))| {
+                if faults.check(k, rays) {
+                    for (r, o) in rays.iter().zip(o) {
+                        *o = accel.occluded1(&ray(r, tnear, tfar));
+                    }
                 }
             });
         })?;
+        faults.result(rays)?;
         Ok(out)
     }
 
@@ -264,9 +310,13 @@ impl Scene {
         let out = PyArray1::<i32>::zeros(py, rays.len(), false);
         // SAFETY: made here, contiguous, held by nothing else.
         let o = unsafe { out.as_slice_mut()? };
+        let faults = Faults::new();
         pool::run(py, nthreads, || {
             let accel = self.accel();
-            rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).for_each(|(rays, o)| {
+            rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).enumerate().for_each(|(k, (rays, o))| {
+                if !faults.check(k, rays) {
+                    return;
+                }
                 let mut scratch = AllHitsScratch::default();
                 for (r, o) in rays.iter().zip(o) {
                     let n = accel.count_all1(&ray(r, 0.0, f32::INFINITY), &mut scratch);
@@ -274,6 +324,7 @@ impl Scene {
                 }
             });
         })?;
+        faults.result(rays)?;
         Ok(out)
     }
 
@@ -295,11 +346,16 @@ impl Scene {
     )> {
         let rays = rows::<f32, 6>("rays", &rays)?;
         // Each chunk's hits and its rays' hit counts, in ray order.
+        let faults = Faults::new();
         let chunks: Vec<(Vec<Hit>, Vec<u32>)> = pool::run(py, nthreads, || {
             let accel = self.accel();
             rays.par_chunks(CHUNK)
-                .map(|rays| {
+                .enumerate()
+                .map(|(k, rays)| {
                     let (mut all, mut counts) = (Vec::new(), Vec::with_capacity(rays.len()));
+                    if !faults.check(k, rays) {
+                        return (all, counts);
+                    }
                     let (mut hits, mut scratch) = (Vec::new(), AllHitsScratch::default());
                     for r in rays {
                         accel.intersect_all1(&ray(r, 0.0, f32::INFINITY), &mut hits, &mut scratch);
@@ -310,6 +366,7 @@ impl Scene {
                 })
                 .collect()
         })?;
+        faults.result(rays)?;
         let m: usize = chunks.iter().map(|c| c.0.len()).sum();
         if m > u32::MAX as usize {
             return Err(PyValueError::new_err(format!(
