@@ -11,7 +11,7 @@ Each figure is the median of --repeat runs, the engines timed in turn round by r
 arrays in to numpy arrays out (the crossing from Python included); the spread is the lowest and
 highest run. Builds are timed to the first
 answer (adding the mesh and casting one ray: each engine builds its tree on the first query).
-The numpy backend traces an evenly spaced --numpy-rays subset, --numpy-chunk rays a call (it is
+The numpy backend traces a random --numpy-rays subset, --numpy-chunk rays a call (it is
 slower by orders of magnitude, and its memory grows with the rays a call), scaled to rays per
 second. Prints the tables of PERF.md section 10 as markdown.
 
@@ -253,12 +253,13 @@ def main():
     print("| --- | --- | --- | --- | --- | --- |")
     for mname, v, f in meshes:
         for rname, rays in (("primary", primary_rays(v, args.rays)), ("incoherent", incoherent_rays(v, args.rays, rng))):
+            numpy_subset = np.sort(rng.choice(len(rays), size=min(args.numpy_rays, len(rays)), replace=False))
             for threads in (1, 2):
                 runs = []
                 for ename in engines.builders(v, f):
                     trace = engines.tracers(ename, built[(mname, ename)], threads)
                     if trace is not None:
-                        sub = rays[:: max(1, len(rays) // args.numpy_rays)] if ename == "trimesh (numpy)" else rays
+                        sub = rays[numpy_subset] if ename == "trimesh (numpy)" else rays
                         runs.append((ename, trace, sub))
                 for (ename, spread, out), (_, _, sub) in zip(alternating(runs, args.repeat), runs):
                     valid = np.asarray(out) >= 0 if ename == "trimesh (numpy)" else np.asarray(out) < 1e30
