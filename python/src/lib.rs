@@ -19,7 +19,6 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _octoray(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
-    m.add_function(wrap_pyfunction!(scene::first_bad_ray, m)?)?;
     m.add("BadRay", m.py().get_type::<scene::BadRay>())?;
     m.add_function(wrap_pyfunction!(reference::reference_hits, m)?)?;
     m.add_function(wrap_pyfunction!(pool::resolve_threads, m)?)?;

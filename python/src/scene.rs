@@ -50,16 +50,6 @@ fn non_finite<const K: usize>(name: &str, rows: &[[f32; K]]) -> PyResult<()> {
     }
 }
 
-/// The first ray of `rays` (rows of origin and direction) that has a non-finite component or a
-/// zero direction: (its index, what is wrong), or None.
-#[pyfunction]
-pub fn first_bad_ray(py: Python<'_>, rays: PyReadonlyArray2<'_, f32>) -> PyResult<Option<(usize, &'static str)>> {
-    let rays = rows::<f32, 6>("rays", &rays)?;
-    pool::detached(py, || {
-        rays.iter().position(|r| ray_fault(r).is_some()).map(|i| (i, ray_fault(&rays[i]).expect("found")))
-    })
-}
-
 pyo3::create_exception!(
     _octoray,
     BadRay,
