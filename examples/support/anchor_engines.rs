@@ -11,7 +11,7 @@ use octoray_intersect::geometry::vec3x8::Vec3x8;
 use octoray_intersect::geometry::{HitPacket, Ray, RayPacket};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
 pub const MISS: u32 = u32::MAX;

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 use octoray_intersect::geometry::{Real, RealVec3};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Framebuffer {

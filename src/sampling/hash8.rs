@@ -9,7 +9,7 @@
 #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
 use super::key::mix64;
 use super::key::uniform2_of;
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// [`mix64`] of each of 8 values.
 #[inline]

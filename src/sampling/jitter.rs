@@ -1,7 +1,7 @@
 //! The N×N jittered grid, and the square-to-disk map that keeps its cells.
 
 use glam::Vec2;
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Sample k (k = j·N + i) of an N×N jittered grid on [0, 1)²: one point at offset `xi` inside
 /// cell (i, j). N = 1 is the centre, not jittered.

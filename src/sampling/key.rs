@@ -9,7 +9,7 @@
 
 /// The branches of the ray tree, each with its index (light sample, gloss sample).
 use super::hash8::{mix64x8, uniform2x8};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Branch {

@@ -15,7 +15,7 @@
 use super::jitter::JitterCell;
 pub use crate::scene::SamplePattern;
 use glam::Vec2;
-use wide::{f32x8, i32x8, u32x8};
+use octoray_intersect::simd::{f32x8, i32x8, u32x8};
 
 impl SamplePattern {
     /// Sample k (k = j·N + i) of N² on [0, 1)², from the key's numbers `xi`.

@@ -4,7 +4,7 @@
 use crate::sampling::{SampleKey, SamplePattern, mix64};
 use crate::scene::CameraFrame;
 use octoray_intersect::geometry::{Ray, Real, RealVec3, Vec3x8};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Camera ray (and its sampling key) of AA sample `s` (of an `aa`×`aa` grid) of pixel (x, y)
 /// in an image `width` pixels wide: the one definition both engines use, so their camera rays

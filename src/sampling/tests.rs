@@ -7,8 +7,8 @@ use crate::sampling::light::light_point;
 use crate::sampling::{Branch, SampleKey, concentric_disk, concentric_disk8, light_dim};
 use crate::scene::{Light, SamplePattern};
 use glam::{Vec2, Vec3};
+use octoray_intersect::simd::f32x8;
 use std::collections::HashSet;
-use wide::f32x8;
 
 /// Deterministic test jitter in [0, 1) including both extremes.
 fn xis(count: usize) -> Vec<(f32, f32)> {
@@ -322,7 +322,7 @@ fn a_parent_key_prefix_serves_all_its_descendants() {
 #[test]
 fn points8_is_the_scalar_point_in_every_lane() {
     use crate::sampling::{SampleKey, SamplePattern, mix64};
-    use wide::f32x8;
+    use octoray_intersect::simd::f32x8;
     let mut z = 1u64;
     let mut next = || {
         z = mix64(z);

@@ -18,7 +18,7 @@ use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x
 use crate::scene::Scene;
 use glam::Vec3;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, gather_lanes, select3};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Up to 8 shadow rays (of one shading point, or one per shading point of a packet): lanes in
 /// `mask` are rays.

@@ -13,7 +13,7 @@ use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
 use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// What every reflected ray of one shading point shares.
 #[derive(Debug, Clone, Copy)]

@@ -13,7 +13,7 @@
 use crate::sampling::{Branch, SampleKey};
 use octoray_intersect::geometry::offset_ray_origin8;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// The rays that hit at 8 shading points, and where they hit: what their secondary rays are
 /// made from.

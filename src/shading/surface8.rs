@@ -15,7 +15,7 @@ use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::Hit;
 use octoray_intersect::geometry::Real;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, lane_mask, select3};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Up to 8 hits of one packet: the lanes of `lanes` are hits (the others are ignored).
 #[derive(Debug, Clone, Copy)]

@@ -75,8 +75,8 @@ fn fits(t: &Texture) -> bool {
 mod avx2 {
     use super::Texture;
     use glam::{Vec2, Vec3};
+    use octoray_intersect::simd::{f32x8, i32x8};
     use std::arch::x86_64::*;
-    use wide::{f32x8, i32x8};
 
     /// `Texture`'s repeat wrap for indices in [−n, 2n): one step back or forward.
     #[inline(always)]

@@ -97,7 +97,7 @@ proptest! {
         })).collect();
         let ids: Vec<u32> = edges.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
-        let mut occ = wide::f32x8::ZERO;
+        let mut occ = octoray_intersect::simd::f32x8::ZERO;
         batch.occluded_packet(&RayPacket::from_rays(&rays), &mut occ);
         for (lane, e) in expect.iter().enumerate() {
             prop_assert_eq!(occ.to_bitmask() & (1 << lane) != 0, e.is_some());
@@ -135,7 +135,7 @@ proptest! {
         })).collect();
         let ids: Vec<u32> = corners.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
-        let mut occ = wide::f32x8::ZERO;
+        let mut occ = octoray_intersect::simd::f32x8::ZERO;
         batch.occluded_packet(&RayPacket::from_rays(&rays), &mut occ);
         for (lane, e) in expect.iter().enumerate() {
             prop_assert_eq!(occ.to_bitmask() & (1 << lane) != 0, e.is_some());
@@ -236,6 +236,10 @@ fn fmadd_rounds_once_on_fma_targets() {
     let r = fmadd(a, a, -(1.0 + 2f32.powi(-11)));
     let fused = cfg!(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"));
     assert_eq!(r, if fused { 2f32.powi(-24) } else { 0.0 });
-    let r8 = fmadd(wide::f32x8::splat(a), wide::f32x8::splat(a), wide::f32x8::splat(-(1.0 + 2f32.powi(-11))));
+    let r8 = fmadd(
+        octoray_intersect::simd::f32x8::splat(a),
+        octoray_intersect::simd::f32x8::splat(a),
+        octoray_intersect::simd::f32x8::splat(-(1.0 + 2f32.powi(-11))),
+    );
     assert_eq!(r8.to_array(), [r; 8]);
 }

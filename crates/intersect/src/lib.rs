@@ -62,6 +62,7 @@ pub mod accel;
 mod api;
 pub mod geometry;
 pub mod kernels;
+pub mod simd;
 #[cfg(test)]
 mod test_rng;
 

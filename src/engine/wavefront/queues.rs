@@ -10,7 +10,7 @@ use bumpalo::Bump;
 use glam::Vec3;
 use octoray_intersect::geometry::vec3x8::{lanes_in, store_packed, store_packed_u32};
 use octoray_intersect::geometry::{Ray, RayPacket, Vec3x8};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Bytes left unused after each queue column (one cache line).
 pub(super) const COLUMN_SLACK: usize = 64;

@@ -22,7 +22,7 @@ use glam::Vec3;
 use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::vec3x8::{lane_mask, lanes_in};
 use octoray_intersect::geometry::{Ray, Vec3x8, offset_ray_origin8};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// The sink of one shading call: which pixel and which depth the results belong to.
 struct Sink<'e, 'a, 'b> {

@@ -18,7 +18,7 @@ use glam::Vec3;
 use octoray_intersect::accel::PrimitiveSet;
 use octoray_intersect::geometry::Ray;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, lane_mask};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// Shadow rays as bits: origin, direction, tmax, contribution.
 #[derive(Default)]

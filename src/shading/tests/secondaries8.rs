@@ -16,7 +16,7 @@ use glam::Vec3;
 use octoray_intersect::accel::PrimitiveSet;
 use octoray_intersect::geometry::vec3x8::Vec3x8;
 use octoray_intersect::geometry::{Ray, offset_ray_origin};
-use wide::f32x8;
+use octoray_intersect::simd::f32x8;
 
 /// A spawned ray as bits: kind, origin, direction, throughput, split and key path.
 type Spawned = (RayKind, [[u32; 3]; 3], u32, u64);

@@ -144,7 +144,7 @@ fn surface_points_made_8_at_once_are_the_reference_points() {
     use octoray_intersect::geometry::offset_ray_origin8;
     use octoray_intersect::geometry::vec3x8::Vec3x8;
     use octoray_intersect::geometry::{Ray, offset_ray_origin};
-    use wide::f32x8;
+    use octoray_intersect::simd::f32x8;
 
     let bits = |v: Vec3| v.to_array().map(f32::to_bits);
     let mut rng = SceneRng::new(11);

@@ -23,7 +23,7 @@ use crate::geometry::vec3x8::{lane_max as hmax, lane_min as hmin};
 use crate::kernels::SphereBatch;
 use crate::kernels::TriangleBatch;
 use crate::kernels::TriangleTest;
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// Relative widening of the bounds (see the module note).
 const WIDEN: f32 = 1.0 / (1 << 20) as f32;

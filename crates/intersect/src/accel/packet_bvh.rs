@@ -27,7 +27,7 @@ use super::packet_build::build_leaves;
 use super::{Hit, Primitives};
 use crate::geometry::ray8::set_lanes;
 use crate::geometry::{HitPacket, Ray, RayPacket, Vec3x8};
-use wide::f32x8;
+use crate::simd::f32x8;
 
 pub struct PacketBvh {
     /// Topology and boxes of the binary tree, whose leaves encode their batches (see

@@ -2,8 +2,8 @@
 
 use super::Hit;
 use crate::geometry::{Ray, RayPacket, Vec3x8};
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// Eight rays: lane i has origin (`origin[0][i]`, `origin[1][i]`, `origin[2][i]`), direction
 /// likewise, over the interval (`tmin[i]`, `tmax[i]`).

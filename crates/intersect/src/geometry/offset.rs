@@ -20,7 +20,7 @@
 
 use super::real::{Real, RealVec3};
 use super::vec3x8::Vec3x8;
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// `p` (with per-coordinate error bound `p_error`) moved strictly to the side of `n` of the
 /// exact surface through it. `n` is the geometric normal, of unit length (or zero: then only

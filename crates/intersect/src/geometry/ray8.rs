@@ -4,7 +4,7 @@
 use super::Ray;
 use super::vec3x8::Vec3x8;
 use crate::geometry::Hit;
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// Eight rays. Inactive lanes have tmax = −inf, so no test can report a hit for them.
 #[derive(Debug, Clone, Copy)]

@@ -148,7 +148,7 @@ macro_rules! fused_impl {
 
 fused_impl!(f32);
 fused_impl!(f64);
-fused_impl!(wide::f32x8);
+fused_impl!(crate::simd::f32x8);
 
 macro_rules! real_impl {
     ($f:ty, $v:ty, $name:literal) => {

@@ -1,9 +1,9 @@
-//! Eight 3-vectors in structure-of-arrays form (`wide::f32x8` per component), and the lane
+//! Eight 3-vectors in structure-of-arrays form (`crate::simd::f32x8` per component), and the lane
 //! operations the packet code shares: masks, horizontal min/max, packing and permuting lanes.
 
 use crate::geometry::real::fmadd;
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// Three f32x8 lanes: x, y and z of eight vectors.
 #[derive(Debug, Clone, Copy)]

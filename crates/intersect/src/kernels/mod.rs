@@ -21,7 +21,7 @@ pub use sphere::SphereBatch;
 pub use triangle_batch::TriangleBatch;
 
 use crate::geometry::vec3x8::lane_min;
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// Which ray–triangle test the aggregates run (both engines, scalar and 8-wide kernels alike).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

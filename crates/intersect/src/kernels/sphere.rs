@@ -14,8 +14,8 @@ use crate::geometry::Hit;
 use crate::geometry::real::{Real, RealVec3};
 use crate::geometry::vec3x8::{Vec3x8, lanes_in};
 use crate::geometry::{HitPacket, Ray, RayPacket};
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 #[inline]
 pub fn intersect_sphere<R: Real>(ray: &Ray<R>, center: R::V3, radius: R) -> Option<R> {

@@ -8,8 +8,8 @@ use crate::geometry::Hit;
 use crate::geometry::vec3x8::{Vec3x8, lanes_in};
 use crate::geometry::{HitPacket, RayPacket};
 use crate::kernels::triangle_moeller::TriangleEdges;
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// Up to 8 triangles in SoA form with their primitive ids, in the form their test needs:
 /// Möller–Trumbore: `p0, p1, p2` = v0, e1, e2; watertight: the corners v0, v1, v2. Unused

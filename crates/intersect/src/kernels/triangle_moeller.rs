@@ -15,7 +15,7 @@
 use crate::geometry::real::{Real, RealVec3};
 use crate::geometry::vec3x8::Vec3x8;
 use crate::geometry::{Ray, RayPacket};
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// Möller–Trumbore's precomputed form of one triangle: v0 and the two edges from it.
 #[derive(Debug, Clone, Copy, PartialEq)]

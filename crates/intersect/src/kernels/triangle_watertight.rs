@@ -32,8 +32,8 @@
 use super::triangle_moeller::TriangleHit;
 use crate::geometry::vec3x8::Vec3x8;
 use crate::geometry::{Ray, RayPacket};
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// The per-ray part of the test: axis permutation (kz: the dominant axis of the direction) and
 /// shear constants. Computed once per ray, reused for every triangle.

@@ -18,7 +18,7 @@ use crate::geometry::Hit;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::ray8::set_lane_hit;
 use crate::geometry::{HitPacket, Ray, RayPacket};
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet through the binary
 /// tree `nodes`, whose leaves encode their batches in `leaves`.

@@ -45,8 +45,8 @@ use crate::accel::frustum::PacketFrustum;
 use crate::accel::leaves::Leaves;
 use crate::geometry::HitPacket;
 use crate::geometry::RayPacket;
+use crate::simd::f32x8;
 use std::mem::MaybeUninit;
-use wide::f32x8;
 
 /// Stack entries: up to 7 siblings per level; deeper than this, the per-lane traversal
 /// finishes the subtree.

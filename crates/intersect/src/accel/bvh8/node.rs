@@ -59,7 +59,7 @@ impl Bvh8Node {
     /// Bit i set: slot i holds a child.
     #[inline(always)]
     pub fn occupied(&self) -> u32 {
-        use wide::u32x8;
+        use crate::simd::u32x8;
         !u32x8::from(self.child).simd_eq(u32x8::splat(EMPTY)).to_bitmask() & 0xff
     }
 }

@@ -12,7 +12,7 @@
 //! overflows f32) is kept exact ([`Bvh8QNode::exact`]).
 
 use super::node::{Bvh8Node, EMPTY};
-use wide::f32x8;
+use crate::simd::f32x8;
 
 /// No exact node: the node's boxes are its bytes.
 pub(crate) const QUANTISED: u32 = u32::MAX;
@@ -195,7 +195,7 @@ impl<'a> NodeRef<'a> {
     /// Bit i set: slot i holds a child.
     #[inline(always)]
     pub fn occupied(self) -> u32 {
-        use wide::u32x8;
+        use crate::simd::u32x8;
         !u32x8::from(*self.children()).simd_eq(u32x8::splat(EMPTY)).to_bitmask() & 0xff
     }
 

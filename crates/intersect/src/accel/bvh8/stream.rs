@@ -28,8 +28,8 @@ use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::vec3x8::lane_mask;
 use crate::geometry::{Ray, RayPacket, Vec3x8};
 use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// Lists of at most this many rays finish their subtree one ray at a time.
 const SINGLE_BELOW: usize = 4;

@@ -8,9 +8,9 @@ use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::{Ray, RayPacket, Vec3x8};
+use crate::simd::f32x8;
 use glam::Vec3;
 use std::mem::MaybeUninit;
-use wide::f32x8;
 
 impl Bvh8 {
     /// Closest hit (or, with `any_hit`, the first hit found) of one ray.

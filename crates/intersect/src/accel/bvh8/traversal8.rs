@@ -29,8 +29,8 @@ use crate::geometry::HitPacket;
 use crate::geometry::RayPacket;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::ray8::set_lanes;
+use crate::simd::f32x8;
 use std::mem::MaybeUninit;
-use wide::f32x8;
 
 /// Stack entries: up to 7 siblings per level; deeper than this, the lanes finish alone.
 const STACK: usize = 256;
