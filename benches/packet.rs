@@ -6,10 +6,10 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use octoray::Ray;
-use octoray_intersect::geometry::HitPacket;
-use octoray_intersect::geometry::RayPacket;
-use octoray_intersect::kernels::SphereBatch;
-use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::geometry::Hit8;
+use octoray_intersect::geometry::Ray8;
+use octoray_intersect::kernels::Spheres8;
+use octoray_intersect::kernels::Triangles8;
 use octoray_intersect::kernels::sphere::intersect_sphere;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
@@ -36,16 +36,16 @@ fn batches(c: &mut Criterion) {
         .collect();
     let spheres: Vec<(u32, Vec3, f32)> =
         (0..8).map(|i| (i, Vec3::new(i as f32 * 0.2 - 0.7, 0.0, i as f32 * 0.3), 0.3)).collect();
-    let tb = TriangleBatch::new(&tris);
+    let tb = Triangles8::new(&tris);
 
     let mut g = c.benchmark_group("8 rays x 8 triangles");
     g.throughput(Throughput::Elements(64));
     g.bench_function("packet", |b| {
         b.iter(|| {
-            let mut p = RayPacket::from_rays(black_box(&rs));
-            let mut h = HitPacket::default();
+            let mut p = Ray8::from_rays(black_box(&rs));
+            let mut h = Hit8::default();
             tb.intersect_packet(&mut p, &mut h);
-            h.hit.to_bitmask()
+            h.mask.to_bitmask()
         })
     });
     g.bench_function("scalar", |b| {
@@ -54,7 +54,7 @@ fn batches(c: &mut Criterion) {
             for r in black_box(&rs) {
                 let mut r = *r;
                 for (_, t) in &tris {
-                    if let Some(h) = intersect_triangle(&r, t.v0, t.e1, t.e2) {
+                    if let Some(h) = intersect_triangle(&r, 0, t.v0, t.e1, t.e2) {
                         r.tmax = h.t;
                         hits += 1;
                     }
@@ -74,15 +74,15 @@ fn batches(c: &mut Criterion) {
 
 /// The 8 rays `rs` against `spheres` as one SoA batch, beside the scalar loop.
 fn sphere_group(c: &mut Criterion, name: &str, rs: &[Ray], spheres: &[(u32, Vec3, f32)]) {
-    let sb = SphereBatch::new(spheres);
+    let sb = Spheres8::new(spheres);
     let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(64));
     g.bench_function("packet", |b| {
         b.iter(|| {
-            let mut p = RayPacket::from_rays(black_box(rs));
-            let mut h = HitPacket::default();
+            let mut p = Ray8::from_rays(black_box(rs));
+            let mut h = Hit8::default();
             sb.intersect_packet(&mut p, &mut h);
-            h.hit.to_bitmask()
+            h.mask.to_bitmask()
         })
     });
     g.bench_function("scalar", |b| {
@@ -91,7 +91,7 @@ fn sphere_group(c: &mut Criterion, name: &str, rs: &[Ray], spheres: &[(u32, Vec3
             for r in black_box(rs) {
                 let mut r = *r;
                 for &(_, c, rad) in spheres {
-                    if let Some(t) = intersect_sphere(&r, c, rad) {
+                    if let Some(t) = intersect_sphere(&r, 0, c, rad).map(|h| h.t) {
                         r.tmax = t;
                         hits += 1;
                     }

@@ -36,7 +36,7 @@ fn kernels(c: &mut Criterion) {
             let mut hits = 0;
             for r in &rs[..8] {
                 for &(c, rad) in &spheres {
-                    hits += intersect_sphere(black_box(r), c, rad).is_some() as u32;
+                    hits += intersect_sphere(black_box(r), 0, c, rad).map(|h| h.t).is_some() as u32;
                 }
             }
             hits
@@ -53,7 +53,7 @@ fn kernels(c: &mut Criterion) {
             let mut hits = 0;
             for r in &rs[..8] {
                 for t in &tris {
-                    hits += intersect_triangle(black_box(r), t[0], t[1] - t[0], t[2] - t[0]).is_some() as u32;
+                    hits += intersect_triangle(black_box(r), 0, t[0], t[1] - t[0], t[2] - t[0]).is_some() as u32;
                 }
             }
             hits

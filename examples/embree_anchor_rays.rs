@@ -122,10 +122,10 @@ fn primitives(sd: &SceneData, test: TriangleTest) -> PrimitiveSet {
 ///
 /// Scheduled as the anchor's `embree_bench` schedules its threads: the passes' 4096-ray chunks
 /// are one list of work items (pass after pass), and every thread of the pool takes the next
-/// item from a shared counter until none is left, so no thread waits at the end of a pass.
-/// (This used to be rayon's `par_chunks` per pass, whose adaptive splitting gives each thread
-/// a few long runs of chunks: on sets whose chunks cost very different times, sphere1m's
-/// shadow rays, one of 2 threads idled at the end of every pass.)
+/// item from a shared counter until none is left, so no thread waits at the end of a pass
+/// (rayon's `par_chunks` per pass would give each thread a few long runs of chunks, and on sets
+/// whose chunks cost very different times, as sphere1m's shadow rays, a thread would idle at
+/// the end of every pass).
 fn run_passes(
     pool: &rayon::ThreadPool,
     engine: &dyn Engine,
@@ -140,7 +140,7 @@ fn run_passes(
     // never; the lock costs nothing measurable against 4096 rays).
     let occ: Vec<Mutex<&mut [u8]>> = out.occ.chunks_mut(CHUNK).map(Mutex::new).collect();
     let hits: Vec<Mutex<(&mut [f32], &mut [u32])>> =
-        out.t.chunks_mut(CHUNK).zip(out.prim.chunks_mut(CHUNK)).map(Mutex::new).collect();
+        out.t.chunks_mut(CHUNK).zip(out.primitive.chunks_mut(CHUNK)).map(Mutex::new).collect();
     let next = AtomicUsize::new(0);
     let items = chunks.len() * passes;
     let t0 = Instant::now();
@@ -313,7 +313,7 @@ fn ray_sets(
     if want("shadow") {
         let mut out = Out::new(primary.len(), false);
         run_passes(&pool1, engine, &primary, false, 1, &mut out);
-        shadow = embree_spec::gen_shadow(view, &primary, &out.t, |i| out.prim[i] != MISS);
+        shadow = embree_spec::gen_shadow(view, &primary, &out.t, |i| out.primitive[i] != MISS);
     }
     if want("primary") {
         sets.push(("primary", primary, false));

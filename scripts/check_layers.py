@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Fails when a module imports one above it in octoray's layer order (docs/architecture.md).
 
-The layers, from the ground up: in the intersection crate (crates/intersect) geometry, kernels,
+The layers, from the ground up: in the intersection crate (crates/intersect) simd and geometry, kernels,
 accel (its own order: the shared pieces, then the binary tree, the 8-wide tree, the packet BVH
 over both), the `Accel` API; in the renderer (src/) error and memory, scene, sampling, film,
 shading, engine, formats, metrics, then jobs (distributed) and sweeps; the command line
@@ -24,6 +24,7 @@ import sys
 
 # (crate source root, module prefix) -> layer rank; the longest matching prefix wins.
 LAYERS = [
+    ("crates/intersect/src", "simd", 0),  # the 8-lane vector types, under everything
     ("crates/intersect/src", "geometry", 0),
     ("crates/intersect/src", "kernels", 1),
     ("crates/intersect/src", "accel", 2),  # accel's mod.rs, config, primitives, sources, leaves
@@ -50,7 +51,7 @@ LAYERS = [
 ]
 
 NAMES = {
-    0: "geometry", 1: "kernels", 2: "accel", 3: "accel::bvh2", 4: "accel::bvh8", 5: "the packet BVH",
+    0: "simd/geometry", 1: "kernels", 2: "accel", 3: "accel::bvh2", 4: "accel::bvh8", 5: "the packet BVH",
     6: "the intersection API", 10: "error/memory", 11: "scene", 12: "sampling", 13: "film",
     14: "shading", 15: "engine", 16: "formats", 17: "metrics", 18: "jobs/sweeps", 19: "the renderer's root",
     20: "the command line",

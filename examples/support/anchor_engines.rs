@@ -8,7 +8,7 @@ use octoray_intersect::accel::bvh8::stream::StreamRays;
 use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray_intersect::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
 use octoray_intersect::geometry::vec3x8::Vec3x8;
-use octoray_intersect::geometry::{HitPacket, Ray, RayPacket};
+use octoray_intersect::geometry::{Hit8, Ray, Ray8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use octoray_intersect::simd::f32x8;
@@ -48,7 +48,7 @@ impl Engine for ScalarEngine<'_> {
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         for ((r, t), p) in rays.iter().zip(t).zip(prim) {
             (*t, *p) = match self.bvh.intersect(&to_ray(r)) {
-                Some(h) => (h.t, h.prim),
+                Some(h) => (h.t, h.primitive),
                 None => (f32::INFINITY, MISS),
             };
         }
@@ -76,7 +76,7 @@ impl Engine for PacketEngine {
         if self.single {
             for ((r, t), p) in rays.iter().zip(t).zip(prim) {
                 (*t, *p) = match self.bvh.intersect1(&to_ray(r)) {
-                    Some(h) => (h.t, h.prim),
+                    Some(h) => (h.t, h.primitive),
                     None => (f32::INFINITY, MISS),
                 };
             }
@@ -84,13 +84,13 @@ impl Engine for PacketEngine {
         }
         for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
             let mut packet = packet_of(rs);
-            let mut hits = HitPacket::default();
+            let mut hits = Hit8::default();
             self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
-            let bits = hits.hit.to_bitmask();
-            let t = hits.hit.select(packet.tmax, f32x8::INFINITY).to_array();
+            let bits = hits.mask.to_bitmask();
+            let t = hits.mask.select(packet.tmax, f32x8::INFINITY).to_array();
             ts.copy_from_slice(&t[..rs.len()]);
             for (lane, p) in ps.iter_mut().enumerate() {
-                *p = if bits & (1 << lane) != 0 { hits.prim[lane] } else { MISS };
+                *p = if bits & (1 << lane) != 0 { hits.primitive[lane] } else { MISS };
             }
         }
     }
@@ -152,7 +152,7 @@ impl Engine for StreamEngine {
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         self.trace(rays, false, |hits| {
             for ((h, t), p) in hits.iter().zip(t).zip(prim) {
-                (*t, *p) = h.map_or((f32::INFINITY, MISS), |h| (h.t, h.prim));
+                (*t, *p) = h.map_or((f32::INFINITY, MISS), |h| (h.t, h.primitive));
             }
         });
     }
@@ -168,12 +168,12 @@ impl Engine for StreamEngine {
 /// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
 /// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
 #[inline]
-fn packet_of(rs: &[SpecRay]) -> RayPacket {
+fn packet_of(rs: &[SpecRay]) -> Ray8 {
     let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
-        return RayPacket::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
+        return Ray8::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
     };
     let c = transpose8(rows);
-    RayPacket::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
+    Ray8::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
 }
 
 /// The columns of an 8×8 matrix given by rows.

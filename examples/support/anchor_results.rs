@@ -9,16 +9,16 @@ use std::path::Path;
 /// Results of one pass over a set.
 pub struct Out {
     pub t: Vec<f32>,
-    pub prim: Vec<u32>,
+    pub primitive: Vec<u32>,
     pub occ: Vec<u8>,
 }
 
 impl Out {
     pub fn new(n: usize, occlusion: bool) -> Self {
         if occlusion {
-            Out { t: Vec::new(), prim: Vec::new(), occ: vec![0; n] }
+            Out { t: Vec::new(), primitive: Vec::new(), occ: vec![0; n] }
         } else {
-            Out { t: vec![0.0; n], prim: vec![0; n], occ: Vec::new() }
+            Out { t: vec![0.0; n], primitive: vec![0; n], occ: Vec::new() }
         }
     }
 }
@@ -36,7 +36,7 @@ pub fn checksum(out: &Out, occlusion: bool) -> Check {
         return Check { hits: out.occ.iter().map(|&o| o as usize).sum(), sum_t: 0.0, sum_prim: 0 };
     }
     let mut c = Check { hits: 0, sum_t: 0.0, sum_prim: 0 };
-    for (&t, &p) in out.t.iter().zip(&out.prim) {
+    for (&t, &p) in out.t.iter().zip(&out.primitive) {
         if p != MISS {
             c.hits += 1;
             c.sum_t += t as f64;
@@ -78,7 +78,7 @@ pub fn compare(out: &Out, r: &RefHits) -> Option<(usize, f64)> {
         }
         RefHits::Hits(h) if h.len() == out.t.len() => {
             let (mut m, mut dt) = (0, 0.0f64);
-            for ((&(rt, rp), &t), &p) in h.iter().zip(&out.t).zip(&out.prim) {
+            for ((&(rt, rp), &t), &p) in h.iter().zip(&out.t).zip(&out.primitive) {
                 if rp != p {
                     m += 1;
                 } else if p != MISS {
@@ -105,7 +105,7 @@ pub fn write_dump(
     let hb: Vec<u8> = if occlusion {
         out.occ.clone()
     } else {
-        out.t.iter().zip(&out.prim).flat_map(|(t, p)| t.to_le_bytes().into_iter().chain(p.to_le_bytes())).collect()
+        out.t.iter().zip(&out.primitive).flat_map(|(t, p)| t.to_le_bytes().into_iter().chain(p.to_le_bytes())).collect()
     };
     for (what, b) in [("rays", rb), ("hits", hb)] {
         let p = dir.join(format!("{scene}_{set}_{what}.bin"));

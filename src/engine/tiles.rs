@@ -1,11 +1,11 @@
 //! The tiles of a region and the queue both engines' workers take them from.
 //!
 //! One worker per thread takes the next tile from a shared counter until none is left, so the
-//! threads stay busy to the last tile however uneven the tiles' costs. (The scalar reference
-//! used to hand rayon the tile list as a parallel iterator: its adaptive splitting gives each
-//! thread a few long runs of tiles, and on glossy_balls, whose balls sit in the middle of the
-//! image, one of 2 threads idled for part of the render: docs/perf-log.md, eleventh pass.) What a tile
-//! renders depends only on the tile, never on the worker that took it or when.
+//! threads stay busy to the last tile however uneven the tiles' costs (a parallel iterator's
+//! adaptive splitting would give each thread a few long runs of tiles, and where the costly
+//! tiles sit together, as glossy_balls' balls in the middle of its image, one thread would idle
+//! while another finishes its run). What a tile renders depends only on the tile, never on the
+//! worker that took it or when.
 
 use super::{Region, TileOrder};
 use std::sync::atomic::{AtomicUsize, Ordering};

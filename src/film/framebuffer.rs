@@ -45,8 +45,8 @@ impl Framebuffer {
         out
     }
     /// The pixels as 8-bit RGB, row by row: [`Self::to_u8`] of each channel, 8 channels at a
-    /// time (the scalar loop does not vectorise, and an iterator chain with no size hint was a
-    /// visible part of the PNG write: docs/perf-log.md, tenth pass).
+    /// time (the scalar loop does not vectorise, and an iterator chain with no size hint makes
+    /// the PNG write reallocate).
     pub fn to_rgb8(&self) -> Vec<u8> {
         let channels: &[f32] = bytemuck::cast_slice(&self.pixels);
         let mut bytes = vec![0u8; channels.len()];
@@ -95,7 +95,7 @@ const FIXED_MAX: f64 = 9_223_372_036_854_774_784.0;
 /// x (finite: shading drops non-finite contributions) rounded to the nearest integer, ties to
 /// even, clamped to i64's range. On x86-64 one `cvtsd2si` (which rounds to nearest even under
 /// the default MXCSR) after the clamp: Rust's saturating `as` with `round()` is several
-/// instructions and a branch on every shadow ray's add (docs/perf-log.md, 2026-12-16).
+/// instructions and a branch on every shadow ray's add.
 #[inline]
 fn to_fixed(x: f64) -> i64 {
     debug_assert!(x.is_finite());

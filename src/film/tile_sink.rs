@@ -6,7 +6,7 @@
 //! for a serial assembly at the end, and the image's pages, allocated zeroed and untouched, are
 //! first written by the workers while they render rather than by one thread afterwards (a
 //! page's first touch is expensive on virtual machines, so the zeroing and the copy belong on
-//! the workers: docs/perf-log.md, tenth pass).
+//! the workers).
 //!
 //! A render that keeps its sums (a job of a frame split across machines, written as a partial
 //! file: docs/distributed.md) copies the tiles' fixed-point sums instead, and makes the image

@@ -41,7 +41,7 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
             use image::codecs::png::{CompressionType, FilterType, PngEncoder};
             // Fast deflate with the Paeth filter on every row: much faster to encode than the
             // adaptive filter (which tries all five per row), for files a few per cent larger
-            // at most (docs/perf-log.md, tenth pass).
+            // at most.
             let bytes = fb.to_rgb8();
             PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)
                 .write_image(&bytes, fb.width, fb.height, image::ExtendedColorType::Rgb8)

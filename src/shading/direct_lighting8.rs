@@ -18,7 +18,7 @@ use crate::sampling::{SampleKey, concentric_disk8, light_dim, mix64x8, uniform2x
 use crate::scene::Scene;
 use glam::Vec3;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, gather_lanes, select3};
-use octoray_intersect::simd::f32x8;
+use octoray_intersect::simd::{f32x8, set_lanes};
 
 /// Up to 8 shadow rays (of one shading point, or one per shading point of a packet): lanes in
 /// `mask` are rays.
@@ -35,7 +35,7 @@ pub struct ShadowRays8 {
 
 /// Up to 8 light samples of [`disk_lights8`], each of any shading point: sample `k[i]` of
 /// the point in lane `of[i]`, in cell (`ci[i]`, `cj[i]`) of the N×N grid, for i < len.
-struct DiskBatch {
+struct Disks8 {
     len: usize,
     of: [u32; 8],
     k: [u32; 8],
@@ -43,17 +43,17 @@ struct DiskBatch {
     cj: [u32; 8],
 }
 
-impl DiskBatch {
+impl Disks8 {
     /// Samples `start` to `start + 7` (those below `total`) of a stream of N² samples per
     /// point, point by point (the o-th point in lane `lane_of[o]`) and each point's grid row by
     /// row (k = j·N + i); past `total`, lanes read the first point's sample 0. For N ≤ 256 the
     /// divisions by N² and N are done in f32 on 8 lanes: (s + ½)/d lies at least ½/d from an
     /// integer, beyond f32's error there (s < 2¹⁹), so its floor is exactly ⌊s/d⌋.
     #[inline]
-    fn at(start: u32, total: u32, n: u32, lane_of: &[u32; 8]) -> DiskBatch {
+    fn at(start: u32, total: u32, n: u32, lane_of: &[u32; 8]) -> Disks8 {
         let len = (total - start).min(8) as usize;
         if n > 256 {
-            let mut b = DiskBatch { len, of: [lane_of[0]; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
+            let mut b = Disks8 { len, of: [lane_of[0]; 8], k: [0; 8], ci: [0; 8], cj: [0; 8] };
             for l in 0..len {
                 let s = start + l as u32;
                 let k = s % (n * n);
@@ -73,7 +73,7 @@ impl DiskBatch {
         // Whole numbers in [0, 2¹⁹): the plain conversion, 8 lanes at once.
         let int = |x: f32x8| -> [u32; 8] { bytemuck::cast(x.round_int().to_array()) };
         let point = int(point);
-        DiskBatch { len, of: point.map(|o| lane_of[o as usize]), k: int(k), ci: int(i), cj: int(j) }
+        Disks8 { len, of: point.map(|o| lane_of[o as usize]), k: int(k), ci: int(i), cj: int(j) }
     }
 }
 
@@ -115,10 +115,8 @@ pub fn disk_lights8(
         // Each point's disk: the axes differ per point, the centre and radius do not.
         let (mut u, mut v) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
         let (mut center, mut radius, mut points) = (Vec3::ZERO, 0.0, 0u32);
-        let mut rest = lanes;
-        while rest != 0 {
-            let l = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
+        let rest = lanes;
+        for l in set_lanes(rest) {
             let frame = LightFrame::new(light, p.lane(l));
             let Some((ul, vl, r)) = frame.disk() else { continue };
             for c in 0..3 {
@@ -144,7 +142,7 @@ pub fn disk_lights8(
         let (center, radius) = (Vec3x8::splat(center), f32x8::splat(radius));
         // LightFrame::point for the batch's 8 samples: centre + (u·dx + v·dy)·radius, the
         // disk point (dx, dy) of each sample's point of the square, u and v its point's.
-        let mut run = |b: &DiskBatch, stats: &mut TraceStats| {
+        let mut run = |b: &Disks8, stats: &mut TraceStats| {
             let xi = match streams {
                 Some(s) => {
                     uniform2x8(mix64x8(std::array::from_fn(|i| s[b.of[i] as usize] ^ light_dim(li as u32, b.k[i]))))
@@ -167,7 +165,7 @@ pub fn disk_lights8(
         }
         let total = points.count_ones() * n * n;
         for start in (0..total).step_by(8) {
-            run(&DiskBatch::at(start, total, n, &lane_of), stats);
+            run(&Disks8::at(start, total, n, &lane_of), stats);
         }
     }
 }
@@ -280,9 +278,9 @@ pub fn point_lights8(
 
 #[cfg(test)]
 mod tests {
-    use super::DiskBatch;
+    use super::Disks8;
 
-    /// [`DiskBatch::at`] gives the batches of walking the stream sample by sample: point by
+    /// [`Disks8::at`] gives the batches of walking the stream sample by sample: point by
     /// point in lane order, each point's grid row by row, unused lanes at the first point's
     /// sample 0 (for N up to 256 by f32 division, past it by integer division).
     #[test]
@@ -296,7 +294,7 @@ mod tests {
                     lanes.iter().flat_map(|&l| (0..n * n).map(move |k| (l, k, k % n, k / n))).collect();
                 let total = walk.len() as u32;
                 for start in (0..total).step_by(8) {
-                    let b = DiskBatch::at(start, total, n, &lane_of);
+                    let b = Disks8::at(start, total, n, &lane_of);
                     assert_eq!(b.len, (total - start).min(8) as usize);
                     for l in 0..8 {
                         let want = walk.get(start as usize + l).filter(|_| l < b.len).copied();

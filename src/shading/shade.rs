@@ -165,12 +165,12 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
             shininess: R::from_f32(m.shininess),
             w,
             key,
-            count_self_hits_of: count_self_hits.then_some(hit.prim),
+            count_self_hits_of: count_self_hits.then_some(hit.primitive),
         };
         dl.sample(scene, prims, sink, stats);
     }
 
-    spawn_secondaries(scene, prims, pr, &sp, m, c.reflectivity, above, hit.prim, sink, stats);
+    spawn_secondaries(scene, prims, pr, &sp, m, c.reflectivity, above, hit.primitive, sink, stats);
 }
 
 /// The secondary rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`, on

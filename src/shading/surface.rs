@@ -55,7 +55,7 @@ pub fn surface_point<R: Real>(
     hit: &Hit<R>,
     ray: &Ray<R>,
 ) -> SurfacePoint<R> {
-    let i = hit.prim as usize;
+    let i = hit.primitive as usize;
     let (p, p_error, outward, shading, uv, material) = if i < prims.sphere_count() {
         let s = &scene.spheres[i];
         let (center, radius) = prims.sphere(i);
@@ -85,7 +85,7 @@ pub fn surface_point<R: Real>(
         // of (v0, v0 + e1, v0 + e2), so it needs no offset. The bound is taken in its largest
         // coordinate for all three: a triangle exact in one coordinate (a floor at y = 0) would
         // otherwise move its origins by one ULP of 0, a denormal, and denormal ray origins run
-        // the traversal and kernels on the slow microcoded path (docs/perf-log.md, precision).
+        // the traversal and kernels on the slow microcoded path.
         let p_error = R::V3::ONE * ((e.v0.abs() + (e.e1 * u).abs() + (e.e2 * v).abs()) * R::gamma(4)).max_element();
         let ng = e.e1.cross(e.e2).normalize_or_zero();
         let ns = if t.has_normals() {

@@ -12,36 +12,11 @@ use super::surface::{SurfacePoint, sphere_uv, triangle_uv};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use octoray_intersect::accel::Primitives;
-use octoray_intersect::geometry::Hit;
+use octoray_intersect::geometry::Hit8;
 use octoray_intersect::geometry::Real;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, lane_mask, select3};
 use octoray_intersect::simd::f32x8;
-
-/// Up to 8 hits of one packet: the lanes of `lanes` are hits (the others are ignored).
-#[derive(Debug, Clone, Copy)]
-pub struct Hits8 {
-    pub lanes: u32,
-    pub t: f32x8,
-    pub prim: [u32; 8],
-    pub u: f32x8,
-    pub v: f32x8,
-}
-
-impl Hits8 {
-    /// No hits.
-    pub const NONE: Hits8 = Hits8 { lanes: 0, t: f32x8::ZERO, prim: [u32::MAX; 8], u: f32x8::ZERO, v: f32x8::ZERO };
-
-    /// Lane i's hit, if it has one.
-    #[inline]
-    pub fn lane(&self, i: usize) -> Option<Hit> {
-        (self.lanes & (1 << i) != 0).then(|| Hit {
-            t: self.t.as_array()[i],
-            prim: self.prim[i],
-            u: self.u.as_array()[i],
-            v: self.v.as_array()[i],
-        })
-    }
-}
+use octoray_intersect::simd::set_lanes;
 
 /// The surface points of a packet's hits, lane i that of hit i (see [`SurfacePoint`]).
 #[derive(Debug, Clone, Copy)]
@@ -102,7 +77,7 @@ impl Gather3 {
 pub fn surface_points8(
     scene: &Scene,
     prims: &impl Primitives,
-    h: &Hits8,
+    h: &Hit8,
     origin: Vec3x8,
     dir: Vec3x8,
 ) -> SurfacePoints8 {
@@ -114,11 +89,9 @@ pub fn surface_points8(
     let (mut vn0, mut vn1, mut vn2) = (Gather3::default(), Gather3::default(), Gather3::default());
     let (mut sphere_bits, mut normal_bits, mut textured) = (0u32, 0u32, 0u32);
     let mut material = [0u32; 8];
-    let mut rest = h.lanes & 0xFF;
-    while rest != 0 {
-        let i = rest.trailing_zeros() as usize;
-        rest &= rest - 1;
-        let prim = h.prim[i] as usize;
+    let rest = h.lanes() & 0xFF;
+    for i in set_lanes(rest) {
+        let prim = h.primitive[i] as usize;
         if prim < n_spheres {
             let (c, r) = prims.sphere(prim);
             center.set(i, c);
@@ -191,11 +164,9 @@ pub fn surface_points8(
     let ns = select3(ns.dot(ng).simd_lt(zero), ng, ns);
 
     let mut uv = [Vec2::ZERO; 8];
-    let mut rest = textured & h.lanes;
-    while rest != 0 {
-        let i = rest.trailing_zeros() as usize;
-        rest &= rest - 1;
-        let prim = h.prim[i] as usize;
+    let rest = textured & h.lanes();
+    for i in set_lanes(rest) {
+        let prim = h.primitive[i] as usize;
         uv[i] = if prim < n_spheres {
             sphere_uv(sn.lane(i))
         } else {
@@ -203,5 +174,5 @@ pub fn surface_points8(
             triangle_uv(scene, t, u.as_array()[i], v.as_array()[i], w.as_array()[i])
         };
     }
-    SurfacePoints8 { p, p_error, ng, ns, uv, material, entering: entering.to_bitmask(), textured: textured & h.lanes }
+    SurfacePoints8 { p, p_error, ng, ns, uv, material, entering: entering.to_bitmask(), textured: textured & h.lanes() }
 }

@@ -4,12 +4,13 @@
 //! The scalar lookup's operations in its order, 8 lanes wide (IEEE −, × and floor round alike
 //! in every lane), the texel indices wrapped with the same one-step repeat, and each lane's four
 //! texels gathered by index, so every lane has the bits of `Texture::lookup` (tested below on
-//! random, huge, negative, non-finite and edge coordinates). Lane by lane the lookup was a
-//! visible part of textured scenes' packet time (docs/perf-log.md, eleventh pass).
+//! random, huge, negative, non-finite and edge coordinates). Eight lookups at once, not lane
+//! by lane: on a textured surface every lane of a packet looks up the same texture.
 
 use crate::scene::Scene;
 use crate::scene::texture::Texture;
 use glam::{Vec2, Vec3};
+use octoray_intersect::simd::set_lanes;
 
 /// Lanes sharing a texture below which they are looked up one by one (2, 4 and 8 measured
 /// alike: PERF.md section 5.3).
@@ -19,30 +20,21 @@ const MIN_LANES: u32 = 2;
 /// which has a texture, at `uv[i]`); the other lanes get zero. Lanes whose materials share a
 /// texture (the common case: a packet on one surface) are looked up 8 wide together. Called
 /// only for packets with a textured lane, and not inlined: inlined into the packet engine's
-/// shading it costs untextured scenes instructions by itself, as did the other placements
-/// tried (docs/perf-log.md, eleventh pass).
+/// shading it costs untextured scenes instructions by themselves.
 #[inline(never)]
 pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32) -> [Vec3; 8] {
     let mut out = [Vec3::ZERO; 8];
-    let texture = |i: u32| scene.materials[material[i as usize] as usize].texture;
+    let texture = |i: usize| scene.materials[material[i] as usize].texture;
     let mut rest = textured;
     while rest != 0 {
-        let t = texture(rest.trailing_zeros());
-        let mut group = 0;
-        let mut lanes = rest;
-        while lanes != 0 {
-            let i = lanes.trailing_zeros();
-            lanes &= lanes - 1;
-            group |= ((texture(i) == t) as u32) << i;
-        }
+        // The lanes on the first remaining lane's texture, looked up together.
+        let t = texture(rest.trailing_zeros() as usize);
+        let group = set_lanes(rest).filter(|&i| texture(i) == t).fold(0, |g, i| g | 1 << i);
         rest &= !group;
         let Some(t) = t else { continue };
         let tex = &scene.textures[t as usize];
         let all = (group.count_ones() >= MIN_LANES).then(|| lookup8(tex, uv));
-        let mut g = group;
-        while g != 0 {
-            let i = g.trailing_zeros() as usize;
-            g &= g - 1;
+        for i in set_lanes(group) {
             out[i] = all.map_or_else(|| tex.lookup(uv[i]), |a| a[i]);
         }
     }

@@ -37,14 +37,14 @@ fn brute(ray: &Ray, meshes: &[MeshRef], spheres: (&[[f32; 3]], &[f32], u32)) -> 
     for &(v, idx, g) in meshes {
         for (p, tri) in idx.iter().enumerate() {
             let [a, b, c] = tri.map(|i| Vec3::from_array(v[i as usize]));
-            if let Some(h) = intersect_triangle_watertight(ray, a, b, c) {
+            if let Some(h) = intersect_triangle_watertight(ray, 0, a, b, c) {
                 keep(h.t, g, p as u32);
             }
         }
     }
     let (centers, radii, g) = spheres;
     for (p, (c, r)) in centers.iter().zip(radii).enumerate() {
-        if let Some(t) = intersect_sphere(ray, Vec3::from_array(*c), *r) {
+        if let Some(t) = intersect_sphere(ray, 0, Vec3::from_array(*c), *r).map(|h| h.t) {
             keep(t, g, p as u32);
         }
     }
@@ -112,7 +112,7 @@ fn ray8_lanes_round_trip_and_an_empty_structure_hits_nothing() {
     let empty = Accel::builder().build();
     assert_eq!(empty.primitive_count(), 0);
     assert_eq!(empty.intersect1(&r), None);
-    assert_eq!(empty.intersect8(&r8, 0xff, Coherence::Auto).valid, 0);
+    assert_eq!(empty.intersect8(&r8, 0xff, Coherence::Auto).lanes(), 0);
     assert_eq!(empty.occluded8(&r8, 0xff, Coherence::Auto), 0);
 }
 

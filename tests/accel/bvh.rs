@@ -10,9 +10,9 @@ const KEEP_BINARY: PacketLayout =
 use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, Coherence, PacketBvh, PrimitiveSet};
 use octoray_intersect::geometry::Hit;
-use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Hit8;
 use octoray_intersect::geometry::Ray;
-use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::geometry::Ray8;
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use proptest::prelude::*;
@@ -26,7 +26,7 @@ pub(super) fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Optio
         (Some(a), Some(b)) if a == b => Ok(()),
         (Some(a), Some(b)) if a.t == b.t => {
             // A tie: both primitives really are hit at that t.
-            let ok = |h: Hit| prims.intersect(h.prim, ray).is_some_and(|x| x.t == h.t);
+            let ok = |h: Hit| prims.intersect(h.primitive, ray).is_some_and(|x| x.t == h.t);
             if ok(a) && ok(b) { Ok(()) } else { Err(format!("tie at {} not confirmed: {a:?} vs {b:?}", a.t)) }
         }
         (a, b) => Err(format!("{ray:?}: bvh {a:?} vs brute force {b:?}")),
@@ -81,34 +81,38 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
         let mut by_octant = rays.to_vec();
         by_octant.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
         for chunk in rays.chunks(8).chain(by_octant.chunks(8)) {
-            let mut forced = RayPacket::from_rays(chunk);
-            let mut forced_hits = HitPacket::default();
+            let mut forced = Ray8::from_rays(chunk);
+            let mut forced_hits = Hit8::default();
             pbvh.intersect8(&mut forced, &mut forced_hits, Coherence::Coherent);
-            let mut packet = RayPacket::from_rays(chunk);
-            let mut hits = HitPacket::default();
+            let mut packet = Ray8::from_rays(chunk);
+            let mut hits = Hit8::default();
             pbvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
-            let occluded = pbvh.occluded8(&mut RayPacket::from_rays(chunk), Coherence::Auto);
+            let occluded = pbvh.occluded8(&mut Ray8::from_rays(chunk), Coherence::Auto);
             for coherence in [Coherence::Coherent, Coherence::Incoherent, Coherence::Scattered] {
-                let other = pbvh.occluded8(&mut RayPacket::from_rays(chunk), coherence);
+                let other = pbvh.occluded8(&mut Ray8::from_rays(chunk), coherence);
                 if other != occluded {
                     return Err(format!("occluded8 {coherence:?} {other:#010b}, Auto {occluded:#010b} for {chunk:?}"));
                 }
             }
             for (lane, ray) in chunk.iter().enumerate() {
-                let forced_hit = (forced_hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
-                    t: forced.tmax.as_array()[lane],
-                    prim: forced_hits.prim[lane],
-                    u: forced_hits.u.as_array()[lane],
-                    v: forced_hits.v.as_array()[lane],
+                let forced_hit = (forced_hits.mask.to_bitmask() & (1 << lane) != 0).then(|| {
+                    Hit::new(
+                        forced.tmax.as_array()[lane],
+                        forced_hits.u.as_array()[lane],
+                        forced_hits.v.as_array()[lane],
+                        forced_hits.primitive[lane],
+                    )
                 });
                 same_hit(prims, ray, forced_hit, brute.intersect(ray)).map_err(|e| {
                     format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
                 })?;
-                let got = (hits.hit.to_bitmask() & (1 << lane) != 0).then(|| Hit {
-                    t: packet.tmax.as_array()[lane],
-                    prim: hits.prim[lane],
-                    u: hits.u.as_array()[lane],
-                    v: hits.v.as_array()[lane],
+                let got = (hits.mask.to_bitmask() & (1 << lane) != 0).then(|| {
+                    Hit::new(
+                        packet.tmax.as_array()[lane],
+                        hits.u.as_array()[lane],
+                        hits.v.as_array()[lane],
+                        hits.primitive[lane],
+                    )
                 });
                 same_hit(prims, ray, got, brute.intersect(ray)).map_err(|e| {
                     format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
@@ -152,7 +156,7 @@ fn check_layout(
 ) -> Result<(), String> {
     let compare = |ray: &Ray, a: Option<Hit>, b: Option<Hit>| match nodes {
         NodeLayout::Exact => {
-            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.prim, h.u.to_bits(), h.v.to_bits()));
+            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.u.to_bits(), h.v.to_bits()));
             if bits(a) == bits(b) { Ok(()) } else { Err(format!("{a:?} vs {b:?}")) }
         }
         NodeLayout::Quantised => same_hit(prims, ray, a, b),
@@ -166,16 +170,13 @@ fn check_layout(
     for chunk in rays.chunks(8) {
         for coherence in [Coherence::Auto, Coherence::Coherent, Coherence::Incoherent] {
             let trace = |bvh: &PacketBvh| {
-                let (mut r, mut h) = (RayPacket::from_rays(chunk), HitPacket::default());
+                let (mut r, mut h) = (Ray8::from_rays(chunk), Hit8::default());
                 bvh.intersect8(&mut r, &mut h, coherence);
-                let occluded = bvh.occluded8(&mut RayPacket::from_rays(chunk), coherence);
+                let occluded = bvh.occluded8(&mut Ray8::from_rays(chunk), coherence);
                 let hits: Vec<Option<Hit>> = (0..chunk.len())
                     .map(|l| {
-                        (h.hit.to_bitmask() & (1 << l) != 0).then(|| Hit {
-                            t: r.tmax.as_array()[l],
-                            prim: h.prim[l],
-                            u: h.u.as_array()[l],
-                            v: h.v.as_array()[l],
+                        (h.mask.to_bitmask() & (1 << l) != 0).then(|| {
+                            Hit::new(r.tmax.as_array()[l], h.u.as_array()[l], h.v.as_array()[l], h.primitive[l])
                         })
                     })
                     .collect();
@@ -420,13 +421,13 @@ fn packet_tree_bits(bvh: &PacketBvh) -> Vec<u32> {
         for p in [&b.p0, &b.p1, &b.p2] {
             v.extend(bits(p));
         }
-        v.extend(b.prim);
+        v.extend(b.primitive);
         v.push(b.len);
     }
     for b in &leaves.spheres {
         v.extend(bits(&b.center));
         v.extend(b.radius.map(f32::to_bits));
-        v.extend(b.prim);
+        v.extend(b.primitive);
         v.push(b.len);
     }
     v.extend(leaves.mixed.iter().flat_map(|m| [m.triangles, m.spheres]));
@@ -507,14 +508,14 @@ fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut crate::tes
             });
             for _ in 0..400 {
                 let rays = packets(&mut rng);
-                let (mut a, mut b) = (RayPacket::from_rays(&rays), RayPacket::from_rays(&rays));
-                let (mut ha, mut hb) = (HitPacket::default(), HitPacket::default());
+                let (mut a, mut b) = (Ray8::from_rays(&rays), Ray8::from_rays(&rays));
+                let (mut ha, mut hb) = (Hit8::default(), Hit8::default());
                 on.intersect8(&mut a, &mut ha, Coherence::Auto);
                 off.intersect8(&mut b, &mut hb, Coherence::Auto);
-                let bits = ha.hit.to_bitmask();
-                assert_eq!(bits, hb.hit.to_bitmask(), "{cull:?}: hit lanes differ for {rays:?}");
+                let bits = ha.mask.to_bitmask();
+                assert_eq!(bits, hb.mask.to_bitmask(), "{cull:?}: hit lanes differ for {rays:?}");
                 for lane in (0..8).filter(|l| bits & (1 << l) != 0) {
-                    let get = |r: &RayPacket, h: &HitPacket| {
+                    let get = |r: &Ray8, h: &Hit8| {
                         (
                             r.tmax.as_array()[lane].to_bits(),
                             h.u.as_array()[lane].to_bits(),
@@ -522,15 +523,15 @@ fn frustum_changes_no_hit(prims: &PrimitiveSet, packets: impl Fn(&mut crate::tes
                         )
                     };
                     assert_eq!(get(&a, &ha), get(&b, &hb), "{cull:?}: lane {lane} of {rays:?}");
-                    let hit = Hit {
-                        t: a.tmax.as_array()[lane],
-                        prim: ha.prim[lane],
-                        u: ha.u.as_array()[lane],
-                        v: ha.v.as_array()[lane],
-                    };
+                    let hit = Hit::new(
+                        a.tmax.as_array()[lane],
+                        ha.u.as_array()[lane],
+                        ha.v.as_array()[lane],
+                        ha.primitive[lane],
+                    );
                     same_hit(prims, &rays[lane], Some(hit), BruteForce { prims }.intersect(&rays[lane])).unwrap();
                 }
-                let packet = RayPacket::from_rays(&rays);
+                let packet = Ray8::from_rays(&rays);
                 assert_eq!(
                     on.occluded8(&mut packet.clone(), Coherence::Auto),
                     off.occluded8(&mut packet.clone(), Coherence::Auto),
@@ -640,8 +641,8 @@ fn scattered_shadow_packets_are_occluded_as_each_ray_alone() {
         let beyond = rays.iter().any(|r| r.dir.dot(d0) < SCATTERED_SHADOW_COS * 0.9999);
         narrow += within as u32;
         wide += beyond as u32;
-        let got = pbvh.occluded8(&mut RayPacket::from_rays(&rays), Coherence::Scattered);
-        assert_eq!(got, pbvh.occluded8(&mut RayPacket::from_rays(&rays), Coherence::Auto), "packet {i}: {rays:?}");
+        let got = pbvh.occluded8(&mut Ray8::from_rays(&rays), Coherence::Scattered);
+        assert_eq!(got, pbvh.occluded8(&mut Ray8::from_rays(&rays), Coherence::Auto), "packet {i}: {rays:?}");
         for (lane, ray) in rays.iter().enumerate() {
             let o = got & (1 << lane) != 0;
             assert_eq!(o, brute.occluded(ray), "packet {i} lane {lane}: {ray:?}");

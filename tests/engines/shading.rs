@@ -270,7 +270,7 @@ fn sphere_pixels(scene: &Scene) -> Vec<(u32, u32)> {
     for y in 0..f.height {
         for x in 0..f.width {
             let d = f.direction(x as f32 + 0.5, y as f32 + 0.5).normalize();
-            if intersect_sphere(&Ray::new(f.eye, d), Vec3::ZERO, 1.0).is_some() {
+            if intersect_sphere(&Ray::new(f.eye, d), 0, Vec3::ZERO, 1.0).map(|h| h.t).is_some() {
                 out.push((x, y));
             }
         }

@@ -2,10 +2,11 @@
 //! test and the ray-origin offset; plus property tests that reported hits lie on the surface.
 
 use glam::Vec3;
+use octoray_intersect::geometry::Hit;
 use octoray_intersect::geometry::ray::reciprocal;
 use octoray_intersect::geometry::{Aabb, Ray, Real, offset_ray_origin};
 use octoray_intersect::kernels::sphere::intersect_sphere;
-use octoray_intersect::kernels::triangle_moeller::{TriangleHit, intersect_triangle};
+use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
 use proptest::prelude::*;
 
 fn ulps(a: f32, b: f32) -> u32 {
@@ -17,28 +18,28 @@ fn ulps(a: f32, b: f32) -> u32 {
 #[test]
 fn sphere_head_on_hit_is_exact() {
     let ray = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::Z);
-    let t = intersect_sphere(&ray, Vec3::ZERO, 1.0).expect("hit");
+    let t = intersect_sphere(&ray, 0, Vec3::ZERO, 1.0).map(|h| h.t).expect("hit");
     assert!(ulps(t, 4.0) <= 1, "t = {t}");
     let n = (ray.at(t) - Vec3::ZERO) / 1.0;
     assert!((n - Vec3::new(0.0, 0.0, -1.0)).abs().max_element() <= 1e-6, "normal {n}");
     // Same with a non-unit direction: t scales by 1/|d|.
     let ray = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::Z * 2.0);
-    let t = intersect_sphere(&ray, Vec3::ZERO, 1.0).expect("hit");
+    let t = intersect_sphere(&ray, 0, Vec3::ZERO, 1.0).map(|h| h.t).expect("hit");
     assert!(ulps(t, 2.0) <= 1, "t = {t}");
     // Off-axis sphere and radius.
     let c = Vec3::new(3.0, -2.0, 7.0);
     let ray = Ray::new(c + Vec3::new(0.0, 10.0, 0.0), -Vec3::Y);
-    let t = intersect_sphere(&ray, c, 2.5).expect("hit");
+    let t = intersect_sphere(&ray, 0, c, 2.5).map(|h| h.t).expect("hit");
     assert!(ulps(t, 7.5) <= 1, "t = {t}");
 }
 
 #[test]
 fn sphere_origin_inside_gives_far_root() {
-    let t = intersect_sphere(&Ray::new(Vec3::ZERO, Vec3::Z), Vec3::ZERO, 1.0).unwrap();
+    let t = intersect_sphere(&Ray::new(Vec3::ZERO, Vec3::Z), 0, Vec3::ZERO, 1.0).map(|h| h.t).unwrap();
     assert!(ulps(t, 1.0) <= 1, "t = {t}");
-    let t = intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 0.5), Vec3::Z), Vec3::ZERO, 1.0).unwrap();
+    let t = intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 0.5), Vec3::Z), 0, Vec3::ZERO, 1.0).map(|h| h.t).unwrap();
     assert!(ulps(t, 0.5) <= 1, "t = {t}");
-    let t = intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 0.5), -Vec3::Z), Vec3::ZERO, 1.0).unwrap();
+    let t = intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 0.5), -Vec3::Z), 0, Vec3::ZERO, 1.0).map(|h| h.t).unwrap();
     assert!(ulps(t, 1.5) <= 1, "t = {t}");
 }
 
@@ -46,12 +47,15 @@ fn sphere_origin_inside_gives_far_root() {
 fn sphere_misses() {
     let c = Vec3::ZERO;
     // Pointing away.
-    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, -5.0), -Vec3::Z), c, 1.0), None);
+    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, -5.0), -Vec3::Z), 0, c, 1.0).map(|h| h.t), None);
     // Passing beside.
-    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(1.01, 0.0, -5.0), Vec3::Z), c, 1.0), None);
-    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(0.0, 2.0, -5.0), Vec3::new(0.0, 0.0, 1.0)), c, 1.0), None);
+    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(1.01, 0.0, -5.0), Vec3::Z), 0, c, 1.0).map(|h| h.t), None);
+    assert_eq!(
+        intersect_sphere(&Ray::new(Vec3::new(0.0, 2.0, -5.0), Vec3::new(0.0, 0.0, 1.0)), 0, c, 1.0).map(|h| h.t),
+        None
+    );
     // Sphere entirely behind the origin.
-    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z), c, 1.0), None);
+    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z), 0, c, 1.0).map(|h| h.t), None);
 }
 
 #[test]
@@ -60,41 +64,43 @@ fn sphere_tmin_tmax_clipping() {
     let mut r = Ray::new(o, Vec3::Z);
     // tmax before the near root: miss.
     r.tmax = 3.9;
-    assert_eq!(intersect_sphere(&r, Vec3::ZERO, 1.0), None);
+    assert_eq!(intersect_sphere(&r, 0, Vec3::ZERO, 1.0).map(|h| h.t), None);
     // tmax between the roots: near root.
     r.tmax = 5.0;
-    assert_eq!(intersect_sphere(&r, Vec3::ZERO, 1.0), Some(4.0));
+    assert_eq!(intersect_sphere(&r, 0, Vec3::ZERO, 1.0).map(|h| h.t), Some(4.0));
     // tmin past the near root: the far root.
     r.tmax = f32::INFINITY;
     r.tmin = 4.5;
-    let t = intersect_sphere(&r, Vec3::ZERO, 1.0).unwrap();
+    let t = intersect_sphere(&r, 0, Vec3::ZERO, 1.0).map(|h| h.t).unwrap();
     assert!(ulps(t, 6.0) <= 1, "t = {t}");
     // tmin past both: miss.
     r.tmin = 6.5;
-    assert_eq!(intersect_sphere(&r, Vec3::ZERO, 1.0), None);
+    assert_eq!(intersect_sphere(&r, 0, Vec3::ZERO, 1.0).map(|h| h.t), None);
     // The interval is open: t == tmax is not a hit.
     let r = Ray::segment(o, Vec3::Z, 4.0);
-    assert_eq!(intersect_sphere(&r, Vec3::ZERO, 1.0), None);
+    assert_eq!(intersect_sphere(&r, 0, Vec3::ZERO, 1.0).map(|h| h.t), None);
 }
 
 #[test]
 fn sphere_tangent_ray() {
     // The line x = 1 touches the unit sphere at (1, 0, 0): one (double) root at t = 5.
-    let t = intersect_sphere(&Ray::new(Vec3::new(1.0, 0.0, -5.0), Vec3::Z), Vec3::ZERO, 1.0).expect("tangent hit");
+    let t = intersect_sphere(&Ray::new(Vec3::new(1.0, 0.0, -5.0), Vec3::Z), 0, Vec3::ZERO, 1.0)
+        .map(|h| h.t)
+        .expect("tangent hit");
     assert!((t - 5.0).abs() <= 1e-5, "t = {t}");
     // One ulp further out misses.
     let x = f32::from_bits(1.0f32.to_bits() + 1);
-    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(x, 0.0, -5.0), Vec3::Z), Vec3::ZERO, 1.0), None);
+    assert_eq!(intersect_sphere(&Ray::new(Vec3::new(x, 0.0, -5.0), Vec3::Z), 0, Vec3::ZERO, 1.0).map(|h| h.t), None);
 }
 
 #[test]
 fn sphere_far_away_is_stable() {
     // The stable form keeps a small sphere far from the origin accurate (no cancellation).
     let c = Vec3::new(0.0, 0.0, 1.0e4);
-    let t = intersect_sphere(&Ray::new(Vec3::ZERO, Vec3::Z), c, 0.01).expect("hit");
+    let t = intersect_sphere(&Ray::new(Vec3::ZERO, Vec3::Z), 0, c, 0.01).map(|h| h.t).expect("hit");
     assert!((t - (1.0e4 - 0.01)).abs() <= 1e-3, "t = {t}");
     // Grazing at 0.999 r from the axis still hits.
-    let t = intersect_sphere(&Ray::new(Vec3::new(0.00999, 0.0, 0.0), Vec3::Z), c, 0.01);
+    let t = intersect_sphere(&Ray::new(Vec3::new(0.00999, 0.0, 0.0), Vec3::Z), 0, c, 0.01).map(|h| h.t);
     assert!(t.is_some());
 }
 
@@ -110,14 +116,14 @@ fn down_z(x: f32, y: f32) -> Ray {
 
 #[test]
 fn triangle_interior_hit_is_exact() {
-    let h = intersect_triangle(&down_z(0.25, 0.5), V0, E1, E2).expect("hit");
-    assert_eq!(h, TriangleHit { t: 1.0, u: 0.25, v: 0.5 });
+    let h = intersect_triangle(&down_z(0.25, 0.5), 0, V0, E1, E2).expect("hit");
+    assert_eq!(h, Hit::new(1.0, 0.25, 0.5, 0));
     // From the other side, and a general triangle.
-    let h = intersect_triangle(&Ray::new(Vec3::new(0.25, 0.5, 3.0), -Vec3::Z), V0, E1, E2).expect("hit");
-    assert_eq!(h, TriangleHit { t: 3.0, u: 0.25, v: 0.5 });
+    let h = intersect_triangle(&Ray::new(Vec3::new(0.25, 0.5, 3.0), -Vec3::Z), 0, V0, E1, E2).expect("hit");
+    assert_eq!(h, Hit::new(3.0, 0.25, 0.5, 0));
     let (a, b, c) = (Vec3::new(1.0, 2.0, 3.0), Vec3::new(4.0, 2.0, 3.0), Vec3::new(1.0, 6.0, 3.0));
     let target = a + (b - a) * 0.5 + (c - a) * 0.25;
-    let h = intersect_triangle(&Ray::new(target - Vec3::Z * 2.0, Vec3::Z), a, b - a, c - a).expect("hit");
+    let h = intersect_triangle(&Ray::new(target - Vec3::Z * 2.0, Vec3::Z), 0, a, b - a, c - a).expect("hit");
     assert!((h.t - 2.0).abs() < 1e-6 && (h.u - 0.5).abs() < 1e-6 && (h.v - 0.25).abs() < 1e-6, "{h:?}");
 }
 
@@ -131,32 +137,32 @@ fn triangle_edges_and_vertices_hit() {
         (1.0, 0.0, 1.0, 0.0), // v1
         (0.0, 1.0, 0.0, 1.0), // v2
     ] {
-        let h = intersect_triangle(&down_z(x, y), V0, E1, E2).unwrap_or_else(|| panic!("({x}, {y}) missed"));
+        let h = intersect_triangle(&down_z(x, y), 0, V0, E1, E2).unwrap_or_else(|| panic!("({x}, {y}) missed"));
         assert_eq!((h.t, h.u, h.v), (1.0, u, v), "({x}, {y})");
     }
     // Just outside each edge.
     let e = 1e-6;
     for (x, y) in [(-e, 0.5), (0.5, -e), (0.5 + e, 0.5), (1.0 + e, 0.0), (0.0, 1.0 + e), (-e, -e)] {
-        assert_eq!(intersect_triangle(&down_z(x, y), V0, E1, E2), None, "({x}, {y}) hit");
+        assert_eq!(intersect_triangle(&down_z(x, y), 0, V0, E1, E2), None, "({x}, {y}) hit");
     }
 }
 
 #[test]
 fn triangle_parallel_ray_misses() {
     // In a parallel plane, and in the triangle's own plane.
-    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, -1.0), Vec3::X), V0, E1, E2), None);
-    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, 0.0), Vec3::X), V0, E1, E2), None);
-    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, 0.0), Vec3::new(1.0, 0.3, 0.0)), V0, E1, E2), None);
+    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, -1.0), Vec3::X), 0, V0, E1, E2), None);
+    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, 0.0), Vec3::X), 0, V0, E1, E2), None);
+    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(-1.0, 0.2, 0.0), Vec3::new(1.0, 0.3, 0.0)), 0, V0, E1, E2), None);
 }
 
 #[test]
 fn triangle_clipping_and_behind() {
-    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::Z), V0, E1, E2), None);
+    assert_eq!(intersect_triangle(&Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::Z), 0, V0, E1, E2), None);
     let r = Ray::segment(Vec3::new(0.2, 0.2, -1.0), Vec3::Z, 1.0);
-    assert_eq!(intersect_triangle(&r, V0, E1, E2), None, "t == tmax is outside the open interval");
+    assert_eq!(intersect_triangle(&r, 0, V0, E1, E2), None, "t == tmax is outside the open interval");
     let mut r = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
     r.tmin = 1.0;
-    assert_eq!(intersect_triangle(&r, V0, E1, E2), None, "t == tmin is outside the open interval");
+    assert_eq!(intersect_triangle(&r, 0, V0, E1, E2), None, "t == tmin is outside the open interval");
 }
 
 const COLLINEAR: [(Vec3, Vec3, Vec3); 2] = [
@@ -183,14 +189,14 @@ fn degenerate_triangles_never_hit_or_return_nan() {
     ];
     for (v0, e1, e2) in exact {
         for ray in degenerate_rays(v0, e1) {
-            let h = intersect_triangle(&ray, v0, e1, e2);
+            let h = intersect_triangle(&ray, 0, v0, e1, e2);
             assert_eq!(h, None, "degenerate triangle ({v0}, {e1}, {e2}) hit by {ray:?}");
         }
     }
     // General collinear triangles (det rounds to a tiny non-zero value): never NaN.
     for (v0, e1, e2) in COLLINEAR {
         for ray in degenerate_rays(v0, e1) {
-            if let Some(h) = intersect_triangle(&ray, v0, e1, e2) {
+            if let Some(h) = intersect_triangle(&ray, 0, v0, e1, e2) {
                 assert!(h.t.is_finite() && h.u.is_finite() && h.v.is_finite(), "NaN hit {h:?}");
             }
         }
@@ -211,7 +217,7 @@ fn degenerate_triangles_never_hit_or_return_nan() {
 fn degenerate_collinear_triangle_never_hits() {
     for (v0, e1, e2) in COLLINEAR {
         for ray in degenerate_rays(v0, e1) {
-            assert_eq!(intersect_triangle(&ray, v0, e1, e2), None, "collinear triangle hit by {ray:?}");
+            assert_eq!(intersect_triangle(&ray, 0, v0, e1, e2), None, "collinear triangle hit by {ray:?}");
         }
     }
 }
@@ -391,7 +397,7 @@ proptest! {
         // Half the rays are aimed at a point inside the sphere so that most of them hit.
         let d = if aim { (c + target / target.length().max(1.0) * r * 0.9 - o).normalize_or(d) } else { d };
         let ray = Ray::new(o, d);
-        if let Some(t) = intersect_sphere(&ray, c, r) {
+        if let Some(t) = intersect_sphere(&ray, 0, c, r).map(|h| h.t) {
             prop_assert!(t > 0.0 && t.is_finite());
             let p = ray.at(t);
             let dist = (p - c).length();
@@ -412,7 +418,7 @@ proptest! {
         let d = if aim { (v0 + e1 * bu + e2 * bv - o).normalize_or(d) } else { d };
         let ray = Ray::new(o, d);
         let area = e1.cross(e2).length();
-        if let Some(h) = intersect_triangle(&ray, v0, e1, e2) {
+        if let Some(h) = intersect_triangle(&ray, 0, v0, e1, e2) {
             prop_assert!((0.0..=1.0).contains(&h.u) && (0.0..=1.0).contains(&h.v) && h.u + h.v <= 1.0, "{h:?}");
             prop_assert!(h.t > 0.0 && h.t.is_finite());
             let on_tri = v0 + e1 * h.u + e2 * h.v;

@@ -10,11 +10,11 @@ use octoray::{Engine, RenderOptions, render};
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, PacketBvh, PrimitiveSet};
 use octoray_intersect::geometry::Hit;
-use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Hit8;
 use octoray_intersect::geometry::Ray;
-use octoray_intersect::geometry::RayPacket;
-use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::geometry::Ray8;
 use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::kernels::Triangles8;
 use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
 use octoray_intersect::kernels::triangle_watertight::intersect_triangle_watertight;
 
@@ -24,22 +24,22 @@ const TESTS: [TriangleTest; 2] = [TriangleTest::Moeller, TriangleTest::Watertigh
 /// every lane; asserts the two agree bit for bit and nothing is NaN.
 fn kernels(test: TriangleTest, ray: &Ray, [a, b, c]: [Vec3; 3]) -> Option<(f32, f32, f32)> {
     let scalar = match test {
-        TriangleTest::Moeller => intersect_triangle(ray, a, b - a, c - a),
-        TriangleTest::Watertight => intersect_triangle_watertight(ray, a, b, c),
+        TriangleTest::Moeller => intersect_triangle(ray, 0, a, b - a, c - a),
+        TriangleTest::Watertight => intersect_triangle_watertight(ray, 0, a, b, c),
     }
     .map(|h| (h.t, h.u, h.v));
     let batch = match test {
-        TriangleTest::Moeller => TriangleBatch::new(&[(
+        TriangleTest::Moeller => Triangles8::new(&[(
             0,
             octoray_intersect::kernels::triangle_moeller::TriangleEdges { v0: a, e1: b - a, e2: c - a },
         )]),
-        TriangleTest::Watertight => TriangleBatch::new_watertight(&[(0, [a, b, c])]),
+        TriangleTest::Watertight => Triangles8::new_watertight(&[(0, [a, b, c])]),
     };
-    let mut p = RayPacket::splat(ray);
-    let mut h = HitPacket::default();
+    let mut p = Ray8::splat(ray);
+    let mut h = Hit8::default();
     batch.intersect_packet(&mut p, &mut h);
     for lane in 0..8 {
-        let got = (h.hit.to_bitmask() & (1 << lane) != 0)
+        let got = (h.mask.to_bitmask() & (1 << lane) != 0)
             .then(|| (p.tmax.as_array()[lane], h.u.as_array()[lane], h.v.as_array()[lane]));
         assert_eq!(
             got.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits())),
@@ -61,18 +61,14 @@ fn all_paths(prims: &PrimitiveSet, ray: &Ray) -> Option<Hit> {
     let pbvh = PacketBvh::build_layout(prims, octoray_intersect::accel::BuildOptions::PACKET, layout);
     let mut got = vec![("scalar BVH", bvh.intersect(ray)), ("8-wide tree", pbvh.intersect1(ray))];
     got.push(("binary tree, single ray", pbvh.intersect1_binary(ray)));
-    let lane = |p: &RayPacket, h: &HitPacket| {
-        (h.hit.to_bitmask() & 1 != 0).then(|| Hit {
-            t: p.tmax.as_array()[0],
-            prim: h.prim[0],
-            u: h.u.as_array()[0],
-            v: h.v.as_array()[0],
-        })
+    let lane = |p: &Ray8, h: &Hit8| {
+        (h.mask.to_bitmask() & 1 != 0)
+            .then(|| Hit::new(p.tmax.as_array()[0], h.u.as_array()[0], h.v.as_array()[0], h.primitive[0]))
     };
-    let (mut p, mut h) = (RayPacket::splat(ray), HitPacket::default());
+    let (mut p, mut h) = (Ray8::splat(ray), Hit8::default());
     pbvh.intersect8(&mut p, &mut h, Coherence::Coherent);
     got.push(("packet traversal", lane(&p, &h)));
-    let (mut p, mut h) = (RayPacket::from_rays(&[*ray]), HitPacket::default());
+    let (mut p, mut h) = (Ray8::from_rays(&[*ray]), Hit8::default());
     pbvh.intersect8(&mut p, &mut h, Coherence::Auto);
     got.push(("intersect8", lane(&p, &h)));
     for (name, g) in got {
@@ -80,7 +76,7 @@ fn all_paths(prims: &PrimitiveSet, ray: &Ray) -> Option<Hit> {
     }
     assert_eq!(bvh.occluded(ray), want.is_some());
     assert_eq!(pbvh.occluded1(ray), want.is_some());
-    assert_eq!(pbvh.occluded8(&mut RayPacket::from_rays(&[*ray]), Coherence::Auto) & 1 != 0, want.is_some());
+    assert_eq!(pbvh.occluded8(&mut Ray8::from_rays(&[*ray]), Coherence::Auto) & 1 != 0, want.is_some());
     want
 }
 

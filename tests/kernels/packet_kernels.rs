@@ -3,10 +3,10 @@
 
 use glam::Vec3;
 use octoray::Ray;
-use octoray_intersect::geometry::HitPacket;
-use octoray_intersect::geometry::RayPacket;
-use octoray_intersect::kernels::SphereBatch;
-use octoray_intersect::kernels::TriangleBatch;
+use octoray_intersect::geometry::Hit8;
+use octoray_intersect::geometry::Ray8;
+use octoray_intersect::kernels::Spheres8;
+use octoray_intersect::kernels::Triangles8;
 use octoray_intersect::kernels::sphere::intersect_sphere;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
 use octoray_intersect::kernels::triangle_moeller::intersect_triangle;
@@ -51,14 +51,8 @@ fn scalar_closest<F: Fn(&Ray, usize) -> Option<(f32, f32, f32)>>(
     best
 }
 
-fn check_lanes(
-    rays: &[Ray],
-    packet: &RayPacket,
-    hits: &HitPacket,
-    expect: &[Option<(usize, f32, f32, f32)>],
-    ids: &[u32],
-) {
-    let hit_bits = hits.hit.to_bitmask();
+fn check_lanes(rays: &[Ray], packet: &Ray8, hits: &Hit8, expect: &[Option<(usize, f32, f32, f32)>], ids: &[u32]) {
+    let hit_bits = hits.mask.to_bitmask();
     for lane in 0..8 {
         if lane >= rays.len() {
             assert_eq!(hit_bits & (1 << lane), 0, "inactive lane {lane} reported a hit");
@@ -71,7 +65,7 @@ fn check_lanes(
             }
             Some((i, t, u, v)) => {
                 assert_ne!(hit_bits & (1 << lane), 0, "lane {lane}: scalar hit, packet missed");
-                assert_eq!(hits.prim[lane], ids[i], "lane {lane}: primitive");
+                assert_eq!(hits.primitive[lane], ids[i], "lane {lane}: primitive");
                 assert_eq!(packet.tmax.as_array()[lane].to_bits(), t.to_bits(), "lane {lane}: t");
                 assert_eq!(hits.u.as_array()[lane].to_bits(), u.to_bits(), "lane {lane}: u");
                 assert_eq!(hits.v.as_array()[lane].to_bits(), v.to_bits(), "lane {lane}: v");
@@ -87,18 +81,18 @@ proptest! {
     fn triangle_batch_equals_scalar(rays in prop::collection::vec(ray(), 1..=8), tris in prop::collection::vec((v3(), v3(), v3()), 1..=8)) {
         let edges: Vec<(u32, TriangleEdges)> = tris.iter().enumerate()
             .map(|(i, &(a, b, c))| (100 + i as u32, TriangleEdges { v0: a, e1: b - a, e2: c - a })).collect();
-        let batch = TriangleBatch::new(&edges);
-        let mut packet = RayPacket::from_rays(&rays);
-        let mut hits = HitPacket::default();
+        let batch = Triangles8::new(&edges);
+        let mut packet = Ray8::from_rays(&rays);
+        let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
         let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, edges.len(), |r, i| {
             let e = &edges[i].1;
-            intersect_triangle(r, e.v0, e.e1, e.e2).map(|h| (h.t, h.u, h.v))
+            intersect_triangle(r, 0, e.v0, e.e1, e.e2).map(|h| (h.t, h.u, h.v))
         })).collect();
         let ids: Vec<u32> = edges.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
         let mut occ = octoray_intersect::simd::f32x8::ZERO;
-        batch.occluded_packet(&RayPacket::from_rays(&rays), &mut occ);
+        batch.occluded_packet(&Ray8::from_rays(&rays), &mut occ);
         for (lane, e) in expect.iter().enumerate() {
             prop_assert_eq!(occ.to_bitmask() & (1 << lane) != 0, e.is_some());
         }
@@ -125,18 +119,18 @@ proptest! {
         if broadcast {
             rays = vec![rays[0]; 8];
         }
-        let batch = TriangleBatch::new_watertight(&corners);
-        let mut packet = RayPacket::from_rays(&rays);
-        let mut hits = HitPacket::default();
+        let batch = Triangles8::new_watertight(&corners);
+        let mut packet = Ray8::from_rays(&rays);
+        let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
         let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, corners.len(), |r, i| {
             let [a, b, c] = corners[i].1;
-            intersect_triangle_watertight(r, a, b, c).map(|h| (h.t, h.u, h.v))
+            intersect_triangle_watertight(r, 0, a, b, c).map(|h| (h.t, h.u, h.v))
         })).collect();
         let ids: Vec<u32> = corners.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
         let mut occ = octoray_intersect::simd::f32x8::ZERO;
-        batch.occluded_packet(&RayPacket::from_rays(&rays), &mut occ);
+        batch.occluded_packet(&Ray8::from_rays(&rays), &mut occ);
         for (lane, e) in expect.iter().enumerate() {
             prop_assert_eq!(occ.to_bitmask() & (1 << lane) != 0, e.is_some());
         }
@@ -145,12 +139,12 @@ proptest! {
     #[test]
     fn sphere_batch_equals_scalar(rays in prop::collection::vec(ray(), 1..=8), spheres in prop::collection::vec((v3(), 0.01f32..2.0), 1..=8)) {
         let list: Vec<(u32, Vec3, f32)> = spheres.iter().enumerate().map(|(i, &(c, r))| (7 + i as u32, c, r)).collect();
-        let batch = SphereBatch::new(&list);
-        let mut packet = RayPacket::from_rays(&rays);
-        let mut hits = HitPacket::default();
+        let batch = Spheres8::new(&list);
+        let mut packet = Ray8::from_rays(&rays);
+        let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
         let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, list.len(), |r, i| {
-            intersect_sphere(r, list[i].1, list[i].2).map(|t| (t, 0.0, 0.0))
+            intersect_sphere(r, 0, list[i].1, list[i].2).map(|h| h.t).map(|t| (t, 0.0, 0.0))
         })).collect();
         let ids: Vec<u32> = list.iter().map(|s| s.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
@@ -166,21 +160,21 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
     let targets = [a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5, (a + b + c) / 3.0, Vec3::new(0.0, -1.0, 0.0)];
     let eye = Vec3::new(0.3, 0.2, -3.0);
     let rays: Vec<Ray> = targets.iter().map(|&t| Ray::new(eye, (t - eye).normalize())).collect();
-    let mut packet = RayPacket::from_rays(&rays);
-    let mut hits = HitPacket::default();
-    TriangleBatch::new(&[(0, e)]).intersect_packet(&mut packet, &mut hits);
+    let mut packet = Ray8::from_rays(&rays);
+    let mut hits = Hit8::default();
+    Triangles8::new(&[(0, e)]).intersect_packet(&mut packet, &mut hits);
     let expect: Vec<_> =
-        rays.iter().map(|r| intersect_triangle(r, e.v0, e.e1, e.e2).map(|h| (0, h.t, h.u, h.v))).collect();
+        rays.iter().map(|r| intersect_triangle(r, 0, e.v0, e.e1, e.e2).map(|h| (0, h.t, h.u, h.v))).collect();
     check_lanes(&rays, &packet, &hits, &expect, &[0]);
     // The watertight batch on the same rays, and on axis-parallel rays through the triangle's
     // vertices and edges, where edge functions are exactly 0 in f32 (the f64 fallback lanes).
     let axis: Vec<Ray> = targets.iter().map(|&t| Ray::new(t - Vec3::Z * 2.0, Vec3::Z)).collect();
     for rays in [&rays, &axis] {
-        let mut packet = RayPacket::from_rays(rays);
-        let mut hits = HitPacket::default();
-        TriangleBatch::new_watertight(&[(0, [a, b, c])]).intersect_packet(&mut packet, &mut hits);
+        let mut packet = Ray8::from_rays(rays);
+        let mut hits = Hit8::default();
+        Triangles8::new_watertight(&[(0, [a, b, c])]).intersect_packet(&mut packet, &mut hits);
         let expect: Vec<_> =
-            rays.iter().map(|r| intersect_triangle_watertight(r, a, b, c).map(|h| (0, h.t, h.u, h.v))).collect();
+            rays.iter().map(|r| intersect_triangle_watertight(r, 0, a, b, c).map(|h| (0, h.t, h.u, h.v))).collect();
         if std::ptr::eq(rays, &axis) {
             assert!(expect.iter().all(Option::is_some), "axis rays exactly through the closed triangle: {expect:?}");
         }
@@ -195,10 +189,11 @@ fn grazing_edges_and_origins_on_surfaces_agree() {
             Ray::new(o, if i % 4 == 0 { -d } else { d })
         })
         .collect();
-    let mut packet = RayPacket::from_rays(&rays);
-    let mut hits = HitPacket::default();
-    SphereBatch::new(&[(3, center, 1.5)]).intersect_packet(&mut packet, &mut hits);
-    let expect: Vec<_> = rays.iter().map(|r| intersect_sphere(r, center, 1.5).map(|t| (0, t, 0.0, 0.0))).collect();
+    let mut packet = Ray8::from_rays(&rays);
+    let mut hits = Hit8::default();
+    Spheres8::new(&[(3, center, 1.5)]).intersect_packet(&mut packet, &mut hits);
+    let expect: Vec<_> =
+        rays.iter().map(|r| intersect_sphere(r, 0, center, 1.5).map(|h| h.t).map(|t| (0, t, 0.0, 0.0))).collect();
     check_lanes(&rays, &packet, &hits, &expect, &[3]);
 }
 

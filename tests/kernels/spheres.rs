@@ -9,10 +9,10 @@ use octoray::scene::{Camera, Material};
 use octoray::{Engine, RenderOptions, render};
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray_intersect::geometry::HitPacket;
-use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::geometry::Hit8;
+use octoray_intersect::geometry::Ray8;
 use octoray_intersect::geometry::{Ray, offset_ray_origin};
-use octoray_intersect::kernels::SphereBatch;
+use octoray_intersect::kernels::Spheres8;
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::kernels::sphere::intersect_sphere;
 
@@ -29,13 +29,13 @@ fn roots64(o: Vec3, d: Vec3, c: Vec3, r: f32) -> Option<(f64, f64)> {
 
 /// The sphere kernel, scalar and 8-wide (lane 3 of a packet), bit-equal; returns t.
 fn sphere_t(ray: &Ray, c: Vec3, r: f32) -> Option<f32> {
-    let scalar = intersect_sphere(ray, c, r);
+    let scalar = intersect_sphere(ray, 0, c, r).map(|h| h.t);
     let mut rays = vec![Ray::new(Vec3::ZERO, Vec3::X); 8];
     rays[3] = *ray;
-    let mut p = RayPacket::from_rays(&rays);
-    let mut h = HitPacket::default();
-    SphereBatch::new(&[(0, c, r)]).intersect_packet(&mut p, &mut h);
-    let packet = (h.hit.to_bitmask() & (1 << 3) != 0).then(|| p.tmax.as_array()[3]);
+    let mut p = Ray8::from_rays(&rays);
+    let mut h = Hit8::default();
+    Spheres8::new(&[(0, c, r)]).intersect_packet(&mut p, &mut h);
+    let packet = (h.mask.to_bitmask() & (1 << 3) != 0).then(|| p.tmax.as_array()[3]);
     assert_eq!(scalar.map(f32::to_bits), packet.map(f32::to_bits), "packet differs from scalar for {ray:?}");
     scalar
 }
@@ -112,14 +112,14 @@ fn huge_ground_sphere_shows_no_banding() {
         let (g0, _) = roots64(ray.origin, ray.dir, ground.0, ground.1).expect("aimed at the ground");
         let on_unit = roots64(ray.origin, ray.dir, unit.0, unit.1).map(|r| r.0).filter(|&u| u > 0.0 && u < g0);
         let t = bvh.intersect(ray).expect("hit");
-        assert_eq!(pbvh.intersect1(ray).map(|h| (h.prim, h.t.to_bits())), Some((t.prim, t.t.to_bits())));
+        assert_eq!(pbvh.intersect1(ray).map(|h| (h.primitive, h.t.to_bits())), Some((t.primitive, t.t.to_bits())));
         match on_unit {
             Some(u) => {
-                assert_eq!(t.prim, 1);
+                assert_eq!(t.primitive, 1);
                 assert!(((t.t as f64 - u) / u).abs() < 1e-5, "unit sphere: t {} against {u}", t.t);
             }
             None => {
-                assert_eq!(t.prim, 0);
+                assert_eq!(t.primitive, 0);
                 assert_eq!(sphere_t(ray, ground.0, ground.1).map(f32::to_bits), Some(t.t.to_bits()));
                 let d = ray.dir.as_dvec3();
                 residual.push(d.y * (t.t as f64 - g0));
@@ -127,10 +127,10 @@ fn huge_ground_sphere_shows_no_banding() {
         }
     }
     for chunk in rays.chunks(8) {
-        let mut p = RayPacket::from_rays(chunk);
-        let mut h = HitPacket::default();
+        let mut p = Ray8::from_rays(chunk);
+        let mut h = Hit8::default();
         pbvh.intersect8(&mut p, &mut h, Coherence::Auto);
-        assert_eq!(h.hit.to_bitmask(), 0xff);
+        assert_eq!(h.mask.to_bitmask(), 0xff);
         for (lane, ray) in chunk.iter().enumerate() {
             assert_eq!(p.tmax.as_array()[lane].to_bits(), bvh.intersect(ray).unwrap().t.to_bits());
         }

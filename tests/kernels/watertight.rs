@@ -15,9 +15,9 @@
 use glam::{DVec3, Vec3};
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
-use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Hit8;
 use octoray_intersect::geometry::Ray;
-use octoray_intersect::geometry::RayPacket;
+use octoray_intersect::geometry::Ray8;
 use octoray_intersect::kernels::TriangleTest;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -180,10 +180,10 @@ fn escapes(prims: &PrimitiveSet, rays: &[Ray]) -> [usize; 2] {
     let packets = rays
         .par_chunks(8)
         .map(|c| {
-            let mut p = RayPacket::from_rays(c);
-            let mut h = HitPacket::default();
+            let mut p = Ray8::from_rays(c);
+            let mut h = Hit8::default();
             pbvh.intersect8(&mut p, &mut h, Coherence::Auto);
-            c.len() - h.hit.to_bitmask().count_ones() as usize
+            c.len() - h.mask.to_bitmask().count_ones() as usize
         })
         .sum();
     [scalar, packets]

@@ -68,7 +68,8 @@ mod test_rng;
 
 pub use accel::config::AccelLayout;
 pub use accel::{BuildQuality, Coherence};
-pub use api::{Accel, AccelBuilder, AllHitsScratch, BuildError, GeometryKind, Hit, Hit8, Ray8};
+pub use api::{Accel, AccelBuilder, AllHitsScratch, BuildError, GeometryKind};
+pub use geometry::{Hit, Hit8, Ray8};
 pub use geometry::{Ray, Real, RealVec3};
 pub use kernels::TriangleTest;
 

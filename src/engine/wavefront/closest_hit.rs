@@ -4,9 +4,9 @@
 use super::TileEngine;
 use super::queues::{RayQueue, packet_of};
 use crate::film::Stage;
-use crate::shading::surface8::Hits8;
 use octoray_intersect::accel::Coherence;
-use octoray_intersect::geometry::HitPacket;
+use octoray_intersect::geometry::Hit8;
+use octoray_intersect::geometry::vec3x8::lane_mask;
 
 impl TileEngine<'_, '_> {
     /// The closest hits of every ray of `queue` (rays of depth d + 1), into `queue.hits`.
@@ -17,10 +17,10 @@ impl TileEngine<'_, '_> {
         while start < n {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&queue.origin, &queue.dir, None, start, lanes);
-            let mut hits = HitPacket::default();
+            let mut hits = Hit8::NONE;
             self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
-            let lanes_hit = hits.hit.to_bitmask() & ((1 << lanes) - 1);
-            queue.hits[start / 8] = Hits8 { lanes: lanes_hit, t: packet.tmax, prim: hits.prim, u: hits.u, v: hits.v };
+            // The distances are the rays' shortened tmax; lanes past the queue's end dropped.
+            queue.hits[start / 8] = Hit8 { mask: hits.mask & lane_mask((1 << lanes) - 1), t: packet.tmax, ..hits };
             start += lanes;
         }
         self.clock.stop(if d == 0 { Stage::ClosestHit } else { Stage::Secondary }, timer);

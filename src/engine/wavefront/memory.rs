@@ -4,7 +4,7 @@
 use super::queues::COLUMN_SLACK;
 use crate::film::PixelSum;
 use crate::scene::Scene;
-use crate::shading::surface8::Hits8;
+use octoray_intersect::geometry::Hit8;
 
 /// Rays per queue before it is processed (PERF.md section 5).
 pub const QUEUE_CAPACITY: usize = 1024;
@@ -47,7 +47,7 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_q
     // origin, dir, throughput, split; slot, key pixel, key sample; path; kind (15 columns,
     // each with its slack); and the closest hits, a packet's at a time
     let ray = 10 * 4 + 3 * 4 + 8 + 1;
-    let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hits8>() + 15 * COLUMN_SLACK;
+    let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hit8>() + 15 * COLUMN_SLACK;
     // origin, dir, tmax, contribution; slot (11 columns)
     let shadow = capacity * (10 * 4 + 4) + 11 * COLUMN_SLACK;
     let pixels = tile_pixels * std::mem::size_of::<PixelSum>();

@@ -22,8 +22,8 @@
 //! bounded by `QUEUE_CAPACITY × (max depth + 1 + shadow queues)` rays, whatever the sample
 //! counts ([`arena_bound`]). Queues live in a bumpalo arena per worker, made with the worker
 //! and emptied (lengths set to 0, nothing cleared) between the tiles it takes: nothing in the
-//! stage loop allocates from the global heap (made per tile and zero-filled, they were a large
-//! share of a render's instructions: docs/perf-log.md).
+//! stage loop allocates from the global heap (queues made per tile and zero-filled would cost
+//! a large share of a render's instructions).
 
 mod camera;
 mod clock;

@@ -5,12 +5,13 @@ use crate::sampling::SampleKey;
 use crate::sampling::pixel::CameraRays8;
 use crate::shading::secondary8::SecondaryRays8;
 use crate::shading::shade::{PathRay, RayKind};
-use crate::shading::surface8::Hits8;
 use bumpalo::Bump;
 use glam::Vec3;
-use octoray_intersect::geometry::vec3x8::{lanes_in, store_packed, store_packed_u32};
-use octoray_intersect::geometry::{Ray, RayPacket, Vec3x8};
+use octoray_intersect::geometry::Hit8;
+use octoray_intersect::geometry::vec3x8::{store_packed, store_packed_u32};
+use octoray_intersect::geometry::{Ray, Ray8, Vec3x8};
 use octoray_intersect::simd::f32x8;
+use octoray_intersect::simd::set_lanes;
 
 /// Bytes left unused after each queue column (one cache line).
 pub(super) const COLUMN_SLACK: usize = 64;
@@ -19,8 +20,7 @@ pub(super) const COLUMN_SLACK: usize = 64;
 /// slack after it. A column of 1024 f32s is 4 KiB, and the L1 set of an address is its bits
 /// 6–11: columns allocated back to back would put element i of every column in one set, and a
 /// queue's 11 to 15 columns (8 ways) would evict each other at every push and every read.
-/// Staggered, they fall in neighbouring sets (otherwise every push misses L1 once per column:
-/// docs/perf-log.md, eighth pass).
+/// Staggered, they fall in neighbouring sets (otherwise every push misses L1 once per column).
 pub(super) fn column<T: Copy + Default>(bump: &Bump, cap: usize) -> &mut [T] {
     let slack = COLUMN_SLACK.div_ceil(std::mem::size_of::<T>());
     &mut bump.alloc_slice_fill_copy(cap + slack, T::default())[..cap]
@@ -47,7 +47,7 @@ pub(super) struct RayQueue<'b> {
     pub(super) kind: &'b mut [u8],
     /// Closest hits of the rays, a packet's 8 at a time (`hits[i / 8]` holds ray i's), filled
     /// by the closest-hit stage.
-    pub(super) hits: &'b mut [Hits8],
+    pub(super) hits: &'b mut [Hit8],
 }
 
 /// Every ray kind in declaration order: a queued kind is stored as `kind as u8`, its index here.
@@ -72,7 +72,7 @@ impl<'b> RayQueue<'b> {
             key_sample: column(bump, cap),
             key_path: column(bump, cap),
             kind: column(bump, cap),
-            hits: bump.alloc_slice_fill_copy(cap.div_ceil(8), Hits8::NONE),
+            hits: bump.alloc_slice_fill_copy(cap.div_ceil(8), Hit8::NONE),
         }
     }
     /// A queue of no capacity (holds the place of one being processed).
@@ -156,7 +156,7 @@ impl<'b> RayQueue<'b> {
         store_packed_u32(pixel, m, &mut self.key_pixel[i..]);
         store_packed_u32(sample, m, &mut self.key_sample[i..]);
         let path = &mut self.key_path[i..i + 8];
-        for (j, l) in lanes_in(m, 8).enumerate() {
+        for (j, l) in set_lanes(m & 0xff).enumerate() {
             path[j] = rays.path[l];
         }
         self.kind[i..i + 8].fill(kind as u8);
@@ -223,12 +223,12 @@ pub(super) fn packet_of(
     tmax: Option<&[f32]>,
     start: usize,
     n: usize,
-) -> RayPacket {
+) -> Ray8 {
     if n == 8 {
         let load = |a: &[f32]| f32x8::from(<[f32; 8]>::try_from(&a[start..start + 8]).expect("8 lanes"));
         let v = |a: &[&mut [f32]; 3]| Vec3x8 { x: load(a[0]), y: load(a[1]), z: load(a[2]) };
         let tmax = tmax.map_or(f32x8::INFINITY, load);
-        return RayPacket::new(v(origin), v(dir), f32x8::ZERO, tmax);
+        return Ray8::new(v(origin), v(dir), f32x8::ZERO, tmax);
     }
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::X); 8];
     for (l, r) in rays.iter_mut().enumerate().take(n) {
@@ -240,5 +240,5 @@ pub(super) fn packet_of(
             tmax: tmax.map_or(f32::INFINITY, |t| t[i]),
         };
     }
-    RayPacket::from_rays(&rays[..n])
+    Ray8::from_rays(&rays[..n])
 }

@@ -20,9 +20,10 @@ use crate::shading::surface8::{SurfacePoints8, surface_points8};
 use crate::shading::texture8::texels8;
 use glam::Vec3;
 use octoray_intersect::accel::Primitives;
-use octoray_intersect::geometry::vec3x8::{lane_mask, lanes_in};
+use octoray_intersect::geometry::vec3x8::lane_mask;
 use octoray_intersect::geometry::{Ray, Vec3x8, offset_ray_origin8};
 use octoray_intersect::simd::f32x8;
+use octoray_intersect::simd::set_lanes;
 
 /// The sink of one shading call: which pixel and which depth the results belong to.
 struct Sink<'e, 'a, 'b> {
@@ -212,7 +213,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let mut slots = [0u32; 8];
         slots[..lanes].copy_from_slice(&queue.slot[start..start + lanes]);
         let hits = &queue.hits[start / 8];
-        let hit = hits.lanes;
+        let hit = hits.lanes();
         for l in 0..lanes {
             let kind = queue.kind[start + l];
             kinds[kind as usize] += 1;
@@ -235,7 +236,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             self.lights8(&s, &c, st);
         }
         if d as u32 + 1 < scene.settings.max_depth {
-            self.secondaries8(&s, &c, hits.prim, st);
+            self.secondaries8(&s, &c, hits.primitive, st);
         }
     }
 
@@ -273,7 +274,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let (mut mirror, mut glossy, mut transmit) = (0u32, 0u32, 0u32);
         let (mut transmission, mut eta) = ([[0.0f32; 8]; 3], [0.0f32; 8]);
         let kr = |l: usize| Vec3::new(c.reflectivity[0][l], c.reflectivity[1][l], c.reflectivity[2][l]);
-        for l in lanes_in(c.secondary & s.hit, 8) {
+        for l in set_lanes(c.secondary & s.hit & 0xff) {
             let m = &scene.materials[s.sp.material[l] as usize];
             if kr(l).max_element() > 0.0 {
                 *if m.gloss.grid_n() == 1 { &mut mirror } else { &mut glossy } |= 1 << l;
@@ -288,7 +289,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
         let seed = scene.settings.seed;
         // Glossy lobes per lane, 8 directions at a time (Sink::reflect).
-        for l in lanes_in(glossy, 8) {
+        for l in set_lanes(glossy & 0xff) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
@@ -335,13 +336,11 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     pub(super) fn add8(&mut self, slots: &[u32; 8], c: Vec3x8, lanes: u32, st: &mut TraceStats) {
         let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
         st.nonfinite_samples += (lanes & !finite).count_ones() as u64;
-        let mut rest = lanes & finite;
+        let rest = lanes & finite;
         // One or two lanes (an escaped ray or two): the scalar conversion, not three 8-lane
         // ones (the threshold is a guess, not measured).
         if rest.count_ones() < 3 {
-            while rest != 0 {
-                let l = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
+            for l in set_lanes(rest) {
                 self.fb[slots[l] as usize].add(c.lane(l));
             }
             return;
@@ -349,9 +348,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         // Non-finite lanes zeroed: to_fixed8 reads every lane.
         let ok = lane_mask(rest);
         let f = [c.x, c.y, c.z].map(|x| to_fixed8(ok.select(x, f32x8::ZERO).as_array()));
-        while rest != 0 {
-            let l = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
+        for l in set_lanes(rest) {
             self.fb[slots[l] as usize].add_fixed([f[0][l], f[1][l], f[2][l]]);
         }
     }
@@ -373,7 +370,7 @@ fn material_colors8(scene: &Scene, sp: &SurfacePoints8, hit: u32) -> Colors8 {
     };
     let textured = sp.textured & hit;
     let texels = if textured != 0 { texels8(scene, &sp.material, &sp.uv, textured) } else { [Vec3::ZERO; 8] };
-    for l in lanes_in(hit, 8) {
+    for l in set_lanes(hit & 0xff) {
         let m = &scene.materials[sp.material[l] as usize];
         let mc = shading_colors_with(m, m.texture.map(|t| (&scene.textures[t as usize], texels[l])));
         for a in 0..3 {

@@ -10,6 +10,7 @@ use crate::shading::direct_lighting8::ShadowRays8;
 use glam::Vec3;
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::geometry::vec3x8::{store_packed, store_packed_u32};
+use octoray_intersect::simd::set_lanes;
 
 impl TileEngine<'_, '_> {
     /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
@@ -54,10 +55,8 @@ impl TileEngine<'_, '_> {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
                 let f = [to_fixed8(c(0)), to_fixed8(c(1)), to_fixed8(c(2))];
-                let mut lit = !occluded & 0xFF;
-                while lit != 0 {
-                    let lane = lit.trailing_zeros() as usize;
-                    lit &= lit - 1;
+                let lit = !occluded & 0xFF;
+                for lane in set_lanes(lit) {
                     let slot = q.slot[start + lane] & !FROM_SECONDARY;
                     self.fb[slot as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
                 }

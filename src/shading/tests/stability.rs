@@ -213,7 +213,7 @@ fn refraction_path<R: Real>(scene: &Scene, ray: Ray<R>, max: usize) -> Vec<(Ray<
     let mut path = Vec::new();
     for _ in 0..max {
         let hit = bvh.intersect(&pr.ray);
-        path.push((pr.ray, hit.map(|h| h.prim)));
+        path.push((pr.ray, hit.map(|h| h.primitive)));
         let Some(hit) = hit else { break };
         let mut rec = Record::<R>::default();
         let mut stats = TraceStats::default();

@@ -136,11 +136,12 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
 #[test]
 fn surface_points_made_8_at_once_are_the_reference_points() {
     use crate::shading::surface::surface_point;
-    use crate::shading::surface8::{Hits8, surface_points8};
+    use crate::shading::surface8::surface_points8;
     use crate::testutil::{SceneRng, random_scene};
     use glam::Vec3;
     use octoray_intersect::accel::PrimitiveSet;
     use octoray_intersect::geometry::Hit;
+    use octoray_intersect::geometry::Hit8;
     use octoray_intersect::geometry::offset_ray_origin8;
     use octoray_intersect::geometry::vec3x8::Vec3x8;
     use octoray_intersect::geometry::{Ray, offset_ray_origin};
@@ -183,12 +184,13 @@ fn surface_points_made_8_at_once_are_the_reference_points() {
                 y: col(&|b| f(&b.0).y),
                 z: col(&|b| f(&b.0).z),
             };
-            let hits = Hits8 {
-                lanes,
+            let hits = Hit8 {
+                mask: octoray_intersect::geometry::vec3x8::lane_mask(lanes),
                 t: col(&|b| b.1.t),
-                prim: std::array::from_fn(|i| batch[i].1.prim),
                 u: col(&|b| b.1.u),
                 v: col(&|b| b.1.v),
+                geometry: [0; 8],
+                primitive: std::array::from_fn(|i| batch[i].1.primitive),
             };
             let sp8 = surface_points8(&scene, &prims, &hits, v3(&|r| r.origin), v3(&|r| r.dir));
             let above8 = offset_ray_origin8(sp8.p, sp8.p_error, sp8.ng);
@@ -198,7 +200,7 @@ fn surface_points_made_8_at_once_are_the_reference_points() {
                 }
                 let sp = surface_point(&scene, &prims, hit, ray);
                 let got = sp8.lane(i);
-                let what = format!("scene {seed}, prim {}, lane {i}: {sp:?} against {got:?}", hit.prim);
+                let what = format!("scene {seed}, prim {}, lane {i}: {sp:?} against {got:?}", hit.primitive);
                 assert_eq!(bits(got.p), bits(sp.p), "{what}");
                 assert_eq!(bits(got.p_error), bits(sp.p_error), "{what}");
                 assert_eq!(bits(got.ng), bits(sp.ng), "{what}");
@@ -207,10 +209,10 @@ fn surface_points_made_8_at_once_are_the_reference_points() {
                 assert_eq!((got.material, got.entering), (sp.material, sp.entering), "{what}");
                 assert_eq!(bits(above8.lane(i)), bits(offset_ray_origin(sp.p, sp.p_error, sp.ng)), "{what}");
                 compared += 1;
-                spheres += ((hit.prim as usize) < prims.spheres.len()) as u32;
+                spheres += ((hit.primitive as usize) < prims.spheres.len()) as u32;
                 inside += !sp.entering as u32;
                 textured += scene.materials[sp.material as usize].texture.is_some() as u32;
-                let tri = (hit.prim as usize).checked_sub(prims.spheres.len());
+                let tri = (hit.primitive as usize).checked_sub(prims.spheres.len());
                 smooth += tri.is_some_and(|t| scene.triangles[t].has_normals()) as u32;
             }
             batch.clear();

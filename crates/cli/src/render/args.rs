@@ -87,6 +87,11 @@ pub struct RenderArgs {
     /// ranges of the AA grid's samples, for frames whose cost is one object) [default: rows].
     #[arg(long, value_enum)]
     pub split: Option<job::SplitArg>,
+    /// How --job --split rows chooses its bands: `balanced` (of about equal cost, from a
+    /// low-resolution preview) or `equal` (of equal height, as a baseline to compare the
+    /// balance against); every job of a frame must use the same [default: balanced].
+    #[arg(long, value_enum)]
+    pub bands: Option<job::BandsArg>,
     /// Render only the AA samples A <= s < B of the aa×aa grid (each weighted 1/aa² as in the
     /// whole render) into a partial file: parts of ranges that together make 0..aa² merge into
     /// the whole render [default: all samples].

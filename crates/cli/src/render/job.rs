@@ -18,6 +18,13 @@ pub(crate) enum SplitArg {
     Samples,
 }
 
+/// `--bands`: how a job's band of rows is chosen.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BandsArg {
+    Balanced,
+    Equal,
+}
+
 impl SplitArg {
     fn split(self) -> Split {
         match self {
@@ -41,6 +48,11 @@ pub(super) fn check_args(a: &RenderArgs, output: &Path) -> Result<(Option<Job>, 
     }
     if a.split.is_some() && job.is_none() {
         return Err(Error::msg("--split needs --job K/N: it says how the frame is split into the N jobs"));
+    }
+    if a.bands.is_some() && (job.is_none() || a.split == Some(SplitArg::Samples)) {
+        return Err(Error::msg(
+            "--bands chooses the bands of --job with --split rows: give it with --job, or leave it out",
+        ));
     }
     if a.split == Some(SplitArg::Samples) && a.samples.is_some() {
         return Err(Error::msg(
@@ -68,8 +80,9 @@ pub(super) fn check_args(a: &RenderArgs, output: &Path) -> Result<(Option<Job>, 
 pub(super) enum Share {
     /// Exactly this region (None: the whole frame) and samples (None: all).
     Fixed(Option<Region>, Option<SampleRange>),
-    /// Job `job`'s band of rows of about equal cost, at these samples.
-    Band(Job, Option<SampleRange>),
+    /// Job `job`'s band of rows of about equal cost (or, with `equal`, of equal height), at
+    /// these samples.
+    Band(Job, Option<SampleRange>, bool),
 }
 
 /// The share `a` asks for, and the job's label for the partial file's header.
@@ -94,7 +107,7 @@ pub(super) fn share(
                 // Checked here too, before the scene is built.
                 jobs::job_band(job, scene.camera.width, &vec![1.0; h as usize])?;
             }
-            Ok((Share::Band(job, samples), label))
+            Ok((Share::Band(job, samples, a.bands == Some(BandsArg::Equal)), label))
         }
     }
 }
@@ -112,8 +125,8 @@ pub(super) fn render_share(
     engine::render_planned(scene, &opts, progress, &|built| {
         let chosen = match share {
             Share::Fixed(region, samples) => RenderOptions { region, samples, ..opts },
-            Share::Band(job, samples) => {
-                let costs = if std::env::var_os("OCTORAY_EQUAL_BANDS").is_some() {
+            Share::Band(job, samples, equal) => {
+                let costs = if equal {
                     vec![1.0; scene.camera.height as usize]
                 } else {
                     jobs::row_costs(built, &RenderOptions { samples, ..opts }, job.n)

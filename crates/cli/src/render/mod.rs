@@ -56,7 +56,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         job::Share::Fixed(Some(r), _) => r.width() as u64 * r.height() as u64,
         job::Share::Fixed(None, _) => w as u64 * h as u64,
         // A band's size is known once its preview has run: the bar shows the frame's rows.
-        job::Share::Band(j, _) => (w as u64 * h as u64).div_ceil(j.n as u64),
+        job::Share::Band(j, ..) => (w as u64 * h as u64).div_ceil(j.n as u64),
     };
     let bar = progress_bar(&a, pixels);
     let progress = |n: u64| {

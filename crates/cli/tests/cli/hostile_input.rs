@@ -1,4 +1,4 @@
-//! Input a hostile user would try: valid but unusual files that used to panic, files that
+//! Input a hostile user would try: valid but unusual files that must not panic, files that
 //! decode to gigabytes, devices and FIFOs named as inputs, sizes at the documented maximum,
 //! absurd thread counts, byte-order marks, bytes that are not UTF-8, a cut pipe. Nothing
 //! panics, hangs or eats the machine's memory: each gets a clear error or just works.

@@ -184,3 +184,29 @@ fn partial_files_are_the_same_bytes_for_any_threads_tile_size_and_engine() {
         }
     }
 }
+
+#[test]
+fn equal_bands_merge_into_the_same_image_and_differ_from_balanced_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sc = scene("glossy_balls.toml");
+    let render = |extra: &[&str]| {
+        let mut args = vec!["render", &sc as &str, "-q", "--width", "64"];
+        args.extend(extra);
+        ok(&args, d);
+    };
+    render(&["-o", "whole.png"]);
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let (equal, balanced) = (format!("equal-{k}.partial"), format!("balanced-{k}.partial"));
+        render(&["--job", &format!("{k}/3"), "--bands", "equal", "-o", &equal]);
+        render(&["--job", &format!("{k}/3"), "--bands", "balanced", "-o", &balanced]);
+        parts.push(equal);
+    }
+    // glossy_balls' cost sits in the middle rows: balanced bands are not equal ones.
+    assert!(bytes(d, "equal-0.partial") != bytes(d, "balanced-0.partial"), "the balanced band is the equal one");
+    let mut args: Vec<&str> = vec!["merge", "-q", "-o", "merged.png"];
+    args.extend(parts.iter().map(String::as_str));
+    ok(&args, d);
+    assert!(bytes(d, "merged.png") == bytes(d, "whole.png"), "equal bands do not make the frame");
+}

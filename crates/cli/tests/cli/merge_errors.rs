@@ -80,6 +80,14 @@ fn render_refuses_bad_jobs_and_sample_ranges() {
             "error: --split needs --job K/N: it says how the frame is split into the N jobs",
         ),
         (
+            "render ss.toml --bands equal -o x.partial",
+            "error: --bands chooses the bands of --job with --split rows: give it with --job, or leave it out",
+        ),
+        (
+            "render ss.toml --job 0/2 --split samples --bands equal -o x.partial",
+            "error: --bands chooses the bands of --job with --split rows: give it with --job, or leave it out",
+        ),
+        (
             "render ss.toml --job 0/2 --split samples --samples 0..1 -o x.partial",
             "error: --samples cannot be combined with --split samples: the job's samples are its share of the grid",
         ),

@@ -18,11 +18,11 @@
 //! lane's slab test enters is never culled. So the traversal visits the same leaves a
 //! frustum-free traversal would reach and the hits are identical.
 
-use crate::geometry::RayPacket;
+use crate::geometry::Ray8;
 use crate::geometry::vec3x8::{lane_max as hmax, lane_min as hmin};
-use crate::kernels::SphereBatch;
-use crate::kernels::TriangleBatch;
+use crate::kernels::Spheres8;
 use crate::kernels::TriangleTest;
+use crate::kernels::Triangles8;
 use crate::simd::f32x8;
 
 /// Relative widening of the bounds (see the module note).
@@ -31,7 +31,7 @@ const WIDEN: f32 = 1.0 / (1 << 20) as f32;
 const TINY: f32 = 1e-30;
 
 #[derive(Clone, Copy)]
-pub(crate) struct PacketFrustum {
+pub(crate) struct Frustum8 {
     /// The origin extreme that minimises (near − o): o_hi for a positive axis, o_lo for a negative one.
     near_org: [f32; 3],
     /// The one that maximises (far − o).
@@ -43,16 +43,16 @@ pub(crate) struct PacketFrustum {
     neg: [bool; 3],
 }
 
-impl PacketFrustum {
+impl Frustum8 {
     /// The frustum of the lanes in `active` (a lane mask), whose directions all have the signs
     /// `neg` and finite reciprocals.
-    pub fn new(rays: &RayPacket, active: f32x8, neg: [bool; 3]) -> Self {
+    pub fn new(rays: &Ray8, active: f32x8, neg: [bool; 3]) -> Self {
         let o = [rays.origin.x, rays.origin.y, rays.origin.z];
         let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
         let (inf, ninf) = (f32x8::INFINITY, f32x8::NEG_INFINITY);
         let lo = |v: f32x8| hmin(active.select(v, inf));
         let hi = |v: f32x8| hmax(active.select(v, ninf));
-        let mut f = PacketFrustum {
+        let mut f = Frustum8 {
             near_org: [0.0; 3],
             far_org: [0.0; 3],
             inv_lo: [0.0; 3],
@@ -74,7 +74,7 @@ impl PacketFrustum {
 
     /// Narrows the upper bound after hits: the largest tmax of the lanes in `active`.
     #[inline]
-    pub fn update_tmax(&mut self, rays: &RayPacket, active: f32x8) {
+    pub fn update_tmax(&mut self, rays: &Ray8, active: f32x8) {
         self.tmax = hmax(active.select(rays.tmax, f32x8::NEG_INFINITY));
     }
 
@@ -98,7 +98,7 @@ impl PacketFrustum {
     /// the corners as stored, v0 + e1 and v0 + e2 rounded for Möller–Trumbore batches), so a
     /// triangle is culled only where a leaf holding it alone would be; unused lanes (NaN) never pass.
     #[inline]
-    pub fn triangles(&self, b: &TriangleBatch) -> u32 {
+    pub fn triangles(&self, b: &Triangles8) -> u32 {
         let (p0, p1, p2) = b.lanes();
         let (c1, c2) = match b.test {
             TriangleTest::Moeller => (p0 + p1, p0 + p2),
@@ -120,7 +120,7 @@ impl PacketFrustum {
     /// The spheres of batch `b` (bit i for lane i) whose box (center ± radius, as the BVH
     /// builder's) some lane may enter: a sphere test costs three divisions and a square root.
     #[inline]
-    pub fn spheres(&self, b: &SphereBatch) -> u32 {
+    pub fn spheres(&self, b: &Spheres8) -> u32 {
         let r = f32x8::from(b.radius);
         let c = b.center.map(f32x8::from);
         self.boxes_entry(c.map(|c| c - r), c.map(|c| c + r)).0 & ((1u32 << b.len) - 1)
@@ -166,14 +166,14 @@ mod tests {
 
     /// The frustum of 8 rays, if they are a packet the coherent traversal takes: one direction
     /// octant and finite reciprocals.
-    fn coherent_frustum(rays: &[Ray]) -> Option<PacketFrustum> {
+    fn coherent_frustum(rays: &[Ray]) -> Option<Frustum8> {
         let sign = |d: Vec3| [d.x < 0.0, d.y < 0.0, d.z < 0.0];
         let neg = sign(rays[0].dir);
         if rays.iter().any(|r| sign(r.dir) != neg || !(Vec3::ONE / r.dir).is_finite()) {
             return None;
         }
-        let packet = RayPacket::from_rays(rays);
-        Some(PacketFrustum::new(&packet, packet.active(), neg))
+        let packet = Ray8::from_rays(rays);
+        Some(Frustum8::new(&packet, packet.active(), neg))
     }
 
     /// A triangle of one of the hard kinds: ordinary, axis-aligned (a flat box), a sliver,
@@ -243,17 +243,17 @@ mod tests {
                                 )
                             })
                             .collect();
-                        TriangleBatch::new(&e)
+                        Triangles8::new(&e)
                     }
-                    TriangleTest::Watertight => TriangleBatch::new_watertight(
+                    TriangleTest::Watertight => Triangles8::new_watertight(
                         &tris.iter().enumerate().map(|(i, &t)| (i as u32, t)).collect::<Vec<_>>(),
                     ),
                 };
                 let kept = frustum.triangles(&batch);
                 for (i, &[a, b, c]) in tris.iter().enumerate() {
                     let hit = rays.iter().any(|r| match test {
-                        TriangleTest::Moeller => intersect_triangle(r, a, b - a, c - a).is_some(),
-                        TriangleTest::Watertight => intersect_triangle_watertight(r, a, b, c).is_some(),
+                        TriangleTest::Moeller => intersect_triangle(r, 0, a, b - a, c - a).is_some(),
+                        TriangleTest::Watertight => intersect_triangle_watertight(r, 0, a, b, c).is_some(),
                     });
                     if hit {
                         assert!(kept & (1 << i) != 0, "{test:?}: triangle {i} culled, hit by {rays:?}: {tris:?}");
@@ -301,9 +301,9 @@ mod tests {
             let Some(frustum) = coherent_frustum(&rays) else {
                 continue;
             };
-            let kept = frustum.spheres(&SphereBatch::new(&spheres));
+            let kept = frustum.spheres(&Spheres8::new(&spheres));
             for (i, &(_, c, r)) in spheres.iter().enumerate() {
-                if rays.iter().any(|ray| intersect_sphere(ray, c, r).is_some()) {
+                if rays.iter().any(|ray| intersect_sphere(ray, 0, c, r).map(|h| h.t).is_some()) {
                     assert!(kept & (1 << i) != 0, "sphere {i} culled, hit by {rays:?}: {spheres:?}");
                     kept_hits += 1;
                 } else if kept & (1 << i) == 0 {

@@ -5,12 +5,12 @@
 //! reaches a leaf, a lane's closest hit has the scalar t, u, v (the primitive may differ only
 //! where two primitives give exactly the same t).
 
-use super::frustum::PacketFrustum;
+use super::frustum::Frustum8;
 use crate::geometry::Hit;
-use crate::geometry::{HitPacket, Ray, RayPacket};
+use crate::geometry::{Hit8, Ray, Ray8};
 use crate::kernels::triangle_packed::unpack;
 use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
-use crate::kernels::{SphereBatch, TriangleBatch, TriangleTest};
+use crate::kernels::{Spheres8, TriangleTest, Triangles8};
 
 /// No batch of that kind.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -34,10 +34,10 @@ pub struct Leaf {
 /// triangle index of a [`Leaf`] is one or the other, and one of the two vectors is empty.
 #[derive(Debug, Clone, Default)]
 pub struct Leaves {
-    pub triangles: Vec<TriangleBatch>,
+    pub triangles: Vec<Triangles8>,
     /// The packed leaves, followed by `triangle_packed::PAD` spare words.
     pub packed: Vec<u32>,
-    pub spheres: Vec<SphereBatch>,
+    pub spheres: Vec<Spheres8>,
     /// The leaves that hold both kinds, which the 8-wide tree names by their index here.
     pub mixed: Vec<Leaf>,
     /// The triangle batches hold corners for the watertight test (which needs each ray's shear;
@@ -52,22 +52,22 @@ impl Leaves {
 
     /// Bytes allocated for the batches, the packed leaves and the mixed-leaf table.
     pub fn memory_bytes(&self) -> usize {
-        self.triangles.capacity() * std::mem::size_of::<TriangleBatch>()
+        self.triangles.capacity() * std::mem::size_of::<Triangles8>()
             + self.packed.capacity() * 4
-            + self.spheres.capacity() * std::mem::size_of::<SphereBatch>()
+            + self.spheres.capacity() * std::mem::size_of::<Spheres8>()
             + self.mixed.capacity() * std::mem::size_of::<Leaf>()
     }
 
     /// Calls `f` with triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked.
     #[inline(always)]
-    pub fn with_triangles<T>(&self, i: u32, f: impl FnOnce(&TriangleBatch) -> T) -> T {
+    pub fn with_triangles<T>(&self, i: u32, f: impl FnOnce(&Triangles8) -> T) -> T {
         let mut slot = None;
         f(self.batch(i, &mut slot))
     }
 
     /// Triangle leaf `i`'s batch: the stored one, or the packed leaf unpacked into `slot`.
     #[inline(always)]
-    fn batch<'a>(&'a self, i: u32, slot: &'a mut Option<TriangleBatch>) -> &'a TriangleBatch {
+    fn batch<'a>(&'a self, i: u32, slot: &'a mut Option<Triangles8>) -> &'a Triangles8 {
         if self.packed.is_empty() {
             &self.triangles[i as usize]
         } else {
@@ -79,7 +79,7 @@ impl Leaves {
     /// The watertight test's per-ray shear of a packet, once per traversal (origins and
     /// directions stay); None for Möller–Trumbore batches.
     #[inline]
-    pub fn sheared8(&self, rays: &RayPacket) -> Option<ShearedRays8> {
+    pub fn sheared8(&self, rays: &Ray8) -> Option<ShearedRays8> {
         self.watertight.then(|| ShearedRays8::new(rays))
     }
 
@@ -90,22 +90,22 @@ impl Leaves {
     }
 
     /// The 8 lanes against a leaf: closest hits shorten the lanes' tmax and go into `hits`;
-    /// with `any_hit`, the lanes that hit anything are set in `hits.hit`. With a frustum, the
+    /// with `any_hit`, the lanes that hit anything are set in `hits.mask`. With a frustum, the
     /// primitives whose boxes it misses are skipped.
     #[inline]
     pub(crate) fn leaf_packet(
         &self,
         leaf: &Leaf,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         sheared: Option<&ShearedRays8>,
         any_hit: bool,
-        frustum: Option<&PacketFrustum>,
+        frustum: Option<&Frustum8>,
     ) {
-        let triangles = |b: &TriangleBatch| frustum.map_or(u32::MAX, |f| f.triangles(b));
-        let spheres = |b: &SphereBatch| frustum.map_or(u32::MAX, |f| f.spheres(b));
+        let triangles = |b: &Triangles8| frustum.map_or(u32::MAX, |f| f.triangles(b));
+        let spheres = |b: &Spheres8| frustum.map_or(u32::MAX, |f| f.spheres(b));
         if any_hit {
-            let mut occ = hits.hit;
+            let mut occ = hits.mask;
             if leaf.triangles != NONE {
                 self.with_triangles(leaf.triangles, |b| b.occluded_packet_with(rays, &mut occ, sheared, triangles(b)));
             }
@@ -113,7 +113,7 @@ impl Leaves {
                 let b = &self.spheres[leaf.spheres as usize];
                 b.occluded_packet_with(rays, &mut occ, spheres(b));
             }
-            hits.hit = occ;
+            hits.mask = occ;
         } else {
             if leaf.triangles != NONE {
                 self.with_triangles(leaf.triangles, |b| b.intersect_packet_with(rays, hits, sheared, triangles(b)));
@@ -129,7 +129,7 @@ impl Leaves {
     /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
     /// closer than `tmax`.
     #[inline(always)]
-    pub fn leaf1(&self, leaf: &Leaf, packet: &RayPacket, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
+    pub fn leaf1(&self, leaf: &Leaf, packet: &Ray8, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
         let mut slot = None;
         if leaf.triangles != NONE

@@ -7,7 +7,7 @@ use super::bvh2::BvhNode;
 use super::config::LeafLayout;
 use super::leaves::{LEAF_INDEX_LIMIT, Leaf, Leaves, NONE};
 use crate::kernels::triangle_packed::{PAD, pack, packed_words};
-use crate::kernels::{SphereBatch, TriangleBatch, TriangleTest};
+use crate::kernels::{Spheres8, TriangleTest, Triangles8};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -79,7 +79,7 @@ pub(super) fn build_leaves<P: Primitives>(
                 .par_iter()
                 .map(|&k| {
                     let (tris, n) = triangles(k);
-                    TriangleBatch::collect(test, tris[..n].iter().map(|t| (t.0, t.2)))
+                    Triangles8::collect(test, tris[..n].iter().map(|t| (t.0, t.2)))
                 })
                 .collect();
         }
@@ -99,7 +99,7 @@ pub(super) fn build_leaves<P: Primitives>(
         .par_iter()
         .map(|&k| {
             let ids = range(&nodes_ro[k as usize]).iter().filter(|&&p| p < n_spheres);
-            SphereBatch::collect(ids.map(|&p| {
+            Spheres8::collect(ids.map(|&p| {
                 let (c, r) = prims.sphere(p as usize);
                 (p, c, r)
             }))

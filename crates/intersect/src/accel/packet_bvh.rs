@@ -1,6 +1,6 @@
 //! The packet engine's acceleration structure: the binned-SAH tree built with leaves of at most
-//! 8 primitives (one SoA [`TriangleBatch`](crate::kernels::TriangleBatch) and/or one
-//! [`SphereBatch`](crate::kernels::SphereBatch) each), its 8-wide
+//! 8 primitives (one SoA [`Triangles8`](crate::kernels::Triangles8) and/or one
+//! [`Spheres8`](crate::kernels::Spheres8) each), its 8-wide
 //! collapse, and the one entry point that picks a traversal for a query from its
 //! [`Coherence`].
 //!
@@ -25,9 +25,9 @@ use super::config::{
 use super::leaves::Leaves;
 use super::packet_build::build_leaves;
 use super::{Hit, Primitives};
-use crate::geometry::ray8::set_lanes;
-use crate::geometry::{HitPacket, Ray, RayPacket, Vec3x8};
+use crate::geometry::{Hit8, Ray, Ray8, Vec3x8};
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 
 pub struct PacketBvh {
     /// Topology and boxes of the binary tree, whose leaves encode their batches (see
@@ -117,7 +117,7 @@ impl PacketBvh {
 
     /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance.
     #[inline(always)]
-    pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket, coherence: Coherence) {
+    pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence) {
         if self.leaves.is_empty() || self.bvh8.root_leaf_packet(&self.leaves, rays, hits, false) {
             return;
         }
@@ -128,19 +128,19 @@ impl PacketBvh {
     /// traversal shortens the lanes' tmax as it goes (no copy of the packet: pass a copy if the
     /// rays are needed afterwards).
     #[inline(always)]
-    pub fn occluded8(&self, rays: &mut RayPacket, coherence: Coherence) -> u32 {
+    pub fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
         if self.leaves.is_empty() {
             return 0;
         }
-        let mut hits = HitPacket::default();
+        let mut hits = Hit8::default();
         if !self.bvh8.root_leaf_packet(&self.leaves, rays, &mut hits, true) {
             self.trace8(rays, &mut hits, true, coherence);
         }
-        hits.hit.to_bitmask()
+        hits.mask.to_bitmask()
     }
 
     #[inline(always)]
-    fn trace8(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool, coherence: Coherence) {
+    fn trace8(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherence: Coherence) {
         match coherence {
             Coherence::Auto => match Self::bundle(rays) {
                 Some(coherent) => self.traverse_packet(rays, hits, any_hit, coherent),
@@ -161,7 +161,7 @@ impl PacketBvh {
     /// single node, whose few leaves every lane meets anyway; lane by lane otherwise. (Out of
     /// line: the common path stays as it was.)
     #[inline(never)]
-    fn trace8_scattered(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    fn trace8_scattered(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
         if self.bvh8.node_count() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
             self.trace8(rays, hits, any_hit, Coherence::Auto);
         } else {
@@ -169,7 +169,7 @@ impl PacketBvh {
         }
     }
 
-    fn traverse_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool, coherent: bool) {
+    fn traverse_packet(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherent: bool) {
         match self.config.packet_tree {
             PacketTree::Binary => traverse_packet8(&self.nodes, &self.leaves, &self.config, rays, hits, any_hit),
             PacketTree::Wide => self.bvh8.traverse_packet(&self.leaves, &self.config, rays, hits, any_hit, coherent),
@@ -181,7 +181,7 @@ impl PacketBvh {
     /// cone of [`BUNDLE_COS`] around the first active lane (the order-free box test: a light's
     /// shadow rays, a glossy lobe); None lane by lane, scattered rays.
     #[inline]
-    pub fn bundle(rays: &RayPacket) -> Option<bool> {
+    pub fn bundle(rays: &Ray8) -> Option<bool> {
         if Self::coherent(rays) {
             return Some(true);
         }
@@ -191,7 +191,7 @@ impl PacketBvh {
     /// True when every active lane's direction lies within angle acos(`cos`) of the first
     /// active lane's.
     #[inline]
-    fn within_cone(rays: &RayPacket, cos: f32) -> bool {
+    fn within_cone(rays: &Ray8, cos: f32) -> bool {
         let active = rays.active();
         let d = rays.dir;
         let d0 = Vec3x8::splat(d.lane(active.to_bitmask().trailing_zeros() as usize));
@@ -204,7 +204,7 @@ impl PacketBvh {
 
     /// True when the active lanes' directions all lie in one octant.
     #[inline]
-    pub fn coherent(rays: &RayPacket) -> bool {
+    pub fn coherent(rays: &Ray8) -> bool {
         let active = rays.active().to_bitmask();
         let same = |c: f32x8| {
             let neg = c.to_bitmask() & active; // sign bits
@@ -215,7 +215,7 @@ impl PacketBvh {
 
     /// Every active lane through the 8-wide tree alone, from its root.
     #[inline]
-    fn each_lane_alone(&self, rays: &mut RayPacket, hits: &mut HitPacket, any_hit: bool) {
+    fn each_lane_alone(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
         let active = rays.active().to_bitmask();
         for lane in set_lanes(active) {
             self.bvh8.single_lane(&self.leaves, self.bvh8.root, rays, hits, lane, any_hit);

@@ -4,7 +4,7 @@
 use crate::geometry::{Aabb, Hit, Ray, Real, RealVec3};
 use crate::kernels::TriangleTest;
 use crate::kernels::sphere::intersect_sphere;
-use crate::kernels::triangle_moeller::{TriangleEdges, TriangleHit, intersect_triangle};
+use crate::kernels::triangle_moeller::{TriangleEdges, intersect_triangle};
 use crate::kernels::triangle_watertight::{ShearedRay, intersect_sheared};
 use glam::Vec3;
 
@@ -141,26 +141,22 @@ pub trait Primitives<R: Real = f32>: Sync {
         let i = prim as usize;
         if i < self.sphere_count() {
             let (c, r) = self.sphere(i);
-            intersect_sphere(ray, c, r).map(|t| Hit { t, prim, u: R::ZERO, v: R::ZERO })
+            intersect_sphere(ray, prim, c, r)
         } else {
             let j = i - self.sphere_count();
-            let h = match self.triangle_test() {
+            match self.triangle_test() {
                 TriangleTest::Moeller => {
                     let tri = self.triangle(j);
-                    intersect_triangle(ray, tri.v0, tri.e1, tri.e2)
+                    intersect_triangle(ray, prim, tri.v0, tri.e1, tri.e2)
                 }
                 TriangleTest::Watertight => {
-                    // f32 only (from_scene_in): the conversions are the identity.
+                    // f32 only (from_parts): the conversions are the identity.
                     let [a, b, c] = self.corners(j).map(|p| p.to_vec3());
                     let r = ShearedRay { tmin: ray.tmin.to_f32(), tmax: ray.tmax.to_f32(), ..*sheared };
-                    intersect_sheared(&r, a, b, c).map(|h| TriangleHit {
-                        t: R::from_f32(h.t),
-                        u: R::from_f32(h.u),
-                        v: R::from_f32(h.v),
-                    })
+                    intersect_sheared(&r, prim, a, b, c)
+                        .map(|h| Hit::new(R::from_f32(h.t), R::from_f32(h.u), R::from_f32(h.v), prim))
                 }
-            };
-            h.map(|h| Hit { t: h.t, prim, u: h.u, v: h.v })
+            }
         }
     }
 }

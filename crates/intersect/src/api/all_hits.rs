@@ -35,7 +35,7 @@ impl Accel {
         self.bvh.bvh8().all_hits(self.bvh.leaves(), ray, stack, raw);
         named.clear();
         named.extend(raw.iter().map(|h| {
-            let (geometry, primitive) = self.name(h.prim);
+            let (geometry, primitive) = self.name(h.primitive);
             (Hit { t: h.t, u: h.u, v: h.v, geometry, primitive }, h.feature)
         }));
         merge_crossings(named, hits);

@@ -3,40 +3,25 @@
 //! Embree's `rtcIntersect1`/`rtcIntersect8`/`rtcOccluded8`.
 //!
 //! Geometries are added in order and numbered from 0; a [`Hit`] names its geometry and the
-//! primitive's index in that geometry's buffers. The 8-wide types are plain arrays (SoA, as
-//! `RTCRay8`), so callers need neither `wide` nor any SIMD type.
+//! primitive's index in that geometry's buffers. The 8-wide types are the kernels' own
+//! ([`Ray8`], [`Hit8`]: structure of arrays, as `RTCRay8`), built from and read as plain
+//! arrays and [`Ray`]s.
 
 mod all_hits;
 mod builder;
-mod packet;
 
 pub use all_hits::AllHitsScratch;
 pub use builder::AccelBuilder;
-pub use packet::{Hit8, Ray8};
 
 use crate::accel::{Coherence, PacketBvh};
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Hit, Hit8, Ray, Ray8};
+use crate::simd::set_lanes;
 
 /// Which kind of primitive a geometry holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GeometryKind {
     Triangles,
     Spheres,
-}
-
-/// The closest hit of one ray: distance, the geometry and the primitive in it, and the
-/// barycentrics (u, v) of a triangle's second and third vertex (0 for spheres), so the hit
-/// point is v0 + u·(v1 − v0) + v·(v2 − v0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hit {
-    pub t: f32,
-    pub u: f32,
-    pub v: f32,
-    /// The geometry's number, in the order geometries were added (from 0).
-    pub geometry: u32,
-    /// The primitive's index in its geometry: the triangle's index in the index buffer, or
-    /// the sphere's in the centre and radius buffers.
-    pub primitive: u32,
 }
 
 /// One geometry's range of the structure's primitive numbering (spheres first, then
@@ -100,9 +85,10 @@ impl Accel {
         self.geometries.get(geometry as usize).map(|g| g.kind)
     }
 
-    fn hit(&self, h: crate::geometry::Hit) -> Hit {
-        let (geometry, primitive) = self.name(h.prim);
-        Hit { t: h.t, u: h.u, v: h.v, geometry, primitive }
+    /// `h` (a hit of the tree's one primitive numbering) named by geometry and primitive.
+    fn hit(&self, h: Hit) -> Hit {
+        let (geometry, primitive) = self.name(h.primitive);
+        Hit { geometry, primitive, ..h }
     }
 
     /// The closest hit of `ray` within (tmin, tmax).
@@ -118,16 +104,16 @@ impl Accel {
     /// The closest hits of the lanes of `rays` whose bit is set in `valid` (bit i: lane i);
     /// `coherence` says how the rays relate ([`Coherence::Auto`] decides from the rays).
     pub fn intersect8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> Hit8 {
-        let mut packet = rays.packet(valid);
-        let mut hits = crate::geometry::HitPacket::default();
+        let mut packet = rays.with_valid(valid);
+        let mut hits = Hit8::NONE;
         self.bvh.intersect8(&mut packet, &mut hits, coherence);
-        self.hit8(&packet, &hits)
+        self.hit8(hits)
     }
 
     /// The lanes of `rays` (of those set in `valid`) that hit anything within (tmin, tmax),
     /// as a bit mask.
     pub fn occluded8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> u8 {
-        let mut packet = rays.packet(valid);
+        let mut packet = rays.with_valid(valid);
         (self.bvh.occluded8(&mut packet, coherence) as u8) & valid
     }
 
@@ -142,10 +128,10 @@ impl Accel {
             return;
         }
         for (rays, hits) in rays.chunks(8).zip(hits.chunks_mut(8)) {
-            let mut packet = RayPacket::from_rays(rays);
-            let mut h = crate::geometry::HitPacket::default();
+            let mut packet = Ray8::from_rays(rays);
+            let mut h = Hit8::NONE;
             self.bvh.intersect8(&mut packet, &mut h, coherence);
-            let h8 = self.hit8(&packet, &h);
+            let h8 = self.hit8(h);
             for (lane, slot) in hits.iter_mut().enumerate() {
                 *slot = h8.lane(lane);
             }
@@ -163,24 +149,19 @@ impl Accel {
             return;
         }
         for (rays, out) in rays.chunks(8).zip(occluded.chunks_mut(8)) {
-            let bits = self.bvh.occluded8(&mut RayPacket::from_rays(rays), coherence);
+            let bits = self.bvh.occluded8(&mut Ray8::from_rays(rays), coherence);
             for (lane, o) in out.iter_mut().enumerate() {
                 *o = bits & (1 << lane) != 0;
             }
         }
     }
 
-    fn hit8(&self, packet: &RayPacket, hits: &crate::geometry::HitPacket) -> Hit8 {
-        let mut out = Hit8 { valid: hits.hit.to_bitmask() as u8, ..Hit8::default() };
-        let (t, u, v) = (packet.tmax.to_array(), hits.u.to_array(), hits.v.to_array());
-        for lane in 0..8 {
-            if out.valid & (1 << lane) != 0 {
-                let (g, p) = self.name(hits.prim[lane]);
-                (out.t[lane], out.u[lane], out.v[lane]) = (t[lane], u[lane], v[lane]);
-                (out.geometry[lane], out.primitive[lane]) = (g, p);
-            }
+    /// `hits` with every hit lane named by geometry and primitive.
+    fn hit8(&self, mut hits: Hit8) -> Hit8 {
+        for lane in set_lanes(hits.lanes()) {
+            (hits.geometry[lane], hits.primitive[lane]) = self.name(hits.primitive[lane]);
         }
-        out
+        hits
     }
 }
 

@@ -1,5 +1,5 @@
 //! Rays, boxes, vectors of 8 lanes and where secondary rays start: the geometry every engine
-//! shares, each scalar type beside its 8-wide twin ([`Ray`] and [`RayPacket`], `offset`'s
+//! shares, each scalar type beside its 8-wide twin ([`Ray`] and [`Ray8`], [`Hit`] and [`Hit8`], `offset`'s
 //! one-point and 8-point forms).
 
 pub mod aabb;
@@ -11,9 +11,9 @@ pub mod real;
 pub mod vec3x8;
 
 pub use aabb::Aabb;
-pub use hit::Hit;
+pub use hit::{Hit, Hit8};
 pub use offset::{offset_ray_origin, offset_ray_origin8};
 pub use ray::Ray;
-pub use ray8::{HitPacket, RayPacket};
+pub use ray8::Ray8;
 pub use real::{Real, RealVec3};
 pub use vec3x8::Vec3x8;

@@ -83,20 +83,6 @@ pub fn select3(m: f32x8, a: Vec3x8, b: Vec3x8) -> Vec3x8 {
     Vec3x8 { x: m.select(a.x, b.x), y: m.select(a.y, b.y), z: m.select(a.z, b.z) }
 }
 
-/// The lanes set in `bits` below `len`, in order: the primitives of a batch of `len` that a
-/// cull kept.
-#[inline]
-pub fn lanes_in(bits: u32, len: u32) -> impl Iterator<Item = usize> {
-    let mut bits = bits & ((1u32 << len) - 1);
-    std::iter::from_fn(move || {
-        (bits != 0).then(|| {
-            let i = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            i
-        })
-    })
-}
-
 /// A vector mask of the lanes set in `bits` (bits 0–7): all ones there, zero elsewhere.
 #[inline]
 pub fn lane_mask(bits: u32) -> f32x8 {

@@ -1,12 +1,12 @@
 //! The ray–primitive tests: each primitive's one-ray form beside its 8-ray form, in one file
 //! per test, and the SoA batches of 8 primitives that the packet BVH's leaves hold.
 //!
-//! * `sphere`: spheres (Ray Tracing Gems ch. 7), and [`SphereBatch`];
+//! * `sphere`: spheres (Ray Tracing Gems ch. 7), and [`Spheres8`];
 //! * `triangle_moeller`: Möller–Trumbore;
 //! * `triangle_watertight`: Woop, Benthin and Wald's watertight test;
-//! * `triangle_batch`: [`TriangleBatch`], 8 triangles in the form either test needs;
+//! * `triangle_batch`: [`Triangles8`], 8 triangles in the form either test needs;
 //! * `triangle_packed`: up to 8 triangles with their shared corners stored once, unpacked
-//!   into a [`TriangleBatch`].
+//!   into a [`Triangles8`].
 //!
 //! Every 8-wide form performs the same IEEE operations in the same order as its scalar twin,
 //! lane by lane, so packet results equal scalar results bit for bit (the kernel tests check it).
@@ -17,8 +17,8 @@ pub mod triangle_moeller;
 pub mod triangle_packed;
 pub mod triangle_watertight;
 
-pub use sphere::SphereBatch;
-pub use triangle_batch::TriangleBatch;
+pub use sphere::Spheres8;
+pub use triangle_batch::Triangles8;
 
 use crate::geometry::vec3x8::lane_min;
 use crate::simd::f32x8;

@@ -5,10 +5,11 @@
 use super::triangle_watertight::{self, ShearedRays8};
 use super::{LANES_BELOW, TriangleTest, closest_lane, triangle_moeller::intersect8_normal};
 use crate::geometry::Hit;
-use crate::geometry::vec3x8::{Vec3x8, lanes_in};
-use crate::geometry::{HitPacket, RayPacket};
+use crate::geometry::vec3x8::Vec3x8;
+use crate::geometry::{Hit8, Ray8};
 use crate::kernels::triangle_moeller::TriangleEdges;
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 use glam::Vec3;
 
 /// Up to 8 triangles in SoA form with their primitive ids, in the form their test needs:
@@ -18,16 +19,16 @@ use glam::Vec3;
 /// functions exactly 0, which sends the lane to the f64 fallback on every single-ray test of a
 /// part-filled batch, which is slow.)
 #[derive(Debug, Clone, Copy)]
-pub struct TriangleBatch {
+pub struct Triangles8 {
     pub p0: [[f32; 8]; 3],
     pub p1: [[f32; 8]; 3],
     pub p2: [[f32; 8]; 3],
-    pub prim: [u32; 8],
+    pub primitive: [u32; 8],
     pub len: u32,
     pub test: TriangleTest,
 }
 
-impl TriangleBatch {
+impl Triangles8 {
     /// A Möller–Trumbore batch.
     pub fn new(tris: &[(u32, TriangleEdges)]) -> Self {
         Self::collect(TriangleTest::Moeller, tris.iter().map(|(id, t)| (*id, [t.v0, t.e1, t.e2])))
@@ -41,11 +42,11 @@ impl TriangleBatch {
     /// The batch of at most 8 (asserted) triangles (id, vectors), the vectors in the form
     /// `test` needs: (v0, e1, e2) for Möller–Trumbore, the corners for the watertight test.
     pub fn collect(test: TriangleTest, tris: impl IntoIterator<Item = (u32, [Vec3; 3])>) -> Self {
-        let mut b = TriangleBatch {
+        let mut b = Triangles8 {
             p0: [[f32::NAN; 8]; 3],
             p1: [[f32::NAN; 8]; 3],
             p2: [[f32::NAN; 8]; 3],
-            prim: [u32::MAX; 8],
+            primitive: [u32::MAX; 8],
             len: 0,
             test,
         };
@@ -56,7 +57,7 @@ impl TriangleBatch {
                 b.p1[c][i] = p1[c];
                 b.p2[c][i] = p2[c];
             }
-            b.prim[i] = id;
+            b.primitive[i] = id;
             b.len = i as u32 + 1;
         }
         b
@@ -75,17 +76,17 @@ impl TriangleBatch {
     }
 
     /// Runs the test of every triangle in `triangles` (bit i: lane i) against the 8 rays, in
-    /// lane order, and hands each result (hit mask, t, u, v) to `f` with the rays, which `f`
+    /// lane order, and hands each result to `f` with the rays, which `f`
     /// may shorten before the next test. A batch with no triangle left computes nothing.
     #[inline(always)]
     fn each_test(
         &self,
         triangles: u32,
-        rays: &mut RayPacket,
+        rays: &mut Ray8,
         sheared: Option<&ShearedRays8>,
-        mut f: impl FnMut(&mut RayPacket, usize, (f32x8, f32x8, f32x8, f32x8)),
+        mut f: impl FnMut(&mut Ray8, usize, Hit8),
     ) {
-        let mut lanes = lanes_in(triangles, self.len).peekable();
+        let mut lanes = set_lanes(triangles & ((1 << self.len) - 1)).peekable();
         if lanes.peek().is_none() {
             // Every triangle culled: no normals needed.
             return;
@@ -95,10 +96,12 @@ impl TriangleBatch {
             let (p0, p1, p2) = (Self::splat(&self.p0, i), Self::splat(&self.p1, i), Self::splat(&self.p2, i));
             let result = match (self.test, sheared) {
                 (TriangleTest::Watertight, Some(s)) => {
-                    triangle_watertight::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2)
+                    triangle_watertight::intersect8(s, rays.tmin, rays.tmax, p0, p1, p2, [self.primitive[i]; 8])
                 }
                 (TriangleTest::Watertight, None) => panic!("a watertight batch needs the packet's shear"),
-                (TriangleTest::Moeller, _) => intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i)),
+                (TriangleTest::Moeller, _) => {
+                    intersect8_normal(rays, p0, p1, p2, Self::splat(&normals, i), [self.primitive[i]; 8])
+                }
             };
             f(rays, i, result);
         }
@@ -118,7 +121,7 @@ impl TriangleBatch {
 
     /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
     #[inline]
-    pub fn intersect_packet(&self, rays: &mut RayPacket, hits: &mut HitPacket) {
+    pub fn intersect_packet(&self, rays: &mut Ray8, hits: &mut Hit8) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
         self.intersect_packet_with(rays, hits, sheared.as_ref(), u32::MAX);
     }
@@ -129,20 +132,20 @@ impl TriangleBatch {
     #[inline]
     pub fn intersect_packet_with(
         &self,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
-        self.each_test(triangles, rays, sheared, |rays, i, (mask, t, u, v)| {
-            rays.tmax = mask.select(t, rays.tmax);
-            hits.record(mask, self.prim[i], u, v);
+        self.each_test(triangles, rays, sheared, |rays, i, h| {
+            rays.tmax = h.mask.select(h.t, rays.tmax);
+            hits.record(h.mask, self.primitive[i], h.t, h.u, h.v);
         });
     }
 
     /// Shadow rays: lanes of `occluded` become set when any triangle lies within (tmin, tmax).
     #[inline]
-    pub fn occluded_packet(&self, rays: &RayPacket, occluded: &mut f32x8) {
+    pub fn occluded_packet(&self, rays: &Ray8, occluded: &mut f32x8) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
         self.occluded_packet_with(rays, occluded, sheared.as_ref(), u32::MAX);
     }
@@ -152,39 +155,33 @@ impl TriangleBatch {
     #[inline]
     pub fn occluded_packet_with(
         &self,
-        rays: &RayPacket,
+        rays: &Ray8,
         occluded: &mut f32x8,
         sheared: Option<&ShearedRays8>,
         triangles: u32,
     ) {
         // A copy the tests only read (inlined, it stays in registers).
         let mut rays = *rays;
-        self.each_test(triangles, &mut rays, sheared, |_, _, (mask, ..)| *occluded |= mask);
+        self.each_test(triangles, &mut rays, sheared, |_, _, h| *occluded |= h.mask);
     }
 }
 
-impl TriangleBatch {
+impl Triangles8 {
     /// One ray (broadcast in `packet`, with its watertight shear `sheared` for a watertight
     /// batch, see [`ShearedRays8::splat`]) against the 8 triangles at once: the closest hit
     /// below `tmax`.
     #[inline(always)]
-    pub fn intersect1(&self, packet: &RayPacket, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
+    pub fn intersect1(&self, packet: &Ray8, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
         let b = self;
-        let r = RayPacket { tmax: f32x8::splat(tmax), ..*packet };
+        let r = Ray8 { tmax: f32x8::splat(tmax), ..*packet };
         let (p0, p1, p2) = b.lanes();
-        let (mut mask, t, u, vv) = match b.test {
-            TriangleTest::Moeller => super::triangle_moeller::intersect8(&r, p0, p1, p2),
+        let h = match b.test {
+            TriangleTest::Moeller => super::triangle_moeller::intersect8(&r, p0, p1, p2, b.primitive),
             TriangleTest::Watertight => {
                 let s = sheared.expect("a watertight batch needs the ray's shear");
-                triangle_watertight::intersect8(s, r.tmin, r.tmax, p0, p1, p2)
+                triangle_watertight::intersect8(s, r.tmin, r.tmax, p0, p1, p2, b.primitive)
             }
         };
-        mask &= LANES_BELOW[b.len as usize];
-        closest_lane(mask, t).map(|i| Hit {
-            t: t.as_array()[i],
-            prim: b.prim[i],
-            u: u.as_array()[i],
-            v: vv.as_array()[i],
-        })
+        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t).map(|i| h.lane(i).expect("a hit lane"))
     }
 }

@@ -14,7 +14,7 @@
 
 use crate::geometry::real::{Real, RealVec3};
 use crate::geometry::vec3x8::Vec3x8;
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Hit, Hit8, Ray, Ray8};
 use crate::simd::f32x8;
 
 /// Möller–Trumbore's precomputed form of one triangle: v0 and the two edges from it.
@@ -25,15 +25,10 @@ pub struct TriangleEdges<R: Real = f32> {
     pub e2: R::V3,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TriangleHit<R: Real = f32> {
-    pub t: R,
-    pub u: R,
-    pub v: R,
-}
-
-#[inline]
-pub fn intersect_triangle<R: Real>(ray: &Ray<R>, v0: R::V3, e1: R::V3, e2: R::V3) -> Option<TriangleHit<R>> {
+/// One ray against triangle `primitive` (v0 and its edges e1, e2): its hit within
+/// (tmin, tmax), if any.
+#[inline(always)]
+pub fn intersect_triangle<R: Real>(ray: &Ray<R>, primitive: u32, v0: R::V3, e1: R::V3, e2: R::V3) -> Option<Hit<R>> {
     // Cramer's rule on o + t·d = v0 + u·e1 + v·e2 in the form Embree uses, whose triple
     // products share two vectors: with n = e1 × e2, c = v0 − o and r = c × d,
     // det = n·d, u = r·e2 / det, v = −(r·e1) / det, t = c·n / det.
@@ -54,19 +49,20 @@ pub fn intersect_triangle<R: Real>(ray: &Ray<R>, v0: R::V3, e1: R::V3, e2: R::V3
         return None;
     }
     let t = c.dot_fused(n) * inv_det;
-    (t > ray.tmin && t < ray.tmax).then_some(TriangleHit { t, u, v })
+    (t > ray.tmin && t < ray.tmax).then_some(Hit::new(t, u, v, primitive))
 }
 
-/// 8 rays against one triangle: (hit mask, t, u, v).
-#[inline]
-pub fn intersect8(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8) -> (f32x8, f32x8, f32x8, f32x8) {
-    intersect8_normal(r, v0, e1, e2, e1.cross_fused(e2))
+/// 8 rays against the triangles (v0, e1, e2) of lanes 0–7 (one triangle broadcast, or 8 for
+/// one ray broadcast), numbered `primitive`.
+#[inline(always)]
+pub fn intersect8(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, primitive: [u32; 8]) -> Hit8 {
+    intersect8_normal(r, v0, e1, e2, e1.cross_fused(e2), primitive)
 }
 
 /// [`intersect8`] with the triangles' normals `n` = e1 × e2 (`cross_fused`) given: a batch
 /// computes its 8 normals once for all its tests.
 #[inline]
-pub fn intersect8_normal(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: Vec3x8) -> (f32x8, f32x8, f32x8, f32x8) {
+pub fn intersect8_normal(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: Vec3x8, primitive: [u32; 8]) -> Hit8 {
     let det = n.dot_fused(r.dir);
     let ok_det = !det.simd_eq(f32x8::ZERO) & det.is_finite();
     let inv_det = f32x8::splat(1.0) / det;
@@ -78,5 +74,5 @@ pub fn intersect8_normal(r: &RayPacket, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: V
     let ok_v = v.simd_ge(f32x8::ZERO) & (u + v).simd_le(f32x8::splat(1.0));
     let t = c.dot_fused(n) * inv_det;
     let ok_t = t.simd_gt(r.tmin) & t.simd_lt(r.tmax);
-    (ok_det & ok_u & ok_v & ok_t, t, u, v)
+    Hit8 { mask: ok_det & ok_u & ok_v & ok_t, t, u, v, geometry: [0; 8], primitive }
 }

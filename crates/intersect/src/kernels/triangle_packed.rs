@@ -1,10 +1,10 @@
 //! Up to 8 triangles packed for memory: a leaf's distinct corners stored once, each triangle
-//! naming its three by a byte, unpacked into a [`TriangleBatch`] when a ray reaches the leaf.
+//! naming its three by a byte, unpacked into a [`Triangles8`] when a ray reaches the leaf.
 //!
 //! Neighbouring triangles of a mesh share corners: a leaf of 8 triangles has 7 to 12 distinct
 //! ones, so it packs in about 24 bytes a triangle against the batch's 41 (the batch stores 3
 //! corners a triangle and its unused lanes). Unpacking copies the corners' floats, so the batch
-//! is bit for bit the one [`TriangleBatch::collect`] makes from the same triangles, and the
+//! is bit for bit the one [`Triangles8::collect`] makes from the same triangles, and the
 //! kernels, which only see batches, give the same hits.
 //!
 //! Layout, in 32-bit words from the leaf's offset:
@@ -25,7 +25,7 @@
 //! The arena that holds the leaves ends with [`PAD`] spare words: unpacking loads the corner
 //! columns 8 floats at a time, past a leaf's last corner.
 
-use super::{LANES_BELOW, TriangleBatch, TriangleTest};
+use super::{LANES_BELOW, TriangleTest, Triangles8};
 use glam::Vec3;
 
 /// Header bit: the corners are each triangle's (v0, e1, e2), copied as they are.
@@ -107,10 +107,10 @@ pub fn pack(tris: &[(u32, [Vec3; 3], [Vec3; 3])], test: TriangleTest, out: &mut 
     }
 }
 
-/// The batch of the leaf packed at `words[off..]`, for `test`: what [`TriangleBatch::collect`]
+/// The batch of the leaf packed at `words[off..]`, for `test`: what [`Triangles8::collect`]
 /// makes of the same triangles, bit for bit.
 #[inline(always)]
-pub fn unpack(words: &[u32], off: usize, test: TriangleTest) -> TriangleBatch {
+pub fn unpack(words: &[u32], off: usize, test: TriangleTest) -> Triangles8 {
     let head = words[off];
     let (n, m) = ((head & 15) as usize, ((head >> 4) & 31) as usize);
     // The ids and the first index words: 8 words, within the leaf (it has at least 11).
@@ -121,7 +121,7 @@ pub fn unpack(words: &[u32], off: usize, test: TriangleTest) -> TriangleBatch {
     let columns = &words[at..at + 2 * m + PAD];
     let moeller = test == TriangleTest::Moeller && head & EDGES == 0;
     let (p0, p1, p2, prim) = unpack_columns(columns, m, idx, ids, n, moeller);
-    TriangleBatch { p0, p1, p2, prim, len: n as u32, test }
+    Triangles8 { p0, p1, p2, primitive: prim, len: n as u32, test }
 }
 
 type Rows = [[f32; 8]; 3];
@@ -221,10 +221,10 @@ unsafe fn unpack_avx2(
 mod tests {
     use super::*;
 
-    fn batch_bits(b: &TriangleBatch) -> Vec<u32> {
+    fn batch_bits(b: &Triangles8) -> Vec<u32> {
         let mut v: Vec<u32> =
             [&b.p0, &b.p1, &b.p2].iter().flat_map(|p| p.iter().flatten().map(|x| x.to_bits())).collect();
-        v.extend(b.prim);
+        v.extend(b.primitive);
         v.push(b.len);
         v
     }
@@ -256,7 +256,7 @@ mod tests {
                         (1000 + i as u32, [a, b, c], vectors)
                     })
                     .collect();
-                let want = TriangleBatch::collect(test, items.iter().map(|t| (t.0, t.2)));
+                let want = Triangles8::collect(test, items.iter().map(|t| (t.0, t.2)));
                 let words = packed_words(&items, test);
                 let mut arena = vec![7u32; 5 + words + PAD];
                 pack(&items, test, &mut arena[5..5 + words]);

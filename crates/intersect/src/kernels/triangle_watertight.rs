@@ -29,9 +29,8 @@
 //! so for one ray broadcast to 8 lanes). Lanes whose f32 edge functions have an exact zero redo
 //! them with the scalar f64 fallback.
 
-use super::triangle_moeller::TriangleHit;
 use crate::geometry::vec3x8::Vec3x8;
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Hit, Hit8, Ray, Ray8};
 use crate::simd::f32x8;
 use glam::Vec3;
 
@@ -103,13 +102,13 @@ pub fn edge_functions_f64(ax: f32, ay: f32, bx: f32, by: f32, cx: f32, cy: f32) 
 
 /// One ray against the triangle (v0, v1, v2).
 #[inline]
-pub fn intersect_triangle_watertight(ray: &Ray, v0: Vec3, v1: Vec3, v2: Vec3) -> Option<TriangleHit> {
-    intersect_sheared(&ShearedRay::new(ray), v0, v1, v2)
+pub fn intersect_triangle_watertight(ray: &Ray, primitive: u32, v0: Vec3, v1: Vec3, v2: Vec3) -> Option<Hit> {
+    intersect_sheared(&ShearedRay::new(ray), primitive, v0, v1, v2)
 }
 
 /// The test for a ray already in the sheared frame (see [`ShearedRay`]).
 #[inline]
-pub fn intersect_sheared(r: &ShearedRay, v0: Vec3, v1: Vec3, v2: Vec3) -> Option<TriangleHit> {
+pub fn intersect_sheared(r: &ShearedRay, primitive: u32, v0: Vec3, v1: Vec3, v2: Vec3) -> Option<Hit> {
     let a = v0 - r.origin;
     let b = v1 - r.origin;
     let c = v2 - r.origin;
@@ -136,7 +135,7 @@ pub fn intersect_sheared(r: &ShearedRay, v0: Vec3, v1: Vec3, v2: Vec3) -> Option
     let t_scaled = u * az + v * bz + w * cz;
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
-    (t > r.tmin && t < r.tmax).then_some(TriangleHit { t, u: v * inv_det, v: w * inv_det })
+    (t > r.tmin && t < r.tmax).then_some(Hit::new(t, v * inv_det, w * inv_det, primitive))
 }
 
 /// Which component of a lane is its x, y and z in the sheared frame.
@@ -170,7 +169,7 @@ fn component(v: &Vec3x8, k: usize) -> f32x8 {
 impl ShearedRays8 {
     /// The shear of each lane of `r`, computed as [`ShearedRay::new`] does.
     #[inline]
-    pub fn new(r: &RayPacket) -> Self {
+    pub fn new(r: &Ray8) -> Self {
         let (ax, ay, az) = (r.dir.x.abs(), r.dir.y.abs(), r.dir.z.abs());
         let x_over_y = ax.simd_gt(ay);
         let z_is_x = x_over_y & ax.simd_gt(az);
@@ -218,7 +217,8 @@ impl ShearedRays8 {
     }
 }
 
-/// 8 rays against one triangle (v0, v1, v2), within (tmin, tmax): (hit mask, t, u, v).
+/// 8 rays against the triangles (v0, v1, v2) of lanes 0–7 (one triangle broadcast, or 8 for
+/// one ray broadcast), numbered `primitive`, within (tmin, tmax).
 #[inline(always)]
 pub fn intersect8(
     r: &ShearedRays8,
@@ -227,16 +227,17 @@ pub fn intersect8(
     v0: Vec3x8,
     v1: Vec3x8,
     v2: Vec3x8,
-) -> (f32x8, f32x8, f32x8, f32x8) {
+    primitive: [u32; 8],
+) -> Hit8 {
     // The permutation chosen once per call, each case a copy of the test with its own
     // (kx, ky, kz): a runtime axis index would cost a match per vertex component. Inlined into
-    // the batch loop: no call passing 9 vertex vectors through memory (docs/perf-log.md,
-    // eighth pass).
+    // the batch loop: no call passing 9 vertex vectors through memory.
+    let v = [v0, v1, v2];
     match r.perm {
-        Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.y, v.z, v.x)),
-        Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.z, v.x, v.y)),
-        Permutation::Uniform(_) => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| (v.x, v.y, v.z)),
-        Permutation::Lanes { .. } => intersect8_in(r, tmin, tmax, [v0, v1, v2], |v| r.permute(v)),
+        Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.y, v.z, v.x)),
+        Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.z, v.x, v.y)),
+        Permutation::Uniform(_) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.x, v.y, v.z)),
+        Permutation::Lanes { .. } => intersect8_in(r, tmin, tmax, v, primitive, |v| r.permute(v)),
     }
 }
 
@@ -247,8 +248,9 @@ fn intersect8_in(
     tmin: f32x8,
     tmax: f32x8,
     [v0, v1, v2]: [Vec3x8; 3],
+    primitive: [u32; 8],
     perm: impl Fn(&Vec3x8) -> (f32x8, f32x8, f32x8),
-) -> (f32x8, f32x8, f32x8, f32x8) {
+) -> Hit8 {
     let (a0, a1, a2) = perm(&(v0 - r.origin));
     let (b0, b1, b2) = perm(&(v1 - r.origin));
     let (c0, c1, c2) = perm(&(v2 - r.origin));
@@ -268,7 +270,7 @@ fn intersect8_in(
     let mixed =
         (u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero)) & (u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero));
     if (!mixed | exact_zero_mask).to_bitmask() == 0 {
-        return (zero, zero, zero, zero);
+        return Hit8 { mask: zero, t: zero, u: zero, v: zero, geometry: [0; 8], primitive };
     }
     let exact_zero = exact_zero_mask.to_bitmask();
     if exact_zero != 0 {
@@ -290,5 +292,5 @@ fn intersect8_in(
     let inv_det = f32x8::splat(1.0) / det;
     let t = t_scaled * inv_det;
     let ok_t = t.simd_gt(tmin) & t.simd_lt(tmax);
-    (ok & ok_t, t, v * inv_det, w * inv_det)
+    Hit8 { mask: ok & ok_t, t, u: v * inv_det, v: w * inv_det, geometry: [0; 8], primitive }
 }

@@ -17,17 +17,17 @@ use crate::accel::leaves::{Leaves, NONE};
 use crate::geometry::Hit;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::ray8::set_lane_hit;
-use crate::geometry::{HitPacket, Ray, RayPacket};
+use crate::geometry::{Hit8, Ray, Ray8};
 use crate::simd::f32x8;
 
-/// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet through the binary
+/// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet through the binary
 /// tree `nodes`, whose leaves encode their batches in `leaves`.
 pub(crate) fn traverse_packet8(
     nodes: &[BvhNode],
     leaves: &Leaves,
     cfg: &TraversalConfig,
-    rays: &mut RayPacket,
-    hits: &mut HitPacket,
+    rays: &mut Ray8,
+    hits: &mut Hit8,
     any_hit: bool,
 ) {
     if leaves.is_empty() {
@@ -99,7 +99,7 @@ pub(crate) fn traverse_packet8(
         }
         if any_hit {
             // Occluded lanes are done: deactivate them.
-            rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+            rays.tmax = hits.mask.select(f32x8::NEG_INFINITY, rays.tmax);
         }
         loop {
             if sp == 0 || !rays.active().any() {
@@ -121,8 +121,8 @@ fn single_lane(
     nodes: &[BvhNode],
     leaves: &Leaves,
     node: usize,
-    rays: &mut RayPacket,
-    hits: &mut HitPacket,
+    rays: &mut Ray8,
+    hits: &mut Hit8,
     lane: usize,
     any_hit: bool,
 ) {
@@ -132,7 +132,7 @@ fn single_lane(
 
 /// One ray through the binary tree from node `root`.
 pub(crate) fn intersect1(nodes: &[BvhNode], leaves: &Leaves, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
-    let packet = RayPacket::splat(ray);
+    let packet = Ray8::splat(ray);
     let sheared = leaves.sheared1(ray);
     traverse_binary(nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
         leaves.leaf1(&n.packet_leaf(), &packet, sheared.as_ref(), r.tmax)
@@ -141,7 +141,7 @@ pub(crate) fn intersect1(nodes: &[BvhNode], leaves: &Leaves, root: usize, ray: &
 
 /// The 8 lanes against one node's box: (lanes inside, their entry distances).
 #[inline]
-pub(crate) fn box8(node: &BvhNode, r: &RayPacket) -> (f32x8, f32x8) {
+pub(crate) fn box8(node: &BvhNode, r: &Ray8) -> (f32x8, f32x8) {
     #[inline]
     fn slab(lo: f32, hi: f32, o: f32x8, inv: f32x8) -> (f32x8, f32x8) {
         let t0 = (f32x8::splat(lo) - o) * inv;

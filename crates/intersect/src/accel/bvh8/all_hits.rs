@@ -13,9 +13,10 @@ use super::node::{EMPTY, LEAF_BIT, leaf_of};
 use super::traversal1::{RaySlabs, slab_test8};
 use crate::accel::leaves::{Leaves, NONE};
 use crate::geometry::aabb::SLAB_FAR_SCALE;
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Ray, Ray8};
 use crate::kernels::triangle_watertight::{self, ShearedRay, ShearedRays8, edge_functions};
-use crate::kernels::{LANES_BELOW, SphereBatch, TriangleBatch, TriangleTest};
+use crate::kernels::{LANES_BELOW, Spheres8, TriangleTest, Triangles8};
+use crate::simd::set_lanes;
 use glam::Vec3;
 
 /// Where on its triangle a hit lies, by the watertight test's edge functions: inside, or
@@ -37,7 +38,7 @@ pub enum Feature {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RawHit {
     pub t: f32,
-    pub prim: u32,
+    pub primitive: u32,
     pub u: f32,
     pub v: f32,
     pub feature: Feature,
@@ -113,7 +114,7 @@ pub fn sphere_roots(ray: &Ray, center: Vec3, radius: f32) -> [Option<f32>; 2] {
 /// One ray's traversal state for [`Bvh8::all_hits`].
 struct AllHitsRay<'a> {
     ray: &'a Ray,
-    packet: RayPacket,
+    packet: Ray8,
     sheared: Option<(ShearedRay, ShearedRays8)>,
 }
 
@@ -126,7 +127,7 @@ impl Bvh8 {
         if self.root == EMPTY || leaves.is_empty() {
             return;
         }
-        let packet = RayPacket::splat(ray);
+        let packet = Ray8::splat(ray);
         let sheared = leaves.watertight.then(|| {
             let s = ShearedRay::new(ray);
             (s, ShearedRays8::splat(&s))
@@ -164,32 +165,27 @@ impl Bvh8 {
             }
             let n = self.node(c);
             let (_, bits) = slab_test8::<GUARD>(&slabs, n.boxes(), r.ray.tmax);
-            let mut bits = bits & n.occupied();
-            while bits != 0 {
-                let i = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
+            let bits = bits & n.occupied();
+            for i in set_lanes(bits) {
                 stack.push(n.children()[i]);
             }
         }
     }
 }
 
-/// Every hit of the ray against a triangle batch, by the kernel `TriangleBatch::intersect1`
+/// Every hit of the ray against a triangle batch, by the kernel `Triangles8::intersect1`
 /// runs.
-fn triangle_hits(b: &TriangleBatch, r: &AllHitsRay, out: &mut Vec<RawHit>) {
+fn triangle_hits(b: &Triangles8, r: &AllHitsRay, out: &mut Vec<RawHit>) {
     let (p0, p1, p2) = b.lanes();
-    let (mask, t, u, v) = match (b.test, &r.sheared) {
+    let h = match (b.test, &r.sheared) {
         (TriangleTest::Watertight, Some((_, s8))) => {
-            triangle_watertight::intersect8(s8, r.packet.tmin, r.packet.tmax, p0, p1, p2)
+            triangle_watertight::intersect8(s8, r.packet.tmin, r.packet.tmax, p0, p1, p2, b.primitive)
         }
         (TriangleTest::Watertight, None) => panic!("a watertight batch needs the ray's shear"),
-        (TriangleTest::Moeller, _) => crate::kernels::triangle_moeller::intersect8(&r.packet, p0, p1, p2),
+        (TriangleTest::Moeller, _) => crate::kernels::triangle_moeller::intersect8(&r.packet, p0, p1, p2, b.primitive),
     };
-    let mut bits = (mask & LANES_BELOW[b.len as usize]).to_bitmask();
-    let (t, u, v) = (t.to_array(), u.to_array(), v.to_array());
-    while bits != 0 {
-        let i = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
+    let (t, u, v) = (h.t.to_array(), h.u.to_array(), h.v.to_array());
+    for i in set_lanes((h.mask & LANES_BELOW[b.len as usize]).to_bitmask()) {
         let feature = match (b.test, &r.sheared) {
             (TriangleTest::Watertight, Some((s, _))) => {
                 let corner = |p: &[[f32; 8]; 3]| Vec3::new(p[0][i], p[1][i], p[2][i]);
@@ -197,16 +193,16 @@ fn triangle_hits(b: &TriangleBatch, r: &AllHitsRay, out: &mut Vec<RawHit>) {
             }
             _ => Feature::Interior,
         };
-        out.push(RawHit { t: t[i], prim: b.prim[i], u: u[i], v: v[i], feature });
+        out.push(RawHit { t: t[i], primitive: b.primitive[i], u: u[i], v: v[i], feature });
     }
 }
 
 /// Both roots in range of the ray against each sphere of a batch.
-fn sphere_hits(b: &SphereBatch, ray: &Ray, out: &mut Vec<RawHit>) {
+fn sphere_hits(b: &Spheres8, ray: &Ray, out: &mut Vec<RawHit>) {
     for i in 0..b.len as usize {
         let c = Vec3::new(b.center[0][i], b.center[1][i], b.center[2][i]);
         for t in sphere_roots(ray, c, b.radius[i]).into_iter().flatten() {
-            out.push(RawHit { t, prim: b.prim[i], u: 0.0, v: 0.0, feature: Feature::Interior });
+            out.push(RawHit { t, primitive: b.primitive[i], u: 0.0, v: 0.0, feature: Feature::Interior });
         }
     }
 }

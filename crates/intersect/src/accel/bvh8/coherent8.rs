@@ -9,7 +9,7 @@
 //! scalar bound per entry, and an entry whose bound lies beyond the largest tmax of the lanes is
 //! skipped. A leaf child that passes gets the lanes' own box test too (a leaf test costs
 //! 8 triangle tests); in a leaf some lane enters, the frustum tests the 8 triangles' (or
-//! spheres') own boxes (one test for all 8, `PacketFrustum::triangles`), and only those that
+//! spheres') own boxes (one test for all 8, `Frustum8::triangles`), and only those that
 //! pass meet the 8 lanes in the packet leaf kernels (most triangles of a visited leaf hit no
 //! lane); after it the frustum's tmax shrinks to the lanes' largest.
 //!
@@ -18,7 +18,7 @@
 //! Once more than `HAND_OVER_AFTER` such leaves outnumber the leaves some lane enters, the
 //! packet hands what is left (the current node's children and the stack) to the per-lane
 //! traversal of `traversal8`. Without that, such a packet visits most of a large mesh and
-//! runs far slower than the per-lane traversal (docs/perf-log.md, 2026-12-16: the hand-over).
+//! runs far slower than the per-lane traversal.
 //!
 //! Guarantees: the frustum's bounds are wider than every lane's own conservative slab test
 //! (see `packet_frustum.rs`), so every leaf a lane's own traversal would test is tested here;
@@ -41,11 +41,12 @@ use super::quantised::Planes;
 use super::traversal1::sort_farthest_first;
 use super::traversal8::{SlabRays8, child_interval8};
 use crate::accel::config::TraversalConfig;
-use crate::accel::frustum::PacketFrustum;
+use crate::accel::frustum::Frustum8;
 use crate::accel::leaves::Leaves;
-use crate::geometry::HitPacket;
-use crate::geometry::RayPacket;
+use crate::geometry::Hit8;
+use crate::geometry::Ray8;
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 use std::mem::MaybeUninit;
 
 /// Stack entries: up to 7 siblings per level; deeper than this, the per-lane traversal
@@ -57,26 +58,26 @@ const HAND_OVER_AFTER: u32 = 8;
 
 /// Whether some lane's own slab test enters child `i`'s box.
 #[inline]
-fn lanes_enter(p: &Planes, i: usize, rays: &RayPacket, neg: [bool; 3]) -> bool {
+fn lanes_enter(p: &Planes, i: usize, rays: &Ray8, neg: [bool; 3]) -> bool {
     let (enter, exit) = child_interval8::<false>(p, i, rays, &SlabRays8::new(rays), neg);
     enter.simd_le(exit).any()
 }
 
 impl Bvh8 {
-    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet whose active
+    /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet whose active
     /// lanes share the direction octant `neg` and have finite reciprocal directions.
     pub(super) fn traverse_coherent(
         &self,
         leaves: &Leaves,
         cfg: &TraversalConfig,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         any_hit: bool,
         neg: [bool; 3],
     ) {
         let sheared = leaves.sheared8(rays);
         let start = rays.active();
-        let mut frustum = PacketFrustum::new(rays, start, neg);
+        let mut frustum = Frustum8::new(rays, start, neg);
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
         let mut sp = 0usize;
         // The nearest child of the last node, visited next without a trip through the stack.
@@ -103,7 +104,7 @@ impl Bvh8 {
                 leaves.leaf_packet(&leaf_of(leaves, r), rays, hits, sheared.as_ref(), any_hit, cull);
                 if any_hit {
                     // Occluded lanes are done.
-                    rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+                    rays.tmax = hits.mask.select(f32x8::NEG_INFINITY, rays.tmax);
                     if !rays.active().any() {
                         return;
                     }
@@ -113,16 +114,14 @@ impl Bvh8 {
             }
             let n = self.node(r);
             let planes = n.planes();
-            let (mut bits, enter) = frustum.children_entry(planes.boxes());
+            let (bits, enter) = frustum.children_entry(planes.boxes());
             if bits == 0 {
                 continue;
             }
             let tn = enter.to_array();
             let mut order = [(0.0f32, 0u32); 8];
             let mut k = 0;
-            while bits != 0 {
-                let i = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
+            for i in set_lanes(bits) {
                 let c = n.children()[i];
                 if c == EMPTY {
                     continue;

@@ -25,7 +25,7 @@ pub use quantised::Bvh8QNode;
 use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
 use crate::geometry::ray8::set_lane_hit;
-use crate::geometry::{HitPacket, RayPacket};
+use crate::geometry::{Hit8, Ray8};
 use node::{EMPTY, LEAF_BIT, leaf_of};
 use quantised::{NodeRef, QUANTISED, quantise};
 use rayon::prelude::*;
@@ -84,13 +84,7 @@ impl Bvh8 {
     /// coherence test, the lane-by-lane traversal or the frustum that would cull some of its
     /// at most 16 (PERF.md section 5). False, nothing done, for any other tree.
     #[inline]
-    pub(crate) fn root_leaf_packet(
-        &self,
-        leaves: &Leaves,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
-        any_hit: bool,
-    ) -> bool {
+    pub(crate) fn root_leaf_packet(&self, leaves: &Leaves, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) -> bool {
         if self.root == EMPTY || self.root & LEAF_BIT == 0 {
             return false;
         }
@@ -108,8 +102,8 @@ impl Bvh8 {
         &self,
         leaves: &Leaves,
         r: u32,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         lane: usize,
         any_hit: bool,
     ) {

@@ -26,9 +26,10 @@ use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
 use crate::geometry::vec3x8::lane_mask;
-use crate::geometry::{Ray, RayPacket, Vec3x8};
+use crate::geometry::{Ray, Ray8, Vec3x8};
 use crate::kernels::triangle_watertight::{ShearedRay, ShearedRays8};
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 use glam::Vec3;
 
 /// Lists of at most this many rays finish their subtree one ray at a time.
@@ -73,9 +74,9 @@ impl StreamRay {
     }
 
     /// The ray broadcast to 8 lanes (the reciprocal made once, in `load`).
-    fn packet(&self) -> RayPacket {
+    fn packet(&self) -> Ray8 {
         let v = |a: [f32; 3]| Vec3x8::splat(Vec3::from_array(a));
-        RayPacket {
+        Ray8 {
             origin: v(self.origin),
             dir: v(self.dir),
             inv_dir: v(self.inv),
@@ -118,7 +119,7 @@ impl StreamScratch {
         for i in 0..n {
             let o = Vec3::new(rays.origin[0][i], rays.origin[1][i], rays.origin[2][i]);
             let d = Vec3::new(rays.dir[0][i], rays.dir[1][i], rays.dir[2][i]);
-            // The reciprocal the single-ray traversal's RayPacket::splat makes: 1/d per lane.
+            // The reciprocal the single-ray traversal's Ray8::splat makes: 1/d per lane.
             let inv = Vec3::ONE / d;
             let (tmin, tmax) = (rays.tmin[i], rays.tmax[i]);
             self.rays.push(StreamRay {
@@ -286,10 +287,8 @@ impl Bvh8 {
         let mut fill = offset.map(|o| end + o as usize);
         for (&(id, bits), enter) in s.live.iter().zip(&s.enter) {
             let enter = enter.as_array();
-            let mut bits = bits;
-            while bits != 0 {
-                let c = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
+
+            for c in set_lanes(bits) {
                 s.lists[fill[c]] = (id, enter[c]);
                 fill[c] += 1;
             }

@@ -7,8 +7,9 @@ use super::node::{EMPTY, INDEX, LEAF_BIT, MIXED, SPHERES_ONLY, leaf_of};
 use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
-use crate::geometry::{Ray, RayPacket, Vec3x8};
+use crate::geometry::{Ray, Ray8, Vec3x8};
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 use glam::Vec3;
 use std::mem::MaybeUninit;
 
@@ -102,9 +103,7 @@ impl Bvh8 {
                     stack[sp].write((n.child[i], tn[i]));
                     sp += 1;
                 }
-                while bits != 0 {
-                    let i = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
+                for i in set_lanes(bits) {
                     stack[sp].write((n.child[i], tn[i]));
                     sp += 1;
                 }
@@ -145,15 +144,13 @@ impl Bvh8 {
         &self,
         leaves: &Leaves,
         n: &Bvh8Node,
-        mut bits: u32,
+        bits: u32,
         ray: &Ray,
         tmax: &mut f32,
         best: &mut Option<Hit>,
         any_hit: bool,
     ) -> bool {
-        while bits != 0 {
-            let i = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
+        for i in set_lanes(bits) {
             if let Some(h) = self.intersect_from(leaves, n.child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) {
                 *tmax = h.t;
                 *best = Some(h);
@@ -239,9 +236,7 @@ impl Bvh8 {
             let mut order = [(0.0f32, 0u32); 8];
             order[0] = (tn[i0], n.children()[i0]);
             let mut k = 1;
-            while bits != 0 {
-                let i = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
+            for i in set_lanes(bits) {
                 order[k] = (tn[i], n.children()[i]);
                 k += 1;
             }
@@ -273,8 +268,8 @@ impl Bvh8 {
 /// `ray` broadcast to 8 lanes with its reciprocal direction `inv` (the packet's own
 /// division's value, made once by the caller).
 #[inline(always)]
-fn splat_with_reciprocal(ray: &Ray, inv: Vec3) -> RayPacket {
-    RayPacket {
+fn splat_with_reciprocal(ray: &Ray, inv: Vec3) -> Ray8 {
+    Ray8 {
         origin: Vec3x8::splat(ray.origin),
         dir: Vec3x8::splat(ray.dir),
         inv_dir: Vec3x8::splat(inv),
@@ -315,7 +310,7 @@ struct OctantSlabs {
 
 impl OctantSlabs {
     #[inline(always)]
-    fn new(packet: &RayPacket, ray: &Ray) -> Self {
+    fn new(packet: &Ray8, ray: &Ray) -> Self {
         let r = RaySlabs::from_packet(packet, ray);
         const LANES: usize = std::mem::size_of::<[f32; 8]>();
         const HI: usize = std::mem::offset_of!(Bvh8Node, hi);
@@ -356,12 +351,12 @@ pub(crate) struct RaySlabs {
 impl RaySlabs {
     #[cfg(test)]
     pub fn new(ray: &Ray) -> Self {
-        Self::from_packet(&RayPacket::splat(ray), ray)
+        Self::from_packet(&Ray8::splat(ray), ray)
     }
 
     /// The slabs of `ray`, broadcast in `packet` (its reciprocal made once).
     #[inline(always)]
-    pub fn from_packet(packet: &RayPacket, ray: &Ray) -> Self {
+    pub fn from_packet(packet: &Ray8, ray: &Ray) -> Self {
         let inv = packet.inv_dir;
         let inv = [inv.x, inv.y, inv.z];
         let far_scale = f32x8::splat(SLAB_FAR_SCALE);
@@ -468,7 +463,7 @@ mod tests {
                 }
             }
             let ray = Ray { origin: Vec3::from(o), dir: Vec3::from(d), tmin: 0.0, tmax };
-            let packet = RayPacket::splat(&ray);
+            let packet = Ray8::splat(&ray);
             let (want_t, want) = slab_test8::<false>(&RaySlabs::from_packet(&packet, &ray), (n.lo.map(f32x8::from), n.hi.map(f32x8::from)), tmax);
             let (got_t, got) = OctantSlabs::new(&packet, &ray).test(&n, tmax);
             prop_assert_eq!(want, got);

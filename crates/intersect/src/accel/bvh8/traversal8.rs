@@ -23,27 +23,27 @@ use super::node::{EMPTY, LEAF_BIT, leaf_of};
 use super::quantised::Planes;
 use super::traversal1::sort_farthest_first;
 use crate::accel::config::{PacketCull, TraversalConfig};
-use crate::accel::frustum::PacketFrustum;
+use crate::accel::frustum::Frustum8;
 use crate::accel::leaves::Leaves;
-use crate::geometry::HitPacket;
-use crate::geometry::RayPacket;
+use crate::geometry::Hit8;
+use crate::geometry::Ray8;
 use crate::geometry::aabb::SLAB_FAR_SCALE;
-use crate::geometry::ray8::set_lanes;
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 use std::mem::MaybeUninit;
 
 /// Stack entries: up to 7 siblings per level; deeper than this, the lanes finish alone.
 const STACK: usize = 256;
 
 impl Bvh8 {
-    /// Closest hits (or, with `any_hit`, occlusion in `hits.hit`) of a packet; `coherent` says
+    /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet; `coherent` says
     /// the caller found its active lanes in one octant (`PacketBvh::coherent`).
     pub fn traverse_packet(
         &self,
         leaves: &Leaves,
         cfg: &TraversalConfig,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         any_hit: bool,
         coherent: bool,
     ) {
@@ -84,8 +84,8 @@ impl Bvh8 {
         leaves: &Leaves,
         cfg: &TraversalConfig,
         root: u32,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
         any_hit: bool,
         neg: [bool; 3],
     ) {
@@ -98,14 +98,13 @@ impl Bvh8 {
         stack[0].write((root, rays.active().select(rays.tmin, f32x8::INFINITY)));
         let mut sp = 1usize;
         // Children are ordered by one lane's entry distance (a horizontal minimum over the
-        // lanes costs more than the better order gains: docs/perf-log.md): the first lane
-        // active at the start.
+        // lanes costs more than the better order gains): the first lane active at the start.
         let start = rays.active();
         let lead = start.to_bitmask().trailing_zeros() as usize;
         // One-octant packets cull each node's children with one frustum test first; made at
         // the first inner node (a packet that meets only a leaf, in a small scene, skips it).
         let cull = !GUARD && cfg.cull == PacketCull::FrustumThenLanes;
-        let mut frustum: Option<PacketFrustum> = None;
+        let mut frustum: Option<Frustum8> = None;
         while sp > 0 {
             sp -= 1;
             // SAFETY: every entry below `sp` was written before `sp` passed it.
@@ -130,14 +129,12 @@ impl Bvh8 {
                 let mut order = [(0.0f32, 0u32, 0usize); 8];
                 let mut entry = [const { MaybeUninit::<f32x8>::uninit() }; 8];
                 let mut k = 0;
-                let mut cand = if cull {
-                    frustum.get_or_insert_with(|| PacketFrustum::new(rays, start, neg)).children(planes.boxes())
+                let cand = if cull {
+                    frustum.get_or_insert_with(|| Frustum8::new(rays, start, neg)).children(planes.boxes())
                 } else {
                     0xff
                 };
-                while cand != 0 {
-                    let i = cand.trailing_zeros() as usize;
-                    cand &= cand - 1;
+                for i in set_lanes(cand) {
                     let child = n.children()[i];
                     if child == EMPTY {
                         break; // Slots are filled from the front.
@@ -174,7 +171,7 @@ impl Bvh8 {
             }
             if any_hit {
                 // Occluded lanes are done: deactivate them.
-                rays.tmax = hits.hit.select(f32x8::NEG_INFINITY, rays.tmax);
+                rays.tmax = hits.mask.select(f32x8::NEG_INFINITY, rays.tmax);
                 if !rays.active().any() {
                     return;
                 }
@@ -198,7 +195,7 @@ pub(super) struct SlabRays8 {
 
 impl SlabRays8 {
     #[inline(always)]
-    pub fn new(rays: &RayPacket) -> Self {
+    pub fn new(rays: &Ray8) -> Self {
         SlabRays8 {
             o: [rays.origin.x, rays.origin.y, rays.origin.z],
             inv: [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z],
@@ -215,7 +212,7 @@ impl SlabRays8 {
 pub(super) fn child_interval8<const GUARD: bool>(
     p: &Planes,
     i: usize,
-    rays: &RayPacket,
+    rays: &Ray8,
     slabs: &SlabRays8,
     neg: [bool; 3],
 ) -> (f32x8, f32x8) {

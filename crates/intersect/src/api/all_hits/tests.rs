@@ -37,7 +37,7 @@ impl Scene {
         let sheared = ShearedRay::new(ray);
         for (i, tri) in self.triangles.iter().enumerate() {
             let corners = tri.map(|k| Vec3::from(self.vertices[k as usize]));
-            if let Some(h) = intersect_sheared(&sheared, corners[0], corners[1], corners[2]) {
+            if let Some(h) = intersect_sheared(&sheared, 0, corners[0], corners[1], corners[2]) {
                 let hit = Hit { t: h.t, u: h.u, v: h.v, geometry: 1, primitive: i as u32 };
                 raw.push((hit, watertight_feature(&sheared, corners)));
             }
