@@ -55,6 +55,11 @@ pub fn try_zeroed_vec<T: bytemuck::Zeroable>(n: usize, what: &str) -> Result<Vec
 
 /// "1.5 GiB", "12.0 MiB", "300 bytes".
 pub fn human_bytes(n: u64) -> String {
+    human_bytes_digits(n, 1)
+}
+
+/// `n` in the unit [`human_bytes`] picks, with `digits` decimals.
+fn human_bytes_digits(n: u64, digits: usize) -> String {
     const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
     if n < 1024 {
         return format!("{n} bytes");
@@ -65,5 +70,19 @@ pub fn human_bytes(n: u64) -> String {
         v /= 1024.0;
         unit += 1;
     }
-    format!("{v:.1} {}", UNITS[unit])
+    format!("{v:.digits$} {}", UNITS[unit])
+}
+
+/// `a` and `b` as [`human_bytes`] writes them, with as many decimals as it takes (up to 3) for
+/// two different sizes to read differently: "1.001 GiB" beside "1.000 GiB", not "1.0 GiB"
+/// twice (sizes closer than that need their bytes beside them).
+pub fn human_bytes_apart(a: u64, b: u64) -> (String, String) {
+    let mut digits = 1;
+    loop {
+        let (x, y) = (human_bytes_digits(a, digits), human_bytes_digits(b, digits));
+        if x != y || a == b || digits == 3 {
+            return (x, y);
+        }
+        digits += 1;
+    }
 }

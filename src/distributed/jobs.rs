@@ -158,13 +158,14 @@ pub fn job_band(job: Job, width: u32, row_cost: &[f64]) -> Result<Region> {
 /// The preview's size for N jobs of a `width`×`height` frame with `samples` samples a pixel:
 /// 8 rows per job and an eighth of the frame's at least (at most all of them), and as many
 /// columns as keep its pixels, at one sample
-/// each, under 1/16 of one job's samples (at least 8 columns, at most the frame's). Every job
-/// renders it, so it must cost little beside the job's share.
+/// each, under 1/16 of one job's samples (at least 8 columns, or the frame's where it has
+/// fewer; at most the frame's). Every job renders it, so it must cost little beside the job's
+/// share.
 pub fn preview_size(width: u32, height: u32, samples: u32, n: u32) -> (u32, u32) {
     let rows = height.min((8 * n).max(height / 8)).max(1);
     let budget = width as u64 * height as u64 * samples as u64 / (16 * n as u64);
-    let cols = (budget / rows as u64).clamp(8, width as u64) as u32;
-    (cols.min(width), rows)
+    let cols = (budget / rows as u64).max(8).min(width as u64) as u32;
+    (cols.max(1), rows)
 }
 
 /// Estimated cost of each row of the frame for N jobs: the rays traced per row of a
@@ -227,5 +228,13 @@ mod tests {
             [(0, 3), (3, 6), (6, 9), (9, 12), (12, 16)]
         );
         assert!(job_samples(Job { k: 0, n: 17 }, 4).is_err());
+    }
+
+    #[test]
+    fn previews_of_narrow_images_fit_the_image() {
+        // Fewer than 8 columns: the preview is as wide as the image.
+        assert_eq!(preview_size(7, 100, 1, 2), (7, 16));
+        assert_eq!(preview_size(1, 2, 1, 2), (1, 2));
+        assert_eq!(preview_size(64, 48, 16, 4), (24, 32));
     }
 }

@@ -8,7 +8,7 @@
 //! in a fixed order (by sample range, then row, then column; integer addition, so any order
 //! gives the same bits), and nothing needs the scene.
 
-use super::partial::{PartHeader, read_header, read_partial};
+use super::partial::{PartHeader, read_header, read_rows};
 use crate::film::{PixelSum, Region, SampleRange};
 use crate::{Error, Result};
 use std::path::PathBuf;
@@ -202,23 +202,29 @@ fn find_gap(covers: &[Cover], target: &Cover) -> Option<Cover> {
     None
 }
 
-/// Merges the parts [`plan`] accepted into the sums of `target`'s region, row-major.
+/// Merges the parts [`plan`] accepted into the sums of `target`'s region, row-major. Its
+/// memory is those sums and one row of a part at a time.
 pub fn add_parts(parts: &mut [Part], target: &PartHeader) -> Result<Vec<PixelSum>> {
     parts.sort_by_key(|p| (p.header.samples.start, p.header.region.y0, p.header.region.x0));
     let t = target.region;
-    let mut out: Vec<PixelSum> = bytemuck::zeroed_vec(t.width() as usize * t.height() as usize);
+    let pixels = t.width() as u64 * t.height() as u64;
+    let what = format!("merging into a {}x{} region", t.width(), t.height());
+    crate::memory::check_available(&what, pixels.saturating_mul(std::mem::size_of::<PixelSum>() as u64))?;
+    let mut out: Vec<PixelSum> = crate::memory::try_zeroed_vec(pixels as usize, &what)?;
     for p in parts.iter() {
-        let (h, sums) = read_partial(&p.path)?;
+        let r = p.header.region;
+        let w = r.width() as usize;
+        let h = read_rows(&p.path, |y, row| {
+            // Rows outside the header `plan` read are not added (the file changed: refused below).
+            if (r.y0..r.y1).contains(&y) && row.len() == w {
+                let start = (y - t.y0) as usize * t.width() as usize + (r.x0 - t.x0) as usize;
+                for (o, s) in out[start..start + w].iter_mut().zip(row) {
+                    o.add_sum(*s);
+                }
+            }
+        })?;
         if h != p.header {
             return Err(Error::file(&p.path, "changed while it was being merged"));
-        }
-        let r = h.region;
-        let w = r.width() as usize;
-        for (row, y) in sums.chunks_exact(w).zip(r.y0..r.y1) {
-            let start = (y - t.y0) as usize * t.width() as usize + (r.x0 - t.x0) as usize;
-            for (o, s) in out[start..start + w].iter_mut().zip(row) {
-                o.add_sum(*s);
-            }
         }
     }
     Ok(out)

@@ -12,8 +12,11 @@
 
 use super::fingerprint::{Fingerprint, InputEntry};
 use crate::film::{PixelSum, Region, SampleRange};
+use crate::formats::input::{FileKind, open_regular_file};
+use crate::memory::human_bytes;
 use crate::scene::Digest;
 use crate::scene::input::Digester;
+use crate::scene::limits::MAX_IMAGE_SIDE;
 use crate::{Error, Result};
 use serde_json::{Value, json};
 use std::io::{Read, Write};
@@ -108,8 +111,23 @@ impl PartHeader {
             job: v["job"].as_str().map(str::to_string),
         };
         let (g, s) = (h.region, h.samples);
-        if !(1..=64).contains(&h.aa) || h.width == 0 || h.height == 0 {
-            return Err(format!("image {}x{} with aa {}: out of range", h.width, h.height, h.aa));
+        let side = 1..=MAX_IMAGE_SIDE;
+        if !(1..=64).contains(&h.aa) || !side.contains(&h.width) || !side.contains(&h.height) {
+            return Err(format!(
+                "image {}x{} with aa {}: out of range (images of 1 to {MAX_IMAGE_SIDE} pixels a side, aa 1 to 64)",
+                h.width, h.height, h.aa
+            ));
+        }
+        // The size and grid the fingerprint was made of (its digest covers the settings, not
+        // `image` or `aa`): a header relabelled to another size is not that render's part.
+        for (key, value) in [("width", h.width), ("height", h.height), ("aa", h.aa)] {
+            let setting = h.fingerprint.settings.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str());
+            if setting != Some(value.to_string().as_str()) {
+                return Err(format!(
+                    "its {key} is {value}, but its fingerprinted settings say {}",
+                    setting.map_or_else(|| format!("no {key}"), |v| format!("{key} {v}"))
+                ));
+            }
         }
         if g.x0 >= g.x1 || g.y0 >= g.y1 || g.x1 > h.width || g.y1 > h.height {
             return Err(format!(
@@ -128,9 +146,9 @@ impl PartHeader {
         self.region.width() as u64 * self.region.height() as u64
     }
 
-    /// The file's size in bytes once the header is `header_len` bytes.
-    fn file_len(&self, header_len: u64) -> u64 {
-        PREFIX + header_len + self.pixels() * PIXEL_BYTES + CHECKSUM
+    /// The file's size in bytes once the header is `header_len` bytes (None on overflow).
+    fn file_len(&self, header_len: u64) -> Option<u64> {
+        self.pixels().checked_mul(PIXEL_BYTES)?.checked_add(PREFIX + header_len + CHECKSUM)
     }
 }
 
@@ -177,12 +195,17 @@ pub fn write_partial(path: &Path, header: &PartHeader, sums: &[PixelSum]) -> Res
 }
 
 /// Reads a partial file's header, checking its magic, version and size (not its checksum:
-/// the body's reader does, reading every byte).
+/// the body's reader does, reading every byte). Only a regular file is read (a FIFO or a
+/// folder is refused before a byte is read).
 pub fn read_header(path: &Path) -> Result<PartHeader> {
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
-    let len = f.metadata().map_err(|e| Error::io(path, &e))?.len();
+    let (mut f, len) = open_regular_file(path, FileKind::Partial)?;
+    read_header_from(&mut f, len, path).map(|(h, _)| h)
+}
+
+/// [`read_header`] from `f` (at its start, `len` bytes in all): the header and its length.
+fn read_header_from(f: &mut impl Read, len: u64, path: &Path) -> Result<(PartHeader, u32)> {
     let mut prefix = [0u8; PREFIX as usize];
-    let got = read_up_to(&mut f, &mut prefix).map_err(|e| Error::io(path, &e))?;
+    let got = read_up_to(f, &mut prefix).map_err(|e| Error::io(path, &e))?;
     if got < MAGIC.len() || &prefix[..8] != MAGIC {
         return Err(Error::file(
             path,
@@ -200,7 +223,16 @@ pub fn read_header(path: &Path) -> Result<PartHeader> {
         ));
     }
     let header_len = u32::from_le_bytes(prefix[12..16].try_into().expect("4 bytes"));
-    if header_len > MAX_HEADER || PREFIX + header_len as u64 > len {
+    if header_len > MAX_HEADER {
+        return Err(Error::file(
+            path,
+            format!(
+                "corrupt: its header says the header is {header_len} bytes, more than the {} a header can be",
+                human_bytes(MAX_HEADER as u64)
+            ),
+        ));
+    }
+    if PREFIX + header_len as u64 > len {
         return Err(Error::file(
             path,
             format!("truncated: {len} bytes, but its header says the header alone is {header_len} bytes"),
@@ -210,49 +242,91 @@ pub fn read_header(path: &Path) -> Result<PartHeader> {
     f.read_exact(&mut json).map_err(|e| Error::io(path, &e))?;
     let value: Value = serde_json::from_slice(&json).map_err(|e| Error::file(path, format!("corrupt header: {e}")))?;
     let header = PartHeader::from_json(&value).map_err(|m| Error::file(path, format!("corrupt header: {m}")))?;
-    let want = header.file_len(header_len as u64);
+    // At most 32768² pixels of 24 bytes and a 64 MiB header: no overflow, checked all the same.
+    let want =
+        header.file_len(header_len as u64).ok_or_else(|| Error::file(path, "corrupt header: its size overflows"))?;
     if len < want {
         return Err(Error::file(path, format!("truncated: {len} bytes, expected {want} for its region")));
     }
     if len > want {
         return Err(Error::file(path, format!("corrupt: {len} bytes, expected {want} for its region")));
     }
-    Ok(header)
+    Ok((header, header_len))
 }
 
 fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
-        match f.read(&mut buf[n..])? {
-            0 => break,
-            k => n += k,
+        match f.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
         }
     }
     Ok(n)
 }
 
-/// Reads a partial file whole: its header and its region's sums, row-major. Checks the
-/// checksum, so a file changed since [`read_header`] or corrupted on its way is refused.
-pub fn read_partial(path: &Path) -> Result<(PartHeader, Vec<PixelSum>)> {
-    let header = read_header(path)?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
-    let n = bytes.len();
-    let body_len = (header.pixels() * PIXEL_BYTES) as usize;
-    if n < PREFIX as usize + body_len + CHECKSUM as usize {
-        return Err(Error::file(path, format!("truncated: {n} bytes")));
+/// A reader that also digests what passes through it (the checksum).
+struct DigestingReader<R> {
+    inner: R,
+    digest: Digester,
+}
+
+impl<R: Read> Read for DigestingReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.digest.update(&buf[..n]);
+        Ok(n)
     }
-    let (data, sum) = bytes.split_at(n - CHECKSUM as usize);
-    if Digest::of(data).word() != u64::from_le_bytes(sum.try_into().expect("8 bytes")) {
+}
+
+/// Reads a partial file row by row: its header, then each row of its region's sums, given to
+/// `row` with its image row `y` as it is read (one row in memory at a time). Checks the
+/// checksum once every byte is read, so a file changed since [`read_header`] or corrupted on
+/// its way is an error (after `row` has seen its rows: a caller keeps nothing of a failed read).
+pub fn read_rows(path: &Path, mut row: impl FnMut(u32, &[PixelSum])) -> Result<PartHeader> {
+    let (file, len) = open_regular_file(path, FileKind::Partial)?;
+    let mut r = DigestingReader { inner: std::io::BufReader::with_capacity(1 << 20, file), digest: Digester::new() };
+    let (header, _) = read_header_from(&mut r, len, path)?;
+    let g = header.region;
+    let w = g.width() as usize;
+    let mut bytes = vec![0u8; w * PIXEL_BYTES as usize];
+    let mut sums = vec![PixelSum::default(); w];
+    let truncated = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => Error::file(path, "truncated: it changed while it was being read"),
+        _ => Error::io(path, &e),
+    };
+    for y in g.y0..g.y1 {
+        r.read_exact(&mut bytes).map_err(truncated)?;
+        for (s, p) in sums.iter_mut().zip(bytes.chunks_exact(PIXEL_BYTES as usize)) {
+            *s = PixelSum::from_fixed(std::array::from_fn(|c| {
+                i64::from_le_bytes(p[c * 8..c * 8 + 8].try_into().expect("8 bytes"))
+            }));
+        }
+        row(y, &sums);
+    }
+    let digest = r.digest.finish().word();
+    let mut sum = [0u8; CHECKSUM as usize];
+    r.inner.read_exact(&mut sum).map_err(truncated)?;
+    if digest != u64::from_le_bytes(sum) {
         return Err(Error::file(path, "corrupt: its checksum does not match its contents"));
     }
-    let body = &data[data.len() - body_len..];
-    let sums = body
-        .chunks_exact(PIXEL_BYTES as usize)
-        .map(|p| {
-            PixelSum::from_fixed(std::array::from_fn(|c| {
-                i64::from_le_bytes(p[c * 8..c * 8 + 8].try_into().expect("8 bytes"))
-            }))
-        })
-        .collect();
-    Ok((header, sums))
+    Ok(header)
+}
+
+/// Reads a partial file whole: its header and its region's sums, row-major ([`read_rows`]).
+pub fn read_partial(path: &Path) -> Result<(PartHeader, Vec<PixelSum>)> {
+    let header = read_header(path)?;
+    let what = format!("reading the {}x{} region of {}", header.region.width(), header.region.height(), path.display());
+    let mut sums: Vec<PixelSum> = Vec::new();
+    let n = header.pixels();
+    let bytes = n.saturating_mul(std::mem::size_of::<PixelSum>() as u64);
+    crate::memory::check_available(&what, bytes)?;
+    sums.reserve_exact(n as usize);
+    let read = read_rows(path, |_, row| sums.extend_from_slice(row))?;
+    if read != header {
+        return Err(Error::file(path, "changed while it was being read"));
+    }
+    Ok((read, sums))
 }

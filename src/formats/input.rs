@@ -7,7 +7,7 @@
 //! checked against the file's size before reading and enforced while reading (a file that
 //! grows meanwhile stops at the cap).
 
-use crate::memory::human_bytes;
+use crate::memory::{human_bytes, human_bytes_apart};
 use crate::{Error, Result};
 use std::io::Read;
 use std::path::Path;
@@ -23,6 +23,8 @@ pub enum FileKind {
     Texture,
     /// An image read back (`octoray diff`): PNG, JPEG, PFM or EXR, up to 32768×32768 pixels.
     Image,
+    /// A partial file (`octoray merge`): a region of at most 32768×32768 pixels.
+    Partial,
 }
 
 /// Largest scene or MTL file: 1 GiB.
@@ -34,6 +36,9 @@ pub const MAX_MESH_BYTES: u64 = 1 << 30;
 pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
 /// Largest image read back: a 32768×32768 PFM (12 bytes a pixel) and its header.
 pub const MAX_IMAGE_BYTES: u64 = 32768 * 32768 * 12 + 4096;
+/// Largest partial file: a 32768×32768 region (24 bytes a pixel), the longest header (64 MiB)
+/// and the 24 bytes around them.
+pub const MAX_PARTIAL_BYTES: u64 = 32768 * 32768 * 24 + (64 << 20) + 24;
 
 impl FileKind {
     pub fn max_bytes(self) -> u64 {
@@ -42,6 +47,7 @@ impl FileKind {
             FileKind::Mesh => MAX_MESH_BYTES,
             FileKind::Texture => MAX_TEXTURE_BYTES,
             FileKind::Image => MAX_IMAGE_BYTES,
+            FileKind::Partial => MAX_PARTIAL_BYTES,
         }
     }
     fn what(self) -> &'static str {
@@ -50,6 +56,7 @@ impl FileKind {
             FileKind::Mesh => "a mesh file or glTF buffer",
             FileKind::Texture => "a texture",
             FileKind::Image => "an image",
+            FileKind::Partial => "a partial file",
         }
     }
 }
@@ -80,13 +87,13 @@ fn not_regular(path: &Path, t: std::fs::FileType) -> Error {
 }
 
 fn too_big(path: &Path, kind: FileKind, size: u64) -> Error {
+    let cap = kind.max_bytes();
+    let (have, max) = human_bytes_apart(size, cap);
     Error::file(
         path,
         format!(
-            "file too large: {} ({size} bytes); the largest {} octoray reads is {}",
-            human_bytes(size),
-            kind.what(),
-            human_bytes(kind.max_bytes())
+            "file too large: {have} ({size} bytes); the largest {} octoray reads is {max} ({cap} bytes)",
+            kind.what()
         ),
     )
 }

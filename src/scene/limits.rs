@@ -15,6 +15,10 @@ use glam::Vec3;
 /// Largest magnitude of a coordinate or radius (docs/scene-format.md, "Numbers").
 pub const MAX_COORDINATE: f32 = 1e11;
 
+/// Largest width or height of an image in pixels: of a render, and of every image or partial
+/// file octoray reads back.
+pub const MAX_IMAGE_SIDE: u32 = 32768;
+
 /// Why `value`, the number called `what`, is too large; None when it is not.
 pub fn coordinate_error(what: impl std::fmt::Display, value: f32) -> Option<String> {
     (value.abs() > MAX_COORDINATE).then(|| {

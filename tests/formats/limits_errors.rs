@@ -30,16 +30,18 @@ fn files_beyond_their_cap_are_refused_before_reading() {
     let dir = tempfile::tempdir().unwrap();
     let big = sparse(dir.path(), "big.toml", (1 << 30) + 1);
     let e = load_scene(&big).map(drop).unwrap_err().to_string();
-    assert!(e.contains("big.toml: file too large: 1.0 GiB (1073741825 bytes); the largest a scene, mesh or material file octoray reads is 1.0 GiB"), "{e}");
+    assert!(e.contains("big.toml: file too large: 1.000 GiB (1073741825 bytes); the largest a scene, mesh or material file octoray reads is 1.000 GiB (1073741824 bytes)"), "{e}");
     for name in ["big.obj", "big.ply", "big.glb"] {
         let mesh = sparse(dir.path(), name, (1 << 30) + 1);
         let e = octoray::formats::mesh::parse(&mesh, true).map(drop).unwrap_err().to_string();
-        let want = "file too large: 1.0 GiB (1073741825 bytes); the largest a mesh file or glTF buffer octoray reads is 1.0 GiB";
+        let want = "file too large: 1.000 GiB (1073741825 bytes); the largest a mesh file or glTF buffer octoray reads is 1.000 GiB (1073741824 bytes)";
         assert!(e.contains(&format!("{name}: {want}")), "{e}");
     }
-    let tex = sparse(dir.path(), "big.png", (1 << 30) + 1);
+    // Sizes that differ in their first decimals are written with enough digits to tell apart.
+    let tex = sparse(dir.path(), "big.png", 1025 << 20);
     let e = read_texels(&tex).map(drop).unwrap_err().to_string();
-    assert!(e.contains("file too large") && e.contains("the largest a texture octoray reads is 1.0 GiB"), "{e}");
+    let want = "big.png: file too large: 1.001 GiB (1074790400 bytes); the largest a texture octoray reads is 1.000 GiB (1073741824 bytes)";
+    assert!(e.contains(want), "{e}");
 }
 
 /// A PNG header (and one byte of pixel data) claiming `w`×`h` grey pixels.

@@ -43,7 +43,19 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
     }
     // Merging a tree of parts in place must never overwrite one of them.
     octoray::formats::output::check_output(&a.output, "-o", &a.parts, "the parts being merged")?;
-    let (header, sums) = merge::merge(&a.parts, !a.partial)?;
+    let (mut parts, header) = merge::plan(&a.parts, !a.partial)?;
+    // The merged sums (24 bytes a pixel), and for an image its values and the writer's copy.
+    let per_pixel =
+        if a.partial { 24 } else { 24 + 12 + super::render::write_bytes_per_pixel(ImageFormat::from_path(&a.output)?) };
+    let r = header.region;
+    let pixels = r.width() as u64 * r.height() as u64;
+    let what = if a.partial {
+        format!("merging a {}x{} part", r.width(), r.height())
+    } else {
+        format!("merging a {}x{} image", header.width, header.height)
+    };
+    octoray::memory::check_available(&what, pixels.saturating_mul(per_pixel))?;
+    let sums = merge::add_parts(&mut parts, &header)?;
     if a.partial {
         write_partial(&a.output, &header, &sums)?;
     } else {

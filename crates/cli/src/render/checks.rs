@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Bytes a pixel of the output needs while it is written, beyond the framebuffer: the 8-bit
 /// copy of a PNG, the float copy (and the encoder's) of an EXR; a PFM is streamed.
-fn write_bytes_per_pixel(format: ImageFormat) -> u64 {
+pub(crate) fn write_bytes_per_pixel(format: ImageFormat) -> u64 {
     match format {
         ImageFormat::Png => 3,
         ImageFormat::Exr => 24,

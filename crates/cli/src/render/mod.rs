@@ -7,6 +7,7 @@ mod overrides;
 mod report;
 
 pub use args::RenderArgs;
+pub(crate) use checks::write_bytes_per_pixel;
 pub(crate) use job::is_partial;
 
 use indicatif::{ProgressBar, ProgressStyle};

@@ -5,6 +5,7 @@ mod first_hour;
 mod hostile_input;
 mod merge;
 mod merge_errors;
+mod merge_hostile;
 mod output_safety;
 mod pictures;
 mod runaway;
