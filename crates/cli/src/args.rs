@@ -64,7 +64,7 @@ pub fn whole_usize(lo: usize, hi: usize) -> impl TypedValueParser<Value = usize>
     Whole { lo: lo as u64, hi: hi as u64 }.map(|v| v as usize)
 }
 
-/// A number in `[lo, hi)` (`hi` infinite: no upper end), written as Rust parses floats
+/// A number in `[lo, hi)` (`hi` infinite: no upper end, `inf` included), written as Rust parses floats
 /// (`0.01`, `1e10`, `inf`); `what` describes the range in the message.
 #[derive(Clone, Copy)]
 pub struct Number {
@@ -79,7 +79,14 @@ impl TypedValueParser for Number {
     fn parse_ref(&self, cmd: &clap::Command, arg: Option<&clap::Arg>, value: &OsStr) -> Result<f64, clap::Error> {
         let s = value.to_string_lossy();
         match s.trim().parse::<f64>() {
-            Ok(v) if !v.is_nan() && (v > self.lo || (!self.lo_open && v == self.lo)) && v < self.hi => Ok(v),
+            // `hi` infinite is no upper end: `inf` itself is in range.
+            Ok(v)
+                if !v.is_nan()
+                    && (v > self.lo || (!self.lo_open && v == self.lo))
+                    && (v < self.hi || v == f64::INFINITY && self.hi == f64::INFINITY) =>
+            {
+                Ok(v)
+            }
             _ => Err(value_error(cmd, format!("{} {s}: expected {}", flag(arg), self.what))),
         }
     }

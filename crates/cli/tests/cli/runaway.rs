@@ -133,6 +133,20 @@ fn a_render_past_max_rays_is_refused_with_its_estimate_and_the_flag_that_allows_
     let flag = e.split("or pass --max-rays ").nth(1).unwrap().split_whitespace().next().unwrap().to_string();
     let o = octoray(&["render", "ball.toml", "-o", "b.png", "--max-rays", &flag], dir.path());
     assert!(o.status.success(), "--max-rays {flag}: {}", stderr(&o));
+    // `inf`, which the refusal and the help suggest, is no limit; 0, nan and negatives are refused.
+    for cmd in [
+        &["render", "ball.toml", "-o", "b.png", "-q"][..],
+        &["sweep", "ball.toml", "--vary", "aa", "--values", "1,2", "--reference", "3", "-o", "inf"],
+    ] {
+        let o = octoray(&[cmd, &["--max-rays", "inf"]].concat(), dir.path());
+        assert!(o.status.success(), "{cmd:?} --max-rays inf: {}", stderr(&o));
+    }
+    for bad in ["0", "nan", "-1"] {
+        let o = octoray(&["render", "ball.toml", "-o", "b.png", "--max-rays", bad], dir.path());
+        assert_eq!(o.status.code(), Some(2));
+        let want = format!("error: --max-rays {bad}: expected a positive number of rays, e.g. 1e10, or inf");
+        assert_eq!(stderr(&o).trim_end(), want);
+    }
 }
 
 #[test]
