@@ -7,8 +7,8 @@ import json, os, subprocess, sys, tempfile
 bin = sys.argv[1] if len(sys.argv) > 1 else 'target/release/octoray'
 scenes = sorted(os.path.join(d, f) for d, _, fs in os.walk('scenes') for f in fs if f.endswith(('.toml', '.nff')))
 kinds = ['camera', 'shadow', 'reflection', 'gloss', 'refraction']
-print('| scene | estimated rays | ± (1 s.e.) | traced | traced / estimated | worst kind |')
-print('|---|---:|---:|---:|---:|---|')
+print('| scene | estimated rays | ± (1 s.e.) | traced | traced / estimated | worst kind | estimate ms |')
+print('|---|---:|---:|---:|---:|---|---:|')
 with tempfile.TemporaryDirectory() as tmp:
     for s in scenes:
         stats = os.path.join(tmp, 's.json')
@@ -18,4 +18,5 @@ with tempfile.TemporaryDirectory() as tmp:
         worst = max(kinds, key=lambda k: abs(r[k] - e['rays'][k]) / max(r[k], 1))
         dev = (r[worst] - e['rays'][worst]) / max(e['rays'][worst], 1)
         print(f"| `{s[len('scenes/'):]}` | {e['rays']['total']:.3g} | {100 * e['std_error'] / max(e['rays']['total'], 1):.1f}% "
-              f"| {r['total']:.3g} | {r['total'] / max(e['rays']['total'], 1):.3f} | {worst} {100 * dev:+.1f}% |")
+              f"| {r['total']:.3g} | {r['total'] / max(e['rays']['total'], 1):.3f} | {worst} {100 * dev:+.1f}% "
+              f"| {1000 * d['seconds']['estimate']:.0f} |")

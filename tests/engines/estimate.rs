@@ -110,3 +110,80 @@ fn the_budget_is_the_same_in_both_engines_when_it_lowers_a_lobe() {
         assert!(p.image.pixels == s.image.pixels, "budget {budget}, gloss {gloss}: the engines differ");
     }
 }
+
+/// A camera inside a mirror sphere (Kr 1: the cutoff never stops it) around a sphere light of
+/// 64×64 samples, `depth` bounces deep: 4096 shadow rays at every bounce of every path.
+fn lit_mirror_sphere(depth: u32) -> Scene {
+    let cam = Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 64, height: 48 };
+    let mut b = SceneBuilder::new("mirror", cam);
+    let m = b.add_material(Material { diffuse: Vec3::splat(0.1), reflectivity: Vec3::ONE, ..Material::default() });
+    b.add_sphere(Vec3::ZERO, 10.0, m);
+    b.add_light(Light::Sphere { center: Vec3::new(0.0, 2.0, 0.0), radius: 0.5, color: Vec3::ONE, samples: 64 });
+    let mut scene = b.finish();
+    scene.settings.max_depth = depth;
+    scene
+}
+
+#[test]
+fn the_estimate_stops_within_its_work_budget_and_says_it_is_a_lower_bound() {
+    use octoray::engine::estimate::{WORK_BUDGET, check_max_rays};
+    // 3072 camera samples of 64 bounces of 4096 shadow rays: 8e8 rays to count, one by one.
+    let opts = RenderOptions::default();
+    let e = estimate_scene(&lit_mirror_sphere(64), &opts);
+    assert!(e.work <= 2 * WORK_BUDGET, "work {}", e.work);
+    assert!(e.is_lower_bound() && e.cut > 0 && e.probes < e.planned, "{e:?}");
+    assert!(e.total() > 1e8, "what it saw is counted: {}", e.describe());
+    assert!(e.describe().starts_with("at least "), "{}", e.describe());
+    // A lower bound is refused whatever the limit, unless there is none.
+    let refused = check_max_rays("this render", &e, 1e15).unwrap_err().to_string();
+    assert!(refused.starts_with("this render traces at least "), "{refused}");
+    assert!(
+        refused.contains(", and perhaps more than --max-rays 1.00e15 allows: its estimate stopped at the work budget")
+    );
+    assert!(refused.ends_with("or pass --max-rays inf to run it anyway"), "{refused}");
+    assert!(check_max_rays("this render", &e, f64::INFINITY).is_ok());
+    // At 3 bounces every path fits in its share: the budget stops the estimate after fewer
+    // probes (12291 ray steps each), whose counts are whole, not a lower bound.
+    let shallow = lit_mirror_sphere(3);
+    let e = estimate_scene(&shallow, &opts);
+    assert!(!e.is_lower_bound() && e.probes < e.planned && e.work <= 2 * WORK_BUDGET, "{e:?}");
+    let traced = render(&shallow, &opts, &|_| {}).unwrap().stats.trace.rays.total();
+    assert!(close(&e, traced), "{} vs {traced}", e.describe());
+}
+
+/// Glass spheres (Kr 0.3, Kt 1: both children of every hit go on) in a mirror sphere, 64
+/// bounces deep: a tree that branches in twos, whose subtrees are of very unequal size.
+fn glass_in_a_mirror(width: u32, height: u32) -> Scene {
+    let cam = Camera { eye: Vec3::new(0.0, 0.0, 6.0), look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width, height };
+    let mut b = SceneBuilder::new("glass", cam);
+    let mirror = Material { diffuse: Vec3::splat(0.05), reflectivity: Vec3::splat(0.95), ..Material::default() };
+    let glass = Material {
+        diffuse: Vec3::ZERO,
+        reflectivity: Vec3::splat(0.3),
+        transmission: Vec3::ONE,
+        ior: 1.5,
+        ..Material::default()
+    };
+    let (mirror, glass) = (b.add_material(mirror), b.add_material(glass));
+    b.add_sphere(Vec3::ZERO, 20.0, mirror);
+    b.add_sphere(Vec3::ZERO, 1.5, glass);
+    b.add_sphere(Vec3::new(1.8, 0.5, 0.0), 0.8, glass);
+    b.add_sphere(Vec3::new(-1.8, -0.5, 0.5), 0.8, glass);
+    b.add_light(Light::Point { position: Vec3::new(0.0, 3.0, 3.0), color: Vec3::ONE });
+    let mut scene = b.finish();
+    scene.settings.max_depth = 64;
+    scene.settings.cutoff = 0.05;
+    scene
+}
+
+#[test]
+fn the_error_bar_holds_on_deep_glass_and_mirror_recursion() {
+    // One path a probe, weighted by the children's number at each hit, estimated 5.5e5 rays
+    // (± 16%) here, and the render traced 2.4e6.
+    let scene = glass_in_a_mirror(32, 24);
+    let opts = RenderOptions::default();
+    let e = estimate_scene(&scene, &opts);
+    let traced = render(&scene, &opts, &|_| {}).unwrap().stats.trace.rays.total();
+    let off = (traced as f64 - e.total()).abs();
+    assert!(off <= 3.0 * e.std_error && off <= 0.25 * traced as f64, "{} vs {traced}", e.describe());
+}

@@ -53,6 +53,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let (share, job_label) = job::share(&a, &scene, job, region)?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
+    let banded = matches!(share, job::Share::Band(..));
     let pixels = match share {
         job::Share::Fixed(Some(r), _) => r.width() as u64 * r.height() as u64,
         job::Share::Fixed(None, _) => w as u64 * h as u64,
@@ -83,7 +84,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         let e = estimate_rays(built, built.scene(), o);
         a.overrides.check_rays("this render", &e)?;
         if !a.quiet {
-            let line = format!("estimate: {} from {} probe paths", e.describe(), e.probes);
+            let line = format!("estimate: {} from {}", e.describe(), e.probes_text());
             match &bar {
                 Some(b) => b.println(line),
                 None => eprintln!("{line}"),
@@ -107,6 +108,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let seconds = report::Seconds {
         load: load_seconds,
         estimate: estimate.as_ref().map_or(0.0, |e| e.1),
+        preview: banded,
         write: t_write.elapsed().as_secs_f64(),
         total: t_start.elapsed().as_secs_f64(),
     };

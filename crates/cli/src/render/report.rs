@@ -16,6 +16,8 @@ pub(super) struct Seconds {
     pub load: f64,
     /// Estimating the rays before the render (part of the engine's preview time).
     pub estimate: f64,
+    /// Whether a preview was rendered before the render (a job's band is chosen from one).
+    pub preview: bool,
     pub write: f64,
     pub total: f64,
 }
@@ -69,7 +71,7 @@ impl Report<'_> {
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
             "seconds": {
                 "load": self.seconds.load, "build": st.build_seconds, "estimate": self.seconds.estimate,
-                "preview": (st.preview_seconds - self.seconds.estimate).max(0.0),
+                "preview": self.seconds.preview.then(|| (st.preview_seconds - self.seconds.estimate).max(0.0)),
                 "render": st.render_seconds,
                 "write": self.seconds.write, "total": self.seconds.total,
             },
@@ -116,7 +118,7 @@ impl Report<'_> {
             s.load,
             st.build_seconds,
             s.estimate,
-            if preview > 5e-4 { format!("preview {preview:.3}, ") } else { String::new() },
+            if s.preview { format!("preview {:.3}, ", preview.max(0.0)) } else { String::new() },
             st.render_seconds,
             s.write
         );
@@ -223,18 +225,24 @@ fn json_db(v: f64) -> serde_json::Value {
     if v.is_finite() { v.into() } else { format!("{v}").into() }
 }
 
-/// The estimate as JSON: rays per kind and in all, their standard error, per depth.
+/// The estimate as JSON: rays per kind and in all (whole numbers), their standard error, per
+/// depth; the probes walked, planned and cut short, and whether the counts are a lower bound.
 fn estimate_json(e: &RayEstimate) -> serde_json::Value {
     let c = e.counts();
+    let whole = |v: f64| v.round() as u64;
     serde_json::json!({
         "rays": {
             "camera": c.camera, "shadow": c.shadow, "reflection": c.reflection,
-            "gloss": c.gloss, "refraction": c.refraction, "total": e.total().round(),
+            "gloss": c.gloss, "refraction": c.refraction, "total": whole(e.total()),
         },
         "std_error": e.std_error,
+        "lower_bound": e.is_lower_bound(),
         "probes": e.probes,
+        "probes_planned": e.planned,
+        "probes_cut": e.cut,
+        "work": e.work,
         "by_depth": e.by_depth.iter().map(|d| {
-            RayEstimate::KINDS.iter().zip(d).map(|(k, v)| (k.to_string(), serde_json::json!(v.round()))).collect::<serde_json::Map<_, _>>()
+            RayEstimate::KINDS.iter().zip(d).map(|(k, v)| (k.to_string(), serde_json::json!(whole(*v)))).collect::<serde_json::Map<_, _>>()
         }).collect::<Vec<_>>(),
     })
 }

@@ -52,6 +52,16 @@ fn render_writes_png_and_stats() {
     for k in ["load", "build", "render", "write", "total"] {
         assert!(s["seconds"][k].as_f64().unwrap() >= 0.0);
     }
+    // Counts are whole numbers; no preview was rendered, so it has no time.
+    assert!(s["estimate"]["rays"]["total"].is_u64(), "{}", s["estimate"]);
+    assert!(s["estimate"]["by_depth"][0]["shadow"].is_u64(), "{}", s["estimate"]);
+    assert!(s["seconds"]["preview"].is_null(), "{}", s["seconds"]);
+    // A job chooses its band from a preview: that one has a time.
+    let o = octoray(&["render", "ball.nff", "--job", "0/2", "-o", "p.partial", "--stats", "p.json", "-q"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();
+    assert!(p["seconds"]["preview"].as_f64().unwrap() >= 0.0, "{}", p["seconds"]);
     assert!(s["effects"].as_array().unwrap().iter().any(|e| e == "antialiasing"));
     assert_eq!(s["triangle_test"], "watertight");
     assert_eq!(s["geometry"]["triangles"], 2);

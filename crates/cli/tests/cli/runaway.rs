@@ -84,8 +84,37 @@ radius = 1
 material = "ball"
 "#;
 
+/// A sphere light of 64×64 samples inside a mirror sphere (Kr 1), 64 bounces deep: 4096 shadow
+/// rays at every bounce of every path, 8e8 in all.
+const LIT_MIRROR: &str = r#"
+[camera]
+eye = [0, 0, 0]
+look_at = [0, 0, -1]
+width = 64
+height = 48
+
+[render]
+max_depth = 64
+
+[materials.mirror]
+diffuse = 0.1
+reflectivity = 1
+
+[[lights]]
+type = "sphere"
+position = [0, 2, 0]
+radius = 0.5
+samples = 64
+
+[[spheres]]
+center = [0, 0, 0]
+radius = 10
+material = "mirror"
+"#;
+
 fn setup() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("lit_mirror.toml"), LIT_MIRROR).unwrap();
     std::fs::write(dir.path().join("mirrors.toml"), MIRRORS).unwrap();
     std::fs::write(dir.path().join("ball.toml"), BALL).unwrap();
     dir
@@ -213,4 +242,35 @@ fn a_sweep_states_its_cost_up_front_and_its_progress_as_it_goes() {
         stderr(&o)
     );
     assert!(!dir.path().join("out2/ball_gloss.csv").exists());
+}
+
+#[test]
+fn an_estimate_stopped_at_its_budget_refuses_the_render_as_a_lower_bound() {
+    let dir = setup();
+    // Counted one by one, its 8e8 shadow rays took the estimate 15 to 48 s, and a render under
+    // a limit above them started; now the estimate stops at its budget, and says so. A watchdog
+    // ends a run that would render instead (minutes).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_octoray"))
+        .args(["render", "lit_mirror.toml", "-o", "l.png", "--max-rays", "1e12"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("still running after 120 s: the render started");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let want = "error: this render traces at least 1.89e8 rays (3072 camera, 1.89e8 shadow, 4.61e4 reflection), and \
+                perhaps more than --max-rays 1.00e12 allows: its estimate stopped at the work budget of 4.19e6 ray \
+                steps after 128 of 3072 probe paths, 128 of them cut short, whose rays further down are not counted; \
+                lower the samples (--aa, --light-samples, --gloss-samples, --gloss-budget), --max-depth or the size, \
+                or pass --max-rays inf to run it anyway";
+    assert_eq!(stderr(&o).trim_end(), want);
+    assert!(!dir.path().join("l.png").exists());
 }
