@@ -67,13 +67,27 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Where the file `path` is or would be created: its folder, made absolute with every link
+/// in it followed, and its name (None where the folder does not exist).
+fn place_of(path: &Path) -> Option<PathBuf> {
+    Some(std::fs::canonicalize(folder_of(path)).ok()?.join(path.file_name()?))
+}
+
+/// Whether `a` and `b` are the same file: the same existing file, or (one of them not there
+/// yet) the same name in the same folder.
+fn same_place(a: &Path, b: &Path) -> bool {
+    same_file(a, b) || matches!((place_of(a), place_of(b)), (Some(x), Some(y)) if x == y)
+}
+
 /// Checks an output before the work that makes it, and returns the file it will be written to
 /// ([`resolve_output`]): not one of `inputs` (`inputs_are` names them in the message: "the
-/// scene's input files"), not an existing directory or other non-regular file, in a folder a
-/// file can be created in. `flag` names the option in messages (`-o`, `--stats`).
+/// scene's input files"; they may include the run's other outputs, which need not exist yet:
+/// a file that is not there is compared by folder and name), not an existing directory or
+/// other non-regular file, in a folder a file can be created in. `flag` names the option in
+/// messages (`-o`, `--stats`).
 pub fn check_output(path: &Path, flag: &str, inputs: &[PathBuf], inputs_are: &str) -> Result<PathBuf> {
     let target = resolve_output(path)?;
-    if let Some(input) = inputs.iter().find(|i| same_file(&target, i)) {
+    if let Some(input) = inputs.iter().find(|i| same_place(&target, i)) {
         let via =
             if target != path { format!(" (through the symlink to {})", target.display()) } else { String::new() };
         return Err(Error::file(

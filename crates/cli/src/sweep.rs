@@ -43,6 +43,9 @@ pub struct SweepArgs {
     /// Also write every render (and the reference) as PNG into the output folder [default: off].
     #[arg(long)]
     save_images: bool,
+    /// No progress and no summary table (the files are written all the same) [default: off].
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// Parses `WxH` (each 1 to 32768).
@@ -79,8 +82,12 @@ fn parse_patterns(s: &str) -> Result<Vec<SamplePattern>> {
 /// Before a sweep renders: its output files replace no input of the scene and can be created,
 /// and the images it keeps (every setting's and the reference, 12 bytes a pixel) fit in memory.
 fn check_before_sweep(scene: &octoray::scene::Scene, cfg: &SweepConfig, outputs: &[PathBuf], save: bool) -> Result<()> {
+    // Each output against the inputs and the outputs before it (a symlink among them may
+    // point at another).
+    let mut taken = scene.input_paths();
     for out in outputs {
-        octoray::formats::output::check_output(out, "-o", &scene.input_paths(), "the scene's input files")?;
+        let what = "the scene's input files and the sweep's other outputs";
+        taken.push(octoray::formats::output::check_output(out, "-o", &taken, what)?);
     }
     let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
     let images = (cfg.values.len() * cfg.patterns.len()) as u64 + 1;
@@ -105,6 +112,12 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     o.apply(&mut scene)?;
     if let Some((w, h)) = size {
         (scene.camera.width, scene.camera.height) = (w, h);
+    }
+    if std::fs::metadata(&a.output).is_ok_and(|m| !m.is_dir()) {
+        return Err(Error::file(
+            &a.output,
+            "-o names a file: sweep writes its CSV and plots into a folder (made if missing)",
+        ));
     }
     std::fs::create_dir_all(&a.output).map_err(|e| Error::io(&a.output, &e))?;
     let name = a.scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
@@ -133,7 +146,12 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         }
     }
     check_before_sweep(&scene, &cfg, &outputs, a.save_images)?;
-    let s = sweep::run(&scene, &cfg, &mut |line| eprintln!("{line}"))?;
+    let quiet = a.quiet;
+    let s = sweep::run(&scene, &cfg, &mut |line| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    })?;
 
     let csv = s.csv(&name, vary);
     octoray::formats::write_atomically(&csv_path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
@@ -149,6 +167,20 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
         }
     }
 
+    if !a.quiet {
+        print_summary(&s, (&name, vary), &a, &scene, [&csv_path, &time_png, &samples_png]);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The sweep's table and slopes, and the files written, on stdout.
+fn print_summary(
+    s: &sweep::Sweep,
+    (name, vary): (&str, Vary),
+    a: &SweepArgs,
+    scene: &octoray::scene::Scene,
+    files: [&PathBuf; 3],
+) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     println!(
         "{name} {w}x{h}: vary {} against a {}x{} jittered reference ({:.3} s); effect region {} of {} pixels ({:.1}%)",
@@ -182,6 +214,5 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     for (p, slope) in s.slopes() {
         println!("slope of log(region RMSE) vs log(samples), N > 1, {}: {}", p.name(), slope_text(slope));
     }
-    println!("wrote {}, {} and {} (and .svg)", csv_path.display(), time_png.display(), samples_png.display());
-    Ok(ExitCode::SUCCESS)
+    println!("wrote {}, {} and {} (and .svg)", files[0].display(), files[1].display(), files[2].display());
 }

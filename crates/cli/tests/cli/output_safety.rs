@@ -89,6 +89,19 @@ fn output_onto_an_input_is_refused_and_the_input_kept() {
     }
     assert_eq!(std::fs::read(d.join("tex.png")).unwrap(), tex);
     assert!(!d.join("x.png").exists(), "nothing was rendered");
+    #[cfg(unix)]
+    {
+        // --stats through a symlink to -o's file, whether or not that file is there yet.
+        std::os::unix::fs::symlink("x.png", d.join("x.json")).unwrap();
+        let want = "error: x.json: --stats would replace x.png (through the symlink to x.png), one of the scene's input \
+                    files and the image: refusing (choose another output file)";
+        for _ in 0..2 {
+            let o = octoray(&["render", "scene.toml", "-o", "x.png", "--stats", "x.json", "-q"], d);
+            assert_eq!((o.status.code(), stderr(&o).trim_end()), (Some(2), want));
+            write(d, "x.png", "the image the user had");
+        }
+        assert_eq!(std::fs::read(d.join("x.png")).unwrap(), b"the image the user had");
+    }
     // The texture the MTL file names is an input too.
     std::fs::rename(d.join("tex.png"), d.join("tex2.png")).unwrap();
     write(d, "m.mtl", "newmtl a\nmap_Kd tex2.png\n");

@@ -243,3 +243,48 @@ fn render_stats_show_time_per_stage() {
     }
     assert_eq!(s["settings"]["pattern"], "jittered");
 }
+
+#[test]
+fn sweep_outputs_never_replace_one_another_nor_a_file_named_as_the_folder() {
+    let dir = setup();
+    let d = dir.path();
+    let args = ["sweep", "tiny.toml", "--vary", "aa", "--values", "1,2", "--reference", "3", "-o"];
+    // A file where the folder should be.
+    std::fs::write(d.join("file"), "kept").unwrap();
+    let o = octoray(&[&args[..], &["file"]].concat(), d);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o).trim_end(),
+        "error: file: -o names a file: sweep writes its CSV and plots into a folder (made if missing)"
+    );
+    assert_eq!(std::fs::read_to_string(d.join("file")).unwrap(), "kept");
+    #[cfg(unix)]
+    {
+        // One output a symlink to another: refused before anything is rendered.
+        std::fs::create_dir(d.join("out")).unwrap();
+        std::os::unix::fs::symlink("tiny_aa.csv", d.join("out/tiny_aa_time.svg")).unwrap();
+        let o = octoray(&[&args[..], &["out"]].concat(), d);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(
+            stderr(&o).trim_end(),
+            "error: out/tiny_aa_time.svg: -o would replace out/tiny_aa.csv (through the symlink to out/tiny_aa.csv), \
+             one of the scene's input files and the sweep's other outputs: refusing (choose another output file)"
+        );
+        assert!(!d.join("out/tiny_aa.csv").exists() && !d.join("out/tiny_aa_time.png").exists());
+    }
+}
+
+#[test]
+fn sweep_quiet_prints_nothing_and_writes_its_files() {
+    let dir = setup();
+    let args = ["sweep", "tiny.toml", "--vary", "aa", "--values", "1,2", "--reference", "3", "-o", "q", "-q"];
+    let o = octoray(&args, dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.is_empty() && o.stderr.is_empty(), "{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    for f in ["tiny_aa.csv", "tiny_aa_time.png", "tiny_aa_samples.svg"] {
+        assert!(dir.path().join("q").join(f).exists(), "{f}");
+    }
+    // Without it, the table and the progress.
+    let o = octoray(&args[..args.len() - 1], dir.path());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| pattern | N |") && !o.stderr.is_empty());
+}
