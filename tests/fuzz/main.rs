@@ -1,8 +1,9 @@
-//! The fuzz harness: every parser (TOML and NFF scenes, OBJ meshes, MTL materials, PNG and
-//! JPEG textures) fed proptest-drawn mutations of the shipped scenes and of
-//! tests/fuzz/corpus/. Each case must not panic, must stay within its time and memory limits,
-//! and an error must name a file. `cargo test` runs a fixed set of cases (about a minute on 2
-//! cores); a longer run and how to keep what it finds: docs/fuzzing.md.
+//! The fuzz harness: every parser (TOML and NFF scenes, OBJ, PLY and glTF meshes, MTL
+//! materials, PNG and JPEG textures, partial files) and the merge of partial files fed
+//! proptest-drawn mutations of the shipped scenes and of tests/fuzz/corpus/. Each case must
+//! not panic, must stay within its time and memory limits, and an error must name a file.
+//! `cargo test` runs a fixed set of cases (a few minutes on 2 cores); a longer run and how to
+//! keep what it finds: docs/fuzzing.md.
 
 mod mutate;
 mod runner;

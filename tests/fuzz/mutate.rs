@@ -2,8 +2,9 @@
 //! words for text, byte edits (with PNG chunk checksums repaired afterwards, and image sizes
 //! set to the interesting ones) for images, both for formats of text and binary parts (PLY's
 //! header and body), and for JSON (glTF) edits of numbers and strings that keep the syntax, so
-//! that most cases get past the JSON parser; GLB's container lengths are repaired after the
-//! mutations unless a case asks to keep them. Every index is taken modulo what it indexes, so
+//! that most cases get past the JSON parser; GLB's container lengths, and a partial file's
+//! header length, body size and checksum, are repaired after the mutations unless a case asks
+//! to keep them. Every index is taken modulo what it indexes, so
 //! any drawn mutation applies to any input, and proptest can shrink a failing list.
 
 use proptest::prelude::*;
@@ -68,6 +69,30 @@ const ODD_BYTES: &[&[u8]] = &[
     b"#",
     b" ",
     b"\n\n\n",
+];
+
+/// Sizes worth trying in a partial file's header: the limits and one past them, and those
+/// whose products with each other and with 24 bytes a pixel overflow 32 and 64 bits.
+const PART_SIZES: &[u64] = &[
+    0,
+    1,
+    2,
+    3,
+    7,
+    8,
+    63,
+    64,
+    65,
+    32767,
+    32768,
+    32769,
+    40000,
+    65536,
+    1 << 30,
+    1 << 31,
+    4294967295,
+    4294967296,
+    u64::MAX,
 ];
 
 /// Image sides worth trying in a PNG header.
@@ -156,9 +181,22 @@ pub enum Mutation {
         which: u32,
         word: u32,
     },
-    /// GLB: leave the container's lengths as the other mutations made them (without it, they
-    /// are set to what the chunks hold, so that mutations reach the JSON and accessor readers).
-    KeepGlbLengths,
+    /// Partial file: replace number `which` of the JSON header with size `size` of
+    /// `PART_SIZES` (image sides, regions, samples, aa beyond every limit and where products
+    /// overflow).
+    HeaderNumber {
+        which: u32,
+        size: u32,
+    },
+    /// Partial file: set the header's length field (bytes 12..16, little-endian) to a side of
+    /// `SIDES`.
+    HeaderLength {
+        which: u32,
+    },
+    /// GLB and partial files: leave the container's lengths (and a partial file's body size
+    /// and checksum) as the other mutations made them (without it, they are set to what the
+    /// chunks or the header hold, so that mutations reach the JSON, accessor and body readers).
+    KeepLengths,
 }
 
 /// Which mutations a target's inputs get.
@@ -174,6 +212,9 @@ pub enum Kind {
     Json,
     /// JSON, line and token, and byte edits, the container's lengths repaired or not (GLB).
     Glb,
+    /// Header numbers and lengths, JSON and byte edits, truncation, the lengths and checksum
+    /// repaired or not (partial files).
+    Partial,
 }
 
 /// The mutations of `kind`.
@@ -188,7 +229,15 @@ pub fn mutation(kind: Kind) -> BoxedStrategy<Mutation> {
             6 => json_mutation(),
             2 => text_mutation(),
             4 => binary_mutation(),
-            1 => Just(Mutation::KeepGlbLengths),
+            1 => Just(Mutation::KeepLengths),
+        ]
+        .boxed(),
+        Kind::Partial => prop_oneof![
+            4 => (any::<u32>(), any::<u32>()).prop_map(|(which, size)| Mutation::HeaderNumber { which, size }),
+            1 => any::<u32>().prop_map(|which| Mutation::HeaderLength { which }),
+            3 => json_mutation(),
+            4 => binary_mutation(),
+            1 => Just(Mutation::KeepLengths),
         ]
         .boxed(),
     }
@@ -402,6 +451,17 @@ pub fn apply(m: &Mutation, data: &mut Vec<u8>, cx: &Context) {
             let at = if *height { 20 } else { 16 };
             data[at..at + 4].copy_from_slice(&SIDES[pick(*which, SIDES.len())].to_be_bytes());
         }
+        Mutation::HeaderLength { which } if data.starts_with(b"OCTOPART") && n >= 16 => {
+            data[12..16].copy_from_slice(&SIDES[pick(*which, SIDES.len())].to_le_bytes());
+        }
+        Mutation::HeaderNumber { which, size } if data.starts_with(b"OCTOPART") && n >= 16 => {
+            let len = (u32::from_le_bytes(data[12..16].try_into().unwrap()) as usize).min(n - 16);
+            let nums = numbers(&data[16..16 + len]);
+            if let Some(&(s, e)) = nums.get(pick(*which, nums.len())) {
+                let v = PART_SIZES[pick(*size, PART_SIZES.len())].to_string();
+                data.splice(16 + s..16 + e, v.into_bytes());
+            }
+        }
         Mutation::CopyBytes { from, to, len } if n > 0 => {
             let from = pick(*from, n);
             let end = (from + *len as usize).min(n);
@@ -452,6 +512,39 @@ fn repair_glb(data: &mut Vec<u8>) {
     *data = out;
 }
 
+/// Rebuilds a partial file around its header: the length field set to the JSON value that
+/// starts at byte 16 (mutations may have changed its text or the field), the body cut or
+/// padded with zeros to what the header's region needs (where that is at most 16 MiB), and the
+/// checksum set. Anything that does not start with `OCTOPART` and a JSON value is left alone.
+fn repair_partial(data: &mut Vec<u8>) {
+    if data.len() < 16 || !data.starts_with(b"OCTOPART") {
+        return;
+    }
+    let mut values = serde_json::Deserializer::from_slice(&data[16..]).into_iter::<serde_json::Value>();
+    let Some(Ok(header)) = values.next() else { return };
+    let h = values.byte_offset();
+    let region: Option<Vec<u64>> = header["region"].as_array().map(|a| a.iter().filter_map(|v| v.as_u64()).collect());
+    let body_len = match region.as_deref() {
+        Some(&[x0, y0, x1, y1]) => x1
+            .checked_sub(x0)
+            .zip(y1.checked_sub(y0))
+            .and_then(|(w, h)| w.checked_mul(h)?.checked_mul(24))
+            .filter(|&b| b <= 16 << 20),
+        _ => None,
+    };
+    let mut body = data[16 + h..data.len().saturating_sub(8).max(16 + h)].to_vec();
+    if let Some(b) = body_len {
+        body.resize(b as usize, 0);
+    }
+    let mut out = data[..12].to_vec();
+    out.extend_from_slice(&(h as u32).to_le_bytes());
+    out.extend_from_slice(&data[16..16 + h]);
+    out.extend_from_slice(&body);
+    let sum = octoray::scene::Digest::of(&out).word();
+    out.extend_from_slice(&sum.to_le_bytes());
+    *data = out;
+}
+
 /// CRC-32 (ISO 3309, PNG's).
 fn crc32(bytes: &[u8]) -> u32 {
     let mut c = !0u32;
@@ -487,8 +580,9 @@ pub fn mutated(seed: usize, mutations: &[Mutation], cx: &Context) -> Vec<u8> {
         apply(m, &mut data, cx);
     }
     fix_png_crcs(&mut data);
-    if !mutations.iter().any(|m| matches!(m, Mutation::KeepGlbLengths)) {
+    if !mutations.iter().any(|m| matches!(m, Mutation::KeepLengths)) {
         repair_glb(&mut data);
+        repair_partial(&mut data);
     }
     data
 }
@@ -514,6 +608,24 @@ mod tests {
         let line = b"  \"count\": 178, [0.5,-1e3] TEXCOORD_0 e-";
         let found: Vec<&[u8]> = numbers(line).iter().map(|&(s, e)| &line[s..e]).collect();
         assert_eq!(found, [&b"178"[..], b"0.5", b"-1e3", b"0"]);
+    }
+
+    #[test]
+    fn a_repaired_partial_file_has_its_header_length_body_and_checksum() {
+        let seed = include_bytes!("corpus/partial/region.partial").to_vec();
+        let mut same = seed.clone();
+        repair_partial(&mut same);
+        assert_eq!(same, seed, "a whole part is left as it is");
+        // A region of one row more (4 pixels): the body grows by 4 × 24 bytes, the checksum
+        // follows.
+        let mut taller = seed.clone();
+        let text = String::from_utf8_lossy(&seed[16..]).into_owned();
+        let at = 16 + text.find("\"region\":[3,1,7,5]").unwrap() + "\"region\":[3,1,7,".len();
+        taller[at] = b'6';
+        repair_partial(&mut taller);
+        assert_eq!(taller.len(), seed.len() + 4 * 24);
+        let (data, sum) = taller.split_at(taller.len() - 8);
+        assert_eq!(octoray::scene::Digest::of(data).word().to_le_bytes(), sum);
     }
 
     #[test]

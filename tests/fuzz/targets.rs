@@ -1,4 +1,5 @@
-//! The parsers under fuzzing: one [`Target`] a line in [`TARGETS`]. A new format is one more
+//! The parsers under fuzzing (and the merge of partial files): one [`Target`] a line in
+//! [`TARGETS`]. A new format is one more
 //! line: its name, the extension of its files, its loader, and the words its mutations may
 //! insert; its seeds are the files of that extension under scenes/ and in
 //! tests/fuzz/corpus/NAME/.
@@ -66,6 +67,23 @@ fn load_mtl(p: &Path) -> octoray::Result<()> {
 
 fn load_texture(p: &Path) -> octoray::Result<()> {
     texture_io::load_texture(p, "t", TextureMode::Modulate).map(drop)
+}
+
+/// A partial file read whole: header, body and checksum.
+fn load_partial(p: &Path) -> octoray::Result<()> {
+    octoray::distributed::partial::read_partial(p).map(drop)
+}
+
+/// The case merged with the top half of its frame (the `top.partial` companion), into the
+/// whole frame and into a bigger part. A gap is an error about the parts together, which
+/// names none of them (`merge: the parts leave a gap ...`): it is the case's.
+fn load_merge(p: &Path) -> octoray::Result<()> {
+    let parts = [p.with_file_name("top.partial"), p.to_path_buf()];
+    for whole in [true, false] {
+        octoray::distributed::merge::merge(&parts, whole)
+            .map_err(|e| if e.file.is_none() && e.msg.starts_with("merge: ") { e.in_file(p) } else { e })?;
+    }
+    Ok(())
 }
 
 const TOML_WORDS: &[&str] = &[
@@ -396,6 +414,36 @@ const MESH_COMPANIONS: &[(&str, &[u8])] = &[
 /// The external buffer of the .gltf seeds (`"uri": "fuzz.bin"`).
 const GLTF_COMPANIONS: &[(&str, &[u8])] = &[("fuzz.bin", include_bytes!("companions/fuzz.bin"))];
 
+/// JSON keys and values of a partial file's header.
+const PARTIAL_WORDS: &[&str] = &[
+    "\"aa\":",
+    "\"fingerprint\":",
+    "\"image\":",
+    "\"inputs\":",
+    "\"job\":",
+    "\"octoray\":",
+    "\"region\":",
+    "\"samples\":",
+    "\"settings\":",
+    "\"bytes\":",
+    "\"digest\":",
+    "\"name\":",
+    "\"width\"",
+    "\"height\"",
+    "\"sampling_version\"",
+    "\"1/3 rows\"",
+    "\"\"",
+    "null",
+    "[]",
+    "{}",
+    "[0, 0, 8, 6]",
+    "[0, 4]",
+    "[8, 6]",
+];
+
+/// The top half of the merge target's frame (rows 0..3 of 8×6, aa 2).
+const MERGE_COMPANIONS: &[(&str, &[u8])] = &[("top.partial", include_bytes!("companions/top.partial"))];
+
 /// Every parser. One line each.
 #[rustfmt::skip]
 pub const TARGETS: &[Target] = &[
@@ -407,6 +455,8 @@ pub const TARGETS: &[Target] = &[
     Target { name: "ply", ext: "ply", seed_exts: &["ply"], mutations: Kind::Mixed, words: PLY_WORDS, load: load_mesh, companions: &[], memory_limit: text_memory, ci_cases: 3000 },
     Target { name: "gltf", ext: "gltf", seed_exts: &["gltf"], mutations: Kind::Json, words: GLTF_WORDS, load: load_mesh, companions: GLTF_COMPANIONS, memory_limit: text_memory, ci_cases: 3000 },
     Target { name: "glb", ext: "glb", seed_exts: &["glb"], mutations: Kind::Glb, words: GLTF_WORDS, load: load_mesh, companions: &[], memory_limit: text_memory, ci_cases: 3000 },
+    Target { name: "partial", ext: "partial", seed_exts: &["partial"], mutations: Kind::Partial, words: PARTIAL_WORDS, load: load_partial, companions: &[], memory_limit: text_memory, ci_cases: 2000 },
+    Target { name: "merge", ext: "partial", seed_exts: &[], mutations: Kind::Partial, words: PARTIAL_WORDS, load: load_merge, companions: MERGE_COMPANIONS, memory_limit: text_memory, ci_cases: 2000 },
 ];
 
 impl Target {
