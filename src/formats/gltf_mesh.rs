@@ -352,9 +352,35 @@ fn read_image(
     }
 }
 
+impl GltfFile {
+    /// The node instances of primitives one placement makes.
+    pub fn instance_count(&self) -> u64 {
+        self.instances.len() as u64
+    }
+
+    /// What one placement adds to a scene: every node's instance of its primitives.
+    pub fn placed_size(&self) -> mesh::PlacedSize {
+        self.instances.iter().fold(mesh::PlacedSize::default(), |a, &(p, _)| {
+            let prim = &self.primitives[p];
+            let n = |v: usize| v as u64;
+            a.plus(mesh::PlacedSize {
+                triangles: n(prim.tris.len()),
+                positions: n(prim.positions.len()),
+                normals: n(prim.normals.len()),
+                uvs: n(prim.uvs.len()),
+            })
+        })
+    }
+}
+
 /// Adds a parsed glTF file to `builder` (see [`mesh::add`]): each primitive instance under
 /// `transform` times its node's world transform; materials and textures added on first use.
 pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
+    let instances = match f.instances.len() {
+        1 => "its 1 mesh instance".to_string(),
+        n => format!("its {n} node instances of meshes"),
+    };
+    mesh::reserve_placements(builder, &f.path, &instances, f.placed_size())?;
     for input in &f.inputs {
         builder.add_input(input.clone());
     }
@@ -367,7 +393,6 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
         ));
     }
     let mut mapped: Vec<Option<u32>> = vec![None; f.materials.len()];
-    let mut textures: Vec<Option<u32>> = vec![None; f.textures.len()];
     let mut default_material = None;
     for &(p, world) in &f.instances {
         let prim = &f.primitives[p];
@@ -380,10 +405,12 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
                     None => {
                         let mut m = mm.material.clone();
                         if let Some(t) = mm.texture {
+                            // One texture for the scene, however often the file is placed.
                             let (name, texels) = &f.textures[t];
-                            let idx = *textures[t].get_or_insert_with(|| {
-                                builder.add_texture(texels.clone().into_texture(name, TextureMode::Modulate))
-                            });
+                            let source = PathBuf::from(format!("{}#texture {t}", f.path.display()));
+                            let idx = builder.texture_from(&source, TextureMode::Modulate, || {
+                                Ok((texels.clone().into_texture(name, TextureMode::Modulate), None))
+                            })?;
                             m.texture = Some(idx);
                         }
                         let m = builder.add_material(m);

@@ -72,8 +72,11 @@ fn encode<W: Write + std::io::Seek>(w: &mut W, fb: &Framebuffer, format: ImageFo
 pub const MAX_READ_SIDE: u32 = 32768;
 
 /// Reads a PNG, JPEG, PFM or EXR image as linear values (8-bit values divided by 255). The size
-/// in the header is checked (at most 32768 pixels a side, `MAX_READ_SIDE`, and memory for it)
-/// before the pixels are decoded.
+/// in the header is checked before the pixels are decoded: a PFM (stored as it is read, 12
+/// bytes a pixel) of at most 32768 pixels a side (`MAX_READ_SIDE`); a PNG, JPEG or EXR, whose
+/// few bytes can claim gigabytes of pixels, within the texture limits (16384 a side and
+/// 8192×8192 pixels in all, `texture_io::check_texture_size`); and memory for it. A JPEG must be
+/// whole (`texture_io::jpeg_damage`).
 pub fn read_image(path: &Path) -> Result<Framebuffer> {
     use super::input::{FileKind, read_regular_file};
     use image::ImageDecoder;
@@ -82,11 +85,13 @@ pub fn read_image(path: &Path) -> Result<Framebuffer> {
     if is_pfm {
         return read_pfm(&bytes).map_err(|e| e.in_file(path));
     }
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+    let reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
         .with_guessed_format()
         .map_err(|e| Error::io(path, &e))?;
+    let format = reader.format();
     let mut limits = image::Limits::default();
     limits.max_alloc = None;
+    let mut reader = reader;
     reader.limits(limits.clone());
     let mut decoder = reader.into_decoder().map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
     let (width, height) = decoder.dimensions();
@@ -96,19 +101,38 @@ pub fn read_image(path: &Path) -> Result<Framebuffer> {
             format!("image is {width}x{height}: octoray reads images of at most {MAX_READ_SIDE} pixels a side"),
         ));
     }
+    if super::texture_io::check_texture_size(width, height).is_err() {
+        use super::texture_io::{MAX_TEXTURE_PIXELS, MAX_TEXTURE_SIDE};
+        return Err(Error::file(
+            path,
+            format!(
+                "image is {width}x{height} pixels ({} pixels): the largest PNG, JPEG or EXR image octoray reads is \
+                 {MAX_TEXTURE_SIDE} pixels a side and {MAX_TEXTURE_PIXELS} pixels (8192x8192), as for textures (a \
+                 few bytes of them can decode to gigabytes); compare larger images as .pfm (read as stored, up to \
+                 {MAX_READ_SIDE} pixels a side)",
+                width as u64 * height as u64
+            ),
+        ));
+    }
+    if format == Some(image::ImageFormat::Jpeg) {
+        super::texture_io::check_jpeg(&bytes, width, height, path)?;
+    }
     limits.max_image_width = Some(MAX_READ_SIDE);
     limits.max_image_height = Some(MAX_READ_SIDE);
     decoder.set_limits(limits).map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
-    // The decoded image, its conversion and the framebuffer: at most 16 + 16 + 12 bytes a pixel.
+    // The decoded image and the framebuffer (12 bytes a pixel); a float image's conversion
+    // (16 more) where it is not RGB already.
     let need = decoder.total_bytes().saturating_mul(2).saturating_add(width as u64 * height as u64 * 12);
     crate::memory::check_available(&format!("reading the {width}x{height} image"), need)
         .map_err(|e| e.in_file(path))?;
     let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
-    let pixels = if matches!(img, image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)) {
-        img.to_rgb32f().pixels().map(|p| Vec3::from(p.0)).collect()
-    } else {
-        img.to_rgb8().pixels().map(|p| Vec3::new(p.0[0] as f32, p.0[1] as f32, p.0[2] as f32) / 255.0).collect()
+    drop(bytes);
+    let pixels = match &img {
+        image::DynamicImage::ImageRgb32F(b) => b.pixels().map(|p| Vec3::from(p.0)).collect(),
+        image::DynamicImage::ImageRgba32F(_) => img.to_rgb32f().pixels().map(|p| Vec3::from(p.0)).collect(),
+        image::DynamicImage::ImageRgb8(b) => b.pixels().map(|p| Vec3::from(p.0.map(f32::from)) / 255.0).collect(),
+        _ => img.to_rgb8().pixels().map(|p| Vec3::from(p.0.map(f32::from)) / 255.0).collect(),
     };
     Ok(Framebuffer { width, height, pixels })
 }

@@ -4,6 +4,7 @@
 //! its inverse transpose, renormalised.
 
 use crate::formats::{gltf_mesh, obj, ply};
+use crate::memory::human_bytes;
 use crate::scene::{NO_INDEX, SceneBuilder, Triangle, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
@@ -50,6 +51,112 @@ pub fn parse(path: &Path, read_materials: bool) -> Result<MeshFile> {
         Format::Ply => MeshFile::Ply(Box::new(ply::parse_ply(path)?)),
         Format::Gltf => MeshFile::Gltf(Box::new(gltf_mesh::parse_gltf(path, read_materials)?)),
     })
+}
+
+impl MeshFile {
+    /// The mesh instances one placement of the file makes: 1, or a glTF file's node instances
+    /// of its primitives.
+    pub fn instances(&self) -> u64 {
+        match self {
+            MeshFile::Gltf(f) => f.instance_count(),
+            _ => 1,
+        }
+    }
+
+    /// What one placement of the file adds to a scene ([`PlacedSize`]).
+    pub fn placed_size(&self) -> PlacedSize {
+        match self {
+            MeshFile::Obj(f) => f.placed_size(),
+            MeshFile::Ply(f) => f.placed_size(),
+            MeshFile::Gltf(f) => f.placed_size(),
+        }
+    }
+}
+
+/// What placements of mesh files add to a scene: triangles, and the vertex pool's positions,
+/// normals and texture coordinates (a glTF file's every node instance of its primitives
+/// counted). Sums and multiples saturate: a size that large is refused all the same.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PlacedSize {
+    pub triangles: u64,
+    pub positions: u64,
+    pub normals: u64,
+    pub uvs: u64,
+}
+
+impl PlacedSize {
+    /// `n` placements of `self`.
+    pub fn times(self, n: u64) -> PlacedSize {
+        PlacedSize {
+            triangles: self.triangles.saturating_mul(n),
+            positions: self.positions.saturating_mul(n),
+            normals: self.normals.saturating_mul(n),
+            uvs: self.uvs.saturating_mul(n),
+        }
+    }
+
+    pub fn plus(self, o: PlacedSize) -> PlacedSize {
+        PlacedSize {
+            triangles: self.triangles.saturating_add(o.triangles),
+            positions: self.positions.saturating_add(o.positions),
+            normals: self.normals.saturating_add(o.normals),
+            uvs: self.uvs.saturating_add(o.uvs),
+        }
+    }
+
+    /// Bytes the scene holds them in: 40 a triangle, 12 a position or normal, 8 a UV.
+    pub fn bytes(self) -> u64 {
+        let each = [(self.triangles, 40), (self.positions, 12), (self.normals, 12), (self.uvs, 8)];
+        each.iter().fold(0u64, |a, &(n, b)| a.saturating_add(n.saturating_mul(b)))
+    }
+}
+
+/// Makes room in `builder`'s scene for `size` more, about to be flattened into it (`what`
+/// places them: "500 [[meshes]] placements"; `path` is the file that asks), after checking,
+/// before anything is allocated, that the scene can index them and that the memory they take
+/// can be had (`memory::check_available`): an error names the triangles and the memory. Room
+/// already made is not asked for again, so the placements of a scene checked as a whole are
+/// not checked one by one. This is where repeated placements multiply memory: instances that
+/// share a mesh's triangles would replace it.
+pub fn reserve_placements(builder: &mut SceneBuilder, path: &Path, what: &str, size: PlacedSize) -> Result<()> {
+    let s = builder.scene_mut();
+    let pool = &s.vertices;
+    let short = |spare: usize, want: u64| want.saturating_sub(spare as u64);
+    let need = PlacedSize {
+        triangles: short(s.triangles.capacity() - s.triangles.len(), size.triangles),
+        positions: short(pool.positions.capacity() - pool.positions.len(), size.positions),
+        normals: short(pool.normals.capacity() - pool.normals.len(), size.normals),
+        uvs: short(pool.uvs.capacity() - pool.uvs.len(), size.uvs),
+    };
+    if need == PlacedSize::default() {
+        return Ok(());
+    }
+    // Indices are u32 and NO_INDEX (u32::MAX) marks a missing one.
+    let fits = |have: usize, more: u64| (have as u64).checked_add(more).is_some_and(|n| n < NO_INDEX as u64);
+    let vertices =
+        [(pool.positions.len(), size.positions), (pool.normals.len(), size.normals), (pool.uvs.len(), size.uvs)];
+    if let Some(&(have, more)) = vertices.iter().find(|&&(have, more)| !fits(have, more)) {
+        return Err(Error::file(
+            path,
+            format!(
+                "{what} make {} triangles and {} vertices, normals or texture coordinates: more than the 4294967294 \
+                 a scene can index",
+                size.triangles,
+                have as u64 + more
+            ),
+        ));
+    }
+    let flattening = format!("flattening {what} into {} triangles", size.triangles);
+    crate::memory::check_available(&flattening, need.bytes()).map_err(|e| e.in_file(path))?;
+    let failed = |_| {
+        Error::file(path, format!("{flattening} needs {} of memory: the allocation failed", human_bytes(need.bytes())))
+    };
+    s.triangles.try_reserve_exact(need.triangles as usize).map_err(failed)?;
+    let pool = &mut s.vertices;
+    pool.positions.try_reserve_exact(need.positions as usize).map_err(failed)?;
+    pool.normals.try_reserve_exact(need.normals as usize).map_err(failed)?;
+    pool.uvs.try_reserve_exact(need.uvs as usize).map_err(failed)?;
+    Ok(())
 }
 
 /// Adds a parsed mesh to `builder`, every position transformed by `transform` and every normal

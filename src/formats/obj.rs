@@ -132,8 +132,23 @@ fn coverage(list: &[[u32; 3]], tris: &Range<usize>) -> (bool, bool) {
 /// material; without it, faces use their MTL materials (Ka, Kd, Ks, Ns, map_Kd), added again
 /// for each placement as loading the file again would, and faces without one use a
 /// `Material::default()` added once.
+impl ObjFile {
+    /// What one placement adds to a scene: the file's triangles and vertices.
+    pub fn placed_size(&self) -> mesh::PlacedSize {
+        let g = &self.geometry;
+        let n = |v: usize| v as u64;
+        mesh::PlacedSize {
+            triangles: n(g.tris.len()),
+            positions: n(g.positions.len()),
+            normals: n(g.normals.len()),
+            uvs: n(g.uvs.len()),
+        }
+    }
+}
+
 pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     let (path, mtl_files, g) = (obj.path.as_path(), &obj.mtl_files, &obj.geometry);
+    mesh::reserve_placements(builder, path, "the mesh", obj.placed_size())?;
     builder.add_input(obj.source.clone());
     for f in &obj.mtl_sources {
         builder.add_input(f.clone());
@@ -143,7 +158,6 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
     // MTL material i -> scene material, added on first use.
     let mtl_materials: &[tobj::Material] = if material.is_none() { &obj.materials } else { &[] };
     let mut mapped: Vec<Option<u32>> = vec![None; mtl_materials.len()];
-    let mut textures: HashMap<PathBuf, u32> = HashMap::new();
     let mut default_material: Option<u32> = None;
     // The file's vertices, added before the first model with triangles.
     let mut base = None;
@@ -154,7 +168,7 @@ pub fn add_obj(obj: &ObjFile, builder: &mut SceneBuilder, transform: Affine3A, m
             (None, Some(id)) if id < mtl_materials.len() => match mapped[id] {
                 Some(m) => m,
                 None => {
-                    let m = map_material(&mtl_materials[id], mtl_files, &dir, builder, &mut textures)?;
+                    let m = map_material(&mtl_materials[id], mtl_files, &dir, builder)?;
                     mapped[id] = Some(m);
                     m
                 }
@@ -198,7 +212,6 @@ fn map_material(
     mtl_files: &[(PathBuf, String)],
     obj_dir: &Path,
     builder: &mut SceneBuilder,
-    textures: &mut HashMap<PathBuf, u32>,
 ) -> Result<u32> {
     let d = Material::default();
     let v = |c: Option<[f32; 3]>, dflt: Vec3| c.map(Vec3::from_array).unwrap_or(dflt);
@@ -229,18 +242,13 @@ fn map_material(
         let (mtl_path, _) = find_material_file(mtl_files, &m.name);
         let base = mtl_path.and_then(|p| p.parent()).unwrap_or(obj_dir);
         let full = base.join(file);
-        let index = match textures.get(&full) {
-            Some(&i) => i,
-            None => {
-                let t = read_texels(&full).map_err(|e| {
-                    mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}"))
-                })?;
-                builder.add_input(t.source.clone());
-                let i = builder.add_texture(t.into_texture(file, TextureMode::Modulate));
-                textures.insert(full, i);
-                i
-            }
-        };
+        // Decoded once for the scene, however often the mesh is placed.
+        let index = builder.texture_from(&full, TextureMode::Modulate, || {
+            let t = read_texels(&full)
+                .map_err(|e| mtl_error(mtl_files, &m.name, "map_Kd", format!("cannot load texture `{file}`: {e}")))?;
+            let source = t.source.clone();
+            Ok((t.into_texture(file, TextureMode::Modulate), Some(source)))
+        })?;
         mat.texture = Some(index);
     }
     Ok(builder.add_material(mat))

@@ -159,12 +159,30 @@ pub fn parse_ply(path: &Path) -> Result<PlyFile> {
 
 /// Adds a parsed PLY file to `builder` (see [`mesh::add`]): every face uses `material`, or a
 /// `Material::default()` added once.
+impl PlyFile {
+    /// What one placement adds to a scene: the file's triangles and vertices (none without
+    /// faces).
+    pub fn placed_size(&self) -> mesh::PlacedSize {
+        if !self.has_faces {
+            return mesh::PlacedSize::default();
+        }
+        let n = |v: usize| v as u64;
+        mesh::PlacedSize {
+            triangles: n(self.tris.len()),
+            positions: n(self.positions.len()),
+            normals: n(self.normals.len()),
+            uvs: n(self.uvs.len()),
+        }
+    }
+}
+
 pub fn add_ply(ply: &PlyFile, builder: &mut SceneBuilder, transform: Affine3A, material: Option<u32>) -> Result<()> {
     builder.add_input(ply.source.clone());
     if !ply.has_faces {
         builder.warn(format!("{}: no `face` element: the mesh has no triangles", ply.path.display()));
         return Ok(());
     }
+    mesh::reserve_placements(builder, &ply.path, "the mesh", ply.placed_size())?;
     let material = material.unwrap_or_else(|| builder.add_material(Material::default()));
     let base = mesh::add_vertices(builder, &ply.path, transform, &ply.positions, &ply.normals, &ply.uvs)?;
     let corners = |empty: bool| if empty { Corners::None } else { Corners::Positions };

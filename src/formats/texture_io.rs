@@ -69,23 +69,85 @@ pub fn check_texture_size(width: u32, height: u32) -> std::result::Result<(), St
     Ok(())
 }
 
-/// Decodes a texture file's bytes; `path` names it in messages and gives the format a hint.
-pub fn decode_texels(bytes: &[u8], path: &Path) -> Result<Texels> {
+/// Why the JPEG `bytes` of a `width`×`height` image cannot be whole, or None. The decoder
+/// fills what a cut file lacks (the image comes out partly grey or black, without an error),
+/// so two things are checked first: the end-of-image marker (FF D9) after the first scan (a
+/// file cut in its image data lacks it), and the image data's size: every 8×8 block of the
+/// first component has its DC coefficient coded, at least one bit each, so a file whose data
+/// after its first scan header is smaller than that cannot hold the image it claims.
+pub fn jpeg_damage(bytes: &[u8], width: u32, height: u32) -> Option<String> {
+    // The segments before the first scan: FF, a marker, and (but for the standalone ones) a
+    // big-endian length that counts itself.
+    let mut at = 2;
+    let scan = loop {
+        while bytes.get(at) == Some(&0xFF) && bytes.get(at + 1) == Some(&0xFF) {
+            at += 1;
+        }
+        match (bytes.get(at), bytes.get(at + 1)) {
+            (Some(0xFF), Some(0xD9)) => return Some("it ends before its image data".into()),
+            (Some(0xFF), Some(0x01 | 0xD0..=0xD7)) => at += 2,
+            (Some(0xFF), Some(&m)) => {
+                let len = bytes.get(at + 2..at + 4).map(|b| u16::from_be_bytes([b[0], b[1]]) as usize);
+                let Some(len) = len.filter(|&l| l >= 2) else { return Some("its headers are cut off".into()) };
+                at += 2 + len;
+                if m == 0xDA {
+                    break at;
+                }
+            }
+            (None, _) | (Some(_), None) => return Some("its headers are cut off".into()),
+            (Some(b), Some(_)) => return Some(format!("byte {at} is 0x{b:02X} where a marker (0xFF) belongs")),
+        }
+    };
+    let data = bytes.len().saturating_sub(scan);
+    let blocks = width.div_ceil(8) as u64 * height.div_ceil(8) as u64;
+    if (data as u64) < blocks.div_ceil(8) {
+        return Some(format!(
+            "{data} bytes of image data cannot hold {width}x{height} pixels (its {blocks} 8x8 blocks need {} bytes at \
+             the least)",
+            blocks.div_ceil(8)
+        ));
+    }
+    let tail = &bytes[scan.min(bytes.len())..];
+    if !tail.windows(2).any(|w| w == [0xFF, 0xD9]) {
+        return Some("its image data is cut off (no end-of-image marker)".into());
+    }
+    None
+}
+
+/// The JPEG check of [`jpeg_damage`] as an error naming `path`.
+pub(crate) fn check_jpeg(bytes: &[u8], width: u32, height: u32, path: &Path) -> Result<()> {
+    match jpeg_damage(bytes, width, height) {
+        Some(why) => Err(Error::file(path, format!("truncated or corrupt JPEG: {why}"))),
+        None => Ok(()),
+    }
+}
+
+/// Checks a texture file as far as its header, without decoding it: a regular file within
+/// the size cap, a PNG or JPEG (a JPEG whole, [`jpeg_damage`]) of a size within the texture
+/// limits. For a texture no material uses.
+pub fn check_texture_file(path: &Path) -> Result<()> {
+    let bytes = read_regular_file(path, FileKind::Texture)?;
+    decoder_of(&bytes, path).map(drop)
+}
+
+/// The decoder of a texture file's bytes, its size read from the header and checked, under
+/// the texture limits.
+fn decoder_of<'b>(bytes: &'b [u8], path: &Path) -> Result<(Box<dyn ImageDecoder + 'b>, u32, u32)> {
     let mut reader = image::ImageReader::new(Cursor::new(bytes));
     if let Ok(format) = image::ImageFormat::from_path(path) {
         reader.set_format(format);
     }
     // The content decides where it is recognisable (a JPEG named .png still loads).
     let mut reader = reader.with_guessed_format().map_err(|e| Error::io(path, &e))?;
-    match reader.format() {
-        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
+    let format = match reader.format() {
+        Some(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
         Some(other) => {
             return Err(Error::file(path, format!("unsupported image format {other:?}: textures must be PNG or JPEG")));
         }
         None => {
             return Err(Error::file(path, "not a PNG or JPEG image"));
         }
-    }
+    };
     let decode_error = |e: image::ImageError| Error::file(path, format!("cannot decode image: {e}"));
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_DECODE_BYTES);
@@ -98,9 +160,18 @@ pub fn decode_texels(bytes: &[u8], path: &Path) -> Result<Texels> {
         return Err(Error::file(path, "image has no pixels"));
     }
     check_texture_size(width, height).map_err(|m| Error::file(path, m))?;
+    if format == image::ImageFormat::Jpeg {
+        check_jpeg(bytes, width, height, path)?;
+    }
     limits.max_image_width = Some(MAX_TEXTURE_SIDE);
     limits.max_image_height = Some(MAX_TEXTURE_SIDE);
     decoder.set_limits(limits).map_err(decode_error)?;
+    Ok((Box::new(decoder), width, height))
+}
+
+/// Decodes a texture file's bytes; `path` names it in messages and gives the format a hint.
+pub fn decode_texels(bytes: &[u8], path: &Path) -> Result<Texels> {
+    let (decoder, width, height) = decoder_of(bytes, path)?;
     let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::file(path, format!("cannot decode image: {e}")))?;
     let n = width as usize * height as usize;

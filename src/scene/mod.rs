@@ -183,6 +183,9 @@ fn has_area(v: &VertexPool, t: &Triangle) -> bool {
 pub struct SceneBuilder {
     scene: Scene,
     zero_area: usize,
+    /// Textures by the file (or glTF image) they were decoded from and their mode: a file
+    /// named again (by another entry, or another placement of a mesh) shares one texture.
+    texture_sources: std::collections::HashMap<(PathBuf, [u32; 4]), u32>,
 }
 
 impl SceneBuilder {
@@ -205,6 +208,7 @@ impl SceneBuilder {
                 inputs: Vec::new(),
             },
             zero_area: 0,
+            texture_sources: std::collections::HashMap::new(),
         }
     }
 
@@ -222,6 +226,30 @@ impl SceneBuilder {
     pub fn add_texture(&mut self, t: Texture) -> u32 {
         self.scene.textures.push(t);
         (self.scene.textures.len() - 1) as u32
+    }
+    /// The texture decoded from `source` in `mode`: the one added for it before, or the one
+    /// `load` gives (with the file it read, recorded as an input), added now. A file is decoded
+    /// once however often it is used in the same mode.
+    pub fn texture_from(
+        &mut self,
+        source: &std::path::Path,
+        mode: TextureMode,
+        load: impl FnOnce() -> crate::Result<(Texture, Option<InputFile>)>,
+    ) -> crate::Result<u32> {
+        let key = match mode {
+            TextureMode::Modulate => [0; 4],
+            TextureMode::Blend(c) => [1, c.x.to_bits(), c.y.to_bits(), c.z.to_bits()],
+        };
+        if let Some(&i) = self.texture_sources.get(&(source.to_path_buf(), key)) {
+            return Ok(i);
+        }
+        let (texture, input) = load()?;
+        if let Some(f) = input {
+            self.add_input(f);
+        }
+        let i = self.add_texture(texture);
+        self.texture_sources.insert((source.to_path_buf(), key), i);
+        Ok(i)
     }
     pub fn add_light(&mut self, l: Light) {
         self.scene.lights.push(l);

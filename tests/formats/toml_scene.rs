@@ -498,8 +498,12 @@ fn corrupt_png_is_an_error_naming_the_file() {
     let msg = load_texture(&png, "bad", TextureMode::Modulate).unwrap_err().to_string();
     assert!(msg.contains("bad.png:"), "{msg}");
 
-    // Through a scene: the scene line and the texture path.
-    let scene = write(dir.path(), "scene.toml", &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n"));
+    // Through a scene that uses it: the scene line and the texture path.
+    let scene = write(
+        dir.path(),
+        "scene.toml",
+        &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n[materials.m]\ntexture = \"t\"\n"),
+    );
     let msg = load_scene(&scene).unwrap_err().to_string();
     assert!(msg.contains("scene.toml:5:8:"), "{msg}");
     assert!(msg.contains("bad.png"), "{msg}");
@@ -542,13 +546,14 @@ fn files_read_ahead_load_as_in_order() {
     let dir = tempfile::tempdir().unwrap();
     write_png(&dir.path().join("t.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
     write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-    // One file as two textures (the second read again), one mesh placed twice.
+    // One file as two textures (decoded once, copied for the second mode), one mesh placed
+    // twice.
     let s = load_in(
         dir.path(),
         &format!(
             "{CAMERA}[textures.a]\nfile = \"t.png\"\n[textures.b]\nfile = \"t.png\"\nmode = \"blend\"\n\
-             blend_color = 0.5\n[materials.m]\ntexture = \"b\"\n\
-             [[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n"
+             blend_color = 0.5\n[materials.m]\ntexture = \"a\"\n[materials.n]\ntexture = \"b\"\n\
+             [[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"n\"\n"
         ),
     );
     let direct = load_texture(&dir.path().join("t.png"), "a", TextureMode::Modulate).unwrap();
@@ -566,4 +571,33 @@ fn files_read_ahead_load_as_in_order() {
     let early = format!("{CAMERA}fov = 500\n{}", &both[CAMERA.len()..]);
     let msg = toml_scene::load(&write(dir.path(), "early.toml", &early)).unwrap_err().to_string();
     assert!(msg.contains("fov") && !msg.contains("gone"), "{msg}");
+}
+
+/// A texture is decoded once per file (entries naming the same file and mode share one scene
+/// texture) and only when a material uses it; an unused one has its header checked and is
+/// warned about.
+#[test]
+fn textures_are_decoded_once_per_file_and_only_when_used() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("t.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
+    let entries: String = (0..6).map(|i| format!("[textures.t{i}]\nfile = \"t.png\"\n")).collect();
+    let unused = load_in(dir.path(), &format!("{CAMERA}{entries}"));
+    assert!(unused.textures.is_empty() && unused.inputs.len() == 1, "{:?}", unused.textures);
+    assert_eq!(unused.warnings.len(), 6);
+    assert_eq!(unused.warnings[0], "texture `t0` (t.png) is used by no material: not loaded");
+    let used = load_in(
+        dir.path(),
+        &format!("{CAMERA}{entries}[materials.a]\ntexture = \"t2\"\n[materials.b]\ntexture = \"t5\"\n"),
+    );
+    assert_eq!(used.textures.len(), 1, "one file, one mode: one texture");
+    assert_eq!(used.materials[0].texture, used.materials[1].texture);
+    assert_eq!(used.warnings.len(), 4);
+    // An unused entry is still checked as far as its header.
+    std::fs::write(dir.path().join("x.png"), b"not an image").unwrap();
+    let bad = format!("{CAMERA}[textures.x]\nfile = \"x.png\"\n");
+    let msg = toml_scene::load(&write(dir.path(), "bad.toml", &bad)).unwrap_err().to_string();
+    assert!(
+        msg.contains("bad.toml:5:8: cannot load texture file `x.png`: ") && msg.contains("Invalid PNG signature"),
+        "{msg}"
+    );
 }

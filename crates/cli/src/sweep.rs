@@ -17,7 +17,9 @@ pub struct SweepArgs {
     /// Scene file: .toml (octoray's format) or .nff (Eric Haines' NFF).
     scene: PathBuf,
     /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light) or
-    /// `gloss` (every glossy material); required.
+    /// `gloss` (every glossy material) [required].
+    // The help text's "[required]" is clap's convention, not a link.
+    #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long)]
     vary: String,
     /// The values of N, comma-separated, each 1 to 64 (sorted, repeats dropped).

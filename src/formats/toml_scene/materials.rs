@@ -2,9 +2,10 @@
 
 use super::MAX_SAMPLES;
 use super::meshes::Prefetched;
-use super::reader::{Cx, Tbl};
+use super::reader::{Cx, Field, Tbl};
 use crate::Result;
-use crate::scene::{Gloss, Material, SceneBuilder, TextureMode};
+use crate::formats::texture_io;
+use crate::scene::{Gloss, Material, SceneBuilder, Texture, TextureMode};
 use glam::Vec3;
 use std::collections::HashMap;
 
@@ -23,14 +24,78 @@ const MATERIAL_KEYS: &[&str] = &[
 ];
 const GLOSS_KEYS: &[&str] = &["radius", "samples"];
 
-/// `[textures.NAME]`: each texture file loaded; the names' indices.
-pub(super) fn textures(
-    cx: &Cx,
-    root: &Tbl,
-    files: &mut Prefetched,
-    b: &mut SceneBuilder,
-) -> Result<HashMap<String, u32>> {
-    let mut textures: HashMap<String, u32> = HashMap::new();
+/// A `[textures.NAME]` entry, read and checked; its file is decoded when a material first
+/// uses it ([`Textures::scene_index`]).
+struct TextureEntry<'a> {
+    name: String,
+    file: String,
+    file_f: Field<'a>,
+    mode: TextureMode,
+    /// Its index among the scene's textures, once loaded.
+    loaded: Option<u32>,
+}
+
+/// The `[textures.NAME]` entries: names to entries (for lookups), and the entries.
+pub(super) struct Textures<'a> {
+    names: HashMap<String, u32>,
+    entries: Vec<TextureEntry<'a>>,
+}
+
+impl Textures<'_> {
+    /// The scene's texture of entry `i`: decoded on first use; an entry of the same file and
+    /// mode shares it, one of the same file in another mode copies its texels (a file is
+    /// decoded once).
+    fn scene_index(&mut self, i: u32, cx: &Cx, files: &mut Prefetched, b: &mut SceneBuilder) -> Result<u32> {
+        let e = &self.entries[i as usize];
+        if let Some(t) = e.loaded {
+            return Ok(t);
+        }
+        let loaded = |same_mode: bool| {
+            let same = |o: &&TextureEntry| o.file == e.file && (!same_mode || o.mode == e.mode);
+            self.entries.iter().filter(same).find_map(|o| o.loaded)
+        };
+        let t = match (loaded(true), loaded(false)) {
+            (Some(t), _) => t,
+            (None, Some(other)) => {
+                let texels = b.scene().textures[other as usize].clone();
+                b.add_texture(Texture { name: e.name.clone(), mode: e.mode, ..texels })
+            }
+            (None, None) => {
+                let t = files
+                    .texels(&cx.dir.join(&e.file))
+                    .map_err(|err| e.file_f.err(cx, format!("cannot load texture file `{}`: {err}", e.file)))?;
+                b.add_input(t.source.clone());
+                b.add_texture(t.into_texture(&e.name, e.mode))
+            }
+        };
+        self.entries[i as usize].loaded = Some(t);
+        Ok(t)
+    }
+
+    /// After the materials: the entries no material uses, checked as far as their headers
+    /// (the file is a PNG or JPEG within the texture limits) but not decoded, each with a
+    /// warning.
+    fn check_unused(&self, cx: &Cx, b: &mut SceneBuilder) -> Result<()> {
+        for e in self.entries.iter().filter(|e| e.loaded.is_none()) {
+            let full = cx.dir.join(&e.file);
+            texture_io::check_texture_file(&full)
+                .map_err(|err| e.file_f.err(cx, format!("cannot load texture file `{}`: {err}", e.file)))?;
+            b.warn(format!("texture `{}` ({}) is used by no material: not loaded", e.name, e.file));
+        }
+        Ok(())
+    }
+}
+
+/// The names of the textures `[materials.*]` tables use (`texture = "NAME"`): those decoded.
+pub(super) fn used_textures(materials: Option<&toml_edit::Item>) -> Vec<String> {
+    let Some(all) = materials.and_then(toml_edit::Item::as_table_like) else { return Vec::new() };
+    all.iter().filter_map(|(_, m)| m.as_table_like()?.get("texture")?.as_str().map(str::to_string)).collect()
+}
+
+/// `[textures.NAME]`: each entry read and checked (its file is decoded when a material uses
+/// it).
+pub(super) fn textures<'a>(cx: &Cx, root: &Tbl<'a>) -> Result<Textures<'a>> {
+    let mut textures = Textures { names: HashMap::new(), entries: Vec::new() };
     if let Some(all) = root.get("textures") {
         for (name, f) in all.table(cx, "[textures]")?.entries() {
             let t = f.table(cx, &format!("[textures.{name}]"))?;
@@ -69,25 +134,20 @@ pub(super) fn textures(
                     ));
                 }
             };
-            let full = cx.dir.join(&file);
-            let tex = files
-                .texels(&full)
-                .map(|t| {
-                    b.add_input(t.source.clone());
-                    t.into_texture(&name, mode)
-                })
-                .map_err(|e| file_f.err(cx, format!("cannot load texture file `{file}`: {e}")))?;
-            textures.insert(name, b.add_texture(tex));
+            textures.names.insert(name.clone(), textures.entries.len() as u32);
+            textures.entries.push(TextureEntry { name, file, file_f, mode, loaded: None });
         }
     }
     Ok(textures)
 }
 
-/// `[materials.NAME]`: the names' indices.
+/// `[materials.NAME]`: the names' indices. The textures they use are decoded here, on first
+/// use; the unused ones are checked and warned about after them.
 pub(super) fn materials(
     cx: &Cx,
     root: &Tbl,
-    textures: &HashMap<String, u32>,
+    textures: &mut Textures,
+    files: &mut Prefetched,
     b: &mut SceneBuilder,
 ) -> Result<HashMap<String, u32>> {
     let mut materials: HashMap<String, u32> = HashMap::new();
@@ -139,7 +199,10 @@ pub(super) fn materials(
             };
             let texture = match t.get("texture") {
                 None => None,
-                Some(f) => Some(f.lookup(cx, "texture", "textures", textures)?),
+                Some(f) => {
+                    let entry = f.lookup(cx, "texture", "textures", &textures.names)?;
+                    Some(textures.scene_index(entry, cx, files, b)?)
+                }
             };
             let m = Material {
                 name: name.clone(),
@@ -156,5 +219,6 @@ pub(super) fn materials(
             materials.insert(name, b.add_material(m));
         }
     }
+    textures.check_unused(cx, b)?;
     Ok(materials)
 }

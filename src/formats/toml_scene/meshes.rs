@@ -25,6 +25,16 @@ pub(super) fn meshes(
     b: &mut SceneBuilder,
 ) -> Result<()> {
     let path = cx.path;
+    // Every placement flattened: its memory checked, and made room for, before the first.
+    let (placements, instances, size) = files.placed();
+    if placements > 0 {
+        let s = if placements == 1 { "" } else { "s" };
+        let mut what = format!("{placements} [[meshes]] placement{s}");
+        if instances != placements {
+            what += &format!(" ({instances} mesh instances with the glTF files' nodes)");
+        }
+        mesh::reserve_placements(b, path, &what, size)?;
+    }
     // Each file parsed once (per whether its materials are read), however often placed.
     let mut parsed: HashMap<(PathBuf, bool), mesh::MeshFile> = HashMap::new();
     arrays.each(cx, root, "meshes", "[[meshes]]", |cx, t| {
@@ -78,15 +88,24 @@ pub(super) fn meshes(
 pub(super) struct Prefetched {
     textures: HashMap<PathBuf, Result<texture_io::Texels>>,
     meshes: HashMap<(PathBuf, bool), Result<mesh::MeshFile>>,
+    /// How many `[[meshes]]` tables name each file.
+    placements: HashMap<(PathBuf, bool), u64>,
 }
 
 impl Prefetched {
     pub(super) fn read(doc: &Document<&str>, streamed: &Streamed, dir: &Path) -> Prefetched {
         let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
+        // Only the textures a material uses are decoded.
+        let used = super::materials::used_textures(doc.get("materials"));
         let mut textures: Vec<PathBuf> = doc
             .get("textures")
             .and_then(Item::as_table_like)
-            .map(|all| all.iter().filter_map(|(_, t)| t.as_table_like().and_then(file)).collect())
+            .map(|all| {
+                all.iter()
+                    .filter(|(name, _)| used.iter().any(|u| u == name))
+                    .filter_map(|(_, t)| t.as_table_like().and_then(file))
+                    .collect()
+            })
             .unwrap_or_default();
         // (file, whether its materials are read: no `material` key, and a format that has them)
         let mut meshes: Vec<(PathBuf, bool)> = match doc.get("meshes") {
@@ -106,9 +125,13 @@ impl Prefetched {
                 (f, read)
             }))
         });
+        let mut placements: HashMap<(PathBuf, bool), u64> = HashMap::new();
+        for m in &meshes {
+            *placements.entry(m.clone()).or_default() += 1;
+        }
         if textures.is_empty() && meshes.is_empty() {
             // No file to read: no thread pool to wake.
-            return Prefetched { textures: HashMap::new(), meshes: HashMap::new() };
+            return Prefetched { textures: HashMap::new(), meshes: HashMap::new(), placements };
         }
         textures.sort();
         textures.dedup();
@@ -118,7 +141,20 @@ impl Prefetched {
             || textures.into_par_iter().map(|p| (p.clone(), texture_io::read_texels(&p))).collect(),
             || meshes.into_par_iter().map(|(p, read)| ((p.clone(), read), mesh::parse(&p, read))).collect(),
         );
-        Prefetched { textures, meshes }
+        Prefetched { textures, meshes, placements }
+    }
+
+    /// The placements of the files read (those that failed are reported where they are
+    /// placed), the mesh instances they make, and what they add to the scene together.
+    pub(super) fn placed(&self) -> (u64, u64, mesh::PlacedSize) {
+        let mut total = (0u64, 0u64, mesh::PlacedSize::default());
+        for (key, &n) in &self.placements {
+            if let Some(Ok(file)) = self.meshes.get(key) {
+                let instances = total.1.saturating_add(file.instances().saturating_mul(n));
+                total = (total.0 + n, instances, total.2.plus(file.placed_size().times(n)));
+            }
+        }
+        total
     }
 
     pub(super) fn texels(&mut self, path: &Path) -> Result<texture_io::Texels> {

@@ -75,8 +75,8 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     b.add_input(InputFile::of(path, src.as_bytes()));
     camera::render_settings(&cx, &root, &mut b)?;
     camera::world(&cx, &root, &mut b)?;
-    let textures = materials::textures(&cx, &root, &mut files, &mut b)?;
-    let materials = materials::materials(&cx, &root, &textures, &mut b)?;
+    let mut textures = materials::textures(&cx, &root)?;
+    let materials = materials::materials(&cx, &root, &mut textures, &mut files, &mut b)?;
     objects::lights(&cx, &root, &streamed, &mut b)?;
     objects::spheres(&cx, &root, &streamed, &materials, &mut b)?;
     objects::triangles(&cx, &root, &streamed, &materials, &mut b)?;

@@ -221,7 +221,8 @@ fn textures_beyond_the_documented_size_are_refused_before_decoding() {
     assert!(load_err(&scene).contains("texture is 9000x9000 pixels"));
     // The largest side is fine.
     grey_png(&d.join("edge.png"), 16384, 2);
-    let scene = write(d, "t.toml", format!("{CAMERA}[textures.t]\nfile = \"edge.png\"\n"));
+    let scene =
+        write(d, "t.toml", format!("{CAMERA}[textures.t]\nfile = \"edge.png\"\n[materials.m]\ntexture = \"t\"\n"));
     assert_eq!(load_scene(&scene).unwrap().textures[0].width, 16384);
 }
 

@@ -3,6 +3,7 @@
 mod commands;
 mod first_hour;
 mod hostile_input;
+mod hostile_memory;
 mod merge;
 mod merge_errors;
 mod merge_hostile;

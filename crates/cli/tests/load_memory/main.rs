@@ -1,6 +1,9 @@
 //! Loading a scene takes memory in proportion to the file: a small, stated multiple of its size
 //! (docs/scene-format.md, "Memory"), measured as the peak resident set of `octoray info --no-accel` on
-//! large generated TOML and NFF scenes and OBJ, PLY (ASCII and binary) and GLB meshes.
+//! large generated TOML and NFF scenes and OBJ, PLY (ASCII and binary) and GLB meshes; and where
+//! a few bytes make many triangles (polygon fans with 8-bit indices, a mesh placed many times by
+//! `[[meshes]]` tables or glTF nodes) or the head of a TOML scene is all `[materials]`, the
+//! stated bounds of those shapes.
 //!
 //! A binary of its own, and every file written straight to disk: a child's peak as `wait4`
 //! reports it includes its parent's resident memory when it was spawned (the exec that starts
@@ -199,5 +202,106 @@ fn loading_takes_a_bounded_multiple_of_the_file_size() {
             bound >> 20
         );
         std::fs::remove_file(d.join(name)).unwrap();
+    }
+}
+
+/// A binary PLY of `faces` polygons of 255 corners around a circle of 256 vertices, with 8-bit
+/// counts and indices: 256 bytes a polygon for 253 triangles.
+fn ply_fans(w: &mut impl Write, faces: usize) -> std::io::Result<()> {
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\nelement vertex 256\nproperty float x\nproperty float y\n\
+         property float z\nelement face {faces}\nproperty list uchar uchar vertex_indices\nend_header\n"
+    )?;
+    for i in 0..256 {
+        let a = i as f32 * std::f32::consts::TAU / 256.0;
+        [a.cos(), a.sin(), (i % 7) as f32 * 0.001].iter().try_for_each(|c| w.write_all(&c.to_le_bytes()))?;
+    }
+    let face: Vec<u8> = std::iter::once(255).chain(0..255).collect();
+    (0..faces).try_for_each(|_| w.write_all(&face))
+}
+
+/// A GLB whose `nodes` nodes each place its one mesh, the `Grid`.
+fn glb_nodes(w: &mut impl Write, g: &Grid, nodes: usize) -> std::io::Result<()> {
+    let mut one = Vec::new();
+    glb(&mut one, g)?;
+    let json_len = u32::from_le_bytes(one[12..16].try_into().unwrap()) as usize;
+    let text = String::from_utf8(one[20..20 + json_len].to_vec()).unwrap();
+    let list: Vec<String> = (0..nodes).map(|i| format!("{{\"mesh\":0,\"translation\":[0,{i},0]}}")).collect();
+    let roots: Vec<String> = (0..nodes).map(|i| i.to_string()).collect();
+    let mut json = text
+        .replace(r#""scenes":[{"nodes":[0]}]"#, &format!(r#""scenes":[{{"nodes":[{}]}}]"#, roots.join(",")))
+        .replace(r#""nodes":[{"mesh":0}]"#, &format!(r#""nodes":[{}]"#, list.join(",")))
+        .trim_end()
+        .to_string();
+    while !json.len().is_multiple_of(4) {
+        json.push(' ');
+    }
+    let bin = &one[20 + json_len..];
+    let total = 12 + 8 + json.len() + bin.len();
+    for word in [0x4654_6C67, 2, total as u32, json.len() as u32, 0x4E4F_534A] {
+        w.write_all(&u32::to_le_bytes(word))?;
+    }
+    w.write_all(json.as_bytes())?;
+    w.write_all(bin)
+}
+
+/// A TOML scene whose head is `bytes` of `[materials.NAME]` tables.
+fn toml_materials(w: &mut impl Write, bytes: usize) -> std::io::Result<()> {
+    let mut n = 0;
+    writeln!(w, "[camera]\neye = [0, 0, 10]\nlook_at = [0, 0, 0]")?;
+    for i in 0.. {
+        let t = format!("[materials.m{i}]\ndiffuse = 0.5\n");
+        if n + t.len() > bytes {
+            break;
+        }
+        n += t.len();
+        w.write_all(t.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn loading_takes_a_bounded_memory_per_triangle_and_per_head_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let camera = "[camera]\neye = [5, 5, 10]\nlook_at = [5, 0, 5]\n";
+    let grid = Grid(100);
+    let (gv, gt) = grid.counts();
+    std::fs::write(d.join("fans.toml"), format!("{camera}[[meshes]]\nfile = \"fans.ply\"\n")).unwrap();
+    std::fs::write(d.join("nodes.toml"), format!("{camera}[[meshes]]\nfile = \"nodes.glb\"\n")).unwrap();
+    let tables: String =
+        (0..500).map(|i| format!("[[meshes]]\nfile = \"grid.obj\"\ntranslate = [{i}, 0, 0]\n")).collect();
+    std::fs::write(d.join("placed.toml"), format!("{camera}{tables}")).unwrap();
+    // The documented bounds (docs/scene-format.md, "Memory"): 40 bytes a placed triangle and
+    // 12 a placed vertex (the scene's), 12 a triangle and a vertex of each file (its parsed
+    // copy, kept to place it again), the file itself while it is read, and the program; a
+    // TOML head, 65 times its text.
+    type Fill<'a> = Box<dyn FnOnce(&mut BufWriter<File>) -> std::io::Result<()> + 'a>;
+    let cases: [(&str, &str, Fill, u64); 4] = [
+        ("fans.ply", "fans.toml", Box::new(|w| ply_fans(w, 20_000)), 20_000 * 253 * 52 + 256 * 24),
+        (
+            "nodes.glb",
+            "nodes.toml",
+            Box::new(|w| glb_nodes(w, &grid, 400)),
+            400 * (40 * gt + 12 * gv) as u64 + (12 * (gt + gv)) as u64,
+        ),
+        (
+            "grid.obj",
+            "placed.toml",
+            Box::new(|w| obj(w, &grid)),
+            500 * (40 * gt + 12 * gv) as u64 + (12 * (gt + gv)) as u64,
+        ),
+        ("mats.toml", "mats.toml", Box::new(|w| toml_materials(w, 12 << 20)), 0),
+    ];
+    for (file, scene, fill, bytes) in cases {
+        let size = write_file(&d.join(file), fill);
+        let bound = bytes + if bytes == 0 { 65 * size } else { size } + (16 << 20);
+        let peak = peak_of_info(&d.join(scene));
+        eprintln!("{file}: {} MB file, {} MB peak, bound {} MB", size >> 20, peak >> 20, bound >> 20);
+        assert!(peak <= bound, "{file}: peak {} MB, bound {} MB", peak >> 20, bound >> 20);
+        // Not far below it either: the bound is the shape's, not a loose one.
+        assert!(peak >= bound / 2, "{file}: peak {} MB, half the bound {} MB", peak >> 20, bound >> 20);
     }
 }
