@@ -112,7 +112,7 @@ impl PlacedSize {
 }
 
 /// Makes room in `builder`'s scene for `size` more, about to be flattened into it (`what`
-/// places them: "500 [[meshes]] placements"; `path` is the file that asks), after checking,
+/// places them: "500 `[[meshes]]` placements"; `path` is the file that asks), after checking,
 /// before anything is allocated, that the scene can index them and that the memory they take
 /// can be had (`memory::check_available`): an error names the triangles and the memory. Room
 /// already made is not asked for again, so the placements of a scene checked as a whole are
