@@ -40,8 +40,8 @@ struct MappedMaterial {
 pub struct GltfFile {
     path: PathBuf,
     primitives: Vec<Primitive>,
-    /// (primitive, its node's world transform), in scene order.
-    instances: Vec<(usize, Affine3A)>,
+    /// (primitive, its node's world transform, the node), in scene order.
+    instances: Vec<(usize, Affine3A, usize)>,
     /// By glTF material index; empty when materials were not read.
     materials: Vec<Option<MappedMaterial>>,
     textures: Vec<(String, Texels)>,
@@ -110,7 +110,7 @@ pub fn parse_gltf(path: &Path, read_materials: bool) -> Result<GltfFile> {
                     file.primitives.len() - 1
                 }
             };
-            file.instances.push((i, world));
+            file.instances.push((i, world, node.index()));
         }
     }
     file.inputs.extend(buffers.files());
@@ -153,6 +153,7 @@ fn scene_nodes<'a>(doc: &'a gltf::Document, path: &Path) -> Result<Vec<(gltf::No
             doc.nodes().filter(|n| !child[n.index()]).collect()
         }
     };
+    let no_scene = doc.scenes().next().is_none();
     let mut seen = vec![false; doc.nodes().len()];
     let mut out = Vec::new();
     let mut stack: Vec<(gltf::Node, Affine3A)> = roots.into_iter().rev().map(|n| (n, Affine3A::IDENTITY)).collect();
@@ -163,13 +164,45 @@ fn scene_nodes<'a>(doc: &'a gltf::Document, path: &Path) -> Result<Vec<(gltf::No
                 format!("node {} appears twice in the scene's node hierarchy (glTF nodes form trees)", node.index()),
             ));
         }
-        let local = Affine3A::from_mat4(Mat4::from_cols_array_2d(&node.transform().matrix()));
-        let world = parent * local;
+        let world = parent * local_transform(&node, path)?;
         let children: Vec<gltf::Node> = node.children().collect();
         stack.extend(children.into_iter().rev().map(|c| (c, world)));
         out.push((node, world));
     }
+    // Without a scene the roots are the nodes no node names as a child: a node not reached
+    // from them is in a cycle (or below one), which would silently drop its meshes.
+    if no_scene && let Some(n) = seen.iter().position(|s| !s) {
+        return Err(Error::file(
+            path,
+            format!("node {n} is its own ancestor (its children lead back to it): glTF nodes form trees"),
+        ));
+    }
     Ok(out)
+}
+
+/// A node's transform (its matrix, or translation·rotation·scale): finite, and affine (a
+/// matrix's last row 0, 0, 0, 1, as glTF requires); an error names the node.
+fn local_transform(node: &gltf::Node, path: &Path) -> Result<Affine3A> {
+    let m = node.transform().matrix();
+    let n = node.index();
+    if m.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(Error::file(
+            path,
+            format!("node {n}: its transform holds a number that is not finite (or beyond 32-bit floats, ±3.4e38)"),
+        ));
+    }
+    // Column-major: the last row is each column's fourth entry.
+    let last = [m[0][3], m[1][3], m[2][3], m[3][3]];
+    if last != [0.0, 0.0, 0.0, 1.0] {
+        return Err(Error::file(
+            path,
+            format!(
+                "node {n}: its matrix is not affine (its last row is {}, {}, {}, {}; glTF requires 0, 0, 0, 1)",
+                last[0], last[1], last[2], last[3]
+            ),
+        ));
+    }
+    Ok(Affine3A::from_mat4(Mat4::from_cols_array_2d(&m)))
 }
 
 /// Vec3 elements of an accessor that must be float VEC3 (POSITION, NORMAL).
@@ -202,8 +235,14 @@ fn read_primitive(buffers: &Buffers, p: &gltf::Primitive, file: &GltfFile, label
         }
     };
     // The texture coordinate set of the material's base colour texture, 0 without one.
-    let set = p.material().pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
+    let texture = p.material().pbr_metallic_roughness().base_color_texture();
+    let set = texture.as_ref().map_or(0, |t| t.tex_coord());
     let uvs = match p.get(&Semantic::TexCoords(set)) {
+        None if texture.is_some() && !file.materials.is_empty() => {
+            return Err(fail(format!(
+                "its material's base colour texture reads TEXCOORD_{set}, which the primitive does not have"
+            )));
+        }
         None => Vec::new(),
         Some(a) => {
             same_count(&a, &format!("TEXCOORD_{set}"))?;
@@ -360,7 +399,7 @@ impl GltfFile {
 
     /// What one placement adds to a scene: every node's instance of its primitives.
     pub fn placed_size(&self) -> mesh::PlacedSize {
-        self.instances.iter().fold(mesh::PlacedSize::default(), |a, &(p, _)| {
+        self.instances.iter().fold(mesh::PlacedSize::default(), |a, &(p, _, _)| {
             let prim = &self.primitives[p];
             let n = |v: usize| v as u64;
             a.plus(mesh::PlacedSize {
@@ -394,7 +433,7 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
     }
     let mut mapped: Vec<Option<u32>> = vec![None; f.materials.len()];
     let mut default_material = None;
-    for &(p, world) in &f.instances {
+    for &(p, world, node) in &f.instances {
         let prim = &f.primitives[p];
         let mat = match (material, prim.material.and_then(|m| f.materials.get(m)).and_then(Option::as_ref)) {
             (Some(m), _) => m,
@@ -421,7 +460,9 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
             }
             (None, None) => *default_material.get_or_insert_with(|| builder.add_material(Material::default())),
         };
-        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)?;
+        let at_node = |e: Error| Error { msg: format!("node {node}: {}", e.msg), ..e };
+        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)
+            .map_err(at_node)?;
         let corners = |empty: bool| if empty { Corners::None } else { Corners::Positions };
         let (normals, uvs) = (corners(prim.normals.is_empty()), corners(prim.uvs.is_empty()));
         mesh::add_triangles(builder, base, &prim.tris, normals, uvs, mat);

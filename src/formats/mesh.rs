@@ -25,21 +25,27 @@ enum Format {
     Gltf,
 }
 
-/// The format named by the extension; anything not `.ply`, `.gltf` or `.glb` is read as OBJ,
-/// as every mesh file was before the other formats.
-fn format(path: &Path) -> Format {
+/// The format named by the extension (`.obj`, `.ply`, `.gltf`, `.glb`, in any case); None for
+/// any other.
+fn format(path: &Path) -> Option<Format> {
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
-        Some("ply") => Format::Ply,
-        Some("gltf" | "glb") => Format::Gltf,
-        _ => Format::Obj,
+        Some("obj") => Some(Format::Obj),
+        Some("ply") => Some(Format::Ply),
+        Some("gltf" | "glb") => Some(Format::Gltf),
+        _ => None,
     }
+}
+
+/// Whether `path` names a mesh file by its extension.
+pub fn is_mesh_file(path: &Path) -> bool {
+    format(path).is_some()
 }
 
 /// Whether the file's format has materials of its own (PLY has none, so whether a placement
 /// overrides them does not change how it is parsed).
 pub fn has_materials(path: &Path) -> bool {
-    format(path) != Format::Ply
+    format(path) != Some(Format::Ply)
 }
 
 /// Reads and parses the mesh file at `path`; with `read_materials`, also the materials and
@@ -47,9 +53,17 @@ pub fn has_materials(path: &Path) -> bool {
 /// and the line, element or byte offset at fault.
 pub fn parse(path: &Path, read_materials: bool) -> Result<MeshFile> {
     Ok(match format(path) {
-        Format::Obj => MeshFile::Obj(Box::new(obj::parse_obj(path, read_materials)?)),
-        Format::Ply => MeshFile::Ply(Box::new(ply::parse_ply(path)?)),
-        Format::Gltf => MeshFile::Gltf(Box::new(gltf_mesh::parse_gltf(path, read_materials)?)),
+        Some(Format::Obj) => MeshFile::Obj(Box::new(obj::parse_obj(path, read_materials)?)),
+        Some(Format::Ply) => MeshFile::Ply(Box::new(ply::parse_ply(path)?)),
+        Some(Format::Gltf) => MeshFile::Gltf(Box::new(gltf_mesh::parse_gltf(path, read_materials)?)),
+        None => {
+            let ext = path.extension().map(|e| format!("`.{}`", e.to_string_lossy()));
+            let what = ext.map_or_else(|| "a file without an extension".to_string(), |e| format!("a {e} file"));
+            return Err(Error::file(
+                path,
+                format!("{what} is not a mesh file octoray reads: expected .obj, .ply, .gltf or .glb"),
+            ));
+        }
     })
 }
 

@@ -29,6 +29,17 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
     match ext.as_deref() {
         Some("toml") => toml_scene::load(path),
         Some("nff") => nff::load(path),
+        _ if mesh::is_mesh_file(path) => {
+            let name =
+                path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            Err(Error::file(
+                path,
+                format!(
+                    "a mesh file, not a scene: a scene places it with a [[meshes]] table (`file = \"{name}\"`) beside \
+                     its camera and lights; expected a .toml or .nff scene file"
+                ),
+            ))
+        }
         _ => Err(Error::file(path, "unknown scene format: expected a .toml or .nff file")),
     }
 }

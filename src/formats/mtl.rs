@@ -3,7 +3,8 @@
 //! tobj reads `Ka`, `Kd`, `Ks`, `Ke` and `Tf` as exactly three numbers and panics on fewer;
 //! the MTL specification lets g and b default to r (`Kd 0.5` is a grey). [`normalise`] writes
 //! such a line out as three numbers before tobj sees the text (line for line, so line numbers
-//! stay), and reports a colour with no number or with two as an error at its line.
+//! stay), and reports a colour with no number, two or more than three, or a negative one as an
+//! error at its line.
 
 use std::borrow::Cow;
 
@@ -27,10 +28,19 @@ pub fn normalise(text: &str) -> Result<Cow<'_, str>, (usize, String)> {
             // `Kd spectral file.rfl`, `Kd xyz ...`, or not numbers: tobj's own error says so.
             continue;
         }
+        if let Some(neg) = rest.iter().find(|w| w.parse::<f32>().is_ok_and(|v| v < 0.0)) {
+            return Err((i + 1, format!("`{key}` colour must be >= 0, found {neg}")));
+        }
         match rest.len() {
             0 => return Err((i + 1, format!("`{key}` without a colour: expected `{key} r [g b]`"))),
-            2 => {
-                return Err((i + 1, format!("`{key}` with two numbers: expected `{key} r` (a grey) or `{key} r g b`")));
+            2 | 4.. => {
+                return Err((
+                    i + 1,
+                    format!(
+                        "`{key}` with {} numbers: expected `{key} r` (a grey) or `{key} r g b`",
+                        words_of(rest.len())
+                    ),
+                ));
             }
             1 => {
                 let out = out.get_or_insert_with(|| String::with_capacity(text.len() + 64));
@@ -56,6 +66,15 @@ pub fn normalise(text: &str) -> Result<Cow<'_, str>, (usize, String)> {
             Cow::Owned(s)
         }
     })
+}
+
+/// "two", "four", ... for a count of numbers in messages.
+fn words_of(n: usize) -> String {
+    match n {
+        2 => "two".into(),
+        4 => "four".into(),
+        n => n.to_string(),
+    }
 }
 
 /// The error `e` about line `line` of `src` (a `format` file, `OBJ` or `MTL`), with the line's

@@ -304,6 +304,12 @@ impl Chunk {
         let mut rejected = false;
         for w in words {
             let mut c = [NO_INDEX; 3];
+            // v, v/vt, v//vn or v/vt/vn: a slash is followed by an index, but for the empty vt
+            // of v//vn (tobj takes `1/`, `1//` and `1///` for `1`; they are none of them).
+            if w.ends_with('/') {
+                self.scan_fail(ln, line, w, bad_face_vertex(w));
+                rejected = true;
+            }
             for (k, part) in w.split('/').enumerate() {
                 if part.is_empty() {
                     if k == 0 {

@@ -56,6 +56,51 @@ impl Scalar {
     pub(crate) fn is_int(self) -> bool {
         !matches!(self, Scalar::F32 | Scalar::F64)
     }
+
+    /// The type's name as PLY 1.0 writes it.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Scalar::I8 => "char",
+            Scalar::U8 => "uchar",
+            Scalar::I16 => "short",
+            Scalar::U16 => "ushort",
+            Scalar::I32 => "int",
+            Scalar::U32 => "uint",
+            Scalar::F32 => "float",
+            Scalar::F64 => "double",
+        }
+    }
+
+    /// The range of an integer type.
+    pub(crate) fn int_range(self) -> std::ops::RangeInclusive<i64> {
+        match self {
+            Scalar::I8 => i8::MIN as i64..=i8::MAX as i64,
+            Scalar::U8 => 0..=u8::MAX as i64,
+            Scalar::I16 => i16::MIN as i64..=i16::MAX as i64,
+            Scalar::U16 => 0..=u16::MAX as i64,
+            Scalar::I32 => i32::MIN as i64..=i32::MAX as i64,
+            Scalar::U32 | Scalar::F32 | Scalar::F64 => 0..=u32::MAX as i64,
+        }
+    }
+
+    /// An ASCII value of this type: an integer within the type's range, or a number (a float
+    /// beyond f32's range is an error: octoray keeps 32-bit floats). The message names the
+    /// value and the type.
+    pub(crate) fn parse_ascii(self, w: &str) -> std::result::Result<f64, String> {
+        if self.is_int() {
+            let i: i64 = w.parse().map_err(|_| format!("`{w}` is not an integer (the type is {})", self.name()))?;
+            if !self.int_range().contains(&i) {
+                let (lo, hi) = (self.int_range().start().to_owned(), self.int_range().end().to_owned());
+                return Err(format!("{i} is outside the range of {} ({lo} to {hi})", self.name()));
+            }
+            return Ok(i as f64);
+        }
+        let x: f64 = w.parse().map_err(|_| format!("`{w}` is not a number"))?;
+        if x.is_finite() && (x as f32).is_infinite() {
+            return Err(format!("{w} overflows a 32-bit float (at most ±3.4e38)"));
+        }
+        Ok(x)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -222,9 +267,12 @@ pub(crate) fn parse_header(bytes: &[u8], path: &Path) -> Result<Header> {
         match head {
             Some("comment" | "obj_info") | None => {}
             Some("format") => {
-                let (Some(kind), Some(_version), None) = (words.next(), words.next(), words.next()) else {
+                let (Some(kind), Some(version), None) = (words.next(), words.next(), words.next()) else {
                     return Err(err("expected `format ascii|binary_little_endian|binary_big_endian 1.0`".into()));
                 };
+                if version != "1.0" {
+                    return Err(err(format!("format version `{version}`: octoray reads PLY 1.0")));
+                }
                 encoding = Some(match kind {
                     "ascii" => Encoding::Ascii,
                     "binary_little_endian" => Encoding::BinaryLe,
@@ -243,6 +291,9 @@ pub(crate) fn parse_header(bytes: &[u8], path: &Path) -> Result<Header> {
                 let count: usize = count.parse().map_err(|_| {
                     err(format!("element `{name}` count `{count}` is not a non-negative integer that fits in memory"))
                 })?;
+                if elements.iter().any(|e| e.name == name) {
+                    return Err(err(format!("a second element `{name}`: each element is declared once")));
+                }
                 elements.push(Element { name: name.to_string(), count, props: Vec::new() });
             }
             Some("property") => {
@@ -272,6 +323,9 @@ pub(crate) fn parse_header(bytes: &[u8], path: &Path) -> Result<Header> {
                         ));
                     }
                 };
+                if element.props.iter().any(|p| p.name == name) {
+                    return Err(err(format!("element `{}` has a second property `{name}`", element.name)));
+                }
                 element.props.push(Property { name: name.to_string(), kind });
             }
             Some("end_header") => {

@@ -152,6 +152,18 @@ fn binary_body<const BE: bool>(bytes: &[u8], h: &Header, layout: &Layout, path: 
             }
         }
     }
+    let rest = &bytes[c.pos..];
+    if !rest.iter().all(u8::is_ascii_whitespace) {
+        return Err(Error::file(
+            path,
+            format!(
+                "trailing data: {} bytes after the last record of the last element (from byte {}): the header \
+                 announces fewer records, or smaller ones, than the body holds",
+                rest.len(),
+                c.pos
+            ),
+        ));
+    }
     Ok(body)
 }
 
@@ -205,7 +217,8 @@ fn binary_vertices<const BE: bool>(c: &mut Cursor, e: &Element, layout: &Layout,
             records().map(|r| Vec2::new(get(r, u), get(r, v))).collect_into_vec(&mut body.uvs);
         }
         let at = |r: usize| format!("byte {}", start + r * stride);
-        return check_finite(body, e, &at, c.path);
+        let raw = |r: usize, pi: usize| raw_f64::<BE>(c.bytes, e, start + r * stride, pi);
+        return check_finite(body, (e, layout), (&at, &raw), c.path);
     }
     // Records with lists: walked one by one, each value read where it lies.
     let mut record_starts = Vec::new();
@@ -232,7 +245,28 @@ fn binary_vertices<const BE: bool>(c: &mut Cursor, e: &Element, layout: &Layout,
         push_vertex(body, layout, &v);
     }
     let at = |r: usize| format!("byte {}", record_starts[r]);
-    check_finite(body, e, &at, c.path)
+    let raw = |r: usize, pi: usize| raw_f64::<BE>(c.bytes, e, record_starts[r], pi);
+    check_finite(body, (e, layout), (&at, &raw), c.path)
+}
+
+/// Property `pi` of the record of `e` at byte `start`, where it is a double: the value as the
+/// file writes it (to tell a double that overflows f32 from one that is not finite).
+fn raw_f64<const BE: bool>(bytes: &[u8], e: &Element, start: usize, pi: usize) -> Option<f64> {
+    let mut at = start;
+    for (i, p) in e.props.iter().enumerate() {
+        match p.kind {
+            Kind::Scalar(Scalar::F64) if i == pi => {
+                return Some(f64::from_le_bytes(bytes_n::<8, BE>(bytes.get(at..)?)));
+            }
+            Kind::Scalar(_) if i == pi => return None,
+            Kind::Scalar(s) => at += s.size(),
+            Kind::List { count, item } => {
+                let n = usize::try_from(read_int::<BE>(bytes.get(at..at + count.size())?, count)).ok()?;
+                at += count.size() + n.checked_mul(item.size())?;
+            }
+        }
+    }
+    None
 }
 
 fn push_vertex(body: &mut Body, layout: &Layout, v: &[f32; 8]) {
@@ -245,9 +279,13 @@ fn push_vertex(body: &mut Body, layout: &Layout, v: &[f32; 8]) {
     }
 }
 
-/// An error naming the first vertex with a value that is not finite, or a position beyond
-/// [`limits::MAX_COORDINATE`].
-fn check_finite(body: &Body, e: &Element, at: &dyn Fn(usize) -> String, path: &Path) -> Result<()> {
+/// A vertex record's place in messages (`byte 1234`), and property `pi` of record `r` as the
+/// file writes it where it is a double.
+type Places<'a> = (&'a dyn Fn(usize) -> String, &'a dyn Fn(usize, usize) -> Option<f64>);
+
+/// An error naming the first vertex with a value that is not finite (or a double beyond f32's
+/// range, named as such), or a position beyond [`limits::MAX_COORDINATE`].
+fn check_finite(body: &Body, (e, layout): (&Element, &Layout), (at, raw): Places, path: &Path) -> Result<()> {
     let bad3 = |a: &[Vec3]| a.par_iter().with_min_len(PAR_MIN).position_first(|p| !p.is_finite());
     let bad2 = |a: &[Vec2]| a.par_iter().with_min_len(PAR_MIN).position_first(|p| !p.is_finite());
     const FAR: &str = "position beyond the bound";
@@ -268,6 +306,26 @@ fn check_finite(body: &Body, e: &Element, at: &dyn Fn(usize) -> String, path: &P
             Err(Error::file(path, msg))
         }
         Some((r, what, v)) => {
+            // The property of the first value that is not finite: a double that overflows f32?
+            let j = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            let pi = match what {
+                "position" => Some(layout.xyz[j]),
+                "normal" => layout.normal.map(|n| n[j]),
+                _ => layout.uv.map(|u| u[j]),
+            };
+            if let Some(pi) = pi
+                && let Some(x) = raw(r, pi).filter(|x| x.is_finite())
+            {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "element `{}` record {r} ({}): `{}` value {x:e} overflows a 32-bit float (at most ±3.4e38)",
+                        e.name,
+                        at(r),
+                        e.props[pi].name
+                    ),
+                ));
+            }
             let v: Vec<String> = v.iter().map(f32::to_string).collect();
             Err(Error::file(
                 path,
@@ -450,6 +508,26 @@ fn ascii_body(bytes: &[u8], h: &Header, layout: &Layout, path: &Path) -> Result<
         line += l;
         record += r;
     }
+    if have > total {
+        // The line of record `total`, the first the header does not announce.
+        let c = first.partition_point(|&(_, rec)| rec <= total) - 1;
+        let (mut line, mut rec) = first[c];
+        for raw in text[chunks[c].clone()].split(|&b| b == b'\n') {
+            if !is_blank(raw) {
+                if rec == total {
+                    break;
+                }
+                rec += 1;
+            }
+            line += 1;
+        }
+        return Err(Error::at(
+            path,
+            line,
+            None,
+            format!("trailing data: the ASCII body has {have} records, but the header announces {total}"),
+        ));
+    }
     let slots = vertex_slots(&h.elements[layout.vertex], layout);
     let cx = AsciiCx { h, layout, ends: &ends, slots: &slots };
     let outs: Vec<ChunkOut> =
@@ -526,8 +604,10 @@ impl AsciiCx<'_> {
             let short = || format!("{}: too few values (none for `{}`)", at(), p.name);
             let w = words.next().ok_or_else(short)?;
             match p.kind {
-                Kind::Scalar(_) => {
+                Kind::Scalar(ty) => {
+                    ty.parse_ascii(w).map_err(|why| format!("{}: `{}` value {why}", at(), p.name))?;
                     if let Some(k) = self.slots.get(pi).copied().flatten().filter(|_| is_vertex) {
+                        // Read straight as f32 (not through f64: that rounds twice).
                         let x: f32 =
                             w.parse().map_err(|_| format!("{}: `{}` value `{w}` is not a number", at(), p.name))?;
                         if !x.is_finite() {
@@ -542,16 +622,19 @@ impl AsciiCx<'_> {
                         v[k] = x;
                     }
                 }
-                Kind::List { .. } => {
-                    let n: usize =
-                        w.parse().map_err(|_| format!("{}: length `{w}` of list `{}` is not a count", at(), p.name))?;
+                Kind::List { count, item } => {
+                    let n =
+                        count.parse_ascii(w).map_err(|why| format!("{}: length of list `{}`: {why}", at(), p.name))?
+                            as usize;
+                    let few = |got: usize| {
+                        format!("{}: list `{}` announces {n} values, but the line has {got} after it", at(), p.name)
+                    };
                     if Some(pi) == face_list {
                         let nverts = self.h.elements[self.layout.vertex].count;
                         scratch.clear();
-                        for _ in 0..n {
-                            let w = words.next().ok_or_else(short)?;
-                            let i: i64 =
-                                w.parse().map_err(|_| format!("{}: vertex index `{w}` is not an integer", at()))?;
+                        for got in 0..n {
+                            let w = words.next().ok_or_else(|| few(got))?;
+                            let i = item.parse_ascii(w).map_err(|why| format!("{}: vertex index {why}", at()))? as i64;
                             if !(0..nverts as i64).contains(&i) {
                                 return Err(index_error(el, r, "", i, nverts));
                             }
@@ -559,12 +642,22 @@ impl AsciiCx<'_> {
                         }
                         fan(&mut body.tris, |k| Ok(scratch[k]), n).map_err(|e| e.msg)?;
                     } else {
-                        for _ in 0..n {
-                            words.next().ok_or_else(short)?;
+                        for got in 0..n {
+                            words.next().ok_or_else(|| few(got))?;
                         }
                     }
                 }
             }
+        }
+        let extra = words.count();
+        if extra > 0 {
+            return Err(format!(
+                "{}: {extra} value{} more than its {} propert{}",
+                at(),
+                if extra == 1 { "" } else { "s" },
+                el.props.len(),
+                if el.props.len() == 1 { "y" } else { "ies" }
+            ));
         }
         if is_vertex {
             push_vertex(body, self.layout, &v);

@@ -162,11 +162,11 @@ fn ply_bad_values() {
         ("0 0 0\n1 0\n0 1 0\n3 0 1 2\n", "DIR/v.ply:11: element `vertex` record 1: too few values (none for `z`)"),
         (
             "0 0 0\n1 0 0\n0 1 0\n3 0 1\n",
-            "DIR/v.ply:13: element `face` record 0: too few values (none for `vertex_indices`)",
+            "DIR/v.ply:13: element `face` record 0: list `vertex_indices` announces 3 values, but the line has 2 after it",
         ),
         (
             "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
-            "DIR/v.ply:13: element `face` record 0: vertex index `1.5` is not an integer",
+            "DIR/v.ply:13: element `face` record 0: vertex index `1.5` is not an integer (the type is int)",
         ),
         (
             "0.000000 0 0\n1 0 0\n0 1 0\n",

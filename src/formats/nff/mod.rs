@@ -213,6 +213,10 @@ impl<'a> Parser<'a> {
                     let args = line.args();
                     self.count(no, key.col, args, 3, "`b`", "r g b")?;
                     let v = self.nums::<3>(no, args, "`b`", &["red", "green", "blue"])?;
+                    if let Some(k) = v.iter().position(|c| *c < 0.0) {
+                        let msg = format!("`b` colour must be >= 0, found {}", args[k].text);
+                        return Err(self.err(no, args[k].col, msg));
+                    }
                     self.background = Self::vec3(&v);
                 }
                 "l" => self.light(i)?,
@@ -422,7 +426,7 @@ impl<'a> Parser<'a> {
         let (no, key, args) = (line.no, line.key(), line.args());
         self.count(no, key.col, args, 8, "`f`", "r g b Kd Ks Shine T ior")?;
         let v = self.nums::<8>(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
-        for (k, name) in [(3, "Kd"), (4, "Ks"), (5, "Shine"), (6, "T")] {
+        for (k, name) in [(0, "red"), (1, "green"), (2, "blue"), (3, "Kd"), (4, "Ks"), (5, "Shine"), (6, "T")] {
             if v[k] < 0.0 {
                 return Err(self.err(no, args[k].col, format!("`f` {name} must be >= 0, found {}", args[k].text)));
             }
