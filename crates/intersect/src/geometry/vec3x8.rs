@@ -1,9 +1,9 @@
-//! Eight 3-vectors in structure-of-arrays form (`wide::f32x8` per component), and the lane
+//! Eight 3-vectors in structure-of-arrays form (`crate::simd::f32x8` per component), and the lane
 //! operations the packet code shares: masks, horizontal min/max, packing and permuting lanes.
 
 use crate::geometry::real::fmadd;
+use crate::simd::f32x8;
 use glam::Vec3;
-use wide::f32x8;
 
 /// Three f32x8 lanes: x, y and z of eight vectors.
 #[derive(Debug, Clone, Copy)]
@@ -81,20 +81,6 @@ impl std::ops::Add for Vec3x8 {
 #[inline]
 pub fn select3(m: f32x8, a: Vec3x8, b: Vec3x8) -> Vec3x8 {
     Vec3x8 { x: m.select(a.x, b.x), y: m.select(a.y, b.y), z: m.select(a.z, b.z) }
-}
-
-/// The lanes set in `bits` below `len`, in order: the primitives of a batch of `len` that a
-/// cull kept.
-#[inline]
-pub fn lanes_in(bits: u32, len: u32) -> impl Iterator<Item = usize> {
-    let mut bits = bits & ((1u32 << len) - 1);
-    std::iter::from_fn(move || {
-        (bits != 0).then(|| {
-            let i = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            i
-        })
-    })
 }
 
 /// A vector mask of the lanes set in `bits` (bits 0–7): all ones there, zero elsewhere.
