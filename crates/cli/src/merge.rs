@@ -39,7 +39,13 @@ pub fn run(a: MergeArgs) -> Result<ExitCode> {
             "merge writes an image (.png, .pfm or .exr): add --partial to write a bigger part instead",
         ));
     } else {
-        ImageFormat::from_path(&a.output)?;
+        ImageFormat::from_path(&a.output).map_err(|_| {
+            Error::file(
+                &a.output,
+                "unknown output format: expected .png (8-bit), .pfm or .exr (linear float), or .partial with \
+                 --partial (a bigger part)",
+            )
+        })?;
     }
     // Merging a tree of parts in place must never overwrite one of them.
     octoray::formats::output::check_output(&a.output, "-o", &a.parts, "the parts being merged")?;

@@ -68,7 +68,13 @@ pub(super) fn check_args(a: &RenderArgs, output: &Path) -> Result<(Option<Job>, 
         ));
     }
     if !partial {
-        ImageFormat::from_path(output)?;
+        ImageFormat::from_path(output).map_err(|_| {
+            Error::file(
+                output,
+                "unknown output format: expected .png (8-bit), .pfm or .exr (linear float), or .partial (a share of \
+                 the frame, with --job or --samples, for octoray merge)",
+            )
+        })?;
     }
     if partial && a.check_reference {
         return Err(Error::msg("--check-reference compares images: it cannot be combined with a .partial output"));

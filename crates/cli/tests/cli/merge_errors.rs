@@ -169,7 +169,8 @@ fn merge_refuses_parts_that_do_not_make_the_frame() {
         ),
         (
             "merge a.partial b.partial -o x.jpg",
-            "error: x.jpg: unknown image format: expected .png (8-bit), .pfm or .exr (linear float)",
+            "error: x.jpg: unknown output format: expected .png (8-bit), .pfm or .exr (linear float), or .partial with \
+             --partial (a bigger part)",
         ),
         (
             "merge a.partial b.partial --partial -o x.png",
