@@ -112,6 +112,19 @@ impl Scene {
         self.inputs.iter().map(|f| f.path.clone()).collect()
     }
 
+    /// What the scene lacks for a render to show much, said before one (the command line
+    /// prints these beside [`Self::warnings`]): no primitives, or no lights.
+    pub fn what_is_missing(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.spheres.is_empty() && self.triangles.is_empty() {
+            out.push("no spheres or triangles: the image shows the background alone".to_string());
+        }
+        if self.lights.is_empty() {
+            out.push("no lights: the surfaces get only the ambient term".to_string());
+        }
+        out
+    }
+
     pub fn effects(&self) -> Effects {
         Effects::of(self)
     }

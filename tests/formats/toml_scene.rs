@@ -601,3 +601,19 @@ fn textures_are_decoded_once_per_file_and_only_when_used() {
         "{msg}"
     );
 }
+
+#[test]
+fn scenes_without_lights_or_primitives_say_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = 8\nheight = 6\n";
+    let light = "[[lights]]\ntype = \"point\"\nposition = [3, 3, 3]\n";
+    let ball = "[materials.m]\ncolor = 0.5\n[[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n";
+    let missing = |text: &str| {
+        let path = dir.path().join("s.toml");
+        std::fs::write(&path, text).unwrap();
+        load_scene(&path).unwrap().what_is_missing()
+    };
+    assert!(missing(&format!("{camera}{light}{ball}")).is_empty());
+    assert_eq!(missing(&format!("{camera}{ball}")), ["no lights: the surfaces get only the ambient term"]);
+    assert_eq!(missing(&format!("{camera}{light}")), ["no spheres or triangles: the image shows the background alone"]);
+}

@@ -29,6 +29,11 @@ pub(crate) fn num(v: f32) -> String {
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
 
+/// `n` and the noun, plural unless n is 1: "1 sphere", "0 uvs", "2 triangles".
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}
+
 fn v3(v: octoray::glam::Vec3) -> String {
     format!("({}, {}, {})", num(v.x), num(v.y), num(v.z))
 }
@@ -39,12 +44,12 @@ fn print_memory(scene: &Scene, accel: bool) {
     let g = scene.geometry_sizes();
     let mb = |b: usize| b as f64 * 1e-6;
     println!(
-        "geometry    {} triangles, {} positions, {} normals, {} uvs, {} spheres: {:.1} MB",
-        g.triangles,
-        g.positions,
-        g.normals,
-        g.uvs,
-        g.spheres,
+        "geometry    {}, {}, {}, {}, {}: {:.1} MB",
+        count(g.triangles, "triangle"),
+        count(g.positions, "position"),
+        count(g.normals, "normal"),
+        count(g.uvs, "uv"),
+        count(g.spheres, "sphere"),
         mb(g.bytes)
     );
     if !accel {
@@ -69,7 +74,7 @@ fn print_memory(scene: &Scene, accel: bool) {
 /// layout and reports their memory.
 pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
     let scene = load_scene(path)?;
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.what_is_missing()) {
         eprintln!("warning: {}: {w}", path.display());
     }
     let c = &scene.camera;
@@ -93,10 +98,10 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
         s.gloss_budget
     );
     println!(
-        "primitives  {} ({} spheres, {} triangles)",
+        "primitives  {} ({}, {})",
         scene.primitive_count(),
-        scene.spheres.len(),
-        scene.triangles.len()
+        count(scene.spheres.len(), "sphere"),
+        count(scene.triangles.len(), "triangle")
     );
     let (lo, hi) = scene.bounds();
     if scene.primitive_count() > 0 {

@@ -108,7 +108,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     }
     let o = &a.overrides;
     let mut scene = octoray::engine::with_threads(o.threads, || load_scene(&a.scene))??;
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.what_is_missing()) {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
     o.apply(&mut scene)?;

@@ -39,7 +39,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let threads = a.overrides.threads;
     // Loading reads textures and meshes in parallel: within --threads too.
     let mut scene = engine::with_threads(threads, || load_scene(&a.scene))??;
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.what_is_missing()) {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
     apply_overrides(&mut scene, &a)?;

@@ -176,7 +176,11 @@ fn failed_render_keeps_the_existing_image() {
 fn bad_command_line_values_are_errors() {
     let (dir, _) = setup();
     let cases: &[(&[&str], &str)] = &[
-        (&["render", "ball.nff", "-o", "x.bmp"], "expected .png"),
+        (
+            &["render", "ball.nff", "-o", "x.bmp"],
+            "error: x.bmp: unknown output format: expected .png (8-bit), .pfm or .exr (linear float), or .partial (a \
+             share of the frame, with --job or --samples, for octoray merge)",
+        ),
         (&["render", "ball.nff", "--aa", "0"], "--aa 0: expected a whole number from 1 to 64"),
         (&["render", "ball.nff", "--light-samples", "65"], "--light-samples 65"),
         (&["render", "ball.nff", "--width", "40000"], "--width 40000"),
@@ -190,7 +194,12 @@ fn bad_command_line_values_are_errors() {
             "--triangle-test `plucker`: expected `moeller` or `watertight`",
         ),
         (&["render", "missing.nff"], "missing.nff: file not found"),
-        (&["render", "ball.obj"], "expected a .toml or .nff file"),
+        (
+            &["render", "ball.obj"],
+            "error: ball.obj: a mesh file, not a scene: a scene places it with a [[meshes]] table (`file = \"ball.obj\"`) \
+             beside its camera and lights; expected a .toml or .nff scene file",
+        ),
+        (&["render", "ball.stl"], "error: ball.stl: unknown scene format: expected a .toml or .nff file"),
         (&["diff", "nope.png", "nope2.png"], "nope.png: file not found"),
     ];
     for (args, want) in cases {
@@ -218,13 +227,13 @@ fn info_lists_scene_contents_and_effects() {
     let o = octoray(&["info", "ball.nff"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let t = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(t.contains("primitives  3 (1 spheres, 2 triangles)"), "{t}");
+    assert!(t.contains("primitives  3 (1 sphere, 2 triangles)"), "{t}");
     assert!(t.contains("lights      1"), "{t}");
     assert!(t.contains("effects     reflection spheres triangles"), "{t}");
     assert!(t.contains("bounds"), "{t}");
     // The geometry (2 triangles of 40 bytes, 4 corners of 12, a sphere of 20) and the packet
     // BVH's memory in both layouts.
-    assert!(t.contains("geometry    2 triangles, 4 positions, 0 normals, 0 uvs, 1 spheres: 0.0 MB"), "{t}");
+    assert!(t.contains("geometry    2 triangles, 4 positions, 0 normals, 0 uvs, 1 sphere: 0.0 MB"), "{t}");
     assert!(t.contains("accel       fast ") && t.contains("accel       compact "), "{t}");
 }
 
@@ -247,4 +256,21 @@ fn check_reference_reports_identical_engines() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("differing pixels  0 "));
     let o = octoray(&["render", "ball.nff", "--engine", "gpu"], dir.path());
     assert!(!o.status.success() && stderr(&o).contains("--engine `gpu`"), "{}", stderr(&o));
+}
+
+#[test]
+fn scenes_without_lights_or_primitives_are_warned_about() {
+    let (dir, _) = setup();
+    let warned = |o: &Output, w: &str, name: &str| stderr(o).contains(&format!("warning: {name}: {w}"));
+    let (dark, empty) = ("no lights: the surfaces get only the ambient term", "no spheres or triangles: the image");
+    // The whole scene: neither warning.
+    let o = octoray(&["render", "ball.nff", "-o", "a.png", "-q"], dir.path());
+    assert!(o.status.success() && !warned(&o, dark, "ball.nff") && !warned(&o, empty, "ball.nff"), "{}", stderr(&o));
+    std::fs::write(dir.path().join("dark.nff"), NFF.replace("l 3 -3 5\n", "")).unwrap();
+    let o = octoray(&["render", "dark.nff", "-o", "a.png", "-q"], dir.path());
+    assert!(o.status.success() && warned(&o, dark, "dark.nff") && !warned(&o, empty, "dark.nff"), "{}", stderr(&o));
+    let camera = NFF.split("b 0.1").next().unwrap();
+    std::fs::write(dir.path().join("empty.nff"), format!("{camera}l 3 -3 5\n")).unwrap();
+    let o = octoray(&["info", "empty.nff"], dir.path());
+    assert!(o.status.success() && warned(&o, empty, "empty.nff") && !warned(&o, dark, "empty.nff"), "{}", stderr(&o));
 }

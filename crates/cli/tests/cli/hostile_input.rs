@@ -167,6 +167,7 @@ fn devices_fifos_and_folders_are_refused_by_name_for_every_input() {
     symlink("/dev/zero", d.join("zero.nff")).unwrap();
     symlink("/dev/urandom", d.join("urandom.toml")).unwrap();
     symlink(&fifo, d.join("fifo.toml")).unwrap();
+    symlink("/dev/zero", d.join("zero.obj")).unwrap();
     std::fs::create_dir(d.join("folder.toml")).unwrap();
     fails_with(d, &["info", "zero.nff"], true, "zero.nff: not a regular file (a character device)");
     fails_with(d, &["info", "urandom.toml"], true, "urandom.toml: not a regular file (a character device)");
@@ -174,10 +175,10 @@ fn devices_fifos_and_folders_are_refused_by_name_for_every_input() {
     fails_with(d, &["info", "folder.toml"], false, "folder.toml: not a regular file (a directory)");
     // Meshes, material libraries and textures the scene names.
     write(d, "t.obj", "mtllib fifo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-    write(d, "mesh.toml", format!("{CAMERA}[[meshes]]\nfile = \"/dev/zero\"\n"));
+    write(d, "mesh.toml", format!("{CAMERA}[[meshes]]\nfile = \"zero.obj\"\n"));
     write(d, "mtl.toml", format!("{CAMERA}[[meshes]]\nfile = \"t.obj\"\n"));
     write(d, "tex.toml", format!("{CAMERA}[textures.t]\nfile = \"fifo\"\n"));
-    fails_with(d, &["info", "mesh.toml"], true, "/dev/zero: not a regular file (a character device)");
+    fails_with(d, &["info", "mesh.toml"], true, "zero.obj: not a regular file (a character device)");
     fails_with(d, &["info", "mtl.toml"], false, "fifo: not a regular file (a FIFO)");
     fails_with(d, &["info", "tex.toml"], false, "fifo: not a regular file (a FIFO)");
     // Images compared by diff.

@@ -45,7 +45,8 @@ fn textured_scene(dir: &Path) -> PathBuf {
     write(dir, "m.obj", "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
     let scene = format!(
         "{CAMERA}[textures.t]\nfile = \"tex.png\"\n[materials.m]\ntexture = \"t\"\n\
-         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\n"
+         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [3, 3, 3]\n"
     );
     write(dir, "scene.toml", scene)
 }
