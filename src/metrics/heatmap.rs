@@ -13,9 +13,13 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 pub const NONFINITE: Vec3 = Vec3::new(1.0, 0.0, 1.0);
 
 /// The strip under the image: its height in pixels, and the least width it is drawn at (a
-/// narrower image is widened, black on the right, so the values stay readable).
+/// narrower image is widened on the right, in [`PADDING`], so the values stay readable).
 pub const STRIP_HEIGHT: u32 = 40;
 pub const STRIP_MIN_WIDTH: u32 = 360;
+
+/// Beside a narrow image, where there are no pixels: a slate blue, off the scale (whose blue
+/// never exceeds its red), so that it cannot read as black's "no difference".
+pub const PADDING: Vec3 = Vec3::new(0.2, 0.25, 0.4);
 
 /// The scale's colour at t in [0, 1]: black → red → yellow → white.
 pub fn heat(t: f32) -> Vec3 {
@@ -54,6 +58,7 @@ pub fn heat_map(a: &Framebuffer, b: &Framebuffer, max_abs: f32) -> Result<Frameb
             };
             out.pixels[y * cw as usize + x] = c;
         }
+        out.pixels[y * cw as usize + w as usize..(y + 1) * cw as usize].fill(PADDING);
     }
     let strip = scale_strip(cw, max_abs, nonfinite)?;
     for (i, px) in strip.chunks_exact(3).enumerate() {

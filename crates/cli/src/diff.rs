@@ -117,12 +117,13 @@ pub fn run(args: DiffArgs) -> Result<ExitCode> {
         write_image(&path, &heat)?;
         let m = d.max_abs as f64;
         println!(
-            "heat map          {}: black 0, red {}, yellow {}, white {} (the largest difference){}",
+            "heat map          {}: black 0, red {}, yellow {}, white {} (the largest difference){}{}",
             path.display(),
             value_label(m / 3.0),
             value_label(2.0 * m / 3.0),
             value_label(m),
-            if d.nonfinite_pixels > 0 { ", magenta non-finite" } else { "" }
+            if d.nonfinite_pixels > 0 { ", magenta non-finite" } else { "" },
+            if heat.width > a.width { "; slate blue beside the image, where it has no pixels" } else { "" }
         );
     }
     Ok(if d.identical() { ExitCode::SUCCESS } else { ExitCode::from(1) })

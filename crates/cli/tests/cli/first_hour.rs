@@ -228,6 +228,22 @@ fn the_readme_synopsis_lists_every_flag_of_every_subcommand() {
     }
 }
 
+/// The README's first render writes where git ignores it: a newcomer's clone stays clean.
+#[test]
+fn the_readme_first_render_writes_into_an_ignored_path() {
+    let readme = std::fs::read_to_string(crate::repo().join("README.md")).unwrap();
+    let render = readme.lines().find(|l| l.contains("-- render ")).expect("a first render in the README");
+    let out = render.split_whitespace().skip_while(|w| *w != "-o").nth(1).expect("an -o path");
+    let ignore = std::fs::read_to_string(crate::repo().join(".gitignore")).unwrap();
+    let ext = Path::new(out).extension().map(|e| format!("/*.{}", e.to_string_lossy()));
+    let top = format!("/{}", out.split('/').next().unwrap());
+    let ignored =
+        ignore.lines().any(|l| l == top && out.contains('/') || Some(l) == ext.as_deref() && !out.contains('/'));
+    assert!(ignored, "`{render}` writes {out}, which .gitignore does not cover");
+    // And an image written at the root by hand is ignored too.
+    assert!(ignore.lines().any(|l| l == "/*.png"), "{ignore}");
+}
+
 fn write_pfm(dir: &Path, name: &str, pixels: &[Vec3]) {
     let fb = Framebuffer { width: pixels.len() as u32, height: 1, pixels: pixels.to_vec() };
     octoray::write_image(&dir.join(name), &fb).unwrap();
@@ -251,7 +267,7 @@ fn diff_exits_as_cmp_does_and_counts_non_finite_pixels() {
     assert!(t.contains("max |difference|  0.050000"), "{t}");
     assert!(!t.contains("NaN") && !t.contains("inf "), "{t}");
     assert!(t.contains("heat map          h.png: black 0, red 0.0167, yellow 0.0333, white 0.05"), "{t}");
-    assert!(t.contains("magenta non-finite"), "{t}");
+    assert!(t.contains("magenta non-finite; slate blue beside the image, where it has no pixels"), "{t}");
     // The heat map has the scale's strip below the image (widened to be readable).
     let heat = image::open(dir.path().join("h.png")).unwrap().to_rgb8();
     assert_eq!(heat.dimensions(), (360, 1 + 40));
@@ -259,6 +275,12 @@ fn diff_exits_as_cmp_does_and_counts_non_finite_pixels() {
     assert_eq!(heat.get_pixel(1, 0).0, [0, 0, 0], "equal pixels are black");
     assert_eq!(heat.get_pixel(0, 0).0, [255, 255, 255], "the largest difference is white");
     assert!(heat.get_pixel(245, 10).0[2] > 200, "the scale ends in white");
+    // Beside the 4-pixel image there are no pixels: a colour off the scale (blue above red),
+    // never the black of "no difference".
+    for x in [4, 100, 359] {
+        let [r, _, b] = heat.get_pixel(x, 0).0;
+        assert!(b > r, "pixel {x} beside the image is off the scale: {:?}", heat.get_pixel(x, 0).0);
+    }
     // Errors are exit 2, and a bad heat-map name is refused before any image is read.
     let o = octoray(&["diff", "missing.pfm", "b.pfm", "--heatmap", "h.bmp"], dir.path());
     assert_eq!(o.status.code(), Some(2));
