@@ -68,7 +68,7 @@ mod testutil;
 
 pub use engine::{AccelKind, Engine, RenderOptions, RenderOutput, RenderStats, TileOrder, render, with_threads};
 pub use error::{Error, Result};
-pub use film::{Framebuffer, RayCounts, Region, StageTimes, TraceStats};
+pub use film::{Framebuffer, RayCounts, Region, SampleRange, StageTimes, TraceStats};
 pub use formats::image_out::{read_image, write_image};
 pub use formats::load_scene;
 pub use octoray_intersect::{

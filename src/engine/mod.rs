@@ -64,6 +64,10 @@ pub enum TileOrder {
     Shuffled(u64),
 }
 
+/// How a scene is rendered, beside what the scene file sets (its camera and
+/// [`crate::scene::RenderSettings`]): the engine, threads, region or AA samples, tiles and the
+/// acceleration structure. Every choice gives the same image but for `engine` scalar64 (double
+/// precision), `triangle_test`, `region` (a crop) and `samples` (a share of the AA grid).
 #[derive(Debug, Clone, Copy)]
 pub struct RenderOptions {
     /// Worker threads; None uses rayon's global pool (all cores).
@@ -122,6 +126,8 @@ impl Default for RenderOptions {
     }
 }
 
+/// What a render did and how long it took: the rays traced per kind, the phases' seconds, the
+/// tree built, and for the packet engine its queues and per-stage seconds.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct RenderStats {
     pub trace: TraceStats,
@@ -138,11 +144,13 @@ pub struct RenderStats {
 }
 
 impl RenderStats {
+    /// Rays traced per second of the render, in millions (0 for a render that took no time).
     pub fn mrays_per_second(&self) -> f64 {
         if self.render_seconds > 0.0 { self.trace.rays.total() as f64 / self.render_seconds / 1e6 } else { 0.0 }
     }
 }
 
+/// A render's result: the image (of its region), and what the render did.
 pub struct RenderOutput {
     pub image: Framebuffer,
     /// With [`RenderOptions::keep_sums`]: the region's pixel sums, row-major.
@@ -153,8 +161,10 @@ pub struct RenderOutput {
     pub stats: RenderStats,
 }
 
-/// Renders `scene` (or its region) with the scalar reference engine. `progress` is called with
-/// the number of pixels each finished tile covered.
+/// Renders `scene` (or `opts.region` of it) with the engine `opts.engine` names: the packet
+/// engine by default, or the scalar reference (f32 or f64); the packet engine and the f32
+/// reference give the same image bit for bit. `progress` is called with the number of pixels
+/// each finished tile covered.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
     check_options(scene, opts)?;
     with_threads(opts.threads, || render_inner(scene, opts, progress))

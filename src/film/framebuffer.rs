@@ -4,6 +4,7 @@ use glam::Vec3;
 use octoray_intersect::geometry::{Real, RealVec3};
 use octoray_intersect::simd::f32x8;
 
+/// A rendered image (or region): `width`×`height` linear RGB pixels, row-major, top row first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Framebuffer {
     pub width: u32,

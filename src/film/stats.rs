@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+/// Rays traced, per kind (camera, shadow, reflection, gloss, refraction).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct RayCounts {
     pub camera: u64,
@@ -12,11 +13,14 @@ pub struct RayCounts {
 }
 
 impl RayCounts {
+    /// Rays of every kind.
     pub fn total(&self) -> u64 {
         self.camera + self.shadow + self.reflection + self.gloss + self.refraction
     }
 }
 
+/// The counters of a render, summed over its tiles: rays per kind, camera hits, dropped
+/// non-finite samples, rays cut off, and (when counted) self-hits.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct TraceStats {
     pub rays: RayCounts,

@@ -1,7 +1,8 @@
 //! How the N×N samples of a pixel, a sphere light or a gloss lobe are placed in [0, 1)²: a
 //! render setting of the scene. Where each pattern puts its points is `sampling::pattern`.
 
-/// The pattern of every N×N sample grid (pixels, sphere lights, gloss lobes).
+/// Where the points of every N×N sample grid (pixels, sphere lights, gloss lobes) lie: the
+/// scene's `pattern` setting, jittered by default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum SamplePattern {
     /// One uniform point in each of the N×N cells.

@@ -4,6 +4,7 @@
 use super::real::{Real, RealVec3};
 use glam::Vec3;
 
+/// A ray: origin, direction and the interval (tmin, tmax) a hit must lie in, in f32 or f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray<R: Real = f32> {
     pub origin: R::V3,
