@@ -7,6 +7,7 @@ mod overrides;
 mod report;
 
 pub use args::RenderArgs;
+pub(crate) use checks::write_bytes_per_pixel;
 pub(crate) use job::is_partial;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -38,7 +39,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let threads = a.overrides.threads;
     // Loading reads textures and meshes in parallel: within --threads too.
     let mut scene = engine::with_threads(threads, || load_scene(&a.scene))??;
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.what_is_missing()) {
         eprintln!("warning: {}: {w}", a.scene.display());
     }
     apply_overrides(&mut scene, &a)?;
@@ -52,6 +53,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let (share, job_label) = job::share(&a, &scene, job, region)?;
     let load_seconds = t_start.elapsed().as_secs_f64();
 
+    let banded = matches!(share, job::Share::Band(..));
     let pixels = match share {
         job::Share::Fixed(Some(r), _) => r.width() as u64 * r.height() as u64,
         job::Share::Fixed(None, _) => w as u64 * h as u64,
@@ -82,7 +84,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
         let e = estimate_rays(built, built.scene(), o);
         a.overrides.check_rays("this render", &e)?;
         if !a.quiet {
-            let line = format!("estimate: {} from {} probe paths", e.describe(), e.probes);
+            let line = format!("estimate: {} from {}", e.describe(), e.probes_text());
             match &bar {
                 Some(b) => b.println(line),
                 None => eprintln!("{line}"),
@@ -106,6 +108,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode> {
     let seconds = report::Seconds {
         load: load_seconds,
         estimate: estimate.as_ref().map_or(0.0, |e| e.1),
+        preview: banded,
         write: t_write.elapsed().as_secs_f64(),
         total: t_start.elapsed().as_secs_f64(),
     };

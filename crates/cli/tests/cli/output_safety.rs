@@ -45,7 +45,8 @@ fn textured_scene(dir: &Path) -> PathBuf {
     write(dir, "m.obj", "mtllib m.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
     let scene = format!(
         "{CAMERA}[textures.t]\nfile = \"tex.png\"\n[materials.m]\ntexture = \"t\"\n\
-         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\n"
+         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [3, 3, 3]\n"
     );
     write(dir, "scene.toml", scene)
 }
@@ -89,6 +90,19 @@ fn output_onto_an_input_is_refused_and_the_input_kept() {
     }
     assert_eq!(std::fs::read(d.join("tex.png")).unwrap(), tex);
     assert!(!d.join("x.png").exists(), "nothing was rendered");
+    #[cfg(unix)]
+    {
+        // --stats through a symlink to -o's file, whether or not that file is there yet.
+        std::os::unix::fs::symlink("x.png", d.join("x.json")).unwrap();
+        let want = "error: x.json: --stats would replace x.png (through the symlink to x.png), one of the scene's input \
+                    files and the image: refusing (choose another output file)";
+        for _ in 0..2 {
+            let o = octoray(&["render", "scene.toml", "-o", "x.png", "--stats", "x.json", "-q"], d);
+            assert_eq!((o.status.code(), stderr(&o).trim_end()), (Some(2), want));
+            write(d, "x.png", "the image the user had");
+        }
+        assert_eq!(std::fs::read(d.join("x.png")).unwrap(), b"the image the user had");
+    }
     // The texture the MTL file names is an input too.
     std::fs::rename(d.join("tex.png"), d.join("tex2.png")).unwrap();
     write(d, "m.mtl", "newmtl a\nmap_Kd tex2.png\n");
