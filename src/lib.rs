@@ -17,9 +17,9 @@
 //!
 //! ```
 //! use octoray::glam::Vec3;
-//! use octoray::scene::{Camera, Light, Material, SceneBuilder};
+//! use octoray::scene::{Camera, Lens, Light, Material, SceneBuilder};
 //!
-//! let camera = Camera { eye: Vec3::new(0.0, 0.0, 5.0), look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width: 32, height: 24 };
+//! let camera = Camera { eye: Vec3::new(0.0, 0.0, 5.0), look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width: 32, height: 24, lens: Lens::PINHOLE };
 //! let mut b = SceneBuilder::new("<code>", camera);
 //! let red = b.add_material(Material { diffuse: Vec3::new(0.8, 0.1, 0.1), ..Material::default() });
 //! b.add_sphere(Vec3::ZERO, 1.0, red);

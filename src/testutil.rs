@@ -7,10 +7,10 @@ mod test_rng;
 pub use test_rng::TestRng as SceneRng;
 
 use glam::{Vec2, Vec3};
-use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
+use octoray::scene::{Camera, Gloss, Lens, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
 
 pub fn camera(eye: Vec3, look_at: Vec3, width: u32, height: u32) -> Camera {
-    Camera { eye, look_at, up: Vec3::Y, vfov_deg: 45.0, width, height }
+    Camera { eye, look_at, up: Vec3::Y, vfov_deg: 45.0, width, height, lens: Lens::PINHOLE }
 }
 
 /// A builder with a camera at (0, 2, 6) looking at (0, 0.5, 0).
@@ -99,8 +99,9 @@ pub fn showcase(width: u32, height: u32) -> Scene {
 }
 
 /// A random scene using any mix of every effect: spheres, flat and smooth triangles, mesh
-/// spheres, point and sphere lights, mirror, glossy and glass materials, solid-colour
-/// textures in both modes, AA 1 to 3. Same seed, same scene.
+/// spheres, point and sphere lights, mirror, glossy, glass and translucent materials,
+/// solid-colour textures in both modes, AA 1 to 3, a pinhole or a thin lens. Same seed, same
+/// scene.
 pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
     use octoray::scene::{Texture, TextureMode};
     let mut r = SceneRng::new(seed);
@@ -111,6 +112,9 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
     b.scene_mut().ambient = Vec3::splat(r.range(0.5, 1.0));
     b.scene_mut().settings.aa = 1 + r.below(3);
     b.scene_mut().settings.seed = r.next_u64();
+    if r.chance(0.4) {
+        b.scene_mut().camera.lens = Lens { radius: r.range(0.01, 0.4), focus_distance: r.range(2.0, 12.0) };
+    }
     let n_textures = 1 + r.below(2);
     for _ in 0..n_textures {
         let mode = if r.chance(0.5) { TextureMode::Modulate } else { TextureMode::Blend(r.vec3(0.0, 1.0)) };
@@ -135,6 +139,11 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
             ior: r.range(1.0, 2.0),
             gloss: if glossy { Gloss { radius: r.range(0.0, 0.3), samples: 1 + r.below(3) } } else { Gloss::NONE },
             texture: if r.chance(0.3) { Some(r.below(n_textures)) } else { None },
+            translucency: if r.chance(0.4) {
+                Gloss { radius: r.range(0.0, 0.3), samples: 1 + r.below(3) }
+            } else {
+                Gloss::NONE
+            },
         };
         b.add_material(m);
     }

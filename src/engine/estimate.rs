@@ -39,7 +39,7 @@ const CHUNK: usize = 64;
 pub struct RayEstimate {
     /// Expected rays of each kind at each depth: index 0 is depth 1 (the camera rays and the
     /// shadow rays of their hits), index d the rays of depth d + 1 and their hits' shadow rays.
-    pub by_depth: Vec<[f64; 5]>,
+    pub by_depth: Vec<[f64; KINDS]>,
     /// The camera rays the render traces (exact).
     pub camera_rays: u64,
     /// Probe camera samples traced.
@@ -55,10 +55,13 @@ const SHADOW: usize = 1;
 const REFLECTION: usize = 2;
 const GLOSS: usize = 3;
 const REFRACTION: usize = 4;
+const TRANSLUCENCY: usize = 5;
+/// The kinds of ray counted.
+const KINDS: usize = 6;
 
 impl RayEstimate {
     /// The kinds' names, in the order of [`RayEstimate::by_depth`]'s entries.
-    pub const KINDS: [&'static str; 5] = ["camera", "shadow", "reflection", "gloss", "refraction"];
+    pub const KINDS: [&'static str; KINDS] = ["camera", "shadow", "reflection", "gloss", "refraction", "translucency"];
 
     /// Expected rays of each kind (summed over depths), each as a whole number.
     pub fn counts(&self) -> RayCounts {
@@ -69,6 +72,7 @@ impl RayEstimate {
             reflection: k(REFLECTION),
             gloss: k(GLOSS),
             refraction: k(REFRACTION),
+            translucency: k(TRANSLUCENCY),
         }
     }
 
@@ -86,7 +90,7 @@ impl RayEstimate {
     /// "1.23e8 rays (± 2%: 1.1e6 camera, ...)", for messages.
     pub fn describe(&self) -> String {
         let c = self.counts();
-        let kinds = [c.camera, c.shadow, c.reflection, c.gloss, c.refraction];
+        let kinds = [c.camera, c.shadow, c.reflection, c.gloss, c.refraction, c.translucency];
         let parts: Vec<String> = Self::KINDS
             .iter()
             .zip(kinds)
@@ -146,6 +150,7 @@ fn kind_index(k: RayKind) -> usize {
         RayKind::Reflection => REFLECTION,
         RayKind::Gloss => GLOSS,
         RayKind::Refraction => REFRACTION,
+        RayKind::Translucency => TRANSLUCENCY,
     }
 }
 
@@ -157,7 +162,7 @@ fn walk<A: Aggregate>(
     agg: &A,
     mut pr: PathRay,
     probe: u64,
-    out: &mut Vec<[f64; 5]>,
+    out: &mut Vec<[f64; KINDS]>,
 ) {
     let mut weight = 1.0f64;
     let mut stats = TraceStats::default();
@@ -165,7 +170,7 @@ fn walk<A: Aggregate>(
     for step in 0u64.. {
         let d = (pr.depth - 1) as usize;
         if out.len() <= d {
-            out.resize(d + 1, [0.0; 5]);
+            out.resize(d + 1, [0.0; KINDS]);
         }
         out[d][kind_index(pr.kind)] += weight;
         let hit = agg.intersect(&pr.ray);
@@ -199,14 +204,14 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
         return RayEstimate { by_depth: Vec::new(), camera_rays, probes, std_error: 0.0 };
     }
     // Probe i takes camera sample ⌊(i + u)·C/P⌋ of the C in (pixel, sample) order.
-    let probe = |i: u64, out: &mut Vec<[f64; 5]>| {
+    let probe = |i: u64, out: &mut Vec<[f64; KINDS]>| {
         let c = (((i as f64 + unit(mix(i))) * camera_rays as f64 / probes as f64) as u64).min(camera_rays - 1);
         let (p, s) = (c / samples.len() as u64, samples.start + (c % samples.len() as u64) as u32);
         let (x, y) = (region.x0 + (p % rw) as u32, region.y0 + (p / rw) as u32);
         let (ray, key) = camera_ray::<f32>(&frame, seed, frame.width, x, y, s, aa, pattern);
         walk(scene, prims, agg, PathRay::camera(ray, key), i, out);
     };
-    let chunks: Vec<(Vec<[f64; 5]>, Vec<f64>)> = (0..probes.div_ceil(CHUNK as u64))
+    let chunks: Vec<(Vec<[f64; KINDS]>, Vec<f64>)> = (0..probes.div_ceil(CHUNK as u64))
         .into_par_iter()
         .map(|c| {
             let (mut sum, mut totals) = (Vec::new(), Vec::with_capacity(CHUNK));
@@ -230,12 +235,12 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
 }
 
 /// Adds `b` into `a`, depth by depth.
-fn add_into(a: &mut Vec<[f64; 5]>, b: &[[f64; 5]]) {
+fn add_into(a: &mut Vec<[f64; KINDS]>, b: &[[f64; KINDS]]) {
     if a.len() < b.len() {
-        a.resize(b.len(), [0.0; 5]);
+        a.resize(b.len(), [0.0; KINDS]);
     }
     for (x, y) in a.iter_mut().zip(b) {
-        for k in 0..5 {
+        for k in 0..KINDS {
             x[k] += y[k];
         }
     }

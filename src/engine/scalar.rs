@@ -104,6 +104,7 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
     let aa_weight = R::ONE / R::from_u32(aa * aa);
     let seed = scene.settings.seed;
     let samples = opts.sample_range(aa);
+    let lens = frame.lens.is_some() && aa > 1;
     let queue = TileQueue::new(region, opts.tile_size, opts.tile_order);
     (0..queue.workers()).into_par_iter().for_each(|_| {
         let mut px = Vec::new();
@@ -119,6 +120,9 @@ fn render_tiles<R: Real, A: Aggregate<R>>(
                     }
                     px.push(acc);
                 }
+            }
+            if lens {
+                stats.lens_rays += samples.len() as u64 * (tile.width() * tile.height()) as u64;
             }
             sink.put(tile, &px, stats);
             progress((tile.width() * tile.height()) as u64);

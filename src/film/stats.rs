@@ -9,11 +9,13 @@ pub struct RayCounts {
     pub reflection: u64,
     pub gloss: u64,
     pub refraction: u64,
+    /// Glossy transmission (translucency) rays.
+    pub translucency: u64,
 }
 
 impl RayCounts {
     pub fn total(&self) -> u64 {
-        self.camera + self.shadow + self.reflection + self.gloss + self.refraction
+        self.camera + self.shadow + self.reflection + self.gloss + self.refraction + self.translucency
     }
 }
 
@@ -22,6 +24,9 @@ pub struct TraceStats {
     pub rays: RayCounts,
     /// Camera rays that hit something.
     pub camera_hits: u64,
+    /// Camera rays that left a point of the lens (depth of field): all of them with a lens and
+    /// more than one sample a pixel, none otherwise.
+    pub lens_rays: u64,
     /// Contributions that came out NaN or infinite and were dropped (should be 0).
     pub nonfinite_samples: u64,
     /// Secondary rays not traced because their throughput fell below the cutoff.
@@ -39,7 +44,9 @@ impl std::ops::AddAssign for TraceStats {
         self.rays.reflection += o.rays.reflection;
         self.rays.gloss += o.rays.gloss;
         self.rays.refraction += o.rays.refraction;
+        self.rays.translucency += o.rays.translucency;
         self.camera_hits += o.camera_hits;
+        self.lens_rays += o.lens_rays;
         self.nonfinite_samples += o.nonfinite_samples;
         self.cutoff_rays += o.cutoff_rays;
         self.self_hits += o.self_hits;
@@ -57,7 +64,7 @@ pub enum Stage {
     Shading,
     /// Tracing shadow rays (any hit).
     Shadow,
-    /// Tracing reflection, gloss and refraction rays to their closest hit.
+    /// Tracing reflection, gloss, refraction and translucency rays to their closest hit.
     Secondary,
 }
 

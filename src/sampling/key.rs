@@ -1,9 +1,9 @@
 //! Sampling keys: a ray's identity, hashed into its random numbers.
 //!
 //! A camera ray's key is (seed, pixel, AA sample) with an empty path. Each branch a ray's
-//! descendants take (reflection, gloss sample k, refraction) extends the path by hashing the
-//! branch into it, so a key names one node of the ray tree and nothing else: no shared
-//! generator, no dependence on the order of evaluation. A shadow ray is a leaf (it has no
+//! descendants take (reflection, gloss sample k, refraction, translucency sample k) extends the
+//! path by hashing the branch into it, so a key names one node of the ray tree and nothing
+//! else: no shared generator, no dependence on the order of evaluation. A shadow ray is a leaf (it has no
 //! children), so light sample k of light l takes its numbers from a dimension of the shading
 //! point's own key ([`light_dim`]): one hash per sample, not a child key's four.
 
@@ -19,15 +19,21 @@ pub enum Branch {
     Gloss(u32),
     /// Refraction (or total internal reflection of the transmitted part).
     Refract,
+    /// Translucency (glossy transmission) sample k of the N×N grid, k = j·N + i.
+    Translucent(u32),
+    /// The point on the lens of a camera sample (a decision of the camera ray, not a ray).
+    Lens,
 }
 
 impl Branch {
     #[inline]
-    fn code(self) -> u64 {
+    const fn code(self) -> u64 {
         match self {
             Branch::Reflect => 1 << 60,
             Branch::Gloss(k) => (2 << 60) | k as u64,
             Branch::Refract => 3 << 60,
+            Branch::Translucent(k) => (4 << 60) | k as u64,
+            Branch::Lens => 5 << 60,
         }
     }
 }
@@ -46,12 +52,16 @@ pub struct SampleKey {
 /// The 64-bit finaliser of SplitMix64 (Steele, Lea, Flood 2014): a bijection whose output bits
 /// each depend on every input bit.
 #[inline]
-pub fn mix64(mut z: u64) -> u64 {
+pub const fn mix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
 }
+
+/// The key path of every camera ray's child along [`Branch::Lens`] (a camera ray's path is 0):
+/// `camera(..).child(Branch::Lens).path`, made once.
+pub const LENS_PATH: u64 = mix64(mix64(Branch::Lens.code()));
 
 impl SampleKey {
     #[inline]
@@ -121,11 +131,12 @@ impl SampleKey {
 }
 
 impl SampleKey {
-    /// The key paths of gloss children k0..k0 + 8 (the `path` of
-    /// [`child`](Self::child)`(Branch::Gloss(k))`), made 8 at once.
+    /// The key paths of the children `branch(k)` for k = k0..k0 + 8 (the `path` of
+    /// [`child`](Self::child)`(branch(k))`: a lobe's samples, [`Branch::Gloss`] or
+    /// [`Branch::Translucent`]), made 8 at once.
     #[inline]
-    pub fn gloss_children8(self, k0: u32) -> [u64; 8] {
-        let codes = mix64x8(std::array::from_fn(|l| Branch::Gloss(k0 + l as u32).code()));
+    pub fn lobe_children8(self, k0: u32, branch: impl Fn(u32) -> Branch) -> [u64; 8] {
+        let codes = mix64x8(std::array::from_fn(|l| branch(k0 + l as u32).code()));
         mix64x8(codes.map(|c| self.path ^ c))
     }
 

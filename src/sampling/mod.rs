@@ -1,13 +1,14 @@
 //! Deterministic sampling: every random number is a pure function of (seed, pixel, AA sample,
 //! the ray's path), so images do not depend on threads, tiles or engine. See docs/sampling.md.
 //! The keys and their hash (`key`, `hash8`), the N×N grids (`jitter`, `pattern`), and the
-//! generators that turn them into camera rays (`pixel`), light points (`light`) and glossy
-//! directions (`gloss`).
+//! generators that turn them into camera rays (`pixel`), lens points (`lens`), light points
+//! (`light`) and glossy directions (`gloss`, for reflection and translucency alike).
 
 pub mod gloss;
 pub mod hash8;
 pub mod jitter;
 pub mod key;
+pub mod lens;
 pub mod light;
 pub mod pattern;
 pub mod pixel;

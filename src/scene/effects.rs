@@ -16,6 +16,10 @@ pub struct Effects {
     pub reflection: bool,
     /// At least one material with transmission > 0.
     pub refraction: bool,
+    /// At least one transmitting material with a translucency radius > 0 and samples > 1.
+    pub translucency: bool,
+    /// A camera lens of radius > 0, with aa above 1 (one sample is the lens's centre).
+    pub depth_of_field: bool,
     /// At least one material with a texture.
     pub textures: bool,
     /// At least one triangle with per-vertex normals.
@@ -40,6 +44,8 @@ impl Effects {
                     )
             }),
             refraction: mats().any(|m| m.transmits()),
+            translucency: mats().any(|m| m.is_translucent()),
+            depth_of_field: scene.camera.lens.is_thin_lens() && scene.settings.aa > 1,
             textures: mats().any(|m| m.texture.is_some()),
             vertex_normals: scene.triangles.iter().any(|t| t.has_normals()),
             spheres: !scene.spheres.is_empty(),
@@ -55,6 +61,8 @@ impl Effects {
             (self.gloss, "gloss"),
             (self.reflection, "reflection"),
             (self.refraction, "refraction"),
+            (self.translucency, "translucency"),
+            (self.depth_of_field, "depth-of-field"),
             (self.textures, "textures"),
             (self.vertex_normals, "vertex-normals"),
             (self.spheres, "spheres"),

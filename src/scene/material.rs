@@ -1,9 +1,11 @@
-//! Phong material with mirror reflection, glossy reflection and refraction.
+//! Phong material with mirror reflection, glossy reflection, refraction and glossy
+//! transmission (translucency).
 
 use glam::Vec3;
 
-/// Glossy reflection: the mirror direction r is perturbed over an N×N jittered grid on the
-/// square of half-width `radius`·|r| perpendicular to r (weights 1/N²).
+/// A glossy lobe: a direction r (the mirror direction for gloss, the refracted one for
+/// translucency) is perturbed over an N×N jittered grid on the square of half-width
+/// `radius`·|r| perpendicular to r (weights 1/N²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gloss {
     pub radius: f32,
@@ -12,7 +14,8 @@ pub struct Gloss {
 
 impl Gloss {
     pub const NONE: Gloss = Gloss { radius: 0.0, samples: 1 };
-    /// N of the grid actually traced: radius 0 or N = 1 is a plain mirror (one ray).
+    /// N of the grid actually traced: radius 0 or N = 1 is one ray (a plain mirror, clear
+    /// glass).
     pub fn grid_n(&self) -> u32 {
         if self.radius == 0.0 { 1 } else { self.samples }
     }
@@ -33,6 +36,9 @@ pub struct Material {
     /// Index of refraction of the inside of the surface (outside is 1).
     pub ior: f32,
     pub gloss: Gloss,
+    /// Glossy transmission: the refracted direction perturbed as `gloss` perturbs the mirror
+    /// direction (Cook's translucency), where the material transmits.
+    pub translucency: Gloss,
     /// Index into `Scene::textures`.
     pub texture: Option<u32>,
 }
@@ -49,6 +55,7 @@ impl Default for Material {
             transmission: Vec3::ZERO,
             ior: 1.0,
             gloss: Gloss::NONE,
+            translucency: Gloss::NONE,
             texture: None,
         }
     }
@@ -63,6 +70,10 @@ impl Material {
     }
     pub fn is_glossy(&self) -> bool {
         self.reflects() && self.gloss.grid_n() > 1
+    }
+    /// Whether the refracted ray is a glossy lobe of more than one ray.
+    pub fn is_translucent(&self) -> bool {
+        self.transmits() && self.translucency.grid_n() > 1
     }
     pub fn is_lit(&self) -> bool {
         self.diffuse.max_element() > 0.0 || self.specular.max_element() > 0.0

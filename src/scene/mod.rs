@@ -13,7 +13,7 @@ pub mod pattern;
 pub mod shape;
 pub mod texture;
 
-pub use camera::{Camera, CameraFrame};
+pub use camera::{Camera, CameraFrame, Lens, LensFrame};
 pub use effects::Effects;
 pub use input::{Digest, InputFile};
 pub use light::Light;

@@ -1,10 +1,11 @@
 //! The reflected rays of one shading point: the mirror ray, or a glossy lobe's N×N rays (the
-//! mirror direction r perturbed on a jittered grid perpendicular to it, each of weight 1/N²).
+//! mirror direction r perturbed on a jittered grid perpendicular to it, each of weight 1/N²);
+//! and, the same lobe around the refracted direction, its translucency (glossy transmission).
 //!
 //! [`Reflection::spawn`] is the reference, a ray at a time. [`Reflection::directions8`] makes
 //! 8 of a lobe's directions at once for the packet engine, lane for lane in the reference's
 //! operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines'
-//! gloss rays have the same bits (tests/engine_equality.rs).
+//! gloss and translucency rays have the same bits (tests/engine_equality.rs).
 
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
@@ -15,17 +16,28 @@ use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use octoray_intersect::simd::f32x8;
 
-/// What every reflected ray of one shading point shares.
+/// Which rays a lobe makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LobeKind {
+    /// Reflected rays: the mirror ray, or gloss rays ([`Branch::Gloss`]).
+    Reflection,
+    /// Glossy transmitted rays ([`Branch::Translucent`]) around the refracted direction.
+    Translucency,
+}
+
+/// What every reflected ray of one shading point shares (or every translucency ray: `kind`).
 #[derive(Debug, Clone, Copy)]
 pub struct Reflection<R: Real = f32> {
-    /// The rays' origin: the surface point offset along the geometric normal.
+    /// The rays' origin: the surface point offset along the geometric normal, to the side the
+    /// rays go.
     pub origin: R::V3,
     /// The surface point (for self-hit counting).
     pub p: R::V3,
-    /// The geometric normal on the side the ray came from: gloss directions below the surface
-    /// are folded back above it.
+    /// The geometric normal on the side the rays go (the side the ray came from for
+    /// reflection, the other for refraction): perturbed directions on the wrong side of the
+    /// surface are folded back.
     pub ng: R::V3,
-    /// The mirror direction.
+    /// The lobe's centre: the mirror direction (the refracted one for translucency).
     pub r: R::V3,
     /// N of the N×N lobe (1: one ray, the mirror ray unless `glossy`).
     pub n: u32,
@@ -44,9 +56,28 @@ pub struct Reflection<R: Real = f32> {
     pub depth: u32,
     /// The primitive the rays leave, when self hits are counted.
     pub count_self_hits_of: Option<u32>,
+    pub kind: LobeKind,
 }
 
 impl<R: Real> Reflection<R> {
+    /// The branch of the lobe's sample k.
+    #[inline]
+    pub fn branch(&self, k: u32) -> Branch {
+        match self.kind {
+            LobeKind::Reflection => Branch::Gloss(k),
+            LobeKind::Translucency => Branch::Translucent(k),
+        }
+    }
+
+    /// The kind of the lobe's rays (of its glossy rays, when it is a mirror: `glossy` false).
+    #[inline]
+    pub fn ray_kind(&self) -> RayKind {
+        match self.kind {
+            LobeKind::Reflection => RayKind::Gloss,
+            LobeKind::Translucency => RayKind::Translucency,
+        }
+    }
+
     /// Every reflected ray, one at a time, into `sink` (the reference).
     pub fn spawn<S: ShadeSink<R>>(&self, prims: &impl Primitives<R>, sink: &mut S, stats: &mut TraceStats) {
         let key = self.key;
@@ -56,19 +87,19 @@ impl<R: Real> Reflection<R> {
             let (ckey, dir, kind) = match &gloss {
                 None => (key.child(Branch::Reflect), self.r, RayKind::Reflection),
                 Some((gloss, prefix)) => {
-                    let ckey = key.child(Branch::Gloss(k));
+                    let ckey = key.child(self.branch(k));
                     let xi = ckey.uniform2_after(*prefix, 0);
                     let mut d = if self.n == 1 {
                         gloss.single_direction(self.pattern, xi)
                     } else {
                         gloss.direction(self.pattern, k, self.n, xi)
                     };
-                    // A perturbed direction below the surface is folded back above it.
+                    // A perturbed direction on the wrong side of the surface is folded back.
                     let below = d.dot(self.ng);
                     if below < R::ZERO {
                         d = (d - self.ng * (R::from_f32(2.0) * below)).normalize();
                     }
-                    (ckey, d, RayKind::Gloss)
+                    (ckey, d, self.ray_kind())
                 }
             };
             let ray = Ray::up_to(self.origin, dir, R::INFINITY);
@@ -87,7 +118,7 @@ impl<R: Real> Reflection<R> {
     }
 }
 
-/// Up to 8 gloss rays of one lobe: the first `n` lanes are rays.
+/// Up to 8 gloss (or translucency) rays of one lobe: the first `n` lanes are rays.
 #[derive(Debug, Clone, Copy)]
 pub struct GlossRays8 {
     pub n: usize,
@@ -107,7 +138,7 @@ impl Reflection<f32> {
         for (k0, lanes, ci, cj) in grid_cells8(n) {
             // Each sample's child key and its numbers, then GlossLobe::direction's square
             // point, c = p·2 − 1, all 8 lanes at once.
-            let path = self.key.gloss_children8(k0);
+            let path = self.key.lobe_children8(k0, |k| self.branch(k));
             let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
             let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
             emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));
@@ -131,7 +162,7 @@ impl Reflection<f32> {
         let d =
             Vec3x8::splat(self.r) + (Vec3x8::splat(u).scale(cx) + Vec3x8::splat(v).scale(cy)).scale(f32x8::splat(half));
         let d = d.scale(one / d.dot(d).sqrt());
-        // Folded back above the surface where below: (d − ng·(2·below)).normalize().
+        // Folded back where on the wrong side: (d − ng·(2·below)).normalize().
         let ng = Vec3x8::splat(self.ng);
         let below = d.dot(ng);
         let fold = below.simd_lt(f32x8::ZERO);

@@ -9,11 +9,13 @@
 //! ambient·Ka' + Σ_lights Σ_samples (1/N²)·visible·light·(Kd'·max(0, n·l) + Ks'·max(0, r·v)^shininess)
 //!             + Kr'·reflected + Kt·refracted
 //! ```
+//! where a glossy material's reflected term is the mean of its lobe's N² rays, and a
+//! translucent one's refracted term likewise.
 //! with Ka', Kd', Ks', Kr' the material colours after the texture environment.
 
 use super::colors::shading_colors;
 use super::direct_lighting::DirectLighting;
-use super::glossy_reflection::Reflection;
+use super::glossy_reflection::{LobeKind, Reflection};
 use super::secondary::{reflect, refract};
 use super::surface::{SurfacePoint, surface_point};
 use crate::film::TraceStats;
@@ -31,6 +33,7 @@ pub enum RayKind {
     Reflection,
     Gloss,
     Refraction,
+    Translucency,
 }
 
 /// A ray waiting to be traced, with everything its shading will need.
@@ -95,6 +98,7 @@ pub fn count_ray(kind: RayKind, stats: &mut TraceStats) {
         RayKind::Reflection => stats.rays.reflection += 1,
         RayKind::Gloss => stats.rays.gloss += 1,
         RayKind::Refraction => stats.rays.refraction += 1,
+        RayKind::Translucency => stats.rays.translucency += 1,
     }
 }
 
@@ -203,7 +207,11 @@ pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
         sink.reflect(prims, &refl, stats);
     }
     let cutoff = R::from_f32(scene.settings.cutoff);
-    if m.transmits() {
+    if m.is_translucent() {
+        if let Some(lobe) = translucency(scene, pr, sp, m, prim, stats) {
+            sink.reflect(prims, &lobe, stats);
+        }
+    } else if m.transmits() {
         let t = throughput * col(m.transmission);
         if (t * (R::ONE / pr.split)).max_element() < cutoff {
             stats.cutoff_rays += 1;
@@ -301,6 +309,53 @@ pub fn reflection<R: Real>(
         split,
         depth: pr.depth + 1,
         count_self_hits_of: scene.settings.count_self_hits.then_some(prim),
+        kind: LobeKind::Reflection,
+    })
+}
+
+/// The translucency rays of a hit of `pr` at `sp` on primitive `prim` (a material `m` that
+/// transmits, with a translucency lobe of N > 1): the lobe around the refracted direction,
+/// leaving from the point offset along −ng, or, past the critical angle, around the mirror
+/// direction from the point offset along ng (the transmitted share reflected, as for clear
+/// glass); None where the lobe is cut off (its rays counted as cut). Its N is lowered by the
+/// gloss budget as a glossy lobe's is, and its rays split the path as gloss rays do.
+#[inline]
+pub fn translucency<R: Real>(
+    scene: &Scene,
+    pr: &PathRay<R>,
+    sp: &SurfacePoint<R>,
+    m: &Material,
+    prim: u32,
+    stats: &mut TraceStats,
+) -> Option<Reflection<R>> {
+    let n = budget_n(m.translucency.grid_n(), pr.split, scene.settings.gloss_budget);
+    let lobe = pr.throughput * R::V3::from_vec3(m.transmission);
+    if (lobe * (R::ONE / pr.split)).max_element() < R::from_f32(scene.settings.cutoff) {
+        stats.cutoff_rays += (n * n) as u64;
+        return None;
+    }
+    let ior = R::from_f32(m.ior);
+    let eta = if sp.entering { R::ONE / ior } else { ior };
+    let (origin, r, side) = match refract(pr.ray.dir, sp.ns, eta) {
+        Some(d) => (offset_ray_origin(sp.p, sp.p_error, -sp.ng), d, -sp.ng),
+        None => (offset_ray_origin(sp.p, sp.p_error, sp.ng), reflect(pr.ray.dir, sp.ns), sp.ng),
+    };
+    let share = R::ONE / R::from_u32(n * n);
+    Some(Reflection {
+        origin,
+        p: sp.p,
+        ng: side,
+        r,
+        n,
+        glossy: true,
+        radius: m.translucency.radius,
+        pattern: scene.settings.pattern,
+        key: pr.key,
+        throughput: lobe * share,
+        split: pr.split * share,
+        depth: pr.depth + 1,
+        count_self_hits_of: scene.settings.count_self_hits.then_some(prim),
+        kind: LobeKind::Translucency,
     })
 }
 

@@ -159,8 +159,16 @@ mod tests {
         // Three textures, an untextured material and two materials sharing a texture, in
         // every mix of lanes (groups of 1 to 8 lanes on one texture, below and above
         // MIN_LANES), against each lane's scalar lookup.
-        use crate::scene::{Camera, Material, SceneBuilder};
-        let camera = Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        use crate::scene::{Camera, Lens, Material, SceneBuilder};
+        let camera = Camera {
+            eye: Vec3::ZERO,
+            look_at: Vec3::NEG_Z,
+            up: Vec3::Y,
+            vfov_deg: 45.0,
+            width: 1,
+            height: 1,
+            lens: Lens::PINHOLE,
+        };
         let mut b = SceneBuilder::new(std::path::Path::new("test"), camera);
         for k in 0..3 {
             b.add_texture(texture(3 + k, 2 + k, k));

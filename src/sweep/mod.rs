@@ -1,14 +1,18 @@
 //! Accuracy against time: render a scene at a ladder of sample counts for one effect (pixel AA,
-//! sphere-light samples or gloss samples), and measure each render's time, rays and error
-//! against a high-sample reference of the same scene.
+//! sphere-light samples, gloss samples, lens samples or translucency samples), and measure each
+//! render's time, rays and error against a high-sample reference of the same scene.
 //!
 //! Error: RMSE over all channels of the image clamped to [0, 1] (what an 8-bit output shows),
 //! and PSNR = −10·log10(MSE) for a peak of 1. Both are measured over the whole image and over
 //! the **effect region**: the pixels where the reference and the 1-sample render of the same
 //! scene differ by more than one 8-bit level (1/255) in some channel. For light samples that
 //! is the penumbra (a 1-sample sphere light is a point light at its centre), for gloss the
-//! blurred reflections, for AA the edges and sub-pixel detail. Everywhere else every setting
-//! gives the reference's value, so the whole-image error mostly measures how big the region is.
+//! blurred reflections, for translucency the blurred refractions, for AA the edges and
+//! sub-pixel detail. The lens's samples are the pixel's (each AA sample has its own lens
+//! stratum), so its 1-sample render is the pinhole's, and its region is instead the defocused
+//! pixels: where the reference differs from the same reference through a pinhole. Everywhere
+//! else every setting gives the reference's value, so the whole-image error mostly measures
+//! how big the region is.
 //!
 //! The reference always uses the jittered grid (whatever pattern the rows use): it is the
 //! converged image all patterns should reach. Convergence rates are least-squares slopes of
@@ -23,7 +27,7 @@ use crate::engine::estimate::short;
 use crate::engine::{Engine, PacketScene, RayEstimate, RenderOptions, estimate_rays, render, with_threads};
 use crate::film::{Framebuffer, RayCounts, StageTimes};
 use crate::sampling::SamplePattern;
-use crate::scene::{Light, Scene};
+use crate::scene::{Lens, Light, Scene};
 use crate::{Error, Result};
 
 /// The effect whose sample count a sweep varies.
@@ -35,6 +39,10 @@ pub enum Vary {
     Light,
     /// N×N rays of every glossy material.
     Gloss,
+    /// N×N lens samples: the pixel's N×N samples (the AA grid), each with its own lens stratum.
+    Lens,
+    /// N×N rays of every translucent material (glossy transmission).
+    Transmission,
 }
 
 impl Vary {
@@ -43,6 +51,8 @@ impl Vary {
             Vary::Aa => "aa",
             Vary::Light => "light",
             Vary::Gloss => "gloss",
+            Vary::Lens => "lens",
+            Vary::Transmission => "transmission",
         }
     }
 
@@ -51,14 +61,16 @@ impl Vary {
             "aa" => Ok(Vary::Aa),
             "light" => Ok(Vary::Light),
             "gloss" => Ok(Vary::Gloss),
-            _ => Err(Error::msg(format!("--vary `{s}`: expected `aa`, `light` or `gloss`"))),
+            "lens" => Ok(Vary::Lens),
+            "transmission" => Ok(Vary::Transmission),
+            _ => Err(Error::msg(format!("--vary `{s}`: expected `aa`, `light`, `gloss`, `lens` or `transmission`"))),
         }
     }
 
     /// Sets the sample count N of this effect in `scene`.
     pub fn apply(self, scene: &mut Scene, n: u32) {
         match self {
-            Vary::Aa => scene.settings.aa = n,
+            Vary::Aa | Vary::Lens => scene.settings.aa = n,
             Vary::Light => {
                 for l in &mut scene.lights {
                     if let Light::Sphere { samples, .. } = l {
@@ -69,6 +81,11 @@ impl Vary {
             Vary::Gloss => {
                 for m in &mut scene.materials {
                     m.gloss.samples = n;
+                }
+            }
+            Vary::Transmission => {
+                for m in &mut scene.materials {
+                    m.translucency.samples = n;
                 }
             }
         }
@@ -83,6 +100,10 @@ impl Vary {
                 |l| matches!(l, Light::Sphere { radius, color, .. } if *radius > 0.0 && color.max_element() > 0.0),
             ),
             Vary::Gloss => scene.materials.iter().zip(&used).any(|(m, u)| *u && m.reflects() && m.gloss.radius > 0.0),
+            Vary::Lens => scene.camera.lens.is_thin_lens(),
+            Vary::Transmission => {
+                scene.materials.iter().zip(&used).any(|(m, u)| *u && m.transmits() && m.translucency.radius > 0.0)
+            }
         }
     }
 }
@@ -272,7 +293,7 @@ fn render_once(scene: &Scene, cfg: &SweepConfig) -> Result<(Framebuffer, f64, Ra
 /// on one build of the scene; refused as a whole past `cfg.max_rays`.
 fn estimates(scene: &Scene, cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -> Scene) -> Result<Vec<RayEstimate>> {
     let opts = RenderOptions { threads: cfg.threads, engine: cfg.engine, ..Default::default() };
-    let mut scenes = vec![at(cfg.reference, SamplePattern::Jittered), at(1, SamplePattern::Jittered)];
+    let mut scenes = vec![at(cfg.reference, SamplePattern::Jittered), region_scene(cfg, at)];
     for &p in &cfg.patterns {
         scenes.extend(cfg.values.iter().map(|&n| at(n, p)));
     }
@@ -290,6 +311,19 @@ fn estimates(scene: &Scene, cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -
     Ok(est)
 }
 
+/// The render the reference is compared with to find the effect region: the 1-sample render;
+/// for the lens, whose 1-sample render is the pinhole's, the reference through a pinhole.
+fn region_scene(cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -> Scene) -> Scene {
+    match cfg.vary {
+        Vary::Lens => {
+            let mut s = at(cfg.reference, SamplePattern::Jittered);
+            s.camera.lens = Lens::PINHOLE;
+            s
+        }
+        _ => at(1, SamplePattern::Jittered),
+    }
+}
+
 /// "about 12 s left": the rays still to trace at the rate measured so far.
 fn time_left(done_rays: u64, done_seconds: f64, left_rays: f64) -> String {
     if done_rays == 0 || done_seconds <= 0.0 {
@@ -305,6 +339,8 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
             Vary::Aa => "",
             Vary::Light => "it has no sphere light with a radius and a colour",
             Vary::Gloss => "it has no reflective material with a gloss radius",
+            Vary::Lens => "its camera has no lens (`camera.aperture` is 0)",
+            Vary::Transmission => "it has no transmitting material with a translucency radius",
         };
         return Err(Error::file(&scene.source, format!("--vary {}: nothing to vary, {what}", cfg.vary.name())));
     }
@@ -346,9 +382,13 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
         rays.total()
     ));
     // N = 1 is the same image for every pattern (the centre sample).
-    let (one, one_seconds, rays, _) = render_once(&at(1, SamplePattern::Jittered), cfg)?;
+    let (one, one_seconds, rays, _) = render_once(&region_scene(cfg, &at), cfg)?;
     let eta = tick(1, &rays, one_seconds);
-    progress(&format!("1-sample {}: {one_seconds:.3} s{eta}", cfg.vary.name()));
+    if cfg.vary == Vary::Lens {
+        progress(&format!("reference through a pinhole (the effect region): {one_seconds:.3} s{eta}"));
+    } else {
+        progress(&format!("1-sample {}: {one_seconds:.3} s{eta}", cfg.vary.name()));
+    }
     let region = effect_region(&reference, &one);
     let region_pixels = region.iter().filter(|r| **r).count();
     let mut rows = Vec::new();
@@ -385,7 +425,7 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
 }
 
 pub const CSV_HEADER: &str = "scene,vary,pattern,value,samples,seconds,rays_camera,rays_shadow,rays_reflection,\
-rays_gloss,rays_refraction,rays_total,stage_camera_s,stage_closest_hit_s,stage_shading_s,stage_shadow_s,\
+rays_gloss,rays_refraction,rays_translucency,rays_total,stage_camera_s,stage_closest_hit_s,stage_shading_s,stage_shadow_s,\
 stage_secondary_s,rmse_image,psnr_image,rmse_region,psnr_region,rmse_region_lowpass,region_pixels,pixels";
 
 impl Sweep {
@@ -397,7 +437,7 @@ impl Sweep {
             let st = r.stages.as_array();
             let f = |v: f64| if v.is_finite() { format!("{v:.6}") } else { format!("{v}") };
             s.push_str(&format!(
-                "{scene_name},{},{},{},{},{:.6},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{}\n",
+                "{scene_name},{},{},{},{},{:.6},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{}\n",
                 vary.name(),
                 r.pattern.name(),
                 r.value,
@@ -408,6 +448,7 @@ impl Sweep {
                 r.rays.reflection,
                 r.rays.gloss,
                 r.rays.refraction,
+                r.rays.translucency,
                 r.rays.total(),
                 st[0],
                 st[1],

@@ -5,7 +5,9 @@
 use glam::Vec3;
 use octoray::engine::estimate::{RayEstimate, estimate_scene};
 use octoray::formats::load_scene;
-use octoray::scene::{Camera, DEFAULT_GLOSS_BUDGET, Gloss, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder};
+use octoray::scene::{
+    Camera, DEFAULT_GLOSS_BUDGET, Gloss, Lens, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder,
+};
 use octoray::{Engine, RenderOptions, render};
 use std::path::{Path, PathBuf};
 
@@ -55,6 +57,7 @@ fn facing_mirrors(depth: u32, budget: u32) -> Scene {
         vfov_deg: 30.0,
         width: 12,
         height: 9,
+        lens: Lens::PINHOLE,
     };
     let mut b = SceneBuilder::new("mirrors", cam);
     let m = b.add_material(Material {

@@ -8,7 +8,7 @@
 
 use crate::testutil::{SceneRng, random_scene};
 use glam::Vec3;
-use octoray::scene::{Camera, NO_INDEX, Scene, Triangle};
+use octoray::scene::{Camera, Lens, NO_INDEX, Scene, Triangle};
 use octoray::{Engine, RenderOptions, render};
 use octoray_intersect::kernels::TriangleTest;
 use proptest::prelude::*;
@@ -53,7 +53,7 @@ fn axis_camera(axis: usize, sign: f32, width: u32, height: u32) -> Camera {
     d[axis] = sign;
     let up = if axis == 1 { Vec3::Z } else { Vec3::Y };
     let look_at = Vec3::new(0.0, 1.0, 0.0);
-    Camera { eye: look_at - d * 6.0, look_at, up, vfov_deg: 60.0, width, height }
+    Camera { eye: look_at - d * 6.0, look_at, up, vfov_deg: 60.0, width, height, lens: Lens::PINHOLE }
 }
 
 proptest! {

@@ -3,7 +3,7 @@
 
 use crate::testutil::{add_floor, builder, material};
 use glam::{Vec2, Vec3};
-use octoray::scene::{Camera, Gloss, Light, Material, Scene, SceneBuilder, Texture, TextureMode};
+use octoray::scene::{Camera, Gloss, Lens, Light, Material, Scene, SceneBuilder, Texture, TextureMode};
 use octoray::{Framebuffer, RenderOptions, RenderOutput, render};
 use octoray_intersect::geometry::{Ray, offset_ray_origin};
 use octoray_intersect::kernels::sphere::intersect_sphere;
@@ -29,6 +29,7 @@ fn looking_down(size: u32, m: Material) -> SceneBuilder {
         vfov_deg: 45.0,
         width: size,
         height: size,
+        lens: Lens::PINHOLE,
     };
     let mut b = SceneBuilder::new("<test>", cam);
     b.scene_mut().background = Vec3::new(0.3, 0.2, 0.1);

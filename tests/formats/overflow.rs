@@ -5,7 +5,7 @@
 
 use super::mesh_writers::{self as writers, GltfKind, GltfOptions, TestMesh};
 use octoray::formats::{load_scene, nff, toml_scene};
-use octoray::scene::{Camera, Material, SceneBuilder};
+use octoray::scene::{Camera, Lens, Material, SceneBuilder};
 use std::path::{Path, PathBuf};
 
 const BEYOND: &str = "beyond the largest coordinate octoray can render (±1e11";
@@ -205,6 +205,7 @@ fn a_scene_built_in_code_warns_about_values_beyond_the_bound() {
         vfov_deg: 45.0,
         width: 8,
         height: 8,
+        lens: Lens::PINHOLE,
     };
     let mut b = SceneBuilder::new("code", cam);
     let m = b.add_material(Material::default());

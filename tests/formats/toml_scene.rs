@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use octoray::formats::{load_scene, texture_io::load_texture, toml_scene};
-use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
+use octoray::scene::{Camera, Gloss, Lens, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
 use std::path::{Path, PathBuf};
 
 const CAMERA: &str = "[camera]\neye = [0, 2, 7]\nlook_at = [0, 0, 0]\n";
@@ -127,7 +127,8 @@ fn full_scene_view_and_settings(s: &Scene) {
             up: Vec3::Z,
             vfov_deg: 60.0,
             width: 320,
-            height: 200
+            height: 200,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42, ..Default::default() });
@@ -201,7 +202,8 @@ fn defaults() {
             up: Vec3::Y,
             vfov_deg: 45.0,
             width: 800,
-            height: 600
+            height: 600,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings::default());

@@ -6,7 +6,7 @@
 use super::mutate::Kind;
 use glam::{Affine3A, Vec3};
 use octoray::formats::{mesh, nff, texture_io, toml_scene};
-use octoray::scene::{Camera, SceneBuilder, TextureMode};
+use octoray::scene::{Camera, Lens, SceneBuilder, TextureMode};
 use std::path::Path;
 
 pub struct Target {
@@ -43,7 +43,8 @@ fn texture_memory(_: usize) -> usize {
     (8192 * 8192 * 20) + (128 << 20)
 }
 
-const CAMERA: Camera = Camera { eye: Vec3::Z, look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width: 8, height: 8 };
+const CAMERA: Camera =
+    Camera { eye: Vec3::Z, look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width: 8, height: 8, lens: Lens::PINHOLE };
 
 fn load_toml(p: &Path) -> octoray::Result<()> {
     toml_scene::load(p).map(drop)

@@ -5,7 +5,7 @@
 
 use crate::testutil::builder;
 use glam::Vec3;
-use octoray::scene::{Camera, Material};
+use octoray::scene::{Camera, Lens, Material};
 use octoray::{Engine, RenderOptions, render};
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::accel::{Aggregate, Bvh, PacketBvh, PrimitiveSet};
@@ -58,7 +58,8 @@ fn tiny_sphere_from_far_away_is_round_and_complete() {
     let m = b.add_material(Material { ambient: Vec3::ONE, diffuse: Vec3::ZERO, ..Material::default() });
     b.add_sphere(center, radius, m);
     let mut scene = b.finish();
-    scene.camera = Camera { eye, look_at: center, up: Vec3::Y, vfov_deg: vfov, width: w, height: h };
+    scene.camera =
+        Camera { eye, look_at: center, up: Vec3::Y, vfov_deg: vfov, width: w, height: h, lens: Lens::PINHOLE };
     scene.background = Vec3::ZERO;
     scene.ambient = Vec3::ONE;
     let frame = scene.camera.frame();

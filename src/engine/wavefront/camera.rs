@@ -1,5 +1,5 @@
-//! The camera stage: per AA sub-sample of the render's range, the tile's 4×2 pixel blocks, one packet of camera
-//! rays each, into the depth-1 queue.
+//! The camera stage: per AA sub-sample of the render's range, the tile's 4×2 pixel blocks, one
+//! packet of camera rays each (from the eye, or from the lens), into the depth-1 queue.
 
 use super::TileEngine;
 use crate::film::{Region, Stage};
@@ -15,6 +15,7 @@ impl TileEngine<'_, '_> {
         let w = tile.width();
         let timer = self.clock.start();
         let samples = self.samples;
+        let lens = frame.lens.is_some() && aa > 1;
         for s in samples.start..samples.end {
             for by in (tile.y0..tile.y1).step_by(2) {
                 for bx in (tile.x0..tile.x1).step_by(4) {
@@ -39,6 +40,9 @@ impl TileEngine<'_, '_> {
                     self.peak_queue = self.peak_queue.max(self.queues[0].len());
                 }
             }
+        }
+        if lens {
+            self.stats.lens_rays += samples.len() as u64 * (tile.width() * tile.height()) as u64;
         }
         self.clock.stop(Stage::Camera, timer);
     }

@@ -51,12 +51,14 @@ pub(super) struct RayQueue<'b> {
 }
 
 /// Every ray kind in declaration order: a queued kind is stored as `kind as u8`, its index here.
-pub(super) const KINDS: [RayKind; 4] = [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction];
+pub(super) const KINDS: [RayKind; 5] =
+    [RayKind::Camera, RayKind::Reflection, RayKind::Gloss, RayKind::Refraction, RayKind::Translucency];
 const _: () = assert!(
     matches!(KINDS[RayKind::Camera as usize], RayKind::Camera)
         && matches!(KINDS[RayKind::Reflection as usize], RayKind::Reflection)
         && matches!(KINDS[RayKind::Gloss as usize], RayKind::Gloss)
         && matches!(KINDS[RayKind::Refraction as usize], RayKind::Refraction)
+        && matches!(KINDS[RayKind::Translucency as usize], RayKind::Translucency)
 );
 
 impl<'b> RayQueue<'b> {
@@ -111,14 +113,19 @@ impl<'b> RayQueue<'b> {
         self.kind[i] = pr.kind as u8;
         self.len = i + 1;
     }
-    /// Appends 8 camera rays from `eye` (throughput and split 1), as 8 [`push`](Self::push)es
-    /// of the rays [`camera_ray`] makes would.
+    /// Appends 8 camera rays from `eye` or the lens (throughput and split 1), as 8
+    /// [`push`](Self::push)es of the rays [`camera_ray`] makes would.
+    ///
+    /// [`camera_ray`]: crate::sampling::pixel::camera_ray
     #[inline]
     pub(super) fn push_camera8(&mut self, eye: Vec3, rays: &CameraRays8, slots: &[u32; 8]) {
         let i = self.len;
         let dir = [rays.dir.x.to_array(), rays.dir.y.to_array(), rays.dir.z.to_array()];
         for c in 0..3 {
-            self.origin[c][i..i + 8].fill(eye[c]);
+            match &rays.origin {
+                None => self.origin[c][i..i + 8].fill(eye[c]),
+                Some(o) => self.origin[c][i..i + 8].copy_from_slice([&o.x, &o.y, &o.z][c].as_array()),
+            }
             self.dir[c][i..i + 8].copy_from_slice(&dir[c]);
             self.throughput[c][i..i + 8].fill(1.0);
         }

@@ -15,7 +15,7 @@ use crate::shading::colors::shading_colors_with;
 use crate::shading::direct_lighting8::{Receivers8, disk_lights8, point_lights8};
 use crate::shading::glossy_reflection::Reflection;
 use crate::shading::secondary8::Parents8;
-use crate::shading::shade::{PathRay, RayKind, ShadeSink, count_ray, reflection, shade};
+use crate::shading::shade::{PathRay, RayKind, ShadeSink, count_ray, reflection, shade, translucency};
 use crate::shading::surface8::{SurfacePoints8, surface_points8};
 use crate::shading::texture8::texels8;
 use glam::Vec3;
@@ -66,9 +66,9 @@ impl ShadeSink for Sink<'_, '_, '_> {
         q.len = i + 1;
         e.peak_queue = e.peak_queue.max(q.len);
     }
-    /// A glossy lobe's rays made 8 at a time ([`Reflection::directions8`]) and stored 8 at a
-    /// time into the next depth's queue; the mirror ray, and every ray when self hits are
-    /// counted, as the reference makes them.
+    /// A glossy lobe's rays (gloss or translucency) made 8 at a time
+    /// ([`Reflection::directions8`]) and stored 8 at a time into the next depth's queue; the
+    /// mirror ray, and every ray when self hits are counted, as the reference makes them.
     #[inline]
     fn reflect(&mut self, prims: &impl Primitives, refl: &Reflection, stats: &mut TraceStats) {
         if refl.n == 1 || refl.count_self_hits_of.is_some() {
@@ -92,7 +92,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
             q.key_pixel[i..i + 8].fill(refl.key.pixel);
             q.key_sample[i..i + 8].fill(refl.key.sample);
             q.key_path[i..i + 8].copy_from_slice(&rays.path);
-            q.kind[i..i + 8].fill(RayKind::Gloss as u8);
+            q.kind[i..i + 8].fill(refl.ray_kind() as u8);
             q.len = i + n;
             e.peak_queue = e.peak_queue.max(q.len);
         });
@@ -169,7 +169,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         } else {
             // Rays per kind and camera hits, counted per queue (no branch per ray).
-            let (mut kinds, mut camera_hits) = ([0u64; 4], 0u64);
+            let (mut kinds, mut camera_hits) = ([0u64; KINDS.len()], 0u64);
             for start in (0..n).step_by(8) {
                 self.shade8(queue, start, (n - start).min(8), d, &mut kinds, &mut camera_hits, &mut st);
             }
@@ -180,6 +180,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
                     RayKind::Reflection => &mut r.reflection,
                     RayKind::Gloss => &mut r.gloss,
                     RayKind::Refraction => &mut r.refraction,
+                    RayKind::Translucency => &mut r.translucency,
                 } += count;
             }
             st.camera_hits += camera_hits;
@@ -198,7 +199,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         start: usize,
         lanes: usize,
         d: usize,
-        kinds: &mut [u64; 4],
+        kinds: &mut [u64; KINDS.len()],
         camera_hits: &mut u64,
         st: &mut TraceStats,
     ) {
@@ -266,11 +267,11 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 
     /// Which secondary rays each lane spawns, as `spawn_secondaries` decides: a mirror ray or a
-    /// glossy lobe where Kr' > 0, a refracted ray where the material transmits; into the next
-    /// depth's queue.
+    /// glossy lobe where Kr' > 0, a refracted ray or a translucency lobe where the material
+    /// transmits; into the next depth's queue.
     fn secondaries8(&mut self, s: &Shading8, c: &Colors8, prim: [u32; 8], st: &mut TraceStats) {
         let (scene, prims, d) = (self.scene, self.prims, s.d);
-        let (mut mirror, mut glossy, mut transmit) = (0u32, 0u32, 0u32);
+        let (mut mirror, mut glossy, mut transmit, mut translucent) = (0u32, 0u32, 0u32, 0u32);
         let (mut transmission, mut eta) = ([[0.0f32; 8]; 3], [0.0f32; 8]);
         let kr = |l: usize| Vec3::new(c.reflectivity[0][l], c.reflectivity[1][l], c.reflectivity[2][l]);
         for l in lanes_in(c.secondary & s.hit, 8) {
@@ -278,7 +279,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             if kr(l).max_element() > 0.0 {
                 *if m.gloss.grid_n() == 1 { &mut mirror } else { &mut glossy } |= 1 << l;
             }
-            if m.transmits() {
+            if m.is_translucent() {
+                translucent |= 1 << l;
+            } else if m.transmits() {
                 transmit |= 1 << l;
                 for (a, t) in transmission.iter_mut().enumerate() {
                     t[l] = m.transmission[a];
@@ -294,6 +297,15 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
                 Sink { engine: self, slot: s.slots[l], depth: d }.reflect(prims, &refl, st);
+            }
+        }
+        // Translucency lobes likewise.
+        for l in lanes_in(translucent, 8) {
+            let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
+            let spl = s.sp.lane(l);
+            let m = &scene.materials[spl.material as usize];
+            if let Some(lobe) = translucency(scene, &pr, &spl, m, prim[l], st) {
+                Sink { engine: self, slot: s.slots[l], depth: d }.reflect(prims, &lobe, st);
             }
         }
         if mirror | transmit == 0 {

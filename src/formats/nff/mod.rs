@@ -10,7 +10,7 @@
 
 use crate::{
     Error, Result,
-    scene::{Camera, InputFile, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
+    scene::{Camera, InputFile, Lens, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
 };
 use glam::Vec3;
 use std::path::Path;
@@ -84,8 +84,15 @@ impl<'a> Parser<'a> {
         }
         let last = src.rsplit('\n').next().unwrap_or("");
         let eof = (count.max(1), last.chars().count() + 1);
-        let placeholder =
-            Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        let placeholder = Camera {
+            eye: Vec3::ZERO,
+            look_at: Vec3::NEG_Z,
+            up: Vec3::Y,
+            vfov_deg: 45.0,
+            width: 1,
+            height: 1,
+            lens: Lens::PINHOLE,
+        };
         let mut builder = SceneBuilder::new(path, placeholder);
         builder.scene_mut().lights.reserve(lights);
         builder.scene_mut().spheres.reserve(spheres);
@@ -387,7 +394,8 @@ impl<'a> Parser<'a> {
             return Err(self.err(up_no, up_col, "`up` is zero or parallel to the view direction (from -> at)"));
         }
         let [width, height] = res.unwrap();
-        self.camera = Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height }));
+        self.camera =
+            Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height, lens: Lens::PINHOLE }));
         Ok(())
     }
 

@@ -2,15 +2,16 @@
 
 use super::reader::{Cx, Tbl};
 use super::{MAX_SAMPLES, MAX_SIDE};
-use crate::scene::{Camera, RenderSettings, SceneBuilder};
+use crate::scene::{Camera, Lens, RenderSettings, SceneBuilder};
 use crate::{Error, Result};
 use glam::Vec3;
 
-const CAMERA_KEYS: &[&str] = &["eye", "look_at", "up", "fov", "width", "height"];
+const CAMERA_KEYS: &[&str] =
+    &["eye", "look_at", "up", "fov", "width", "height", "aperture", "focus_distance", "focus_point"];
 const RENDER_KEYS: &[&str] = &["aa", "max_depth", "cutoff", "seed"];
 const WORLD_KEYS: &[&str] = &["background", "ambient"];
 
-/// `[camera]`: eye, look_at, up, fov, width and height.
+/// `[camera]`: eye, look_at, up, fov, width and height, and the lens.
 pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
     let path = cx.path;
     let Some(camera) = root.get("camera") else {
@@ -60,7 +61,54 @@ pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
     };
     let width = camera.get("width").map_or(Ok(800), |f| f.int_in(cx, 1, MAX_SIDE))? as u32;
     let height = camera.get("height").map_or(Ok(600), |f| f.int_in(cx, 1, MAX_SIDE))? as u32;
-    Ok(Camera { eye, look_at, up, vfov_deg: fov, width, height })
+    let mut cam = Camera { eye, look_at, up, vfov_deg: fov, width, height, lens: Lens::PINHOLE };
+    cam.lens = lens(cx, &camera, &cam)?;
+    Ok(cam)
+}
+
+/// The lens keys of `[camera]`: `aperture` (the lens radius, default 0: a pinhole) and the
+/// plane of focus, by `focus_distance` or `focus_point` (default: through `look_at`).
+fn lens(cx: &Cx, camera: &Tbl, cam: &Camera) -> Result<Lens> {
+    let radius = match camera.get("aperture") {
+        Some(f) => {
+            let v = f.length(cx)?;
+            if v < 0.0 {
+                return Err(f.err(cx, format!("`camera.aperture` (the lens radius) must be >= 0, found {v}")));
+            }
+            v
+        }
+        None => 0.0,
+    };
+    let focus_distance = match (camera.get("focus_distance"), camera.get("focus_point")) {
+        (Some(_), Some(p)) => {
+            return Err(p.key_err(
+                cx,
+                "`camera.focus_point` and `camera.focus_distance` both place the plane of focus: give one of them",
+            ));
+        }
+        (Some(f), None) => {
+            let v = f.length(cx)?;
+            if v <= 0.0 {
+                return Err(f.err(cx, format!("`camera.focus_distance` must be > 0, found {v}")));
+            }
+            v
+        }
+        (None, Some(f)) => {
+            let v = cam.focus_distance_of(f.point(cx)?);
+            if v <= 0.0 {
+                return Err(f.err(
+                    cx,
+                    format!(
+                        "`camera.focus_point` must lie in front of the eye: its distance along the view \
+                         direction must be > 0, found {v}"
+                    ),
+                ));
+            }
+            v
+        }
+        (None, None) => (cam.look_at - cam.eye).length(),
+    };
+    Ok(if radius > 0.0 { Lens { radius, focus_distance } } else { Lens::PINHOLE })
 }
 
 /// `[render]`: aa, max_depth, cutoff and seed.

@@ -19,6 +19,7 @@ const MATERIAL_KEYS: &[&str] = &[
     "transmission",
     "ior",
     "gloss",
+    "translucency",
     "texture",
 ];
 const GLOSS_KEYS: &[&str] = &["radius", "samples"];
@@ -83,6 +84,23 @@ pub(super) fn textures(
     Ok(textures)
 }
 
+/// A glossy lobe's table, `key = { radius = R, samples = N }` (`gloss`, `translucency`) of
+/// material `name`; [`Gloss::NONE`] when absent.
+fn lobe(cx: &Cx, t: &Tbl, name: &str, key: &str) -> Result<Gloss> {
+    let Some(g) = t.get(key) else {
+        return Ok(Gloss::NONE);
+    };
+    let g = g.table(cx, &format!("`materials.{name}.{key}`"))?;
+    g.check_keys(cx, GLOSS_KEYS)?;
+    let rf = g.req(cx, "radius")?;
+    let radius = rf.number(cx)?;
+    if radius < 0.0 {
+        return Err(rf.err(cx, format!("`{}` must be >= 0, found {radius}", rf.path)));
+    }
+    let samples = g.req(cx, "samples")?.int_in(cx, 1, MAX_SAMPLES)? as u32;
+    Ok(Gloss { radius, samples })
+}
+
 /// `[materials.NAME]`: the names' indices.
 pub(super) fn materials(
     cx: &Cx,
@@ -123,20 +141,8 @@ pub(super) fn materials(
                 }
                 None => d.ior,
             };
-            let gloss = match t.get("gloss") {
-                None => Gloss::NONE,
-                Some(g) => {
-                    let g = g.table(cx, &format!("`materials.{name}.gloss`"))?;
-                    g.check_keys(cx, GLOSS_KEYS)?;
-                    let rf = g.req(cx, "radius")?;
-                    let radius = rf.number(cx)?;
-                    if radius < 0.0 {
-                        return Err(rf.err(cx, format!("`{}` must be >= 0, found {radius}", rf.path)));
-                    }
-                    let samples = g.req(cx, "samples")?.int_in(cx, 1, MAX_SAMPLES)? as u32;
-                    Gloss { radius, samples }
-                }
-            };
+            let gloss = lobe(cx, &t, &name, "gloss")?;
+            let translucency = lobe(cx, &t, &name, "translucency")?;
             let texture = match t.get("texture") {
                 None => None,
                 Some(f) => Some(f.lookup(cx, "texture", "textures", textures)?),
@@ -151,6 +157,7 @@ pub(super) fn materials(
                 transmission,
                 ior,
                 gloss,
+                translucency,
                 texture,
             };
             materials.insert(name, b.add_material(m));

@@ -4,12 +4,13 @@
 use crate::engine::ScenePrimitiveSet;
 
 /// The packet engine makes a whole 4×2 block's camera rays 8 lanes at once; each lane must be
-/// the scalar engine's camera ray, bit for bit, for any camera, pixel, sample and pattern.
+/// the scalar engine's camera ray, bit for bit (origin and direction), for any camera, lens,
+/// pixel, sample and pattern.
 #[test]
 fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
     use crate::sampling::SamplePattern;
     use crate::sampling::pixel::{camera_ray, camera_rays8};
-    use crate::scene::Camera;
+    use crate::scene::{Camera, Lens};
     use glam::Vec3;
     let cameras = [
         Camera {
@@ -19,6 +20,7 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
             vfov_deg: 45.0,
             width: 800,
             height: 600,
+            lens: Lens::PINHOLE,
         },
         Camera {
             eye: Vec3::new(1e4, -3.0, 0.5),
@@ -27,6 +29,7 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
             vfov_deg: 120.0,
             width: 37,
             height: 1001,
+            lens: Lens::PINHOLE,
         },
         Camera {
             eye: Vec3::new(-0.3, 0.1, 1e-3),
@@ -35,10 +38,12 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
             vfov_deg: 5.0,
             width: 4096,
             height: 2,
+            lens: Lens::PINHOLE,
         },
     ];
     let mut checked = 0;
-    for cam in &cameras {
+    let lenses = [Lens::PINHOLE, Lens { radius: 0.3, focus_distance: 4.0 }, Lens { radius: 1e-3, focus_distance: 1e3 }];
+    for cam in cameras.iter().flat_map(|c| lenses.map(|lens| Camera { lens, ..c.clone() })) {
         let frame = cam.frame();
         for pattern in SamplePattern::ALL {
             for aa in [1, 3, 8] {
@@ -52,6 +57,8 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
                             assert_eq!(rays.keys[i], key);
                             let d = rays.dir.lane(i);
                             assert_eq!(d.to_array().map(f32::to_bits), ray.dir.to_array().map(f32::to_bits));
+                            let o = rays.origin.map_or(frame.eye, |o| o.lane(i));
+                            assert_eq!(o.to_array().map(f32::to_bits), ray.origin.to_array().map(f32::to_bits));
                             checked += 1;
                         }
                     }
@@ -59,18 +66,18 @@ fn camera_rays_made_8_at_once_are_the_scalar_camera_rays() {
             }
         }
     }
-    assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 8);
+    assert_eq!(checked, 3 * 3 * 3 * 3 * 3 * 3 * 8);
 }
 
 /// The packet engine makes a glossy lobe's directions 8 at a time; each must be the reference
-/// gloss ray's, bit for bit (keys too), for any mirror direction, lobe size, grid and pattern,
-/// including directions folded back above the surface.
+/// gloss (or translucency) ray's, bit for bit (keys too), for any lobe direction, lobe size,
+/// grid and pattern, including directions folded back to the lobe's side of the surface.
 #[test]
 fn gloss_rays_made_8_at_once_are_the_reference_rays() {
     use crate::TraceStats;
     use crate::sampling::gloss::gloss_direction_in;
-    use crate::sampling::{Branch, SampleKey, SamplePattern};
-    use crate::shading::glossy_reflection::Reflection;
+    use crate::sampling::{SampleKey, SamplePattern};
+    use crate::shading::glossy_reflection::{LobeKind, Reflection};
     use crate::shading::shade::{PathRay, ShadeSink};
     use crate::testutil::{SceneRng, builder};
     use glam::Vec3;
@@ -108,6 +115,7 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
             split: 1.0,
             depth: 2,
             count_self_hits_of: None,
+            kind: if case % 2 == 0 { LobeKind::Reflection } else { LobeKind::Translucency },
         };
         let mut reference = Record::default();
         refl.spawn(&prims, &mut reference, &mut TraceStats::default());
@@ -122,7 +130,7 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
         // Lanes whose perturbed direction pointed below the surface before the fold.
         folded += (0..refl.n * refl.n)
             .filter(|&k| {
-                let xi = refl.key.child(Branch::Gloss(k)).uniform2(0);
+                let xi = refl.key.child(refl.branch(k)).uniform2(0);
                 gloss_direction_in(refl.pattern, r, refl.radius, k, refl.n, xi).dot(ng) < 0.0
             })
             .count();
