@@ -83,6 +83,15 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
         c.width,
         c.height
     );
+    if c.lens.is_thin_lens() {
+        let (n, n2) = (scene.settings.aa, scene.settings.aa * scene.settings.aa);
+        println!(
+            "lens        aperture (radius) {} focus_distance {}: {n2} lens strata a pixel, one per AA sample ({n}x{n}){}",
+            num(c.lens.radius),
+            num(c.lens.focus_distance),
+            if n == 1 { "; aa 1 samples the lens's centre, a pinhole" } else { "" }
+        );
+    }
     let s = &scene.settings;
     println!(
         "settings    aa {} max_depth {} cutoff {} seed {} gloss_budget {}",
@@ -131,6 +140,10 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
         }
         if m.transmits() {
             parts.push(format!("kt {} ior {}", v3(m.transmission), num(m.ior)));
+        }
+        if m.is_translucent() {
+            let t = &m.translucency;
+            parts.push(format!("translucency {}x{} radius {}", t.samples, t.samples, num(t.radius)));
         }
         if let Some(t) = m.texture {
             let t = &scene.textures[t as usize];

@@ -1,5 +1,6 @@
-//! `octoray sweep SCENE --vary aa|light|gloss --values 1,2,3,4,6,8 [--reference N] [-o DIR]`:
-//! accuracy against time for one effect's sample count (see `octoray::sweep`).
+//! `octoray sweep SCENE --vary aa|light|gloss|lens|transmission --values 1,2,3,4,6,8
+//! [--reference N] [-o DIR]`: accuracy against time for one effect's sample count (see
+//! `octoray::sweep`).
 
 use super::args::whole_u32;
 use super::overrides::Overrides;
@@ -16,8 +17,10 @@ use std::process::ExitCode;
 pub struct SweepArgs {
     /// Scene file: .toml (octoray's format) or .nff (Eric Haines' NFF).
     scene: PathBuf,
-    /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light) or
-    /// `gloss` (every glossy material) [required].
+    /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light),
+    /// `gloss` (every glossy material), `lens` (the lens: the pixels' samples, each its own lens
+    /// stratum, measured over the defocused pixels) or `transmission` (every translucent
+    /// material) [required].
     // The help text's "[required]" is clap's convention, not a link.
     #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long)]
@@ -96,8 +99,11 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let values = sweep::parse_values(&a.values)?;
     let patterns = parse_patterns(&a.pattern)?;
     let size = a.size.as_deref().map(parse_size).transpose()?;
-    if vary == Vary::Aa && a.overrides.aa.is_some() {
-        return Err(Error::msg("--aa: not with --vary aa (the sweep sets the AA samples itself)"));
+    if matches!(vary, Vary::Aa | Vary::Lens) && a.overrides.aa.is_some() {
+        return Err(Error::msg(format!(
+            "--aa: not with --vary {} (the sweep sets the AA samples itself)",
+            vary.name()
+        )));
     }
     let o = &a.overrides;
     let mut scene = octoray::engine::with_threads(o.threads, || load_scene(&a.scene))??;

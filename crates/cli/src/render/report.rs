@@ -52,7 +52,12 @@ impl Report<'_> {
                 "aa": scene.settings.aa,
                 "light_samples": light_samples(scene),
                 "gloss_samples": gloss_samples(scene),
+                "translucency_samples": translucency_samples(scene),
                 "gloss_budget": scene.settings.gloss_budget,
+                "lens": scene.camera.lens.is_thin_lens().then(|| serde_json::json!({
+                    "aperture": f32_json(scene.camera.lens.radius),
+                    "focus_distance": f32_json(scene.camera.lens.focus_distance),
+                })),
                 "max_depth": scene.settings.max_depth,
                 "cutoff": f32_json(scene.settings.cutoff),
                 "seed": scene.settings.seed,
@@ -61,9 +66,11 @@ impl Report<'_> {
             "estimate": self.estimate.map(estimate_json),
             "rays": {
                 "camera": r.camera, "shadow": r.shadow, "reflection": r.reflection,
-                "gloss": r.gloss, "refraction": r.refraction, "total": r.total(),
+                "gloss": r.gloss, "refraction": r.refraction, "translucency": r.translucency,
+                "total": r.total(),
             },
             "camera_hits": st.trace.camera_hits,
+            "lens_rays": st.trace.lens_rays,
             "cutoff_rays": st.trace.cutoff_rays,
             "nonfinite_samples": st.trace.nonfinite_samples,
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
@@ -120,8 +127,12 @@ impl Report<'_> {
             st.render_seconds,
             s.write
         );
+        let lens =
+            if st.trace.lens_rays > 0 { format!(" ({} through the lens)", st.trace.lens_rays) } else { String::new() };
+        let translucency =
+            if r.translucency > 0 { format!(", {} translucency", r.translucency) } else { String::new() };
         eprintln!(
-            "rays: {} camera, {} shadow, {} reflection, {} gloss, {} refraction; {:.2} Mrays/s",
+            "rays: {} camera{lens}, {} shadow, {} reflection, {} gloss, {} refraction{translucency}; {:.2} Mrays/s",
             r.camera,
             r.shadow,
             r.reflection,
@@ -213,6 +224,19 @@ fn gloss_samples(scene: &Scene) -> serde_json::Map<String, serde_json::Value> {
         .collect()
 }
 
+/// Each translucent material's N (of its N×N translucency rays) by name, the unused ones left
+/// out.
+fn translucency_samples(scene: &Scene) -> serde_json::Map<String, serde_json::Value> {
+    let used = scene.used_materials();
+    scene
+        .materials
+        .iter()
+        .zip(used)
+        .filter(|(m, u)| *u && m.is_translucent())
+        .map(|(m, _)| (m.name.clone(), m.translucency.samples.into()))
+        .collect()
+}
+
 /// An f32 as JSON in its shortest form (0.003921569, not the f64 0.003921568859368563).
 fn f32_json(v: f32) -> serde_json::Value {
     format!("{v}").parse::<f64>().map_or(serde_json::Value::Null, serde_json::Value::from)
@@ -229,7 +253,8 @@ fn estimate_json(e: &RayEstimate) -> serde_json::Value {
     serde_json::json!({
         "rays": {
             "camera": c.camera, "shadow": c.shadow, "reflection": c.reflection,
-            "gloss": c.gloss, "refraction": c.refraction, "total": e.total().round(),
+            "gloss": c.gloss, "refraction": c.refraction, "translucency": c.translucency,
+            "total": e.total().round(),
         },
         "std_error": e.std_error,
         "probes": e.probes,

@@ -43,7 +43,7 @@ fn render_writes_png_and_stats() {
     assert_eq!(s["rays"]["camera"], 32 * 24 * 4);
     assert_eq!(s["nonfinite_samples"], 0);
     assert_eq!(s["settings"]["aa"], 2);
-    let total = ["camera", "shadow", "reflection", "gloss", "refraction"]
+    let total = ["camera", "shadow", "reflection", "gloss", "refraction", "translucency"]
         .iter()
         .map(|k| s["rays"][k].as_u64().unwrap())
         .sum::<u64>();

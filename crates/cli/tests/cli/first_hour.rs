@@ -128,7 +128,10 @@ fn every_error_has_one_style_and_one_exit_code() {
             &["sweep", "s.toml", "--vary", "aa", "--repeat", "0"],
             "error: --repeat 0: expected a whole number from 1 to 1000",
         ),
-        (&["sweep", "s.toml", "--vary", "bogus"], "error: --vary `bogus`: expected `aa`, `light` or `gloss`"),
+        (
+            &["sweep", "s.toml", "--vary", "bogus"],
+            "error: --vary `bogus`: expected `aa`, `light`, `gloss`, `lens` or `transmission`",
+        ),
         (&["sweep", "s.toml", "--vary", "aa", "--seed", "-5"], "error: --seed -5: expected a whole number"),
         (&["render", "missing.toml"], "error: missing.toml: file not found"),
         (&["render", "s.toml", "--bogus"], "error: unexpected argument '--bogus'"),

@@ -105,7 +105,10 @@ fn sweep_writes_a_csv_and_plots_with_error_falling_towards_the_reference() {
 fn sweep_rejects_bad_input_clearly() {
     let dir = setup();
     let cases: &[(&[&str], &str)] = &[
-        (&["--vary", "bogus", "--values", "1,2"], "--vary `bogus`: expected `aa`, `light` or `gloss`"),
+        (
+            &["--vary", "bogus", "--values", "1,2"],
+            "--vary `bogus`: expected `aa`, `light`, `gloss`, `lens` or `transmission`",
+        ),
         (&["--vary", "aa", "--values", ""], "no values"),
         (&["--vary", "aa", "--values", ","], "no values"),
         (&["--vary", "aa", "--values", "0,2"], "0 is out of range"),
