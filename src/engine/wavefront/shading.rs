@@ -301,7 +301,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         }
         // Translucency lobes likewise.
-        for l in lanes_in(translucent, 8) {
+        for l in set_lanes(translucent) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
