@@ -102,3 +102,32 @@ pub fn lens_disks8(
     let (px, py) = pattern.points8(strata.map(|k| k % n), strata.map(|k| k / n), n, xi);
     concentric_disk8(px, py)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_is_a_permutation_for_every_length_up_to_4096() {
+        let mut seen = Vec::new();
+        for l in 1..=4096u32 {
+            for p in [0u32, 1, 0xdead_beef, u32::MAX] {
+                seen.clear();
+                seen.resize(l as usize, false);
+                for i in 0..l {
+                    let j = permute(i, l, p) as usize;
+                    assert!(!seen[j], "l {l}, p {p}: {j} twice");
+                    seen[j] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pixels_pair_aa_samples_with_lens_strata_differently() {
+        let (n, h) = (4, mix64(7));
+        let pairing = |pixel| (0..n * n).map(|k| lens_stratum(k, n, shuffle_of(h, pixel))).collect::<Vec<_>>();
+        let first = pairing(0);
+        assert!((1..50).filter(|&p| pairing(p) == first).count() < 2);
+    }
+}

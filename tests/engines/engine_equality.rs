@@ -56,6 +56,29 @@ fn two_hundred_random_scenes_render_the_same_bits_with_both_engines() {
     }
 }
 
+/// Each new effect on its own and together, in scenes made for them: a thin lens (in front of,
+/// at and behind the scene), translucent glass, both, and a lens with one sample a pixel.
+#[test]
+fn depth_of_field_and_translucency_render_the_same_bits_with_both_engines() {
+    use octoray::scene::{Gloss, Lens};
+    for (name, radius, focus, lobe, aa) in [
+        ("lens near focus", 0.3, 2.0, 0.0, 3),
+        ("lens", 0.2, 5.5, 0.0, 2),
+        ("lens far focus", 0.5, 20.0, 0.0, 4),
+        ("translucency", 0.0, 1.0, 0.2, 2),
+        ("lens and translucency", 0.25, 6.0, 0.3, 3),
+        ("lens, aa 1", 0.3, 4.0, 0.1, 1),
+    ] {
+        let mut scene = crate::testutil::showcase(37, 23);
+        scene.settings.aa = aa;
+        scene.camera.lens = if radius > 0.0 { Lens { radius, focus_distance: focus } } else { Lens::PINHOLE };
+        for m in &mut scene.materials {
+            m.translucency = Gloss { radius: lobe, samples: 3 };
+        }
+        assert_engines_agree(name, &scene);
+    }
+}
+
 #[test]
 fn queues_stay_bounded_whatever_the_sample_counts() {
     use octoray::engine::wavefront::{QUEUE_CAPACITY, arena_bound, shadow_queues};

@@ -8,6 +8,7 @@
 mod testutil;
 
 mod big_scene;
+mod depth_of_field;
 mod effects;
 mod engine_equality;
 mod estimate;
@@ -16,3 +17,4 @@ mod no_nan;
 mod render_invariants;
 mod scenes;
 mod shading;
+mod translucency;

@@ -70,6 +70,37 @@ fn expectations() -> Vec<Expect> {
             },
         },
         Expect {
+            file: "depth_of_field.toml",
+            spheres: 7,
+            triangles: 2,
+            lights: 1,
+            effects: Effects {
+                antialiasing: true,
+                depth_of_field: true,
+                gloss: true,
+                reflection: true,
+                spheres: true,
+                triangles: true,
+                ..none
+            },
+        },
+        Expect {
+            file: "translucency.toml",
+            spheres: 3,
+            triangles: 4,
+            lights: 1,
+            effects: Effects {
+                antialiasing: true,
+                reflection: true,
+                refraction: true,
+                translucency: true,
+                textures: true,
+                spheres: true,
+                triangles: true,
+                ..none
+            },
+        },
+        Expect {
             file: "sphereflake.nff",
             spheres: 7381,
             triangles: 2,
@@ -164,6 +195,12 @@ fn scenes_render_small_finite_and_not_uniform() {
         }
         if e.effects.gloss {
             assert!(out.stats.trace.rays.gloss > 0, "{}", e.file);
+        }
+        if e.effects.translucency {
+            assert!(out.stats.trace.rays.translucency > 0, "{}", e.file);
+        }
+        if e.effects.depth_of_field {
+            assert_eq!(out.stats.trace.lens_rays, out.stats.trace.rays.camera, "{}", e.file);
         }
         let compact = RenderOptions { layout: octoray::AccelLayout::Compact, ..Default::default() };
         let packed = render(&s, &compact, &|_| {}).unwrap();

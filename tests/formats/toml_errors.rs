@@ -405,3 +405,41 @@ mod never_panics {
         }
     }
 }
+
+#[test]
+fn negative_aperture() {
+    let src = format!("{CAMERA}aperture = -0.1\n");
+    check(&src, "4:12:", &["`camera.aperture` (the lens radius) must be >= 0, found -0.1"]);
+}
+
+#[test]
+fn focus_distance_not_positive() {
+    for v in ["0", "-2"] {
+        let src = format!("{CAMERA}aperture = 0.1\nfocus_distance = {v}\n");
+        check(&src, "5:18:", &[&format!("`camera.focus_distance` must be > 0, found {v}")]);
+    }
+}
+
+#[test]
+fn focus_point_behind_the_eye() {
+    let src = format!("{CAMERA}aperture = 0.1\nfocus_point = [0, 2, 9]\n");
+    check(&src, "5:15:", &["`camera.focus_point` must lie in front of the eye"]);
+}
+
+#[test]
+fn focus_point_and_focus_distance_together() {
+    let src = format!("{CAMERA}aperture = 0.1\nfocus_distance = 3\nfocus_point = [0, 0, 0]\n");
+    check(&src, "6:", &["`camera.focus_point` and `camera.focus_distance` both place the plane of focus"]);
+}
+
+#[test]
+fn translucency_radius_negative() {
+    let src = format!("{CAMERA}[materials.m]\ntransmission = 0.9\ntranslucency = {{ radius = -0.1, samples = 3 }}\n");
+    check(&src, "6:", &["`materials.m.translucency.radius` must be >= 0, found -0.1"]);
+}
+
+#[test]
+fn translucency_samples_too_many() {
+    let src = format!("{CAMERA}[materials.m]\ntransmission = 0.9\ntranslucency = {{ radius = 0.1, samples = 65 }}\n");
+    check(&src, "6:", &["`materials.m.translucency.samples` must be in 1..=64, found 65"]);
+}

@@ -569,3 +569,28 @@ fn files_read_ahead_load_as_in_order() {
     let msg = toml_scene::load(&write(dir.path(), "early.toml", &early)).unwrap_err().to_string();
     assert!(msg.contains("fov") && !msg.contains("gone"), "{msg}");
 }
+
+#[test]
+fn lens_keys() {
+    let lens = |keys: &str| load_str(&format!("{CAMERA}{keys}")).camera.lens;
+    assert_eq!(lens(""), Lens::PINHOLE);
+    assert_eq!(lens("aperture = 0\nfocus_distance = 3\n"), Lens::PINHOLE, "radius 0 is the pinhole");
+    assert_eq!(lens("aperture = 0.25\nfocus_distance = 3\n"), Lens { radius: 0.25, focus_distance: 3.0 });
+    // Default focus: the plane through look_at, |look_at − eye| = √53 away.
+    assert_eq!(lens("aperture = 0.25\n"), Lens { radius: 0.25, focus_distance: 53f32.sqrt() });
+    // focus_point: its distance along the view direction (x is across it).
+    let d = |keys: &str| lens(keys).focus_distance;
+    assert!((d("aperture = 0.25\nfocus_point = [3, 0, 0]\n") - 53f32.sqrt()).abs() < 1e-5);
+    assert!((d("aperture = 0.25\nfocus_point = [0, 1, 3.5]\n") - 0.5 * 53f32.sqrt()).abs() < 1e-5);
+}
+
+#[test]
+fn translucency_key() {
+    let s = load_str(&format!(
+        "{CAMERA}[materials.frosted]\ntransmission = 0.9\nior = 1.5\ntranslucency = {{ radius = 0.2, samples = 3 }}\n\
+         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"frosted\"\n"
+    ));
+    let m = s.materials.iter().find(|m| m.name == "frosted").unwrap();
+    assert_eq!(m.translucency, Gloss { radius: 0.2, samples: 3 });
+    assert!(m.is_translucent());
+}

@@ -219,6 +219,37 @@ fn info_lists_scene_contents_and_effects() {
 }
 
 #[test]
+fn info_lists_the_lens_and_translucency() {
+    let (dir, _) = setup();
+    let src = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\naperture = 0.2\nfocus_distance = 4\n\
+               [render]\naa = 3\n[materials.frosted]\ntransmission = 0.9\nior = 1.5\n\
+               translucency = { radius = 0.1, samples = 3 }\n\
+               [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"frosted\"\n";
+    std::fs::write(dir.path().join("fx.toml"), src).unwrap();
+    let o = octoray(&["info", "fx.toml"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(t.contains("lens        aperture (radius) 0.2 focus_distance 4: 9 lens strata a pixel"), "{t}");
+    assert!(t.contains("translucency 3x3 radius 0.1"), "{t}");
+    assert!(t.contains("refraction translucency depth-of-field"), "{t}");
+    // With one sample a pixel the lens is its centre: info says so, and lists no depth of field.
+    std::fs::write(dir.path().join("one.toml"), src.replace("aa = 3", "aa = 1")).unwrap();
+    let t = String::from_utf8_lossy(&octoray(&["info", "one.toml"], dir.path()).stdout).into_owned();
+    assert!(t.contains("aa 1 samples the lens's centre, a pinhole") && !t.contains("depth-of-field"), "{t}");
+    // --stats counts the rays through the lens and the translucency rays.
+    let o = octoray(
+        &["render", "fx.toml", "--width", "16", "--height", "12", "-o", "fx.png", "-q", "--stats", "fx.json"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("fx.json")).unwrap()).unwrap();
+    assert_eq!(s["rays"]["camera"], 16 * 12 * 9);
+    assert_eq!(s["lens_rays"], s["rays"]["camera"]);
+    assert!(s["rays"]["translucency"].as_u64().unwrap() > 0 && s["rays"]["refraction"] == 0, "{s}");
+    assert_eq!(s["settings"]["lens"]["aperture"], 0.2);
+}
+
+#[test]
 fn check_reference_reports_identical_engines() {
     let (dir, _) = setup();
     let o = octoray(&["render", "ball.nff", "-o", "p.png", "-q", "--aa", "2", "--check-reference"], dir.path());

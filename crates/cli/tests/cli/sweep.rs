@@ -130,6 +130,54 @@ fn sweep_rejects_bad_input_clearly() {
     assert!(stderr(&o).contains("plain.toml") && stderr(&o).contains("nothing to vary"), "{}", stderr(&o));
 }
 
+/// `tiny.toml` through a thin lens focused on the ball, the ball frosted glass.
+fn lens_and_frosted(dir: &Path) {
+    let src = SCENE.replace("height = 30\n", "height = 30\naperture = 0.3\nfocus_distance = 6.9\n").replace(
+        "reflectivity = 0.4\ngloss = { radius = 0.2, samples = 2 }",
+        "reflectivity = 0.1\ntransmission = 0.8\nior = 1.4\ntranslucency = { radius = 0.2, samples = 2 }",
+    );
+    std::fs::write(dir.join("fx.toml"), src).unwrap();
+}
+
+#[test]
+fn sweep_varies_the_lens_and_the_transmission_with_the_same_tables_and_plots() {
+    let dir = setup();
+    lens_and_frosted(dir.path());
+    for vary in ["lens", "transmission"] {
+        let o = octoray(
+            &["sweep", "fx.toml", "--vary", vary, "--values", "1,2,4", "--reference", "8", "-o", "out"],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{vary}: {}", stderr(&o));
+        let csv = std::fs::read_to_string(dir.path().join(format!("out/fx_{vary}.csv"))).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!((lines[0], lines.len()), (CSV_HEADER, 4), "{vary}:\n{csv}");
+        let cols: Vec<&str> = CSV_HEADER.split(',').collect();
+        let col = |row: &str, name: &str| -> f64 {
+            let i = cols.iter().position(|c| *c == name).unwrap();
+            row.split(',').nth(i).unwrap().parse().unwrap()
+        };
+        let rmse: Vec<f64> = lines[1..].iter().map(|r| col(r, "rmse_region")).collect();
+        assert!(rmse[0] > rmse[1] && rmse[1] > rmse[2], "{vary}: region error falls with N: {rmse:?}");
+        let (camera, translucency) = (col(lines[3], "rays_camera"), col(lines[3], "rays_translucency"));
+        match vary {
+            // The lens's N is the pixel's: 4x4 camera rays a pixel, each its own lens stratum.
+            "lens" => assert_eq!(camera, (40 * 30 * 16) as f64),
+            _ => assert!(camera == (40 * 30) as f64 && translucency > 0.0, "{vary}: {}", lines[3]),
+        }
+        for plot in ["time", "samples"] {
+            let png = dir.path().join(format!("out/fx_{vary}_{plot}.png"));
+            assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (640, 420), "{vary} {plot}");
+        }
+    }
+    for (vary, what) in [("lens", "no lens"), ("transmission", "no transmitting material with a translucency")] {
+        let o = octoray(&["sweep", "tiny.toml", "--vary", vary, "-o", "bad"], dir.path());
+        assert!(!o.status.success() && stderr(&o).contains(what), "{vary}: {}", stderr(&o));
+    }
+    let o = octoray(&["sweep", "fx.toml", "--vary", "lens", "--aa", "2", "-o", "bad"], dir.path());
+    assert!(stderr(&o).contains("--aa: not with --vary lens"), "{}", stderr(&o));
+}
+
 #[test]
 fn the_pattern_flag_keeps_jittered_bit_identical_and_changes_the_others() {
     let dir = setup();
