@@ -393,9 +393,8 @@ impl<'a> Parser<'a> {
         if upv.length_squared() == 0.0 || c.length_squared() <= 1e-12 * upv.length_squared() {
             return Err(self.err(up_no, up_col, "`up` is zero or parallel to the view direction (from -> at)"));
         }
-        let [width, height] = res.unwrap();
-        self.camera =
-            Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height, lens: Lens::PINHOLE }));
+        let ([width, height], lens) = (res.unwrap(), Lens::PINHOLE);
+        self.camera = Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height, lens }));
         Ok(())
     }
 
