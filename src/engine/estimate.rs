@@ -43,7 +43,7 @@ const CHUNK: usize = 16;
 pub struct RayEstimate {
     /// Expected rays of each kind at each depth: index 0 is depth 1 (the camera rays and the
     /// shadow rays of their hits), index d the rays of depth d + 1 and their hits' shadow rays.
-    pub by_depth: Vec<[f64; 5]>,
+    pub by_depth: Vec<[f64; KINDS]>,
     /// The camera rays the render traces (exact).
     pub camera_rays: u64,
     /// Probe paths walked (fewer than [`planned`](Self::planned) where the estimate stopped
@@ -68,10 +68,13 @@ const SHADOW: usize = 1;
 const REFLECTION: usize = 2;
 const GLOSS: usize = 3;
 const REFRACTION: usize = 4;
+const TRANSLUCENCY: usize = 5;
+/// The kinds of ray counted.
+const KINDS: usize = 6;
 
 impl RayEstimate {
     /// The kinds' names, in the order of [`RayEstimate::by_depth`]'s entries.
-    pub const KINDS: [&'static str; 5] = ["camera", "shadow", "reflection", "gloss", "refraction"];
+    pub const KINDS: [&'static str; KINDS] = ["camera", "shadow", "reflection", "gloss", "refraction", "translucency"];
 
     /// Expected rays of each kind (summed over depths), each as a whole number.
     pub fn counts(&self) -> RayCounts {
@@ -82,6 +85,7 @@ impl RayEstimate {
             reflection: k(REFLECTION),
             gloss: k(GLOSS),
             refraction: k(REFRACTION),
+            translucency: k(TRANSLUCENCY),
         }
     }
 
@@ -125,7 +129,7 @@ impl RayEstimate {
     /// (3072 camera, ...)", for messages.
     pub fn describe(&self) -> String {
         let c = self.counts();
-        let kinds = [c.camera, c.shadow, c.reflection, c.gloss, c.refraction];
+        let kinds = [c.camera, c.shadow, c.reflection, c.gloss, c.refraction, c.translucency];
         let parts: Vec<String> = Self::KINDS
             .iter()
             .zip(kinds)
@@ -184,6 +188,7 @@ fn kind_index(k: RayKind) -> usize {
         RayKind::Reflection => REFLECTION,
         RayKind::Gloss => GLOSS,
         RayKind::Refraction => REFRACTION,
+        RayKind::Translucency => TRANSLUCENCY,
     }
 }
 
@@ -281,8 +286,10 @@ struct Walk {
 /// and the largest glossy lobe's N×N children (with a mirror's and a refraction's).
 fn step_bound(scene: &Scene) -> u64 {
     let shadows: u64 = scene.lights.iter().map(|l| (l.grid_n() as u64).pow(2)).sum();
-    let lobe = scene.materials.iter().map(|m| (m.gloss.grid_n() as u64).pow(2)).max().unwrap_or(1);
-    1 + shadows + lobe + 2
+    let lobe = |g: &crate::scene::Gloss| (g.grid_n() as u64).pow(2);
+    // A hit spawns a reflection lobe (or mirror ray) and a transmission lobe (or refracted ray).
+    let lobes = scene.materials.iter().map(|m| lobe(&m.gloss) + lobe(&m.translucency)).max().unwrap_or(2);
+    1 + shadows + lobes + 2
 }
 
 /// One probe's walk from the camera ray `pr`, depth by depth with at most [`POPULATION`]
@@ -295,7 +302,7 @@ fn walk<A: Aggregate>(
     agg: &A,
     pr: PathRay,
     (probe, step_work): (u64, u64),
-    out: &mut Vec<[f64; 5]>,
+    out: &mut Vec<[f64; KINDS]>,
 ) -> Walk {
     let mut stats = TraceStats::default();
     let mut sink = ProbeSink::default();
@@ -305,7 +312,7 @@ fn walk<A: Aggregate>(
         for &(pr, weight) in &paths {
             let d = (pr.depth - 1) as usize;
             if out.len() <= d {
-                out.resize(d + 1, [0.0; 5]);
+                out.resize(d + 1, [0.0; KINDS]);
             }
             out[d][kind_index(pr.kind)] += weight;
             if work + step_work > PROBE_WORK {
@@ -348,7 +355,7 @@ fn spread_stride(n: u64) -> u64 {
 /// What the probes of one chunk give: their summed counts, each one's total, their work and
 /// how many were cut short.
 struct ChunkOut {
-    sum: Vec<[f64; 5]>,
+    sum: Vec<[f64; KINDS]>,
     totals: Vec<f64>,
     work: u64,
     cut: u64,
@@ -375,7 +382,7 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
     }
     let step_work = step_bound(scene);
     // Probe i takes camera sample ⌊(i + u)·C/P⌋ of the C in (pixel, sample) order.
-    let probe = |i: u64, out: &mut Vec<[f64; 5]>| {
+    let probe = |i: u64, out: &mut Vec<[f64; KINDS]>| {
         let c = (((i as f64 + unit(mix(i))) * camera_rays as f64 / planned as f64) as u64).min(camera_rays - 1);
         let (p, s) = (c / samples.len() as u64, samples.start + (c % samples.len() as u64) as u32);
         let (x, y) = (region.x0 + (p % rw) as u32, region.y0 + (p / rw) as u32);
@@ -414,12 +421,12 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
 }
 
 /// Adds `b` into `a`, depth by depth.
-fn add_into(a: &mut Vec<[f64; 5]>, b: &[[f64; 5]]) {
+fn add_into(a: &mut Vec<[f64; KINDS]>, b: &[[f64; KINDS]]) {
     if a.len() < b.len() {
-        a.resize(b.len(), [0.0; 5]);
+        a.resize(b.len(), [0.0; KINDS]);
     }
     for (x, y) in a.iter_mut().zip(b) {
-        for k in 0..5 {
+        for k in 0..KINDS {
             x[k] += y[k];
         }
     }

@@ -5,7 +5,9 @@
 use glam::Vec3;
 use octoray::engine::estimate::{RayEstimate, estimate_scene};
 use octoray::formats::load_scene;
-use octoray::scene::{Camera, DEFAULT_GLOSS_BUDGET, Gloss, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder};
+use octoray::scene::{
+    Camera, DEFAULT_GLOSS_BUDGET, Gloss, Lens, Light, MAX_GLOSS_BUDGET, Material, Scene, SceneBuilder,
+};
 use octoray::{Engine, RenderOptions, render};
 use std::path::{Path, PathBuf};
 
@@ -55,6 +57,7 @@ fn facing_mirrors(depth: u32, budget: u32) -> Scene {
         vfov_deg: 30.0,
         width: 12,
         height: 9,
+        lens: Lens::PINHOLE,
     };
     let mut b = SceneBuilder::new("mirrors", cam);
     let m = b.add_material(Material {
@@ -114,7 +117,15 @@ fn the_budget_is_the_same_in_both_engines_when_it_lowers_a_lobe() {
 /// A camera inside a mirror sphere (Kr 1: the cutoff never stops it) around a sphere light of
 /// 64×64 samples, `depth` bounces deep: 4096 shadow rays at every bounce of every path.
 fn lit_mirror_sphere(depth: u32) -> Scene {
-    let cam = Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 64, height: 48 };
+    let cam = Camera {
+        eye: Vec3::ZERO,
+        look_at: Vec3::NEG_Z,
+        up: Vec3::Y,
+        vfov_deg: 45.0,
+        width: 64,
+        height: 48,
+        lens: Lens::PINHOLE,
+    };
     let mut b = SceneBuilder::new("mirror", cam);
     let m = b.add_material(Material { diffuse: Vec3::splat(0.1), reflectivity: Vec3::ONE, ..Material::default() });
     b.add_sphere(Vec3::ZERO, 10.0, m);
@@ -154,7 +165,15 @@ fn the_estimate_stops_within_its_work_budget_and_says_it_is_a_lower_bound() {
 /// Glass spheres (Kr 0.3, Kt 1: both children of every hit go on) in a mirror sphere, 64
 /// bounces deep: a tree that branches in twos, whose subtrees are of very unequal size.
 fn glass_in_a_mirror(width: u32, height: u32) -> Scene {
-    let cam = Camera { eye: Vec3::new(0.0, 0.0, 6.0), look_at: Vec3::ZERO, up: Vec3::Y, vfov_deg: 45.0, width, height };
+    let cam = Camera {
+        eye: Vec3::new(0.0, 0.0, 6.0),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        vfov_deg: 45.0,
+        width,
+        height,
+        lens: Lens::PINHOLE,
+    };
     let mut b = SceneBuilder::new("glass", cam);
     let mirror = Material { diffuse: Vec3::splat(0.05), reflectivity: Vec3::splat(0.95), ..Material::default() };
     let glass = Material {

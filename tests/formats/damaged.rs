@@ -295,6 +295,7 @@ fn gltf_cycles_missing_texture_coordinates_and_bad_node_transforms_are_errors() 
         vfov_deg: 45.0,
         width: 8,
         height: 8,
+        lens: octoray::scene::Lens::PINHOLE,
     };
     let mut b = octoray::scene::SceneBuilder::new(&path, cam);
     let e = mesh::add(&file, &mut b, glam::Affine3A::IDENTITY, None).unwrap_err().to_string();

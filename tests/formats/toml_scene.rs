@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use octoray::formats::{load_scene, texture_io::load_texture, toml_scene};
-use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
+use octoray::scene::{Camera, Gloss, Lens, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
 use std::path::{Path, PathBuf};
 
 const CAMERA: &str = "[camera]\neye = [0, 2, 7]\nlook_at = [0, 0, 0]\n";
@@ -127,7 +127,8 @@ fn full_scene_view_and_settings(s: &Scene) {
             up: Vec3::Z,
             vfov_deg: 60.0,
             width: 320,
-            height: 200
+            height: 200,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42, ..Default::default() });
@@ -201,7 +202,8 @@ fn defaults() {
             up: Vec3::Y,
             vfov_deg: 45.0,
             width: 800,
-            height: 600
+            height: 600,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings::default());
@@ -616,4 +618,29 @@ fn scenes_without_lights_or_primitives_say_what_is_missing() {
     assert!(missing(&format!("{camera}{light}{ball}")).is_empty());
     assert_eq!(missing(&format!("{camera}{ball}")), ["no lights: the surfaces get only the ambient term"]);
     assert_eq!(missing(&format!("{camera}{light}")), ["no spheres or triangles: the image shows the background alone"]);
+}
+
+#[test]
+fn lens_keys() {
+    let lens = |keys: &str| load_str(&format!("{CAMERA}{keys}")).camera.lens;
+    assert_eq!(lens(""), Lens::PINHOLE);
+    assert_eq!(lens("aperture = 0\nfocus_distance = 3\n"), Lens::PINHOLE, "radius 0 is the pinhole");
+    assert_eq!(lens("aperture = 0.25\nfocus_distance = 3\n"), Lens { radius: 0.25, focus_distance: 3.0 });
+    // Default focus: the plane through look_at, |look_at − eye| = √53 away.
+    assert_eq!(lens("aperture = 0.25\n"), Lens { radius: 0.25, focus_distance: 53f32.sqrt() });
+    // focus_point: its distance along the view direction (x is across it).
+    let d = |keys: &str| lens(keys).focus_distance;
+    assert!((d("aperture = 0.25\nfocus_point = [3, 0, 0]\n") - 53f32.sqrt()).abs() < 1e-5);
+    assert!((d("aperture = 0.25\nfocus_point = [0, 1, 3.5]\n") - 0.5 * 53f32.sqrt()).abs() < 1e-5);
+}
+
+#[test]
+fn translucency_key() {
+    let s = load_str(&format!(
+        "{CAMERA}[materials.frosted]\ntransmission = 0.9\nior = 1.5\ntranslucency = {{ radius = 0.2, samples = 3 }}\n\
+         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"frosted\"\n"
+    ));
+    let m = s.materials.iter().find(|m| m.name == "frosted").unwrap();
+    assert_eq!(m.translucency, Gloss { radius: 0.2, samples: 3 });
+    assert!(m.is_translucent());
 }
