@@ -24,6 +24,7 @@ import sys
 
 # (crate source root, module prefix) -> layer rank; the longest matching prefix wins.
 LAYERS = [
+    ("crates/intersect/src", "simd", 0),  # the vector types, below everything that uses them
     ("crates/intersect/src", "geometry", 0),
     ("crates/intersect/src", "kernels", 1),
     ("crates/intersect/src", "accel", 2),  # accel's mod.rs, config, primitives, sources, leaves
@@ -32,6 +33,7 @@ LAYERS = [
     ("crates/intersect/src", "accel::packet_build", 5),
     ("crates/intersect/src", "accel::packet_bvh", 5),
     ("crates/intersect/src", "accel::brute_force", 5),
+    ("crates/intersect/src", "accel::instances", 5),
     ("crates/intersect/src", "api", 6),
     ("crates/intersect/src", "", 6),  # lib.rs re-exports the API
     ("src", "error", 10),

@@ -20,6 +20,7 @@ pub(crate) mod frustum;
 pub mod leaves;
 mod packet_build;
 pub mod packet_bvh;
+pub mod instances;
 pub mod primitives;
 pub mod source;
 
