@@ -177,3 +177,113 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
     }
     b.finish()
 }
+
+/// A rotation about axis `axis` (unit) by `angle` radians, scaled by `scale` per object axis,
+/// then moved by `t`: the rows of its object-to-world matrix.
+pub fn placement(axis: Vec3, angle: f32, scale: Vec3, t: Vec3) -> octoray::scene::Transform {
+    let m = glam::Mat3::from_axis_angle(axis, angle) * glam::Mat3::from_diagonal(scale);
+    let (c0, c1, c2) = (m.x_axis, m.y_axis, m.z_axis);
+    octoray::scene::Transform::from_rows([[c0.x, c1.x, c2.x, t.x], [c0.y, c1.y, c2.y, t.y], [c0.z, c1.z, c2.z, t.z]])
+        .expect("an invertible placement")
+}
+
+/// [`random_scene`] with two prototypes placed 1 to 6 times each: a smooth mesh sphere with
+/// a sphere and a few flat triangles (placed by rotations, uniform scales and moves), and a
+/// mesh of flat and smooth triangles (placed by any invertible map, mirrors and non-uniform
+/// scales too); one placement sometimes twice (exact ties). Same seed, same scene.
+pub fn instanced_scene(seed: u64, width: u32, height: u32) -> Scene {
+    let base = random_scene(seed, width, height);
+    let mut r = SceneRng::new(seed ^ 0x1257);
+    let mut b = SceneBuilder::new("<test>", base.camera.clone());
+    *b.scene_mut() = base;
+    let n_materials = b.scene().materials.len() as u32;
+    let round = b.begin_prototype("round");
+    add_uv_sphere(&mut b, Vec3::ZERO, 0.5, 4 + r.below(4), 6 + r.below(6), r.below(n_materials));
+    b.add_sphere(Vec3::new(0.6, 0.2, 0.0), 0.2, r.below(n_materials));
+    b.add_flat_triangle(
+        [Vec3::new(-0.8, 0.0, 0.0), Vec3::new(-0.4, 0.6, 0.1), Vec3::new(-0.5, 0.0, 0.5)],
+        r.below(n_materials),
+    );
+    let shard = b.begin_prototype("shard");
+    for _ in 0..2 + r.below(4) {
+        let a = r.vec3(-0.7, 0.7);
+        let p = [a, a + r.vec3(-0.6, 0.6), a + r.vec3(-0.6, 0.6)];
+        if r.chance(0.5) {
+            b.add_flat_triangle(p, r.below(n_materials));
+        } else {
+            let pi = p.map(|v| b.add_position(v));
+            let ni = [0; 3].map(|_| {
+                let n = r.vec3(-1.0, 1.0).normalize_or_zero();
+                b.add_normal(n)
+            });
+            b.add_triangle(Triangle { p: pi, n: ni, uv: [NO_INDEX; 3], material: r.below(n_materials) });
+        }
+    }
+    b.end_prototype();
+    let axis = |r: &mut SceneRng| r.vec3(-1.0, 1.0).try_normalize().unwrap_or(Vec3::Y);
+    for _ in 0..1 + r.below(6) {
+        let at = r.vec3(-2.5, 2.5) * Vec3::new(1.0, 0.4, 1.0) + Vec3::Y;
+        let t = placement(axis(&mut r), r.range(0.0, 6.3), Vec3::splat(r.range(0.4, 1.6)), at);
+        b.add_instance(round, t);
+    }
+    for _ in 0..1 + r.below(6) {
+        let mut s = r.vec3(0.4, 1.8);
+        if r.chance(0.3) {
+            s.x = -s.x;
+        }
+        let t = placement(axis(&mut r), r.range(0.0, 6.3), s, r.vec3(-2.5, 2.5) + Vec3::Y);
+        b.add_instance(shard, t);
+    }
+    if r.chance(0.3) {
+        let again = b.scene().instances[0];
+        b.add_instance(again.prototype, again.transform);
+    }
+    b.finish()
+}
+
+/// `scene` with every placement copied into the scene's own primitives: positions by the
+/// placement's matrix, normals by its inverse transpose (not renormalised: shading interpolates
+/// them and then normalises, so the copy interpolates what a placement's normals map to), spheres' centres moved
+/// and radii scaled (placements of spheres must scale uniformly).
+pub fn flatten(scene: &Scene) -> Scene {
+    use octoray::scene::Sphere;
+    let mut s = scene.clone();
+    s.prototypes.clear();
+    s.instances.clear();
+    for inst in &scene.instances {
+        let (p, tr) = (&scene.prototypes[inst.prototype as usize], &inst.transform);
+        let scale = Vec3::new(tr.rows()[0][0], tr.rows()[1][0], tr.rows()[2][0]).length();
+        // A mirroring placement keeps its front faces (as glTF's does): the copy's winding turns.
+        let m = tr.rows();
+        let lin = glam::Mat3::from_cols_array(&[
+            m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], m[0][2], m[1][2], m[2][2],
+        ]);
+        let turn = |mut a: [u32; 3]| {
+            if lin.determinant() < 0.0 {
+                a.swap(1, 2);
+            }
+            a
+        };
+        for sp in &p.spheres {
+            let center = tr.point_to_world::<f32>(sp.center);
+            s.spheres.push(Sphere { center, radius: sp.radius * scale, ..*sp });
+        }
+        for t in &p.triangles {
+            let v = &mut s.vertices;
+            let pos = t.p.map(|i| {
+                v.positions.push(tr.point_to_world::<f32>(scene.vertices.positions[i as usize]));
+                (v.positions.len() - 1) as u32
+            });
+            let n = if t.has_normals() {
+                t.n.map(|i| {
+                    v.normals.push(tr.normal_to_world::<f32>(scene.vertices.normals[i as usize]));
+                    (v.normals.len() - 1) as u32
+                })
+            } else {
+                [NO_INDEX; 3]
+            };
+            s.triangles.push(Triangle { p: turn(pos), n: turn(n), uv: turn(t.uv), ..*t });
+        }
+    }
+    s
+}

@@ -20,10 +20,11 @@ use super::{PacketScene, RenderOptions};
 use crate::film::{RayCounts, Region, TraceStats};
 use crate::sampling::pixel::camera_ray;
 use crate::scene::Scene;
+use crate::shading::geometry::HitGeometry;
 use crate::shading::shade::{PathRay, RayKind, ShadeSink, shade};
 use crate::{Error, Result};
 use glam::Vec3;
-use octoray_intersect::accel::{Aggregate, Primitives};
+use octoray_intersect::accel::Aggregate;
 use octoray_intersect::geometry::Ray;
 use rayon::prelude::*;
 
@@ -153,7 +154,7 @@ fn kind_index(k: RayKind) -> usize {
 /// camera sample), added into `out`.
 fn walk<A: Aggregate>(
     scene: &Scene,
-    prims: &impl Primitives,
+    prims: &impl HitGeometry,
     agg: &A,
     mut pr: PathRay,
     probe: u64,
@@ -187,7 +188,7 @@ fn walk<A: Aggregate>(
 /// scene, or a variant of it with other settings, materials or light samples: the geometry
 /// must be `built`'s). Runs on the current rayon pool.
 pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -> RayEstimate {
-    let (prims, agg) = built.geometry();
+    let geo = built.geometry();
     let frame = opts.frame(scene);
     let region = opts.region.unwrap_or(Region::full(frame.width, frame.height));
     let (aa, seed, pattern) = (scene.settings.aa, scene.settings.seed, scene.settings.pattern);
@@ -204,7 +205,7 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
         let (p, s) = (c / samples.len() as u64, samples.start + (c % samples.len() as u64) as u32);
         let (x, y) = (region.x0 + (p % rw) as u32, region.y0 + (p / rw) as u32);
         let (ray, key) = camera_ray::<f32>(&frame, seed, frame.width, x, y, s, aa, pattern);
-        walk(scene, prims, agg, PathRay::camera(ray, key), i, out);
+        walk(scene, geo, geo, PathRay::camera(ray, key), i, out);
     };
     let chunks: Vec<(Vec<[f64; 5]>, Vec<f64>)> = (0..probes.div_ceil(CHUNK as u64))
         .into_par_iter()

@@ -3,6 +3,8 @@
 //! taking tiles from one queue (`tiles`) and summing pixels into the film.
 
 pub mod estimate;
+pub mod instanced;
+mod packet_geometry;
 mod prepared;
 pub mod scalar;
 mod scene_primitives;
@@ -11,6 +13,7 @@ pub mod wavefront;
 
 pub use estimate::{RayEstimate, estimate_rays};
 pub use octoray_intersect::AccelLayout;
+pub use packet_geometry::PacketGeometry;
 pub use prepared::{PacketScene, render_planned};
 pub use scene_primitives::{ScenePrimitiveSet, ScenePrimitives};
 
@@ -21,7 +24,7 @@ use crate::film::{Framebuffer, PixelSum, Region, SampleRange, StageTimes, TraceS
 use crate::scene::{CameraFrame, Scene};
 use crate::{Error, Result};
 use octoray_intersect::kernels::TriangleTest;
-use scalar::render_scalar;
+use scalar::{render_scalar, render_scalar_instanced};
 use std::time::Instant;
 
 /// Which acceleration the engine uses: the BVH, or every primitive for every ray (tests).
@@ -174,7 +177,7 @@ fn check_options(scene: &Scene, opts: &RenderOptions) -> Result<()> {
         let (w, h) = (cam.width, cam.height);
         return Err(Error::msg(format!("region {r:?} is empty or outside the {w}x{h} image")));
     }
-    Ok(())
+    instanced::check_instanced(scene)
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (None: rayon's global pool, all cores).
@@ -195,6 +198,12 @@ fn render_inner(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + S
     let t0 = Instant::now();
     match opts.engine {
         Engine::Packet => PacketScene::build_layout(scene, opts.triangle_test, opts.layout).render(opts, progress),
+        Engine::Scalar if scene.is_instanced() => film_pass(scene, opts, |sink, stats| {
+            render_scalar_instanced::<f32>(scene, opts.triangle_test, opts, progress, t0, stats, sink)
+        }),
+        Engine::Scalar64 if scene.is_instanced() => film_pass(scene, opts, |sink, stats| {
+            render_scalar_instanced::<f64>(scene, opts.triangle_test, opts, progress, t0, stats, sink)
+        }),
         Engine::Scalar => {
             let prims = PrimitiveSet::<f32>::from_scene_in(scene, opts.triangle_test);
             film_pass(scene, opts, |sink, stats| render_scalar(scene, &prims, opts, progress, t0, stats, sink))

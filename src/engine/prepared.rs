@@ -2,13 +2,12 @@
 //! job's low-resolution preview (which balances the split of a frame) and then its band,
 //! so a job pays for one build.
 
-use super::ScenePrimitives;
+use super::PacketGeometry;
 use super::{
     AccelLayout, Engine, RenderOptions, RenderOutput, check_options, film_pass, render_inner, wavefront, with_threads,
 };
 use crate::Result;
 use crate::scene::Scene;
-use octoray_intersect::accel::{BuildOptions, PacketBvh};
 use octoray_intersect::kernels::TriangleTest;
 use std::time::Instant;
 
@@ -16,8 +15,8 @@ use std::time::Instant;
 /// the triangles).
 pub struct PacketScene<'s> {
     scene: &'s Scene,
-    prims: ScenePrimitives<'s>,
-    bvh: PacketBvh,
+    geo: PacketGeometry<'s>,
+    triangle_test: TriangleTest,
     layout: AccelLayout,
     build_seconds: f64,
 }
@@ -31,34 +30,32 @@ impl<'s> PacketScene<'s> {
     /// Builds the BVH of `scene` in `layout` (on the current rayon pool).
     pub fn build_layout(scene: &'s Scene, triangle_test: TriangleTest, layout: AccelLayout) -> Self {
         let t0 = Instant::now();
-        let prims = ScenePrimitives::new(scene, triangle_test);
-        let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout.packet_layout());
-        PacketScene { scene, prims, bvh, layout, build_seconds: t0.elapsed().as_secs_f64() }
+        let geo = PacketGeometry::build(scene, triangle_test, layout.packet_layout());
+        PacketScene { scene, geo, triangle_test, layout, build_seconds: t0.elapsed().as_secs_f64() }
     }
 
     pub fn scene(&self) -> &'s Scene {
         self.scene
     }
 
-    /// The scene's primitives and the BVH (what [`estimate_rays`](super::estimate::estimate_rays)
+    /// The scene's geometry and its trees (what [`estimate_rays`](super::estimate::estimate_rays)
     /// probes).
-    pub fn geometry(&self) -> (&ScenePrimitives<'s>, &PacketBvh) {
-        (&self.prims, &self.bvh)
+    pub fn geometry(&self) -> &PacketGeometry<'s> {
+        &self.geo
     }
 
     /// Renders with the packet engine (whatever `opts.engine` says) on the current rayon pool;
     /// the triangle test and layout are the build's. The stats' build time is the build's, for
     /// every render of it.
     pub fn render(&self, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> RenderOutput {
-        let opts = RenderOptions { triangle_test: self.prims.test, layout: self.layout, ..*opts };
+        let opts = RenderOptions { triangle_test: self.triangle_test, layout: self.layout, ..*opts };
         film_pass(self.scene, &opts, |sink, stats| {
             stats.build_seconds = self.build_seconds;
-            stats.bvh_nodes = self.bvh.binary_nodes();
-            stats.bvh_bytes = self.bvh.memory_bytes();
+            stats.bvh_nodes = self.geo.binary_nodes();
+            stats.bvh_bytes = self.geo.memory_bytes();
             let t1 = Instant::now();
             let region = super::region_of(self.scene, &opts);
-            let (queues, stages) =
-                wavefront::render_region(self.scene, &self.prims, &self.bvh, region, &opts, progress, sink);
+            let (queues, stages) = wavefront::render_region(self.scene, &self.geo, region, &opts, progress, sink);
             stats.render_seconds = t1.elapsed().as_secs_f64();
             stats.queues = queues;
             stats.stages = stages;

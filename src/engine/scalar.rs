@@ -6,6 +6,8 @@
 //! Generic over the float type R: f32 is the reference the packet engine must match bit for
 //! bit; f64 (`--engine scalar64`) measures what f32 costs (PERF.md section 7).
 
+use super::instanced::{Instanced, Placements};
+use super::scene_primitives::mesh_primitive_set;
 use super::tiles::TileQueue;
 use super::{AccelKind, RenderOptions, RenderStats};
 use crate::film::Region;
@@ -14,26 +16,29 @@ use crate::film::stats::TraceStats;
 use crate::film::tile_sink::TileSink;
 use crate::sampling::pixel::camera_ray;
 use crate::scene::Scene;
+use crate::shading::geometry::HitGeometry;
 use crate::shading::shade::{PathRay, ShadeSink, count_ray, shade};
 use octoray_intersect::accel::{Aggregate, BruteForce, Bvh, PrimitiveSet};
 use octoray_intersect::geometry::{Ray, Real};
+use octoray_intersect::kernels::TriangleTest;
 use rayon::prelude::*;
 use std::time::Instant;
 
-pub struct ScalarTracer<'a, A: Aggregate<R>, R: Real = f32> {
+pub struct ScalarTracer<'a, A: Aggregate<R>, R: Real = f32, G: HitGeometry<R> = PrimitiveSet<R>> {
     pub scene: &'a Scene,
-    pub prims: &'a PrimitiveSet<R>,
+    pub prims: &'a G,
     pub agg: &'a A,
+    pub precision: std::marker::PhantomData<R>,
 }
 
-struct DepthFirst<'t, 'a, A: Aggregate<R>, R: Real> {
-    tracer: &'t ScalarTracer<'a, A, R>,
+struct DepthFirst<'t, 'a, A: Aggregate<R>, R: Real, G: HitGeometry<R>> {
+    tracer: &'t ScalarTracer<'a, A, R, G>,
     aa_weight: R,
     acc: &'t mut PixelSum,
     stats: &'t mut TraceStats,
 }
 
-impl<A: Aggregate<R>, R: Real> ShadeSink<R> for DepthFirst<'_, '_, A, R> {
+impl<A: Aggregate<R>, R: Real, G: HitGeometry<R>> ShadeSink<R> for DepthFirst<'_, '_, A, R, G> {
     #[inline]
     fn add(&mut self, c: R::V3) {
         self.acc.add(c);
@@ -51,7 +56,7 @@ impl<A: Aggregate<R>, R: Real> ShadeSink<R> for DepthFirst<'_, '_, A, R> {
     }
 }
 
-impl<A: Aggregate<R>, R: Real> ScalarTracer<'_, A, R> {
+impl<A: Aggregate<R>, R: Real, G: HitGeometry<R>> ScalarTracer<'_, A, R, G> {
     /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
     pub fn trace(&self, pr: &PathRay<R>, aa_weight: R, acc: &mut PixelSum, stats: &mut TraceStats) {
         count_ray(pr.kind, stats);
@@ -88,16 +93,52 @@ pub(super) fn render_scalar<R: Real>(
     stats.render_seconds = t1.elapsed().as_secs_f64();
 }
 
-fn render_tiles<R: Real, A: Aggregate<R>>(
+/// The scalar engine on an instanced scene: each mesh's primitives in precision R and their
+/// BVH (or brute force), the top-level tree over the placements, then the tiles.
+pub(super) fn render_scalar_instanced<R: Real>(
     scene: &Scene,
-    prims: &PrimitiveSet<R>,
+    test: TriangleTest,
+    opts: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    t0: Instant,
+    stats: &mut RenderStats,
+    sink: &TileSink,
+) {
+    let mut sets = vec![mesh_primitive_set::<R>(scene, scene.own_mesh(), test)];
+    sets.extend(
+        scene.prototypes.iter().map(|p| mesh_primitive_set::<R>(scene, crate::scene::MeshView::of_prototype(p), test)),
+    );
+    let placements = Placements::of(scene, &Placements::mesh_bounds(&sets));
+    let bvhs: Vec<Bvh<R>> = sets.iter().map(Bvh::build).collect();
+    stats.build_seconds = t0.elapsed().as_secs_f64();
+    stats.bvh_nodes = bvhs.iter().map(|b| b.nodes.len()).sum::<usize>() + placements.tree.node_count();
+    stats.bvh_bytes = bvhs.iter().map(Bvh::memory_bytes).sum::<usize>() + placements.tree.memory_bytes();
+    let t1 = Instant::now();
+    let region = super::region_of(scene, opts);
+    match opts.accel {
+        AccelKind::Bvh => {
+            let geo = Instanced { placements: &placements, prims: &sets, inner: &bvhs };
+            render_tiles(scene, &geo, &geo, region, opts, progress, sink)
+        }
+        AccelKind::BruteForce => {
+            let brute: Vec<BruteForce<R>> = sets.iter().map(|prims| BruteForce { prims }).collect();
+            let geo = Instanced { placements: &placements, prims: &sets, inner: &brute };
+            render_tiles(scene, &geo, &geo, region, opts, progress, sink)
+        }
+    };
+    stats.render_seconds = t1.elapsed().as_secs_f64();
+}
+
+fn render_tiles<R: Real, A: Aggregate<R>, G: HitGeometry<R>>(
+    scene: &Scene,
+    prims: &G,
     agg: &A,
     region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
     sink: &TileSink,
 ) {
-    let tracer = ScalarTracer { scene, prims, agg };
+    let tracer = ScalarTracer { scene, prims, agg, precision: std::marker::PhantomData };
     let frame = opts.frame(scene);
     let width = frame.width;
     let aa = scene.settings.aa;

@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod effects;
 pub mod input;
+pub mod instance;
 pub mod light;
 pub mod limits;
 pub mod material;
@@ -16,6 +17,7 @@ pub mod texture;
 pub use camera::{Camera, CameraFrame};
 pub use effects::Effects;
 pub use input::{Digest, InputFile};
+pub use instance::{Instance, MAX_INSTANCED_PRIMITIVES, MeshView, Prototype, Transform};
 pub use light::Light;
 pub use material::{Gloss, Material};
 pub use pattern::SamplePattern;
@@ -83,6 +85,9 @@ pub struct GeometrySizes {
     pub normals: usize,
     pub uvs: usize,
     pub bytes: usize,
+    /// Prototypes' spheres and triangles (each once), and placements.
+    pub prototype_primitives: usize,
+    pub instances: usize,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +104,11 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     pub triangles: Vec<Triangle>,
     pub vertices: VertexPool,
+    /// Meshes kept once and placed by [`Scene::instances`] (in object space; their triangles
+    /// index [`Scene::vertices`] too).
+    pub prototypes: Vec<Prototype>,
+    /// Placements of prototypes, each with its transform ([`instance`]).
+    pub instances: Vec<Instance>,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
     /// Every file the loader read (scene, meshes, MTL, textures), each once, in the order
@@ -116,8 +126,33 @@ impl Scene {
         Effects::of(self)
     }
 
+    /// The scene's own primitives and its prototypes', each counted once.
     pub fn primitive_count(&self) -> usize {
-        self.spheres.len() + self.triangles.len()
+        self.spheres.len()
+            + self.triangles.len()
+            + self.prototypes.iter().map(Prototype::primitive_count).sum::<usize>()
+    }
+
+    /// Primitives the engines meet: the scene's own, and each prototype's once per placement.
+    pub fn instanced_primitive_count(&self) -> u64 {
+        let own = (self.spheres.len() + self.triangles.len()) as u64;
+        own + self.instances.iter().map(|i| self.prototypes[i.prototype as usize].primitive_count() as u64).sum::<u64>()
+    }
+
+    /// Triangles the engines meet (each prototype's once per placement).
+    pub fn instanced_triangle_count(&self) -> u64 {
+        let own = self.triangles.len() as u64;
+        own + self.instances.iter().map(|i| self.prototypes[i.prototype as usize].triangles.len() as u64).sum::<u64>()
+    }
+
+    /// Whether the scene places prototypes (then the engines trace a two-level structure).
+    pub fn is_instanced(&self) -> bool {
+        !self.instances.is_empty()
+    }
+
+    /// The scene's own spheres and triangles.
+    pub fn own_mesh(&self) -> MeshView<'_> {
+        MeshView { spheres: &self.spheres, triangles: &self.triangles }
     }
 
     /// Which materials some primitive refers to.
@@ -129,6 +164,14 @@ impl Scene {
         for t in &self.triangles {
             used[t.material as usize] = true;
         }
+        for p in &self.prototypes {
+            for s in &p.spheres {
+                used[s.material as usize] = true;
+            }
+            for t in &p.triangles {
+                used[t.material as usize] = true;
+            }
+        }
         used
     }
 
@@ -139,8 +182,19 @@ impl Scene {
         let bytes = self.spheres.len() * std::mem::size_of::<Sphere>()
             + self.triangles.len() * std::mem::size_of::<Triangle>()
             + (v.positions.len() + v.normals.len()) * std::mem::size_of::<Vec3>()
-            + v.uvs.len() * std::mem::size_of::<Vec2>();
+            + v.uvs.len() * std::mem::size_of::<Vec2>()
+            + self
+                .prototypes
+                .iter()
+                .map(|p| {
+                    p.spheres.len() * std::mem::size_of::<Sphere>()
+                        + p.triangles.len() * std::mem::size_of::<Triangle>()
+                })
+                .sum::<usize>()
+            + self.instances.len() * std::mem::size_of::<Instance>();
         GeometrySizes {
+            prototype_primitives: self.prototypes.iter().map(Prototype::primitive_count).sum(),
+            instances: self.instances.len(),
             spheres: self.spheres.len(),
             triangles: self.triangles.len(),
             positions: v.positions.len(),
@@ -164,7 +218,32 @@ impl Scene {
                 hi = hi.max(p);
             }
         }
+        if self.is_instanced() {
+            let boxes = self.prototype_bounds();
+            for i in &self.instances {
+                let b = i.transform.world_bounds(boxes[i.prototype as usize]);
+                if !b.is_empty() {
+                    lo = lo.min(b.min);
+                    hi = hi.max(b.max);
+                }
+            }
+        }
         (lo, hi)
+    }
+}
+
+impl Scene {
+    /// Each prototype's object-space box (empty for an empty prototype).
+    pub fn prototype_bounds(&self) -> Vec<octoray_intersect::geometry::Aabb> {
+        use octoray_intersect::geometry::Aabb;
+        self.prototypes
+            .iter()
+            .map(|p| {
+                let spheres = p.spheres.iter().map(|s| Aabb::new(s.center - s.radius, s.center + s.radius));
+                let tris = p.triangles.iter().map(|t| Aabb::from_points(&self.vertices.corners(t)));
+                spheres.chain(tris).fold(Aabb::EMPTY, Aabb::union)
+            })
+            .collect()
     }
 }
 
@@ -183,6 +262,8 @@ fn has_area(v: &VertexPool, t: &Triangle) -> bool {
 pub struct SceneBuilder {
     scene: Scene,
     zero_area: usize,
+    /// The prototype that spheres and triangles go to while one is open.
+    open: Option<usize>,
 }
 
 impl SceneBuilder {
@@ -201,10 +282,13 @@ impl SceneBuilder {
                 spheres: Vec::new(),
                 triangles: Vec::new(),
                 vertices: VertexPool::default(),
+                prototypes: Vec::new(),
+                instances: Vec::new(),
                 warnings: Vec::new(),
                 inputs: Vec::new(),
             },
             zero_area: 0,
+            open: None,
         }
     }
 
@@ -226,8 +310,40 @@ impl SceneBuilder {
     pub fn add_light(&mut self, l: Light) {
         self.scene.lights.push(l);
     }
+    /// From now until [`end_prototype`](Self::end_prototype), spheres and triangles go to a
+    /// new prototype named `name` (their vertices to the shared pool, as always). Returns its
+    /// number.
+    pub fn begin_prototype(&mut self, name: impl Into<String>) -> u32 {
+        self.scene.prototypes.push(Prototype { name: name.into(), ..Prototype::default() });
+        self.open = Some(self.scene.prototypes.len() - 1);
+        (self.scene.prototypes.len() - 1) as u32
+    }
+
+    /// Spheres and triangles go to the scene's own geometry again.
+    pub fn end_prototype(&mut self) {
+        self.open = None;
+    }
+
+    /// Places prototype `prototype` (which must exist) with `transform`.
+    pub fn add_instance(&mut self, prototype: u32, transform: Transform) {
+        assert!((prototype as usize) < self.scene.prototypes.len(), "no prototype {prototype}");
+        self.scene.instances.push(Instance { prototype, transform });
+    }
+
+    /// The primitives being added: the open prototype's, or the scene's own.
+    fn target(&mut self) -> (&VertexPool, &mut Vec<Sphere>, &mut Vec<Triangle>) {
+        let s = &mut self.scene;
+        match self.open {
+            Some(k) => {
+                let p = &mut s.prototypes[k];
+                (&s.vertices, &mut p.spheres, &mut p.triangles)
+            }
+            None => (&s.vertices, &mut s.spheres, &mut s.triangles),
+        }
+    }
+
     pub fn add_sphere(&mut self, center: Vec3, radius: f32, material: u32) {
-        self.scene.spheres.push(Sphere { center, radius, material });
+        self.target().1.push(Sphere { center, radius, material });
     }
     pub fn add_position(&mut self, p: Vec3) -> u32 {
         self.scene.vertices.positions.push(p);
@@ -250,7 +366,7 @@ impl SceneBuilder {
             self.zero_area += 1;
             return false;
         }
-        self.scene.triangles.push(t);
+        self.target().2.push(t);
         true
     }
 
@@ -258,7 +374,7 @@ impl SceneBuilder {
     /// files); the kept ones are appended in order.
     pub fn add_triangles(&mut self, tris: impl rayon::iter::IndexedParallelIterator<Item = Triangle>) {
         use rayon::iter::{IntoParallelRefIterator, ParallelExtend, ParallelIterator};
-        let (vertices, triangles) = (&self.scene.vertices, &mut self.scene.triangles);
+        let (vertices, _, triangles) = self.target();
         let before = triangles.len();
         // Written in place, then the (rare) zero-area ones squeezed out.
         triangles.par_extend(tris);

@@ -9,13 +9,13 @@
 //! the scalar engine); the packet engine's 8-lane twin, bit-equal to it, is in
 //! `direct_lighting8`.
 
+use super::geometry::HitGeometry;
 use super::secondary::reflect;
 use super::shade::{ShadeSink, self_hit};
 use crate::film::TraceStats;
 use crate::sampling::light::LightFrame;
 use crate::sampling::{SampleKey, light_dim};
 use crate::scene::{Light, Scene};
-use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 
 /// What every light sample of one shading point shares.
@@ -84,7 +84,7 @@ impl<R: Real> DirectLighting<R> {
     pub fn sample<S: ShadeSink<R>>(
         &self,
         scene: &Scene,
-        prims: &impl Primitives<R>,
+        prims: &impl HitGeometry<R>,
         sink: &mut S,
         stats: &mut TraceStats,
     ) {

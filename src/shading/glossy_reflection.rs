@@ -6,11 +6,11 @@
 //! operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines'
 //! gloss rays have the same bits (tests/engine_equality.rs).
 
+use super::geometry::HitGeometry;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
 use crate::sampling::gloss::GlossLobe;
 use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
-use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use octoray_intersect::simd::f32x8;
@@ -48,7 +48,7 @@ pub struct Reflection<R: Real = f32> {
 
 impl<R: Real> Reflection<R> {
     /// Every reflected ray, one at a time, into `sink` (the reference).
-    pub fn spawn<S: ShadeSink<R>>(&self, prims: &impl Primitives<R>, sink: &mut S, stats: &mut TraceStats) {
+    pub fn spawn<S: ShadeSink<R>>(&self, prims: &impl HitGeometry<R>, sink: &mut S, stats: &mut TraceStats) {
         let key = self.key;
         // The lobe's axes and the hash of (seed, pixel, sample), once for its N² samples.
         let gloss = self.glossy.then(|| (GlossLobe::new(self.r, self.radius), key.prefix()));

@@ -7,6 +7,7 @@
 pub mod colors;
 pub mod direct_lighting;
 pub mod direct_lighting8;
+pub mod geometry;
 pub mod glossy_reflection;
 pub mod secondary;
 pub mod secondary8;

@@ -13,14 +13,14 @@
 
 use super::colors::shading_colors;
 use super::direct_lighting::DirectLighting;
+use super::geometry::HitGeometry;
 use super::glossy_reflection::Reflection;
 use super::secondary::{reflect, refract};
-use super::surface::{SurfacePoint, surface_point};
+use super::surface::SurfacePoint;
 use crate::film::TraceStats;
 use crate::sampling::{Branch, SampleKey};
 use crate::scene::{Material, Scene};
 use glam::Vec3;
-use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::Hit;
 use octoray_intersect::geometry::{Ray, Real, RealVec3, offset_ray_origin};
 
@@ -69,7 +69,7 @@ pub trait ShadeSink<R: Real = f32> {
     /// A shading point's reflected rays: by default the reference, one at a time through
     /// [`spawn`](Self::spawn).
     #[inline]
-    fn reflect(&mut self, prims: &impl Primitives<R>, refl: &Reflection<R>, stats: &mut TraceStats)
+    fn reflect(&mut self, prims: &impl HitGeometry<R>, refl: &Reflection<R>, stats: &mut TraceStats)
     where
         Self: Sized,
     {
@@ -110,10 +110,10 @@ pub const SELF_HIT_STEPS: f32 = 2.0;
 /// [`SELF_HIT_STEPS`] offsets of its origin (self-intersection: what shows as shadow acne). One
 /// primitive test per secondary ray.
 #[inline]
-pub fn self_hit<R: Real>(prims: &impl Primitives<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
+pub fn self_hit<R: Real>(prims: &impl HitGeometry<R>, prim: u32, ray: &Ray<R>, p: R::V3) -> bool {
     let reach = R::from_f32(SELF_HIT_STEPS) * (ray.origin - p).length();
     let near = Ray { tmax: ray.tmax.min(reach), ..*ray };
-    prims.intersect(prim, &near).is_some()
+    prims.meets(prim, &near)
 }
 
 /// Shades the result of tracing `pr`: `hit` is its closest hit, or None when it escaped. The
@@ -122,7 +122,7 @@ pub fn self_hit<R: Real>(prims: &impl Primitives<R>, prim: u32, ray: &Ray<R>, p:
 #[inline]
 pub fn shade<R: Real, S: ShadeSink<R>>(
     scene: &Scene,
-    prims: &impl Primitives<R>,
+    prims: &impl HitGeometry<R>,
     pr: &PathRay<R>,
     hit: Option<Hit<R>>,
     aa_weight: R,
@@ -141,7 +141,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
     if pr.kind == RayKind::Camera {
         stats.camera_hits += 1;
     }
-    let sp = surface_point(scene, prims, &hit, ray);
+    let sp = prims.surface_point(scene, &hit, ray);
     let m = &scene.materials[sp.material as usize];
     let c = shading_colors(scene, m, sp.uv);
     let (diffuse, specular) = (col(c.diffuse), col(c.specular));
@@ -182,7 +182,7 @@ pub fn shade<R: Real, S: ShadeSink<R>>(
 #[allow(clippy::too_many_arguments)]
 pub fn spawn_secondaries<R: Real, S: ShadeSink<R>>(
     scene: &Scene,
-    prims: &impl Primitives<R>,
+    prims: &impl HitGeometry<R>,
     pr: &PathRay<R>,
     sp: &SurfacePoint<R>,
     m: &Material,

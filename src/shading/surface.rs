@@ -1,7 +1,7 @@
 //! What shading needs of a hit: position, geometric and shading normals facing the incoming
 //! ray, texture coordinates and material. Shared by every engine.
 
-use crate::scene::{Scene, Triangle};
+use crate::scene::{MeshView, Scene, Transform, Triangle};
 use glam::{Vec2, Vec3};
 use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::Hit;
@@ -55,9 +55,21 @@ pub fn surface_point<R: Real>(
     hit: &Hit<R>,
     ray: &Ray<R>,
 ) -> SurfacePoint<R> {
+    surface_point_of(scene, scene.own_mesh(), prims, hit, ray)
+}
+
+/// [`surface_point`] of a hit on `mesh` (the scene's own primitives or a prototype's), whose
+/// primitives are `prims`.
+pub fn surface_point_of<R: Real>(
+    scene: &Scene,
+    mesh: MeshView,
+    prims: &impl Primitives<R>,
+    hit: &Hit<R>,
+    ray: &Ray<R>,
+) -> SurfacePoint<R> {
     let i = hit.prim as usize;
     let (p, p_error, outward, shading, uv, material) = if i < prims.sphere_count() {
-        let s = &scene.spheres[i];
+        let s = &mesh.spheres[i];
         let (center, radius) = prims.sphere(i);
         let q = ray.at(hit.t);
         // Reproject onto the sphere: removes the error of o + t·d along the ray.
@@ -74,7 +86,7 @@ pub fn surface_point<R: Real>(
             if scene.materials[s.material as usize].texture.is_some() { sphere_uv(n.to_vec3()) } else { Vec2::ZERO };
         (p, p_error, n, n, uv, s.material)
     } else {
-        let t = &scene.triangles[i - prims.sphere_count()];
+        let t = &mesh.triangles[i - prims.sphere_count()];
         let e = &prims.triangle(i - prims.sphere_count());
         let (u, v) = (hit.u, hit.v);
         let w = R::ONE - u - v;
@@ -114,4 +126,32 @@ pub fn surface_point<R: Real>(
         ns = ng;
     }
     SurfacePoint { p, p_error, ng, ns, uv, material, entering }
+}
+
+/// The surface point of a hit on a placement of `mesh` through `transform`, the world ray
+/// being `ray`: the object-space point of the hit of the ray moved into object space (as the
+/// traversals move it), its position brought back to world space, its normals by the inverse
+/// transpose (renormalised) and its error bound grown by both transforms' rounding. The
+/// identity transforms nothing: the point is [`surface_point_of`]'s, bit for bit.
+pub fn instance_surface_point<R: Real>(
+    scene: &Scene,
+    mesh: MeshView,
+    prims: &impl Primitives<R>,
+    transform: &Transform,
+    hit: &Hit<R>,
+    ray: &Ray<R>,
+) -> SurfacePoint<R> {
+    if transform.is_identity() {
+        return surface_point_of(scene, mesh, prims, hit, ray);
+    }
+    let local = transform.ray_to_object(ray);
+    let sp = surface_point_of(scene, mesh, prims, hit, &local);
+    let p = transform.point_to_world::<R>(sp.p);
+    let p_error = R::V3::ONE * transform.world_error::<R>(sp.p, sp.p_error, p).max_element();
+    let ng = transform.normal_to_world::<R>(sp.ng).normalize_or_zero();
+    let mut ns = transform.normal_to_world::<R>(sp.ns).normalize_or_zero();
+    if ns.dot(ng) < R::ZERO || ns == R::V3::ZERO {
+        ns = ng;
+    }
+    SurfacePoint { p, p_error, ng, ns, ..sp }
 }

@@ -11,6 +11,7 @@ mod big_scene;
 mod effects;
 mod engine_equality;
 mod estimate;
+mod instances;
 mod jobs;
 mod no_nan;
 mod render_invariants;

@@ -18,7 +18,7 @@ impl TileEngine<'_, '_> {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&queue.origin, &queue.dir, None, start, lanes);
             let mut hits = HitPacket::default();
-            self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+            self.geo.intersect8(&mut packet, &mut hits, Coherence::Auto);
             let lanes_hit = hits.hit.to_bitmask() & ((1 << lanes) - 1);
             queue.hits[start / 8] = Hits8 { lanes: lanes_hit, t: packet.tmax, prim: hits.prim, u: hits.u, v: hits.v };
             start += lanes;

@@ -35,8 +35,8 @@ mod shadow;
 
 pub use memory::{QUEUE_CAPACITY, QueueMemory, arena_bound, shadow_queues};
 
+use crate::engine::PacketGeometry;
 use crate::engine::RenderOptions;
-use crate::engine::ScenePrimitives;
 use crate::engine::tiles::TileQueue;
 use crate::film::tile_sink::TileSink;
 use crate::film::{PixelSum, Region, SampleRange, StageTimes, TraceStats};
@@ -47,19 +47,17 @@ use crate::shading::shade::RayKind;
 use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use clock::StageClock;
-use octoray_intersect::accel::PacketBvh;
 use queues::{RayQueue, ShadowQueue};
 use rayon::prelude::*;
 
 /// Set in a shadow ray's slot when it starts at a secondary ray's hit: such rays land all over
-/// the scene, and their packets are traced by [`PacketBvh::occluded8_scattered`]. (Slots stay
+/// the scene, and their packets are traced with [`Coherence::Scattered`](octoray_intersect::accel::Coherence::Scattered). (Slots stay
 /// below it: a tile holds fewer than 2³¹ pixels, checked in [`render_region`].)
 const FROM_SECONDARY: u32 = 1 << 31;
 
 struct TileEngine<'a, 'b> {
     scene: &'a Scene,
-    prims: &'a ScenePrimitives<'a>,
-    bvh: &'a PacketBvh,
+    geo: &'a PacketGeometry<'a>,
     aa_weight: f32,
     /// The AA samples rendered (all of the grid, or a job's range).
     samples: SampleRange,
@@ -141,8 +139,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// camera rays' queue now; deeper ones are made when a ray is spawned into them).
     fn new(
         scene: &'a Scene,
-        prims: &'a ScenePrimitives<'a>,
-        bvh: &'a PacketBvh,
+        geo: &'a PacketGeometry<'a>,
         samples: SampleRange,
         capacity: usize,
         tile_pixels: usize,
@@ -154,8 +151,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         queues.push(RayQueue::new(bump, capacity));
         TileEngine {
             scene,
-            prims,
-            bvh,
+            geo,
             aa_weight: 1.0 / (aa * aa) as f32,
             samples,
             capacity,
@@ -193,8 +189,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 /// Renders `region` with the packet engine into `sink`.
 pub(super) fn render_region(
     scene: &Scene,
-    prims: &ScenePrimitives,
-    bvh: &PacketBvh,
+    geo: &PacketGeometry,
     region: Region,
     opts: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
@@ -215,7 +210,7 @@ pub(super) fn render_region(
         .map(|_| {
             let bump = Bump::with_capacity(capacity);
             let samples = opts.sample_range(scene.settings.aa);
-            let mut engine = TileEngine::new(scene, prims, bvh, samples, queue_len, ts * ts, &bump);
+            let mut engine = TileEngine::new(scene, geo, samples, queue_len, ts * ts, &bump);
             let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
             while let Some(tile) = queue.next() {
                 let (st, m, t) = engine.render_tile(&frame, tile);

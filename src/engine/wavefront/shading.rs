@@ -13,13 +13,13 @@ use crate::film::{Stage, TraceStats};
 use crate::scene::Scene;
 use crate::shading::colors::shading_colors_with;
 use crate::shading::direct_lighting8::{Receivers8, disk_lights8, point_lights8};
+use crate::shading::geometry::HitGeometry;
 use crate::shading::glossy_reflection::Reflection;
 use crate::shading::secondary8::Parents8;
 use crate::shading::shade::{PathRay, RayKind, ShadeSink, count_ray, reflection, shade};
-use crate::shading::surface8::{SurfacePoints8, surface_points8};
+use crate::shading::surface8::SurfacePoints8;
 use crate::shading::texture8::texels8;
 use glam::Vec3;
-use octoray_intersect::accel::Primitives;
 use octoray_intersect::geometry::vec3x8::{lane_mask, lanes_in};
 use octoray_intersect::geometry::{Ray, Vec3x8, offset_ray_origin8};
 use octoray_intersect::simd::f32x8;
@@ -70,7 +70,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
     /// time into the next depth's queue; the mirror ray, and every ray when self hits are
     /// counted, as the reference makes them.
     #[inline]
-    fn reflect(&mut self, prims: &impl Primitives, refl: &Reflection, stats: &mut TraceStats) {
+    fn reflect(&mut self, prims: &impl HitGeometry, refl: &Reflection, stats: &mut TraceStats) {
         if refl.n == 1 || refl.count_self_hits_of.is_some() {
             return refl.spawn(prims, self, stats);
         }
@@ -154,7 +154,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Shades queue `d` (rays of depth d + 1), whose closest hits are in `queue.hits`.
     pub(super) fn shade_queue(&mut self, queue: &RayQueue, d: usize) {
         let timer = self.clock.start();
-        let (scene, prims, aa_weight) = (self.scene, self.prims, self.aa_weight);
+        let (scene, prims, aa_weight) = (self.scene, self.geo, self.aa_weight);
         let seed = scene.settings.seed;
         let n = queue.len();
         // The queue's counters, merged once (the sink borrows the engine, and with it its own).
@@ -202,7 +202,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         camera_hits: &mut u64,
         st: &mut TraceStats,
     ) {
-        let (scene, prims) = (self.scene, self.prims);
+        let (scene, prims) = (self.scene, self.geo);
         let load3 = |a: &[&mut [f32]; 3]| Vec3x8 {
             x: load8(a[0], start, lanes),
             y: load8(a[1], start, lanes),
@@ -226,7 +226,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         if hit == 0 {
             return;
         }
-        let sp = surface_points8(scene, prims, hits, origin, dir);
+        let sp = prims.surface_points8(scene, hits, origin, dir);
         let c = material_colors8(scene, &sp, hit);
         self.add8(&slots, w * Vec3x8::splat(scene.ambient) * cols(c.ambient), hit, st);
         let above = offset_ray_origin8(sp.p, sp.p_error, sp.ng);
@@ -269,7 +269,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// glossy lobe where Kr' > 0, a refracted ray where the material transmits; into the next
     /// depth's queue.
     fn secondaries8(&mut self, s: &Shading8, c: &Colors8, prim: [u32; 8], st: &mut TraceStats) {
-        let (scene, prims, d) = (self.scene, self.prims, s.d);
+        let (scene, prims, d) = (self.scene, self.geo, s.d);
         let (mut mirror, mut glossy, mut transmit) = (0u32, 0u32, 0u32);
         let (mut transmission, mut eta) = ([[0.0f32; 8]; 3], [0.0f32; 8]);
         let kr = |l: usize| Vec3::new(c.reflectivity[0][l], c.reflectivity[1][l], c.reflectivity[2][l]);

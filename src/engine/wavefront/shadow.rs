@@ -49,7 +49,7 @@ impl TileEngine<'_, '_> {
             let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
             let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
             let occluded =
-                self.bvh.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
+                self.geo.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
             if lanes == 8 {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");

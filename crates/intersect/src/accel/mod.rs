@@ -17,10 +17,10 @@ pub mod bvh2;
 pub mod bvh8;
 pub mod config;
 pub(crate) mod frustum;
+pub mod instances;
 pub mod leaves;
 mod packet_build;
 pub mod packet_bvh;
-pub mod instances;
 pub mod primitives;
 pub mod source;
 

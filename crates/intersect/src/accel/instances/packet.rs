@@ -66,7 +66,13 @@ impl PacketInstances<'_> {
     /// Closest hits of all 8 lanes over every placement: each lane's `tmax` becomes its hit
     /// distance, `hits` the inner hit and `instance[lane]` its placement (ties at equal t to
     /// the lower placement).
-    pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket, instance: &mut [u32; 8], coherence: Coherence) {
+    pub fn intersect8(
+        &self,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        instance: &mut [u32; 8],
+        coherence: Coherence,
+    ) {
         self.trace8(rays, hits, instance, false, coherence);
     }
 
@@ -78,7 +84,14 @@ impl PacketInstances<'_> {
         hits.hit.to_bitmask()
     }
 
-    fn trace8(&self, rays: &mut RayPacket, hits: &mut HitPacket, instance: &mut [u32; 8], any_hit: bool, coherence: Coherence) {
+    fn trace8(
+        &self,
+        rays: &mut RayPacket,
+        hits: &mut HitPacket,
+        instance: &mut [u32; 8],
+        any_hit: bool,
+        coherence: Coherence,
+    ) {
         let live = rays.active().to_bitmask();
         if self.tree.instances.is_empty() || live == 0 {
             return;
@@ -147,7 +160,8 @@ impl PacketInstances<'_> {
             if w.any_hit {
                 let got = inner.occluded8(&mut q, w.coherence) & mask;
                 if got != 0 {
-                    let m: [f32; 8] = std::array::from_fn(|l| if got & (1 << l) != 0 { f32::from_bits(!0) } else { 0.0 });
+                    let m: [f32; 8] =
+                        std::array::from_fn(|l| if got & (1 << l) != 0 { f32::from_bits(!0) } else { 0.0 });
                     w.hits.hit |= f32x8::from(m);
                     w.live &= !got;
                 }

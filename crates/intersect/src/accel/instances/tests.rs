@@ -78,7 +78,8 @@ fn packets_and_single_rays_agree_bit_for_bit_and_ties_go_to_the_lower_placement(
     placements.push(placements[3]);
     placements.swap(3, 20);
     let bounds = [(0..set.len() as u32).fold(crate::geometry::Aabb::EMPTY, |b, p| b.union(set.bounds(p)))];
-    let tree = InstanceTree::build(placements.iter().map(|&transform| Instance { geometry: 0, transform }).collect(), &bounds);
+    let tree =
+        InstanceTree::build(placements.iter().map(|&transform| Instance { geometry: 0, transform }).collect(), &bounds);
     let packet = [PacketBvh::build(&set)];
     let scalar = [Bvh::build(&set)];
     let insts = PacketInstances { tree: &tree, geometries: &packet };

@@ -1,0 +1,180 @@
+//! The packet engine's geometry: a plain scene's one packet BVH over the scene's own
+//! primitives (as it always was), or an instanced scene's packet BVH per mesh under the
+//! top-level tree over its placements ([`Placements`]). One type for the wavefront stages and
+//! the ray estimate: 8-ray and one-ray queries, and the surface points of hits.
+
+use super::instanced::{Instanced, Placements, meets_placed, surface_point_placed};
+use super::scene_primitives::{MeshPrimitives, ScenePrimitives};
+use crate::scene::Scene;
+use crate::shading::geometry::HitGeometry;
+use crate::shading::surface::SurfacePoint;
+use crate::shading::surface8::{Hits8, SurfacePoints8, surface_points8};
+use octoray_intersect::accel::config::PacketLayout;
+use octoray_intersect::accel::instances::PacketInstances;
+use octoray_intersect::accel::{Aggregate, BuildOptions, Coherence, PacketBvh};
+use octoray_intersect::geometry::{Hit, HitPacket, Ray, RayPacket, Vec3x8};
+use octoray_intersect::kernels::TriangleTest;
+use octoray_intersect::simd::f32x8;
+
+pub enum PacketGeometry<'s> {
+    /// A scene without placements.
+    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh },
+    /// A scene with placements: mesh m's primitives and tree are `prims[m]`, `inner[m]`.
+    Instanced { placements: Placements<'s>, prims: Vec<MeshPrimitives<'s>>, inner: Vec<PacketBvh> },
+}
+
+impl<'s> PacketGeometry<'s> {
+    /// Builds the geometry of `scene` (on the current rayon pool): each tree in `layout`.
+    pub fn build(scene: &'s Scene, test: TriangleTest, layout: PacketLayout) -> Self {
+        if !scene.is_instanced() {
+            let prims = ScenePrimitives::new(scene, test);
+            let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout);
+            return PacketGeometry::Plain { prims, bvh };
+        }
+        let mut prims = vec![MeshPrimitives { mesh: scene.own_mesh(), vertices: &scene.vertices, test }];
+        prims.extend(scene.prototypes.iter().map(|p| MeshPrimitives {
+            mesh: crate::scene::MeshView::of_prototype(p),
+            vertices: &scene.vertices,
+            test,
+        }));
+        let placements = Placements::of(scene, &Placements::mesh_bounds(&prims));
+        let inner = prims.iter().map(|p| PacketBvh::build_layout(p, BuildOptions::PACKET, layout)).collect();
+        PacketGeometry::Instanced { placements, prims, inner }
+    }
+
+    /// Bytes of the structures: the tree, or every mesh's tree and the top level.
+    pub fn memory_bytes(&self) -> usize {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.memory_bytes(),
+            PacketGeometry::Instanced { placements, inner, .. } => {
+                inner.iter().map(PacketBvh::memory_bytes).sum::<usize>() + placements.tree.memory_bytes()
+            }
+        }
+    }
+
+    /// Bytes of the top-level tree alone (0 without placements).
+    pub fn top_level_bytes(&self) -> usize {
+        match self {
+            PacketGeometry::Plain { .. } => 0,
+            PacketGeometry::Instanced { placements, .. } => placements.tree.memory_bytes(),
+        }
+    }
+
+    /// Binary nodes the trees had (the top level's included).
+    pub fn binary_nodes(&self) -> usize {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.binary_nodes(),
+            PacketGeometry::Instanced { placements, inner, .. } => {
+                inner.iter().map(PacketBvh::binary_nodes).sum::<usize>() + placements.tree.node_count()
+            }
+        }
+    }
+
+    /// Closest hits of all 8 lanes (each lane's tmax becomes its hit distance).
+    #[inline(always)]
+    pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket, coherence: Coherence) {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.intersect8(rays, hits, coherence),
+            PacketGeometry::Instanced { placements, inner, .. } => {
+                let mut inst = [u32::MAX; 8];
+                PacketInstances { tree: &placements.tree, geometries: inner }
+                    .intersect8(rays, hits, &mut inst, coherence);
+                let mut bits = hits.hit.to_bitmask();
+                while bits != 0 {
+                    let l = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    hits.prim[l] = placements.number(inst[l], hits.prim[l]);
+                }
+            }
+        }
+    }
+
+    /// The lanes that hit anything within (tmin, tmax), as a bit mask.
+    #[inline(always)]
+    pub fn occluded8(&self, rays: &mut RayPacket, coherence: Coherence) -> u32 {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.occluded8(rays, coherence),
+            PacketGeometry::Instanced { placements, inner, .. } => {
+                PacketInstances { tree: &placements.tree, geometries: inner }.occluded8(rays, coherence)
+            }
+        }
+    }
+
+    /// The surface points of a packet's hits: 8 lanes wide on a plain scene, lane by lane
+    /// through the scalar code on an instanced one (the same bits either way).
+    pub fn surface_points8(&self, scene: &Scene, h: &Hits8, origin: Vec3x8, dir: Vec3x8) -> SurfacePoints8 {
+        let (placements, prims) = match self {
+            PacketGeometry::Plain { prims, .. } => return surface_points8(scene, prims, h, origin, dir),
+            PacketGeometry::Instanced { placements, prims, .. } => (placements, prims),
+        };
+        let mut cols = [[[0.0f32; 8]; 3]; 4];
+        let mut out = SurfacePoints8 {
+            p: Vec3x8::splat(glam::Vec3::ZERO),
+            p_error: Vec3x8::splat(glam::Vec3::ZERO),
+            ng: Vec3x8::splat(glam::Vec3::ZERO),
+            ns: Vec3x8::splat(glam::Vec3::ZERO),
+            uv: [glam::Vec2::ZERO; 8],
+            material: [0; 8],
+            entering: 0,
+            textured: 0,
+        };
+        let mut rest = h.lanes & 0xFF;
+        while rest != 0 {
+            let l = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let hit = h.lane(l).expect("a hit lane");
+            let ray = Ray::new(origin.lane(l), dir.lane(l));
+            let sp = surface_point_placed(placements, prims, scene, &hit, &ray);
+            for (c, v) in [sp.p, sp.p_error, sp.ng, sp.ns].into_iter().enumerate() {
+                (cols[c][0][l], cols[c][1][l], cols[c][2][l]) = (v.x, v.y, v.z);
+            }
+            out.uv[l] = sp.uv;
+            out.material[l] = sp.material;
+            out.entering |= (sp.entering as u32) << l;
+            out.textured |= (scene.materials[sp.material as usize].texture.is_some() as u32) << l;
+        }
+        let v = |a: [[f32; 8]; 3]| Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) };
+        (out.p, out.p_error, out.ng, out.ns) = (v(cols[0]), v(cols[1]), v(cols[2]), v(cols[3]));
+        out
+    }
+}
+
+impl HitGeometry for PacketGeometry<'_> {
+    #[inline]
+    fn surface_point(&self, scene: &Scene, hit: &Hit, ray: &Ray) -> SurfacePoint {
+        match self {
+            PacketGeometry::Plain { prims, .. } => prims.surface_point(scene, hit, ray),
+            PacketGeometry::Instanced { placements, prims, .. } => {
+                surface_point_placed(placements, prims, scene, hit, ray)
+            }
+        }
+    }
+    #[inline]
+    fn meets(&self, prim: u32, ray: &Ray) -> bool {
+        match self {
+            PacketGeometry::Plain { prims, .. } => prims.meets(prim, ray),
+            PacketGeometry::Instanced { placements, prims, .. } => meets_placed(placements, prims, prim, ray),
+        }
+    }
+}
+
+impl Aggregate for PacketGeometry<'_> {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.intersect1(ray),
+            PacketGeometry::Instanced { placements, prims, inner } => {
+                Instanced { placements, prims: prims.as_slice(), inner: inner.as_slice() }.intersect(ray)
+            }
+        }
+    }
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> bool {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => bvh.occluded1(ray),
+            PacketGeometry::Instanced { placements, prims, inner } => {
+                Instanced { placements, prims: prims.as_slice(), inner: inner.as_slice() }.occluded(ray)
+            }
+        }
+    }
+}

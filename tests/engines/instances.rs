@@ -1,0 +1,85 @@
+//! Instanced scenes: both engines render the same bits, a placement under the identity renders
+//! the plain mesh's bits, and an instanced scene equals its flattened copy within float
+//! rounding.
+
+use crate::testutil::{add_floor, add_uv_sphere, builder, flatten, instanced_scene, material, placement};
+use glam::Vec3;
+use octoray::metrics::compare;
+use octoray::scene::{Light, Scene, Transform};
+use octoray::{Engine, RenderOptions, render};
+
+fn run(scene: &Scene, engine: Engine) -> octoray::RenderOutput {
+    render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()
+}
+
+fn bits(o: &octoray::RenderOutput) -> Vec<[u32; 3]> {
+    o.image.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+}
+
+#[test]
+fn random_instanced_scenes_render_the_same_bits_with_both_engines() {
+    for seed in 0..60 {
+        let scene = instanced_scene(seed, 24, 18);
+        assert!(scene.is_instanced());
+        let (p, s) = (run(&scene, Engine::Packet), run(&scene, Engine::Scalar));
+        assert_eq!(p.stats.trace, s.stats.trace, "seed {seed}: both engines trace the same rays");
+        assert_eq!(bits(&p), bits(&s), "seed {seed}: the engines' images differ");
+    }
+}
+
+/// A floor, a mirror ball and a smooth mesh sphere, the mesh sphere either the scene's own
+/// or a prototype placed by `place`.
+fn ball_scene(place: Option<&[Transform]>) -> Scene {
+    let mut b = builder(96, 72);
+    b.scene_mut().settings.aa = 2;
+    let floor = b.add_material(material(Vec3::new(0.7, 0.6, 0.5)));
+    let mirror =
+        b.add_material(octoray::scene::Material { reflectivity: Vec3::splat(0.6), ..material(Vec3::splat(0.3)) });
+    let glass = b.add_material(octoray::scene::Material {
+        transmission: Vec3::splat(0.8),
+        ior: 1.4,
+        ..material(Vec3::new(0.2, 0.5, 0.8))
+    });
+    add_floor(&mut b, 5.0, 0.0, floor);
+    b.add_sphere(Vec3::new(1.4, 0.6, -0.5), 0.6, mirror);
+    b.add_light(Light::Point { position: Vec3::new(2.0, 6.0, 3.0), color: Vec3::splat(0.9) });
+    match place {
+        None => add_uv_sphere(&mut b, Vec3::new(-0.6, 0.8, 0.3), 0.8, 12, 18, glass),
+        Some(ts) => {
+            let proto = b.begin_prototype("ball");
+            add_uv_sphere(&mut b, Vec3::new(-0.6, 0.8, 0.3), 0.8, 12, 18, glass);
+            b.end_prototype();
+            for &t in ts {
+                b.add_instance(proto, t);
+            }
+        }
+    }
+    b.finish()
+}
+
+#[test]
+fn a_placement_under_the_identity_renders_the_plain_meshs_bits() {
+    let plain = ball_scene(None);
+    let placed = ball_scene(Some(&[Transform::IDENTITY]));
+    for engine in [Engine::Packet, Engine::Scalar, Engine::Scalar64] {
+        let (a, b) = (run(&plain, engine), run(&placed, engine));
+        assert_eq!(bits(&a), bits(&b), "{engine:?}");
+        assert_eq!(a.stats.trace, b.stats.trace, "{engine:?}");
+    }
+}
+
+#[test]
+fn an_instanced_scene_equals_its_flattened_copy_within_rounding() {
+    let ts = [
+        placement(Vec3::Y, 0.7, Vec3::splat(0.9), Vec3::new(1.5, 0.1, 0.6)),
+        placement(Vec3::new(1.0, 1.0, 0.0).normalize(), 2.1, Vec3::new(0.6, 1.3, 0.8), Vec3::new(-0.8, 0.3, -1.2)),
+        placement(Vec3::X, -0.4, Vec3::new(-0.7, 0.7, 0.7), Vec3::new(0.3, 0.2, 1.4)),
+    ];
+    let placed = ball_scene(Some(&ts));
+    let flat = flatten(&placed);
+    assert!(!flat.is_instanced() && flat.triangles.len() == placed.instanced_triangle_count() as usize);
+    for engine in [Engine::Packet, Engine::Scalar] {
+        let d = compare(&run(&placed, engine).image, &run(&flat, engine).image);
+        assert!(d.psnr >= 60.0, "{engine:?}: PSNR {} dB against the flattened scene", d.psnr);
+    }
+}
