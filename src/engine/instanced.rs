@@ -85,7 +85,7 @@ impl<R: Real, P: Primitives<R>, A: Aggregate<R>> Aggregate<R> for Instanced<'_, 
     #[inline]
     fn intersect(&self, ray: &Ray<R>) -> Option<Hit<R>> {
         let h = self.placements.tree.intersect(self.inner, ray)?;
-        Some(Hit { prim: self.placements.number(h.instance, h.hit.prim), ..h.hit })
+        Some(Hit { primitive: self.placements.number(h.instance, h.hit.primitive), ..h.hit })
     }
     #[inline]
     fn occluded(&self, ray: &Ray<R>) -> bool {
@@ -110,9 +110,9 @@ pub fn surface_point_placed<R: Real, P: Primitives<R>>(
     hit: &Hit<R>,
     ray: &Ray<R>,
 ) -> SurfacePoint<R> {
-    let (inst, local) = placements.locate(hit.prim);
+    let (inst, local) = placements.locate(hit.primitive);
     let g = inst.geometry as usize;
-    let h = Hit { prim: local, ..*hit };
+    let h = Hit { primitive: local, ..*hit };
     instance_surface_point(scene, placements.meshes[g], &prims[g], &inst.transform, &h, ray)
 }
 

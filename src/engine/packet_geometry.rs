@@ -8,11 +8,11 @@ use super::scene_primitives::{MeshPrimitives, ScenePrimitives};
 use crate::scene::Scene;
 use crate::shading::geometry::HitGeometry;
 use crate::shading::surface::SurfacePoint;
-use crate::shading::surface8::{Hits8, SurfacePoints8, surface_points8};
+use crate::shading::surface8::{SurfacePoints8, surface_points8};
 use octoray_intersect::accel::config::PacketLayout;
 use octoray_intersect::accel::instances::PacketInstances;
 use octoray_intersect::accel::{Aggregate, BuildOptions, Coherence, PacketBvh};
-use octoray_intersect::geometry::{Hit, HitPacket, Ray, RayPacket, Vec3x8};
+use octoray_intersect::geometry::{Hit, Hit8, Ray, Ray8, Vec3x8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::simd::f32x8;
 
@@ -72,18 +72,18 @@ impl<'s> PacketGeometry<'s> {
 
     /// Closest hits of all 8 lanes (each lane's tmax becomes its hit distance).
     #[inline(always)]
-    pub fn intersect8(&self, rays: &mut RayPacket, hits: &mut HitPacket, coherence: Coherence) {
+    pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence) {
         match self {
             PacketGeometry::Plain { bvh, .. } => bvh.intersect8(rays, hits, coherence),
             PacketGeometry::Instanced { placements, inner, .. } => {
                 let mut inst = [u32::MAX; 8];
                 PacketInstances { tree: &placements.tree, geometries: inner }
                     .intersect8(rays, hits, &mut inst, coherence);
-                let mut bits = hits.hit.to_bitmask();
+                let mut bits = hits.mask.to_bitmask();
                 while bits != 0 {
                     let l = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    hits.prim[l] = placements.number(inst[l], hits.prim[l]);
+                    hits.primitive[l] = placements.number(inst[l], hits.primitive[l]);
                 }
             }
         }
@@ -91,7 +91,7 @@ impl<'s> PacketGeometry<'s> {
 
     /// The lanes that hit anything within (tmin, tmax), as a bit mask.
     #[inline(always)]
-    pub fn occluded8(&self, rays: &mut RayPacket, coherence: Coherence) -> u32 {
+    pub fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
         match self {
             PacketGeometry::Plain { bvh, .. } => bvh.occluded8(rays, coherence),
             PacketGeometry::Instanced { placements, inner, .. } => {
@@ -102,7 +102,7 @@ impl<'s> PacketGeometry<'s> {
 
     /// The surface points of a packet's hits: 8 lanes wide on a plain scene, lane by lane
     /// through the scalar code on an instanced one (the same bits either way).
-    pub fn surface_points8(&self, scene: &Scene, h: &Hits8, origin: Vec3x8, dir: Vec3x8) -> SurfacePoints8 {
+    pub fn surface_points8(&self, scene: &Scene, h: &Hit8, origin: Vec3x8, dir: Vec3x8) -> SurfacePoints8 {
         let (placements, prims) = match self {
             PacketGeometry::Plain { prims, .. } => return surface_points8(scene, prims, h, origin, dir),
             PacketGeometry::Instanced { placements, prims, .. } => (placements, prims),
@@ -118,7 +118,7 @@ impl<'s> PacketGeometry<'s> {
             entering: 0,
             textured: 0,
         };
-        let mut rest = h.lanes & 0xFF;
+        let mut rest = h.lanes() & 0xFF;
         while rest != 0 {
             let l = rest.trailing_zeros() as usize;
             rest &= rest - 1;

@@ -36,7 +36,7 @@ impl InstanceTree {
                     } else {
                         inner.occluded(&inst.transform.ray_to_object(&q))
                     };
-                    hit.then_some(crate::geometry::Hit { t: r.tmin, prim: 0, u: R::ZERO, v: R::ZERO })
+                    hit.then_some(crate::geometry::Hit::new(r.tmin, R::ZERO, R::ZERO, 0))
                 } else if inst.transform.is_identity() {
                     inner.intersect(&q)
                 } else {

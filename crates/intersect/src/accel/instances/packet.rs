@@ -6,9 +6,9 @@
 use super::{InstanceTree, query_tmax};
 use crate::accel::bvh2::BvhNode;
 use crate::accel::{Coherence, PacketBvh};
-use crate::geometry::ray8::set_lanes;
-use crate::geometry::{HitPacket, RayPacket};
+use crate::geometry::{Hit8, Ray8};
 use crate::simd::f32x8;
+use crate::simd::set_lanes;
 
 /// An [`InstanceTree`] with the packet BVHs of its geometries: what 8-ray queries run on.
 #[derive(Clone, Copy)]
@@ -25,7 +25,7 @@ struct Lanes {
 }
 
 impl Lanes {
-    fn of(rays: &RayPacket) -> Self {
+    fn of(rays: &Ray8) -> Self {
         let a = |v: &crate::geometry::Vec3x8| [v.x.to_array(), v.y.to_array(), v.z.to_array()];
         Lanes { origin: a(&rays.origin), inv_dir: a(&rays.inv_dir), tmin: rays.tmin.to_array() }
     }
@@ -52,8 +52,8 @@ impl Lanes {
 
 /// A packet's state while it crosses the top level.
 struct Walk<'p> {
-    rays: &'p mut RayPacket,
-    hits: &'p mut HitPacket,
+    rays: &'p mut Ray8,
+    hits: &'p mut Hit8,
     instance: &'p mut [u32; 8],
     tmax: [f32; 8],
     /// Lanes still looking (occlusion: not yet occluded).
@@ -66,32 +66,19 @@ impl PacketInstances<'_> {
     /// Closest hits of all 8 lanes over every placement: each lane's `tmax` becomes its hit
     /// distance, `hits` the inner hit and `instance[lane]` its placement (ties at equal t to
     /// the lower placement).
-    pub fn intersect8(
-        &self,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
-        instance: &mut [u32; 8],
-        coherence: Coherence,
-    ) {
+    pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, instance: &mut [u32; 8], coherence: Coherence) {
         self.trace8(rays, hits, instance, false, coherence);
     }
 
     /// The lanes that hit anything within (tmin, tmax) in any placement, as a bit mask.
-    pub fn occluded8(&self, rays: &mut RayPacket, coherence: Coherence) -> u32 {
-        let mut hits = HitPacket::default();
+    pub fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
+        let mut hits = Hit8::NONE;
         let mut instance = [u32::MAX; 8];
         self.trace8(rays, &mut hits, &mut instance, true, coherence);
-        hits.hit.to_bitmask()
+        hits.mask.to_bitmask()
     }
 
-    fn trace8(
-        &self,
-        rays: &mut RayPacket,
-        hits: &mut HitPacket,
-        instance: &mut [u32; 8],
-        any_hit: bool,
-        coherence: Coherence,
-    ) {
+    fn trace8(&self, rays: &mut Ray8, hits: &mut Hit8, instance: &mut [u32; 8], any_hit: bool, coherence: Coherence) {
         let live = rays.active().to_bitmask();
         if self.tree.instances.is_empty() || live == 0 {
             return;
@@ -162,26 +149,26 @@ impl PacketInstances<'_> {
                 if got != 0 {
                     let m: [f32; 8] =
                         std::array::from_fn(|l| if got & (1 << l) != 0 { f32::from_bits(!0) } else { 0.0 });
-                    w.hits.hit |= f32x8::from(m);
+                    w.hits.mask |= f32x8::from(m);
                     w.live &= !got;
                 }
                 continue;
             }
-            let mut h = HitPacket::default();
+            let mut h = Hit8::NONE;
             inner.intersect8(&mut q, &mut h, w.coherence);
-            let got = h.hit.to_bitmask() & mask;
+            let got = h.mask.to_bitmask() & mask;
             if got == 0 {
                 continue;
             }
             let (t, u, v) = (q.tmax.to_array(), h.u.to_array(), h.v.to_array());
-            let (mut hu, mut hv, mut hh) = (w.hits.u.to_array(), w.hits.v.to_array(), w.hits.hit.to_array());
+            let (mut hu, mut hv, mut hh) = (w.hits.u.to_array(), w.hits.v.to_array(), w.hits.mask.to_array());
             for l in set_lanes(got) {
                 w.tmax[l] = t[l];
                 (hu[l], hv[l], hh[l]) = (u[l], v[l], f32::from_bits(!0));
-                w.hits.prim[l] = h.prim[l];
+                w.hits.primitive[l] = h.primitive[l];
                 w.instance[l] = k;
             }
-            (w.hits.u, w.hits.v, w.hits.hit) = (f32x8::from(hu), f32x8::from(hv), f32x8::from(hh));
+            (w.hits.u, w.hits.v, w.hits.mask) = (f32x8::from(hu), f32x8::from(hv), f32x8::from(hh));
         }
     }
 }

@@ -1,6 +1,6 @@
 use super::*;
 use crate::accel::{Bvh, PacketBvh, PrimitiveSet};
-use crate::geometry::{Ray, RayPacket};
+use crate::geometry::{Ray, Ray8};
 use crate::kernels::TriangleTest;
 use crate::test_rng::TestRng;
 use glam::Vec3;
@@ -86,14 +86,14 @@ fn packets_and_single_rays_agree_bit_for_bit_and_ties_go_to_the_lower_placement(
     let all = rays(&mut rng, 4000);
     let mut on_twin = 0;
     for chunk in all.chunks(8) {
-        let mut p = RayPacket::from_rays(chunk);
-        let mut h = crate::geometry::HitPacket::default();
+        let mut p = Ray8::from_rays(chunk);
+        let mut h = crate::geometry::Hit8::NONE;
         let mut inst = [u32::MAX; 8];
         insts.intersect8(&mut p, &mut h, &mut inst, crate::accel::Coherence::Auto);
-        let occluded = insts.occluded8(&mut RayPacket::from_rays(chunk), crate::accel::Coherence::Auto);
+        let occluded = insts.occluded8(&mut Ray8::from_rays(chunk), crate::accel::Coherence::Auto);
         for (l, ray) in chunk.iter().enumerate() {
             let one = tree.intersect(&scalar, ray);
-            let lane = (h.hit.to_bitmask() & (1 << l) != 0)
+            let lane = (h.mask.to_bitmask() & (1 << l) != 0)
                 .then(|| (p.tmax.to_array()[l], h.u.to_array()[l], h.v.to_array()[l], inst[l]));
             assert_eq!(lane, one.map(|o| (o.hit.t, o.hit.u, o.hit.v, o.instance)), "{ray:?}");
             assert_eq!(occluded & (1 << l) != 0, one.is_some());

@@ -3,7 +3,7 @@
 //! `((m[i][0]·x + m[i][1]·y) + m[i][2]·z) + m[i][3]` per row i, left to right, with no fused
 //! multiply-add, so the one-ray, 8-ray and f64 forms agree lane for lane with the scalar f32 form.
 
-use crate::geometry::{Aabb, Ray, RayPacket, Real, RealVec3, Vec3x8};
+use crate::geometry::{Aabb, Ray, Ray8, Real, RealVec3, Vec3x8};
 use crate::simd::f32x8;
 use glam::Vec3;
 
@@ -118,10 +118,10 @@ impl Transform {
 
     /// [`ray_to_object`](Self::ray_to_object) of 8 rays, lane for lane the same operations.
     #[inline]
-    pub fn packet_to_object(&self, rays: &RayPacket) -> RayPacket {
+    pub fn packet_to_object(&self, rays: &Ray8) -> Ray8 {
         let origin = apply8(&self.to_object, &rays.origin, true);
         let dir = apply8(&self.to_object, &rays.dir, false);
-        RayPacket::new(origin, dir, rays.tmin, rays.tmax)
+        Ray8::new(origin, dir, rays.tmin, rays.tmax)
     }
 
     /// An object-space point in world space.
