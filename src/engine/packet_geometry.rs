@@ -60,6 +60,15 @@ impl<'s> PacketGeometry<'s> {
         }
     }
 
+    /// Placements the top level holds (0 without placements; the scene's own primitives
+    /// count as one when it has both).
+    pub fn placements(&self) -> usize {
+        match self {
+            PacketGeometry::Plain { .. } => 0,
+            PacketGeometry::Instanced { placements, .. } => placements.tree.instances().len(),
+        }
+    }
+
     /// Binary nodes the trees had (the top level's included).
     pub fn binary_nodes(&self) -> usize {
         match self {

@@ -18,6 +18,7 @@ use crate::formats::texture_io::{Texels, decode_texels, read_texels};
 use crate::scene::{InputFile, Material, SceneBuilder, TextureMode, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
+use octoray_intersect::geometry::Aabb;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -50,6 +51,13 @@ pub struct GltfFile {
     inputs: Vec<InputFile>,
     /// Primitives of other modes (points, lines, strips, fans), ignored.
     skipped: usize,
+}
+
+impl GltfFile {
+    /// Triangles the file places (each primitive once per node, zero-area ones included).
+    pub fn triangle_count(&self) -> usize {
+        self.instances.iter().map(|&(p, _)| self.primitives[p].tris.len()).sum()
+    }
 }
 
 /// Reads and parses the glTF file at `path` (and its buffers; with `read_materials`, its base
@@ -369,6 +377,15 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
     let mut mapped: Vec<Option<u32>> = vec![None; f.materials.len()];
     let mut textures: Vec<Option<u32>> = vec![None; f.textures.len()];
     let mut default_material = None;
+    // A primitive that several nodes place is kept once and placed by each when the copies
+    // would be large (unless this whole file is going into a shared copy itself: placements
+    // are one level deep).
+    let mut uses = vec![0usize; f.primitives.len()];
+    for &(p, _) in &f.instances {
+        uses[p] += 1;
+    }
+    let share = !builder.in_prototype();
+    let mut shared: Vec<Option<(u32, Aabb)>> = vec![None; f.primitives.len()];
     for &(p, world) in &f.instances {
         let prim = &f.primitives[p];
         let mat = match (material, prim.material.and_then(|m| f.materials.get(m)).and_then(Option::as_ref)) {
@@ -394,9 +411,29 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
             }
             (None, None) => *default_material.get_or_insert_with(|| builder.add_material(Material::default())),
         };
-        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)?;
         let corners = |empty: bool| if empty { Corners::None } else { Corners::Positions };
         let (normals, uvs) = (corners(prim.normals.is_empty()), corners(prim.uvs.is_empty()));
+        if share && (uses[p] - 1) * prim.tris.len() >= mesh::SHARE_MIN_TRIANGLES {
+            let (proto, bounds) = match shared[p] {
+                Some(s) => s,
+                None => {
+                    let proto = builder.begin_prototype(format!("{} mesh primitive {p}", f.path.display()));
+                    let (pos, nrm, uv) = (&prim.positions, &prim.normals, &prim.uvs);
+                    let base = mesh::add_vertices(builder, &f.path, Affine3A::IDENTITY, pos, nrm, uv);
+                    if let Ok(base) = base {
+                        mesh::add_triangles(builder, base, &prim.tris, normals, uvs, mat);
+                    }
+                    builder.end_prototype();
+                    base?;
+                    let s = (proto, mesh::prototype_box(builder, proto));
+                    shared[p] = Some(s);
+                    s
+                }
+            };
+            mesh::add_placement(builder, &f.path, proto, bounds, transform * world)?;
+            continue;
+        }
+        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)?;
         mesh::add_triangles(builder, base, &prim.tris, normals, uvs, mat);
     }
     Ok(())

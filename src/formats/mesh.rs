@@ -4,7 +4,7 @@
 //! its inverse transpose, renormalised.
 
 use crate::formats::{gltf_mesh, obj, ply};
-use crate::scene::{NO_INDEX, SceneBuilder, Triangle, limits};
+use crate::scene::{NO_INDEX, SceneBuilder, Transform, Triangle, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -16,6 +16,21 @@ pub enum MeshFile {
     Ply(Box<ply::PlyFile>),
     Gltf(Box<gltf_mesh::GltfFile>),
 }
+
+impl MeshFile {
+    /// Triangles one placement of the file adds (zero-area ones included).
+    pub fn triangle_count(&self) -> usize {
+        match self {
+            MeshFile::Obj(f) => f.triangle_count(),
+            MeshFile::Ply(f) => f.tris.len(),
+            MeshFile::Gltf(f) => f.triangle_count(),
+        }
+    }
+}
+
+/// Placements of one file below this many copied triangles in all are copied (flattened)
+/// rather than shared: a single-level tree traces faster, and small scenes keep their images.
+pub const SHARE_MIN_TRIANGLES: usize = 1 << 16;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Format {
@@ -162,4 +177,61 @@ pub(crate) fn add_triangles(
         material,
     };
     builder.add_triangles((0..tris.len()).into_par_iter().with_min_len(PAR_MIN).map(triangle));
+}
+
+/// The placement of a shared copy under `m` (object to world), or an error naming `path` when
+/// `m` cannot be inverted in f32.
+pub(crate) fn placement(path: &Path, m: Affine3A) -> Result<Transform> {
+    let (c, t) = (m.matrix3, m.translation);
+    let rows = [
+        [c.x_axis.x, c.y_axis.x, c.z_axis.x, t.x],
+        [c.x_axis.y, c.y_axis.y, c.z_axis.y, t.y],
+        [c.x_axis.z, c.y_axis.z, c.z_axis.z, t.z],
+    ];
+    Transform::from_rows(rows)
+        .ok_or_else(|| Error::file(path, format!("a placement's transform {rows:?} cannot be inverted")))
+}
+
+/// Places prototype `proto`, of object box `bounds`, under `m`: an error naming `path` when the
+/// placed box reaches past [`limits::MAX_COORDINATE`] (the check [`add_vertices`] makes of
+/// copied vertices).
+pub(crate) fn add_placement(
+    builder: &mut SceneBuilder,
+    path: &Path,
+    proto: u32,
+    bounds: octoray_intersect::geometry::Aabb,
+    m: Affine3A,
+) -> Result<()> {
+    let t = placement(path, m)?;
+    if !bounds.is_empty() {
+        let w = t.world_bounds(bounds);
+        let far = w.min.abs().max(w.max.abs()).max_element();
+        if !far.is_finite() || far > limits::MAX_COORDINATE {
+            return Err(Error::file(
+                path,
+                format!(
+                    "a placement reaches ({}, {}, {}) .. ({}, {}, {}): coordinates must stay within {:e}",
+                    w.min.x,
+                    w.min.y,
+                    w.min.z,
+                    w.max.x,
+                    w.max.y,
+                    w.max.z,
+                    limits::MAX_COORDINATE
+                ),
+            ));
+        }
+    }
+    builder.add_instance(proto, t);
+    Ok(())
+}
+
+/// The object box of prototype `proto` of the scene being built.
+pub(crate) fn prototype_box(builder: &SceneBuilder, proto: u32) -> octoray_intersect::geometry::Aabb {
+    use octoray_intersect::geometry::Aabb;
+    let s = builder.scene();
+    let p = &s.prototypes[proto as usize];
+    let spheres = p.spheres.iter().map(|c| Aabb::new(c.center - c.radius, c.center + c.radius));
+    let tris = p.triangles.iter().map(|t| Aabb::from_points(&s.vertices.corners(t)));
+    spheres.chain(tris).fold(Aabb::EMPTY, Aabb::union)
 }

@@ -40,6 +40,13 @@ pub struct ObjFile {
     mtl_files: Vec<(PathBuf, String)>,
 }
 
+impl ObjFile {
+    /// Triangles the file holds (zero-area ones included).
+    pub fn triangle_count(&self) -> usize {
+        self.geometry.tris.len()
+    }
+}
+
 /// Reads, checks and parses the OBJ file at `path` (and, with `read_mtl`, the MTL files it
 /// names); errors name the file and line.
 pub fn parse_obj(path: &Path, read_mtl: bool) -> Result<ObjFile> {

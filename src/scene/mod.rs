@@ -319,6 +319,11 @@ impl SceneBuilder {
         (self.scene.prototypes.len() - 1) as u32
     }
 
+    /// Whether a prototype is open (a mesh added now becomes part of it).
+    pub fn in_prototype(&self) -> bool {
+        self.open.is_some()
+    }
+
     /// Spheres and triangles go to the scene's own geometry again.
     pub fn end_prototype(&mut self) {
         self.open = None;

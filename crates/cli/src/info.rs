@@ -2,10 +2,9 @@
 
 use octoray::AccelLayout;
 use octoray::TriangleTest;
-use octoray::engine::ScenePrimitives;
+use octoray::engine::PacketGeometry;
 use octoray::formats::load_scene;
 use octoray::scene::{Light, Scene, TextureMode};
-use octoray_intersect::accel::{BuildOptions, PacketBvh};
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -50,11 +49,10 @@ fn print_memory(scene: &Scene, accel: bool) {
     if !accel {
         return;
     }
-    let prims = ScenePrimitives::new(scene, TriangleTest::default());
     for layout in [AccelLayout::Fast, AccelLayout::Compact] {
         let t0 = Instant::now();
-        let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout.packet_layout());
-        let bytes = bvh.memory_bytes();
+        let geo = PacketGeometry::build(scene, TriangleTest::default(), layout.packet_layout());
+        let bytes = geo.memory_bytes();
         println!(
             "accel       {:<8} {:.1} MB, {:.1} bytes a primitive (packet BVH, built in {:.2} s)",
             layout.name(),
@@ -62,6 +60,15 @@ fn print_memory(scene: &Scene, accel: bool) {
             bytes as f64 / scene.primitive_count() as f64,
             t0.elapsed().as_secs_f64()
         );
+        if scene.is_instanced() {
+            let top = geo.top_level_bytes();
+            println!(
+                "  levels    top {:.3} MB over {} placements, meshes {:.1} MB",
+                mb(top),
+                geo.placements(),
+                mb(bytes - top)
+            );
+        }
     }
 }
 
@@ -98,6 +105,18 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
         scene.spheres.len(),
         scene.triangles.len()
     );
+    if scene.is_instanced() {
+        let unique: usize = scene.prototypes.iter().map(|p| p.triangles.len()).sum();
+        println!(
+            "instances   {} placements of {} shared meshes: {} unique triangles ({} own, {} shared), {} once placed",
+            scene.instances.len(),
+            scene.prototypes.len(),
+            scene.triangles.len() + unique,
+            scene.triangles.len(),
+            unique,
+            scene.instanced_triangle_count()
+        );
+    }
     let (lo, hi) = scene.bounds();
     if scene.primitive_count() > 0 {
         println!("bounds      {} .. {}", v3(lo), v3(hi));

@@ -7,13 +7,15 @@ use crate::formats::{mesh, texture_io};
 use crate::scene::SceneBuilder;
 use crate::{Error, Result};
 use glam::{Affine3A, Vec3};
+use octoray_intersect::geometry::Aabb;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::path::{Path, PathBuf};
 use toml_edit::{Document, Item, TableLike};
 
-const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate"];
+const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate", "placements"];
+const PLACEMENT_KEYS: &[&str] = &["scale", "rotate", "translate"];
 
 /// `[[meshes]]`: each file parsed once, placed as often as it is named.
 pub(super) fn meshes(
@@ -27,6 +29,9 @@ pub(super) fn meshes(
     let path = cx.path;
     // Each file parsed once (per whether its materials are read), however often placed.
     let mut parsed: HashMap<(PathBuf, bool), mesh::MeshFile> = HashMap::new();
+    // A file named by several entries with the same material override (or by an entry with
+    // `placements`) is kept once, in its own space, and placed by each: (prototype, its box).
+    let mut shared: HashMap<(PathBuf, Option<u32>), (u32, Aabb)> = HashMap::new();
     arrays.each(cx, root, "meshes", "[[meshes]]", |cx, t| {
         {
             t.check_keys(cx, MESH_KEYS)?;
@@ -36,19 +41,16 @@ pub(super) fn meshes(
                 Some(f) => Some(f.lookup(cx, "material", "materials", materials)?),
                 None => None,
             };
-            let scale = match t.get("scale") {
-                None => Vec3::ONE,
-                Some(f) => {
-                    let s = f.vec3_or_scalar(cx, "a number or an array of 3 numbers")?;
-                    if s.cmpeq(Vec3::ZERO).any() {
-                        return Err(f.err(cx, format!("`{}` must be nonzero in every component, found {s}", f.path)));
-                    }
-                    s
-                }
+            let m = entry_transform(cx, t)?;
+            let placements = match t.get("placements") {
+                None => None,
+                Some(f) => Some(
+                    f.array_of_tables(cx, "[[meshes.placements]]")?
+                        .iter()
+                        .map(|p| p.check_keys(cx, PLACEMENT_KEYS).and_then(|_| entry_transform(cx, p)))
+                        .collect::<Result<Vec<Affine3A>>>()?,
+                ),
             };
-            let rotate = t.get("rotate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
-            let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.point(cx))?;
-            let m = mesh_transform(scale, rotate, translate);
             let full = cx.dir.join(&file);
             let wrap = |e: Error| {
                 if e.line.is_some() {
@@ -64,10 +66,45 @@ pub(super) fn meshes(
                 Entry::Occupied(e) => e.into_mut(),
                 Entry::Vacant(v) => v.insert(files.mesh(&full, read_materials).map_err(wrap)?),
             };
-            mesh::add(parsed, b, m, material).map_err(wrap)?;
+            let named = t.get("material").and_then(|f| f.item.as_str()).map(str::to_string);
+            let copies = files.named(&full, &named).saturating_sub(1);
+            if placements.is_none() && copies * parsed.triangle_count() < mesh::SHARE_MIN_TRIANGLES {
+                mesh::add(parsed, b, m, material).map_err(wrap)?;
+                return Ok(());
+            }
+            let (proto, bounds) = match shared.entry((full.clone(), material)) {
+                Entry::Occupied(e) => *e.get(),
+                Entry::Vacant(v) => {
+                    let proto = b.begin_prototype(file.clone());
+                    let added = mesh::add(parsed, b, Affine3A::IDENTITY, material);
+                    b.end_prototype();
+                    added.map_err(wrap)?;
+                    *v.insert((proto, mesh::prototype_box(b, proto)))
+                }
+            };
+            for p in placements.unwrap_or_else(|| vec![Affine3A::IDENTITY]) {
+                mesh::add_placement(b, &full, proto, bounds, p * m).map_err(wrap)?;
+            }
         }
         Ok(())
     })
+}
+
+/// The transform of a `[[meshes]]` entry's (or placement's) `scale`, `rotate` and `translate`.
+fn entry_transform(cx: &Cx, t: &Tbl) -> Result<Affine3A> {
+    let scale = match t.get("scale") {
+        None => Vec3::ONE,
+        Some(f) => {
+            let s = f.vec3_or_scalar(cx, "a number or an array of 3 numbers")?;
+            if s.cmpeq(Vec3::ZERO).any() {
+                return Err(f.err(cx, format!("`{}` must be nonzero in every component, found {s}", f.path)));
+            }
+            s
+        }
+    };
+    let rotate = t.get("rotate").map_or(Ok(Vec3::ZERO), |f| f.vec3(cx))?;
+    let translate = t.get("translate").map_or(Ok(Vec3::ZERO), |f| f.point(cx))?;
+    Ok(mesh_transform(scale, rotate, translate))
 }
 
 /// The texture images and mesh files a scene names, read and parsed in parallel (textures beside
@@ -78,11 +115,21 @@ pub(super) fn meshes(
 pub(super) struct Prefetched {
     textures: HashMap<PathBuf, Result<texture_io::Texels>>,
     meshes: HashMap<(PathBuf, bool), Result<mesh::MeshFile>>,
+    /// How many entries name each (file, material override as written).
+    named: HashMap<(PathBuf, Option<String>), usize>,
 }
 
 impl Prefetched {
     pub(super) fn read(doc: &Document<&str>, streamed: &Streamed, dir: &Path) -> Prefetched {
         let file = |t: &dyn TableLike| t.get("file").and_then(Item::as_str).map(|f| dir.join(f));
+        let mut named: HashMap<(PathBuf, Option<String>), usize> = HashMap::new();
+        let mut count = |t: &dyn TableLike| {
+            if let Some(f) = file(t) {
+                let m = t.get("material").and_then(Item::as_str).map(str::to_string);
+                *named.entry((f, m)).or_default() += 1;
+            }
+        };
+
         let mut textures: Vec<PathBuf> = doc
             .get("textures")
             .and_then(Item::as_table_like)
@@ -92,6 +139,7 @@ impl Prefetched {
         let mut meshes: Vec<(PathBuf, bool)> = match doc.get("meshes") {
             Some(Item::ArrayOfTables(all)) => all
                 .iter()
+                .inspect(|t| count(*t))
                 .filter_map(|t| file(t).map(|f| (f, !t.contains_key("material"))))
                 .map(|(f, read)| {
                     let read = read && mesh::has_materials(&f);
@@ -101,6 +149,7 @@ impl Prefetched {
             _ => Vec::new(),
         };
         streamed.each_mesh_table(|t| {
+            count(t);
             meshes.extend(file(t).map(|f| {
                 let read = !t.contains_key("material") && mesh::has_materials(&f);
                 (f, read)
@@ -108,7 +157,7 @@ impl Prefetched {
         });
         if textures.is_empty() && meshes.is_empty() {
             // No file to read: no thread pool to wake.
-            return Prefetched { textures: HashMap::new(), meshes: HashMap::new() };
+            return Prefetched { textures: HashMap::new(), meshes: HashMap::new(), named };
         }
         textures.sort();
         textures.dedup();
@@ -118,7 +167,12 @@ impl Prefetched {
             || textures.into_par_iter().map(|p| (p.clone(), texture_io::read_texels(&p))).collect(),
             || meshes.into_par_iter().map(|(p, read)| ((p.clone(), read), mesh::parse(&p, read))).collect(),
         );
-        Prefetched { textures, meshes }
+        Prefetched { textures, meshes, named }
+    }
+
+    /// How many `[[meshes]]` entries name `path` with material override `material`.
+    pub(super) fn named(&self, path: &Path, material: &Option<String>) -> usize {
+        self.named.get(&(path.to_path_buf(), material.clone())).copied().unwrap_or(0)
     }
 
     pub(super) fn texels(&mut self, path: &Path) -> Result<texture_io::Texels> {
