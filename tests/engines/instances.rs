@@ -83,3 +83,28 @@ fn an_instanced_scene_equals_its_flattened_copy_within_rounding() {
         assert!(d.psnr >= 60.0, "{engine:?}: PSNR {} dB against the flattened scene", d.psnr);
     }
 }
+
+/// What the packet engine's structures and the scene model hold for `scene`, in bytes.
+fn held_bytes(scene: &Scene) -> usize {
+    let built = octoray::engine::PacketScene::build_layout(scene, Default::default(), Default::default());
+    built.geometry().memory_bytes() + scene.geometry_sizes().bytes
+}
+
+#[test]
+fn memory_follows_the_unique_geometry_not_the_placements() {
+    let at = |k: usize| {
+        placement(Vec3::Y, k as f32, Vec3::splat(0.2), Vec3::new((k % 40) as f32 * 0.3, 0.0, (k / 40) as f32 * 0.3))
+    };
+    let few: Vec<Transform> = (0..10).map(at).collect();
+    let many: Vec<Transform> = (0..1000).map(at).collect();
+    let (a, b) = (ball_scene(Some(&few)), ball_scene(Some(&many)));
+    let tris = b.prototypes[0].triangles.len() as u64;
+    assert_eq!(b.instanced_triangle_count() - a.instanced_triangle_count(), 990 * tris);
+    let (ma, mb) = (held_bytes(&a), held_bytes(&b));
+    // Each further placement costs its transform and its share of the top-level tree, not
+    // the mesh's triangles (about 20 KB of structures per copy once flattened).
+    let per_placement = (mb - ma) as f64 / 990.0;
+    assert!(per_placement < 256.0, "{per_placement} bytes per placement ({ma} -> {mb})");
+    let flat = held_bytes(&flatten(&b));
+    assert!(mb * 20 < flat, "instanced {mb} bytes, flattened {flat}");
+}

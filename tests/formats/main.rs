@@ -2,6 +2,7 @@
 //! model, and every bad input gets an error naming the file, the line (or element) and what was
 //! expected; limits on sizes and coordinates, and overflow named as such.
 
+mod instances;
 mod limits_errors;
 mod mesh_errors;
 mod mesh_formats;

@@ -86,6 +86,13 @@ impl Report<'_> {
                 "ray_queues": st.queues.ray_queues,
             },
             "primitives": { "spheres": scene.spheres.len(), "triangles": scene.triangles.len() },
+            "instances": scene.is_instanced().then(|| serde_json::json!({
+                "placements": scene.instances.len(),
+                "shared_meshes": scene.prototypes.len(),
+                "unique_triangles": scene.triangles.len()
+                    + scene.prototypes.iter().map(|p| p.triangles.len()).sum::<usize>(),
+                "placed_triangles": scene.instanced_triangle_count(),
+            })),
             "effects": scene.effects().names(),
             "target_psnr": choice.map(|c| serde_json::json!({
                 "target_db": a.target_psnr,

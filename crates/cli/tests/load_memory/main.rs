@@ -97,7 +97,15 @@ fn ply(w: &mut impl Write, g: &Grid, binary: bool) -> std::io::Result<()> {
 }
 
 fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
+    glb_nodes(w, g, 1)
+}
+
+/// A GLB of `nodes` nodes, side by side, that all reference the one mesh of grid `g`.
+fn glb_nodes(w: &mut impl Write, g: &Grid, nodes: usize) -> std::io::Result<()> {
     let (v, t) = g.counts();
+    let node_list: Vec<String> =
+        (0..nodes).map(|k| format!(r#"{{"mesh":0,"translation":[{}, 0, {}]}}"#, k % 60, k / 60)).collect();
+    let scene_nodes: Vec<String> = (0..nodes).map(|k| k.to_string()).collect();
     let (pos, idx) = (12 * v, 12 * t);
     // glTF requires POSITION's bounds.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
@@ -107,11 +115,13 @@ fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
         }
     }
     let mut json = format!(
-        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{}]}}],"nodes":[{}],
 "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],"buffers":[{{"byteLength":{}}}],
 "bufferViews":[{{"buffer":0,"byteLength":{pos}}},{{"buffer":0,"byteOffset":{pos},"byteLength":{idx}}}],
 "accessors":[{{"bufferView":0,"componentType":5126,"count":{v},"type":"VEC3","min":{lo:?},"max":{hi:?}}},
 {{"bufferView":1,"componentType":5125,"count":{},"type":"SCALAR"}}]}}"#,
+        scene_nodes.join(","),
+        node_list.join(","),
         pos + idx,
         3 * t
     );
@@ -132,12 +142,17 @@ fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
 /// Peak resident bytes of `octoray info --no-accel PATH` (loading only).
 #[cfg(target_os = "linux")]
 fn peak_of_info(path: &Path) -> u64 {
+    peak_of(&["info", "--no-accel"], path)
+}
+
+/// Peak resident bytes of `octoray ARGS PATH`.
+#[cfg(target_os = "linux")]
+fn peak_of(args: &[&str], path: &Path) -> u64 {
     use std::process::{Command, Stdio};
     // Waited for with wait4 below, which also gives the child's peak memory.
     #[allow(clippy::zombie_processes)]
     let child = Command::new(env!("CARGO_BIN_EXE_octoray"))
-        .arg("info")
-        .arg("--no-accel")
+        .args(args)
         .arg(path)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -200,4 +215,23 @@ fn loading_takes_a_bounded_multiple_of_the_file_size() {
         );
         std::fs::remove_file(d.join(name)).unwrap();
     }
+}
+
+/// A GLB whose 3000 nodes reference one 20,000-triangle mesh is loaded and its packet BVHs
+/// built (`octoray info` builds both layouts) in memory that follows the unique geometry:
+/// within 10 times the file and the program's constant, where copying every node's triangles
+/// would take some 60 million triangles' worth.
+#[cfg(target_os = "linux")]
+#[test]
+fn shared_gltf_nodes_take_memory_of_the_unique_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nodes.glb");
+    let file = write_file(&path, |w| glb_nodes(w, &Grid(101), 3000));
+    let toml = dir.path().join("nodes.toml");
+    std::fs::write(&toml, "[camera]\neye = [30, 20, 80]\nlook_at = [30, 0, 25]\n[[meshes]]\nfile = \"nodes.glb\"\n")
+        .unwrap();
+    let peak = peak_of(&["info"], &toml);
+    let bound = 10 * file + (16 << 20);
+    eprintln!("nodes.glb: {} KB file, {} MB peak", file >> 10, peak >> 20);
+    assert!(peak <= bound, "peak {} MB for a {} KB file (bound {} MB)", peak >> 20, file >> 10, bound >> 20);
 }
