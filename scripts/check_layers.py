@@ -33,6 +33,7 @@ LAYERS = [
     ("crates/intersect/src", "accel::packet_build", 5),
     ("crates/intersect/src", "accel::packet_bvh", 5),
     ("crates/intersect/src", "accel::brute_force", 5),
+    ("crates/intersect/src", "accel::instances", 5),
     ("crates/intersect/src", "api", 6),
     ("crates/intersect/src", "", 6),  # lib.rs re-exports the API
     ("src", "error", 10),
