@@ -5,6 +5,8 @@
       OUTDIR/blob.obj (a displaced UV sphere of about T triangles, default 10^5) and
       OUTDIR/forest.toml placing it N times (default 10^4) on a jittered grid through one
       `[[meshes]]` entry with `placements` (N·T triangles once placed: 10^9 by default).
+      With --copies, OUTDIR/forest_copies.toml too: the same placements as N entries naming N
+      links to blob.obj (different paths: each copied, the flattened scene to compare with).
   gen_instances.py glb OUTDIR [--nodes N] [--tris T]
       OUTDIR/nodes.glb: N nodes (default 3000) that all reference one mesh of about T triangles
       (default 20,000), and OUTDIR/nodes.toml including it.
@@ -64,7 +66,7 @@ color = 1
 """
 
 
-def toml_scene(out, n, tris):
+def toml_scene(out, n, tris, copies):
     pos, tri = blob(tris)
     with open(os.path.join(out, "blob.obj"), "w") as f:
         f.writelines(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in pos)
@@ -72,6 +74,7 @@ def toml_scene(out, n, tris):
     rng = random.Random(34)
     side = math.ceil(math.sqrt(n))
     half = side * 1.5
+    places = []
     with open(os.path.join(out, "forest.toml"), "w") as f:
         f.write(HEAD.format(ex=0, ey=half * 0.9, ez=half * 1.4, ly=half * 2))
         f.write('\n[[meshes]]\nfile = "blob.obj"\nmaterial = "stone"\nplacements = [\n')
@@ -79,7 +82,16 @@ def toml_scene(out, n, tris):
             x, z = (k % side) * 3 - half + rng.uniform(-0.5, 0.5), (k // side) * 3 - half + rng.uniform(-0.5, 0.5)
             s, r = rng.uniform(0.6, 1.3), rng.uniform(0, 360)
             f.write(f"  {{ translate = [{x:.4f}, 0, {z:.4f}], rotate = [0, {r:.2f}, 0], scale = {s:.3f} }},\n")
+            places.append(f"translate = [{x:.4f}, 0, {z:.4f}]\nrotate = [0, {r:.2f}, 0]\nscale = {s:.3f}")
         f.write("]\n")
+    if copies:
+        with open(os.path.join(out, "forest_copies.toml"), "w") as f:
+            f.write(HEAD.format(ex=0, ey=half * 0.9, ez=half * 1.4, ly=half * 2))
+            for k, p in enumerate(places):
+                link = os.path.join(out, f"blob_{k}.obj")
+                if not os.path.lexists(link):
+                    os.symlink("blob.obj", link)
+                f.write(f'\n[[meshes]]\nfile = "blob_{k}.obj"\nmaterial = "stone"\n{p}\n')
     print(f"{out}/forest.toml: {n} placements of {len(tri)} triangles = {n * len(tri)} placed")
 
 
@@ -135,10 +147,11 @@ def main():
     ap.add_argument("--placements", type=int, default=10_000)
     ap.add_argument("--nodes", type=int, default=3000)
     ap.add_argument("--tris", type=int)
+    ap.add_argument("--copies", action="store_true")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     if a.kind == "toml":
-        toml_scene(a.out, a.placements, a.tris or 100_000)
+        toml_scene(a.out, a.placements, a.tris or 100_000, a.copies)
     else:
         glb_scene(a.out, a.nodes, a.tris or 20_000)
 
