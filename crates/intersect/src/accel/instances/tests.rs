@@ -15,7 +15,7 @@ fn mesh(rng: &mut TestRng) -> PrimitiveSet {
 }
 
 fn random_transform(rng: &mut TestRng) -> Transform {
-    let (a, b) = (rng.range(0.0, 6.28), rng.range(0.0, 6.28));
+    let (a, b) = (rng.range(0.0, std::f32::consts::TAU), rng.range(0.0, std::f32::consts::TAU));
     let s = rng.vec3(0.5, 2.0);
     let (ca, sa, cb, sb) = (a.cos(), a.sin(), b.cos(), b.sin());
     let t = rng.vec3(-6.0, 6.0);
@@ -55,10 +55,10 @@ fn a_placement_finds_the_hits_of_the_mesh_moved_into_place() {
         for (k, tr) in placements.iter().enumerate() {
             let q = tr.ray_to_object(&ray);
             let h = (0..set.len() as u32).filter_map(|p| set.intersect(p, &q)).min_by(|a, b| a.t.total_cmp(&b.t));
-            if let Some(h) = h {
-                if want.is_none_or(|(t, _)| h.t < t) {
-                    want = Some((h.t, k as u32));
-                }
+            if let Some(h) = h
+                && want.is_none_or(|(t, _)| h.t < t)
+            {
+                want = Some((h.t, k as u32));
             }
         }
         let got = tree.intersect(&geoms, &ray);
