@@ -79,6 +79,8 @@ pub fn render_planned(
     progress: &(dyn Fn(u64) + Sync),
     plan: &(dyn Fn(&PacketScene) -> Result<RenderOptions> + Sync),
 ) -> Result<(RenderOptions, RenderOutput)> {
+    // Before the build: a scene whose placed primitives overflow their numbers cannot be built.
+    super::instanced::check_instanced(scene)?;
     with_threads(opts.threads, || {
         let built = PacketScene::build_layout(scene, opts.triangle_test, opts.layout);
         let t0 = Instant::now();

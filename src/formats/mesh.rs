@@ -203,6 +203,17 @@ pub(crate) fn add_placement(
     m: Affine3A,
 ) -> Result<()> {
     let t = placement(path, m)?;
+    let n = builder.placed_primitives() + builder.scene().prototypes[proto as usize].primitive_count() as u64;
+    if n > crate::scene::MAX_INSTANCED_PRIMITIVES {
+        return Err(Error::file(
+            path,
+            format!(
+                "placement {} would bring the placed primitives to {n}: at most {} fit (fewer placements or smaller meshes)",
+                builder.scene().instances.len(),
+                crate::scene::MAX_INSTANCED_PRIMITIVES
+            ),
+        ));
+    }
     if !bounds.is_empty() {
         let w = t.world_bounds(bounds);
         let far = w.min.abs().max(w.max.abs()).max_element();

@@ -264,6 +264,8 @@ pub struct SceneBuilder {
     zero_area: usize,
     /// The prototype that spheres and triangles go to while one is open.
     open: Option<usize>,
+    /// Primitives placed by the instances so far.
+    placed: u64,
 }
 
 impl SceneBuilder {
@@ -289,6 +291,7 @@ impl SceneBuilder {
             },
             zero_area: 0,
             open: None,
+            placed: 0,
         }
     }
 
@@ -333,6 +336,13 @@ impl SceneBuilder {
     pub fn add_instance(&mut self, prototype: u32, transform: Transform) {
         assert!((prototype as usize) < self.scene.prototypes.len(), "no prototype {prototype}");
         self.scene.instances.push(Instance { prototype, transform });
+        self.placed += self.scene.prototypes[prototype as usize].primitive_count() as u64;
+    }
+
+    /// Primitives the placements so far hold, each prototype's once per placement (as
+    /// [`Scene::instanced_primitive_count`] counts them, less the scene's own).
+    pub fn placed_primitives(&self) -> u64 {
+        self.placed
     }
 
     /// The primitives being added: the open prototype's, or the scene's own.

@@ -108,3 +108,36 @@ fn memory_follows_the_unique_geometry_not_the_placements() {
     let flat = held_bytes(&flatten(&b));
     assert!(mb * 20 < flat, "instanced {mb} bytes, flattened {flat}");
 }
+
+#[test]
+fn more_placed_primitives_than_32_bit_numbers_is_an_error_naming_the_count() {
+    let mut b = builder(8, 6);
+    let m = b.add_material(material(Vec3::ONE));
+    let proto = b.begin_prototype("grid");
+    add_floor(&mut b, 1.0, 0.0, m);
+    for k in 0..50_000 {
+        b.add_sphere(Vec3::new(k as f32, 0.0, 0.0), 0.1, m);
+    }
+    b.end_prototype();
+    let per = b.scene().prototypes[0].primitive_count() as u64;
+    let n = u32::MAX as u64 / per + 1;
+    for k in 0..n {
+        b.add_instance(proto, placement(Vec3::Y, 0.0, Vec3::ONE, Vec3::new(0.0, k as f32, 0.0)));
+    }
+    let scene = b.finish();
+    let placed = scene.instanced_primitive_count();
+    assert!(placed > u32::MAX as u64 - 1);
+    for engine in [Engine::Packet, Engine::Scalar] {
+        let Err(e) = render(&scene, &RenderOptions { engine, ..Default::default() }, &|_| {}) else {
+            panic!("{engine:?}: rendered");
+        };
+        let e = e.to_string();
+        assert_eq!(
+            e,
+            format!(
+                "<test>: {placed} primitives once every placement is counted: at most 4294967294 fit (fewer placements or smaller meshes)"
+            ),
+            "{engine:?}"
+        );
+    }
+}

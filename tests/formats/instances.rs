@@ -123,3 +123,14 @@ fn gltf_nodes_referencing_one_large_mesh_are_its_placements() {
         }
     }
 }
+
+#[test]
+fn placements_past_32_bit_primitive_numbers_are_an_error_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // 2·224² = 100,352 triangles; the 42,799th placement passes 2³² − 2 placed primitives.
+    std::fs::write(dir.path().join("g.obj"), writers::obj(&grid(224), "")).unwrap();
+    let places: String = (0..42_800).map(|k| format!("{{ translate = [{k}, 0, 0] }},\n")).collect();
+    let e = load_err(dir.path(), &format!("{HEAD}[[meshes]]\nfile = \"g.obj\"\nplacements = [\n{places}]\n"));
+    let want = "DIR/g.obj: placement 42799 would bring the placed primitives to 4295065600: at most 4294967294 fit (fewer placements or smaller meshes)";
+    assert!(e.starts_with("DIR/scene.toml:") && e.ends_with(want), "{e}");
+}

@@ -49,6 +49,10 @@ fn print_memory(scene: &Scene, accel: bool) {
     if !accel {
         return;
     }
+    if let Err(e) = octoray::engine::instanced::check_instanced(scene) {
+        println!("accel       not built: {e}");
+        return;
+    }
     for layout in [AccelLayout::Fast, AccelLayout::Compact] {
         let t0 = Instant::now();
         let geo = PacketGeometry::build(scene, TriangleTest::default(), layout.packet_layout());
