@@ -7,6 +7,7 @@
 mod testutil;
 
 mod api;
+mod api_instances;
 mod bvh;
 mod embree_spec;
 mod memory;

@@ -27,7 +27,8 @@ pub struct AllHitsScratch {
 
 impl Accel {
     /// Every hit of `ray` within (tmin, tmax), nearest first, one per surface crossing (see the
-    /// rule in the module's documentation), written to `hits` (cleared first).
+    /// rule in the module's documentation), written to `hits` (cleared first). A structure
+    /// with instances reports none: all-hit queries do not cross the top level.
     pub fn intersect_all1(&self, ray: &Ray, hits: &mut Vec<Hit>, scratch: &mut AllHitsScratch) {
         hits.clear();
         let AllHitsScratch { stack, raw, named, .. } = scratch;

@@ -3,12 +3,16 @@
 //! Embree's `rtcIntersect1`/`rtcIntersect8`/`rtcOccluded8`.
 //!
 //! Geometries are added in order and numbered from 0; a [`Hit`] names its geometry and the
-//! primitive's index in that geometry's buffers. The 8-wide types are the kernels' own
+//! primitive's index in that geometry's buffers. A geometry may also be an instance: a built
+//! `Accel`, shared through an `Arc`, placed under a transform ([`AccelBuilder::instance`];
+//! one level deep, as Embree's instance geometries), whose hits name the instance and the
+//! primitive's number in the structure placed ([`Accel::locate`]). The 8-wide types are the kernels' own
 //! ([`Ray8`], [`Hit8`]: structure of arrays, as `RTCRay8`), built from and read as plain
 //! arrays and [`Ray`]s.
 
 mod all_hits;
 mod builder;
+mod placed;
 
 pub use all_hits::AllHitsScratch;
 pub use builder::AccelBuilder;
@@ -22,6 +26,8 @@ use crate::simd::set_lanes;
 pub enum GeometryKind {
     Triangles,
     Spheres,
+    /// A built structure placed under a transform ([`AccelBuilder::instance`]).
+    Instance,
 }
 
 /// One geometry's range of the structure's primitive numbering (spheres first, then
@@ -37,6 +43,10 @@ struct GeometryRange {
 /// with SoA leaves), built by [`AccelBuilder`].
 pub struct Accel {
     bvh: PacketBvh,
+    /// The box of every primitive (own geometries and placements).
+    bounds: crate::geometry::Aabb,
+    /// The top level when the builder placed instances (then `bvh` is empty).
+    placed: Option<Box<placed::Placed>>,
     /// Geometries in the order added.
     geometries: Vec<GeometryRange>,
     /// (first primitive, geometry) of every non-empty geometry, by first primitive.
@@ -51,11 +61,28 @@ impl Accel {
         AccelBuilder::default()
     }
 
-    fn new(primitives: u32, bvh: PacketBvh, geometries: Vec<GeometryRange>) -> Self {
-        let mut starts: Vec<(u32, u32)> =
-            geometries.iter().enumerate().filter(|(_, g)| g.count > 0).map(|(i, g)| (g.first, i as u32)).collect();
+    fn new(primitives: u32, bvh: PacketBvh, geometries: Vec<GeometryRange>, bounds: crate::geometry::Aabb) -> Self {
+        let mut starts: Vec<(u32, u32)> = geometries
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.count > 0 && g.kind != GeometryKind::Instance)
+            .map(|(i, g)| (g.first, i as u32))
+            .collect();
         starts.sort_unstable();
-        Accel { bvh, geometries, starts, primitives }
+        Accel { bvh, bounds, placed: None, geometries, starts, primitives }
+    }
+
+    /// The geometry and the index in it of primitive number `primitive` of this structure
+    /// (spheres first, then triangles, each in the order added): what a hit through an
+    /// instance of it names as its primitive (`primitive` below [`Self::primitive_count`] of a
+    /// structure without instances).
+    pub fn locate(&self, primitive: u32) -> (u32, u32) {
+        self.name(primitive)
+    }
+
+    /// Whether the structure places instances.
+    pub fn has_instances(&self) -> bool {
+        self.placed.is_some()
     }
 
     /// Geometries added, in order.
@@ -68,9 +95,10 @@ impl Accel {
         self.primitives as usize
     }
 
-    /// Bytes of the tree's nodes and leaves (not the caller's buffers).
+    /// Bytes of the tree's nodes and leaves (not the caller's buffers); with instances, of the
+    /// top level and the own geometries' tree (not the instanced structures, which are shared).
     pub fn memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes()
+        self.bvh.memory_bytes() + self.placed.as_ref().map_or(0, |p| p.memory_bytes())
     }
 
     /// The geometry and the index in it of the structure's primitive `prim`.
@@ -93,28 +121,49 @@ impl Accel {
 
     /// The closest hit of `ray` within (tmin, tmax).
     pub fn intersect1(&self, ray: &Ray) -> Option<Hit> {
+        if let Some(p) = &self.placed {
+            return p.intersect1(ray);
+        }
         self.bvh.intersect1(ray).map(|h| self.hit(h))
     }
 
     /// Whether anything lies on `ray` within (tmin, tmax).
     pub fn occluded1(&self, ray: &Ray) -> bool {
-        self.bvh.occluded1(ray)
+        match &self.placed {
+            Some(p) => p.occluded1(ray),
+            None => self.bvh.occluded1(ray),
+        }
+    }
+
+    /// Named closest hits of a packet's lanes.
+    fn trace8(&self, packet: &mut Ray8, coherence: Coherence) -> Hit8 {
+        if let Some(p) = &self.placed {
+            return p.intersect8(packet, coherence);
+        }
+        let mut hits = Hit8::NONE;
+        self.bvh.intersect8(packet, &mut hits, coherence);
+        self.hit8(hits)
+    }
+
+    fn occluded_lanes(&self, packet: &mut Ray8, coherence: Coherence) -> u32 {
+        match &self.placed {
+            Some(p) => p.occluded8(packet, coherence),
+            None => self.bvh.occluded8(packet, coherence),
+        }
     }
 
     /// The closest hits of the lanes of `rays` whose bit is set in `valid` (bit i: lane i);
     /// `coherence` says how the rays relate ([`Coherence::Auto`] decides from the rays).
     pub fn intersect8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> Hit8 {
         let mut packet = rays.with_valid(valid);
-        let mut hits = Hit8::NONE;
-        self.bvh.intersect8(&mut packet, &mut hits, coherence);
-        self.hit8(hits)
+        self.trace8(&mut packet, coherence)
     }
 
     /// The lanes of `rays` (of those set in `valid`) that hit anything within (tmin, tmax),
     /// as a bit mask.
     pub fn occluded8(&self, rays: &Ray8, valid: u8, coherence: Coherence) -> u8 {
         let mut packet = rays.with_valid(valid);
-        (self.bvh.occluded8(&mut packet, coherence) as u8) & valid
+        (self.occluded_lanes(&mut packet, coherence) as u8) & valid
     }
 
     /// The closest hit of every ray of `rays` into `hits` (which must be as long). Incoherent
@@ -129,9 +178,7 @@ impl Accel {
         }
         for (rays, hits) in rays.chunks(8).zip(hits.chunks_mut(8)) {
             let mut packet = Ray8::from_rays(rays);
-            let mut h = Hit8::NONE;
-            self.bvh.intersect8(&mut packet, &mut h, coherence);
-            let h8 = self.hit8(h);
+            let h8 = self.trace8(&mut packet, coherence);
             for (lane, slot) in hits.iter_mut().enumerate() {
                 *slot = h8.lane(lane);
             }
@@ -149,7 +196,7 @@ impl Accel {
             return;
         }
         for (rays, out) in rays.chunks(8).zip(occluded.chunks_mut(8)) {
-            let bits = self.bvh.occluded8(&mut Ray8::from_rays(rays), coherence);
+            let bits = self.occluded_lanes(&mut Ray8::from_rays(rays), coherence);
             for (lane, o) in out.iter_mut().enumerate() {
                 *o = bits & (1 << lane) != 0;
             }

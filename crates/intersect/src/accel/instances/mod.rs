@@ -20,7 +20,7 @@ mod one_ray;
 mod packet;
 mod transform;
 
-pub use packet::PacketInstances;
+pub use packet::{Packet8, PacketInstances};
 pub use transform::{Rows, Transform};
 
 use super::bvh2::{self, BvhNode};

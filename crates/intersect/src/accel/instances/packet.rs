@@ -10,11 +10,29 @@ use crate::geometry::{Hit8, Ray8};
 use crate::simd::f32x8;
 use crate::simd::set_lanes;
 
-/// An [`InstanceTree`] with the packet BVHs of its geometries: what 8-ray queries run on.
-#[derive(Clone, Copy)]
-pub struct PacketInstances<'a> {
+/// An inner structure of 8-ray queries: the packet BVH's (or a structure holding one).
+pub trait Packet8: Sync {
+    /// Closest hits of all 8 lanes (each lane's tmax becomes its hit distance).
+    fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence);
+    /// The lanes that hit anything within (tmin, tmax), as a bit mask.
+    fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32;
+}
+
+impl Packet8 for PacketBvh {
+    #[inline(always)]
+    fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence) {
+        PacketBvh::intersect8(self, rays, hits, coherence)
+    }
+    #[inline(always)]
+    fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
+        PacketBvh::occluded8(self, rays, coherence)
+    }
+}
+
+/// An [`InstanceTree`] with the packet structures of its geometries: what 8-ray queries run on.
+pub struct PacketInstances<'a, G: Packet8 = PacketBvh> {
     pub tree: &'a InstanceTree,
-    pub geometries: &'a [PacketBvh],
+    pub geometries: &'a [G],
 }
 
 /// The lanes' rays as arrays, for the top level's per-lane box tests.
@@ -62,7 +80,7 @@ struct Walk<'p> {
     coherence: Coherence,
 }
 
-impl PacketInstances<'_> {
+impl<G: Packet8> PacketInstances<'_, G> {
     /// Closest hits of all 8 lanes over every placement: each lane's `tmax` becomes its hit
     /// distance, `hits` the inner hit and `instance[lane]` its placement (ties at equal t to
     /// the lower placement).
