@@ -23,10 +23,11 @@ use super::{PacketScene, RenderOptions};
 use crate::film::{RayCounts, Region, TraceStats};
 use crate::sampling::pixel::camera_ray;
 use crate::scene::Scene;
+use crate::shading::geometry::HitGeometry;
 use crate::shading::shade::{PathRay, RayKind, ShadeSink, shade};
 use crate::{Error, Result};
 use glam::Vec3;
-use octoray_intersect::accel::{Aggregate, Primitives};
+use octoray_intersect::accel::Aggregate;
 use octoray_intersect::geometry::Ray;
 use rayon::prelude::*;
 
@@ -298,7 +299,7 @@ fn step_bound(scene: &Scene) -> u64 {
 /// one shading's work).
 fn walk<A: Aggregate>(
     scene: &Scene,
-    prims: &impl Primitives,
+    prims: &impl HitGeometry,
     agg: &A,
     pr: PathRay,
     (probe, step_work): (u64, u64),
@@ -368,7 +369,7 @@ struct ChunkOut {
 /// reaches the budget (its counts then come from the probes walked, as [`RayEstimate::probes`]
 /// says; a probe cut short makes them a lower bound).
 pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -> RayEstimate {
-    let (prims, agg) = built.geometry();
+    let geo = built.geometry();
     let frame = opts.frame(scene);
     let region = opts.region.unwrap_or(Region::full(frame.width, frame.height));
     let (aa, seed, pattern) = (scene.settings.aa, scene.settings.seed, scene.settings.pattern);
@@ -387,7 +388,7 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
         let (p, s) = (c / samples.len() as u64, samples.start + (c % samples.len() as u64) as u32);
         let (x, y) = (region.x0 + (p % rw) as u32, region.y0 + (p / rw) as u32);
         let (ray, key) = camera_ray::<f32>(&frame, seed, frame.width, x, y, s, aa, pattern);
-        walk(scene, prims, agg, PathRay::camera(ray, key), (i, step_work), out)
+        walk(scene, geo, geo, PathRay::camera(ray, key), (i, step_work), out)
     };
     let stride = spread_stride(planned);
     let chunk = |c: u64, end: u64| {

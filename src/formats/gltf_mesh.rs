@@ -18,6 +18,7 @@ use crate::formats::texture_io::{Texels, decode_texels, read_texels};
 use crate::scene::{InputFile, Material, SceneBuilder, TextureMode, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
+use octoray_intersect::geometry::Aabb;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -50,6 +51,13 @@ pub struct GltfFile {
     inputs: Vec<InputFile>,
     /// Primitives of other modes (points, lines, strips, fans), ignored.
     skipped: usize,
+}
+
+impl GltfFile {
+    /// Triangles the file places (each primitive once per node, zero-area ones included).
+    pub fn triangle_count(&self) -> usize {
+        self.instances.iter().map(|&(p, _, _)| self.primitives[p].tris.len()).sum()
+    }
 }
 
 /// Reads and parses the glTF file at `path` (and its buffers; with `read_materials`, its base
@@ -397,19 +405,42 @@ impl GltfFile {
         self.instances.len() as u64
     }
 
-    /// What one placement adds to a scene: every node's instance of its primitives.
-    pub fn placed_size(&self) -> mesh::PlacedSize {
-        self.instances.iter().fold(mesh::PlacedSize::default(), |a, &(p, _, _)| {
-            let prim = &self.primitives[p];
+    /// How many node instances place each primitive.
+    fn uses(&self) -> Vec<usize> {
+        let mut uses = vec![0usize; self.primitives.len()];
+        for &(p, _, _) in &self.instances {
+            uses[p] += 1;
+        }
+        uses
+    }
+
+    /// What one placement adds to a scene: every node's instance of its primitives, copied,
+    /// or with `share_nodes` (the file added outside a shared copy) the primitives that
+    /// [`add_gltf`] shares kept once and placed by each of their nodes.
+    pub fn placed_size(&self, share_nodes: bool) -> mesh::PlacedSize {
+        let uses = self.uses();
+        self.primitives.iter().zip(&uses).fold(mesh::PlacedSize::default(), |a, (prim, &u)| {
             let n = |v: usize| v as u64;
-            a.plus(mesh::PlacedSize {
+            let one = mesh::PlacedSize {
                 triangles: n(prim.tris.len()),
                 positions: n(prim.positions.len()),
                 normals: n(prim.normals.len()),
                 uvs: n(prim.uvs.len()),
-            })
+                ..Default::default()
+            };
+            if share_nodes && shares(u, prim.tris.len()) {
+                a.plus(mesh::PlacedSize { instances: n(u), ..one.shared() })
+            } else {
+                a.plus(one.times(n(u)))
+            }
         })
     }
+}
+
+/// Whether a primitive of `tris` triangles that `uses` nodes place is kept once and placed by
+/// each (its copies would be large).
+fn shares(uses: usize, tris: usize) -> bool {
+    uses.saturating_sub(1).saturating_mul(tris) >= mesh::SHARE_MIN_TRIANGLES
 }
 
 /// Adds a parsed glTF file to `builder` (see [`mesh::add`]): each primitive instance under
@@ -419,7 +450,8 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
         1 => "its 1 mesh instance".to_string(),
         n => format!("its {n} node instances of meshes"),
     };
-    mesh::reserve_placements(builder, &f.path, &instances, f.placed_size())?;
+    let share = !builder.in_prototype();
+    mesh::reserve_placements(builder, &f.path, &instances, f.placed_size(share))?;
     for input in &f.inputs {
         builder.add_input(input.clone());
     }
@@ -433,6 +465,11 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
     }
     let mut mapped: Vec<Option<u32>> = vec![None; f.materials.len()];
     let mut default_material = None;
+    // A primitive that several nodes place is kept once and placed by each when the copies
+    // would be large (unless this whole file is going into a shared copy itself: placements
+    // are one level deep).
+    let uses = f.uses();
+    let mut shared: Vec<Option<(u32, Aabb)>> = vec![None; f.primitives.len()];
     for &(p, world, node) in &f.instances {
         let prim = &f.primitives[p];
         let mat = match (material, prim.material.and_then(|m| f.materials.get(m)).and_then(Option::as_ref)) {
@@ -461,10 +498,30 @@ pub fn add_gltf(f: &GltfFile, builder: &mut SceneBuilder, transform: Affine3A, m
             (None, None) => *default_material.get_or_insert_with(|| builder.add_material(Material::default())),
         };
         let at_node = |e: Error| Error { msg: format!("node {node}: {}", e.msg), ..e };
-        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)
-            .map_err(at_node)?;
         let corners = |empty: bool| if empty { Corners::None } else { Corners::Positions };
         let (normals, uvs) = (corners(prim.normals.is_empty()), corners(prim.uvs.is_empty()));
+        if share && shares(uses[p], prim.tris.len()) {
+            let (proto, bounds) = match shared[p] {
+                Some(s) => s,
+                None => {
+                    let proto = builder.begin_prototype(format!("{} mesh primitive {p}", f.path.display()));
+                    let (pos, nrm, uv) = (&prim.positions, &prim.normals, &prim.uvs);
+                    let base = mesh::add_vertices(builder, &f.path, Affine3A::IDENTITY, pos, nrm, uv);
+                    if let Ok(base) = base {
+                        mesh::add_triangles(builder, base, &prim.tris, normals, uvs, mat);
+                    }
+                    builder.end_prototype();
+                    base.map_err(at_node)?;
+                    let s = (proto, mesh::prototype_box(builder, proto));
+                    shared[p] = Some(s);
+                    s
+                }
+            };
+            mesh::add_placement(builder, &f.path, proto, bounds, transform * world).map_err(at_node)?;
+            continue;
+        }
+        let base = mesh::add_vertices(builder, &f.path, transform * world, &prim.positions, &prim.normals, &prim.uvs)
+            .map_err(at_node)?;
         mesh::add_triangles(builder, base, &prim.tris, normals, uvs, mat);
     }
     Ok(())

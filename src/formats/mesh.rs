@@ -5,7 +5,7 @@
 
 use crate::formats::{gltf_mesh, obj, ply};
 use crate::memory::human_bytes;
-use crate::scene::{NO_INDEX, SceneBuilder, Triangle, limits};
+use crate::scene::{NO_INDEX, SceneBuilder, Transform, Triangle, limits};
 use crate::{Error, Result};
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -17,6 +17,21 @@ pub enum MeshFile {
     Ply(Box<ply::PlyFile>),
     Gltf(Box<gltf_mesh::GltfFile>),
 }
+
+impl MeshFile {
+    /// Triangles one placement of the file adds (zero-area ones included).
+    pub fn triangle_count(&self) -> usize {
+        match self {
+            MeshFile::Obj(f) => f.triangle_count(),
+            MeshFile::Ply(f) => f.tris.len(),
+            MeshFile::Gltf(f) => f.triangle_count(),
+        }
+    }
+}
+
+/// Placements of one file below this many copied triangles in all are copied (flattened)
+/// rather than shared: a single-level tree traces faster, and small scenes keep their images.
+pub const SHARE_MIN_TRIANGLES: usize = 1 << 16;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Format {
@@ -77,70 +92,109 @@ impl MeshFile {
         }
     }
 
-    /// What one placement of the file adds to a scene ([`PlacedSize`]).
-    pub fn placed_size(&self) -> PlacedSize {
+    /// What one placement of the file adds to a scene ([`PlacedSize`]): to the scene's own
+    /// geometry, or with `into_prototype` to a shared copy (its triangles kept once, a glTF
+    /// file's nodes flattened inside it: placements are one level deep).
+    pub fn placed_size(&self, into_prototype: bool) -> PlacedSize {
         match self {
             MeshFile::Obj(f) => f.placed_size(),
             MeshFile::Ply(f) => f.placed_size(),
-            MeshFile::Gltf(f) => f.placed_size(),
+            MeshFile::Gltf(f) => f.placed_size(!into_prototype),
         }
+        .shared_if(into_prototype)
     }
 }
 
-/// What placements of mesh files add to a scene: triangles, and the vertex pool's positions,
-/// normals and texture coordinates (a glTF file's every node instance of its primitives
-/// counted). Sums and multiples saturate: a size that large is refused all the same.
+/// What placements of mesh files add to a scene: triangles copied into the scene's own list,
+/// triangles kept once in a shared copy (a prototype, placed by instances), the vertex pool's
+/// positions, normals and texture coordinates (both kinds') and the instance records (a glTF
+/// file's every node instance of its primitives counted, as copies or as placements, the way
+/// it will be added). Sums and multiples saturate: a size that large is refused all the same.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlacedSize {
     pub triangles: u64,
+    pub kept_once: u64,
     pub positions: u64,
     pub normals: u64,
     pub uvs: u64,
+    pub instances: u64,
 }
+
+/// Bytes of one placement of a shared copy in the scene (its [`crate::scene::Instance`]).
+pub const INSTANCE_BYTES: u64 = std::mem::size_of::<crate::scene::Instance>() as u64;
 
 impl PlacedSize {
     /// `n` placements of `self`.
     pub fn times(self, n: u64) -> PlacedSize {
         PlacedSize {
             triangles: self.triangles.saturating_mul(n),
+            kept_once: self.kept_once.saturating_mul(n),
             positions: self.positions.saturating_mul(n),
             normals: self.normals.saturating_mul(n),
             uvs: self.uvs.saturating_mul(n),
+            instances: self.instances.saturating_mul(n),
         }
     }
 
     pub fn plus(self, o: PlacedSize) -> PlacedSize {
         PlacedSize {
             triangles: self.triangles.saturating_add(o.triangles),
+            kept_once: self.kept_once.saturating_add(o.kept_once),
             positions: self.positions.saturating_add(o.positions),
             normals: self.normals.saturating_add(o.normals),
             uvs: self.uvs.saturating_add(o.uvs),
+            instances: self.instances.saturating_add(o.instances),
         }
     }
 
-    /// Bytes the scene holds them in: 40 a triangle, 12 a position or normal, 8 a UV.
+    /// `self` added into a shared copy: its triangles kept once, in the prototype.
+    pub fn shared(self) -> PlacedSize {
+        PlacedSize { triangles: 0, kept_once: self.triangles.saturating_add(self.kept_once), ..self }
+    }
+
+    fn shared_if(self, into_prototype: bool) -> PlacedSize {
+        if into_prototype { self.shared() } else { self }
+    }
+
+    /// Triangles the scene holds, copied or kept once.
+    pub fn all_triangles(self) -> u64 {
+        self.triangles.saturating_add(self.kept_once)
+    }
+
+    /// Bytes the scene holds them in: 40 a triangle, 12 a position or normal, 8 a UV,
+    /// [`INSTANCE_BYTES`] a placement.
     pub fn bytes(self) -> u64 {
-        let each = [(self.triangles, 40), (self.positions, 12), (self.normals, 12), (self.uvs, 8)];
+        let each = [
+            (self.all_triangles(), 40),
+            (self.positions, 12),
+            (self.normals, 12),
+            (self.uvs, 8),
+            (self.instances, INSTANCE_BYTES),
+        ];
         each.iter().fold(0u64, |a, &(n, b)| a.saturating_add(n.saturating_mul(b)))
     }
 }
 
-/// Makes room in `builder`'s scene for `size` more, about to be flattened into it (`what`
-/// places them: "500 `[[meshes]]` placements"; `path` is the file that asks), after checking,
-/// before anything is allocated, that the scene can index them and that the memory they take
-/// can be had (`memory::check_available`): an error names the triangles and the memory. Room
-/// already made is not asked for again, so the placements of a scene checked as a whole are
-/// not checked one by one. This is where repeated placements multiply memory: instances that
-/// share a mesh's triangles would replace it.
+/// Makes room in `builder`'s scene for `size` more, about to be added to it (`what` places
+/// them: "500 `[[meshes]]` placements"; `path` is the file that asks), after checking, before
+/// anything is allocated, that the scene can index them and that the memory they take can be
+/// had (`memory::check_available`): an error names the triangles and the memory. Room is made
+/// in the vertex pool, in the triangle list being added to (the open prototype's, or the
+/// scene's own: `size.triangles`) and for the placements; triangles kept once in prototypes not
+/// yet begun (`size.kept_once`) are counted in the memory and get their room when their own
+/// mesh is added. Room already made is not asked for again, so the placements of a scene
+/// checked as a whole are not checked one by one. Placements that copy a mesh multiply its
+/// memory; those that share it (instances) cost a placement record each.
 pub fn reserve_placements(builder: &mut SceneBuilder, path: &Path, what: &str, size: PlacedSize) -> Result<()> {
-    let s = builder.scene_mut();
-    let pool = &s.vertices;
+    let (pool, tris, instances) = builder.room();
     let short = |spare: usize, want: u64| want.saturating_sub(spare as u64);
     let need = PlacedSize {
-        triangles: short(s.triangles.capacity() - s.triangles.len(), size.triangles),
+        triangles: short(tris.capacity() - tris.len(), size.triangles),
+        kept_once: size.kept_once,
         positions: short(pool.positions.capacity() - pool.positions.len(), size.positions),
         normals: short(pool.normals.capacity() - pool.normals.len(), size.normals),
         uvs: short(pool.uvs.capacity() - pool.uvs.len(), size.uvs),
+        instances: short(instances.capacity() - instances.len(), size.instances),
     };
     if need == PlacedSize::default() {
         return Ok(());
@@ -155,18 +209,18 @@ pub fn reserve_placements(builder: &mut SceneBuilder, path: &Path, what: &str, s
             format!(
                 "{what} make {} triangles and {} vertices, normals or texture coordinates: more than the 4294967294 \
                  a scene can index",
-                size.triangles,
+                size.all_triangles(),
                 have as u64 + more
             ),
         ));
     }
-    let flattening = format!("flattening {what} into {} triangles", size.triangles);
+    let flattening = format!("flattening {what} into {} triangles", size.all_triangles());
     crate::memory::check_available(&flattening, need.bytes()).map_err(|e| e.in_file(path))?;
     let failed = |_| {
         Error::file(path, format!("{flattening} needs {} of memory: the allocation failed", human_bytes(need.bytes())))
     };
-    s.triangles.try_reserve_exact(need.triangles as usize).map_err(failed)?;
-    let pool = &mut s.vertices;
+    tris.try_reserve_exact(need.triangles as usize).map_err(failed)?;
+    instances.try_reserve_exact(need.instances as usize).map_err(failed)?;
     pool.positions.try_reserve_exact(need.positions as usize).map_err(failed)?;
     pool.normals.try_reserve_exact(need.normals as usize).map_err(failed)?;
     pool.uvs.try_reserve_exact(need.uvs as usize).map_err(failed)?;
@@ -283,4 +337,72 @@ pub(crate) fn add_triangles(
         material,
     };
     builder.add_triangles((0..tris.len()).into_par_iter().with_min_len(PAR_MIN).map(triangle));
+}
+
+/// The placement of a shared copy under `m` (object to world), or an error naming `path` when
+/// `m` cannot be inverted in f32.
+pub(crate) fn placement(path: &Path, m: Affine3A) -> Result<Transform> {
+    let (c, t) = (m.matrix3, m.translation);
+    let rows = [
+        [c.x_axis.x, c.y_axis.x, c.z_axis.x, t.x],
+        [c.x_axis.y, c.y_axis.y, c.z_axis.y, t.y],
+        [c.x_axis.z, c.y_axis.z, c.z_axis.z, t.z],
+    ];
+    Transform::from_rows(rows)
+        .ok_or_else(|| Error::file(path, format!("a placement's transform {rows:?} cannot be inverted")))
+}
+
+/// Places prototype `proto`, of object box `bounds`, under `m`: an error naming `path` when the
+/// placed box reaches past [`limits::MAX_COORDINATE`] (the check [`add_vertices`] makes of
+/// copied vertices).
+pub(crate) fn add_placement(
+    builder: &mut SceneBuilder,
+    path: &Path,
+    proto: u32,
+    bounds: octoray_intersect::geometry::Aabb,
+    m: Affine3A,
+) -> Result<()> {
+    let t = placement(path, m)?;
+    let n = builder.placed_primitives() + builder.scene().prototypes[proto as usize].primitive_count() as u64;
+    if n > crate::scene::MAX_INSTANCED_PRIMITIVES {
+        return Err(Error::file(
+            path,
+            format!(
+                "placement {} would bring the placed primitives to {n}: at most {} fit (fewer placements or smaller meshes)",
+                builder.scene().instances.len(),
+                crate::scene::MAX_INSTANCED_PRIMITIVES
+            ),
+        ));
+    }
+    if !bounds.is_empty() {
+        let w = t.world_bounds(bounds);
+        let far = w.min.abs().max(w.max.abs()).max_element();
+        if !far.is_finite() || far > limits::MAX_COORDINATE {
+            return Err(Error::file(
+                path,
+                format!(
+                    "a placement reaches ({}, {}, {}) .. ({}, {}, {}): coordinates must stay within {:e}",
+                    w.min.x,
+                    w.min.y,
+                    w.min.z,
+                    w.max.x,
+                    w.max.y,
+                    w.max.z,
+                    limits::MAX_COORDINATE
+                ),
+            ));
+        }
+    }
+    builder.add_instance(proto, t);
+    Ok(())
+}
+
+/// The object box of prototype `proto` of the scene being built.
+pub(crate) fn prototype_box(builder: &SceneBuilder, proto: u32) -> octoray_intersect::geometry::Aabb {
+    use octoray_intersect::geometry::Aabb;
+    let s = builder.scene();
+    let p = &s.prototypes[proto as usize];
+    let spheres = p.spheres.iter().map(|c| Aabb::new(c.center - c.radius, c.center + c.radius));
+    let tris = p.triangles.iter().map(|t| Aabb::from_points(&s.vertices.corners(t)));
+    spheres.chain(tris).fold(Aabb::EMPTY, Aabb::union)
 }

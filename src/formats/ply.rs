@@ -217,6 +217,7 @@ impl PlyFile {
             positions: n(self.positions.len()),
             normals: n(self.normals.len()),
             uvs: n(self.uvs.len()),
+            ..Default::default()
         }
     }
 }

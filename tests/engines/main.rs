@@ -12,6 +12,7 @@ mod depth_of_field;
 mod effects;
 mod engine_equality;
 mod estimate;
+mod instances;
 mod jobs;
 mod no_nan;
 mod render_invariants;

@@ -3,6 +3,7 @@
 //! expected; limits on sizes and coordinates, and overflow named as such.
 
 mod damaged;
+mod instances;
 mod limits_errors;
 mod mesh_errors;
 mod mesh_formats;

@@ -18,7 +18,7 @@ impl TileEngine<'_, '_> {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&queue.origin, &queue.dir, None, start, lanes);
             let mut hits = Hit8::NONE;
-            self.bvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+            self.geo.intersect8(&mut packet, &mut hits, Coherence::Auto);
             // The distances are the rays' shortened tmax; lanes past the queue's end dropped.
             queue.hits[start / 8] = Hit8 { mask: hits.mask & lane_mask((1 << lanes) - 1), t: packet.tmax, ..hits };
             start += lanes;

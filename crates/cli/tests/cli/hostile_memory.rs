@@ -99,31 +99,58 @@ fn obj_grid(path: &Path, n: u32) {
 }
 
 #[test]
-fn repeated_placements_are_refused_before_allocating_with_the_memory_they_need() {
+fn repeated_placements_share_or_are_refused_before_allocating_with_the_memory_they_need() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // 0.5 MB: 3000 nodes each placing one 20000-triangle mesh (60 million triangles).
+    let out = |o: &Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    // 0.5 MB: 3000 nodes each placing one 20000-triangle mesh (60 million triangles placed),
+    // the mesh kept once and placed 3000 times.
     glb_of_nodes(&d.join("nodes.glb"), 101, 3000);
     std::fs::write(d.join("nodes.toml"), format!("{CAMERA}[[meshes]]\nfile = \"nodes.glb\"\n")).unwrap();
+    let o = octoray_2gib(d, &["info", "--no-accel", "nodes.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = "instances   3000 placements of 1 shared meshes: 20000 unique triangles (0 own, 20000 shared), \
+                60000000 once placed";
+    assert!(out(&o).contains(want), "{}", out(&o));
+    // Inside a shared copy (placements are one level deep) the nodes are flattened into it.
+    let nested = format!("{CAMERA}[[meshes]]\nfile = \"nodes.glb\"\nplacements = [{{}}]\n");
+    std::fs::write(d.join("nested.toml"), nested).unwrap();
     fails_with(
         d,
-        &["info", "--no-accel", "nodes.toml"],
-        "error: nodes.toml: flattening 1 [[meshes]] placement (3000 mesh instances with the glTF files' nodes) into \
+        &["info", "--no-accel", "nested.toml"],
+        "error: nested.toml: flattening 1 [[meshes]] placement (3000 mesh instances with the glTF files' nodes) into \
          60000000 triangles needs 2.6 GiB of memory: ",
     );
-    // 5000 placements of one 20000-triangle OBJ: 100 million triangles.
+    // 5000 placements of one 20000-triangle OBJ: shared where they name it alike, copied
+    // (100 million triangles) where each has a material of its own.
     obj_grid(&d.join("grid.obj"), 101);
     let tables: String =
         (0..5000).map(|i| format!("[[meshes]]\nfile = \"grid.obj\"\ntranslate = [{i}, 0, 0]\n")).collect();
     std::fs::write(d.join("placed.toml"), format!("{CAMERA}{tables}")).unwrap();
+    let o = octoray_2gib(d, &["info", "--no-accel", "placed.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out(&o).contains("instances   5000 placements of 1 shared meshes"), "{}", out(&o));
+    let (materials, tables): (String, String) = (0..5000)
+        .map(|i| {
+            let table = format!("[[meshes]]\nfile = \"grid.obj\"\nmaterial = \"m{i}\"\ntranslate = [{i}, 0, 0]\n");
+            (format!("[materials.m{i}]\n"), table)
+        })
+        .unzip();
+    std::fs::write(d.join("copied.toml"), format!("{CAMERA}{materials}{tables}")).unwrap();
     fails_with(
         d,
-        &["info", "--no-accel", "placed.toml"],
-        "error: placed.toml: flattening 5000 [[meshes]] placements into 100000000 triangles needs 4.3 GiB of memory: ",
+        &["info", "--no-accel", "copied.toml"],
+        "error: copied.toml: flattening 5000 [[meshes]] placements into 100000000 triangles needs 4.3 GiB of memory: ",
     );
-    // More than any scene can index, whatever the machine.
-    let tables: String = (0..300).map(|_| "[[meshes]]\nfile = \"nodes.glb\"\n".to_string()).collect();
-    std::fs::write(d.join("huge.toml"), format!("{CAMERA}{tables}")).unwrap();
+    // More than any scene can index, whatever the machine: 300 shared copies, each of its own
+    // material, with the 3000 nodes flattened inside each.
+    let (materials, tables): (String, String) = (0..300)
+        .map(|i| {
+            let table = format!("[[meshes]]\nfile = \"nodes.glb\"\nmaterial = \"m{i}\"\nplacements = [{{}}]\n");
+            (format!("[materials.m{i}]\n"), table)
+        })
+        .unzip();
+    std::fs::write(d.join("huge.toml"), format!("{CAMERA}{materials}{tables}")).unwrap();
     fails_with(
         d,
         &["info", "--no-accel", "huge.toml"],
@@ -131,13 +158,13 @@ fn repeated_placements_are_refused_before_allocating_with_the_memory_they_need()
          18000000000 triangles and 9180900000 vertices, normals or texture coordinates: more than the 4294967294 a \
          scene can index",
     );
-    // The placements that fit load, each triangle once.
+    // Copies that stay small load, each triangle once.
     let tables: String =
-        (0..20).map(|i| format!("[[meshes]]\nfile = \"grid.obj\"\ntranslate = [{i}, 0, 0]\n")).collect();
+        (0..3).map(|i| format!("[[meshes]]\nfile = \"grid.obj\"\ntranslate = [{i}, 0, 0]\n")).collect();
     std::fs::write(d.join("some.toml"), format!("{CAMERA}{tables}")).unwrap();
     let o = octoray_2gib(d, &["info", "--no-accel", "some.toml"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("primitives  400000 (0 spheres, 400000 triangles)"));
+    assert!(out(&o).contains("primitives  60000 (0 spheres, 60000 triangles)"), "{}", out(&o));
 }
 
 /// A PNG of `w`×`h` 8-bit grey pixels, all black (a few hundred kilobytes at most).

@@ -100,7 +100,15 @@ fn ply(w: &mut impl Write, g: &Grid, binary: bool) -> std::io::Result<()> {
 }
 
 fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
+    glb_nodes(w, g, 1)
+}
+
+/// A GLB of `nodes` nodes, side by side, that all reference the one mesh of grid `g`.
+fn glb_nodes(w: &mut impl Write, g: &Grid, nodes: usize) -> std::io::Result<()> {
     let (v, t) = g.counts();
+    let node_list: Vec<String> =
+        (0..nodes).map(|k| format!(r#"{{"mesh":0,"translation":[{}, 0, {}]}}"#, k % 60, k / 60)).collect();
+    let scene_nodes: Vec<String> = (0..nodes).map(|k| k.to_string()).collect();
     let (pos, idx) = (12 * v, 12 * t);
     // glTF requires POSITION's bounds.
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
@@ -110,11 +118,13 @@ fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
         }
     }
     let mut json = format!(
-        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{}]}}],"nodes":[{}],
 "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],"buffers":[{{"byteLength":{}}}],
 "bufferViews":[{{"buffer":0,"byteLength":{pos}}},{{"buffer":0,"byteOffset":{pos},"byteLength":{idx}}}],
 "accessors":[{{"bufferView":0,"componentType":5126,"count":{v},"type":"VEC3","min":{lo:?},"max":{hi:?}}},
 {{"bufferView":1,"componentType":5125,"count":{},"type":"SCALAR"}}]}}"#,
+        scene_nodes.join(","),
+        node_list.join(","),
         pos + idx,
         3 * t
     );
@@ -135,12 +145,17 @@ fn glb(w: &mut impl Write, g: &Grid) -> std::io::Result<()> {
 /// Peak resident bytes of `octoray info --no-accel PATH` (loading only).
 #[cfg(target_os = "linux")]
 fn peak_of_info(path: &Path) -> u64 {
+    peak_of(&["info", "--no-accel"], path)
+}
+
+/// Peak resident bytes of `octoray ARGS PATH`.
+#[cfg(target_os = "linux")]
+fn peak_of(args: &[&str], path: &Path) -> u64 {
     use std::process::{Command, Stdio};
     // Waited for with wait4 below, which also gives the child's peak memory.
     #[allow(clippy::zombie_processes)]
     let child = Command::new(env!("CARGO_BIN_EXE_octoray"))
-        .arg("info")
-        .arg("--no-accel")
+        .args(args)
         .arg(path)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -221,31 +236,6 @@ fn ply_fans(w: &mut impl Write, faces: usize) -> std::io::Result<()> {
     (0..faces).try_for_each(|_| w.write_all(&face))
 }
 
-/// A GLB whose `nodes` nodes each place its one mesh, the `Grid`.
-fn glb_nodes(w: &mut impl Write, g: &Grid, nodes: usize) -> std::io::Result<()> {
-    let mut one = Vec::new();
-    glb(&mut one, g)?;
-    let json_len = u32::from_le_bytes(one[12..16].try_into().unwrap()) as usize;
-    let text = String::from_utf8(one[20..20 + json_len].to_vec()).unwrap();
-    let list: Vec<String> = (0..nodes).map(|i| format!("{{\"mesh\":0,\"translation\":[0,{i},0]}}")).collect();
-    let roots: Vec<String> = (0..nodes).map(|i| i.to_string()).collect();
-    let mut json = text
-        .replace(r#""scenes":[{"nodes":[0]}]"#, &format!(r#""scenes":[{{"nodes":[{}]}}]"#, roots.join(",")))
-        .replace(r#""nodes":[{"mesh":0}]"#, &format!(r#""nodes":[{}]"#, list.join(",")))
-        .trim_end()
-        .to_string();
-    while !json.len().is_multiple_of(4) {
-        json.push(' ');
-    }
-    let bin = &one[20 + json_len..];
-    let total = 12 + 8 + json.len() + bin.len();
-    for word in [0x4654_6C67, 2, total as u32, json.len() as u32, 0x4E4F_534A] {
-        w.write_all(&u32::to_le_bytes(word))?;
-    }
-    w.write_all(json.as_bytes())?;
-    w.write_all(bin)
-}
-
 /// A TOML scene whose head is `bytes` of `[materials.NAME]` tables.
 fn toml_materials(w: &mut impl Write, bytes: usize) -> std::io::Result<()> {
     let mut n = 0;
@@ -271,28 +261,33 @@ fn loading_takes_a_bounded_memory_per_triangle_and_per_head_byte() {
     let (gv, gt) = grid.counts();
     std::fs::write(d.join("fans.toml"), format!("{camera}[[meshes]]\nfile = \"fans.ply\"\n")).unwrap();
     std::fs::write(d.join("nodes.toml"), format!("{camera}[[meshes]]\nfile = \"nodes.glb\"\n")).unwrap();
+    let nested = format!("{camera}[[meshes]]\nfile = \"nodes.glb\"\nplacements = [{{}}]\n");
+    std::fs::write(d.join("nested.toml"), nested).unwrap();
     let tables: String =
         (0..500).map(|i| format!("[[meshes]]\nfile = \"grid.obj\"\ntranslate = [{i}, 0, 0]\n")).collect();
     std::fs::write(d.join("placed.toml"), format!("{camera}{tables}")).unwrap();
-    // The documented bounds (docs/scene-format.md, "Memory"): 40 bytes a placed triangle and
-    // 12 a placed vertex (the scene's), 12 a triangle and a vertex of each file (its parsed
+    let (materials, tables): (String, String) = (0..500)
+        .map(|i| {
+            let table = format!("[[meshes]]\nfile = \"grid.obj\"\nmaterial = \"m{i}\"\ntranslate = [{i}, 0, 0]\n");
+            (format!("[materials.m{i}]\n"), table)
+        })
+        .unzip();
+    std::fs::write(d.join("copied.toml"), format!("{camera}{materials}{tables}")).unwrap();
+    // The documented bounds (docs/scene-format.md, "Memory"): 40 bytes a triangle and 12 a
+    // vertex the scene holds (a copied placement's, or a shared mesh's once), 128 a shared
+    // placement (its instance record), 12 a triangle and a vertex of each file (its parsed
     // copy, kept to place it again), the file itself while it is read, and the program; a
-    // TOML head, 65 times its text.
+    // TOML head, 65 times its text. The 400 nodes of one mesh and the 500 entries naming one
+    // OBJ share it; placed inside a shared copy (`placements`), the nodes are copied into it,
+    // and entries of their own materials copy the OBJ.
+    let (unique, parsed) = ((40 * gt + 12 * gv) as u64, (12 * (gt + gv)) as u64);
     type Fill<'a> = Box<dyn FnOnce(&mut BufWriter<File>) -> std::io::Result<()> + 'a>;
-    let cases: [(&str, &str, Fill, u64); 4] = [
+    let cases: [(&str, &str, Fill, u64); 6] = [
         ("fans.ply", "fans.toml", Box::new(|w| ply_fans(w, 20_000)), 20_000 * 253 * 52 + 256 * 24),
-        (
-            "nodes.glb",
-            "nodes.toml",
-            Box::new(|w| glb_nodes(w, &grid, 400)),
-            400 * (40 * gt + 12 * gv) as u64 + (12 * (gt + gv)) as u64,
-        ),
-        (
-            "grid.obj",
-            "placed.toml",
-            Box::new(|w| obj(w, &grid)),
-            500 * (40 * gt + 12 * gv) as u64 + (12 * (gt + gv)) as u64,
-        ),
+        ("nodes.glb", "nodes.toml", Box::new(|w| glb_nodes(w, &grid, 400)), unique + 400 * 128 + parsed),
+        ("nodes.glb", "nested.toml", Box::new(|w| glb_nodes(w, &grid, 400)), 400 * unique + 128 + parsed),
+        ("grid.obj", "placed.toml", Box::new(|w| obj(w, &grid)), unique + 500 * 128 + parsed),
+        ("grid.obj", "copied.toml", Box::new(|w| obj(w, &grid)), 500 * unique + parsed),
         ("mats.toml", "mats.toml", Box::new(|w| toml_materials(w, 12 << 20)), 0),
     ];
     for (file, scene, fill, bytes) in cases {
@@ -301,7 +296,32 @@ fn loading_takes_a_bounded_memory_per_triangle_and_per_head_byte() {
         let peak = peak_of_info(&d.join(scene));
         eprintln!("{file}: {} MB file, {} MB peak, bound {} MB", size >> 20, peak >> 20, bound >> 20);
         assert!(peak <= bound, "{file}: peak {} MB, bound {} MB", peak >> 20, bound >> 20);
-        // Not far below it either: the bound is the shape's, not a loose one.
-        assert!(peak >= bound / 2, "{file}: peak {} MB, half the bound {} MB", peak >> 20, bound >> 20);
+        // Not far below it either, where the shape's own bytes outweigh the program's: the
+        // bound is the shape's, not a loose one.
+        assert!(
+            bound < 2 * (16 << 20) || peak >= bound / 2,
+            "{file}: peak {} MB, half the bound {} MB",
+            peak >> 20,
+            bound >> 20
+        );
     }
+}
+
+/// A GLB whose 3000 nodes reference one 20,000-triangle mesh is loaded and its packet BVHs
+/// built (`octoray info` builds both layouts) in memory that follows the unique geometry:
+/// within 10 times the file and the program's constant, where copying every node's triangles
+/// would take some 60 million triangles' worth.
+#[cfg(target_os = "linux")]
+#[test]
+fn shared_gltf_nodes_take_memory_of_the_unique_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nodes.glb");
+    let file = write_file(&path, |w| glb_nodes(w, &Grid(101), 3000));
+    let toml = dir.path().join("nodes.toml");
+    std::fs::write(&toml, "[camera]\neye = [30, 20, 80]\nlook_at = [30, 0, 25]\n[[meshes]]\nfile = \"nodes.glb\"\n")
+        .unwrap();
+    let peak = peak_of(&["info"], &toml);
+    let bound = 10 * file + (16 << 20);
+    eprintln!("nodes.glb: {} KB file, {} MB peak", file >> 10, peak >> 20);
+    assert!(peak <= bound, "peak {} MB for a {} KB file (bound {} MB)", peak >> 20, file >> 10, bound >> 20);
 }
