@@ -156,6 +156,9 @@ pub struct RenderOutput {
 /// Renders `scene` (or its region) with the scalar reference engine. `progress` is called with
 /// the number of pixels each finished tile covered.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+    if let Some(why) = octoray_intersect::simd::isa::unsupported() {
+        return Err(Error::msg(why));
+    }
     check_options(scene, opts)?;
     with_threads(opts.threads, || render_inner(scene, opts, progress))
 }

@@ -47,12 +47,18 @@ impl<A: Aggregate<R>, R: Real> ShadeSink<R> for DepthFirst<'_, '_, A, R> {
     }
     #[inline]
     fn spawn(&mut self, child: PathRay<R>) {
-        self.tracer.trace(&child, self.aa_weight, self.acc, self.stats);
+        // SAFETY: a tracer exists only inside `render_tiles`, after `isa::require`.
+        unsafe { self.tracer.trace(&child, self.aa_weight, self.acc, self.stats) };
     }
 }
 
 impl<A: Aggregate<R>, R: Real> ScalarTracer<'_, A, R> {
     /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn trace(&self, pr: &PathRay<R>, aa_weight: R, acc: &mut PixelSum, stats: &mut TraceStats) {
         count_ray(pr.kind, stats);
         let hit = self.agg.intersect(&pr.ray);
@@ -81,13 +87,18 @@ pub(super) fn render_scalar<R: Real>(
     stats.bvh_bytes = bvh.memory_bytes();
     let t1 = Instant::now();
     let region = super::region_of(scene, opts);
-    match opts.accel {
-        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
-        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
+    octoray_intersect::simd::isa::require();
+    // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+    unsafe {
+        match opts.accel {
+            AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
+            AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
+        }
     };
     stats.render_seconds = t1.elapsed().as_secs_f64();
 }
 
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn render_tiles<R: Real, A: Aggregate<R>>(
     scene: &Scene,
     prims: &PrimitiveSet<R>,

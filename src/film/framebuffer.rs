@@ -48,6 +48,13 @@ impl Framebuffer {
     /// time (the scalar loop does not vectorise, and an iterator chain with no size hint makes
     /// the PNG write reallocate).
     pub fn to_rgb8(&self) -> Vec<u8> {
+        octoray_intersect::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.rgb8_bytes() }
+    }
+
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    fn rgb8_bytes(&self) -> Vec<u8> {
         let channels: &[f32] = bytemuck::cast_slice(&self.pixels);
         let mut bytes = vec![0u8; channels.len()];
         let mut out = bytes.chunks_exact_mut(8);
@@ -120,9 +127,9 @@ fn to_fixed(x: f64) -> i64 {
 /// in [2⁵², 2⁵³), whose unit is 1, so the addition rounds y to the nearest integer, ties to
 /// even (1.5·2⁵² is even), and the sum's bits minus those of 1.5·2⁵² are that integer: the
 /// same value as `cvtsd2si`. Lanes beyond 2⁵¹ (contributions above 2¹¹) take `to_fixed`.
-#[inline]
+#[inline(always)]
 pub fn to_fixed8(c: &[f32; 8]) -> [i64; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 floats of
     // `c`, the stores write the 8 integers of `out`.
     unsafe {

@@ -6,35 +6,48 @@
 //! [`mix64`]: super::key::mix64
 //! [`uniform2`]: super::key::SampleKey::uniform2
 
-#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
+#[cfg(any(test, not(target_arch = "x86_64")))]
 use super::key::mix64;
 use super::key::uniform2_of;
 use octoray_intersect::simd::f32x8;
 
 /// [`mix64`] of each of 8 values.
-#[inline]
+#[inline(always)]
 pub fn mix64x8(z: [u64; 8]) -> [u64; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 values of
-    // `z`, the stores write the 8 of `out`.
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: called only from AVX2 code (`isa`); the loads read the 8 values of `z`, the stores
+    // write the 8 of `out`.
     unsafe {
         use std::arch::x86_64::*;
         // The low 64 bits of a·b in each 64-bit lane.
-        let mul_lo = |a: __m256i, b: __m256i| {
-            let lo = _mm256_mul_epu32(a, b);
-            let cross = _mm256_add_epi64(
-                _mm256_mul_epu32(_mm256_srli_epi64::<32>(a), b),
-                _mm256_mul_epu32(a, _mm256_srli_epi64::<32>(b)),
-            );
-            _mm256_add_epi64(lo, _mm256_slli_epi64::<32>(cross))
-        };
-        let c = |x: u64| _mm256_set1_epi64x(x as i64);
-        let mix = |z: __m256i| {
-            let z = _mm256_add_epi64(z, c(0x9E37_79B9_7F4A_7C15));
-            let z = mul_lo(_mm256_xor_si256(z, _mm256_srli_epi64::<30>(z)), c(0xBF58_476D_1CE4_E5B9));
-            let z = mul_lo(_mm256_xor_si256(z, _mm256_srli_epi64::<27>(z)), c(0x94D0_49BB_1331_11EB));
-            _mm256_xor_si256(z, _mm256_srli_epi64::<31>(z))
-        };
+        #[inline(always)]
+        unsafe fn mul_lo(a: __m256i, b: __m256i) -> __m256i {
+            // SAFETY: as `mix64x8`'s.
+            unsafe {
+                let lo = _mm256_mul_epu32(a, b);
+                let cross = _mm256_add_epi64(
+                    _mm256_mul_epu32(_mm256_srli_epi64::<32>(a), b),
+                    _mm256_mul_epu32(a, _mm256_srli_epi64::<32>(b)),
+                );
+                _mm256_add_epi64(lo, _mm256_slli_epi64::<32>(cross))
+            }
+        }
+        #[inline(always)]
+        unsafe fn mix(z: __m256i) -> __m256i {
+            // SAFETY: as `mix64x8`'s.
+            unsafe {
+                let z = _mm256_add_epi64(z, _mm256_set1_epi64x(0x9E37_79B9_7F4A_7C15_u64 as i64));
+                let z = mul_lo(
+                    _mm256_xor_si256(z, _mm256_srli_epi64::<30>(z)),
+                    _mm256_set1_epi64x(0xBF58_476D_1CE4_E5B9_u64 as i64),
+                );
+                let z = mul_lo(
+                    _mm256_xor_si256(z, _mm256_srli_epi64::<27>(z)),
+                    _mm256_set1_epi64x(0x94D0_49BB_1331_11EB_u64 as i64),
+                );
+                _mm256_xor_si256(z, _mm256_srli_epi64::<31>(z))
+            }
+        }
         let p = z.as_ptr() as *const __m256i;
         let (a, b) = (mix(_mm256_loadu_si256(p)), mix(_mm256_loadu_si256(p.add(1))));
         let mut out = [0u64; 8];
@@ -43,7 +56,7 @@ pub fn mix64x8(z: [u64; 8]) -> [u64; 8] {
         _mm256_storeu_si256(q.add(1), b);
         out
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     z.map(mix64)
 }
 

@@ -131,7 +131,7 @@ impl SampleKey {
 
     /// The key paths of the children along `branch` of 8 keys with the paths `paths` (the
     /// `path` of [`child`](Self::child)`(branch)` of each), made 8 at once.
-    #[inline]
+    #[inline(always)]
     pub fn children8(paths: [u64; 8], branch: Branch) -> [u64; 8] {
         let code = mix64(branch.code());
         mix64x8(paths.map(|p| p ^ code))
@@ -146,7 +146,7 @@ impl SampleKey {
 
     /// [`uniform2_after`](Self::uniform2_after)`(prefix, dim)` of 8 keys given by their own
     /// prefixes and paths, 8 at once.
-    #[inline]
+    #[inline(always)]
     pub fn uniform2x8_of(prefixes: [u64; 8], paths: [u64; 8], dim: u32) -> (f32x8, f32x8) {
         let streams = mix64x8(std::array::from_fn(|l| prefixes[l] ^ paths[l]));
         uniform2x8(mix64x8(streams.map(|s| s ^ dim as u64)))

@@ -46,11 +46,14 @@ impl SamplePattern {
 
     /// [`cell_at`](Self::cell_at)`(i[l], j[l], n).point(ξ)` in each lane l, with ξ lane l of
     /// `xi`: 8 samples of the N×N grid at once, each lane the scalar point's bits.
-    #[inline]
+    #[inline(always)]
     pub fn points8(self, i: [u32; 8], j: [u32; 8], n: u32, xi: (f32x8, f32x8)) -> (f32x8, f32x8) {
         // Cells are below N, far below 2^24: the i32 conversion (one instruction for 8 lanes) is
         // the scalar `as f32`, and adding 1 after it is exact.
-        let f = |a: [u32; 8]| i32x8::from(a.map(|v| v as i32)).round_float();
+        #[inline(always)]
+        fn f(a: [u32; 8]) -> f32x8 {
+            i32x8::from(a.map(|v| v as i32)).round_float()
+        }
         match self {
             _ if n == 1 => (f32x8::splat(0.5), f32x8::splat(0.5)),
             SamplePattern::Jittered => {
@@ -58,14 +61,15 @@ impl SamplePattern {
                 // (i + 1)·inv is positive and finite, so next_down is one less on its bits.
                 let inv = f32x8::splat(1.0 / n as f32);
                 let one = f32x8::splat(1.0);
-                let axis = |c: [u32; 8], x: f32x8| {
+                #[inline(always)]
+                fn axis(c: [u32; 8], x: f32x8, inv: f32x8, one: f32x8) -> f32x8 {
                     let c = f(c);
                     let top: u32x8 = bytemuck::cast((c + one) * inv);
                     let top: f32x8 = bytemuck::cast(top - u32x8::splat(1));
                     let p = (c + x) * inv;
                     p.simd_lt(top).select(p, top)
-                };
-                (axis(i, xi.0), axis(j, xi.1))
+                }
+                (axis(i, xi.0, inv, one), axis(j, xi.1, inv, one))
             }
             SamplePattern::Uniform => xi,
             SamplePattern::Regular => {

@@ -40,7 +40,7 @@ pub struct CameraRays8 {
 /// keys and jitter per lane, the pixel position, direction and normalisation 8 lanes wide, in
 /// the scalar code's operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so
 /// each lane's direction has the bits of the scalar ray's (tested in tests/engine_equality.rs).
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn camera_rays8(
     frame: &CameraFrame,

@@ -91,6 +91,7 @@ impl Disks8 {
 /// point, a 3×3 light took two batches, the second with one lane of 8; as one stream, every
 /// batch but the last is full. Each lane reads its point's values by a lane permute.
 #[allow(clippy::too_many_arguments)]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 pub fn disk_lights8(
     scene: &Scene,
     rx: &Receivers8,

@@ -99,6 +99,7 @@ pub struct GlossRays8 {
 impl Reflection<f32> {
     /// A glossy lobe's (N > 1) directions, 8 at a time in sample order, to `emit`: the
     /// reference's rays, bit for bit.
+    #[inline(always)]
     pub fn directions8(&self, mut emit: impl FnMut(&GlossRays8)) {
         debug_assert!(self.n > 1);
         let (lobe, prefix) = (GlossLobe::new(self.r, self.radius), self.key.prefix());

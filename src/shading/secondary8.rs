@@ -47,7 +47,7 @@ pub struct SecondaryRays8 {
 
 /// Mirror reflection of d about n, per lane: d − n·(2·(d·n)), as
 /// [`reflect`](super::secondary::reflect).
-#[inline]
+#[inline(always)]
 pub fn reflect8(d: Vec3x8, n: Vec3x8) -> Vec3x8 {
     d - n.scale(f32x8::splat(2.0) * d.dot(n))
 }
@@ -70,7 +70,7 @@ impl Parents8 {
     /// The mirror rays of the lanes of `lanes` (Kr' `reflectivity`, a lobe of one ray):
     /// the rays kept, and the lanes cut off (their coefficients without the sample splits below
     /// `cutoff`), which are not rays.
-    #[inline]
+    #[inline(always)]
     pub fn mirror8(&self, reflectivity: Vec3x8, lanes: u32, cutoff: f32) -> (SecondaryRays8, u32) {
         let one = f32x8::splat(1.0);
         // n = 1: the share 1/N² is 1, kept in the arithmetic as the reference has it.
@@ -92,7 +92,7 @@ impl Parents8 {
     /// index `eta` = n_from / n_to): through the surface from the point offset along −ng, or,
     /// past the critical angle, reflected from the point offset along ng. Returns the rays
     /// kept and the lanes cut off, as [`mirror8`](Self::mirror8).
-    #[inline]
+    #[inline(always)]
     pub fn refraction8(&self, transmission: Vec3x8, eta: f32x8, lanes: u32, cutoff: f32) -> (SecondaryRays8, u32) {
         let one = f32x8::splat(1.0);
         let t = self.throughput * transmission;

@@ -259,7 +259,7 @@ pub fn budget_n<R: Real>(n: u32, split: R, budget: u32) -> u32 {
 /// The reflected rays of a hit of `pr` at `sp` (material `m`, Kr' `reflectivity`), leaving
 /// from `above` (the point offset along ng): the mirror ray or the glossy lobe, or None where
 /// the material does not reflect or the lobe is cut off (its rays counted as cut).
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn reflection<R: Real>(
     scene: &Scene,

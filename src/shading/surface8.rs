@@ -51,7 +51,7 @@ impl SurfacePoints8 {
 }
 
 /// glam's `normalize_or_zero`: v · (1/|v|) where 1/|v| is finite and positive, else zero.
-#[inline]
+#[inline(always)]
 fn normalize_or_zero8(v: Vec3x8) -> Vec3x8 {
     let rcp = f32x8::ONE / v.dot(v).sqrt();
     let ok = rcp.is_finite() & rcp.simd_gt(f32x8::ZERO);
@@ -74,6 +74,7 @@ impl Gather3 {
 }
 
 /// The surface points of the hits `h` of rays (`origin`, `dir`), 8 lanes wide.
+#[inline(always)]
 pub fn surface_points8(
     scene: &Scene,
     prims: &impl Primitives,

@@ -22,6 +22,7 @@ const MIN_LANES: u32 = 2;
 /// only for packets with a textured lane, and not inlined: inlined into the packet engine's
 /// shading it costs untextured scenes instructions by themselves.
 #[inline(never)]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32) -> [Vec3; 8] {
     let mut out = [Vec3::ZERO; 8];
     let texture = |i: usize| scene.materials[material[i] as usize].texture;
@@ -33,7 +34,7 @@ pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32
         rest &= !group;
         let Some(t) = t else { continue };
         let tex = &scene.textures[t as usize];
-        let all = (group.count_ones() >= MIN_LANES).then(|| lookup8(tex, uv));
+        let all = if group.count_ones() >= MIN_LANES { Some(lookup8(tex, uv)) } else { None };
         for i in set_lanes(group) {
             out[i] = all.map_or_else(|| tex.lookup(uv[i]), |a| a[i]);
         }
@@ -44,7 +45,7 @@ pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32
 /// Lane i: `tex.lookup(uv[i])`.
 #[inline]
 pub fn lookup8(tex: &Texture, uv: &[Vec2; 8]) -> [Vec3; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     if fits(tex) {
         return avx2::lookup8(tex, uv);
     }
@@ -55,7 +56,7 @@ pub fn lookup8(tex: &Texture, uv: &[Vec2; 8]) -> [Vec3; 8] {
 /// i32 index, and sides below 2²³, where `u · side − 0.5` stays within a step of the integers
 /// [−1, side] that the one-step wrap handles (the scalar lookup's division fallback is then
 /// never needed).
-#[cfg_attr(not(all(target_arch = "x86_64", target_feature = "avx2")), allow(dead_code))]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn fits(t: &Texture) -> bool {
     t.texels.len() == t.width as usize * t.height as usize
         && t.texels.len() <= (i32::MAX as usize - 2) / 3
@@ -63,7 +64,7 @@ fn fits(t: &Texture) -> bool {
         && t.height < (1 << 23)
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Texture;
     use glam::{Vec2, Vec3};
@@ -170,7 +171,9 @@ mod tests {
             let textured = (0..8)
                 .filter(|&i| lanes & (1 << i) != 0 && scene.materials[material[i] as usize].texture.is_some())
                 .fold(0u32, |m, i| m | 1 << i);
-            let got = texels8(&scene, &material, &uv, textured);
+            octoray_intersect::simd::isa::require();
+            // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+            let got = unsafe { texels8(&scene, &material, &uv, textured) };
             for i in 0..8 {
                 let want = match scene.materials[material[i] as usize].texture {
                     Some(t) if textured & (1 << i) != 0 => scene.textures[t as usize].lookup(uv[i]),

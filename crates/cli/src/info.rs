@@ -74,6 +74,7 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
     }
     let c = &scene.camera;
     println!("scene       {}", path.display());
+    println!("kernels     {}", kernels_line());
     println!(
         "camera      eye {} look_at {} up {} fov {}° {}x{}",
         v3(c.eye),
@@ -146,4 +147,16 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
     let fx = scene.effects().names();
     println!("effects     {}", if fx.is_empty() { "none".into() } else { fx.join(" ") });
     Ok(ExitCode::SUCCESS)
+}
+
+/// The instruction set the kernels run with on this machine, and what the CPU offers beyond it.
+fn kernels_line() -> String {
+    use octoray_intersect::simd::isa::{self, Isa};
+    match (isa::in_use(), isa::detected()) {
+        (None, _) => isa::unsupported().unwrap_or_default(),
+        (Some(k), Isa::Avx512) => {
+            format!("{} (this CPU also has avx512, which octoray's kernels do not use)", k.name())
+        }
+        (Some(k), _) => k.name().to_string(),
+    }
 }

@@ -40,6 +40,15 @@
 //! `examples/trace_mesh.rs` in the repository is a complete program
 //! (`cargo run --release --example trace_mesh`).
 //!
+//! # Instruction set
+//!
+//! Nothing about the CPU is fixed when octoray is compiled, so a crate that depends on it needs
+//! no flags: on x86-64 the kernels are compiled for AVX2 and FMA (x86-64-v3) by
+//! `#[target_feature]` on the functions that do the work, and every entry point checks once
+//! that the CPU has them ([`simd::isa`]); a CPU without them gets a panic naming what it lacks
+//! (the renderer returns it as an error). Other architectures use wide's vectors for the
+//! target. The images are the same bits either way.
+//!
 //! # Where things are
 //!
 //! The layers, from the ground up (no module imports one above it; `scripts/check_layers.py`

@@ -9,6 +9,7 @@ use crate::shading::shade::PathRay;
 
 impl TileEngine<'_, '_> {
     /// Fills the depth-1 queue with the camera rays of `tile` (processing it whenever full).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn camera_stage(&mut self, frame: &CameraFrame, tile: Region) {
         let (scene, capacity) = (self.scene, self.capacity);
         let (aa, seed, width, pattern) = (scene.settings.aa, scene.settings.seed, frame.width, scene.settings.pattern);

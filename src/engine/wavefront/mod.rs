@@ -81,6 +81,7 @@ struct TileEngine<'a, 'b> {
 
 impl<'a, 'b> TileEngine<'a, 'b> {
     /// Traces and shades queue `d` (rays of depth d + 1); its children go to queue d + 1.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn process(&mut self, d: usize) {
         let mut queue = std::mem::replace(&mut self.queues[d], RayQueue::empty());
         self.closest_hits(&mut queue, d);
@@ -101,6 +102,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Appends `rays` to queue `next` (rays of depth next + 1), made if new and processed
     /// first if it has no room for 8.
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn push_secondaries8(
         &mut self,
         next: usize,
@@ -123,6 +125,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 
     /// Processes every queue, shallowest first (processing one only fills deeper ones).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn drain(&mut self) {
         // Processing queue d may build queue d + 1: read the length each time.
         let mut d = 0;
@@ -148,6 +151,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         tile_pixels: usize,
         bump: &'b Bump,
     ) -> Self {
+        octoray_intersect::simd::isa::require();
         let aa = scene.settings.aa;
         let depth = scene.settings.max_depth as usize;
         let mut queues = BVec::with_capacity_in(depth + 1, bump);
@@ -173,6 +177,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 
     /// Renders one tile (every queue is empty before and after); its pixel sums, row by row,
     /// are left in `self.fb`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (TraceStats, QueueMemory, StageTimes) {
         self.fb.clear();
         self.fb.resize((tile.width() * tile.height()) as usize, PixelSum::default());
@@ -218,7 +223,8 @@ pub(super) fn render_region(
             let mut engine = TileEngine::new(scene, prims, bvh, samples, queue_len, ts * ts, &bump);
             let (mut memory, mut times) = (QueueMemory::default(), StageTimes::default());
             while let Some(tile) = queue.next() {
-                let (st, m, t) = engine.render_tile(&frame, tile);
+                // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+                let (st, m, t) = unsafe { engine.render_tile(&frame, tile) };
                 sink.put(tile, &engine.fb, st);
                 progress((tile.width() * tile.height()) as u64);
                 memory = memory.max(m);

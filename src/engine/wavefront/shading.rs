@@ -53,7 +53,8 @@ impl ShadeSink for Sink<'_, '_, '_> {
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let e = &mut *self.engine;
         if e.shadows[0].len >= e.capacity {
-            e.flush_shadows(0);
+            // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+            unsafe { e.flush_shadows(0) };
         }
         let q = &mut e.shadows[0];
         let i = q.len;
@@ -76,33 +77,15 @@ impl ShadeSink for Sink<'_, '_, '_> {
             return refl.spawn(prims, self, stats);
         }
         let next = self.next_queue();
-        let (e, slot) = (&mut *self.engine, self.slot);
-        refl.directions8(|rays| {
-            if e.queues[next].len() + 8 > e.capacity {
-                e.process(next);
-            }
-            let q = &mut e.queues[next];
-            let (i, n) = (q.len, rays.n);
-            for (c, d) in [rays.dir.x, rays.dir.y, rays.dir.z].iter().enumerate() {
-                q.origin[c][i..i + 8].fill(refl.origin[c]);
-                q.dir[c][i..i + 8].copy_from_slice(d.as_array());
-                q.throughput[c][i..i + 8].fill(refl.throughput[c]);
-            }
-            q.split[i..i + 8].fill(refl.split);
-            q.slot[i..i + 8].fill(slot);
-            q.key_pixel[i..i + 8].fill(refl.key.pixel);
-            q.key_sample[i..i + 8].fill(refl.key.sample);
-            q.key_path[i..i + 8].copy_from_slice(&rays.path);
-            q.kind[i..i + 8].fill(RayKind::Gloss as u8);
-            q.len = i + n;
-            e.peak_queue = e.peak_queue.max(q.len);
-        });
+        // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+        unsafe { self.engine.push_gloss8(next, self.slot, refl) };
     }
     #[inline]
     fn spawn(&mut self, child: PathRay) {
         let next = self.next_queue();
         if self.engine.queues[next].len() >= self.engine.capacity {
-            self.engine.process(next);
+            // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+            unsafe { self.engine.process(next) };
         }
         let q = &mut self.engine.queues[next];
         q.push(&child, self.slot);
@@ -152,7 +135,35 @@ fn cols(a: [[f32; 8]; 3]) -> Vec3x8 {
 }
 
 impl<'a, 'b> TileEngine<'a, 'b> {
+    /// [`Sink::reflect`]'s glossy lobe: its rays made 8 at a time and stored 8 at a time into
+    /// queue `next`, for the pixel sample in `slot`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    fn push_gloss8(&mut self, next: usize, slot: u32, refl: &Reflection) {
+        let e = self;
+        refl.directions8(|rays| {
+            if e.queues[next].len() + 8 > e.capacity {
+                e.process(next);
+            }
+            let q = &mut e.queues[next];
+            let (i, n) = (q.len, rays.n);
+            for (c, d) in [rays.dir.x, rays.dir.y, rays.dir.z].iter().enumerate() {
+                q.origin[c][i..i + 8].fill(refl.origin[c]);
+                q.dir[c][i..i + 8].copy_from_slice(d.as_array());
+                q.throughput[c][i..i + 8].fill(refl.throughput[c]);
+            }
+            q.split[i..i + 8].fill(refl.split);
+            q.slot[i..i + 8].fill(slot);
+            q.key_pixel[i..i + 8].fill(refl.key.pixel);
+            q.key_sample[i..i + 8].fill(refl.key.sample);
+            q.key_path[i..i + 8].copy_from_slice(&rays.path);
+            q.kind[i..i + 8].fill(RayKind::Gloss as u8);
+            q.len = i + n;
+            e.peak_queue = e.peak_queue.max(q.len);
+        });
+    }
+
     /// Shades queue `d` (rays of depth d + 1), whose closest hits are in `queue.hits`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn shade_queue(&mut self, queue: &RayQueue, d: usize) {
         let timer = self.clock.start();
         let (scene, prims, aa_weight) = (self.scene, self.prims, self.aa_weight);
@@ -192,7 +203,8 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Shades rays `start..start + lanes` (lanes ≤ 8) of `queue` (depth d + 1), as [`shade`]
     /// shades each.
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn shade8(
         &mut self,
         queue: &RayQueue,
@@ -241,6 +253,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     }
 
     /// The lit lanes' shadow rays toward every light, into the lights' shadow queues.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn lights8(&mut self, s: &Shading8, c: &Colors8, st: &mut TraceStats) {
         let scene = self.scene;
         let shadow_slots = if s.d == 0 { s.slots } else { s.slots.map(|slot| slot | FROM_SECONDARY) };
@@ -269,6 +282,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Which secondary rays each lane spawns, as `spawn_secondaries` decides: a mirror ray or a
     /// glossy lobe where Kr' > 0, a refracted ray where the material transmits; into the next
     /// depth's queue.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn secondaries8(&mut self, s: &Shading8, c: &Colors8, prim: [u32; 8], st: &mut TraceStats) {
         let (scene, prims, d) = (self.scene, self.prims, s.d);
         let (mut mirror, mut glossy, mut transmit) = (0u32, 0u32, 0u32);
@@ -333,6 +347,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// Adds contribution lane i of `c` to the pixel of `slots[i]`, for the lanes of `lanes`;
     /// a non-finite one is counted and dropped (the reference's add, 8 lanes at a time).
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn add8(&mut self, slots: &[u32; 8], c: Vec3x8, lanes: u32, st: &mut TraceStats) {
         let finite = (c.x.is_finite() & c.y.is_finite() & c.z.is_finite()).to_bitmask();
         st.nonfinite_samples += (lanes & !finite).count_ones() as u64;
@@ -356,6 +371,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
 
 /// The material colours of the hit lanes `hit` after their textures, as `shading_colors`
 /// makes each, and which stages each lane needs.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn material_colors8(scene: &Scene, sp: &SurfacePoints8, hit: u32) -> Colors8 {
     let z = [[0.0f32; 8]; 3];
     let mut c = Colors8 {

@@ -16,6 +16,7 @@ impl TileEngine<'_, '_> {
     /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
     /// pixel of `slots[i]` (with [`FROM_SECONDARY`] where it starts at a secondary ray's hit).
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn push_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
         // (One light, the common case: no division.)
         let n = self.shadows.len();
@@ -40,6 +41,7 @@ impl TileEngine<'_, '_> {
     }
 
     /// Traces shadow queue `k` and adds the contributions of its unoccluded rays.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn flush_shadows(&mut self, k: usize) {
         let timer = self.clock.start();
         let q = &mut self.shadows[k];

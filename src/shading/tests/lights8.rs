@@ -134,15 +134,19 @@ fn light_samples_made_8_at_once_are_the_reference_samples() {
             points[l].key
         };
         let (p, w) = (v8(&points, |p| p.p), v8(&points, |p| p.w));
-        disk_lights8(&scene, &rx, p, w, key, lanes, &mut st8, |li, rays, of| {
-            assert!(li < scene.lights.len() && has_disk(&scene.lights[li]), "disk light {li}");
-            for (l, &i) in of.iter().enumerate() {
-                if rays.mask & (1 << l) != 0 {
-                    assert!(lanes & (1 << i) != 0, "a ray of a point not asked for");
-                    packed[i as usize].lane(rays, l);
+        octoray_intersect::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe {
+            disk_lights8(&scene, &rx, p, w, key, lanes, &mut st8, |li, rays, of| {
+                assert!(li < scene.lights.len() && has_disk(&scene.lights[li]), "disk light {li}");
+                for (l, &i) in of.iter().enumerate() {
+                    if rays.mask & (1 << l) != 0 {
+                        assert!(lanes & (1 << i) != 0, "a ray of a point not asked for");
+                        packed[i as usize].lane(rays, l);
+                    }
                 }
-            }
-        });
+            })
+        };
         for (i, dl) in points.iter().enumerate() {
             if lanes & (1 << i) == 0 {
                 assert!(packed[i].0.is_empty(), "case {case}: rays of lane {i}, not asked for");

@@ -48,6 +48,7 @@ impl Report<'_> {
             "region": region.map(|r| [r.x0, r.y0, r.x1, r.y1]),
             "samples": self.opts.samples.map(|s| [s.start, s.end]),
             "threads": a.overrides.threads.unwrap_or_else(rayon::current_num_threads),
+            "isa": isa_json(),
             "settings": {
                 "aa": scene.settings.aa,
                 "light_samples": light_samples(scene),
@@ -266,4 +267,10 @@ pub(crate) fn stage_summary(t: &StageTimes) -> Option<String> {
         .map(|(n, v)| format!("{} {:.3} ({:.0}%)", n.replace('_', " "), v, 100.0 * v / total))
         .collect();
     Some(format!("stages (worker-seconds): {}", parts.join(", ")))
+}
+
+/// The instruction set the kernels ran with, and the widest this CPU has.
+fn isa_json() -> serde_json::Value {
+    use octoray_intersect::simd::isa;
+    serde_json::json!({ "kernels": isa::in_use().map(|i| i.name()), "cpu": isa::detected().name() })
 }

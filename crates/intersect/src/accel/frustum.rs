@@ -46,6 +46,7 @@ pub(crate) struct Frustum8 {
 impl Frustum8 {
     /// The frustum of the lanes in `active` (a lane mask), whose directions all have the signs
     /// `neg` and finite reciprocals.
+    #[inline(always)]
     pub fn new(rays: &Ray8, active: f32x8, neg: [bool; 3]) -> Self {
         let o = [rays.origin.x, rays.origin.y, rays.origin.z];
         let inv = [rays.inv_dir.x, rays.inv_dir.y, rays.inv_dir.z];
@@ -127,7 +128,7 @@ impl Frustum8 {
     }
 
     /// The test of 8 boxes given by their corners, one per lane (see the module note).
-    #[inline]
+    #[inline(always)]
     fn boxes_entry(&self, lo: [f32x8; 3], hi: [f32x8; 3]) -> (u32, f32x8) {
         let zero = f32x8::ZERO;
         let mut enter = f32x8::splat(self.tmin);

@@ -78,21 +78,22 @@ impl Leaves {
 
     /// The watertight test's per-ray shear of a packet, once per traversal (origins and
     /// directions stay); None for Möller–Trumbore batches.
-    #[inline]
+    #[inline(always)]
     pub fn sheared8(&self, rays: &Ray8) -> Option<ShearedRays8> {
-        self.watertight.then(|| ShearedRays8::new(rays))
+        if self.watertight { Some(ShearedRays8::new(rays)) } else { None }
     }
 
     /// One ray's shear broadcast to 8 lanes, for the one-ray leaf test.
     #[inline]
     pub fn sheared1(&self, ray: &Ray) -> Option<ShearedRays8> {
-        self.watertight.then(|| ShearedRays8::splat(&ShearedRay::new(ray)))
+        if self.watertight { Some(ShearedRays8::splat(&ShearedRay::new(ray))) } else { None }
     }
 
     /// The 8 lanes against a leaf: closest hits shorten the lanes' tmax and go into `hits`;
     /// with `any_hit`, the lanes that hit anything are set in `hits.mask`. With a frustum, the
     /// primitives whose boxes it misses are skipped.
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn leaf_packet(
         &self,
         leaf: &Leaf,

@@ -118,10 +118,9 @@ impl PacketBvh {
     /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance.
     #[inline(always)]
     pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence) {
-        if self.leaves.is_empty() || self.bvh8.root_leaf_packet(&self.leaves, rays, hits, false) {
-            return;
-        }
-        self.trace8(rays, hits, false, coherence);
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.trace8_from_root(rays, hits, false, coherence) };
     }
 
     /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask. The
@@ -129,17 +128,31 @@ impl PacketBvh {
     /// rays are needed afterwards).
     #[inline(always)]
     pub fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
-        if self.leaves.is_empty() {
-            return 0;
-        }
         let mut hits = Hit8::default();
-        if !self.bvh8.root_leaf_packet(&self.leaves, rays, &mut hits, true) {
-            self.trace8(rays, &mut hits, true, coherence);
-        }
+        crate::simd::isa::require();
+        // SAFETY: as in `intersect8`.
+        unsafe { self.trace8_from_root(rays, &mut hits, true, coherence) };
         hits.mask.to_bitmask()
     }
 
+    /// A packet from the root: a tree that is one leaf meets the lanes at once. Inlined into
+    /// the caller, which is AVX2 code in the renderer's stages.
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
     #[inline(always)]
+    unsafe fn trace8_from_root(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherence: Coherence) {
+        // SAFETY: the caller's promise.
+        unsafe {
+            if self.leaves.is_empty() || self.bvh8.root_leaf_packet(&self.leaves, rays, hits, any_hit) {
+                return;
+            }
+            self.trace8(rays, hits, any_hit, coherence);
+        }
+    }
+
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn trace8(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherence: Coherence) {
         match coherence {
             Coherence::Auto => match Self::bundle(rays) {
@@ -161,6 +174,7 @@ impl PacketBvh {
     /// single node, whose few leaves every lane meets anyway; lane by lane otherwise. (Out of
     /// line: the common path stays as it was.)
     #[inline(never)]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn trace8_scattered(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
         if self.bvh8.node_count() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
             self.trace8(rays, hits, any_hit, Coherence::Auto);
@@ -169,6 +183,7 @@ impl PacketBvh {
         }
     }
 
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn traverse_packet(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherent: bool) {
         match self.config.packet_tree {
             PacketTree::Binary => traverse_packet8(&self.nodes, &self.leaves, &self.config, rays, hits, any_hit),
@@ -190,7 +205,7 @@ impl PacketBvh {
 
     /// True when every active lane's direction lies within angle acos(`cos`) of the first
     /// active lane's.
-    #[inline]
+    #[inline(always)]
     fn within_cone(rays: &Ray8, cos: f32) -> bool {
         let active = rays.active();
         let d = rays.dir;
@@ -215,6 +230,7 @@ impl PacketBvh {
 
     /// Every active lane through the 8-wide tree alone, from its root.
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn each_lane_alone(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
         let active = rays.active().to_bitmask();
         for lane in set_lanes(active) {
@@ -228,7 +244,9 @@ impl PacketBvh {
         thread_local! {
             static SCRATCH: std::cell::RefCell<StreamScratch> = std::cell::RefCell::default();
         }
-        SCRATCH.with_borrow_mut(|s| self.bvh8.trace_stream(&self.leaves, rays, hits, any_hit, s));
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        SCRATCH.with_borrow_mut(|s| unsafe { self.bvh8.trace_stream(&self.leaves, rays, hits, any_hit, s) });
     }
 
     /// Closest hit of a single ray (through the 8-wide tree).
@@ -254,7 +272,9 @@ impl PacketBvh {
             self.has_binary(),
             "intersect1_binary needs the binary tree: build with PacketLayout {{ keep_binary: true, .. }}"
         );
-        binary_intersect1(&self.nodes, &self.leaves, 0, ray, false)
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { binary_intersect1(&self.nodes, &self.leaves, 0, ray, false) }
     }
 }
 

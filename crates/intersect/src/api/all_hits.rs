@@ -32,7 +32,9 @@ impl Accel {
         hits.clear();
         let AllHitsScratch { stack, raw, named, .. } = scratch;
         raw.clear();
-        self.bvh.bvh8().all_hits(self.bvh.leaves(), ray, stack, raw);
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.bvh.bvh8().all_hits(self.bvh.leaves(), ray, stack, raw) };
         named.clear();
         named.extend(raw.iter().map(|h| {
             let (geometry, primitive) = self.name(h.primitive);

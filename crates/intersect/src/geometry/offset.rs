@@ -51,7 +51,7 @@ pub fn offset_ray_origin_fixed<R: Real<V3 = V>, V: RealVec3<R>>(p: V, n: V, eps:
 
 /// [`offset_ray_origin`] of 8 points: p moved by
 /// |n|·p_error along n, then each coordinate one float further away from the surface.
-#[inline]
+#[inline(always)]
 pub fn offset_ray_origin8(p: Vec3x8, p_error: Vec3x8, n: Vec3x8) -> Vec3x8 {
     let d = n.abs().dot(p_error);
     let po = p + n.scale(d);
@@ -61,9 +61,9 @@ pub fn offset_ray_origin8(p: Vec3x8, p_error: Vec3x8, n: Vec3x8) -> Vec3x8 {
 /// Per lane: `x.next_up()` where n > 0, `x.next_down()` where n < 0, else x (on the bits:
 /// one step toward +inf is +1 on a positive float's bits and −1 on a negative one's; ±0 steps
 /// to the smallest float of the direction's sign; NaN and the infinity of the direction stay).
-#[inline]
+#[inline(always)]
 fn away8(x: f32x8, n: f32x8) -> f32x8 {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: the target has AVX2 (checked at compile time); register operations only.
     unsafe {
         use std::arch::x86_64::*;
@@ -97,7 +97,7 @@ fn away8(x: f32x8, n: f32x8) -> f32x8 {
         _mm256_storeu_ps(out.as_mut_ptr(), _mm256_castsi256_ps(_mm256_blendv_epi8(v, xb, stays)));
         f32x8::from(out)
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         let (x, n) = (x.to_array(), n.to_array());
         f32x8::from(std::array::from_fn::<f32, 8, _>(|i| {

@@ -54,7 +54,7 @@ impl Ray8 {
 
     /// Eight rays from their SoA origins, directions and interval (all lanes active unless
     /// their tmax is below tmin).
-    #[inline]
+    #[inline(always)]
     pub fn new(origin: Vec3x8, dir: Vec3x8, tmin: f32x8, tmax: f32x8) -> Self {
         let one = f32x8::splat(1.0);
         Ray8 { origin, dir, inv_dir: Vec3x8 { x: one / dir.x, y: one / dir.y, z: one / dir.z }, tmin, tmax }
@@ -104,7 +104,7 @@ impl Ray8 {
     }
 
     /// Lanes still able to hit anything (tmin < tmax).
-    #[inline]
+    #[inline(always)]
     pub fn active(&self) -> f32x8 {
         self.tmin.simd_lt(self.tmax)
     }
@@ -112,7 +112,7 @@ impl Ray8 {
 
 impl Ray8 {
     /// Lane `lane` as a single ray.
-    #[inline]
+    #[inline(always)]
     pub fn lane(&self, lane: usize) -> Ray {
         Ray {
             origin: self.origin.lane(lane),
@@ -125,7 +125,7 @@ impl Ray8 {
 
 /// Puts a single ray's hit `found` (if any) back into lane `lane`: its t becomes the lane's
 /// tmax, its primitive and barycentrics the lane's hit.
-#[inline]
+#[inline(always)]
 pub fn set_lane_hit(rays: &mut Ray8, hits: &mut Hit8, lane: usize, found: Option<Hit>) {
     if let Some(h) = found {
         rays.tmax.as_mut_array()[lane] = h.t;

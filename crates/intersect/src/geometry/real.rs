@@ -133,11 +133,11 @@ macro_rules! fused_impl {
         impl FusedMulAdd for $f {
             #[inline(always)]
             fn fmadd(self, b: Self, c: Self) -> Self {
-                #[cfg(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"))]
+                #[cfg(target_arch = "x86_64")]
                 {
                     self.mul_add(b, c)
                 }
-                #[cfg(not(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma")))]
+                #[cfg(not(target_arch = "x86_64"))]
                 {
                     self * b + c
                 }

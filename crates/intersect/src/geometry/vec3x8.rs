@@ -14,27 +14,27 @@ pub struct Vec3x8 {
 }
 
 impl Vec3x8 {
-    #[inline]
+    #[inline(always)]
     pub fn splat(v: Vec3) -> Self {
         Vec3x8 { x: f32x8::splat(v.x), y: f32x8::splat(v.y), z: f32x8::splat(v.z) }
     }
     /// Dot product, summed left to right as glam's `Vec3::dot`.
-    #[inline]
+    #[inline(always)]
     pub fn dot(self, o: Vec3x8) -> f32x8 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     /// Cross product, in glam's operand order.
-    #[inline]
+    #[inline(always)]
     pub fn cross(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
     }
     /// Dot product with fused multiply-adds, lane for lane as `RealVec3::dot_fused` for f32.
-    #[inline]
+    #[inline(always)]
     pub fn dot_fused(self, o: Vec3x8) -> f32x8 {
         fmadd(self.z, o.z, fmadd(self.y, o.y, self.x * o.x))
     }
     /// Cross product with fused multiply-subtracts, lane for lane as `RealVec3::cross_fused`.
-    #[inline]
+    #[inline(always)]
     pub fn cross_fused(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 {
             x: fmadd(self.y, o.z, -(self.z * o.y)),
@@ -43,11 +43,11 @@ impl Vec3x8 {
         }
     }
     /// Component-wise absolute value.
-    #[inline]
+    #[inline(always)]
     pub fn abs(self) -> Vec3x8 {
         Vec3x8 { x: self.x.abs(), y: self.y.abs(), z: self.z.abs() }
     }
-    #[inline]
+    #[inline(always)]
     pub fn scale(self, s: f32x8) -> Vec3x8 {
         Vec3x8 { x: self.x * s, y: self.y * s, z: self.z * s }
     }
@@ -55,7 +55,7 @@ impl Vec3x8 {
         Vec3::new(self.x.as_array()[i], self.y.as_array()[i], self.z.as_array()[i])
     }
     /// Lane i is lane `idx[i]` of `self` ([`gather_lanes`] of each component).
-    #[inline]
+    #[inline(always)]
     pub fn gather(&self, idx: &[u32; 8]) -> Vec3x8 {
         Vec3x8 { x: gather_lanes(self.x, idx), y: gather_lanes(self.y, idx), z: gather_lanes(self.z, idx) }
     }
@@ -63,7 +63,7 @@ impl Vec3x8 {
 
 impl std::ops::Sub for Vec3x8 {
     type Output = Vec3x8;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
     }
@@ -71,20 +71,20 @@ impl std::ops::Sub for Vec3x8 {
 
 impl std::ops::Add for Vec3x8 {
     type Output = Vec3x8;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
     }
 }
 
 /// Per lane: `a` where `m` is set, else `b`.
-#[inline]
+#[inline(always)]
 pub fn select3(m: f32x8, a: Vec3x8, b: Vec3x8) -> Vec3x8 {
     Vec3x8 { x: m.select(a.x, b.x), y: m.select(a.y, b.y), z: m.select(a.z, b.z) }
 }
 
 /// A vector mask of the lanes set in `bits` (bits 0–7): all ones there, zero elsewhere.
-#[inline]
+#[inline(always)]
 pub fn lane_mask(bits: u32) -> f32x8 {
     let m: [f32; 8] = std::array::from_fn(|i| if bits & (1 << i) != 0 { f32::from_bits(u32::MAX) } else { 0.0 });
     f32x8::from(m)
@@ -93,7 +93,7 @@ pub fn lane_mask(bits: u32) -> f32x8 {
 /// Component by component, as glam's `Vec3 * Vec3`.
 impl std::ops::Mul for Vec3x8 {
     type Output = Vec3x8;
-    #[inline]
+    #[inline(always)]
     fn mul(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.x * o.x, y: self.y * o.y, z: self.z * o.z }
     }
@@ -101,7 +101,7 @@ impl std::ops::Mul for Vec3x8 {
 
 impl std::ops::Neg for Vec3x8 {
     type Output = Vec3x8;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Vec3x8 {
         Vec3x8 { x: -self.x, y: -self.y, z: -self.z }
     }
@@ -109,9 +109,9 @@ impl std::ops::Neg for Vec3x8 {
 
 /// The smallest lane of `v` (for NaN-free input: replace unused lanes by +inf first), by
 /// three SIMD steps.
-#[inline]
+#[inline(always)]
 pub fn lane_min(v: f32x8) -> f32 {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: the target has AVX (checked at compile time); the load reads 8 floats.
     unsafe {
         use std::arch::x86_64::*;
@@ -120,14 +120,14 @@ pub fn lane_min(v: f32x8) -> f32 {
         let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
         _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps::<1>(m, m)))
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         v.to_array().into_iter().fold(f32::INFINITY, |a, b| if b < a { b } else { a })
     }
 }
 
 /// The largest lane of `v` (NaN-free input).
-#[inline]
+#[inline(always)]
 pub fn lane_max(v: f32x8) -> f32 {
     -lane_min(-v)
 }
@@ -154,11 +154,11 @@ const LEFT_PACK: [[u32; 8]; 256] = {
 /// Stores the lanes of `v` whose bit is set in `mask` (bits 0–7), in lane order, at the start
 /// of `dst`: a queue append of a packet's surviving lanes by one permute and one store. Writes
 /// all of `dst[..8]` (what lies past the packed lanes is unspecified); `dst` must hold 8.
-#[inline]
+#[inline(always)]
 pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
     let dst = &mut dst[..8];
     let idx = &LEFT_PACK[(mask & 0xFF) as usize];
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: the target has AVX2 (checked at compile time); the loads read 8 lanes of `v` and
     // of the table row, the store writes the 8 floats of `dst`, checked above.
     unsafe {
@@ -167,7 +167,7 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
         let i = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
         _mm256_storeu_ps(dst.as_mut_ptr(), _mm256_permutevar8x32_ps(x, i));
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         let a = v.as_array();
         for (d, &i) in dst.iter_mut().zip(idx) {
@@ -178,10 +178,10 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
 
 /// Lane i of the result is lane `idx[i]` of `v` (each index below 8): one permute, which
 /// moves bits, so every lane keeps its value exactly.
-#[inline]
+#[inline(always)]
 pub fn gather_lanes(v: f32x8, idx: &[u32; 8]) -> f32x8 {
     debug_assert!(idx.iter().all(|&i| i < 8));
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 lanes of `v`
     // and the 8 indices of `idx`; the result is a register.
     unsafe {
@@ -192,7 +192,7 @@ pub fn gather_lanes(v: f32x8, idx: &[u32; 8]) -> f32x8 {
         _mm256_storeu_ps(out.as_mut_ptr(), _mm256_permutevar8x32_ps(x, i));
         f32x8::from(out)
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         let a = v.as_array();
         f32x8::from(idx.map(|i| a[(i & 7) as usize]))
@@ -200,11 +200,11 @@ pub fn gather_lanes(v: f32x8, idx: &[u32; 8]) -> f32x8 {
 }
 
 /// [`store_packed`] of 8 integers.
-#[inline]
+#[inline(always)]
 pub fn store_packed_u32(v: &[u32; 8], mask: u32, dst: &mut [u32]) {
     let dst = &mut dst[..8];
     let idx = &LEFT_PACK[(mask & 0xFF) as usize];
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: as in store_packed: 8 lanes of `v` and of the table row read, 8 of `dst` written.
     unsafe {
         use std::arch::x86_64::*;
@@ -212,7 +212,7 @@ pub fn store_packed_u32(v: &[u32; 8], mask: u32, dst: &mut [u32]) {
         let i = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
         _mm256_storeu_si256(dst.as_mut_ptr() as *mut __m256i, _mm256_permutevar8x32_epi32(x, i));
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     for (d, &i) in dst.iter_mut().zip(idx) {
         *d = v[i as usize];
     }

@@ -128,7 +128,7 @@ impl Spheres8 {
 /// discriminant, as the scalar kernel does per ray, and the rare centre case's square root and
 /// division are computed only when some lane has it: 1 division instead of 4, and no square
 /// root instead of 2 (the divider is what limits this kernel). The lanes' bits do not change.
-#[inline]
+#[inline(always)]
 pub fn intersect8(r: &Ray8, center: Vec3x8, radius: f32x8, primitive: [u32; 8]) -> Hit8 {
     let d = r.dir;
     let a = d.dot(d);
@@ -166,7 +166,7 @@ pub fn intersect8(r: &Ray8, center: Vec3x8, radius: f32x8, primitive: [u32; 8]) 
 impl Spheres8 {
     /// One ray (broadcast in `packet`) against the 8 spheres at once: the closest hit below
     /// `tmax`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect1(&self, packet: &Ray8, tmax: f32) -> Option<Hit> {
         let b = self;
         let c = Vec3x8 { x: f32x8::from(b.center[0]), y: f32x8::from(b.center[1]), z: f32x8::from(b.center[2]) };

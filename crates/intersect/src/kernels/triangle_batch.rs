@@ -109,7 +109,7 @@ impl Triangles8 {
 
     /// Möller–Trumbore's normals e1 × e2 of the 8 lanes (zeros for a watertight batch, which
     /// needs none): one SIMD cross product per leaf instead of one per triangle test.
-    #[inline]
+    #[inline(always)]
     fn normals(&self) -> [[f32; 8]; 3] {
         if self.test == TriangleTest::Watertight {
             return [[0.0; 8]; 3];
@@ -129,7 +129,7 @@ impl Triangles8 {
     /// [`intersect_packet`](Self::intersect_packet) with the packet's watertight shear
     /// computed once by the caller (`ShearedRays8::new(rays)`; needed for watertight batches),
     /// for the triangles in `triangles` only (bit i: lane i; the others are skipped).
-    #[inline]
+    #[inline(always)]
     pub fn intersect_packet_with(
         &self,
         rays: &mut Ray8,
@@ -152,7 +152,7 @@ impl Triangles8 {
 
     /// [`occluded_packet`](Self::occluded_packet) with the shear computed by the caller, for
     /// the triangles in `triangles` only.
-    #[inline]
+    #[inline(always)]
     pub fn occluded_packet_with(
         &self,
         rays: &Ray8,

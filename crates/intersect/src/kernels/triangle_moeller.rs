@@ -61,7 +61,7 @@ pub fn intersect8(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, primitive: [u32;
 
 /// [`intersect8`] with the triangles' normals `n` = e1 × e2 (`cross_fused`) given: a batch
 /// computes its 8 normals once for all its tests.
-#[inline]
+#[inline(always)]
 pub fn intersect8_normal(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: Vec3x8, primitive: [u32; 8]) -> Hit8 {
     let det = n.dot_fused(r.dir);
     let ok_det = !det.simd_eq(f32x8::ZERO) & det.is_finite();

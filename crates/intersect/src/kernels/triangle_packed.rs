@@ -138,14 +138,14 @@ fn unpack_columns(
     n: usize,
     moeller: bool,
 ) -> (Rows, Rows, Rows, [u32; 8]) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: AVX2 is enabled at compile time (this cfg); every load reads 8 floats within
         // `columns` (its length is 2·m + PAD, the largest offset read a·m + 16 + 8 with a ≤ 2),
         // `idx` or `ids`.
         unsafe { unpack_avx2(columns, m, idx, ids, n, moeller) }
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         let byte = |k: usize, i: usize| (idx[2 * k + i / 4] >> (8 * (i % 4))) as u8 as usize;
         let mut rows = [[[0.0f32; 8]; 3]; 3];
@@ -169,7 +169,7 @@ fn unpack_columns(
     }
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn unpack_avx2(
     columns: &[u32],

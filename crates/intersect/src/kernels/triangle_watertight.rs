@@ -168,7 +168,7 @@ fn component(v: &Vec3x8, k: usize) -> f32x8 {
 
 impl ShearedRays8 {
     /// The shear of each lane of `r`, computed as [`ShearedRay::new`] does.
-    #[inline]
+    #[inline(always)]
     pub fn new(r: &Ray8) -> Self {
         let (ax, ay, az) = (r.dir.x.abs(), r.dir.y.abs(), r.dir.z.abs());
         let x_over_y = ax.simd_gt(ay);
@@ -201,7 +201,7 @@ impl ShearedRays8 {
     }
 
     /// (x, y, z) of `v` in each lane's permuted axis order (kx, ky, kz).
-    #[inline]
+    #[inline(always)]
     fn permute(&self, v: &Vec3x8) -> (f32x8, f32x8, f32x8) {
         match self.perm {
             Permutation::Uniform(kz) => {
@@ -234,26 +234,40 @@ pub fn intersect8(
     // the batch loop: no call passing 9 vertex vectors through memory.
     let v = [v0, v1, v2];
     match r.perm {
-        Permutation::Uniform(0) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.y, v.z, v.x)),
-        Permutation::Uniform(1) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.z, v.x, v.y)),
-        Permutation::Uniform(_) => intersect8_in(r, tmin, tmax, v, primitive, |v| (v.x, v.y, v.z)),
-        Permutation::Lanes { .. } => intersect8_in(r, tmin, tmax, v, primitive, |v| r.permute(v)),
+        Permutation::Uniform(0) => intersect8_in::<0>(r, tmin, tmax, v, primitive),
+        Permutation::Uniform(1) => intersect8_in::<1>(r, tmin, tmax, v, primitive),
+        Permutation::Uniform(_) => intersect8_in::<2>(r, tmin, tmax, v, primitive),
+        Permutation::Lanes { .. } => intersect8_in::<LANES>(r, tmin, tmax, v, primitive),
     }
 }
 
-/// [`intersect8`] with the rays' axis permutation `perm` ([`ShearedRays8::permute`]).
+/// [`intersect8_in`]'s permutation for each lane's own axis order.
+const LANES: u8 = 3;
+
+/// `v` in the axis order `P`: kz = `P` (x, y or z) for all lanes, or [`LANES`]: each lane's
+/// own ([`ShearedRays8::permute`]).
 #[inline(always)]
-fn intersect8_in(
+fn permuted<const P: u8>(r: &ShearedRays8, v: &Vec3x8) -> (f32x8, f32x8, f32x8) {
+    match P {
+        0 => (v.y, v.z, v.x),
+        1 => (v.z, v.x, v.y),
+        2 => (v.x, v.y, v.z),
+        _ => r.permute(v),
+    }
+}
+
+/// [`intersect8`] with the rays' axis permutation `P` ([`permuted`]).
+#[inline(always)]
+fn intersect8_in<const P: u8>(
     r: &ShearedRays8,
     tmin: f32x8,
     tmax: f32x8,
     [v0, v1, v2]: [Vec3x8; 3],
     primitive: [u32; 8],
-    perm: impl Fn(&Vec3x8) -> (f32x8, f32x8, f32x8),
 ) -> Hit8 {
-    let (a0, a1, a2) = perm(&(v0 - r.origin));
-    let (b0, b1, b2) = perm(&(v1 - r.origin));
-    let (c0, c1, c2) = perm(&(v2 - r.origin));
+    let (a0, a1, a2) = permuted::<P>(r, &(v0 - r.origin));
+    let (b0, b1, b2) = permuted::<P>(r, &(v1 - r.origin));
+    let (c0, c1, c2) = permuted::<P>(r, &(v2 - r.origin));
     let ax = a0 - r.sx * a2;
     let ay = a1 - r.sy * a2;
     let bx = b0 - r.sx * b2;

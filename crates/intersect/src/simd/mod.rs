@@ -1,8 +1,19 @@
 //! The eight-lane vectors every kernel, traversal and shading stage computes with
-//! ([`f32x8`], [`i32x8`], [`u32x8`]): one place that names them, so the rest of octoray does
-//! not depend on how they are implemented.
+//! ([`f32x8`], [`i32x8`], [`u32x8`]), and the instruction set they run with ([`isa`]).
+//!
+//! On x86-64 they are AVX registers with AVX2 instructions (`x86`), whichever CPU octoray was
+//! compiled on: the functions that do the work carry `#[target_feature]` (see [`isa`]), so no
+//! compiler flag is needed, by octoray or by a crate that depends on it. Elsewhere they are
+//! wide's vectors for the architecture.
 
+pub mod isa;
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+#[cfg(not(target_arch = "x86_64"))]
 pub use wide::{f32x8, i32x8, u32x8};
+#[cfg(target_arch = "x86_64")]
+pub use x86::{f32x8, i32x8, u32x8};
 
 /// The lanes whose bits are set in `bits`, in increasing order, one step per set bit: how a
 /// mask's lanes are visited everywhere (`for lane in set_lanes(mask.to_bitmask())`).

@@ -22,6 +22,7 @@ use crate::simd::f32x8;
 
 /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet through the binary
 /// tree `nodes`, whose leaves encode their batches in `leaves`.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 pub(crate) fn traverse_packet8(
     nodes: &[BvhNode],
     leaves: &Leaves,
@@ -117,6 +118,7 @@ pub(crate) fn traverse_packet8(
 }
 
 /// Lane `lane` finishes the subtree under `node` alone; its hit goes back into the packet.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn single_lane(
     nodes: &[BvhNode],
     leaves: &Leaves,
@@ -131,6 +133,7 @@ fn single_lane(
 }
 
 /// One ray through the binary tree from node `root`.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 pub(crate) fn intersect1(nodes: &[BvhNode], leaves: &Leaves, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
     let packet = Ray8::splat(ray);
     let sheared = leaves.sheared1(ray);
@@ -140,9 +143,9 @@ pub(crate) fn intersect1(nodes: &[BvhNode], leaves: &Leaves, root: usize, ray: &
 }
 
 /// The 8 lanes against one node's box: (lanes inside, their entry distances).
-#[inline]
+#[inline(always)]
 pub(crate) fn box8(node: &BvhNode, r: &Ray8) -> (f32x8, f32x8) {
-    #[inline]
+    #[inline(always)]
     fn slab(lo: f32, hi: f32, o: f32x8, inv: f32x8) -> (f32x8, f32x8) {
         let t0 = (f32x8::splat(lo) - o) * inv;
         let t1 = (f32x8::splat(hi) - o) * inv;

@@ -122,6 +122,11 @@ impl Bvh8 {
     /// Every hit of `ray` within (tmin, tmax), appended to `out` in no particular order: each
     /// triangle hit by its test once, each sphere at both roots in range. Needs no stack bound:
     /// the stack is `stack`, cleared first (a caller tracing many rays passes the same one).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn all_hits(&self, leaves: &Leaves, ray: &Ray, stack: &mut Vec<u32>, out: &mut Vec<RawHit>) {
         stack.clear();
         if self.root == EMPTY || leaves.is_empty() {
@@ -143,6 +148,7 @@ impl Bvh8 {
         }
     }
 
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn all_hits_from<const GUARD: bool>(
         &self,
         leaves: &Leaves,
@@ -175,6 +181,7 @@ impl Bvh8 {
 
 /// Every hit of the ray against a triangle batch, by the kernel `Triangles8::intersect1`
 /// runs.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn triangle_hits(b: &Triangles8, r: &AllHitsRay, out: &mut Vec<RawHit>) {
     let (p0, p1, p2) = b.lanes();
     let h = match (b.test, &r.sheared) {
@@ -198,6 +205,7 @@ fn triangle_hits(b: &Triangles8, r: &AllHitsRay, out: &mut Vec<RawHit>) {
 }
 
 /// Both roots in range of the ray against each sphere of a batch.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn sphere_hits(b: &Spheres8, ray: &Ray, out: &mut Vec<RawHit>) {
     for i in 0..b.len as usize {
         let c = Vec3::new(b.center[0][i], b.center[1][i], b.center[2][i]);

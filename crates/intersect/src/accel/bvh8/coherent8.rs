@@ -66,6 +66,7 @@ fn lanes_enter(p: &Planes, i: usize, rays: &Ray8, neg: [bool; 3]) -> bool {
 impl Bvh8 {
     /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet whose active
     /// lanes share the direction octant `neg` and have finite reciprocal directions.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn traverse_coherent(
         &self,
         leaves: &Leaves,

@@ -84,6 +84,7 @@ impl Bvh8 {
     /// coherence test, the lane-by-lane traversal or the frustum that would cull some of its
     /// at most 16 (PERF.md section 5). False, nothing done, for any other tree.
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn root_leaf_packet(&self, leaves: &Leaves, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) -> bool {
         if self.root == EMPTY || self.root & LEAF_BIT == 0 {
             return false;
@@ -98,6 +99,7 @@ impl Bvh8 {
     /// Lane `lane` finishes the subtree under child reference `r` alone; its hit goes back into
     /// the packet.
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn single_lane(
         &self,
         leaves: &Leaves,

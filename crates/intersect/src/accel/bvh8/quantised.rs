@@ -134,14 +134,14 @@ impl Bvh8QNode {
 /// 8 bytes as 8 floats (exact: 0 to 255).
 #[inline(always)]
 fn bytes_as_floats(b: &[u8; 8]) -> f32x8 {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
         // SAFETY: AVX2 is enabled at compile time (this cfg); the load reads the 8 bytes of `b`.
         let v = unsafe { _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(b.as_ptr() as *const __m128i))) };
         f32x8::from(bytemuck::cast::<__m256, [f32; 8]>(v))
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         f32x8::from(b.map(f32::from))
     }

@@ -107,6 +107,7 @@ pub struct StreamScratch {
 impl StreamScratch {
     /// Fills the per-ray data of `rays` and pushes the root's lists, one per direction octant;
     /// returns the rays that need the guarded test.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn load(&mut self, rays: &StreamRays, root: u32, watertight: bool) -> Vec<u32> {
         let n = rays.len();
         self.rays.clear();
@@ -180,6 +181,11 @@ impl StreamScratch {
 impl Bvh8 {
     /// The closest hits (or, with `any_hit`, whether anything is hit) of a stream of rays,
     /// into `hits` (one per ray).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn trace_stream(
         &self,
         leaves: &Leaves,
@@ -213,7 +219,7 @@ impl Bvh8 {
                 let found = if len <= SINGLE_BELOW {
                     self.intersect_from(leaves, r, &ray.ray(), any_hit)
                 } else {
-                    let sheared = leaves.watertight.then(|| ShearedRays8::splat(&s.sheared[i]));
+                    let sheared = if leaves.watertight { Some(ShearedRays8::splat(&s.sheared[i])) } else { None };
                     leaves.leaf1(&leaf_of(leaves, r), &ray.packet(), sheared.as_ref(), ray.tmax)
                 };
                 if let Some(h) = found {
@@ -228,6 +234,7 @@ impl Bvh8 {
     /// Splits the list `start..start + len` (rays of direction octant `octant`) at inner node
     /// `r` into its children's lists, which replace it at the top of the buffer, and pushes them
     /// nearest first. Rays whose closest hit so far lies before their entry are dropped.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn split(&self, r: u32, octant: u8, start: usize, len: usize, s: &mut StreamScratch) {
         let n = self.node(r);
         let occupied = n.occupied();

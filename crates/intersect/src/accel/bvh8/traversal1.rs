@@ -19,43 +19,80 @@ impl Bvh8 {
         if self.root == EMPTY {
             return None;
         }
-        self.intersect_from(leaves, self.root, ray, any_hit)
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.intersect_from(leaves, self.root, ray, any_hit) }
     }
 
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn intersect_from(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         // An infinite reciprocal (a zero direction component, or one so small that 1/d
         // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
         // test; only such rays pay for the NaN guard.
         let inv = crate::geometry::ray::reciprocal(ray.dir);
+        let packet = splat_with_reciprocal(ray, inv);
         if !(inv * SLAB_FAR_SCALE).is_finite() {
-            self.traverse::<true>(leaves, root, ray, inv, any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe {
+                self.traverse(
+                    leaves,
+                    root,
+                    ray,
+                    &packet,
+                    &AnyNode::<true>(RaySlabs::from_packet(&packet, ray)),
+                    any_hit,
+                )
+            }
         } else if self.qnodes.is_empty() {
-            self.traverse_exact(leaves, root, ray, inv, any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe { self.traverse(leaves, root, ray, &packet, &OctantSlabs::new(&packet, ray), any_hit) }
         } else {
-            self.traverse::<false>(leaves, root, ray, inv, any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe {
+                self.traverse(
+                    leaves,
+                    root,
+                    ray,
+                    &packet,
+                    &AnyNode::<false>(RaySlabs::from_packet(&packet, ray)),
+                    any_hit,
+                )
+            }
         }
     }
 
-    /// [`Bvh8::traverse`] for exact nodes and a ray with a finite reciprocal, the common case:
-    /// the near and far planes of the ray's octant read at fixed offsets into the node (no
-    /// per-node choice), a node's hit children handled by count (one: descend; two: one
-    /// comparison; more: pushed and sorted on the stack), and the stack entries' entry
-    /// distances checked as they are popped. Visits nodes in the same order as `traverse`.
-    fn traverse_exact(&self, leaves: &Leaves, root: u32, ray: &Ray, inv: Vec3, any_hit: bool) -> Option<Hit> {
-        let packet = splat_with_reciprocal(ray, inv);
+    /// The one-ray traversal loop, whatever the node layout and guard (`T`): descends through
+    /// inner nodes, a node's hit children handled by count (one: descend, nothing stacked; two:
+    /// one comparison; more: pushed and sorted farthest first, so the nearest is popped next),
+    /// and stack entries checked against the current hit's distance as they are popped. For
+    /// any hit the children go in slot order: the order does not change whether a hit is found.
+    ///
+    /// Inlined into `intersect_from` (compiled for AVX2 there), once per child test.
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
+    #[inline(always)]
+    unsafe fn traverse<T: ChildTest>(
+        &self,
+        leaves: &Leaves,
+        root: u32,
+        ray: &Ray,
+        packet: &Ray8,
+        test: &T,
+        any_hit: bool,
+    ) -> Option<Hit> {
         let sheared = leaves.sheared1(ray);
-        let slabs = OctantSlabs::new(&packet, ray);
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
+        // Stack of (child reference, entry distance), uninitialised: every entry is written
+        // before it is read, and clearing it for every ray buys nothing.
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
         let mut sp = 0usize;
         let mut cur = root;
         'pop: loop {
             // Descend through inner nodes until a leaf, or until no child is hit.
             while cur & LEAF_BIT == 0 {
-                let n = &self.nodes[cur as usize];
-                // Empty slots are inverted boxes, which the ordered test rejects: no mask.
-                let (enter, mut bits) = slabs.test(n, tmax);
+                let (enter, mut bits, child) = test.children(self, cur, tmax);
                 if bits == 0 {
                     match pop_within(&stack, &mut sp, tmax) {
                         Some(c) => {
@@ -69,25 +106,29 @@ impl Bvh8 {
                 let i0 = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 if bits == 0 {
-                    cur = n.child[i0];
+                    cur = child[i0];
                     self.prefetch_child(leaves, cur);
                     continue;
                 }
                 let i1 = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 if bits == 0 && sp + 1 < STACK {
-                    // Equal entries: the later slot first, as the stable sort of `traverse`.
+                    // Equal entries: the later slot first, as the stable sort below.
                     let (near, far) = if !any_hit && tn[i0] < tn[i1] { (i0, i1) } else { (i1, i0) };
-                    stack[sp].write((n.child[far], tn[far]));
+                    stack[sp].write((child[far], tn[far]));
                     sp += 1;
-                    self.prefetch_child(leaves, n.child[far]);
-                    cur = n.child[near];
+                    self.prefetch_child(leaves, child[far]);
+                    cur = child[near];
                     self.prefetch_child(leaves, cur);
                     continue;
                 }
                 if sp + 8 > STACK {
                     // Stack full (a pathological tree): this node's children by recursion.
-                    if self.overflow(leaves, n, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit) {
+                    // SAFETY: the caller's promise.
+                    let found = unsafe {
+                        self.overflow(leaves, child, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit)
+                    };
+                    if found {
                         return best;
                     }
                     match pop_within(&stack, &mut sp, tmax) {
@@ -100,11 +141,11 @@ impl Bvh8 {
                 }
                 let base = sp;
                 for i in [i0, i1] {
-                    stack[sp].write((n.child[i], tn[i]));
+                    stack[sp].write((child[i], tn[i]));
                     sp += 1;
                 }
                 for i in set_lanes(bits) {
-                    stack[sp].write((n.child[i], tn[i]));
+                    stack[sp].write((child[i], tn[i]));
                     sp += 1;
                 }
                 // SAFETY: entries base..sp were just written.
@@ -121,7 +162,7 @@ impl Bvh8 {
                 // SAFETY: written above.
                 cur = unsafe { stack[sp].assume_init_read() }.0;
             }
-            if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), &packet, sheared.as_ref(), tmax) {
+            if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), packet, sheared.as_ref(), tmax) {
                 tmax = h.t;
                 best = Some(h);
                 if any_hit {
@@ -136,14 +177,15 @@ impl Bvh8 {
         best
     }
 
-    /// The children in `bits` of node `n` by recursion, the closest hit kept in `best` and
+    /// The children `child[i]` for i in `bits` by recursion, the closest hit kept in `best` and
     /// `tmax`: what a full stack falls back on. True when `any_hit` found one.
     #[allow(clippy::too_many_arguments)]
     #[cold]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn overflow(
         &self,
         leaves: &Leaves,
-        n: &Bvh8Node,
+        child: &[u32; 8],
         bits: u32,
         ray: &Ray,
         tmax: &mut f32,
@@ -151,7 +193,7 @@ impl Bvh8 {
         any_hit: bool,
     ) -> bool {
         for i in set_lanes(bits) {
-            if let Some(h) = self.intersect_from(leaves, n.child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) {
+            if let Some(h) = self.intersect_from(leaves, child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) {
                 *tmax = h.t;
                 *best = Some(h);
                 if any_hit {
@@ -161,107 +203,40 @@ impl Bvh8 {
         }
         false
     }
+}
 
-    /// The traversal of `ray`, whose reciprocal direction is `inv` (made once, by
-    /// [`Bvh8::intersect_from`]: the same value in every lane as the packet's own division).
-    ///
-    /// The far planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s)
-    /// carries the same three roundings as ((far − o)·inv)·s, so the same bound holds. Empty
-    /// child slots are masked out (the order-free test of `GUARD` accepts the inverted box, and
-    /// a quantised node's empty slots decode to a box at its origin). A node with two or more
-    /// hit children pushes them farthest first, so the nearest is popped next (for any hit, in
-    /// slot order: the order does not change whether a hit is found, and sorting cost more
-    /// than it saved, PERF.md §5).
-    fn traverse<const GUARD: bool>(
-        &self,
-        leaves: &Leaves,
-        root: u32,
-        ray: &Ray,
-        inv: Vec3,
-        any_hit: bool,
-    ) -> Option<Hit> {
-        let packet = splat_with_reciprocal(ray, inv);
-        let sheared = leaves.sheared1(ray);
-        let slabs = RaySlabs::from_packet(&packet, ray);
-        let mut tmax = ray.tmax;
-        let mut best: Option<Hit> = None;
-        // Stack of (child reference, entry distance), uninitialised: every entry is written
-        // before it is read, and clearing it for every ray buys nothing.
-        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
-        let mut sp = 0usize;
-        // The nearest child of the last node, visited next without a trip through the stack.
-        let mut next = Some((root, ray.tmin));
-        loop {
-            let (r, tnear) = match next.take() {
-                Some(e) => e,
-                None if sp == 0 => break,
-                None => {
-                    sp -= 1;
-                    // SAFETY: every entry below `sp` was written before `sp` passed it.
-                    unsafe { stack[sp].assume_init_read() }
-                }
-            };
-            if tnear > tmax {
-                continue;
-            }
-            if r & LEAF_BIT != 0 {
-                let leaf = &leaf_of(leaves, r);
-                if let Some(h) = leaves.leaf1(leaf, &packet, sheared.as_ref(), tmax) {
-                    tmax = h.t;
-                    best = Some(h);
-                    if any_hit {
-                        return best;
-                    }
-                }
-                continue;
-            }
-            let n = self.node(r);
-            let (enter, bits) = slab_test8::<GUARD>(&slabs, n.boxes(), tmax);
-            // Empty slots masked out (see above).
-            let mut bits = bits & n.occupied();
-            if bits == 0 {
-                continue;
-            }
-            let tn = enter.to_array();
-            let i0 = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            if bits == 0 {
-                // One child: visited next, nothing stacked (most nodes).
-                let c = n.children()[i0];
-                self.prefetch_child(leaves, c);
-                next = Some((c, tn[i0]));
-                continue;
-            }
-            // Two or more: pushed farthest first (see above).
-            let mut order = [(0.0f32, 0u32); 8];
-            order[0] = (tn[i0], n.children()[i0]);
-            let mut k = 1;
-            for i in set_lanes(bits) {
-                order[k] = (tn[i], n.children()[i]);
-                k += 1;
-            }
-            let order = &mut order[..k];
-            if !any_hit {
-                sort_farthest_first(order, |o| o.0);
-            }
-            let (&(t_near, nearest), farther) = order.split_last().expect("two or more children");
-            self.prefetch_child(leaves, nearest);
-            next = Some((nearest, t_near));
-            for &(t, c) in farther.iter() {
-                self.prefetch_child(leaves, c);
-                if sp < stack.len() {
-                    stack[sp].write((c, t));
-                    sp += 1;
-                } else if let Some(h) = self.intersect_from(leaves, c, &Ray { tmax, ..*ray }, any_hit) {
-                    tmax = h.t;
-                    best = Some(h);
-                    if any_hit {
-                        return best;
-                    }
-                }
-            }
-        }
-        best
+/// What differs between the one-ray traversals: how an inner node's 8 child boxes are read and
+/// tested against the ray.
+trait ChildTest {
+    /// Each child's entry distance, bit i set where the ray enters child i within `tmax`
+    /// (empty slots never set), and the node's child references.
+    fn children<'a>(&self, bvh: &'a Bvh8, r: u32, tmax: f32) -> (f32x8, u32, &'a [u32; 8]);
+}
+
+impl ChildTest for OctantSlabs {
+    /// Exact nodes, a finite reciprocal: the common case. Empty slots are inverted boxes,
+    /// which the ordered test rejects: no occupancy mask.
+    #[inline(always)]
+    fn children<'a>(&self, bvh: &'a Bvh8, r: u32, tmax: f32) -> (f32x8, u32, &'a [u32; 8]) {
+        let n = &bvh.nodes[r as usize];
+        let (enter, bits) = self.test(n, tmax);
+        (enter, bits, &n.child)
+    }
+}
+
+/// Exact or quantised nodes through [`slab_test8`], with or without the NaN guard. The far
+/// planes' reciprocal has the conservative scale folded in: (far − o)·(inv·s) carries the same
+/// three roundings as ((far − o)·inv)·s, so the same bound holds. Empty child slots are masked
+/// out (the order-free test of `GUARD` accepts the inverted box, and a quantised node's empty
+/// slots decode to a box at its origin).
+struct AnyNode<const GUARD: bool>(RaySlabs);
+
+impl<const GUARD: bool> ChildTest for AnyNode<GUARD> {
+    #[inline(always)]
+    fn children<'a>(&self, bvh: &'a Bvh8, r: u32, tmax: f32) -> (f32x8, u32, &'a [u32; 8]) {
+        let n = bvh.node(r);
+        let (enter, bits) = slab_test8::<GUARD>(&self.0, n.boxes(), tmax);
+        (enter, bits & n.occupied(), n.children())
     }
 }
 

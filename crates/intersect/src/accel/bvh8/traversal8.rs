@@ -38,6 +38,11 @@ const STACK: usize = 256;
 impl Bvh8 {
     /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet; `coherent` says
     /// the caller found its active lanes in one octant (`PacketBvh::coherent`).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn traverse_packet(
         &self,
         leaves: &Leaves,
@@ -79,6 +84,7 @@ impl Bvh8 {
     /// The per-lane traversal of the subtree `root` (the tree's root, or what a coherent
     /// traversal hands over).
     #[allow(clippy::too_many_arguments)]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn traverse_packet_with<const GUARD: bool>(
         &self,
         leaves: &Leaves,
