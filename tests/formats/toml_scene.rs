@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use octoray::formats::{load_scene, texture_io::load_texture, toml_scene};
-use octoray::scene::{Camera, Gloss, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
+use octoray::scene::{Camera, Gloss, Lens, Light, Material, NO_INDEX, RenderSettings, Scene, TextureMode};
 use std::path::{Path, PathBuf};
 
 const CAMERA: &str = "[camera]\neye = [0, 2, 7]\nlook_at = [0, 0, 0]\n";
@@ -127,7 +127,8 @@ fn full_scene_view_and_settings(s: &Scene) {
             up: Vec3::Z,
             vfov_deg: 60.0,
             width: 320,
-            height: 200
+            height: 200,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings { aa: 3, max_depth: 7, cutoff: 0.01, seed: 42, ..Default::default() });
@@ -201,7 +202,8 @@ fn defaults() {
             up: Vec3::Y,
             vfov_deg: 45.0,
             width: 800,
-            height: 600
+            height: 600,
+            lens: Lens::PINHOLE,
         }
     );
     assert_eq!(s.settings, RenderSettings::default());
@@ -498,8 +500,12 @@ fn corrupt_png_is_an_error_naming_the_file() {
     let msg = load_texture(&png, "bad", TextureMode::Modulate).unwrap_err().to_string();
     assert!(msg.contains("bad.png:"), "{msg}");
 
-    // Through a scene: the scene line and the texture path.
-    let scene = write(dir.path(), "scene.toml", &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n"));
+    // Through a scene that uses it: the scene line and the texture path.
+    let scene = write(
+        dir.path(),
+        "scene.toml",
+        &format!("{CAMERA}[textures.t]\nfile = \"bad.png\"\n[materials.m]\ntexture = \"t\"\n"),
+    );
     let msg = load_scene(&scene).unwrap_err().to_string();
     assert!(msg.contains("scene.toml:5:8:"), "{msg}");
     assert!(msg.contains("bad.png"), "{msg}");
@@ -542,13 +548,14 @@ fn files_read_ahead_load_as_in_order() {
     let dir = tempfile::tempdir().unwrap();
     write_png(&dir.path().join("t.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
     write(dir.path(), "m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-    // One file as two textures (the second read again), one mesh placed twice.
+    // One file as two textures (decoded once, copied for the second mode), one mesh placed
+    // twice.
     let s = load_in(
         dir.path(),
         &format!(
             "{CAMERA}[textures.a]\nfile = \"t.png\"\n[textures.b]\nfile = \"t.png\"\nmode = \"blend\"\n\
-             blend_color = 0.5\n[materials.m]\ntexture = \"b\"\n\
-             [[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n"
+             blend_color = 0.5\n[materials.m]\ntexture = \"a\"\n[materials.n]\ntexture = \"b\"\n\
+             [[meshes]]\nfile = \"m.obj\"\nmaterial = \"m\"\n[[meshes]]\nfile = \"m.obj\"\nmaterial = \"n\"\n"
         ),
     );
     let direct = load_texture(&dir.path().join("t.png"), "a", TextureMode::Modulate).unwrap();
@@ -566,4 +573,74 @@ fn files_read_ahead_load_as_in_order() {
     let early = format!("{CAMERA}fov = 500\n{}", &both[CAMERA.len()..]);
     let msg = toml_scene::load(&write(dir.path(), "early.toml", &early)).unwrap_err().to_string();
     assert!(msg.contains("fov") && !msg.contains("gone"), "{msg}");
+}
+
+/// A texture is decoded once per file (entries naming the same file and mode share one scene
+/// texture) and only when a material uses it; an unused one has its header checked and is
+/// warned about.
+#[test]
+fn textures_are_decoded_once_per_file_and_only_when_used() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("t.png"), 2, 1, |x, _| if x == 0 { [255, 0, 0] } else { [0, 0, 255] });
+    let entries: String = (0..6).map(|i| format!("[textures.t{i}]\nfile = \"t.png\"\n")).collect();
+    let unused = load_in(dir.path(), &format!("{CAMERA}{entries}"));
+    assert!(unused.textures.is_empty() && unused.inputs.len() == 1, "{:?}", unused.textures);
+    assert_eq!(unused.warnings.len(), 6);
+    assert_eq!(unused.warnings[0], "texture `t0` (t.png) is used by no material: not loaded");
+    let used = load_in(
+        dir.path(),
+        &format!("{CAMERA}{entries}[materials.a]\ntexture = \"t2\"\n[materials.b]\ntexture = \"t5\"\n"),
+    );
+    assert_eq!(used.textures.len(), 1, "one file, one mode: one texture");
+    assert_eq!(used.materials[0].texture, used.materials[1].texture);
+    assert_eq!(used.warnings.len(), 4);
+    // An unused entry is still checked as far as its header.
+    std::fs::write(dir.path().join("x.png"), b"not an image").unwrap();
+    let bad = format!("{CAMERA}[textures.x]\nfile = \"x.png\"\n");
+    let msg = toml_scene::load(&write(dir.path(), "bad.toml", &bad)).unwrap_err().to_string();
+    assert!(
+        msg.contains("bad.toml:5:8: cannot load texture file `x.png`: ") && msg.contains("Invalid PNG signature"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn scenes_without_lights_or_primitives_say_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = 8\nheight = 6\n";
+    let light = "[[lights]]\ntype = \"point\"\nposition = [3, 3, 3]\n";
+    let ball = "[materials.m]\ncolor = 0.5\n[[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n";
+    let missing = |text: &str| {
+        let path = dir.path().join("s.toml");
+        std::fs::write(&path, text).unwrap();
+        load_scene(&path).unwrap().what_is_missing()
+    };
+    assert!(missing(&format!("{camera}{light}{ball}")).is_empty());
+    assert_eq!(missing(&format!("{camera}{ball}")), ["no lights: the surfaces get only the ambient term"]);
+    assert_eq!(missing(&format!("{camera}{light}")), ["no spheres or triangles: the image shows the background alone"]);
+}
+
+#[test]
+fn lens_keys() {
+    let lens = |keys: &str| load_str(&format!("{CAMERA}{keys}")).camera.lens;
+    assert_eq!(lens(""), Lens::PINHOLE);
+    assert_eq!(lens("aperture = 0\nfocus_distance = 3\n"), Lens::PINHOLE, "radius 0 is the pinhole");
+    assert_eq!(lens("aperture = 0.25\nfocus_distance = 3\n"), Lens { radius: 0.25, focus_distance: 3.0 });
+    // Default focus: the plane through look_at, |look_at − eye| = √53 away.
+    assert_eq!(lens("aperture = 0.25\n"), Lens { radius: 0.25, focus_distance: 53f32.sqrt() });
+    // focus_point: its distance along the view direction (x is across it).
+    let d = |keys: &str| lens(keys).focus_distance;
+    assert!((d("aperture = 0.25\nfocus_point = [3, 0, 0]\n") - 53f32.sqrt()).abs() < 1e-5);
+    assert!((d("aperture = 0.25\nfocus_point = [0, 1, 3.5]\n") - 0.5 * 53f32.sqrt()).abs() < 1e-5);
+}
+
+#[test]
+fn translucency_key() {
+    let s = load_str(&format!(
+        "{CAMERA}[materials.frosted]\ntransmission = 0.9\nior = 1.5\ntranslucency = {{ radius = 0.2, samples = 3 }}\n\
+         [[spheres]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"frosted\"\n"
+    ));
+    let m = s.materials.iter().find(|m| m.name == "frosted").unwrap();
+    assert_eq!(m.translucency, Gloss { radius: 0.2, samples: 3 });
+    assert!(m.is_translucent());
 }

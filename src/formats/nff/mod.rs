@@ -10,7 +10,7 @@
 
 use crate::{
     Error, Result,
-    scene::{Camera, InputFile, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
+    scene::{Camera, InputFile, Lens, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle, limits},
 };
 use glam::Vec3;
 use std::path::Path;
@@ -84,8 +84,15 @@ impl<'a> Parser<'a> {
         }
         let last = src.rsplit('\n').next().unwrap_or("");
         let eof = (count.max(1), last.chars().count() + 1);
-        let placeholder =
-            Camera { eye: Vec3::ZERO, look_at: Vec3::NEG_Z, up: Vec3::Y, vfov_deg: 45.0, width: 1, height: 1 };
+        let placeholder = Camera {
+            eye: Vec3::ZERO,
+            look_at: Vec3::NEG_Z,
+            up: Vec3::Y,
+            vfov_deg: 45.0,
+            width: 1,
+            height: 1,
+            lens: Lens::PINHOLE,
+        };
         let mut builder = SceneBuilder::new(path, placeholder);
         builder.scene_mut().lights.reserve(lights);
         builder.scene_mut().spheres.reserve(spheres);
@@ -213,6 +220,10 @@ impl<'a> Parser<'a> {
                     let args = line.args();
                     self.count(no, key.col, args, 3, "`b`", "r g b")?;
                     let v = self.nums::<3>(no, args, "`b`", &["red", "green", "blue"])?;
+                    if let Some(k) = v.iter().position(|c| *c < 0.0) {
+                        let msg = format!("`b` colour must be >= 0, found {}", args[k].text);
+                        return Err(self.err(no, args[k].col, msg));
+                    }
                     self.background = Self::vec3(&v);
                 }
                 "l" => self.light(i)?,
@@ -386,8 +397,8 @@ impl<'a> Parser<'a> {
         if upv.length_squared() == 0.0 || c.length_squared() <= 1e-12 * upv.length_squared() {
             return Err(self.err(up_no, up_col, "`up` is zero or parallel to the view direction (from -> at)"));
         }
-        let [width, height] = res.unwrap();
-        self.camera = Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height }));
+        let ([width, height], lens) = (res.unwrap(), Lens::PINHOLE);
+        self.camera = Some((vno, Camera { eye, look_at, up: upv, vfov_deg: angle.unwrap(), width, height, lens }));
         Ok(())
     }
 
@@ -422,7 +433,7 @@ impl<'a> Parser<'a> {
         let (no, key, args) = (line.no, line.key(), line.args());
         self.count(no, key.col, args, 8, "`f`", "r g b Kd Ks Shine T ior")?;
         let v = self.nums::<8>(no, args, "`f`", &["red", "green", "blue", "Kd", "Ks", "Shine", "T", "ior"])?;
-        for (k, name) in [(3, "Kd"), (4, "Ks"), (5, "Shine"), (6, "T")] {
+        for (k, name) in [(0, "red"), (1, "green"), (2, "blue"), (3, "Kd"), (4, "Ks"), (5, "Shine"), (6, "T")] {
             if v[k] < 0.0 {
                 return Err(self.err(no, args[k].col, format!("`f` {name} must be >= 0, found {}", args[k].text)));
             }

@@ -16,6 +16,8 @@ pub(super) struct Seconds {
     pub load: f64,
     /// Estimating the rays before the render (part of the engine's preview time).
     pub estimate: f64,
+    /// Whether a preview was rendered before the render (a job's band is chosen from one).
+    pub preview: bool,
     pub write: f64,
     pub total: f64,
 }
@@ -53,7 +55,12 @@ impl Report<'_> {
                 "aa": scene.settings.aa,
                 "light_samples": light_samples(scene),
                 "gloss_samples": gloss_samples(scene),
+                "translucency_samples": translucency_samples(scene),
                 "gloss_budget": scene.settings.gloss_budget,
+                "lens": scene.camera.lens.is_thin_lens().then(|| serde_json::json!({
+                    "aperture": f32_json(scene.camera.lens.radius),
+                    "focus_distance": f32_json(scene.camera.lens.focus_distance),
+                })),
                 "max_depth": scene.settings.max_depth,
                 "cutoff": f32_json(scene.settings.cutoff),
                 "seed": scene.settings.seed,
@@ -62,15 +69,17 @@ impl Report<'_> {
             "estimate": self.estimate.map(estimate_json),
             "rays": {
                 "camera": r.camera, "shadow": r.shadow, "reflection": r.reflection,
-                "gloss": r.gloss, "refraction": r.refraction, "total": r.total(),
+                "gloss": r.gloss, "refraction": r.refraction, "translucency": r.translucency,
+                "total": r.total(),
             },
             "camera_hits": st.trace.camera_hits,
+            "lens_rays": st.trace.lens_rays,
             "cutoff_rays": st.trace.cutoff_rays,
             "nonfinite_samples": st.trace.nonfinite_samples,
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
             "seconds": {
                 "load": self.seconds.load, "build": st.build_seconds, "estimate": self.seconds.estimate,
-                "preview": (st.preview_seconds - self.seconds.estimate).max(0.0),
+                "preview": self.seconds.preview.then(|| (st.preview_seconds - self.seconds.estimate).max(0.0)),
                 "render": st.render_seconds,
                 "write": self.seconds.write, "total": self.seconds.total,
             },
@@ -117,12 +126,16 @@ impl Report<'_> {
             s.load,
             st.build_seconds,
             s.estimate,
-            if preview > 5e-4 { format!("preview {preview:.3}, ") } else { String::new() },
+            if s.preview { format!("preview {:.3}, ", preview.max(0.0)) } else { String::new() },
             st.render_seconds,
             s.write
         );
+        let lens =
+            if st.trace.lens_rays > 0 { format!(" ({} through the lens)", st.trace.lens_rays) } else { String::new() };
+        let translucency =
+            if r.translucency > 0 { format!(", {} translucency", r.translucency) } else { String::new() };
         eprintln!(
-            "rays: {} camera, {} shadow, {} reflection, {} gloss, {} refraction; {:.2} Mrays/s",
+            "rays: {} camera{lens}, {} shadow, {} reflection, {} gloss, {} refraction{translucency}; {:.2} Mrays/s",
             r.camera,
             r.shadow,
             r.reflection,
@@ -214,6 +227,19 @@ fn gloss_samples(scene: &Scene) -> serde_json::Map<String, serde_json::Value> {
         .collect()
 }
 
+/// Each translucent material's N (of its N×N translucency rays) by name, the unused ones left
+/// out.
+fn translucency_samples(scene: &Scene) -> serde_json::Map<String, serde_json::Value> {
+    let used = scene.used_materials();
+    scene
+        .materials
+        .iter()
+        .zip(used)
+        .filter(|(m, u)| *u && m.is_translucent())
+        .map(|(m, _)| (m.name.clone(), m.translucency.samples.into()))
+        .collect()
+}
+
 /// An f32 as JSON in its shortest form (0.003921569, not the f64 0.003921568859368563).
 fn f32_json(v: f32) -> serde_json::Value {
     format!("{v}").parse::<f64>().map_or(serde_json::Value::Null, serde_json::Value::from)
@@ -224,18 +250,25 @@ fn json_db(v: f64) -> serde_json::Value {
     if v.is_finite() { v.into() } else { format!("{v}").into() }
 }
 
-/// The estimate as JSON: rays per kind and in all, their standard error, per depth.
+/// The estimate as JSON: rays per kind and in all (whole numbers), their standard error, per
+/// depth; the probes walked, planned and cut short, and whether the counts are a lower bound.
 fn estimate_json(e: &RayEstimate) -> serde_json::Value {
     let c = e.counts();
+    let whole = |v: f64| v.round() as u64;
     serde_json::json!({
         "rays": {
             "camera": c.camera, "shadow": c.shadow, "reflection": c.reflection,
-            "gloss": c.gloss, "refraction": c.refraction, "total": e.total().round(),
+            "gloss": c.gloss, "refraction": c.refraction, "translucency": c.translucency,
+            "total": whole(e.total()),
         },
         "std_error": e.std_error,
+        "lower_bound": e.is_lower_bound(),
         "probes": e.probes,
+        "probes_planned": e.planned,
+        "probes_cut": e.cut,
+        "work": e.work,
         "by_depth": e.by_depth.iter().map(|d| {
-            RayEstimate::KINDS.iter().zip(d).map(|(k, v)| (k.to_string(), serde_json::json!(v.round()))).collect::<serde_json::Map<_, _>>()
+            RayEstimate::KINDS.iter().zip(d).map(|(k, v)| (k.to_string(), serde_json::json!(whole(*v)))).collect::<serde_json::Map<_, _>>()
         }).collect::<Vec<_>>(),
     })
 }

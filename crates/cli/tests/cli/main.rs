@@ -3,8 +3,10 @@
 mod commands;
 mod first_hour;
 mod hostile_input;
+mod hostile_memory;
 mod merge;
 mod merge_errors;
+mod merge_hostile;
 mod output_safety;
 mod pictures;
 mod runaway;
