@@ -77,7 +77,7 @@ impl Framebuffer {
         bytes
     }
     /// 8-bit value of a linear channel: clamped to [0, 1], scaled by 255 and rounded.
-    #[inline]
+    #[inline(always)]
     pub fn to_u8(v: f32) -> u8 {
         (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
     }

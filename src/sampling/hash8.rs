@@ -62,7 +62,7 @@ pub fn mix64x8(z: [u64; 8]) -> [u64; 8] {
 
 /// The two numbers in [0, 1) that [`uniform2`](super::key::SampleKey::uniform2) makes of each
 /// of 8 hashes, as two vectors.
-#[inline]
+#[inline(always)]
 pub fn uniform2x8(b: [u64; 8]) -> (f32x8, f32x8) {
     // Each number has 24 bits: its i32 → f32 conversion and the scale by 2^-24 are exact, as
     // the scalar u32 → f32 conversion and scale are.

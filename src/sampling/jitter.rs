@@ -74,7 +74,7 @@ pub fn concentric_disk(p: Vec2) -> Vec2 {
 }
 
 /// [`concentric_disk`] of 8 points (x, y) at once, lane for lane the same bits.
-#[inline]
+#[inline(always)]
 pub fn concentric_disk8(x: f32x8, y: f32x8) -> (f32x8, f32x8) {
     let (one, two) = (f32x8::splat(1.0), f32x8::splat(2.0));
     let a = two * x - one;
@@ -105,7 +105,7 @@ pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
 }
 
 /// [`sin_cos_quarter`] of 8 lanes, in its operation order.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_quarter8(x: f32x8) -> (f32x8, f32x8) {
     let k = f32x8::splat;
     let z = x * x;

@@ -134,7 +134,7 @@ impl SampleKey {
     /// The key paths of the children `branch(k)` for k = k0..k0 + 8 (the `path` of
     /// [`child`](Self::child)`(branch(k))`: a lobe's samples, [`Branch::Gloss`] or
     /// [`Branch::Translucent`]), made 8 at once.
-    #[inline]
+    #[inline(always)]
     pub fn lobe_children8(self, k0: u32, branch: impl Fn(u32) -> Branch) -> [u64; 8] {
         let codes = mix64x8(std::array::from_fn(|l| branch(k0 + l as u32).code()));
         mix64x8(codes.map(|c| self.path ^ c))
@@ -150,7 +150,7 @@ impl SampleKey {
 
     /// [`uniform2_after`](Self::uniform2_after)`(prefix, dim)` of the 8 keys that are this key
     /// with the paths `paths`, 8 at once.
-    #[inline]
+    #[inline(always)]
     pub fn uniform2x8_after(prefix: u64, paths: [u64; 8], dim: u32) -> (f32x8, f32x8) {
         Self::uniform2x8_of([prefix; 8], paths, dim)
     }
@@ -164,7 +164,7 @@ impl SampleKey {
     }
 
     /// [`prefix_of`](Self::prefix_of) of 8 pixels' keys of one sample, 8 at once.
-    #[inline]
+    #[inline(always)]
     pub fn prefix_of8(seed_hash: u64, pixels: [u32; 8], sample: u32) -> [u64; 8] {
         mix64x8(pixels.map(|p| seed_hash ^ ((p as u64) << 32 | sample as u64)))
     }

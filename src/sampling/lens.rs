@@ -83,7 +83,7 @@ pub fn lens_disk(key: SampleKey, prefix: u64, n: u32, pattern: SamplePattern) ->
 
 /// [`lens_disk`] of AA sample `s` of 8 pixels' keys at once (their `prefixes`), each lane the
 /// scalar point's bits.
-#[inline]
+#[inline(always)]
 pub fn lens_disks8(
     seed_hash: u64,
     pixels: [u32; 8],

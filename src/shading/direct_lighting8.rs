@@ -204,7 +204,7 @@ impl Receivers8 {
 
     /// [`DirectLighting::toward`] in each lane of `lanes`: lane i's shading point toward light
     /// point `q` of weight `ww` (lane i's).
-    #[inline]
+    #[inline(always)]
     fn toward8(&self, q: Vec3x8, ww: Vec3x8, lanes: u32, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
         let zero = f32x8::ZERO;
         let to_light = q - self.origin;

@@ -146,7 +146,7 @@ impl Reflection<f32> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn lanes8(
         &self,

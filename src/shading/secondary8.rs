@@ -53,14 +53,14 @@ pub fn reflect8(d: Vec3x8, n: Vec3x8) -> Vec3x8 {
 }
 
 /// glam's `Vec3::normalize`: v · (1 / √(v·v)).
-#[inline]
+#[inline(always)]
 fn normalize8(v: Vec3x8) -> Vec3x8 {
     v.scale(f32x8::splat(1.0) / v.dot(v).sqrt())
 }
 
 /// The lanes where glam's `max_element() < cutoff` holds: max(max(x, y), z) with
 /// max(a, b) = if a > b { a } else { b } (a NaN in a picks b).
-#[inline]
+#[inline(always)]
 fn max_element_below(v: Vec3x8, cutoff: f32) -> u32 {
     let max = |a: f32x8, b: f32x8| a.simd_gt(b).select(a, b);
     max(max(v.x, v.y), v.z).simd_lt(f32x8::splat(cutoff)).to_bitmask()

@@ -67,7 +67,7 @@ impl Gather3 {
     fn set(&mut self, i: usize, v: Vec3) {
         (self.0[0][i], self.0[1][i], self.0[2][i]) = (v.x, v.y, v.z);
     }
-    #[inline]
+    #[inline(always)]
     fn get(&self) -> Vec3x8 {
         Vec3x8 { x: f32x8::from(self.0[0]), y: f32x8::from(self.0[1]), z: f32x8::from(self.0[2]) }
     }

@@ -43,7 +43,7 @@ pub fn texels8(scene: &Scene, material: &[u32; 8], uv: &[Vec2; 8], textured: u32
 }
 
 /// Lane i: `tex.lookup(uv[i])`.
-#[inline]
+#[inline(always)]
 pub fn lookup8(tex: &Texture, uv: &[Vec2; 8]) -> [Vec3; 8] {
     #[cfg(target_arch = "x86_64")]
     if fits(tex) {
@@ -80,7 +80,7 @@ mod avx2 {
         i + (below & n8) - (above & n8)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn lookup8(tex: &Texture, uv: &[Vec2; 8]) -> [Vec3; 8] {
         let ux = f32x8::from(uv.map(|c| c.x));
         let uy = f32x8::from(uv.map(|c| c.y));
