@@ -69,7 +69,8 @@ pub struct PacketLayout {
     pub nodes: NodeLayout,
     /// Keeps the binary tree the 8-wide one was collapsed from (32 bytes a node, about 10 a
     /// triangle), which [`PacketTree::Binary`] traverses; without it the binary tree is freed
-    /// once collapsed.
+    /// once collapsed (feature `variants`).
+    #[cfg(feature = "variants")]
     pub keep_binary: bool,
 }
 
@@ -132,18 +133,21 @@ pub const SCATTERED_SHADOW_COS: f32 = 0.99;
 /// (PERF.md section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PacketCull {
-    /// Every child box is tested for all 8 lanes.
+    /// Every child box is tested for all 8 lanes (feature `variants`).
+    #[cfg(feature = "variants")]
     Lanes,
     /// One interval-frustum test of the 8 child boxes first; the children that pass get the
-    /// per-lane test (`bvh8::traversal8`).
+    /// per-lane test (`bvh8::traversal8`; feature `variants`).
+    #[cfg(feature = "variants")]
     FrustumThenLanes,
     /// The frustum test alone decides at inner nodes and the lanes meet only the leaves
     /// (`bvh8::coherent8`).
     Frustum,
 }
 
-/// The tree a coherent packet walks: the binary tree (2 child boxes per step) or the 8-wide
+/// The tree a coherent packet walks (feature `variants`): the binary tree (2 child boxes per step) or the 8-wide
 /// one (8 child boxes per step, a third of the steps; PERF.md section 5).
+#[cfg(feature = "variants")]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PacketTree {
     Binary,
@@ -151,10 +155,12 @@ pub enum PacketTree {
 }
 
 /// The packet BVH's traversal settings. [`Default`] is what the renderer runs; the others
-/// exist to be measured against it and are tested to give the same hits.
+/// exist to be measured against it and are tested to give the same hits (set with
+/// `PacketBvh::set_config`, feature `variants`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TraversalConfig {
     /// Which tree coherent packets traverse.
+    #[cfg(feature = "variants")]
     pub packet_tree: PacketTree,
     /// How one-octant packets on the 8-wide tree choose a node's children.
     pub cull: PacketCull,
@@ -165,9 +171,22 @@ pub struct TraversalConfig {
     pub single_ray_threshold: u32,
 }
 
+impl TraversalConfig {
+    /// Whether one-octant packets test the frustum before the lanes at inner nodes
+    /// (`PacketCull::FrustumThenLanes`, a measurement variant; never without it).
+    #[inline(always)]
+    pub(crate) fn frustum_then_lanes(&self) -> bool {
+        #[cfg(feature = "variants")]
+        return self.cull == PacketCull::FrustumThenLanes;
+        #[cfg(not(feature = "variants"))]
+        false
+    }
+}
+
 impl Default for TraversalConfig {
     fn default() -> Self {
         TraversalConfig {
+            #[cfg(feature = "variants")]
             packet_tree: PacketTree::Wide,
             cull: PacketCull::Frustum,
             cull_leaves: true,
@@ -199,11 +218,13 @@ impl AccelLayout {
     }
 
     /// The packet BVH's layout settings for this choice.
+    // `..default()` fills `keep_binary`, which only the feature `variants` has.
+    #[allow(clippy::needless_update)]
     pub fn packet_layout(self) -> PacketLayout {
         match self {
             AccelLayout::Fast => PacketLayout::default(),
             AccelLayout::Compact => {
-                PacketLayout { leaves: LeafLayout::Packed, nodes: NodeLayout::Quantised, keep_binary: false }
+                PacketLayout { leaves: LeafLayout::Packed, nodes: NodeLayout::Quantised, ..PacketLayout::default() }
             }
         }
     }

@@ -15,12 +15,14 @@
 //! (the primitive may differ only where two primitives give exactly the same t); every box test
 //! is conservative.
 
+#[cfg(feature = "variants")]
 use super::bvh2::packet8::{intersect1 as binary_intersect1, traverse_packet8};
 use super::bvh2::{self, BvhNode};
 use super::bvh8::Bvh8;
+#[cfg(feature = "variants")]
 use super::bvh8::stream::{StreamRays, StreamScratch};
 use super::config::{
-    BUNDLE_COS, BuildOptions, Coherence, NodeLayout, PacketLayout, PacketTree, SCATTERED_SHADOW_COS, TraversalConfig,
+    BUNDLE_COS, BuildOptions, Coherence, NodeLayout, PacketLayout, SCATTERED_SHADOW_COS, TraversalConfig,
 };
 use super::leaves::Leaves;
 use super::packet_build::build_leaves;
@@ -31,8 +33,8 @@ use crate::simd::set_lanes;
 
 pub struct PacketBvh {
     /// Topology and boxes of the binary tree, whose leaves encode their batches (see
-    /// [`Leaf`](super::leaves::Leaf)),
-    /// when the layout keeps it ([`PacketLayout::keep_binary`]).
+    /// [`Leaf`](super::leaves::Leaf)), when the layout keeps it (`PacketLayout::keep_binary`,
+    /// feature `variants`; empty otherwise).
     nodes: Vec<BvhNode>,
     /// Nodes the binary tree had.
     binary_nodes: usize,
@@ -65,27 +67,33 @@ impl PacketBvh {
             bvh8 = bvh8.quantise();
         }
         let binary_nodes = nodes.len();
-        if !layout.keep_binary {
+        #[cfg(feature = "variants")]
+        let keep = layout.keep_binary;
+        #[cfg(not(feature = "variants"))]
+        let keep = false;
+        if !keep {
             nodes = Vec::new();
         }
         PacketBvh { nodes, binary_nodes, leaves, bvh8, config: TraversalConfig::default() }
     }
 
-    /// Traverses with other settings from now on (for measurements; every setting gives the
+    /// Traverses with other settings from now on (feature `variants`) (for measurements; every setting gives the
     /// same hits).
     ///
     /// # Panics
     /// [`PacketTree::Binary`] on a tree built without the binary tree
     /// ([`PacketLayout::keep_binary`]).
+    #[cfg(feature = "variants")]
     pub fn set_config(&mut self, config: TraversalConfig) {
         assert!(
-            config.packet_tree != PacketTree::Binary || self.has_binary(),
+            config.packet_tree != crate::accel::config::PacketTree::Binary || self.has_binary(),
             "PacketTree::Binary needs the binary tree: build with PacketLayout {{ keep_binary: true, .. }}"
         );
         self.config = config;
     }
 
     /// Whether the binary tree was kept ([`PacketLayout::keep_binary`]).
+    #[cfg(feature = "variants")]
     pub fn has_binary(&self) -> bool {
         !self.nodes.is_empty() || self.leaves.is_empty()
     }
@@ -185,10 +193,11 @@ impl PacketBvh {
 
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn traverse_packet(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool, coherent: bool) {
-        match self.config.packet_tree {
-            PacketTree::Binary => traverse_packet8(&self.nodes, &self.leaves, &self.config, rays, hits, any_hit),
-            PacketTree::Wide => self.bvh8.traverse_packet(&self.leaves, &self.config, rays, hits, any_hit, coherent),
+        #[cfg(feature = "variants")]
+        if self.config.packet_tree == crate::accel::config::PacketTree::Binary {
+            return traverse_packet8(&self.nodes, &self.leaves, &self.config, rays, hits, any_hit);
         }
+        self.bvh8.traverse_packet(&self.leaves, &self.config, rays, hits, any_hit, coherent)
     }
 
     /// How a packet is traced: `Some(true)` together, its lanes in one direction octant (the
@@ -239,7 +248,10 @@ impl PacketBvh {
     }
 
     /// The closest hits (or, with `any_hit`, the hits that occlude) of a stream of rays, traced
-    /// through the 8-wide tree together (`bvh8::stream`), into `hits`.
+    /// through the 8-wide tree together (`bvh8::stream`), into `hits`: a measurement variant
+    /// (feature `variants`), which [`Accel::intersect_stream`](crate::Accel::intersect_stream)
+    /// does not use.
+    #[cfg(feature = "variants")]
     pub fn trace_stream(&self, rays: &StreamRays, hits: &mut [Option<Hit>], any_hit: bool) {
         thread_local! {
             static SCRATCH: std::cell::RefCell<StreamScratch> = std::cell::RefCell::default();
@@ -262,8 +274,9 @@ impl PacketBvh {
         !self.leaves.is_empty() && self.bvh8.intersect(&self.leaves, ray, true).is_some()
     }
 
-    /// Closest hit of a single ray through the binary tree (for comparisons; the tree must
-    /// have been kept: [`PacketLayout::keep_binary`]).
+    /// Closest hit of a single ray through the binary tree (for comparisons, feature
+    /// `variants`; the tree must have been kept: [`PacketLayout::keep_binary`]).
+    #[cfg(feature = "variants")]
     pub fn intersect1_binary(&self, ray: &Ray) -> Option<Hit> {
         if self.leaves.is_empty() {
             return None;

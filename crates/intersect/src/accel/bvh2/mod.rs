@@ -8,6 +8,7 @@
 mod binning;
 mod builder;
 mod node;
+#[cfg(feature = "variants")]
 pub(crate) mod packet8;
 mod partition;
 mod traversal;

@@ -15,6 +15,7 @@ pub(crate) mod coherent8;
 mod collapse;
 pub(crate) mod node;
 pub(crate) mod quantised;
+#[cfg(feature = "variants")]
 pub mod stream;
 mod traversal1;
 pub(crate) mod traversal8;

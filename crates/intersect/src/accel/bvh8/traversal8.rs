@@ -3,7 +3,7 @@
 //!
 //! One-octant packets take the frustum traversal of `bvh8_intersector_coherent8` by default
 //! ([`PacketCull::Frustum`]), which hands packets whose lanes part ways back to this one. With
-//! [`PacketCull::FrustumThenLanes`], at each node of a one-octant packet one interval-frustum
+//! `PacketCull::FrustumThenLanes` (a measurement variant, feature `variants`), at each node of a one-octant packet one interval-frustum
 //! test over the 8 child boxes (`packet_frustum.rs`) first drops the children no lane can
 //! enter. Every remaining child box is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
@@ -109,7 +109,7 @@ impl Bvh8 {
         let lead = start.to_bitmask().trailing_zeros() as usize;
         // One-octant packets cull each node's children with one frustum test first; made at
         // the first inner node (a packet that meets only a leaf, in a small scene, skips it).
-        let cull = !GUARD && cfg.cull == PacketCull::FrustumThenLanes;
+        let cull = !GUARD && cfg.frustum_then_lanes();
         let mut frustum: Option<Frustum8> = None;
         while sp > 0 {
             sp -= 1;
