@@ -43,6 +43,9 @@
 //! against time. The layers, from the ground up, and the check that no module imports one
 //! above it: docs/architecture.md.
 
+// Off x86-64 no function carries #[target_feature]: the `unsafe` around calls into them is
+// needed only on x86-64.
+#![cfg_attr(not(target_arch = "x86_64"), allow(unused_unsafe))]
 // `!(x > 0.0)` is how the shading code says "not positive, or NaN": deliberate.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

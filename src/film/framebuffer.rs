@@ -131,7 +131,7 @@ fn to_fixed(x: f64) -> i64 {
 #[inline(always)]
 pub fn to_fixed8(c: &[f32; 8]) -> [i64; 8] {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 floats of
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the loads read the 8 floats of
     // `c`, the stores write the 8 integers of `out`.
     unsafe {
         use std::arch::x86_64::*;

@@ -107,7 +107,7 @@ mod avx2 {
             let f = idx * i32x8::splat(3);
             std::array::from_fn(|c| {
                 let off: [i32; 8] = (f + i32x8::splat(c as i32)).to_array();
-                // SAFETY: the target has AVX2 (checked at compile time). Every lane's index is
+                // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`). Every lane's index is
                 // row · width + column with the row in [0, height) and the column in [0, width)
                 // (wrapped above), so 3 · index + c < 3 · texels.len() ≤ i32::MAX (`fits`):
                 // each gathered float lies inside `texels`.

@@ -66,6 +66,9 @@
 
 // `!(x > 0.0)` is how the kernels say "not positive, or NaN": deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Off x86-64 no function carries #[target_feature]: the `unsafe` around calls into them is
+// needed only on x86-64.
+#![cfg_attr(not(target_arch = "x86_64"), allow(unused_unsafe))]
 
 pub mod accel;
 mod api;

@@ -64,7 +64,7 @@ pub fn offset_ray_origin8(p: Vec3x8, p_error: Vec3x8, n: Vec3x8) -> Vec3x8 {
 #[inline(always)]
 fn away8(x: f32x8, n: f32x8) -> f32x8 {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: the target has AVX2 (checked at compile time); register operations only.
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); register operations only.
     unsafe {
         use std::arch::x86_64::*;
         let ld = |v: f32x8| _mm256_loadu_ps(v.as_array().as_ptr());

@@ -112,7 +112,7 @@ impl std::ops::Neg for Vec3x8 {
 #[inline(always)]
 pub fn lane_min(v: f32x8) -> f32 {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: the target has AVX (checked at compile time); the load reads 8 floats.
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the load reads 8 floats.
     unsafe {
         use std::arch::x86_64::*;
         let x = _mm256_loadu_ps(v.as_array().as_ptr());
@@ -159,7 +159,7 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
     let dst = &mut dst[..8];
     let idx = &LEFT_PACK[(mask & 0xFF) as usize];
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: the target has AVX2 (checked at compile time); the loads read 8 lanes of `v` and
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the loads read 8 lanes of `v` and
     // of the table row, the store writes the 8 floats of `dst`, checked above.
     unsafe {
         use std::arch::x86_64::*;
@@ -182,7 +182,7 @@ pub fn store_packed(v: f32x8, mask: u32, dst: &mut [f32]) {
 pub fn gather_lanes(v: f32x8, idx: &[u32; 8]) -> f32x8 {
     debug_assert!(idx.iter().all(|&i| i < 8));
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 lanes of `v`
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the loads read the 8 lanes of `v`
     // and the 8 indices of `idx`; the result is a register.
     unsafe {
         use std::arch::x86_64::*;

@@ -25,7 +25,9 @@
 //! The arena that holds the leaves ends with [`PAD`] spare words: unpacking loads the corner
 //! columns 8 floats at a time, past a leaf's last corner.
 
-use super::{LANES_BELOW, TriangleTest, Triangles8};
+#[cfg(target_arch = "x86_64")]
+use super::LANES_BELOW;
+use super::{TriangleTest, Triangles8};
 use glam::Vec3;
 
 /// Header bit: the corners are each triangle's (v0, e1, e2), copied as they are.
@@ -140,7 +142,7 @@ fn unpack_columns(
 ) -> (Rows, Rows, Rows, [u32; 8]) {
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: AVX2 is enabled at compile time (this cfg); every load reads 8 floats within
+        // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); every load reads 8 floats within
         // `columns` (its length is 2·m + PAD, the largest offset read a·m + 16 + 8 with a ≤ 2),
         // `idx` or `ids`.
         unsafe { unpack_avx2(columns, m, idx, ids, n, moeller) }

@@ -137,7 +137,7 @@ fn bytes_as_floats(b: &[u8; 8]) -> f32x8 {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
-        // SAFETY: AVX2 is enabled at compile time (this cfg); the load reads the 8 bytes of `b`.
+        // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the load reads the 8 bytes of `b`.
         let v = unsafe { _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(b.as_ptr() as *const __m128i))) };
         f32x8::from(bytemuck::cast::<__m256, [f32; 8]>(v))
     }
