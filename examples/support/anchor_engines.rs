@@ -179,8 +179,23 @@ fn packet_of(rs: &[SpecRay]) -> Ray8 {
 /// The columns of an 8×8 matrix given by rows.
 #[inline]
 fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-    // SAFETY: the target has AVX (checked at compile time); loads and stores stay in the arrays.
+    #[cfg(target_arch = "x86_64")]
+    {
+        octoray_intersect::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has AVX.
+        unsafe { transpose8_avx(r) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
+    }
+}
+
+/// [`transpose8`] with AVX unpacks and shuffles.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn transpose8_avx(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
+    // SAFETY: loads and stores stay in the arrays.
     unsafe {
         use std::arch::x86_64::*;
         let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
@@ -204,10 +219,6 @@ fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
             _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
         }
         out.map(f32x8::from)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-    {
-        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
     }
 }
 

@@ -222,14 +222,14 @@ fn fused_products_agree_lane_for_lane() {
     }
 }
 
-/// `fmadd` rounds once exactly where the target has FMA: (1 + 2⁻¹²)² − (1 + 2⁻¹¹) is 2⁻²⁴,
-/// which a rounded product loses.
+/// `fmadd` rounds once on x86-64 (where the kernels are compiled for FMA, `simd::isa`), twice
+/// elsewhere: (1 + 2⁻¹²)² − (1 + 2⁻¹¹) is 2⁻²⁴, which a rounded product loses.
 #[test]
 fn fmadd_rounds_once_on_fma_targets() {
     use octoray_intersect::geometry::real::fmadd;
     let a = 1.0 + 2f32.powi(-12);
     let r = fmadd(a, a, -(1.0 + 2f32.powi(-11)));
-    let fused = cfg!(all(target_arch = "x86_64", target_feature = "avx", target_feature = "fma"));
+    let fused = cfg!(target_arch = "x86_64");
     assert_eq!(r, if fused { 2f32.powi(-24) } else { 0.0 });
     let r8 = fmadd(
         octoray_intersect::simd::f32x8::splat(a),
