@@ -182,6 +182,7 @@ impl Triangles8 {
                 triangle_watertight::intersect8(s, r.tmin, r.tmax, p0, p1, p2, b.primitive)
             }
         };
-        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t).map(|i| h.lane(i).expect("a hit lane"))
+        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t)
+            .map(|i| Hit::new(h.t.as_array()[i], h.u.as_array()[i], h.v.as_array()[i], b.primitive[i]))
     }
 }
