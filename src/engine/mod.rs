@@ -169,6 +169,9 @@ pub struct RenderOutput {
 /// reference give the same image bit for bit. `progress` is called with the number of pixels
 /// each finished tile covered.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+    if let Some(why) = octoray_intersect::simd::isa::unsupported() {
+        return Err(Error::msg(why));
+    }
     check_options(scene, opts)?;
     with_threads(opts.threads, || render_inner(scene, opts, progress))
 }

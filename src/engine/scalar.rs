@@ -52,12 +52,18 @@ impl<A: Aggregate<R>, R: Real, G: HitGeometry<R>> ShadeSink<R> for DepthFirst<'_
     }
     #[inline]
     fn spawn(&mut self, child: PathRay<R>) {
-        self.tracer.trace(&child, self.aa_weight, self.acc, self.stats);
+        // SAFETY: a tracer exists only inside `render_tiles`, after `isa::require`.
+        unsafe { self.tracer.trace(&child, self.aa_weight, self.acc, self.stats) };
     }
 }
 
 impl<A: Aggregate<R>, R: Real, G: HitGeometry<R>> ScalarTracer<'_, A, R, G> {
     /// Traces `pr` and adds its contributions (scaled by `aa_weight` and its throughput) to `acc`.
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn trace(&self, pr: &PathRay<R>, aa_weight: R, acc: &mut PixelSum, stats: &mut TraceStats) {
         count_ray(pr.kind, stats);
         let hit = self.agg.intersect(&pr.ray);
@@ -86,9 +92,13 @@ pub(super) fn render_scalar<R: Real>(
     stats.bvh_bytes = bvh.memory_bytes();
     let t1 = Instant::now();
     let region = super::region_of(scene, opts);
-    match opts.accel {
-        AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
-        AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
+    octoray_intersect::simd::isa::require();
+    // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+    unsafe {
+        match opts.accel {
+            AccelKind::Bvh => render_tiles(scene, prims, &bvh, region, opts, progress, sink),
+            AccelKind::BruteForce => render_tiles(scene, prims, &BruteForce { prims }, region, opts, progress, sink),
+        }
     };
     stats.render_seconds = t1.elapsed().as_secs_f64();
 }
@@ -115,20 +125,25 @@ pub(super) fn render_scalar_instanced<R: Real>(
     stats.bvh_bytes = bvhs.iter().map(Bvh::memory_bytes).sum::<usize>() + placements.tree.memory_bytes();
     let t1 = Instant::now();
     let region = super::region_of(scene, opts);
-    match opts.accel {
-        AccelKind::Bvh => {
-            let geo = Instanced { placements: &placements, prims: &sets, inner: &bvhs };
-            render_tiles(scene, &geo, &geo, region, opts, progress, sink)
-        }
-        AccelKind::BruteForce => {
-            let brute: Vec<BruteForce<R>> = sets.iter().map(|prims| BruteForce { prims }).collect();
-            let geo = Instanced { placements: &placements, prims: &sets, inner: &brute };
-            render_tiles(scene, &geo, &geo, region, opts, progress, sink)
+    octoray_intersect::simd::isa::require();
+    // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+    unsafe {
+        match opts.accel {
+            AccelKind::Bvh => {
+                let geo = Instanced { placements: &placements, prims: &sets, inner: &bvhs };
+                render_tiles(scene, &geo, &geo, region, opts, progress, sink)
+            }
+            AccelKind::BruteForce => {
+                let brute: Vec<BruteForce<R>> = sets.iter().map(|prims| BruteForce { prims }).collect();
+                let geo = Instanced { placements: &placements, prims: &sets, inner: &brute };
+                render_tiles(scene, &geo, &geo, region, opts, progress, sink)
+            }
         }
     };
     stats.render_seconds = t1.elapsed().as_secs_f64();
 }
 
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 fn render_tiles<R: Real, A: Aggregate<R>, G: HitGeometry<R>>(
     scene: &Scene,
     prims: &G,

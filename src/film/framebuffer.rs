@@ -49,6 +49,13 @@ impl Framebuffer {
     /// time (the scalar loop does not vectorise, and an iterator chain with no size hint makes
     /// the PNG write reallocate).
     pub fn to_rgb8(&self) -> Vec<u8> {
+        octoray_intersect::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.rgb8_bytes() }
+    }
+
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    fn rgb8_bytes(&self) -> Vec<u8> {
         let channels: &[f32] = bytemuck::cast_slice(&self.pixels);
         let mut bytes = vec![0u8; channels.len()];
         let mut out = bytes.chunks_exact_mut(8);
@@ -70,7 +77,7 @@ impl Framebuffer {
         bytes
     }
     /// 8-bit value of a linear channel: clamped to [0, 1], scaled by 255 and rounded.
-    #[inline]
+    #[inline(always)]
     pub fn to_u8(v: f32) -> u8 {
         (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
     }
@@ -121,10 +128,10 @@ fn to_fixed(x: f64) -> i64 {
 /// in [2⁵², 2⁵³), whose unit is 1, so the addition rounds y to the nearest integer, ties to
 /// even (1.5·2⁵² is even), and the sum's bits minus those of 1.5·2⁵² are that integer: the
 /// same value as `cvtsd2si`. Lanes beyond 2⁵¹ (contributions above 2¹¹) take `to_fixed`.
-#[inline]
+#[inline(always)]
 pub fn to_fixed8(c: &[f32; 8]) -> [i64; 8] {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-    // SAFETY: the target has AVX2 (checked at compile time); the loads read the 8 floats of
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); the loads read the 8 floats of
     // `c`, the stores write the 8 integers of `out`.
     unsafe {
         use std::arch::x86_64::*;

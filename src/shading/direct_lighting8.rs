@@ -91,6 +91,7 @@ impl Disks8 {
 /// point, a 3×3 light took two batches, the second with one lane of 8; as one stream, every
 /// batch but the last is full. Each lane reads its point's values by a lane permute.
 #[allow(clippy::too_many_arguments)]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
 pub fn disk_lights8(
     scene: &Scene,
     rx: &Receivers8,
@@ -203,7 +204,7 @@ impl Receivers8 {
 
     /// [`DirectLighting::toward`] in each lane of `lanes`: lane i's shading point toward light
     /// point `q` of weight `ww` (lane i's).
-    #[inline]
+    #[inline(always)]
     fn toward8(&self, q: Vec3x8, ww: Vec3x8, lanes: u32, stats: &mut TraceStats, emit: &mut impl FnMut(&ShadowRays8)) {
         let zero = f32x8::ZERO;
         let to_light = q - self.origin;

@@ -51,7 +51,7 @@ impl SurfacePoints8 {
 }
 
 /// glam's `normalize_or_zero`: v · (1/|v|) where 1/|v| is finite and positive, else zero.
-#[inline]
+#[inline(always)]
 fn normalize_or_zero8(v: Vec3x8) -> Vec3x8 {
     let rcp = f32x8::ONE / v.dot(v).sqrt();
     let ok = rcp.is_finite() & rcp.simd_gt(f32x8::ZERO);
@@ -67,13 +67,14 @@ impl Gather3 {
     fn set(&mut self, i: usize, v: Vec3) {
         (self.0[0][i], self.0[1][i], self.0[2][i]) = (v.x, v.y, v.z);
     }
-    #[inline]
+    #[inline(always)]
     fn get(&self) -> Vec3x8 {
         Vec3x8 { x: f32x8::from(self.0[0]), y: f32x8::from(self.0[1]), z: f32x8::from(self.0[2]) }
     }
 }
 
 /// The surface points of the hits `h` of rays (`origin`, `dir`), 8 lanes wide.
+#[inline(always)]
 pub fn surface_points8(
     scene: &Scene,
     prims: &impl Primitives,

@@ -40,6 +40,15 @@
 //! `examples/trace_mesh.rs` in the repository is a complete program
 //! (`cargo run --release --example trace_mesh`).
 //!
+//! # Instruction set
+//!
+//! Nothing about the CPU is fixed when octoray is compiled, so a crate that depends on it needs
+//! no flags: on x86-64 the kernels are compiled for AVX2 and FMA (x86-64-v3) by
+//! `#[target_feature]` on the functions that do the work, and every entry point checks once
+//! that the CPU has them ([`simd::isa`]); a CPU without them gets a panic naming what it lacks
+//! (the renderer returns it as an error). Other architectures use wide's vectors for the
+//! target. The images are the same bits either way.
+//!
 //! # Where things are
 //!
 //! The layers, from the ground up (no module imports one above it; `scripts/check_layers.py`
@@ -57,6 +66,9 @@
 
 // `!(x > 0.0)` is how the kernels say "not positive, or NaN": deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Off x86-64 no function carries #[target_feature]: the `unsafe` around calls into them is
+// needed only on x86-64.
+#![cfg_attr(not(target_arch = "x86_64"), allow(unused_unsafe))]
 
 pub mod accel;
 mod api;

@@ -25,7 +25,9 @@
 //! The arena that holds the leaves ends with [`PAD`] spare words: unpacking loads the corner
 //! columns 8 floats at a time, past a leaf's last corner.
 
-use super::{LANES_BELOW, TriangleTest, Triangles8};
+#[cfg(target_arch = "x86_64")]
+use super::LANES_BELOW;
+use super::{TriangleTest, Triangles8};
 use glam::Vec3;
 
 /// Header bit: the corners are each triangle's (v0, e1, e2), copied as they are.
@@ -138,14 +140,14 @@ fn unpack_columns(
     n: usize,
     moeller: bool,
 ) -> (Rows, Rows, Rows, [u32; 8]) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: AVX2 is enabled at compile time (this cfg); every load reads 8 floats within
+        // SAFETY: runs only in code compiled for AVX2, after `isa::require` (`simd::isa`); every load reads 8 floats within
         // `columns` (its length is 2·m + PAD, the largest offset read a·m + 16 + 8 with a ≤ 2),
         // `idx` or `ids`.
         unsafe { unpack_avx2(columns, m, idx, ids, n, moeller) }
     }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    #[cfg(not(target_arch = "x86_64"))]
     {
         let byte = |k: usize, i: usize| (idx[2 * k + i / 4] >> (8 * (i % 4))) as u8 as usize;
         let mut rows = [[[0.0f32; 8]; 3]; 3];
@@ -169,7 +171,7 @@ fn unpack_columns(
     }
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn unpack_avx2(
     columns: &[u32],

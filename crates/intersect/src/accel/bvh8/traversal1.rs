@@ -19,9 +19,12 @@ impl Bvh8 {
         if self.root == EMPTY {
             return None;
         }
-        self.intersect_from(leaves, self.root, ray, any_hit)
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.intersect_from(leaves, self.root, ray, any_hit) }
     }
 
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn intersect_from(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         // An infinite reciprocal (a zero direction component, or one so small that 1/d
         // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
@@ -29,11 +32,32 @@ impl Bvh8 {
         let inv = crate::geometry::ray::reciprocal(ray.dir);
         let packet = splat_with_reciprocal(ray, inv);
         if !(inv * SLAB_FAR_SCALE).is_finite() {
-            self.traverse(leaves, root, ray, &packet, &AnyNode::<true>(RaySlabs::from_packet(&packet, ray)), any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe {
+                self.traverse(
+                    leaves,
+                    root,
+                    ray,
+                    &packet,
+                    &AnyNode::<true>(RaySlabs::from_packet(&packet, ray)),
+                    any_hit,
+                )
+            }
         } else if self.qnodes.is_empty() {
-            self.traverse(leaves, root, ray, &packet, &OctantSlabs::new(&packet, ray), any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe { self.traverse(leaves, root, ray, &packet, &OctantSlabs::new(&packet, ray), any_hit) }
         } else {
-            self.traverse(leaves, root, ray, &packet, &AnyNode::<false>(RaySlabs::from_packet(&packet, ray)), any_hit)
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            unsafe {
+                self.traverse(
+                    leaves,
+                    root,
+                    ray,
+                    &packet,
+                    &AnyNode::<false>(RaySlabs::from_packet(&packet, ray)),
+                    any_hit,
+                )
+            }
         }
     }
 
@@ -42,7 +66,13 @@ impl Bvh8 {
     /// one comparison; more: pushed and sorted farthest first, so the nearest is popped next),
     /// and stack entries checked against the current hit's distance as they are popped. For
     /// any hit the children go in slot order: the order does not change whether a hit is found.
-    fn traverse<T: ChildTest>(
+    ///
+    /// Inlined into `intersect_from` (compiled for AVX2 there), once per child test.
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
+    #[inline(always)]
+    unsafe fn traverse<T: ChildTest>(
         &self,
         leaves: &Leaves,
         root: u32,
@@ -94,7 +124,11 @@ impl Bvh8 {
                 }
                 if sp + 8 > STACK {
                     // Stack full (a pathological tree): this node's children by recursion.
-                    if self.overflow(leaves, child, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit) {
+                    // SAFETY: the caller's promise.
+                    let found = unsafe {
+                        self.overflow(leaves, child, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit)
+                    };
+                    if found {
                         return best;
                     }
                     match pop_within(&stack, &mut sp, tmax) {
@@ -147,6 +181,7 @@ impl Bvh8 {
     /// `tmax`: what a full stack falls back on. True when `any_hit` found one.
     #[allow(clippy::too_many_arguments)]
     #[cold]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn overflow(
         &self,
         leaves: &Leaves,

@@ -3,7 +3,7 @@
 //!
 //! One-octant packets take the frustum traversal of `bvh8_intersector_coherent8` by default
 //! ([`PacketCull::Frustum`]), which hands packets whose lanes part ways back to this one. With
-//! [`PacketCull::FrustumThenLanes`], at each node of a one-octant packet one interval-frustum
+//! `PacketCull::FrustumThenLanes` (a measurement variant, feature `variants`), at each node of a one-octant packet one interval-frustum
 //! test over the 8 child boxes (`packet_frustum.rs`) first drops the children no lane can
 //! enter. Every remaining child box is tested for all 8 lanes at once; the children some lane
 //! enters go on a stack with each lane's entry distance (+inf for lanes that miss), nearest
@@ -38,6 +38,11 @@ const STACK: usize = 256;
 impl Bvh8 {
     /// Closest hits (or, with `any_hit`, occlusion in `hits.mask`) of a packet; `coherent` says
     /// the caller found its active lanes in one octant (`PacketBvh::coherent`).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn traverse_packet(
         &self,
         leaves: &Leaves,
@@ -79,6 +84,7 @@ impl Bvh8 {
     /// The per-lane traversal of the subtree `root` (the tree's root, or what a coherent
     /// traversal hands over).
     #[allow(clippy::too_many_arguments)]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn traverse_packet_with<const GUARD: bool>(
         &self,
         leaves: &Leaves,
@@ -103,7 +109,7 @@ impl Bvh8 {
         let lead = start.to_bitmask().trailing_zeros() as usize;
         // One-octant packets cull each node's children with one frustum test first; made at
         // the first inner node (a packet that meets only a leaf, in a small scene, skips it).
-        let cull = !GUARD && cfg.cull == PacketCull::FrustumThenLanes;
+        let cull = !GUARD && cfg.frustum_then_lanes();
         let mut frustum: Option<Frustum8> = None;
         while sp > 0 {
             sp -= 1;
