@@ -111,6 +111,11 @@ impl<'s> PacketGeometry<'s> {
 
     /// The surface points of a packet's hits: 8 lanes wide on a plain scene, lane by lane
     /// through the scalar code on an instanced one (the same bits either way).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub fn surface_points8(&self, scene: &Scene, h: &Hit8, origin: Vec3x8, dir: Vec3x8) -> SurfacePoints8 {
         let (placements, prims) = match self {
             PacketGeometry::Plain { prims, .. } => return surface_points8(scene, prims, h, origin, dir),

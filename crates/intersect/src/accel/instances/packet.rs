@@ -85,17 +85,22 @@ impl<G: Packet8> PacketInstances<'_, G> {
     /// distance, `hits` the inner hit and `instance[lane]` its placement (ties at equal t to
     /// the lower placement).
     pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, instance: &mut [u32; 8], coherence: Coherence) {
-        self.trace8(rays, hits, instance, false, coherence);
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.trace8(rays, hits, instance, false, coherence) };
     }
 
     /// The lanes that hit anything within (tmin, tmax) in any placement, as a bit mask.
     pub fn occluded8(&self, rays: &mut Ray8, coherence: Coherence) -> u32 {
         let mut hits = Hit8::NONE;
         let mut instance = [u32::MAX; 8];
-        self.trace8(rays, &mut hits, &mut instance, true, coherence);
+        crate::simd::isa::require();
+        // SAFETY: as in `intersect8`.
+        unsafe { self.trace8(rays, &mut hits, &mut instance, true, coherence) };
         hits.mask.to_bitmask()
     }
 
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn trace8(&self, rays: &mut Ray8, hits: &mut Hit8, instance: &mut [u32; 8], any_hit: bool, coherence: Coherence) {
         let live = rays.active().to_bitmask();
         if self.tree.instances.is_empty() || live == 0 {
@@ -109,6 +114,7 @@ impl<G: Packet8> PacketInstances<'_, G> {
     }
 
     /// Visits the subtree at `root` depth first, nearer child first (by the first lane's entry).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn visit(&self, lanes: &Lanes, w: &mut Walk, root: usize) {
         let nodes = &self.tree.nodes;
         let mut stack = [0u32; 64];
@@ -148,6 +154,7 @@ impl<G: Packet8> PacketInstances<'_, G> {
     }
 
     /// The placements of leaf `n` for the lanes of `mask`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn leaf(&self, n: &BvhNode, mut mask: u32, w: &mut Walk) {
         for &k in &self.tree.order[n.first as usize..(n.first + n.count) as usize] {
             mask &= w.live;
