@@ -74,7 +74,7 @@ impl<'s> Placements<'s> {
 }
 
 /// An instanced scene's placements with each mesh's primitives and inner structure: what the
-/// engines trace ([`Aggregate`]) and shade ([`HitGeometry`]).
+/// engines trace ([`Aggregate`]) and shade (`shading::geometry::HitGeometry`).
 pub struct Instanced<'a, 's, P, A> {
     pub placements: &'a Placements<'s>,
     pub prims: &'a [P],
