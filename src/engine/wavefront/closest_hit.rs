@@ -11,7 +11,7 @@ use octoray_intersect::geometry::vec3x8::lane_mask;
 impl TileEngine<'_, '_> {
     /// The closest hits of every ray of `queue` (rays of depth d + 1), into `queue.hits`.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn closest_hits(&mut self, queue: &mut RayQueue, d: usize) {
+    pub(super) fn closest_hit_stage(&mut self, queue: &mut RayQueue, d: usize) {
         let timer = self.clock.start();
         let n = queue.len();
         let mut start = 0;

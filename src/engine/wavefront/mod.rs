@@ -1,15 +1,22 @@
 //! The packet engine: wavefront stages over an image tile, with a ray queue per depth and
 //! shadow-ray queues, one per light (the shape of pbrt-v4's wavefront integrator).
 //!
-//! Per tile: the camera stage (`camera`) fills the depth-1 queue with rays from the jittered
-//! pixel grid, a 4×2 pixel block's rays of one sub-sample to a packet. Processing a queue
-//! traces it in packets of 8 (`closest_hit`), then shades the rays 8 at a time (`shading`), as
-//! the scalar engine's `shade` shades each ray and bit-equal to it (tests/engines). Shading's
-//! contributions go straight into the tile's framebuffer, shadow rays into their light's
-//! shadow queue (`shadow`: traced as packets with any-hit early exit; one light's rays to a
-//! packet, so its directions agree), reflection, gloss and refraction rays into the next
-//! depth's queue, the 8 lanes' mirror rays, then their refracted rays, next to each other so
-//! packets stay coherent.
+//! Per tile, the stages run in this order (`TileEngine::render_tile`, `TileEngine::process`):
+//! - `camera`: rays from the jittered pixel grid into the depth-1 queue, a 4×2 pixel block's
+//!   rays of one sub-sample to a packet;
+//! - per depth, shallowest first: `closest_hit` traces the queue in packets of 8; `escaped`
+//!   adds the background for its rays that hit nothing; `shading` shades the others 8 at a
+//!   time, as the scalar engine's `shade` shades each and bit-equal to it (tests/engines):
+//!   contributions go straight into the tile's framebuffer, shadow rays into their light's
+//!   shadow queue, reflection, gloss and refraction rays into the next depth's queue (the 8
+//!   lanes' mirror rays, then their refracted rays, next to each other so packets stay
+//!   coherent);
+//! - `shadow`: the shadow queues traced as packets with any-hit early exit (one light's rays to
+//!   a packet, so its directions agree), the unoccluded rays' contributions added.
+//!
+//! Stages hand work on only through `enqueue`, one method per work item (camera rays, mirror
+//! and refracted rays, a glossy lobe, a reference path ray, shadow rays), which makes room
+//! first: a full ray queue runs its stages at once, a full shadow queue is traced.
 //!
 //! Stages are built only when a worker needs them: the queue of depth d + 1 is made the first
 //! time a ray of that depth is spawned, so a scene without reflective or transmissive materials
@@ -28,6 +35,8 @@
 mod camera;
 mod clock;
 mod closest_hit;
+mod enqueue;
+mod escaped;
 mod memory;
 mod queues;
 mod shading;
@@ -42,8 +51,6 @@ use crate::film::tile_sink::TileSink;
 use crate::film::{PixelSum, Region, SampleRange, StageTimes, TraceStats};
 use crate::sampling::light::has_disk;
 use crate::scene::{CameraFrame, Scene};
-use crate::shading::secondary8::SecondaryRays8;
-use crate::shading::shade::RayKind;
 use bumpalo::Bump;
 use bumpalo::collections::Vec as BVec;
 use clock::StageClock;
@@ -78,12 +85,14 @@ struct TileEngine<'a, 'b> {
 }
 
 impl<'a, 'b> TileEngine<'a, 'b> {
-    /// Traces and shades queue `d` (rays of depth d + 1); its children go to queue d + 1.
+    /// Runs the stages of queue `d` (rays of depth d + 1), in order; what they hand on goes to
+    /// the shadow queues and to queue d + 1.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn process(&mut self, d: usize) {
         let mut queue = std::mem::replace(&mut self.queues[d], RayQueue::empty());
-        self.closest_hits(&mut queue, d);
-        self.shade_queue(&queue, d);
+        self.closest_hit_stage(&mut queue, d);
+        self.escaped_stage(&queue);
+        self.shade_stage(&queue, d);
         queue.len = 0;
         self.queues[d] = queue;
     }
@@ -97,35 +106,20 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         }
     }
 
-    /// Appends `rays` to queue `next` (rays of depth next + 1), made if new and processed
-    /// first if it has no room for 8.
-    #[inline]
+    /// Renders one tile (every queue is empty before and after); its pixel sums, row by row,
+    /// are left in `self.fb`. The stages: camera rays into the depth-1 queue; then depth by
+    /// depth, each queue's closest hits, its escaped rays, its shading (which fills the shadow
+    /// queues and the next depth's queue); last the shadow rays left in their queues. A queue
+    /// that fills up on the way runs its stages at once (see `enqueue`).
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    fn push_secondaries8(
-        &mut self,
-        next: usize,
-        rays: &SecondaryRays8,
-        kind: RayKind,
-        slots: &[u32; 8],
-        pixel: &[u32; 8],
-        sample: &[u32; 8],
-    ) {
-        if rays.mask == 0 {
-            return;
-        }
-        self.make_queue(next);
-        if self.queues[next].len() + 8 > self.capacity {
-            self.process(next);
-        }
-        let q = &mut self.queues[next];
-        q.push8(rays, kind, slots, pixel, sample);
-        self.peak_queue = self.peak_queue.max(q.len());
-    }
-
-    /// Processes every queue, shallowest first (processing one only fills deeper ones).
-    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    fn drain(&mut self) {
-        // Processing queue d may build queue d + 1: read the length each time.
+    fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (TraceStats, QueueMemory, StageTimes) {
+        self.fb.clear();
+        self.fb.resize((tile.width() * tile.height()) as usize, PixelSum::default());
+        self.stats = TraceStats::default();
+        self.clock = StageClock::default();
+        self.peak_queue = 0;
+        self.camera_stage(frame, tile);
+        // Shading queue d may make queue d + 1: the next depth is read after each.
         let mut d = 0;
         while d < self.queues.len() {
             if self.queues[d].len() > 0 {
@@ -134,8 +128,14 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             d += 1;
         }
         for k in 0..self.shadows.len() {
-            self.flush_shadows(k);
+            self.shadow_stage(k);
         }
+        let memory = QueueMemory {
+            peak_queue_rays: self.peak_queue,
+            arena_bytes: self.bump.allocated_bytes(),
+            ray_queues: self.queues.len(),
+        };
+        (self.stats, memory, self.clock.times)
     }
 
     /// A worker's engine: its queues live in `bump` for all the tiles it renders (only the
@@ -169,25 +169,6 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             clock: StageClock::default(),
             bump,
         }
-    }
-
-    /// Renders one tile (every queue is empty before and after); its pixel sums, row by row,
-    /// are left in `self.fb`.
-    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    fn render_tile(&mut self, frame: &CameraFrame, tile: Region) -> (TraceStats, QueueMemory, StageTimes) {
-        self.fb.clear();
-        self.fb.resize((tile.width() * tile.height()) as usize, PixelSum::default());
-        self.stats = TraceStats::default();
-        self.clock = StageClock::default();
-        self.peak_queue = 0;
-        self.camera_stage(frame, tile);
-        self.drain();
-        let memory = QueueMemory {
-            peak_queue_rays: self.peak_queue,
-            arena_bytes: self.bump.allocated_bytes(),
-            ray_queues: self.queues.len(),
-        };
-        (self.stats, memory, self.clock.times)
     }
 }
 

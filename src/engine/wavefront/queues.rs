@@ -1,8 +1,13 @@
 //! The stage queues: rays of one depth, and shadow rays, as structure-of-arrays columns of one
-//! fixed capacity in the worker's arena, and the packets of 8 read from them.
+//! fixed capacity in the worker's arena, and the packets of 8 read from them. Each work item a
+//! stage hands on has its own push: camera rays (one, or a block's 8), mirror and refracted rays
+//! 8 lanes wide, a glossy lobe's rays 8 directions at a time, a reference path ray; shadow rays
+//! 8 lanes wide or one. Pushes never check room: the engine's `enqueue` methods make it first.
 
 use crate::sampling::SampleKey;
 use crate::sampling::pixel::CameraRays8;
+use crate::shading::direct_lighting8::ShadowRays8;
+use crate::shading::glossy_reflection::{GlossRays8, Reflection};
 use crate::shading::secondary8::SecondaryRays8;
 use crate::shading::shade::{PathRay, RayKind};
 use bumpalo::Bump;
@@ -96,9 +101,10 @@ impl<'b> RayQueue<'b> {
     pub(super) fn len(&self) -> usize {
         self.len
     }
-    /// Appends a ray; the caller has processed a full queue first.
+    /// Appends a path ray (a camera ray, or a secondary ray the reference made), for the pixel
+    /// of `slot`.
     #[inline]
-    pub(super) fn push(&mut self, pr: &PathRay, slot: u32) {
+    pub(super) fn push_path_ray(&mut self, pr: &PathRay, slot: u32) {
         let i = self.len;
         for c in 0..3 {
             self.origin[c][i] = pr.ray.origin[c];
@@ -114,10 +120,11 @@ impl<'b> RayQueue<'b> {
         self.len = i + 1;
     }
     /// Appends 8 camera rays from `eye` or the lens (throughput and split 1), as 8
-    /// [`push`](Self::push)es of the rays [`camera_ray`] makes would.
+    /// [`push_path_ray`](Self::push_path_ray)s of the rays [`camera_ray`] makes would.
     ///
     /// [`camera_ray`]: crate::sampling::pixel::camera_ray
     #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn push_camera8(&mut self, eye: Vec3, rays: &CameraRays8, slots: &[u32; 8]) {
         let i = self.len;
         let dir = [rays.dir.x.to_array(), rays.dir.y.to_array(), rays.dir.z.to_array()];
@@ -139,11 +146,12 @@ impl<'b> RayQueue<'b> {
         self.kind[i..i + 8].fill(RayKind::Camera as u8);
         self.len = i + 8;
     }
-    /// Appends the rays of `rays.mask`, lane i's for the pixel of `slots[i]` with the key of
-    /// (`pixel[i]`, `sample[i]`, `rays.path[i]`), as their [`push`](Self::push)es in lane order
-    /// would; the caller has left room for 8.
+    /// Appends the mirror or refracted rays of `rays.mask`, lane i's for the pixel of `slots[i]`
+    /// with the key of (`pixel[i]`, `sample[i]`, `rays.path[i]`), as their
+    /// [`push_path_ray`](Self::push_path_ray)s in lane order would.
     #[inline]
-    pub(super) fn push8(
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(super) fn push_secondaries8(
         &mut self,
         rays: &SecondaryRays8,
         kind: RayKind,
@@ -168,6 +176,25 @@ impl<'b> RayQueue<'b> {
         }
         self.kind[i..i + 8].fill(kind as u8);
         self.len = i + m.count_ones() as usize;
+    }
+    /// Appends `rays.n` rays of a glossy lobe (gloss or translucency) from `refl`'s origin, for
+    /// the pixel of `slot`, as the reference's spawns of the same samples would.
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(super) fn push_lobe8(&mut self, refl: &Reflection, rays: &GlossRays8, slot: u32) {
+        let (i, n) = (self.len, rays.n);
+        for (c, d) in [rays.dir.x, rays.dir.y, rays.dir.z].iter().enumerate() {
+            self.origin[c][i..i + 8].fill(refl.origin[c]);
+            self.dir[c][i..i + 8].copy_from_slice(d.as_array());
+            self.throughput[c][i..i + 8].fill(refl.throughput[c]);
+        }
+        self.split[i..i + 8].fill(refl.split);
+        self.slot[i..i + 8].fill(slot);
+        self.key_pixel[i..i + 8].fill(refl.key.pixel);
+        self.key_sample[i..i + 8].fill(refl.key.sample);
+        self.key_path[i..i + 8].copy_from_slice(&rays.path);
+        self.kind[i..i + 8].fill(refl.ray_kind() as u8);
+        self.len = i + n;
     }
     #[inline]
     pub(super) fn key(&self, i: usize, seed: u64) -> SampleKey {
@@ -207,6 +234,35 @@ impl<'b> ShadowQueue<'b> {
             contribution: columns3(bump, cap),
             slot: column(bump, cap),
         }
+    }
+    /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]`.
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(super) fn push8(&mut self, rays: &ShadowRays8, slots: &[u32; 8]) {
+        let (i, m) = (self.len, rays.mask);
+        let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
+        for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
+        {
+            store_packed(o, m, &mut self.origin[k][i..]);
+            store_packed(d, m, &mut self.dir[k][i..]);
+            store_packed(c, m, &mut self.contribution[k][i..]);
+        }
+        store_packed(rays.dist, m, &mut self.tmax[i..]);
+        store_packed_u32(slots, m, &mut self.slot[i..]);
+        self.len = i + m.count_ones() as usize;
+    }
+    /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded.
+    #[inline]
+    pub(super) fn push(&mut self, ray: &Ray, c: Vec3, slot: u32) {
+        let i = self.len;
+        for k in 0..3 {
+            self.origin[k][i] = ray.origin[k];
+            self.dir[k][i] = ray.dir[k];
+            self.contribution[k][i] = c[k];
+        }
+        self.tmax[i] = ray.tmax;
+        self.slot[i] = slot;
+        self.len = i + 1;
     }
 }
 

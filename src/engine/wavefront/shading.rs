@@ -1,10 +1,11 @@
-//! The shading stage: every ray of a queue with its closest hit, 8 at a time, as the
+//! The shading stage: every ray of a queue that has a closest hit, 8 at a time, as the
 //! reference's [`shade`] shades each and bit-equal to it: surface points, the ambient term, ray
 //! offsets and point lights 8 lanes wide; the disk lights' samples of the 8 points 8 at a time;
 //! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time.
-//! Contributions go straight into the tile's pixels, shadow rays into their light's queue,
-//! secondary rays into the next depth's queue. When self hits are counted, each ray is shaded
-//! by [`shade`] itself, through [`Sink`].
+//! Contributions go straight into the tile's pixels; shadow rays and secondary rays are handed
+//! on through the engine's `enqueue` methods (their light's shadow queue, the next depth's
+//! queue). When self hits are counted, each ray is shaded by [`shade`] itself, through
+//! [`Sink`], which calls only those methods.
 
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
@@ -32,64 +33,32 @@ struct Sink<'e, 'a, 'b> {
     depth: usize,
 }
 
-impl Sink<'_, '_, '_> {
-    /// The index of the next depth's queue, built the first time a ray of that depth appears.
-    #[inline]
-    fn next_queue(&mut self) -> usize {
-        let next = self.depth + 1;
-        self.engine.make_queue(next);
-        next
-    }
-}
-
 impl ShadeSink for Sink<'_, '_, '_> {
     #[inline]
     fn add(&mut self, c: Vec3) {
         self.engine.fb[self.slot as usize].add(c);
     }
-    /// (Only when self hits are counted, which shades a ray at a time: no light index here,
-    /// so every such ray goes to the first queue.)
+    /// (Only when self hits are counted, which shades a ray at a time.)
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
-        let e = &mut *self.engine;
-        if e.shadows[0].len >= e.capacity {
-            // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
-            unsafe { e.flush_shadows(0) };
-        }
-        let q = &mut e.shadows[0];
-        let i = q.len;
-        for k in 0..3 {
-            q.origin[k][i] = ray.origin[k];
-            q.dir[k][i] = ray.dir[k];
-            q.contribution[k][i] = c[k];
-        }
-        q.tmax[i] = ray.tmax;
-        q.slot[i] = self.slot | if self.depth > 0 { FROM_SECONDARY } else { 0 };
-        q.len = i + 1;
-        e.peak_queue = e.peak_queue.max(q.len);
+        let slot = self.slot | if self.depth > 0 { FROM_SECONDARY } else { 0 };
+        // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+        unsafe { self.engine.enqueue_shadow(&ray, c, slot) };
     }
-    /// A glossy lobe's rays (gloss or translucency) made 8 at a time
-    /// ([`Reflection::directions8`]) and stored 8 at a time into the next depth's queue; the
-    /// mirror ray, and every ray when self hits are counted, as the reference makes them.
+    /// A glossy lobe's rays (gloss or translucency) made 8 at a time; the mirror ray, and
+    /// every ray when self hits are counted, as the reference makes them.
     #[inline]
     fn reflect(&mut self, prims: &impl HitGeometry, refl: &Reflection, stats: &mut TraceStats) {
         if refl.n == 1 || refl.count_self_hits_of.is_some() {
             return refl.spawn(prims, self, stats);
         }
-        let next = self.next_queue();
-        // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
-        unsafe { self.engine.push_gloss8(next, self.slot, refl) };
+        // SAFETY: as above.
+        unsafe { self.engine.enqueue_lobe(self.depth + 1, self.slot, refl) };
     }
     #[inline]
     fn spawn(&mut self, child: PathRay) {
-        let next = self.next_queue();
-        if self.engine.queues[next].len() >= self.engine.capacity {
-            // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
-            unsafe { self.engine.process(next) };
-        }
-        let q = &mut self.engine.queues[next];
-        q.push(&child, self.slot);
-        self.engine.peak_queue = self.engine.peak_queue.max(q.len());
+        // SAFETY: as above.
+        unsafe { self.engine.enqueue_path_ray(self.depth + 1, &child, self.slot) };
     }
 }
 
@@ -135,36 +104,9 @@ fn cols(a: [[f32; 8]; 3]) -> Vec3x8 {
 }
 
 impl<'a, 'b> TileEngine<'a, 'b> {
-    /// [`Sink::reflect`]'s glossy lobe: its rays made 8 at a time and stored 8 at a time into
-    /// queue `next`, for the pixel sample in `slot`.
-    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    fn push_gloss8(&mut self, next: usize, slot: u32, refl: &Reflection) {
-        let e = self;
-        refl.directions8(|rays| {
-            if e.queues[next].len() + 8 > e.capacity {
-                e.process(next);
-            }
-            let q = &mut e.queues[next];
-            let (i, n) = (q.len, rays.n);
-            for (c, d) in [rays.dir.x, rays.dir.y, rays.dir.z].iter().enumerate() {
-                q.origin[c][i..i + 8].fill(refl.origin[c]);
-                q.dir[c][i..i + 8].copy_from_slice(d.as_array());
-                q.throughput[c][i..i + 8].fill(refl.throughput[c]);
-            }
-            q.split[i..i + 8].fill(refl.split);
-            q.slot[i..i + 8].fill(slot);
-            q.key_pixel[i..i + 8].fill(refl.key.pixel);
-            q.key_sample[i..i + 8].fill(refl.key.sample);
-            q.key_path[i..i + 8].copy_from_slice(&rays.path);
-            q.kind[i..i + 8].fill(refl.ray_kind() as u8);
-            q.len = i + n;
-            e.peak_queue = e.peak_queue.max(q.len);
-        });
-    }
-
     /// Shades queue `d` (rays of depth d + 1), whose closest hits are in `queue.hits`.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn shade_queue(&mut self, queue: &RayQueue, d: usize) {
+    pub(super) fn shade_stage(&mut self, queue: &RayQueue, d: usize) {
         let timer = self.clock.start();
         let (scene, prims, aa_weight) = (self.scene, self.geo, self.aa_weight);
         let seed = scene.settings.seed;
@@ -232,14 +174,11 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             kinds[kind as usize] += 1;
             *camera_hits += (kind == RayKind::Camera as u8 && hit & (1 << l) != 0) as u64;
         }
-        let w = throughput.scale(f32x8::splat(self.aa_weight));
-        let escaped = ((1u32 << lanes) - 1) & !hit;
-        if escaped != 0 {
-            self.add8(&slots, w * Vec3x8::splat(scene.background), escaped, st);
-        }
+        // (Escaped lanes got the background in the escaped stage.)
         if hit == 0 {
             return;
         }
+        let w = throughput.scale(f32x8::splat(self.aa_weight));
         let sp = prims.surface_points8(scene, hits, origin, dir);
         let c = material_colors8(scene, &sp, hit);
         self.add8(&slots, w * Vec3x8::splat(scene.ambient) * cols(c.ambient), hit, st);
@@ -269,13 +208,13 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             shininess: c.shininess,
         };
         if self.has_point_lights {
-            point_lights8(scene, &rx, s.w, c.lit, st, |li, rays| self.push_shadows8(li, rays, &shadow_slots));
+            point_lights8(scene, &rx, s.w, c.lit, st, |li, rays| self.enqueue_shadows8(li, rays, &shadow_slots));
         }
         if self.has_disk_lights {
             let seed = scene.settings.seed;
             let key = |l: usize| s.queue.key(s.start + l, seed);
             disk_lights8(scene, &rx, s.sp.p, s.w, key, c.lit, st, |li, rays, of| {
-                self.push_shadows8(li, rays, &of.map(|l| shadow_slots[l as usize]))
+                self.enqueue_shadows8(li, rays, &of.map(|l| shadow_slots[l as usize]))
             });
         }
     }
@@ -305,7 +244,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         }
         let seed = scene.settings.seed;
-        // Glossy lobes per lane, 8 directions at a time (Sink::reflect).
+        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe).
         for l in set_lanes(glossy & 0xff) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
@@ -347,12 +286,12 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         if mirror != 0 {
             let (rays, cut) = parents.mirror8(cols(c.reflectivity), mirror, cutoff);
             st.cutoff_rays += cut.count_ones() as u64;
-            self.push_secondaries8(d + 1, &rays, RayKind::Reflection, &s.slots, &pixel, &sample);
+            self.enqueue_secondaries8(d + 1, &rays, RayKind::Reflection, &s.slots, &pixel, &sample);
         }
         if transmit != 0 {
             let (rays, cut) = parents.refraction8(cols(transmission), f32x8::from(eta), transmit, cutoff);
             st.cutoff_rays += cut.count_ones() as u64;
-            self.push_secondaries8(d + 1, &rays, RayKind::Refraction, &s.slots, &pixel, &sample);
+            self.enqueue_secondaries8(d + 1, &rays, RayKind::Refraction, &s.slots, &pixel, &sample);
         }
     }
 

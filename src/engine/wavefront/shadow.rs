@@ -6,43 +6,14 @@ use super::queues::packet_of;
 use super::{FROM_SECONDARY, TileEngine};
 use crate::film::Stage;
 use crate::film::framebuffer::to_fixed8;
-use crate::shading::direct_lighting8::ShadowRays8;
 use glam::Vec3;
 use octoray_intersect::accel::Coherence;
-use octoray_intersect::geometry::vec3x8::{store_packed, store_packed_u32};
 use octoray_intersect::simd::set_lanes;
 
 impl TileEngine<'_, '_> {
-    /// Appends the rays of `rays` toward light `light` to its shadow queue, lane i's for the
-    /// pixel of `slots[i]` (with [`FROM_SECONDARY`] where it starts at a secondary ray's hit).
-    #[inline]
-    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn push_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
-        // (One light, the common case: no division.)
-        let n = self.shadows.len();
-        let k = if n == 1 { 0 } else { light % n };
-        if self.shadows[k].len + 8 > self.capacity {
-            self.flush_shadows(k);
-        }
-        let q = &mut self.shadows[k];
-        let (i, m) = (q.len, rays.mask);
-        let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
-        for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
-        {
-            store_packed(o, m, &mut q.origin[k][i..]);
-            store_packed(d, m, &mut q.dir[k][i..]);
-            store_packed(c, m, &mut q.contribution[k][i..]);
-        }
-        store_packed(rays.dist, m, &mut q.tmax[i..]);
-        store_packed_u32(slots, m, &mut q.slot[i..]);
-        let i = i + m.count_ones() as usize;
-        q.len = i;
-        self.peak_queue = self.peak_queue.max(i);
-    }
-
     /// Traces shadow queue `k` and adds the contributions of its unoccluded rays.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn flush_shadows(&mut self, k: usize) {
+    pub(super) fn shadow_stage(&mut self, k: usize) {
         let timer = self.clock.start();
         let q = &mut self.shadows[k];
         let n = q.len;
