@@ -25,7 +25,9 @@
 //! rays) and ray-for-ray comparisons (`mismatch_vs_embree`) with Embree's reference hits.
 //!
 //! Output: one `key=value` record per line, as embree_bench: `SCENE`, `VIEW`, `RAYS`,
-//! `RAYSAMPLE`, `BUILD`, `MEMORY`, `RESULT` (and `RSS` with `--build-only`).
+//! `RAYSAMPLE`, `BUILD`, `STAGES` (each build stage's median ms, packet engines), `TREE` (a
+//! hash of the tree's bytes, packet engines), `MEMORY`,
+//! `RESULT` (and `RSS` with `--build-only`).
 //!
 //! Engines: `--engine scalar` (the scalar BVH, `Bvh::intersect` / `Bvh::occluded`). Another
 //! engine implements [`Engine`] and gets an arm in [`make_engine`]; nothing else changes.
@@ -268,11 +270,13 @@ fn build_timed<'a>(
 ) -> Result<Box<dyn Engine + 'a>, String> {
     let mut engine = build_pool.install(|| make_engine(&args.engine, prims, args))?;
     let mut bt = Vec::new();
+    let mut stages = Vec::new();
     for _ in 0..args.build_reps.max(1) {
         drop(engine);
         let t0 = Instant::now();
         engine = build_pool.install(|| make_engine(&args.engine, prims, args))?;
         bt.push(t0.elapsed().as_secs_f64() * 1e3);
+        stages.extend(engine.stages());
     }
     let (bmin, bmax) = bt.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
     println!(
@@ -284,6 +288,19 @@ fn build_timed<'a>(
         bmin,
         bmax
     );
+    if !stages.is_empty() {
+        // Each stage's median over the timed builds, in ms.
+        let mut line = format!("STAGES scene={name} engine={} build_threads={}", args.engine, args.build_threads);
+        for (k, (stage, _)) in stages[0].stages().iter().enumerate() {
+            let mut ms: Vec<f64> = stages.iter().map(|s| s.stages()[k].1 * 1e3).collect();
+            line += &format!(" {stage}_ms={:.3}", median(&mut ms));
+        }
+        let mut total: Vec<f64> = stages.iter().map(|s| s.total() * 1e3).collect();
+        println!("{line} total_ms={:.3}", median(&mut total));
+    }
+    if let Some(h) = engine.tree_hash() {
+        println!("TREE scene={name} engine={} hash={h:016x}", args.engine);
+    }
     let bytes = engine.bytes();
     println!(
         "MEMORY scene={name} engine={} accel_bytes={bytes} bytes_per_prim={:.1} peak_rss_kb={}",

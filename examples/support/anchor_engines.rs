@@ -6,7 +6,9 @@ use super::embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
 use octoray_intersect::accel::bvh8::stream::StreamRays;
 use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
-use octoray_intersect::accel::{Aggregate, BuildOptions, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives};
+use octoray_intersect::accel::{
+    Aggregate, BuildOptions, BuildStages, Bvh, Coherence, PacketBvh, PrimitiveSet, Primitives,
+};
 use octoray_intersect::geometry::vec3x8::Vec3x8;
 use octoray_intersect::geometry::{Hit8, Ray, Ray8};
 use octoray_intersect::kernels::TriangleTest;
@@ -27,6 +29,27 @@ pub trait Engine: Sync + Send {
     fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]);
     /// Bytes of the acceleration structure and its primitive batches.
     fn bytes(&self) -> usize;
+    /// Seconds of each stage of the build (packet engines).
+    fn stages(&self) -> Option<BuildStages> {
+        None
+    }
+    /// FNV-1a 64 of the structure's bytes (8-wide nodes and leaf batches): equal hashes, the
+    /// same tree (packet engines).
+    fn tree_hash(&self) -> Option<u64> {
+        None
+    }
+}
+
+/// FNV-1a 64 of the packet BVH's 8-wide nodes, quantised nodes and leaves, as bytes.
+fn packet_tree_hash(bvh: &PacketBvh) -> u64 {
+    fn bytes<T: Copy>(v: &[T]) -> &[u8] {
+        // SAFETY: the node and batch types are plain 4-byte fields without padding; any
+        // initialised value may be read as bytes.
+        unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, std::mem::size_of_val(v)) }
+    }
+    let (b8, l) = (bvh.bvh8(), bvh.leaves());
+    let parts = [bytes(&b8.nodes), bytes(&b8.qnodes), bytes(&l.triangles), bytes(&l.packed), bytes(&l.spheres)];
+    parts.iter().flat_map(|p| p.iter()).fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3))
 }
 
 #[inline]
@@ -71,6 +94,12 @@ struct PacketEngine {
 impl Engine for PacketEngine {
     fn bytes(&self) -> usize {
         self.bvh.memory_bytes()
+    }
+    fn stages(&self) -> Option<BuildStages> {
+        Some(*self.bvh.build_stages())
+    }
+    fn tree_hash(&self) -> Option<u64> {
+        Some(packet_tree_hash(&self.bvh))
     }
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         if self.single {
@@ -148,6 +177,12 @@ impl StreamEngine {
 impl Engine for StreamEngine {
     fn bytes(&self) -> usize {
         self.bvh.memory_bytes()
+    }
+    fn stages(&self) -> Option<BuildStages> {
+        Some(*self.bvh.build_stages())
+    }
+    fn tree_hash(&self) -> Option<u64> {
+        Some(packet_tree_hash(&self.bvh))
     }
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         self.trace(rays, false, |hits| {
@@ -261,6 +296,12 @@ impl SortedEngine {
 impl Engine for SortedEngine {
     fn bytes(&self) -> usize {
         self.inner.bytes()
+    }
+    fn stages(&self) -> Option<BuildStages> {
+        self.inner.stages()
+    }
+    fn tree_hash(&self) -> Option<u64> {
+        self.inner.tree_hash()
     }
     fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         let (order, sorted) = self.sorted(rays);

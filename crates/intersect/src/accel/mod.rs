@@ -9,10 +9,12 @@
 //! * [`leaves`]: the SoA primitive batches both trees' packet traversals test;
 //! * [`packet_bvh`]: [`PacketBvh`], the packet engine's structure, which picks a traversal per
 //!   query, and `packet_build`, its leaves made from the binary tree's;
+//! * [`build_stages`]: where a build's time goes, stage by stage;
 //! * [`source`]: primitives read in place from plain buffers;
 //! * [`brute_force`]: every primitive for every ray.
 
 pub mod brute_force;
+pub mod build_stages;
 pub mod bvh2;
 pub mod bvh8;
 pub mod config;
@@ -25,6 +27,7 @@ pub mod primitives;
 pub mod source;
 
 pub use brute_force::BruteForce;
+pub use build_stages::BuildStages;
 pub use bvh2::Bvh;
 pub use config::{BuildOptions, BuildQuality, Coherence};
 pub use packet_bvh::PacketBvh;

@@ -15,6 +15,7 @@
 //! (the primitive may differ only where two primitives give exactly the same t); every box test
 //! is conservative.
 
+use super::build_stages::{BuildStages, Laps};
 #[cfg(feature = "variants")]
 use super::bvh2::packet8::{intersect1 as binary_intersect1, traverse_packet8};
 use super::bvh2::{self, BvhNode};
@@ -42,6 +43,8 @@ pub struct PacketBvh {
     /// The same tree collapsed to 8-wide nodes.
     bvh8: Bvh8,
     config: TraversalConfig,
+    /// Seconds of each stage of the build.
+    stages: BuildStages,
 }
 
 impl PacketBvh {
@@ -59,12 +62,17 @@ impl PacketBvh {
     /// order do not depend on the thread count.
     pub fn build_layout(prims: &impl Primitives, opts: BuildOptions, layout: PacketLayout) -> Self {
         let opts = BuildOptions { max_leaf: opts.max_leaf.clamp(1, 8), ..opts };
-        let (mut nodes, order) = bvh2::build(prims.len(), |p| prims.bounds(p), opts);
+        let mut stages = BuildStages::default();
+        let (mut nodes, order) = bvh2::build_timed(prims.len(), |p| prims.bounds(p), opts, &mut stages);
+        let mut laps = Laps::start();
         let leaves = build_leaves(prims, &mut nodes, &order, layout.leaves);
         drop(order);
+        stages.leaves = laps.lap();
         let mut bvh8 = Bvh8::from_binary(&nodes, &leaves);
+        stages.collapse = laps.lap();
         if layout.nodes == NodeLayout::Quantised {
             bvh8 = bvh8.quantise();
+            stages.quantise = laps.lap();
         }
         let binary_nodes = nodes.len();
         #[cfg(feature = "variants")]
@@ -74,7 +82,7 @@ impl PacketBvh {
         if !keep {
             nodes = Vec::new();
         }
-        PacketBvh { nodes, binary_nodes, leaves, bvh8, config: TraversalConfig::default() }
+        PacketBvh { nodes, binary_nodes, leaves, bvh8, config: TraversalConfig::default(), stages }
     }
 
     /// Traverses with other settings from now on (feature `variants`) (for measurements; every setting gives the
@@ -106,6 +114,11 @@ impl PacketBvh {
     /// binary nodes where they are kept (tested against the allocator's count).
     pub fn memory_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<BvhNode>() + self.leaves.memory_bytes() + self.bvh8.memory_bytes()
+    }
+
+    /// Seconds each stage of the build took.
+    pub fn build_stages(&self) -> &BuildStages {
+        &self.stages
     }
 
     /// Nodes the binary tree had (kept or not).

@@ -12,6 +12,7 @@
 use super::binning::{Bin, Binning, Bounds, BoxA, MAX_SMALL_BINS, PrimRef, SMALL, Sweep, best_small};
 use super::node::{BvhNode, EMPTY_NODE};
 use super::partition::{partition, partition_par};
+use crate::accel::build_stages::{BuildStages, Laps};
 use crate::accel::config::BuildOptions;
 use crate::geometry::Aabb;
 use rayon::prelude::*;
@@ -19,6 +20,17 @@ use rayon::prelude::*;
 /// The tree over the `n` primitives whose boxes `bounds` gives: its nodes (root first) and the
 /// primitive ids in leaf order.
 pub(crate) fn build(n: usize, bounds: impl Fn(u32) -> Aabb + Sync, opt: BuildOptions) -> (Vec<BvhNode>, Vec<u32>) {
+    build_timed(n, bounds, opt, &mut BuildStages::default())
+}
+
+/// [`build`], writing the seconds of its stages (references, SAH tree, layout) into `stages`.
+pub(crate) fn build_timed(
+    n: usize,
+    bounds: impl Fn(u32) -> Aabb + Sync,
+    opt: BuildOptions,
+    stages: &mut BuildStages,
+) -> (Vec<BvhNode>, Vec<u32>) {
+    let mut laps = Laps::start();
     let mut refs: Vec<PrimRef> = (0..n as u32).into_par_iter().map(|p| PrimRef::new(bounds(p), p)).collect();
     if n == 0 {
         // An empty scene: one leaf of no primitives (traversal returns before touching it).
@@ -26,11 +38,14 @@ pub(crate) fn build(n: usize, bounds: impl Fn(u32) -> Aabb + Sync, opt: BuildOpt
         return (vec![empty], Vec::new());
     }
     let root = if n >= PARALLEL_PASSES { Bounds::of_par(&refs) } else { Bounds::of(&refs) };
+    stages.references = laps.lap();
     let part = Builder { opt }.build_part(&mut refs, 0, root);
+    stages.sah = laps.lap();
     let mut nodes = Vec::with_capacity(part.nodes());
     nodes.push(EMPTY_NODE);
     part.emit(&mut nodes, 0);
     let order = refs.par_iter().map(PrimRef::id).collect();
+    stages.layout = laps.lap();
     (nodes, order)
 }
 

@@ -13,7 +13,7 @@ pub(crate) mod packet8;
 mod partition;
 mod traversal;
 
-pub(crate) use builder::build;
+pub(crate) use builder::{build, build_timed};
 pub use node::BvhNode;
 pub(crate) use traversal::traverse_binary;
 
