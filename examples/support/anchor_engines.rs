@@ -43,13 +43,19 @@ pub trait Engine: Sync + Send {
 /// FNV-1a 64 of the packet BVH's 8-wide nodes, quantised nodes and leaves, as bytes.
 fn packet_tree_hash(bvh: &PacketBvh) -> u64 {
     fn bytes<T: Copy>(v: &[T]) -> &[u8] {
-        // SAFETY: the node and batch types are plain 4-byte fields without padding; any
-        // initialised value may be read as bytes.
+        // SAFETY: called on types of plain 4-byte (or byte) fields without padding (not on
+        // the padded quantised nodes); any initialised value may be read as bytes.
         unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, std::mem::size_of_val(v)) }
     }
+    let fnv = |h: u64, p: &[u8]| p.iter().fold(h, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3));
     let (b8, l) = (bvh.bvh8(), bvh.leaves());
-    let parts = [bytes(&b8.nodes), bytes(&b8.qnodes), bytes(&l.triangles), bytes(&l.packed), bytes(&l.spheres)];
-    parts.iter().flat_map(|p| p.iter()).fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+    let parts = [bytes(&b8.nodes), bytes(&l.triangles), bytes(&l.packed), bytes(&l.spheres)];
+    let h = parts.iter().fold(0xcbf29ce484222325u64, |h, p| fnv(h, p));
+    // Quantised nodes field by field: their alignment leaves padding bytes.
+    b8.qnodes.iter().fold(h, |h, q| {
+        let h = fnv(fnv(fnv(h, bytes(&q.child)), bytes(&q.origin)), bytes(&q.scale));
+        fnv(fnv(fnv(h, bytes(&q.lo)), bytes(&q.hi)), &q.exact.to_le_bytes())
+    })
 }
 
 #[inline]
