@@ -5,6 +5,8 @@
       OUTDIR/blob.obj (a displaced UV sphere of about T triangles, default 10^5) and
       OUTDIR/forest.toml placing it N times (default 10^4) on a jittered grid through one
       `[[meshes]]` entry with `placements` (N·T triangles once placed: 10^9 by default).
+      OUTDIR/placements.txt has each placement's object-to-world matrix (12 numbers a line,
+      rows of 3x4), which benches/anchors/embree_instances.c and examples/instances_rays.rs read.
       With --copies, OUTDIR/forest_copies.toml too: the same placements as N entries naming N
       links to blob.obj (different paths: each copied, the flattened scene to compare with).
   gen_instances.py glb OUTDIR [--nodes N] [--tris T]
@@ -74,7 +76,7 @@ def toml_scene(out, n, tris, copies):
     rng = random.Random(34)
     side = math.ceil(math.sqrt(n))
     half = side * 1.5
-    places = []
+    places, rows = [], []
     with open(os.path.join(out, "forest.toml"), "w") as f:
         f.write(HEAD.format(ex=0, ey=half * 0.9, ez=half * 1.4, ly=half * 2))
         f.write('\n[[meshes]]\nfile = "blob.obj"\nmaterial = "stone"\nplacements = [\n')
@@ -83,7 +85,10 @@ def toml_scene(out, n, tris, copies):
             s, r = rng.uniform(0.6, 1.3), rng.uniform(0, 360)
             f.write(f"  {{ translate = [{x:.4f}, 0, {z:.4f}], rotate = [0, {r:.2f}, 0], scale = {s:.3f} }},\n")
             places.append(f"translate = [{x:.4f}, 0, {z:.4f}]\nrotate = [0, {r:.2f}, 0]\nscale = {s:.3f}")
+            rows.append(placement_rows(float(f"{x:.4f}"), float(f"{z:.4f}"), float(f"{r:.2f}"), float(f"{s:.3f}")))
         f.write("]\n")
+    with open(os.path.join(out, "placements.txt"), "w") as f:
+        f.writelines(" ".join(f"{v:.9g}" for v in m) + "\n" for m in rows)
     if copies:
         with open(os.path.join(out, "forest_copies.toml"), "w") as f:
             f.write(HEAD.format(ex=0, ey=half * 0.9, ez=half * 1.4, ly=half * 2))
@@ -93,6 +98,13 @@ def toml_scene(out, n, tris, copies):
                     os.symlink("blob.obj", link)
                 f.write(f'\n[[meshes]]\nfile = "blob_{k}.obj"\nmaterial = "stone"\n{p}\n')
     print(f"{out}/forest.toml: {n} placements of {len(tri)} triangles = {n * len(tri)} placed")
+
+
+def placement_rows(x, z, deg, s):
+    """The object-to-world rows (3x4, row major) of a placement: T(x, 0, z)·Ry(deg)·S(s), as
+    the TOML format composes it (glam's right-handed rotation about y)."""
+    c, n = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return [s * c, 0.0, s * n, x, 0.0, s, 0.0, 0.0, -s * n, 0.0, s * c, z]
 
 
 def glb_scene(out, n, tris):
