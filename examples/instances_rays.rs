@@ -268,7 +268,7 @@ fn run(a: &Args) -> Result<(), String> {
     );
     let top_bytes = top.memory_bytes();
     println!(
-        "MEMORY mesh_bytes={} top_bytes={top_bytes} total_bytes={} shared_buffer_bytes=",
+        "MEMORY mesh_bytes={} top_bytes={top_bytes} total_bytes={}",
         mesh.memory_bytes(),
         mesh.memory_bytes() + top_bytes
     );

@@ -20,6 +20,9 @@ pub struct AccelBuilder {
     geometries: Vec<(GeometryKind, u32, u32)>,
     /// (geometry number, the structure placed, its transform), in the order added.
     instances: Vec<(u32, Arc<Accel>, Transform)>,
+    /// Primitives of every placement so far (kept, so adding a placement costs no pass over
+    /// the others).
+    placed_primitives: usize,
     quality: BuildQuality,
     triangle_test: TriangleTest,
     layout: AccelLayout,
@@ -95,8 +98,9 @@ impl AccelBuilder {
                 "geometry {geometry}: the structure placed has instances itself (instances nest one level deep)"
             )));
         }
-        let placed: usize = self.instances.iter().map(|(_, a, _)| a.primitive_count()).sum();
-        self.check_room(placed + accel.primitive_count())?;
+        let placed = self.placed_primitives + accel.primitive_count();
+        self.check_room(placed)?;
+        self.placed_primitives = placed;
         self.geometries.push((GeometryKind::Instance, 0, accel.primitive_count() as u32));
         self.instances.push((geometry, Arc::clone(accel), transform));
         Ok(geometry)
