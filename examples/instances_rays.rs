@@ -75,8 +75,11 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
+/// A mesh's vertices and triangles (indices into the vertices).
+type Mesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
+
 /// The OBJ's vertices and triangles (v and f lines; a polygon becomes a fan).
-fn load_obj(path: &str) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String> {
+fn load_obj(path: &str) -> Result<Mesh, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
     let (mut v, mut f) = (Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
