@@ -17,7 +17,7 @@ pub use packet_geometry::PacketGeometry;
 pub use prepared::{PacketScene, render_planned};
 pub use scene_primitives::{ScenePrimitiveSet, ScenePrimitives};
 
-use octoray_intersect::accel::PrimitiveSet;
+use octoray_intersect::accel::{BuildStages, PrimitiveSet};
 
 use crate::film::tile_sink::TileSink;
 use crate::film::{Framebuffer, PixelSum, Region, SampleRange, StageTimes, TraceStats};
@@ -135,6 +135,9 @@ impl Default for RenderOptions {
 pub struct RenderStats {
     pub trace: TraceStats,
     pub build_seconds: f64,
+    /// Packet engine: seconds of each stage of the BVH build (zero for the scalar engine).
+    #[serde(skip)]
+    pub build_stages: BuildStages,
     /// Planning a job's share on the build (its preview) before the render; 0 without one.
     pub preview_seconds: f64,
     pub render_seconds: f64,

@@ -11,7 +11,7 @@ use crate::shading::surface::SurfacePoint;
 use crate::shading::surface8::{SurfacePoints8, surface_points8};
 use octoray_intersect::accel::config::PacketLayout;
 use octoray_intersect::accel::instances::PacketInstances;
-use octoray_intersect::accel::{Aggregate, BuildOptions, Coherence, PacketBvh};
+use octoray_intersect::accel::{Aggregate, BuildOptions, BuildStages, Coherence, PacketBvh};
 use octoray_intersect::geometry::{Hit, Hit8, Ray, Ray8, Vec3x8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::simd::f32x8;
@@ -70,6 +70,17 @@ impl<'s> PacketGeometry<'s> {
     }
 
     /// Binary nodes the trees had (the top level's included).
+    /// Seconds of each stage of the packet BVHs' builds (with instances: summed over the
+    /// meshes' trees; the top level is not staged).
+    pub fn build_stages(&self) -> BuildStages {
+        match self {
+            PacketGeometry::Plain { bvh, .. } => *bvh.build_stages(),
+            PacketGeometry::Instanced { inner, .. } => {
+                inner.iter().fold(BuildStages::default(), |s, b| s.plus(b.build_stages()))
+            }
+        }
+    }
+
     pub fn binary_nodes(&self) -> usize {
         match self {
             PacketGeometry::Plain { bvh, .. } => bvh.binary_nodes(),

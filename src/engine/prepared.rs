@@ -51,6 +51,7 @@ impl<'s> PacketScene<'s> {
         let opts = RenderOptions { triangle_test: self.triangle_test, layout: self.layout, ..*opts };
         film_pass(self.scene, &opts, |sink, stats| {
             stats.build_seconds = self.build_seconds;
+            stats.build_stages = self.geo.build_stages();
             stats.bvh_nodes = self.geo.binary_nodes();
             stats.bvh_bytes = self.geo.memory_bytes();
             let t1 = Instant::now();

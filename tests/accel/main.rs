@@ -8,6 +8,7 @@ mod testutil;
 
 mod api;
 mod api_instances;
+mod build_stages;
 mod bvh;
 mod embree_spec;
 mod memory;

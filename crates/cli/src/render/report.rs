@@ -9,6 +9,7 @@ use octoray::metrics;
 use octoray::scene::Light;
 use octoray::scene::Scene;
 use octoray::sweep::SampleChoice;
+use octoray_intersect::accel::BuildStages;
 use std::path::Path;
 
 /// Wall seconds of the phases the command times itself (build and render come from the engine).
@@ -84,6 +85,7 @@ impl Report<'_> {
                 "write": self.seconds.write, "total": self.seconds.total,
             },
             "stage_seconds": stage_json(&st.stages),
+            "build_stage_seconds": build_stage_json(&st.build_stages),
             "mrays_per_second": st.mrays_per_second(),
             "bvh": {
                 "nodes": st.bvh_nodes, "bytes": st.bvh_bytes, "layout": self.opts.layout.name(),
@@ -292,6 +294,19 @@ pub(crate) fn stage_json(t: &StageTimes) -> serde_json::Value {
         m.insert((*name).to_string(), v.into());
     }
     m.insert("total".into(), t.total().into());
+    serde_json::Value::Object(m)
+}
+
+/// The BVH build's seconds per stage and their total; null for the scalar engine (no stages).
+pub(crate) fn build_stage_json(s: &BuildStages) -> serde_json::Value {
+    if s.total() <= 0.0 {
+        return serde_json::Value::Null;
+    }
+    let mut m = serde_json::Map::new();
+    for (name, v) in s.stages() {
+        m.insert(name.to_string(), v.into());
+    }
+    m.insert("total".into(), s.total().into());
     serde_json::Value::Object(m)
 }
 

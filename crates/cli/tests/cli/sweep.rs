@@ -292,6 +292,12 @@ fn render_stats_show_time_per_stage() {
     for k in ["camera", "closest_hit", "shading", "shadow", "secondary", "total"] {
         assert!(s["stage_seconds"][k].as_f64().unwrap() >= 0.0, "{k}");
     }
+    // The build's stages lie within the build's time.
+    let build = &s["build_stage_seconds"];
+    for k in ["references", "sah", "layout", "leaves", "collapse", "quantise"] {
+        assert!(build[k].as_f64().unwrap() >= 0.0, "{k}: {build}");
+    }
+    assert!(build["total"].as_f64().unwrap() <= s["seconds"]["build"].as_f64().unwrap(), "{s}");
     assert_eq!(s["settings"]["pattern"], "jittered");
 }
 

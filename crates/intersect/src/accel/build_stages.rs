@@ -37,6 +37,18 @@ impl BuildStages {
     pub fn total(&self) -> f64 {
         self.stages().iter().map(|s| s.1).sum()
     }
+
+    /// Both builds' seconds, stage by stage (several trees built one after the other).
+    pub fn plus(&self, o: &BuildStages) -> BuildStages {
+        BuildStages {
+            references: self.references + o.references,
+            sah: self.sah + o.sah,
+            layout: self.layout + o.layout,
+            leaves: self.leaves + o.leaves,
+            collapse: self.collapse + o.collapse,
+            quantise: self.quantise + o.quantise,
+        }
+    }
 }
 
 /// A clock read between stages: [`lap`](Self::lap) gives the seconds since the last lap.
