@@ -20,6 +20,8 @@ pub struct Effects {
     pub translucency: bool,
     /// A camera lens of radius > 0, with aa above 1 (one sample is the lens's centre).
     pub depth_of_field: bool,
+    /// Some primitive moves while the shutter is open (close > open).
+    pub motion_blur: bool,
     /// At least one material with a texture.
     pub textures: bool,
     /// At least one triangle with per-vertex normals.
@@ -31,6 +33,7 @@ pub struct Effects {
 impl Effects {
     pub fn of(scene: &Scene) -> Effects {
         let used = scene.used_materials();
+        let moving = scene.motion.groups.iter();
         let mats = || scene.materials.iter().zip(&used).filter(|(_, u)| **u).map(|(m, _)| m);
         Effects {
             antialiasing: scene.settings.aa > 1,
@@ -46,10 +49,15 @@ impl Effects {
             refraction: mats().any(|m| m.transmits()),
             translucency: mats().any(|m| m.is_translucent()),
             depth_of_field: scene.camera.lens.is_thin_lens() && scene.settings.aa > 1,
+            motion_blur: scene.motion.blurs(),
             textures: mats().any(|m| m.texture.is_some()),
-            vertex_normals: scene.triangles.iter().any(|t| t.has_normals()),
-            spheres: !scene.spheres.is_empty(),
-            triangles: !scene.triangles.is_empty(),
+            vertex_normals: scene
+                .triangles
+                .iter()
+                .chain(moving.clone().flat_map(|g| &g.triangles))
+                .any(|t| t.has_normals()),
+            spheres: !scene.spheres.is_empty() || moving.clone().any(|g| !g.spheres.is_empty()),
+            triangles: !scene.triangles.is_empty() || moving.clone().any(|g| !g.triangles.is_empty()),
         }
     }
 
@@ -63,6 +71,7 @@ impl Effects {
             (self.refraction, "refraction"),
             (self.translucency, "translucency"),
             (self.depth_of_field, "depth-of-field"),
+            (self.motion_blur, "motion-blur"),
             (self.textures, "textures"),
             (self.vertex_normals, "vertex-normals"),
             (self.spheres, "spheres"),

@@ -10,6 +10,7 @@ pub mod instance;
 pub mod light;
 pub mod limits;
 pub mod material;
+pub mod motion;
 pub mod pattern;
 pub mod shape;
 pub mod texture;
@@ -20,6 +21,7 @@ pub use input::{Digest, InputFile};
 pub use instance::{Instance, MAX_INSTANCED_PRIMITIVES, MeshView, Prototype, Transform};
 pub use light::Light;
 pub use material::{Gloss, Material};
+pub use motion::{Motion, MovingGroup, Shutter};
 pub use pattern::SamplePattern;
 pub use shape::{NO_INDEX, Sphere, Triangle, VertexPool};
 pub use texture::{Texture, TextureMode};
@@ -109,6 +111,8 @@ pub struct Scene {
     pub prototypes: Vec<Prototype>,
     /// Placements of prototypes, each with its transform ([`instance`]).
     pub instances: Vec<Instance>,
+    /// The shutter and the primitives that move while it is open ([`motion`]; none by default).
+    pub motion: Motion,
     /// Non-fatal findings of the loader (e.g. skipped zero-area triangles), shown to the user.
     pub warnings: Vec<String>,
     /// Every file the loader read (scene, meshes, MTL, textures), each once, in the order
@@ -143,18 +147,19 @@ impl Scene {
     pub fn primitive_count(&self) -> usize {
         self.spheres.len()
             + self.triangles.len()
+            + self.motion.primitive_count()
             + self.prototypes.iter().map(Prototype::primitive_count).sum::<usize>()
     }
 
     /// Primitives the engines meet: the scene's own, and each prototype's once per placement.
     pub fn instanced_primitive_count(&self) -> u64 {
-        let own = (self.spheres.len() + self.triangles.len()) as u64;
+        let own = (self.spheres.len() + self.triangles.len() + self.motion.primitive_count()) as u64;
         own + self.instances.iter().map(|i| self.prototypes[i.prototype as usize].primitive_count() as u64).sum::<u64>()
     }
 
     /// Triangles the engines meet (each prototype's once per placement).
     pub fn instanced_triangle_count(&self) -> u64 {
-        let own = self.triangles.len() as u64;
+        let own = (self.triangles.len() + self.motion.groups.iter().map(|g| g.triangles.len()).sum::<usize>()) as u64;
         own + self.instances.iter().map(|i| self.prototypes[i.prototype as usize].triangles.len() as u64).sum::<u64>()
     }
 
@@ -176,6 +181,14 @@ impl Scene {
         }
         for t in &self.triangles {
             used[t.material as usize] = true;
+        }
+        for g in &self.motion.groups {
+            for s in &g.spheres {
+                used[s.material as usize] = true;
+            }
+            for t in &g.triangles {
+                used[t.material as usize] = true;
+            }
         }
         for p in &self.prototypes {
             for s in &p.spheres {
@@ -204,7 +217,16 @@ impl Scene {
                         + p.triangles.len() * std::mem::size_of::<Triangle>()
                 })
                 .sum::<usize>()
-            + self.instances.len() * std::mem::size_of::<Instance>();
+            + self.instances.len() * std::mem::size_of::<Instance>()
+            + self
+                .motion
+                .groups
+                .iter()
+                .map(|g| {
+                    g.spheres.len() * std::mem::size_of::<Sphere>()
+                        + g.triangles.len() * std::mem::size_of::<Triangle>()
+                })
+                .sum::<usize>();
         GeometrySizes {
             prototype_primitives: self.prototypes.iter().map(Prototype::primitive_count).sum(),
             instances: self.instances.len(),
@@ -229,6 +251,22 @@ impl Scene {
             for p in self.vertices.corners(t) {
                 lo = lo.min(p);
                 hi = hi.max(p);
+            }
+        }
+        // A moving primitive's box over the shutter: its boxes at open and at close.
+        let shutter = self.motion.shutter;
+        for g in &self.motion.groups {
+            for d in [g.velocity * shutter.open, g.velocity * shutter.close] {
+                for s in &g.spheres {
+                    lo = lo.min(s.center + d - s.radius);
+                    hi = hi.max(s.center + d + s.radius);
+                }
+                for t in &g.triangles {
+                    for p in self.vertices.corners(t) {
+                        lo = lo.min(p + d);
+                        hi = hi.max(p + d);
+                    }
+                }
             }
         }
         if self.is_instanced() {
@@ -280,6 +318,8 @@ pub struct SceneBuilder {
     texture_sources: std::collections::HashMap<(PathBuf, [u32; 4]), u32>,
     /// The prototype that spheres and triangles go to while one is open.
     open: Option<usize>,
+    /// The moving group that spheres and triangles go to while one is chosen.
+    moving: Option<usize>,
     /// Primitives placed by the instances so far.
     placed: u64,
 }
@@ -302,12 +342,14 @@ impl SceneBuilder {
                 vertices: VertexPool::default(),
                 prototypes: Vec::new(),
                 instances: Vec::new(),
+                motion: Motion::default(),
                 warnings: Vec::new(),
                 inputs: Vec::new(),
             },
             zero_area: 0,
             texture_sources: std::collections::HashMap::new(),
             open: None,
+            moving: None,
             placed: 0,
         }
     }
@@ -363,6 +405,19 @@ impl SceneBuilder {
         (self.scene.prototypes.len() - 1) as u32
     }
 
+    /// From now until [`end_motion`](Self::end_motion), spheres and triangles go to the
+    /// moving group of `velocity` (their vertices to the shared pool, where they are at time
+    /// 0). A zero velocity is no motion: they stay static.
+    pub fn begin_motion(&mut self, velocity: Vec3) {
+        assert!(self.open.is_none(), "a prototype does not move");
+        self.moving = (velocity != Vec3::ZERO).then(|| self.scene.motion.group_of(velocity));
+    }
+
+    /// Spheres and triangles are static again.
+    pub fn end_motion(&mut self) {
+        self.moving = None;
+    }
+
     /// Whether a prototype is open (a mesh added now becomes part of it).
     pub fn in_prototype(&self) -> bool {
         self.open.is_some()
@@ -390,9 +445,10 @@ impl SceneBuilder {
     /// the triangles (the open prototype's, or the scene's own) and the placements.
     pub fn room(&mut self) -> (&mut VertexPool, &mut Vec<Triangle>, &mut Vec<Instance>) {
         let s = &mut self.scene;
-        let triangles = match self.open {
-            Some(k) => &mut s.prototypes[k].triangles,
-            None => &mut s.triangles,
+        let triangles = match (self.open, self.moving) {
+            (Some(k), _) => &mut s.prototypes[k].triangles,
+            (None, Some(g)) => &mut s.motion.groups[g].triangles,
+            (None, None) => &mut s.triangles,
         };
         (&mut s.vertices, triangles, &mut s.instances)
     }
@@ -400,12 +456,16 @@ impl SceneBuilder {
     /// The primitives being added: the open prototype's, or the scene's own.
     fn target(&mut self) -> (&VertexPool, &mut Vec<Sphere>, &mut Vec<Triangle>) {
         let s = &mut self.scene;
-        match self.open {
-            Some(k) => {
+        match (self.open, self.moving) {
+            (Some(k), _) => {
                 let p = &mut s.prototypes[k];
                 (&s.vertices, &mut p.spheres, &mut p.triangles)
             }
-            None => (&s.vertices, &mut s.spheres, &mut s.triangles),
+            (None, Some(g)) => {
+                let g = &mut s.motion.groups[g];
+                (&s.vertices, &mut g.spheres, &mut g.triangles)
+            }
+            (None, None) => (&s.vertices, &mut s.spheres, &mut s.triangles),
         }
     }
 

@@ -1,18 +1,18 @@
 //! `[camera]`, `[render]` and `[world]`: the view and the settings.
 
-use super::reader::{Cx, Tbl};
+use super::reader::{Cx, Tbl, vecn};
 use super::{MAX_SAMPLES, MAX_SIDE};
-use crate::scene::{Camera, Lens, RenderSettings, SceneBuilder};
+use crate::scene::{Camera, Lens, RenderSettings, SceneBuilder, Shutter};
 use crate::{Error, Result};
 use glam::Vec3;
 
 const CAMERA_KEYS: &[&str] =
-    &["eye", "look_at", "up", "fov", "width", "height", "aperture", "focus_distance", "focus_point"];
+    &["eye", "look_at", "up", "fov", "width", "height", "aperture", "focus_distance", "focus_point", "shutter"];
 const RENDER_KEYS: &[&str] = &["aa", "max_depth", "cutoff", "seed"];
 const WORLD_KEYS: &[&str] = &["background", "ambient"];
 
-/// `[camera]`: eye, look_at, up, fov, width and height, and the lens.
-pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
+/// `[camera]`: eye, look_at, up, fov, width and height, the lens, and the shutter.
+pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<(Camera, Shutter)> {
     let path = cx.path;
     let Some(camera) = root.get("camera") else {
         return Err(Error::file(path, "missing table [camera] (it needs at least `eye` and `look_at`)"));
@@ -63,7 +63,7 @@ pub(super) fn camera(cx: &Cx, root: &Tbl) -> Result<Camera> {
     let height = camera.get("height").map_or(Ok(600), |f| f.int_in(cx, 1, MAX_SIDE))? as u32;
     let mut cam = Camera { eye, look_at, up, vfov_deg: fov, width, height, lens: Lens::PINHOLE };
     cam.lens = lens(cx, &camera, &cam)?;
-    Ok(cam)
+    Ok((cam, shutter(cx, &camera)?))
 }
 
 /// The lens keys of `[camera]`: `aperture` (the lens radius, default 0: a pinhole) and the
@@ -109,6 +109,35 @@ fn lens(cx: &Cx, camera: &Tbl, cam: &Camera) -> Result<Lens> {
         (None, None) => (cam.look_at - cam.eye).length(),
     };
     Ok(if radius > 0.0 { Lens { radius, focus_distance } } else { Lens::PINHOLE })
+}
+
+/// The largest |time| of `camera.shutter`: a moving primitive's displacement velocity·t stays
+/// far inside f32 (velocities are within the coordinate limit, and the displacement is checked
+/// against it at the end of the load).
+pub(super) const MAX_SHUTTER_TIME: f32 = 1e6;
+
+/// `camera.shutter = [open, close]` (default [0, 0]: no motion blur): open ≤ close, both
+/// finite and within ±[`MAX_SHUTTER_TIME`].
+fn shutter(cx: &Cx, camera: &Tbl) -> Result<Shutter> {
+    let Some(f) = camera.get("shutter") else {
+        return Ok(Shutter::INSTANT);
+    };
+    let v = f.value(cx, "an array of 2 numbers ([open, close])")?;
+    let [open, close] = vecn::<2>(cx, v, &f.path, f.loc())?;
+    for (what, v) in [("open", open), ("close", close)] {
+        if v.abs() > MAX_SHUTTER_TIME {
+            return Err(
+                f.err(cx, format!("`camera.shutter` {what} time must be within ±{MAX_SHUTTER_TIME:e}, found {v:e}"))
+            );
+        }
+    }
+    if close < open {
+        return Err(f.err(
+            cx,
+            format!("`camera.shutter` = [open, close] must close at or after it opens, found [{open}, {close}]"),
+        ));
+    }
+    Ok(Shutter { open, close })
 }
 
 /// `[render]`: aa, max_depth, cutoff and seed.

@@ -14,7 +14,7 @@ use std::collections::hash_map::Entry;
 use std::path::{Path, PathBuf};
 use toml_edit::{Document, Item, TableLike};
 
-const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate", "placements"];
+const MESH_KEYS: &[&str] = &["file", "material", "scale", "rotate", "translate", "placements", "velocity"];
 const PLACEMENT_KEYS: &[&str] = &["scale", "rotate", "translate"];
 
 /// `[[meshes]]`: each file parsed once, placed as often as it is named.
@@ -62,6 +62,15 @@ pub(super) fn meshes(
                         .collect::<Result<Vec<Affine3A>>>()?,
                 ),
             };
+            let velocity = super::objects::velocity(cx, t)?;
+            if velocity != glam::Vec3::ZERO
+                && let Some(f) = t.get("placements")
+            {
+                return Err(f.key_err(
+                    cx,
+                    format!("`{}`: a moving mesh (`velocity`) is placed once: give no placements", f.path),
+                ));
+            }
             let full = cx.dir.join(&file);
             let wrap = |e: Error| {
                 if e.line.is_some() {
@@ -79,6 +88,14 @@ pub(super) fn meshes(
             };
             let named = t.get("material").and_then(|f| f.item.as_str()).map(str::to_string);
             let copies = files.named(&full, &named).saturating_sub(1);
+            // A moving mesh is never shared: its triangles go to its moving group.
+            if velocity != glam::Vec3::ZERO {
+                b.begin_motion(velocity);
+                let added = mesh::add(parsed, b, m, material);
+                b.end_motion();
+                added.map_err(wrap)?;
+                return Ok(());
+            }
             if placements.is_none() && copies * parsed.triangle_count() < mesh::SHARE_MIN_TRIANGLES {
                 mesh::add(parsed, b, m, material).map_err(wrap)?;
                 return Ok(());

@@ -65,7 +65,9 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     let mut files = Prefetched::read(&doc, &streamed, cx.dir);
     let root = Tbl { t: doc.as_table(), display: "the top level".into(), path: String::new(), loc: None };
     root.check_keys(&cx, ROOT_KEYS)?;
-    let mut b = SceneBuilder::new(path, camera::camera(&cx, &root)?);
+    let (cam, shutter) = camera::camera(&cx, &root)?;
+    let mut b = SceneBuilder::new(path, cam);
+    b.scene_mut().motion.shutter = shutter;
     // The streamed arrays' sizes are known: no growth by doubling (and its transient copy).
     let scene = b.scene_mut();
     scene.lights.reserve(split.count(0));
@@ -81,5 +83,32 @@ pub fn parse(src: &str, path: &Path) -> Result<Scene> {
     objects::spheres(&cx, &root, &streamed, &materials, &mut b)?;
     objects::triangles(&cx, &root, &streamed, &materials, &mut b)?;
     meshes::meshes(&cx, &root, &streamed, &materials, &mut files, &mut b)?;
+    check_motion(path, b.scene())?;
     Ok(b.finish())
+}
+
+/// Every moving group's displacement over the shutter within the coordinate limit, and no
+/// motion in a scene that places prototypes (the instanced engines do not trace it).
+fn check_motion(path: &Path, scene: &Scene) -> Result<()> {
+    let shutter = scene.motion.shutter;
+    for g in scene.motion.groups.iter().filter(|g| !g.is_empty()) {
+        for t in [shutter.open, shutter.close] {
+            let d = g.velocity * t;
+            let what = format_args!(
+                "the displacement velocity·t of the primitives of `velocity` [{}, {}, {}] at time {t} of `camera.shutter`",
+                g.velocity.x, g.velocity.y, g.velocity.z
+            );
+            if let Some((_, msg)) = crate::scene::limits::point_error(what, d) {
+                return Err(Error::file(path, msg));
+            }
+        }
+    }
+    if scene.motion.has_moving() && scene.is_instanced() {
+        return Err(Error::file(
+            path,
+            "a scene with moving primitives (`velocity`) cannot also share meshes between placements \
+             (`placements`, or a mesh file named by several entries): motion blur is not traced through instances",
+        ));
+    }
+    Ok(())
 }

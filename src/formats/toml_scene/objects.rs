@@ -9,13 +9,24 @@ use glam::{Vec2, Vec3};
 use std::collections::HashMap;
 
 const SPHERE_LIGHT_KEYS: &[&str] = &["type", "position", "color", "radius", "samples"];
-const SPHERE_KEYS: &[&str] = &["center", "radius", "material"];
-const TRIANGLE_KEYS: &[&str] = &["vertices", "normals", "uvs", "material"];
+const SPHERE_KEYS: &[&str] = &["center", "radius", "material", "velocity"];
+const TRIANGLE_KEYS: &[&str] = &["vertices", "normals", "uvs", "material", "velocity"];
+
+/// A primitive's `velocity` (default [0, 0, 0]: static), within the coordinate limit.
+pub(super) fn velocity(cx: &Cx, t: &Tbl) -> Result<Vec3> {
+    t.get("velocity").map_or(Ok(Vec3::ZERO), |f| f.point(cx))
+}
 
 /// `[[lights]]`: point and sphere lights.
 pub(super) fn lights(cx: &Cx, root: &Tbl, arrays: &Streamed, b: &mut SceneBuilder) -> Result<()> {
     arrays.each(cx, root, "lights", "[[lights]]", |cx, t| {
         {
+            if let Some(f) = t.get("velocity") {
+                return Err(f.key_err(
+                    cx,
+                    format!("`{}`: lights do not move (motion blur moves spheres, triangles and meshes only)", f.path),
+                ));
+            }
             // Every key a light may have first (a misspelt `type` is reported as such),
             // then the sphere-only ones on point lights.
             t.check_keys(cx, SPHERE_LIGHT_KEYS)?;
@@ -76,7 +87,9 @@ pub(super) fn spheres(
                 return Err(rf.err(cx, format!("`{}` must be > 0, found {radius}", rf.path)));
             }
             let material = t.req(cx, "material")?.lookup(cx, "material", "materials", materials)?;
+            b.begin_motion(velocity(cx, t)?);
             b.add_sphere(center, radius, material);
+            b.end_motion();
         }
         Ok(())
     })
@@ -103,10 +116,13 @@ pub(super) fn triangles(
                 None => None,
             };
             let material = t.req(cx, "material")?.lookup(cx, "material", "materials", materials)?;
+            let v = velocity(cx, t)?;
             let pi = p.map(|v| b.add_position(v));
             let ni = normals.map_or([NO_INDEX; 3], |n| n.map(|v| b.add_normal(normalize_or_keep_zero(v))));
             let ui = uvs.map_or([NO_INDEX; 3], |u| u.map(|v| b.add_uv(v)));
+            b.begin_motion(v);
             b.add_triangle(Triangle { p: pi, n: ni, uv: ui, material });
+            b.end_motion();
         }
         Ok(())
     })
