@@ -22,8 +22,15 @@ pub struct Placements<'s> {
     bases: Vec<u32>,
 }
 
-/// Refuses a scene whose placed primitives would not fit 32-bit numbers.
+/// Refuses a scene whose placed primitives would not fit 32-bit numbers, and an instanced
+/// scene with moving primitives (motion is not traced through placements).
 pub fn check_instanced(scene: &Scene) -> Result<()> {
+    if scene.is_instanced() && scene.motion.has_moving() {
+        return Err(Error::msg(format!(
+            "{}: moving primitives in a scene that places shared meshes: motion blur is not traced through instances",
+            scene.source.display()
+        )));
+    }
     let n = scene.instanced_primitive_count();
     if n > MAX_INSTANCED_PRIMITIVES {
         return Err(Error::msg(format!(

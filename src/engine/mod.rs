@@ -4,6 +4,7 @@
 
 pub mod estimate;
 pub mod instanced;
+pub mod motion;
 mod packet_geometry;
 mod prepared;
 pub mod scalar;

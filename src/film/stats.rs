@@ -31,6 +31,9 @@ pub struct TraceStats {
     /// Camera rays that left a point of the lens (depth of field): all of them with a lens and
     /// more than one sample a pixel, none otherwise.
     pub lens_rays: u64,
+    /// Rays of any kind (shadow rays included) that were tested against the moving
+    /// primitives (motion blur): every ray of a scene where something moves, none otherwise.
+    pub moving_rays: u64,
     /// Contributions that came out NaN or infinite and were dropped (should be 0).
     pub nonfinite_samples: u64,
     /// Secondary rays not traced because their throughput fell below the cutoff.
@@ -51,6 +54,7 @@ impl std::ops::AddAssign for TraceStats {
         self.rays.translucency += o.rays.translucency;
         self.camera_hits += o.camera_hits;
         self.lens_rays += o.lens_rays;
+        self.moving_rays += o.moving_rays;
         self.nonfinite_samples += o.nonfinite_samples;
         self.cutoff_rays += o.cutoff_rays;
         self.self_hits += o.self_hits;

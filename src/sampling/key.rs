@@ -23,6 +23,8 @@ pub enum Branch {
     Translucent(u32),
     /// The point on the lens of a camera sample (a decision of the camera ray, not a ray).
     Lens,
+    /// The time of a camera sample in the shutter interval (a decision, not a ray).
+    Time,
 }
 
 impl Branch {
@@ -34,6 +36,7 @@ impl Branch {
             Branch::Refract => 3 << 60,
             Branch::Translucent(k) => (4 << 60) | k as u64,
             Branch::Lens => 5 << 60,
+            Branch::Time => 6 << 60,
         }
     }
 }
@@ -62,6 +65,9 @@ pub const fn mix64(mut z: u64) -> u64 {
 /// The key path of every camera ray's child along [`Branch::Lens`] (a camera ray's path is 0):
 /// `camera(..).child(Branch::Lens).path`, made once.
 pub const LENS_PATH: u64 = mix64(mix64(Branch::Lens.code()));
+
+/// The key path of every camera ray's child along [`Branch::Time`], made once.
+pub const TIME_PATH: u64 = mix64(mix64(Branch::Time.code()));
 
 impl SampleKey {
     #[inline]

@@ -12,6 +12,7 @@ pub mod lens;
 pub mod light;
 pub mod pattern;
 pub mod pixel;
+pub mod time;
 
 pub use hash8::{mix64x8, uniform2x8};
 pub use jitter::{concentric_disk, concentric_disk8};

@@ -14,6 +14,7 @@ mod engine_equality;
 mod estimate;
 mod instances;
 mod jobs;
+mod motion;
 mod no_nan;
 mod render_invariants;
 mod scenes;
