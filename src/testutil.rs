@@ -187,6 +187,43 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Scene {
     b.finish()
 }
 
+/// [`random_scene`] with moving primitives added (motion blur): a shutter of random length
+/// (sometimes zero), 1 to 3 moving spheres, sometimes a moving triangle and a moving mesh
+/// sphere, each with its own velocity (two sometimes sharing one). Same seed, same scene.
+pub fn random_motion_scene(seed: u64, width: u32, height: u32) -> Scene {
+    let scene = random_scene(seed, width, height);
+    let mut r = SceneRng::new(seed ^ 0x6d6f_7469_6f6e);
+    let n_materials = scene.materials.len() as u32;
+    let mut b = SceneBuilder::new("<test>", scene.camera.clone());
+    *b.scene_mut() = scene;
+    let open = r.range(-1.0, 1.0);
+    let close = if r.chance(0.15) { open } else { open + r.range(0.1, 2.0) };
+    b.scene_mut().motion.shutter = octoray::scene::Shutter { open, close };
+    let mut velocity = r.vec3(-1.5, 1.5);
+    for _ in 0..1 + r.below(3) {
+        if r.chance(0.7) {
+            velocity = r.vec3(-1.5, 1.5);
+        }
+        b.begin_motion(velocity);
+        let c = r.vec3(-2.0, 2.0) * Vec3::new(1.0, 0.5, 1.0) + Vec3::new(0.0, 1.2, 0.0);
+        b.add_sphere(c, r.range(0.2, 0.8), r.below(n_materials));
+        b.end_motion();
+    }
+    if r.chance(0.5) {
+        b.begin_motion(r.vec3(-1.0, 1.0));
+        let a = r.vec3(-2.0, 2.0) + Vec3::Y * 1.5;
+        b.add_flat_triangle([a, a + r.vec3(-1.5, 1.5), a + r.vec3(-1.5, 1.5)], r.below(n_materials));
+        b.end_motion();
+    }
+    if r.chance(0.4) {
+        b.begin_motion(r.vec3(-1.0, 1.0));
+        let c = r.vec3(-2.0, 2.0) + Vec3::Y * 1.0;
+        add_uv_sphere(&mut b, c, r.range(0.3, 0.8), 4 + r.below(4), 6 + r.below(6), r.below(n_materials));
+        b.end_motion();
+    }
+    b.finish()
+}
+
 /// A rotation about axis `axis` (unit) by `angle` radians, scaled by `scale` per object axis,
 /// then moved by `t`: the rows of its object-to-world matrix.
 pub fn placement(axis: Vec3, angle: f32, scale: Vec3, t: Vec3) -> octoray::scene::Transform {

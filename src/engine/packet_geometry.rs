@@ -4,6 +4,7 @@
 //! the ray estimate: 8-ray and one-ray queries, and the surface points of hits.
 
 use super::instanced::{Instanced, Placements, meets_placed, surface_point_placed};
+use super::motion::{Moving, MovingGroups};
 use super::scene_primitives::{MeshPrimitives, ScenePrimitives};
 use crate::scene::Scene;
 use crate::shading::geometry::HitGeometry;
@@ -16,9 +17,34 @@ use octoray_intersect::geometry::{Hit, Hit8, Ray, Ray8, Vec3x8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::simd::f32x8;
 
+/// The packet engine's moving groups (motion blur): each group's primitives, read in place,
+/// and its packet BVH, queried one ray at a time (a ray's time moves it: packets of 8 rays
+/// may have 8 times).
+pub struct PacketMoving<'s> {
+    groups: MovingGroups<'s>,
+    prims: Vec<MeshPrimitives<'s>>,
+    trees: Vec<PacketBvh>,
+}
+
+/// The queries of [`PacketMoving`]'s groups at a time.
+pub type PacketMovingView<'a, 's> = Moving<'a, 's, MeshPrimitives<'s>, PacketBvh>;
+
+impl<'s> PacketMoving<'s> {
+    fn build(scene: &'s Scene, test: TriangleTest, layout: PacketLayout) -> Option<Self> {
+        let groups = MovingGroups::of(scene)?;
+        let prims: Vec<_> =
+            groups.meshes.iter().map(|&mesh| MeshPrimitives { mesh, vertices: &scene.vertices, test }).collect();
+        let trees = prims.iter().map(|p| PacketBvh::build_layout(p, BuildOptions::PACKET, layout)).collect();
+        Some(PacketMoving { groups, prims, trees })
+    }
+    pub fn view(&self) -> PacketMovingView<'_, 's> {
+        Moving { groups: &self.groups, prims: &self.prims, accels: &self.trees }
+    }
+}
+
 pub enum PacketGeometry<'s> {
-    /// A scene without placements.
-    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh },
+    /// A scene without placements, and its moving groups (None: nothing moves).
+    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh, moving: Option<PacketMoving<'s>> },
     /// A scene with placements: mesh m's primitives and tree are `prims[m]`, `inner[m]`.
     Instanced { placements: Placements<'s>, prims: Vec<MeshPrimitives<'s>>, inner: Vec<PacketBvh> },
 }
@@ -29,7 +55,8 @@ impl<'s> PacketGeometry<'s> {
         if !scene.is_instanced() {
             let prims = ScenePrimitives::new(scene, test);
             let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout);
-            return PacketGeometry::Plain { prims, bvh };
+            let moving = PacketMoving::build(scene, test, layout);
+            return PacketGeometry::Plain { prims, bvh, moving };
         }
         let mut prims = vec![MeshPrimitives { mesh: scene.own_mesh(), vertices: &scene.vertices, test }];
         prims.extend(scene.prototypes.iter().map(|p| MeshPrimitives {
@@ -42,10 +69,22 @@ impl<'s> PacketGeometry<'s> {
         PacketGeometry::Instanced { placements, prims, inner }
     }
 
-    /// Bytes of the structures: the tree, or every mesh's tree and the top level.
+    /// The moving groups (None: nothing moves).
+    #[inline]
+    pub fn moving(&self) -> Option<PacketMovingView<'_, 's>> {
+        match self {
+            PacketGeometry::Plain { moving: Some(m), .. } => Some(m.view()),
+            _ => None,
+        }
+    }
+
+    /// Bytes of the structures: the tree (and the moving groups'), or every mesh's tree and
+    /// the top level.
     pub fn memory_bytes(&self) -> usize {
         match self {
-            PacketGeometry::Plain { bvh, .. } => bvh.memory_bytes(),
+            PacketGeometry::Plain { bvh, moving, .. } => {
+                bvh.memory_bytes() + moving.iter().flat_map(|m| &m.trees).map(PacketBvh::memory_bytes).sum::<usize>()
+            }
             PacketGeometry::Instanced { placements, inner, .. } => {
                 inner.iter().map(PacketBvh::memory_bytes).sum::<usize>() + placements.tree.memory_bytes()
             }
@@ -72,7 +111,9 @@ impl<'s> PacketGeometry<'s> {
     /// Binary nodes the trees had (the top level's included).
     pub fn binary_nodes(&self) -> usize {
         match self {
-            PacketGeometry::Plain { bvh, .. } => bvh.binary_nodes(),
+            PacketGeometry::Plain { bvh, moving, .. } => {
+                bvh.binary_nodes() + moving.iter().flat_map(|m| &m.trees).map(PacketBvh::binary_nodes).sum::<usize>()
+            }
             PacketGeometry::Instanced { placements, inner, .. } => {
                 inner.iter().map(PacketBvh::binary_nodes).sum::<usize>() + placements.tree.node_count()
             }

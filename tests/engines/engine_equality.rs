@@ -79,6 +79,17 @@ fn depth_of_field_and_translucency_render_the_same_bits_with_both_engines() {
     }
 }
 
+/// Motion blur: moving spheres, triangles and mesh spheres with every other effect (the random
+/// scenes' lenses, gloss, glass, translucency, area lights), packet against scalar.
+#[test]
+fn a_hundred_random_scenes_with_motion_render_the_same_bits_with_both_engines() {
+    for seed in 0..100 {
+        let scene = crate::testutil::random_motion_scene(seed, 24, 18);
+        assert!(scene.motion.has_moving());
+        assert_engines_agree(&format!("random motion scene {seed}"), &scene);
+    }
+}
+
 #[test]
 fn queues_stay_bounded_whatever_the_sample_counts() {
     use octoray::engine::wavefront::{QUEUE_CAPACITY, arena_bound, shadow_queues};

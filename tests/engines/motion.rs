@@ -8,7 +8,7 @@ use glam::Vec3;
 use octoray::scene::{Light, Material, Scene, SceneBuilder, Shutter};
 use octoray::{Engine, RenderOptions, RenderOutput, render};
 
-const ENGINES: [Engine; 1] = [Engine::Scalar];
+const ENGINES: [Engine; 2] = [Engine::Packet, Engine::Scalar];
 
 fn run(scene: &Scene, engine: Engine) -> RenderOutput {
     render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()

@@ -113,15 +113,16 @@ impl<'b> TileEngine<'_, 'b> {
         self.pushed(len);
     }
 
-    /// One shadow ray, into the first shadow queue (the reference's rays carry no light index).
+    /// One shadow ray of a path at `time`, into the first shadow queue (the reference's rays
+    /// carry no light index).
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn enqueue_shadow(&mut self, ray: &Ray, c: Vec3, slot: u32) {
+    pub(super) fn enqueue_shadow(&mut self, ray: &Ray, c: Vec3, slot: u32, time: f32) {
         if self.shadows[0].len >= self.capacity {
             self.shadow_stage(0);
         }
         let q = &mut self.shadows[0];
-        q.push(ray, c, slot);
+        q.push(ray, c, slot, time);
         let len = q.len;
         self.pushed(len);
     }

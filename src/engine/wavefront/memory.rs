@@ -48,8 +48,8 @@ pub fn arena_bound(max_depth: u32, capacity: usize, tile_pixels: usize, shadow_q
     // each with its slack); and the closest hits, a packet's at a time
     let ray = 10 * 4 + 3 * 4 + 8 + 1;
     let queue = capacity * ray + capacity.div_ceil(8) * std::mem::size_of::<Hit8>() + 15 * COLUMN_SLACK;
-    // origin, dir, tmax, contribution; slot (11 columns)
-    let shadow = capacity * (10 * 4 + 4) + 11 * COLUMN_SLACK;
+    // origin, dir, tmax, contribution; slot; time, where something moves (12 columns)
+    let shadow = capacity * (10 * 4 + 4 + 4) + 12 * COLUMN_SLACK;
     let pixels = tile_pixels * std::mem::size_of::<PixelSum>();
     // 4096: the arena's own chunk headers and alignment.
     (max_depth as usize + 1) * queue + shadow_queues * shadow + pixels + 4096

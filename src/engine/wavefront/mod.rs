@@ -160,7 +160,10 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             samples,
             capacity,
             queues,
-            shadows: BVec::from_iter_in((0..shadow_queues(scene)).map(|_| ShadowQueue::new(bump, capacity)), bump),
+            shadows: BVec::from_iter_in(
+                (0..shadow_queues(scene)).map(|_| ShadowQueue::new(bump, capacity, geo.moving().is_some())),
+                bump,
+            ),
             fb: BVec::with_capacity_in(tile_pixels, bump),
             has_point_lights: scene.lights.iter().any(|l| !has_disk(l)),
             has_disk_lights: scene.lights.iter().any(has_disk),

@@ -222,10 +222,13 @@ pub(super) struct ShadowQueue<'b> {
     pub(super) tmax: &'b mut [f32],
     pub(super) contribution: [&'b mut [f32]; 3],
     pub(super) slot: &'b mut [u32],
+    /// The time of each ray's path (motion blur; empty where nothing moves).
+    pub(super) time: &'b mut [f32],
 }
 
 impl<'b> ShadowQueue<'b> {
-    pub(super) fn new(bump: &'b Bump, cap: usize) -> Self {
+    /// A queue of `cap` rays, with a time column when `moving`.
+    pub(super) fn new(bump: &'b Bump, cap: usize, moving: bool) -> Self {
         ShadowQueue {
             len: 0,
             origin: columns3(bump, cap),
@@ -233,6 +236,7 @@ impl<'b> ShadowQueue<'b> {
             tmax: column(bump, cap),
             contribution: columns3(bump, cap),
             slot: column(bump, cap),
+            time: if moving { column(bump, cap) } else { &mut [] },
         }
     }
     /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]`.
@@ -251,9 +255,10 @@ impl<'b> ShadowQueue<'b> {
         store_packed_u32(slots, m, &mut self.slot[i..]);
         self.len = i + m.count_ones() as usize;
     }
-    /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded.
+    /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded, of a path at
+    /// `time`.
     #[inline]
-    pub(super) fn push(&mut self, ray: &Ray, c: Vec3, slot: u32) {
+    pub(super) fn push(&mut self, ray: &Ray, c: Vec3, slot: u32, time: f32) {
         let i = self.len;
         for k in 0..3 {
             self.origin[k][i] = ray.origin[k];
@@ -262,6 +267,9 @@ impl<'b> ShadowQueue<'b> {
         }
         self.tmax[i] = ray.tmax;
         self.slot[i] = slot;
+        if let Some(t) = self.time.get_mut(i) {
+            *t = time;
+        }
         self.len = i + 1;
     }
 }

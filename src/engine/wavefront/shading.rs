@@ -9,8 +9,10 @@
 
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
+use crate::engine::motion::AtTime;
 use crate::film::framebuffer::to_fixed8;
 use crate::film::{Stage, TraceStats};
+use crate::sampling::time::sample_time;
 use crate::scene::Scene;
 use crate::shading::colors::shading_colors_with;
 use crate::shading::direct_lighting8::{Receivers8, disk_lights8, point_lights8};
@@ -26,11 +28,13 @@ use octoray_intersect::geometry::{Ray, Vec3x8, offset_ray_origin8};
 use octoray_intersect::simd::f32x8;
 use octoray_intersect::simd::set_lanes;
 
-/// The sink of one shading call: which pixel and which depth the results belong to.
+/// The sink of one shading call: which pixel and which depth the results belong to, and the
+/// time of the ray's path (motion blur; 0 where nothing moves).
 struct Sink<'e, 'a, 'b> {
     engine: &'e mut TileEngine<'a, 'b>,
     slot: u32,
     depth: usize,
+    time: f32,
 }
 
 impl ShadeSink for Sink<'_, '_, '_> {
@@ -38,12 +42,12 @@ impl ShadeSink for Sink<'_, '_, '_> {
     fn add(&mut self, c: Vec3) {
         self.engine.fb[self.slot as usize].add(c);
     }
-    /// (Only when self hits are counted, which shades a ray at a time.)
+    /// (Only when rays are shaded one at a time: self hits counted, or something moves.)
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let slot = self.slot | if self.depth > 0 { FROM_SECONDARY } else { 0 };
         // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
-        unsafe { self.engine.enqueue_shadow(&ray, c, slot) };
+        unsafe { self.engine.enqueue_shadow(&ray, c, slot, self.time) };
     }
     /// A glossy lobe's rays (gloss or translucency) made 8 at a time; the mirror ray, and
     /// every ray when self hits are counted, as the reference makes them.
@@ -113,12 +117,25 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let n = queue.len();
         // The queue's counters, merged once (the sink borrows the engine, and with it its own).
         let mut st = TraceStats::default();
-        if scene.settings.count_self_hits {
+        if let Some(moving) = prims.moving() {
+            // Something moves: each ray shaded by `shade` at its path's time, on the geometry
+            // at that time (the reference's `AtTime`), so 8 lanes may have 8 times.
+            let s = &scene.settings;
             for i in 0..n {
                 let pr = queue.path_ray(i, seed, d as u32 + 1);
                 count_ray(pr.kind, &mut st);
                 let hit = queue.hits[i / 8].lane(i % 8);
-                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d };
+                let time = sample_time(&scene.motion.shutter, pr.key, s.aa, s.pattern);
+                let at = AtTime { agg: prims, geo: prims, moving: &moving, time };
+                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d, time };
+                shade(scene, &at, &pr, hit, aa_weight, &mut sink, &mut st);
+            }
+        } else if scene.settings.count_self_hits {
+            for i in 0..n {
+                let pr = queue.path_ray(i, seed, d as u32 + 1);
+                count_ray(pr.kind, &mut st);
+                let hit = queue.hits[i / 8].lane(i % 8);
+                let mut sink = Sink { engine: self, slot: queue.slot[i], depth: d, time: 0.0 };
                 shade(scene, prims, &pr, hit, aa_weight, &mut sink, &mut st);
             }
         } else {
@@ -250,7 +267,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d }.reflect(prims, &refl, st);
+                Sink { engine: self, slot: s.slots[l], depth: d, time: 0.0 }.reflect(prims, &refl, st);
             }
         }
         // Translucency lobes likewise.
@@ -259,7 +276,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(lobe) = translucency(scene, &pr, &spl, m, prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d }.reflect(prims, &lobe, st);
+                Sink { engine: self, slot: s.slots[l], depth: d, time: 0.0 }.reflect(prims, &lobe, st);
             }
         }
         if mirror | transmit == 0 {

@@ -8,6 +8,7 @@ use crate::film::Stage;
 use crate::film::framebuffer::to_fixed8;
 use glam::Vec3;
 use octoray_intersect::accel::Coherence;
+use octoray_intersect::geometry::Ray;
 use octoray_intersect::simd::set_lanes;
 
 impl TileEngine<'_, '_> {
@@ -22,8 +23,20 @@ impl TileEngine<'_, '_> {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
             let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
-            let occluded =
+            let mut occluded =
                 self.geo.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
+            if let Some(moving) = self.geo.moving() {
+                // The moving groups, one ray at a time at its path's time, where the static
+                // tree let it through.
+                let through = !occluded;
+                for lane in (0..lanes).filter(|l| through & (1 << l) != 0) {
+                    let i = start + lane;
+                    let v = |a: &[&mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+                    let ray = Ray::segment(v(&q.origin), v(&q.dir), q.tmax[i]);
+                    occluded |= (moving.occluded(&ray, q.time[i]) as u32) << lane;
+                }
+                self.stats.moving_rays += lanes as u64;
+            }
             if lanes == 8 {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
