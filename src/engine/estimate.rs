@@ -19,9 +19,11 @@
 //! very unequal size (a few pixels whose paths branch far more than the rest) make it wide;
 //! the accuracy on every scene in scenes/ is in docs/estimate.md.
 
+use super::motion::AtTime;
 use super::{PacketScene, RenderOptions};
 use crate::film::{RayCounts, Region, TraceStats};
 use crate::sampling::pixel::camera_ray;
+use crate::sampling::time::sample_time;
 use crate::scene::Scene;
 use crate::shading::geometry::HitGeometry;
 use crate::shading::shade::{PathRay, RayKind, ShadeSink, shade};
@@ -388,7 +390,16 @@ pub fn estimate_rays(built: &PacketScene, scene: &Scene, opts: &RenderOptions) -
         let (p, s) = (c / samples.len() as u64, samples.start + (c % samples.len() as u64) as u32);
         let (x, y) = (region.x0 + (p % rw) as u32, region.y0 + (p / rw) as u32);
         let (ray, key) = camera_ray::<f32>(&frame, seed, frame.width, x, y, s, aa, pattern);
-        walk(scene, geo, geo, PathRay::camera(ray, key), (i, step_work), out)
+        let pr = PathRay::camera(ray, key);
+        match geo.moving() {
+            None => walk(scene, geo, geo, pr, (i, step_work), out),
+            // The probe's path sees the scene at its camera sample's time, as the render's does.
+            Some(moving) => {
+                let time = sample_time(&scene.motion.shutter, key, aa, pattern);
+                let at = AtTime { agg: geo, geo, moving: &moving, time };
+                walk(scene, &at, &at, pr, (i, step_work), out)
+            }
+        }
     };
     let stride = spread_stride(planned);
     let chunk = |c: u64, end: u64| {

@@ -20,7 +20,8 @@ pub struct Effects {
     pub translucency: bool,
     /// A camera lens of radius > 0, with aa above 1 (one sample is the lens's centre).
     pub depth_of_field: bool,
-    /// Some primitive moves while the shutter is open (close > open).
+    /// Some primitive moves while the shutter is open (close > open), with aa above 1 (one
+    /// sample a pixel sees the middle of the shutter).
     pub motion_blur: bool,
     /// At least one material with a texture.
     pub textures: bool,
@@ -49,7 +50,7 @@ impl Effects {
             refraction: mats().any(|m| m.transmits()),
             translucency: mats().any(|m| m.is_translucent()),
             depth_of_field: scene.camera.lens.is_thin_lens() && scene.settings.aa > 1,
-            motion_blur: scene.motion.blurs(),
+            motion_blur: scene.motion.blurs() && scene.settings.aa > 1,
             textures: mats().any(|m| m.texture.is_some()),
             vertex_normals: scene
                 .triangles

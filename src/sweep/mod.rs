@@ -27,7 +27,7 @@ use crate::engine::estimate::short;
 use crate::engine::{Engine, PacketScene, RayEstimate, RenderOptions, estimate_rays, render, with_threads};
 use crate::film::{Framebuffer, RayCounts, StageTimes};
 use crate::sampling::SamplePattern;
-use crate::scene::{Lens, Light, Scene};
+use crate::scene::{Lens, Light, Scene, Shutter};
 use crate::{Error, Result};
 
 /// The effect whose sample count a sweep varies.
@@ -43,6 +43,9 @@ pub enum Vary {
     Lens,
     /// N×N rays of every translucent material (glossy transmission).
     Transmission,
+    /// N² shutter times: the pixel's N×N samples (the AA grid), each with its own shutter
+    /// stratum (motion blur).
+    Time,
 }
 
 impl Vary {
@@ -53,6 +56,7 @@ impl Vary {
             Vary::Gloss => "gloss",
             Vary::Lens => "lens",
             Vary::Transmission => "transmission",
+            Vary::Time => "time",
         }
     }
 
@@ -63,14 +67,17 @@ impl Vary {
             "gloss" => Ok(Vary::Gloss),
             "lens" => Ok(Vary::Lens),
             "transmission" => Ok(Vary::Transmission),
-            _ => Err(Error::msg(format!("--vary `{s}`: expected `aa`, `light`, `gloss`, `lens` or `transmission`"))),
+            "time" => Ok(Vary::Time),
+            _ => Err(Error::msg(format!(
+                "--vary `{s}`: expected `aa`, `light`, `gloss`, `lens`, `transmission` or `time`"
+            ))),
         }
     }
 
     /// Sets the sample count N of this effect in `scene`.
     pub fn apply(self, scene: &mut Scene, n: u32) {
         match self {
-            Vary::Aa | Vary::Lens => scene.settings.aa = n,
+            Vary::Aa | Vary::Lens | Vary::Time => scene.settings.aa = n,
             Vary::Light => {
                 for l in &mut scene.lights {
                     if let Light::Sphere { samples, .. } = l {
@@ -101,6 +108,7 @@ impl Vary {
             ),
             Vary::Gloss => scene.materials.iter().zip(&used).any(|(m, u)| *u && m.reflects() && m.gloss.radius > 0.0),
             Vary::Lens => scene.camera.lens.is_thin_lens(),
+            Vary::Time => scene.motion.blurs(),
             Vary::Transmission => {
                 scene.materials.iter().zip(&used).any(|(m, u)| *u && m.transmits() && m.translucency.radius > 0.0)
             }
@@ -312,12 +320,19 @@ fn estimates(scene: &Scene, cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -
 }
 
 /// The render the reference is compared with to find the effect region: the 1-sample render;
-/// for the lens, whose 1-sample render is the pinhole's, the reference through a pinhole.
+/// for the lens, whose 1-sample render is the pinhole's, the reference through a pinhole; for
+/// time, whose 1-sample render is the middle of the shutter, the reference frozen there.
 fn region_scene(cfg: &SweepConfig, at: &dyn Fn(u32, SamplePattern) -> Scene) -> Scene {
     match cfg.vary {
         Vary::Lens => {
             let mut s = at(cfg.reference, SamplePattern::Jittered);
             s.camera.lens = Lens::PINHOLE;
+            s
+        }
+        Vary::Time => {
+            let mut s = at(cfg.reference, SamplePattern::Jittered);
+            let mid = s.motion.shutter.time(0.5);
+            s.motion.shutter = Shutter { open: mid, close: mid };
             s
         }
         _ => at(1, SamplePattern::Jittered),
@@ -341,6 +356,7 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
             Vary::Gloss => "it has no reflective material with a gloss radius",
             Vary::Lens => "its camera has no lens (`camera.aperture` is 0)",
             Vary::Transmission => "it has no transmitting material with a translucency radius",
+            Vary::Time => "nothing moves while the shutter is open (`velocity` and `camera.shutter`)",
         };
         return Err(Error::file(&scene.source, format!("--vary {}: nothing to vary, {what}", cfg.vary.name())));
     }
@@ -386,6 +402,8 @@ pub fn run(scene: &Scene, cfg: &SweepConfig, progress: &mut dyn FnMut(&str)) -> 
     let eta = tick(1, &rays, one_seconds);
     if cfg.vary == Vary::Lens {
         progress(&format!("reference through a pinhole (the effect region): {one_seconds:.3} s{eta}"));
+    } else if cfg.vary == Vary::Time {
+        progress(&format!("reference frozen mid-shutter (the effect region): {one_seconds:.3} s{eta}"));
     } else {
         progress(&format!("1-sample {}: {one_seconds:.3} s{eta}", cfg.vary.name()));
     }

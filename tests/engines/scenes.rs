@@ -100,6 +100,22 @@ fn expectations() -> Vec<Expect> {
                 ..none
             },
         },
+        // The static primitives (the moving ones are counted in the test below).
+        Expect {
+            file: "motion_blur.toml",
+            spheres: 2,
+            triangles: 2,
+            lights: 1,
+            effects: Effects {
+                antialiasing: true,
+                reflection: true,
+                motion_blur: true,
+                vertex_normals: true,
+                spheres: true,
+                triangles: true,
+                ..none
+            },
+        },
         Expect {
             file: "sphereflake.nff",
             spheres: 7381,
@@ -174,6 +190,19 @@ fn cols238_columns_have_uvs_and_outward_normals() {
 }
 
 #[test]
+fn motion_blur_moves_two_spheres_and_a_column() {
+    let s = load("motion_blur.toml");
+    let m = &s.motion;
+    assert_eq!((m.shutter.open, m.shutter.close), (0.0, 1.0));
+    let groups: Vec<_> = m.groups.iter().map(|g| (g.velocity, g.spheres.len(), g.triangles.len())).collect();
+    use glam::Vec3;
+    assert_eq!(
+        groups,
+        [(Vec3::new(1.6, 0.0, 0.0), 1, 0), (Vec3::new(0.0, 1.2, 0.0), 1, 0), (Vec3::new(1.2, 0.0, 0.0), 0, COLUMN_TRIANGLES)]
+    );
+}
+
+#[test]
 fn scenes_render_small_finite_and_not_uniform() {
     for e in expectations() {
         let mut s = load(e.file);
@@ -202,6 +231,9 @@ fn scenes_render_small_finite_and_not_uniform() {
         if e.effects.depth_of_field {
             assert_eq!(out.stats.trace.lens_rays, out.stats.trace.rays.camera, "{}", e.file);
         }
+        // Every ray of a scene where something moves is tested against the moving groups.
+        let moving = if e.effects.motion_blur { out.stats.trace.rays.total() } else { 0 };
+        assert_eq!(out.stats.trace.moving_rays, moving, "{}", e.file);
         let compact = RenderOptions { layout: octoray::AccelLayout::Compact, ..Default::default() };
         let packed = render(&s, &compact, &|_| {}).unwrap();
         assert!(packed.image == out.image, "{}: the compact layout changed the image", e.file);

@@ -8,6 +8,7 @@ mod limits_errors;
 mod mesh_errors;
 mod mesh_formats;
 mod mesh_writers;
+mod motion_keys;
 mod nff;
 mod obj_reader;
 mod overflow;

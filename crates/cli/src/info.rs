@@ -109,6 +109,24 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
             if n == 1 { "; aa 1 samples the lens's centre, a pinhole" } else { "" }
         );
     }
+    if scene.motion.has_moving() {
+        let (m, n) = (&scene.motion, scene.settings.aa);
+        println!(
+            "motion      shutter [{}, {}]: {} moving primitives in {} (one per velocity); {} shutter strata a pixel, one per AA sample ({n}x{n}){}",
+            num(m.shutter.open),
+            num(m.shutter.close),
+            m.primitive_count(),
+            count(m.groups.iter().filter(|g| !g.is_empty()).count(), "group"),
+            n * n,
+            if !m.shutter.is_open() {
+                "; the shutter has no length: no blur"
+            } else if n == 1 {
+                "; aa 1 sees the middle of the shutter: no blur"
+            } else {
+                ""
+            }
+        );
+    }
     let s = &scene.settings;
     println!(
         "settings    aa {} max_depth {} cutoff {} seed {} gloss_budget {}",
@@ -118,11 +136,13 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
         s.seed,
         s.gloss_budget
     );
+    let moving = scene.motion.primitive_count();
     println!(
-        "primitives  {} ({}, {})",
+        "primitives  {} ({}, {}{})",
         scene.primitive_count(),
         count(scene.spheres.len(), "sphere"),
-        count(scene.triangles.len(), "triangle")
+        count(scene.triangles.len(), "triangle"),
+        if moving > 0 { format!("; {moving} moving") } else { String::new() }
     );
     if scene.is_instanced() {
         let unique: usize = scene.prototypes.iter().map(|p| p.triangles.len()).sum();

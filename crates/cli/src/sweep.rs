@@ -1,4 +1,4 @@
-//! `octoray sweep SCENE --vary aa|light|gloss|lens|transmission --values 1,2,3,4,6,8
+//! `octoray sweep SCENE --vary aa|light|gloss|lens|transmission|time --values 1,2,3,4,6,8
 //! [--reference N] [-o DIR]`: accuracy against time for one effect's sample count (see
 //! `octoray::sweep`).
 
@@ -19,8 +19,9 @@ pub struct SweepArgs {
     scene: PathBuf,
     /// The effect whose N×N sample count varies: `aa` (pixels), `light` (every sphere light),
     /// `gloss` (every glossy material), `lens` (the lens: the pixels' samples, each its own lens
-    /// stratum, measured over the defocused pixels) or `transmission` (every translucent
-    /// material) [required].
+    /// stratum, measured over the defocused pixels), `transmission` (every translucent
+    /// material) or `time` (the shutter: the pixels' samples, each its own shutter stratum,
+    /// measured over the pixels motion changes) [required].
     // The help text's "[required]" is clap's convention, not a link.
     #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long)]
@@ -106,7 +107,7 @@ pub fn run(a: SweepArgs) -> Result<ExitCode> {
     let values = sweep::parse_values(&a.values)?;
     let patterns = parse_patterns(&a.pattern)?;
     let size = a.size.as_deref().map(parse_size).transpose()?;
-    if matches!(vary, Vary::Aa | Vary::Lens) && a.overrides.aa.is_some() {
+    if matches!(vary, Vary::Aa | Vary::Lens | Vary::Time) && a.overrides.aa.is_some() {
         return Err(Error::msg(format!(
             "--aa: not with --vary {} (the sweep sets the AA samples itself)",
             vary.name()

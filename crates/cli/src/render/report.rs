@@ -61,6 +61,11 @@ impl Report<'_> {
                     "aperture": f32_json(scene.camera.lens.radius),
                     "focus_distance": f32_json(scene.camera.lens.focus_distance),
                 })),
+                "shutter": scene.motion.has_moving().then(|| serde_json::json!({
+                    "open": f32_json(scene.motion.shutter.open),
+                    "close": f32_json(scene.motion.shutter.close),
+                    "moving_primitives": scene.motion.primitive_count(),
+                })),
                 "max_depth": scene.settings.max_depth,
                 "cutoff": f32_json(scene.settings.cutoff),
                 "seed": scene.settings.seed,
@@ -74,6 +79,7 @@ impl Report<'_> {
             },
             "camera_hits": st.trace.camera_hits,
             "lens_rays": st.trace.lens_rays,
+            "moving_rays": st.trace.moving_rays,
             "cutoff_rays": st.trace.cutoff_rays,
             "nonfinite_samples": st.trace.nonfinite_samples,
             "self_hits": scene.settings.count_self_hits.then_some(st.trace.self_hits),
@@ -141,8 +147,13 @@ impl Report<'_> {
             if st.trace.lens_rays > 0 { format!(" ({} through the lens)", st.trace.lens_rays) } else { String::new() };
         let translucency =
             if r.translucency > 0 { format!(", {} translucency", r.translucency) } else { String::new() };
+        let moving = if st.trace.moving_rays > 0 {
+            format!(" ({} tested against moving primitives)", st.trace.moving_rays)
+        } else {
+            String::new()
+        };
         eprintln!(
-            "rays: {} camera{lens}, {} shadow, {} reflection, {} gloss, {} refraction{translucency}; {:.2} Mrays/s",
+            "rays: {} camera{lens}, {} shadow, {} reflection, {} gloss, {} refraction{translucency}{moving}; {:.2} Mrays/s",
             r.camera,
             r.shadow,
             r.reflection,
