@@ -198,7 +198,11 @@ fn motion_blur_moves_two_spheres_and_a_column() {
     use glam::Vec3;
     assert_eq!(
         groups,
-        [(Vec3::new(1.6, 0.0, 0.0), 1, 0), (Vec3::new(0.0, 1.2, 0.0), 1, 0), (Vec3::new(1.2, 0.0, 0.0), 0, COLUMN_TRIANGLES)]
+        [
+            (Vec3::new(1.6, 0.0, 0.0), 1, 0),
+            (Vec3::new(0.0, 1.2, 0.0), 1, 0),
+            (Vec3::new(1.2, 0.0, 0.0), 0, COLUMN_TRIANGLES)
+        ]
     );
 }
 

@@ -38,7 +38,8 @@ fn moving_primitives_go_to_one_group_per_velocity() {
     assert_eq!((s.motion.shutter.open, s.motion.shutter.close), (0.25, 1.5));
     // The still spheres (one without velocity, one with a zero velocity) are static.
     assert_eq!((s.spheres.len(), s.triangles.len()), (2, 0));
-    let groups: Vec<_> = s.motion.groups.iter().map(|g| (g.velocity.to_array(), g.spheres.len(), g.triangles.len())).collect();
+    let groups: Vec<_> =
+        s.motion.groups.iter().map(|g| (g.velocity.to_array(), g.spheres.len(), g.triangles.len())).collect();
     assert_eq!(groups, [([1.0, 0.0, 0.0], 1, 1), ([0.0, 2.0, 0.0], 0, 1)]);
     assert!(s.effects().motion_blur == (s.settings.aa > 1), "one sample a pixel sees the middle of the shutter");
     assert_eq!(s.primitive_count(), 5);
@@ -46,7 +47,8 @@ fn moving_primitives_go_to_one_group_per_velocity() {
 
 #[test]
 fn no_shutter_is_an_instant_and_no_velocity_is_no_motion() {
-    let s = parse(&format!("{CAMERA}{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\n")).unwrap();
+    let s =
+        parse(&format!("{CAMERA}{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\n")).unwrap();
     assert_eq!((s.motion.shutter.open, s.motion.shutter.close), (0.0, 0.0));
     assert!(s.motion.groups.is_empty());
 }
@@ -84,7 +86,9 @@ fn motion_on_a_light() {
 
 #[test]
 fn velocity_not_finite_or_beyond_the_coordinate_limit() {
-    let sphere = |v: &str| format!("{CAMERA}{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\nvelocity = {v}\n");
+    let sphere = |v: &str| {
+        format!("{CAMERA}{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\nvelocity = {v}\n")
+    };
     check(&sphere("[1, inf, 0]"), "9:", &["`spheres[0].velocity[1]` must be a finite number"]);
     check(&sphere("[1e12, 0, 0]"), "9:", &["`spheres[0].velocity[0]` is 1e12, beyond the largest coordinate"]);
     check(&sphere("[1, 0]"), "9:", &["expected an array of 3 numbers for `spheres[0].velocity`, found 2 elements"]);
@@ -99,7 +103,11 @@ fn displacement_over_the_shutter_beyond_the_coordinate_limit() {
     let src = format!(
         "{CAMERA}shutter = [0, 1e5]\n{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\nvelocity = [1e10, 0, 0]\n"
     );
-    check(&src, " ", &["displacement velocity·t", "at time 100000 of `camera.shutter`", "beyond the largest coordinate"]);
+    check(
+        &src,
+        " ",
+        &["displacement velocity·t", "at time 100000 of `camera.shutter`", "beyond the largest coordinate"],
+    );
 }
 
 #[test]
@@ -116,7 +124,10 @@ fn a_moving_mesh_is_not_placed_and_motion_is_not_instanced() {
     );
     let msg = load(placed).unwrap_err().to_string();
     assert!(msg.contains("scene.toml:7:1:"), "{msg}");
-    assert!(msg.contains("`meshes[0].placements`: a moving mesh (`velocity`) is placed once: give no placements"), "{msg}");
+    assert!(
+        msg.contains("`meshes[0].placements`: a moving mesh (`velocity`) is placed once: give no placements"),
+        "{msg}"
+    );
     let mixed = format!(
         "{CAMERA}{MATERIAL}[[spheres]]\ncenter = [0, 1, 0]\nradius = 1\nmaterial = \"m\"\nvelocity = [1, 0, 0]\n\
          [[meshes]]\nfile = \"m.obj\"\nplacements = [{{ translate = [1, 0, 0] }}, {{ translate = [3, 0, 0] }}]\n"

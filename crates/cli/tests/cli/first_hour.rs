@@ -130,7 +130,7 @@ fn every_error_has_one_style_and_one_exit_code() {
         ),
         (
             &["sweep", "s.toml", "--vary", "bogus"],
-            "error: --vary `bogus`: expected `aa`, `light`, `gloss`, `lens` or `transmission`",
+            "error: --vary `bogus`: expected `aa`, `light`, `gloss`, `lens`, `transmission` or `time`",
         ),
         (&["sweep", "s.toml", "--vary", "aa", "--seed", "-5"], "error: --seed -5: expected a whole number"),
         (&["render", "missing.toml"], "error: missing.toml: file not found"),

@@ -7,6 +7,7 @@ mod hostile_memory;
 mod merge;
 mod merge_errors;
 mod merge_hostile;
+mod motion;
 mod output_safety;
 mod pictures;
 mod runaway;

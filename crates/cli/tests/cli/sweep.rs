@@ -107,7 +107,7 @@ fn sweep_rejects_bad_input_clearly() {
     let cases: &[(&[&str], &str)] = &[
         (
             &["--vary", "bogus", "--values", "1,2"],
-            "--vary `bogus`: expected `aa`, `light`, `gloss`, `lens` or `transmission`",
+            "--vary `bogus`: expected `aa`, `light`, `gloss`, `lens`, `transmission` or `time`",
         ),
         (&["--vary", "aa", "--values", ""], "no values"),
         (&["--vary", "aa", "--values", ","], "no values"),
