@@ -31,8 +31,9 @@ if [ "${1:-}" = "--sweeps" ]; then
     "$bin" sweep scenes/depth_of_field.toml --vary lens --reference 12 --values 1,2,3,4,6,8 "${T[@]}"
     "$bin" sweep scenes/translucency.toml --vary transmission --reference 8 --values 1,2,3,4,6 \
         --gloss-budget 4096 "${T[@]}"
+    "$bin" sweep scenes/motion_blur.toml --vary time --reference 12 --values 1,2,3,4,6,8 "${T[@]}"
     cp "$out"/*.csv docs/sweeps/
     for f in "$out"/*.png "$out"/*.svg; do
-        case "$f" in *_light_samples.* | *_gloss_samples.* | *_lens_samples.* | *_transmission_samples.* | *_time.*) cp "$f" docs/images/sweep/ ;; esac
+        case "$f" in *_light_samples.* | *_gloss_samples.* | *_lens_samples.* | *_transmission_samples.* | *_time_samples.* | *_time.*) cp "$f" docs/images/sweep/ ;; esac
     done
 fi

@@ -106,6 +106,8 @@ const TOML_WORDS: &[&str] = &[
     "fov",
     "width",
     "height",
+    "shutter",
+    "velocity",
     "aa",
     "max_depth",
     "cutoff",
