@@ -45,6 +45,12 @@ impl<'s> MovingGroups<'s> {
         })
     }
 
+    /// The number of primitive `prim` of group g.
+    #[inline]
+    pub fn number(&self, g: usize, prim: u32) -> u32 {
+        self.base + self.first[g] + prim
+    }
+
     /// The group and its primitive of moving primitive number `prim` (≥ base).
     #[inline]
     fn locate(&self, prim: u32) -> (usize, u32) {
@@ -88,7 +94,7 @@ impl<P, A> Moving<'_, '_, P, A> {
         for (g, accel) in self.accels.iter().enumerate() {
             if let Some(h) = accel.intersect(&moved(&r, self.groups.displacement::<R>(g, time))) {
                 r.tmax = h.t;
-                best = Some(Hit { primitive: self.groups.base + self.groups.first[g] + h.primitive, ..h });
+                best = Some(Hit { primitive: self.groups.number(g, h.primitive), ..h });
             }
         }
         best

@@ -40,6 +40,48 @@ impl<'s> PacketMoving<'s> {
     pub fn view(&self) -> PacketMovingView<'_, 's> {
         Moving { groups: &self.groups, prims: &self.prims, accels: &self.trees }
     }
+
+    /// `rays` (lane l at time `times[l]`) moved into group g's frame: each origin moved by
+    /// −velocity·t, lane by lane the scalar `Moving`'s operations (v·t, then origin − d).
+    #[inline(always)]
+    fn moved8(&self, g: usize, rays: &Ray8, times: f32x8) -> Ray8 {
+        let v = self.groups.velocities[g];
+        let d = Vec3x8 { x: f32x8::splat(v.x) * times, y: f32x8::splat(v.y) * times, z: f32x8::splat(v.z) * times };
+        Ray8 { origin: rays.origin - d, ..*rays }
+    }
+
+    /// The moving groups' closest hits of 8 rays at their times, nearer than each lane's
+    /// `rays.tmax` (the static hit's distance, or infinity): as the scalar `Moving::closest`
+    /// of each lane, 8 lanes at a time (each group's packet BVH gives each lane the hit its
+    /// one-ray query gives). `hits` gets the nearer ones, their distances in `hits.t`.
+    #[inline(always)]
+    pub fn closest8(&self, rays: &Ray8, times: f32x8, hits: &mut Hit8) {
+        let mut tmax = rays.tmax;
+        for (g, tree) in self.trees.iter().enumerate() {
+            let mut r = self.moved8(g, &Ray8 { tmax, ..*rays }, times);
+            let mut h = Hit8::NONE;
+            tree.intersect8(&mut r, &mut h, Coherence::Auto);
+            for l in octoray_intersect::simd::set_lanes(h.lanes() & 0xff) {
+                let hit = Hit { t: r.tmax.as_array()[l], ..h.lane(l).expect("a hit lane") };
+                hits.set_lane(l, &Hit { primitive: self.groups.number(g, hit.primitive), ..hit });
+            }
+            tmax = r.tmax;
+        }
+    }
+
+    /// The lanes of `live` whose ray (at its time) some moving primitive blocks.
+    #[inline(always)]
+    pub fn occluded8(&self, rays: &Ray8, times: f32x8, live: u32, coherence: Coherence) -> u32 {
+        let mut blocked = 0;
+        for g in 0..self.trees.len() {
+            if live & !blocked == 0 {
+                break;
+            }
+            let mut r = self.moved8(g, rays, times);
+            blocked |= self.trees[g].occluded8(&mut r, coherence) & live;
+        }
+        blocked
+    }
 }
 
 pub enum PacketGeometry<'s> {
@@ -72,8 +114,14 @@ impl<'s> PacketGeometry<'s> {
     /// The moving groups (None: nothing moves).
     #[inline]
     pub fn moving(&self) -> Option<PacketMovingView<'_, 's>> {
+        self.moving_groups().map(PacketMoving::view)
+    }
+
+    /// The moving groups, for 8-ray queries (None: nothing moves).
+    #[inline]
+    pub fn moving_groups(&self) -> Option<&PacketMoving<'s>> {
         match self {
-            PacketGeometry::Plain { moving: Some(m), .. } => Some(m.view()),
+            PacketGeometry::Plain { moving: Some(m), .. } => Some(m),
             _ => None,
         }
     }

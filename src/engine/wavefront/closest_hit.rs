@@ -5,11 +5,10 @@ use super::TileEngine;
 use super::queues::{RayQueue, packet_of};
 use crate::film::Stage;
 use crate::sampling::time::sample_time;
-use glam::Vec3;
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::geometry::Hit8;
-use octoray_intersect::geometry::Ray;
 use octoray_intersect::geometry::vec3x8::lane_mask;
+use octoray_intersect::simd::f32x8;
 
 impl TileEngine<'_, '_> {
     /// The closest hits of every ray of `queue` (rays of depth d + 1), into `queue.hits`.
@@ -25,20 +24,16 @@ impl TileEngine<'_, '_> {
             self.geo.intersect8(&mut packet, &mut hits, Coherence::Auto);
             // The distances are the rays' shortened tmax; lanes past the queue's end dropped.
             let mut hits = Hit8 { mask: hits.mask & lane_mask((1 << lanes) - 1), t: packet.tmax, ..hits };
-            if let Some(moving) = self.geo.moving() {
-                // The moving groups, one ray at a time at its path's time (from its key: a
-                // path's rays share their camera sample's pixel and sample), as the
-                // reference's `AtTime` traces them after the static tree.
+            if let Some(moving) = self.geo.moving_groups() {
+                // The moving groups, 8 lanes at their 8 paths' times (from their keys: a path's
+                // rays share their camera sample's pixel and sample), beyond which each lane's
+                // static hit (packet.tmax) stands, as the reference's `AtTime` traces them.
                 let s = &self.scene.settings;
-                for l in 0..lanes {
-                    let i = start + l;
-                    let time = sample_time(&self.scene.motion.shutter, queue.key(i, s.seed), s.aa, s.pattern);
-                    let v = |a: &[&mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
-                    let ray = Ray::new(v(&queue.origin), v(&queue.dir));
-                    if let Some(h) = moving.closest(&ray, time, hits.lane(l)) {
-                        hits.set_lane(l, &h);
-                    }
+                let mut times = [0.0f32; 8];
+                for (l, t) in times.iter_mut().enumerate().take(lanes) {
+                    *t = sample_time(&self.scene.motion.shutter, queue.key(start + l, s.seed), s.aa, s.pattern);
                 }
+                moving.closest8(&packet, f32x8::from(times), &mut hits);
                 self.stats.moving_rays += lanes as u64;
             }
             queue.hits[start / 8] = hits;

@@ -2,13 +2,12 @@
 //! packets with any-hit early exit, and the contributions of the unoccluded ones added to
 //! their pixels.
 
-use super::queues::packet_of;
+use super::queues::{load8, packet_of};
 use super::{FROM_SECONDARY, TileEngine};
 use crate::film::Stage;
 use crate::film::framebuffer::to_fixed8;
 use glam::Vec3;
 use octoray_intersect::accel::Coherence;
-use octoray_intersect::geometry::Ray;
 use octoray_intersect::simd::set_lanes;
 
 impl TileEngine<'_, '_> {
@@ -25,15 +24,14 @@ impl TileEngine<'_, '_> {
             let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
             let mut occluded =
                 self.geo.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
-            if let Some(moving) = self.geo.moving() {
-                // The moving groups, one ray at a time at its path's time, where the static
-                // tree let it through.
-                let through = !occluded;
-                for lane in (0..lanes).filter(|l| through & (1 << l) != 0) {
-                    let i = start + lane;
-                    let v = |a: &[&mut [f32]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
-                    let ray = Ray::segment(v(&q.origin), v(&q.dir), q.tmax[i]);
-                    occluded |= (moving.occluded(&ray, q.time[i]) as u32) << lane;
+            if let Some(moving) = self.geo.moving_groups() {
+                // The moving groups, 8 lanes at their paths' times, where the static tree let
+                // the rays through.
+                let live = !occluded & ((1u32 << lanes) - 1);
+                if live != 0 {
+                    let rays = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
+                    let coherence = if scattered { Coherence::Scattered } else { Coherence::Auto };
+                    occluded |= moving.occluded8(&rays, load8(q.time, start, lanes), live, coherence);
                 }
                 self.stats.moving_rays += lanes as u64;
             }
