@@ -74,8 +74,9 @@ mod tests {
         assert_eq!(sample_time(&Shutter { open: 1.0, close: 3.0 }, key, 1, SamplePattern::Jittered), 2.0);
         assert_eq!(sample_time(&Shutter::INSTANT, key, 4, SamplePattern::Jittered), 0.0);
         let h = mix64(7);
-        let lens = |p| (0..16).map(|k| super::super::lens::lens_stratum(k, 4, super::super::lens::shuffle_of(h, p)));
-        let time = |p| (0..16).map(|k| time_stratum(k, 4, time_shuffle_of(h, p)));
+        use super::super::lens::{lens_stratum, shuffle_of};
+        let lens = |p| (0..16).map(move |k| lens_stratum(k, 4, shuffle_of(h, p)));
+        let time = |p| (0..16).map(move |k| time_stratum(k, 4, time_shuffle_of(h, p)));
         assert!((0..50).filter(|&p| lens(p).eq(time(p))).count() < 2);
     }
 }

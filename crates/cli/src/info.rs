@@ -81,6 +81,28 @@ fn print_memory(scene: &Scene, accel: bool) {
     }
 }
 
+/// The `motion` line: the shutter and the moving primitives, when something moves.
+fn print_motion(scene: &octoray::scene::Scene) {
+    if scene.motion.has_moving() {
+        let (m, n) = (&scene.motion, scene.settings.aa);
+        println!(
+            "motion      shutter [{}, {}]: {} moving primitives in {} (one per velocity); {} shutter strata a pixel, one per AA sample ({n}x{n}){}",
+            num(m.shutter.open),
+            num(m.shutter.close),
+            m.primitive_count(),
+            count(m.groups.iter().filter(|g| !g.is_empty()).count(), "group"),
+            n * n,
+            if !m.shutter.is_open() {
+                "; the shutter has no length: no blur"
+            } else if n == 1 {
+                "; aa 1 sees the middle of the shutter: no blur"
+            } else {
+                ""
+            }
+        );
+    }
+}
+
 /// Describes the scene at `path`; with `accel`, also builds its acceleration structure in each
 /// layout and reports their memory.
 pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
@@ -109,24 +131,7 @@ pub fn run(path: &Path, accel: bool) -> octoray::Result<ExitCode> {
             if n == 1 { "; aa 1 samples the lens's centre, a pinhole" } else { "" }
         );
     }
-    if scene.motion.has_moving() {
-        let (m, n) = (&scene.motion, scene.settings.aa);
-        println!(
-            "motion      shutter [{}, {}]: {} moving primitives in {} (one per velocity); {} shutter strata a pixel, one per AA sample ({n}x{n}){}",
-            num(m.shutter.open),
-            num(m.shutter.close),
-            m.primitive_count(),
-            count(m.groups.iter().filter(|g| !g.is_empty()).count(), "group"),
-            n * n,
-            if !m.shutter.is_open() {
-                "; the shutter has no length: no blur"
-            } else if n == 1 {
-                "; aa 1 sees the middle of the shutter: no blur"
-            } else {
-                ""
-            }
-        );
-    }
+    print_motion(&scene);
     let s = &scene.settings;
     println!(
         "settings    aa {} max_depth {} cutoff {} seed {} gloss_budget {}",
