@@ -69,6 +69,52 @@ impl<'s> PacketMoving<'s> {
         }
     }
 
+    /// The surface points of a packet's hits, moving lanes (primitive numbers from the
+    /// groups' base) at their times `times`: the static lanes 8 wide as `surface_points8`,
+    /// each moving lane by the scalar `Moving::surface_point` (the reference's bits).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub fn surface_points8_at(
+        &self,
+        scene: &Scene,
+        geo: &PacketGeometry,
+        h: &Hit8,
+        origin: Vec3x8,
+        dir: Vec3x8,
+        times: &[f32; 8],
+    ) -> SurfacePoints8 {
+        let base = self.groups.base;
+        let moving = octoray_intersect::simd::set_lanes(h.lanes() & 0xff)
+            .filter(|&l| h.primitive[l] >= base)
+            .fold(0u32, |m, l| m | 1 << l);
+        let mut still = *h;
+        still.mask = h.mask & octoray_intersect::geometry::vec3x8::lane_mask(!moving & 0xff);
+        for l in octoray_intersect::simd::set_lanes(moving) {
+            still.primitive[l] = Hit8::NONE.primitive[l];
+        }
+        let mut out = geo.surface_points8(scene, &still, origin, dir);
+        let view = self.view();
+        for l in octoray_intersect::simd::set_lanes(moving) {
+            let hit = h.lane(l).expect("a hit lane");
+            let sp = view.surface_point(scene, &hit, &Ray::new(origin.lane(l), dir.lane(l)), times[l]);
+            for (v, x) in
+                [(&mut out.p, sp.p), (&mut out.p_error, sp.p_error), (&mut out.ng, sp.ng), (&mut out.ns, sp.ns)]
+            {
+                (v.x.as_mut_array()[l], v.y.as_mut_array()[l], v.z.as_mut_array()[l]) = (x.x, x.y, x.z);
+            }
+            out.uv[l] = sp.uv;
+            out.material[l] = sp.material;
+            // (The 8-wide pass set these bits for every lane it computed, hit or not.)
+            out.entering = out.entering & !(1 << l) | (sp.entering as u32) << l;
+            let textured = scene.materials[sp.material as usize].texture.is_some();
+            out.textured = out.textured & !(1 << l) | (textured as u32) << l;
+        }
+        out
+    }
+
     /// The lanes of `live` whose ray (at its time) some moving primitive blocks.
     #[inline(always)]
     pub fn occluded8(&self, rays: &Ray8, times: f32x8, live: u32, coherence: Coherence) -> u32 {

@@ -84,9 +84,14 @@ fn depth_of_field_and_translucency_render_the_same_bits_with_both_engines() {
 #[test]
 fn a_hundred_random_scenes_with_motion_render_the_same_bits_with_both_engines() {
     for seed in 0..100 {
-        let scene = crate::testutil::random_motion_scene(seed, 24, 18);
+        let mut scene = crate::testutil::random_motion_scene(seed, 24, 18);
         assert!(scene.motion.has_moving());
         assert_engines_agree(&format!("random motion scene {seed}"), &scene);
+        // Counting self hits shades a ray at a time in the packet engine: that path too.
+        if seed % 10 == 0 {
+            scene.settings.count_self_hits = true;
+            assert_engines_agree(&format!("random motion scene {seed}, self hits counted"), &scene);
+        }
     }
 }
 

@@ -97,10 +97,10 @@ impl<'b> TileEngine<'_, 'b> {
         self.pushed(len);
     }
 
-    /// Shadow rays of 8 lanes toward light `light`, into its shadow queue.
+    /// Shadow rays of 8 lanes toward light `light` (of paths at `times`), into its shadow queue.
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn enqueue_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
+    pub(super) fn enqueue_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8], times: &[f32; 8]) {
         // (One light, the common case: no division.)
         let n = self.shadows.len();
         let k = if n == 1 { 0 } else { light % n };
@@ -108,7 +108,7 @@ impl<'b> TileEngine<'_, 'b> {
             self.shadow_stage(k);
         }
         let q = &mut self.shadows[k];
-        q.push8(rays, slots);
+        q.push8(rays, slots, times);
         let len = q.len;
         self.pushed(len);
     }

@@ -10,11 +10,10 @@ use octoray_intersect::simd::f32x8;
 
 impl TileEngine<'_, '_> {
     /// Adds the background for every ray of `queue` without a closest hit (its hits are in
-    /// `queue.hits`). Timed as shading. When rays are shaded one at a time (self hits counted,
-    /// or something moves), `shade` itself adds it.
+    /// `queue.hits`). Timed as shading. When self hits are counted, `shade` itself adds it.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn escaped_stage(&mut self, queue: &RayQueue) {
-        if self.scene.settings.count_self_hits || self.geo.moving().is_some() {
+        if self.scene.settings.count_self_hits {
             return;
         }
         let timer = self.clock.start();

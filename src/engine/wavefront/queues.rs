@@ -239,10 +239,11 @@ impl<'b> ShadowQueue<'b> {
             time: if moving { column(bump, cap) } else { &mut [] },
         }
     }
-    /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]`.
+    /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]` and of a
+    /// path at `times[i]` (kept where something moves).
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn push8(&mut self, rays: &ShadowRays8, slots: &[u32; 8]) {
+    pub(super) fn push8(&mut self, rays: &ShadowRays8, slots: &[u32; 8], times: &[f32; 8]) {
         let (i, m) = (self.len, rays.mask);
         let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
         for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
@@ -253,6 +254,9 @@ impl<'b> ShadowQueue<'b> {
         }
         store_packed(rays.dist, m, &mut self.tmax[i..]);
         store_packed_u32(slots, m, &mut self.slot[i..]);
+        if !self.time.is_empty() {
+            store_packed(f32x8::from(*times), m, &mut self.time[i..]);
+        }
         self.len = i + m.count_ones() as usize;
     }
     /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded, of a path at

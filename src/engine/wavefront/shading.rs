@@ -42,7 +42,7 @@ impl ShadeSink for Sink<'_, '_, '_> {
     fn add(&mut self, c: Vec3) {
         self.engine.fb[self.slot as usize].add(c);
     }
-    /// (Only when rays are shaded one at a time: self hits counted, or something moves.)
+    /// (Only when self hits are counted, which shades a ray at a time.)
     #[inline]
     fn shadow(&mut self, ray: Ray, c: Vec3) {
         let slot = self.slot | if self.depth > 0 { FROM_SECONDARY } else { 0 };
@@ -100,6 +100,8 @@ struct Shading8<'q, 'b> {
     above: Vec3x8,
     /// Lanes with a hit.
     hit: u32,
+    /// Each lane's path time (0 where nothing moves).
+    times: [f32; 8],
 }
 
 #[inline]
@@ -117,9 +119,9 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         let n = queue.len();
         // The queue's counters, merged once (the sink borrows the engine, and with it its own).
         let mut st = TraceStats::default();
-        if let Some(moving) = prims.moving() {
-            // Something moves: each ray shaded by `shade` at its path's time, on the geometry
-            // at that time (the reference's `AtTime`), so 8 lanes may have 8 times.
+        if let Some(moving) = prims.moving().filter(|_| scene.settings.count_self_hits) {
+            // Self hits counted where something moves: each ray shaded by `shade` at its path's
+            // time, on the geometry at that time (the reference's `AtTime`).
             let s = &scene.settings;
             for i in 0..n {
                 let pr = queue.path_ray(i, seed, d as u32 + 1);
@@ -196,11 +198,24 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             return;
         }
         let w = throughput.scale(f32x8::splat(self.aa_weight));
-        let sp = prims.surface_points8(scene, hits, origin, dir);
+        // Where something moves: each lane's path time (from its key), for its surface point
+        // and its shadow rays.
+        let mut times = [0.0f32; 8];
+        let sp = match prims.moving_groups() {
+            None => prims.surface_points8(scene, hits, origin, dir),
+            Some(moving) => {
+                let s = &scene.settings;
+                for l in set_lanes(hit & 0xff) {
+                    let key = queue.key(start + l, s.seed);
+                    times[l] = sample_time(&scene.motion.shutter, key, s.aa, s.pattern);
+                }
+                moving.surface_points8_at(scene, prims, hits, origin, dir, &times)
+            }
+        };
         let c = material_colors8(scene, &sp, hit);
         self.add8(&slots, w * Vec3x8::splat(scene.ambient) * cols(c.ambient), hit, st);
         let above = offset_ray_origin8(sp.p, sp.p_error, sp.ng);
-        let s = Shading8 { queue, start, lanes, d, slots, dir, throughput, w, sp: &sp, above, hit };
+        let s = Shading8 { queue, start, lanes, d, slots, dir, throughput, w, sp: &sp, above, hit, times };
         if c.lit != 0 {
             self.lights8(&s, &c, st);
         }
@@ -225,13 +240,15 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             shininess: c.shininess,
         };
         if self.has_point_lights {
-            point_lights8(scene, &rx, s.w, c.lit, st, |li, rays| self.enqueue_shadows8(li, rays, &shadow_slots));
+            point_lights8(scene, &rx, s.w, c.lit, st, |li, rays| {
+                self.enqueue_shadows8(li, rays, &shadow_slots, &s.times)
+            });
         }
         if self.has_disk_lights {
             let seed = scene.settings.seed;
             let key = |l: usize| s.queue.key(s.start + l, seed);
             disk_lights8(scene, &rx, s.sp.p, s.w, key, c.lit, st, |li, rays, of| {
-                self.enqueue_shadows8(li, rays, &of.map(|l| shadow_slots[l as usize]))
+                self.enqueue_shadows8(li, rays, &of.map(|l| shadow_slots[l as usize]), &of.map(|l| s.times[l as usize]))
             });
         }
     }
@@ -267,7 +284,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d, time: 0.0 }.reflect(prims, &refl, st);
+                Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &refl, st);
             }
         }
         // Translucency lobes likewise.
@@ -276,7 +293,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(lobe) = translucency(scene, &pr, &spl, m, prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d, time: 0.0 }.reflect(prims, &lobe, st);
+                Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &lobe, st);
             }
         }
         if mirror | transmit == 0 {
