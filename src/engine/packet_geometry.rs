@@ -4,6 +4,7 @@
 //! the ray estimate: 8-ray and one-ray queries, and the surface points of hits.
 
 use super::instanced::{Instanced, Placements, meets_placed, surface_point_placed};
+use super::motion::{Moving, MovingGroups};
 use super::scene_primitives::{MeshPrimitives, ScenePrimitives};
 use crate::scene::Scene;
 use crate::shading::geometry::HitGeometry;
@@ -16,9 +17,122 @@ use octoray_intersect::geometry::{Hit, Hit8, Ray, Ray8, Vec3x8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::simd::f32x8;
 
+/// The packet engine's moving groups (motion blur): each group's primitives, read in place,
+/// and its packet BVH, queried one ray at a time (a ray's time moves it: packets of 8 rays
+/// may have 8 times).
+pub struct PacketMoving<'s> {
+    groups: MovingGroups<'s>,
+    prims: Vec<MeshPrimitives<'s>>,
+    trees: Vec<PacketBvh>,
+}
+
+/// The queries of [`PacketMoving`]'s groups at a time.
+pub type PacketMovingView<'a, 's> = Moving<'a, 's, MeshPrimitives<'s>, PacketBvh>;
+
+impl<'s> PacketMoving<'s> {
+    fn build(scene: &'s Scene, test: TriangleTest, layout: PacketLayout) -> Option<Self> {
+        let groups = MovingGroups::of(scene)?;
+        let prims: Vec<_> =
+            groups.meshes.iter().map(|&mesh| MeshPrimitives { mesh, vertices: &scene.vertices, test }).collect();
+        let trees = prims.iter().map(|p| PacketBvh::build_layout(p, BuildOptions::PACKET, layout)).collect();
+        Some(PacketMoving { groups, prims, trees })
+    }
+    pub fn view(&self) -> PacketMovingView<'_, 's> {
+        Moving { groups: &self.groups, prims: &self.prims, accels: &self.trees }
+    }
+
+    /// `rays` (lane l at time `times[l]`) moved into group g's frame: each origin moved by
+    /// −velocity·t, lane by lane the scalar `Moving`'s operations (v·t, then origin − d).
+    #[inline(always)]
+    fn moved8(&self, g: usize, rays: &Ray8, times: f32x8) -> Ray8 {
+        let v = self.groups.velocities[g];
+        let d = Vec3x8 { x: f32x8::splat(v.x) * times, y: f32x8::splat(v.y) * times, z: f32x8::splat(v.z) * times };
+        Ray8 { origin: rays.origin - d, ..*rays }
+    }
+
+    /// The moving groups' closest hits of 8 rays at their times, nearer than each lane's
+    /// `rays.tmax` (the static hit's distance, or infinity): as the scalar `Moving::closest`
+    /// of each lane, 8 lanes at a time (each group's packet BVH gives each lane the hit its
+    /// one-ray query gives). `hits` gets the nearer ones, their distances in `hits.t`.
+    #[inline(always)]
+    pub fn closest8(&self, rays: &Ray8, times: f32x8, hits: &mut Hit8) {
+        let mut tmax = rays.tmax;
+        for (g, tree) in self.trees.iter().enumerate() {
+            let mut r = self.moved8(g, &Ray8 { tmax, ..*rays }, times);
+            let mut h = Hit8::NONE;
+            tree.intersect8(&mut r, &mut h, Coherence::Auto);
+            for l in octoray_intersect::simd::set_lanes(h.lanes() & 0xff) {
+                let hit = Hit { t: r.tmax.as_array()[l], ..h.lane(l).expect("a hit lane") };
+                hits.set_lane(l, &Hit { primitive: self.groups.number(g, hit.primitive), ..hit });
+            }
+            tmax = r.tmax;
+        }
+    }
+
+    /// The surface points of a packet's hits, moving lanes (primitive numbers from the
+    /// groups' base) at their times `times`: the static lanes 8 wide as `surface_points8`,
+    /// each moving lane by the scalar `Moving::surface_point` (the reference's bits).
+    ///
+    /// # Safety
+    /// Compiled for AVX2 (`simd::isa`): called from code compiled for it, or after
+    /// `isa::require()`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub fn surface_points8_at(
+        &self,
+        scene: &Scene,
+        geo: &PacketGeometry,
+        h: &Hit8,
+        origin: Vec3x8,
+        dir: Vec3x8,
+        times: &[f32; 8],
+    ) -> SurfacePoints8 {
+        let base = self.groups.base;
+        let moving = octoray_intersect::simd::set_lanes(h.lanes() & 0xff)
+            .filter(|&l| h.primitive[l] >= base)
+            .fold(0u32, |m, l| m | 1 << l);
+        let mut still = *h;
+        still.mask = h.mask & octoray_intersect::geometry::vec3x8::lane_mask(!moving & 0xff);
+        for l in octoray_intersect::simd::set_lanes(moving) {
+            still.primitive[l] = Hit8::NONE.primitive[l];
+        }
+        let mut out = geo.surface_points8(scene, &still, origin, dir);
+        let view = self.view();
+        for l in octoray_intersect::simd::set_lanes(moving) {
+            let hit = h.lane(l).expect("a hit lane");
+            let sp = view.surface_point(scene, &hit, &Ray::new(origin.lane(l), dir.lane(l)), times[l]);
+            for (v, x) in
+                [(&mut out.p, sp.p), (&mut out.p_error, sp.p_error), (&mut out.ng, sp.ng), (&mut out.ns, sp.ns)]
+            {
+                (v.x.as_mut_array()[l], v.y.as_mut_array()[l], v.z.as_mut_array()[l]) = (x.x, x.y, x.z);
+            }
+            out.uv[l] = sp.uv;
+            out.material[l] = sp.material;
+            // (The 8-wide pass set these bits for every lane it computed, hit or not.)
+            out.entering = out.entering & !(1 << l) | (sp.entering as u32) << l;
+            let textured = scene.materials[sp.material as usize].texture.is_some();
+            out.textured = out.textured & !(1 << l) | (textured as u32) << l;
+        }
+        out
+    }
+
+    /// The lanes of `live` whose ray (at its time) some moving primitive blocks.
+    #[inline(always)]
+    pub fn occluded8(&self, rays: &Ray8, times: f32x8, live: u32, coherence: Coherence) -> u32 {
+        let mut blocked = 0;
+        for g in 0..self.trees.len() {
+            if live & !blocked == 0 {
+                break;
+            }
+            let mut r = self.moved8(g, rays, times);
+            blocked |= self.trees[g].occluded8(&mut r, coherence) & live;
+        }
+        blocked
+    }
+}
+
 pub enum PacketGeometry<'s> {
-    /// A scene without placements.
-    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh },
+    /// A scene without placements, and its moving groups (None: nothing moves).
+    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh, moving: Option<PacketMoving<'s>> },
     /// A scene with placements: mesh m's primitives and tree are `prims[m]`, `inner[m]`.
     Instanced { placements: Placements<'s>, prims: Vec<MeshPrimitives<'s>>, inner: Vec<PacketBvh> },
 }
@@ -29,7 +143,8 @@ impl<'s> PacketGeometry<'s> {
         if !scene.is_instanced() {
             let prims = ScenePrimitives::new(scene, test);
             let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout);
-            return PacketGeometry::Plain { prims, bvh };
+            let moving = PacketMoving::build(scene, test, layout);
+            return PacketGeometry::Plain { prims, bvh, moving };
         }
         let mut prims = vec![MeshPrimitives { mesh: scene.own_mesh(), vertices: &scene.vertices, test }];
         prims.extend(scene.prototypes.iter().map(|p| MeshPrimitives {
@@ -42,10 +157,28 @@ impl<'s> PacketGeometry<'s> {
         PacketGeometry::Instanced { placements, prims, inner }
     }
 
-    /// Bytes of the structures: the tree, or every mesh's tree and the top level.
+    /// The moving groups (None: nothing moves).
+    #[inline]
+    pub fn moving(&self) -> Option<PacketMovingView<'_, 's>> {
+        self.moving_groups().map(PacketMoving::view)
+    }
+
+    /// The moving groups, for 8-ray queries (None: nothing moves).
+    #[inline]
+    pub fn moving_groups(&self) -> Option<&PacketMoving<'s>> {
+        match self {
+            PacketGeometry::Plain { moving: Some(m), .. } => Some(m),
+            _ => None,
+        }
+    }
+
+    /// Bytes of the structures: the tree (and the moving groups'), or every mesh's tree and
+    /// the top level.
     pub fn memory_bytes(&self) -> usize {
         match self {
-            PacketGeometry::Plain { bvh, .. } => bvh.memory_bytes(),
+            PacketGeometry::Plain { bvh, moving, .. } => {
+                bvh.memory_bytes() + moving.iter().flat_map(|m| &m.trees).map(PacketBvh::memory_bytes).sum::<usize>()
+            }
             PacketGeometry::Instanced { placements, inner, .. } => {
                 inner.iter().map(PacketBvh::memory_bytes).sum::<usize>() + placements.tree.memory_bytes()
             }
@@ -83,7 +216,9 @@ impl<'s> PacketGeometry<'s> {
 
     pub fn binary_nodes(&self) -> usize {
         match self {
-            PacketGeometry::Plain { bvh, .. } => bvh.binary_nodes(),
+            PacketGeometry::Plain { bvh, moving, .. } => {
+                bvh.binary_nodes() + moving.iter().flat_map(|m| &m.trees).map(PacketBvh::binary_nodes).sum::<usize>()
+            }
             PacketGeometry::Instanced { placements, inner, .. } => {
                 inner.iter().map(PacketBvh::binary_nodes).sum::<usize>() + placements.tree.node_count()
             }

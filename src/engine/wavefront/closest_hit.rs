@@ -4,9 +4,11 @@
 use super::TileEngine;
 use super::queues::{RayQueue, packet_of};
 use crate::film::Stage;
+use crate::sampling::time::sample_time;
 use octoray_intersect::accel::Coherence;
 use octoray_intersect::geometry::Hit8;
 use octoray_intersect::geometry::vec3x8::lane_mask;
+use octoray_intersect::simd::f32x8;
 
 impl TileEngine<'_, '_> {
     /// The closest hits of every ray of `queue` (rays of depth d + 1), into `queue.hits`.
@@ -21,7 +23,20 @@ impl TileEngine<'_, '_> {
             let mut hits = Hit8::NONE;
             self.geo.intersect8(&mut packet, &mut hits, Coherence::Auto);
             // The distances are the rays' shortened tmax; lanes past the queue's end dropped.
-            queue.hits[start / 8] = Hit8 { mask: hits.mask & lane_mask((1 << lanes) - 1), t: packet.tmax, ..hits };
+            let mut hits = Hit8 { mask: hits.mask & lane_mask((1 << lanes) - 1), t: packet.tmax, ..hits };
+            if let Some(moving) = self.geo.moving_groups() {
+                // The moving groups, 8 lanes at their 8 paths' times (from their keys: a path's
+                // rays share their camera sample's pixel and sample), beyond which each lane's
+                // static hit (packet.tmax) stands, as the reference's `AtTime` traces them.
+                let s = &self.scene.settings;
+                let mut times = [0.0f32; 8];
+                for (l, t) in times.iter_mut().enumerate().take(lanes) {
+                    *t = sample_time(&self.scene.motion.shutter, queue.key(start + l, s.seed), s.aa, s.pattern);
+                }
+                moving.closest8(&packet, f32x8::from(times), &mut hits);
+                self.stats.moving_rays += lanes as u64;
+            }
+            queue.hits[start / 8] = hits;
             start += lanes;
         }
         self.clock.stop(if d == 0 { Stage::ClosestHit } else { Stage::Secondary }, timer);

@@ -97,10 +97,10 @@ impl<'b> TileEngine<'_, 'b> {
         self.pushed(len);
     }
 
-    /// Shadow rays of 8 lanes toward light `light`, into its shadow queue.
+    /// Shadow rays of 8 lanes toward light `light` (of paths at `times`), into its shadow queue.
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn enqueue_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8]) {
+    pub(super) fn enqueue_shadows8(&mut self, light: usize, rays: &ShadowRays8, slots: &[u32; 8], times: &[f32; 8]) {
         // (One light, the common case: no division.)
         let n = self.shadows.len();
         let k = if n == 1 { 0 } else { light % n };
@@ -108,20 +108,21 @@ impl<'b> TileEngine<'_, 'b> {
             self.shadow_stage(k);
         }
         let q = &mut self.shadows[k];
-        q.push8(rays, slots);
+        q.push8(rays, slots, times);
         let len = q.len;
         self.pushed(len);
     }
 
-    /// One shadow ray, into the first shadow queue (the reference's rays carry no light index).
+    /// One shadow ray of a path at `time`, into the first shadow queue (the reference's rays
+    /// carry no light index).
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn enqueue_shadow(&mut self, ray: &Ray, c: Vec3, slot: u32) {
+    pub(super) fn enqueue_shadow(&mut self, ray: &Ray, c: Vec3, slot: u32, time: f32) {
         if self.shadows[0].len >= self.capacity {
             self.shadow_stage(0);
         }
         let q = &mut self.shadows[0];
-        q.push(ray, c, slot);
+        q.push(ray, c, slot, time);
         let len = q.len;
         self.pushed(len);
     }

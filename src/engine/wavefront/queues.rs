@@ -222,10 +222,13 @@ pub(super) struct ShadowQueue<'b> {
     pub(super) tmax: &'b mut [f32],
     pub(super) contribution: [&'b mut [f32]; 3],
     pub(super) slot: &'b mut [u32],
+    /// The time of each ray's path (motion blur; empty where nothing moves).
+    pub(super) time: &'b mut [f32],
 }
 
 impl<'b> ShadowQueue<'b> {
-    pub(super) fn new(bump: &'b Bump, cap: usize) -> Self {
+    /// A queue of `cap` rays, with a time column when `moving`.
+    pub(super) fn new(bump: &'b Bump, cap: usize, moving: bool) -> Self {
         ShadowQueue {
             len: 0,
             origin: columns3(bump, cap),
@@ -233,12 +236,14 @@ impl<'b> ShadowQueue<'b> {
             tmax: column(bump, cap),
             contribution: columns3(bump, cap),
             slot: column(bump, cap),
+            time: if moving { column(bump, cap) } else { &mut [] },
         }
     }
-    /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]`.
+    /// Appends the shadow rays of `rays.mask`, lane i's for the pixel of `slots[i]` and of a
+    /// path at `times[i]` (kept where something moves).
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn push8(&mut self, rays: &ShadowRays8, slots: &[u32; 8]) {
+    pub(super) fn push8(&mut self, rays: &ShadowRays8, slots: &[u32; 8], times: &[f32; 8]) {
         let (i, m) = (self.len, rays.mask);
         let (o, dir, c) = (&rays.origin, &rays.dir, &rays.contribution);
         for (k, (o, (d, c))) in [(o.x, (dir.x, c.x)), (o.y, (dir.y, c.y)), (o.z, (dir.z, c.z))].into_iter().enumerate()
@@ -249,11 +254,15 @@ impl<'b> ShadowQueue<'b> {
         }
         store_packed(rays.dist, m, &mut self.tmax[i..]);
         store_packed_u32(slots, m, &mut self.slot[i..]);
+        if !self.time.is_empty() {
+            store_packed(f32x8::from(*times), m, &mut self.time[i..]);
+        }
         self.len = i + m.count_ones() as usize;
     }
-    /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded.
+    /// Appends one shadow ray adding `c` to the pixel of `slot` when unoccluded, of a path at
+    /// `time`.
     #[inline]
-    pub(super) fn push(&mut self, ray: &Ray, c: Vec3, slot: u32) {
+    pub(super) fn push(&mut self, ray: &Ray, c: Vec3, slot: u32, time: f32) {
         let i = self.len;
         for k in 0..3 {
             self.origin[k][i] = ray.origin[k];
@@ -262,6 +271,9 @@ impl<'b> ShadowQueue<'b> {
         }
         self.tmax[i] = ray.tmax;
         self.slot[i] = slot;
+        if let Some(t) = self.time.get_mut(i) {
+            *t = time;
+        }
         self.len = i + 1;
     }
 }

@@ -2,7 +2,7 @@
 //! packets with any-hit early exit, and the contributions of the unoccluded ones added to
 //! their pixels.
 
-use super::queues::packet_of;
+use super::queues::{load8, packet_of};
 use super::{FROM_SECONDARY, TileEngine};
 use crate::film::Stage;
 use crate::film::framebuffer::to_fixed8;
@@ -22,8 +22,19 @@ impl TileEngine<'_, '_> {
             let lanes = (n - start).min(8);
             let mut packet = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
             let scattered = q.slot[start..start + lanes].iter().fold(0, |a, s| a | s) & FROM_SECONDARY != 0;
-            let occluded =
+            let mut occluded =
                 self.geo.occluded8(&mut packet, if scattered { Coherence::Scattered } else { Coherence::Auto });
+            if let Some(moving) = self.geo.moving_groups() {
+                // The moving groups, 8 lanes at their paths' times, where the static tree let
+                // the rays through.
+                let live = !occluded & ((1u32 << lanes) - 1);
+                if live != 0 {
+                    let rays = packet_of(&q.origin, &q.dir, Some(&*q.tmax), start, lanes);
+                    let coherence = if scattered { Coherence::Scattered } else { Coherence::Auto };
+                    occluded |= moving.occluded8(&rays, load8(q.time, start, lanes), live, coherence);
+                }
+                self.stats.moving_rays += lanes as u64;
+            }
             if lanes == 8 {
                 // A full packet's contributions made fixed point 8 at a time, then added.
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
