@@ -131,8 +131,9 @@ impl<'s> PacketMoving<'s> {
 }
 
 pub enum PacketGeometry<'s> {
-    /// A scene without placements, and its moving groups (None: nothing moves).
-    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh, moving: Option<PacketMoving<'s>> },
+    /// A scene without placements, and its moving groups (None: nothing moves; boxed, so a
+    /// static scene's geometry does not carry their size).
+    Plain { prims: ScenePrimitives<'s>, bvh: PacketBvh, moving: Option<Box<PacketMoving<'s>>> },
     /// A scene with placements: mesh m's primitives and tree are `prims[m]`, `inner[m]`.
     Instanced { placements: Placements<'s>, prims: Vec<MeshPrimitives<'s>>, inner: Vec<PacketBvh> },
 }
@@ -143,7 +144,7 @@ impl<'s> PacketGeometry<'s> {
         if !scene.is_instanced() {
             let prims = ScenePrimitives::new(scene, test);
             let bvh = PacketBvh::build_layout(&prims, BuildOptions::PACKET, layout);
-            let moving = PacketMoving::build(scene, test, layout);
+            let moving = PacketMoving::build(scene, test, layout).map(Box::new);
             return PacketGeometry::Plain { prims, bvh, moving };
         }
         let mut prims = vec![MeshPrimitives { mesh: scene.own_mesh(), vertices: &scene.vertices, test }];
@@ -167,7 +168,7 @@ impl<'s> PacketGeometry<'s> {
     #[inline]
     pub fn moving_groups(&self) -> Option<&PacketMoving<'s>> {
         match self {
-            PacketGeometry::Plain { moving: Some(m), .. } => Some(m),
+            PacketGeometry::Plain { moving: Some(m), .. } => Some(&**m),
             _ => None,
         }
     }
