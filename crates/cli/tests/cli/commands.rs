@@ -1,19 +1,12 @@
 //! The `octoray` command end to end: exit codes, messages, outputs that are whole or absent.
 
+use super::{octoray, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const NFF: &str = "v\nfrom 0 -5 1\nat 0 0 0.5\nup 0 0 1\nangle 40\nhither 0.01\nresolution 32 24\n\
 b 0.1 0.2 0.3\nl 3 -3 5\nf 0.9 0.4 0.3 0.7 0.3 20 0 0\ns 0 0 0.5 0.5\n\
 f 0.8 0.8 0.8 0.8 0 0 0 0\np 4\n-3 -3 0\n3 -3 0\n3 3 0\n-3 3 0\n";
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn setup() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();

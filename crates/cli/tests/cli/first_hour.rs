@@ -3,6 +3,7 @@
 //! `diff` that exits as `cmp` does and is honest about NaN and clamping, and small things that
 //! printed wrong (f32 noise in `info`, a NaN slope, a missing self-hit count).
 
+use super::{octoray, stderr};
 use octoray::Framebuffer;
 use octoray::glam::Vec3;
 use std::path::Path;
@@ -50,16 +51,8 @@ fn setup() -> tempfile::TempDir {
     dir
 }
 
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn size_of(dir: &Path, png: &str) -> (u32, u32) {

@@ -3,18 +3,10 @@
 //! added later complete a frame; partial files are deterministic; every refusal says why and
 //! leaves no output.
 
+use super::{octoray, stderr};
 use std::path::Path;
-use std::process::{Command, Output};
 
 const SIZE: [&str; 4] = ["--width", "64", "--height", "48"];
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Runs octoray and checks it succeeded.
 fn ok(args: &[&str], dir: &Path) {

@@ -1,12 +1,8 @@
 //! Every refusal of `render --job`/`--samples` and `merge`: its exact message, a non-zero exit
 //! and no output file.
 
+use super::octoray;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
 
 fn ok(args: &[&str], dir: &Path) {
     let o = octoray(args, dir);

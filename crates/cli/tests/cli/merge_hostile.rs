@@ -3,15 +3,12 @@
 //! the jobs of images narrower than a preview. Each gets its exact error, or merges into the
 //! one render's bytes.
 
+use super::octoray;
 use octoray::scene::Digest;
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
 
 #[track_caller]
 fn ok(args: &str, dir: &Path) {

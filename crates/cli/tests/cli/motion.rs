@@ -2,9 +2,8 @@
 //! the shutter and the rays tested against moving primitives, `sweep --vary time` writes the
 //! same tables and plots as the other effects, and its error cases.
 
+use super::{octoray, stderr};
 use octoray::sweep::CSV_HEADER;
-use std::path::Path;
-use std::process::{Command, Output};
 
 /// A ball rolling over a floor under one light while the shutter is open, 40x30.
 const SCENE: &str = r#"
@@ -50,14 +49,6 @@ fn setup() -> tempfile::TempDir {
     std::fs::write(dir.path().join("moving.toml"), SCENE).unwrap();
     std::fs::write(dir.path().join("still.toml"), SCENE.replace("shutter = [0, 1]\n", "")).unwrap();
     dir
-}
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]

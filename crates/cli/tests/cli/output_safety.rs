@@ -2,19 +2,12 @@
 //! output is written through, bad output folders and `--stats` paths are found before the
 //! render, and an interrupted write leaves no temporary file behind.
 
+use super::{octoray, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 const CAMERA: &str = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = 16\nheight = 12\n";
 const NFF: &str = "v\nfrom 0 -5 1\nat 0 0 0.5\nup 0 0 1\nangle 40\nresolution 16 12\nl 3 -3 5\ns 0 0 0.5 0.5\n";
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);

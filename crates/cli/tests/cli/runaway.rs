@@ -2,8 +2,9 @@
 //! `--max-rays`; gloss does not multiply without bound; `--target-psnr` and sweeps show their
 //! progress, bound their references' cost and keep every effect.
 
+use super::{octoray, stderr};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 /// Two facing glossy mirrors (Kr 1: the cutoff never stops them), 64 bounces deep.
 const MIRRORS: &str = r#"
@@ -118,14 +119,6 @@ fn setup() -> tempfile::TempDir {
     std::fs::write(dir.path().join("mirrors.toml"), MIRRORS).unwrap();
     std::fs::write(dir.path().join("ball.toml"), BALL).unwrap();
     dir
-}
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn json(dir: &Path, name: &str) -> serde_json::Value {

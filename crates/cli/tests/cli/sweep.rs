@@ -1,13 +1,13 @@
 //! `octoray sweep`, the sampling patterns and `render --target-psnr`: outputs that are whole and
 //! valid, errors that say what is wrong, choices that reach what they promise.
 
+use super::{octoray, stderr};
 use octoray::SamplePattern;
 use octoray::formats::load_scene;
 use octoray::sweep::target::preview_of;
 use octoray::sweep::{self, CSV_HEADER, TargetConfig, Vary, choose_samples, error, fit_slope};
 use octoray::{RenderOptions, render};
 use std::path::Path;
-use std::process::{Command, Output};
 
 /// A floor, a glossy ball and a sphere light: every effect a sweep can vary.
 const SCENE: &str = r#"
@@ -54,14 +54,6 @@ fn setup() -> tempfile::TempDir {
     std::fs::write(dir.path().join("tiny.toml"), SCENE).unwrap();
     std::fs::write(dir.path().join("plain.toml"), SCENE.replace("gloss = { radius = 0.2, samples = 2 }", "")).unwrap();
     dir
-}
-
-fn octoray(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octoray")).args(args).current_dir(dir).output().expect("octoray runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]
