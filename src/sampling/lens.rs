@@ -57,17 +57,24 @@ pub fn permute(mut i: u32, l: u32, p: u32) -> u32 {
     ((i as u64 + p as u64) % l as u64) as u32
 }
 
-/// The pixel's shuffle: the high 32 bits of the prefix of its key of [`SHUFFLE_SAMPLE`], from
+/// A pixel's shuffle for one dimension paired with its AA samples: the high 32 bits of the
+/// prefix of its key of `sample` (an index no AA sample has, one per dimension), from
 /// `seed_hash` = mix64(seed).
 #[inline]
-pub fn shuffle_of(seed_hash: u64, pixel: u32) -> u32 {
-    (SampleKey::prefix_of(seed_hash, pixel, SHUFFLE_SAMPLE) >> 32) as u32
+pub fn pixel_shuffle(seed_hash: u64, pixel: u32, sample: u32) -> u32 {
+    (SampleKey::prefix_of(seed_hash, pixel, sample) >> 32) as u32
 }
 
-/// The lens stratum (k' = j·N + i of the lens's N×N grid) of AA sample `k` of an N×N grid,
-/// in the pixel of shuffle `shuffle`.
+/// The pixel's lens shuffle: its [`pixel_shuffle`] of [`SHUFFLE_SAMPLE`].
 #[inline]
-pub fn lens_stratum(k: u32, n: u32, shuffle: u32) -> u32 {
+pub fn shuffle_of(seed_hash: u64, pixel: u32) -> u32 {
+    pixel_shuffle(seed_hash, pixel, SHUFFLE_SAMPLE)
+}
+
+/// The stratum (of N²) that AA sample `k` of an N×N grid gets in a pixel of shuffle `shuffle`:
+/// on the lens, k' = j·N + i of its N×N grid; on the shutter, the k'-th of N² intervals.
+#[inline]
+pub fn paired_stratum(k: u32, n: u32, shuffle: u32) -> u32 {
     permute(k, n * n, shuffle)
 }
 
@@ -76,7 +83,7 @@ pub fn lens_stratum(k: u32, n: u32, shuffle: u32) -> u32 {
 #[inline]
 pub fn lens_disk(key: SampleKey, prefix: u64, n: u32, pattern: SamplePattern) -> Vec2 {
     debug_assert_eq!(key.child(Branch::Lens).path, LENS_PATH);
-    let stratum = lens_stratum(key.sample, n, shuffle_of(mix64(key.seed), key.pixel));
+    let stratum = paired_stratum(key.sample, n, shuffle_of(mix64(key.seed), key.pixel));
     let xi = if pattern.is_random(n) { uniform2_of(mix64(mix64(prefix ^ LENS_PATH))) } else { (0.5, 0.5) };
     concentric_disk(pattern.point(stratum, n, xi))
 }
@@ -93,7 +100,7 @@ pub fn lens_disks8(
     pattern: SamplePattern,
 ) -> (f32x8, f32x8) {
     let shuffles = SampleKey::prefix_of8(seed_hash, pixels, SHUFFLE_SAMPLE);
-    let strata: [u32; 8] = std::array::from_fn(|l| lens_stratum(s, n, (shuffles[l] >> 32) as u32));
+    let strata: [u32; 8] = std::array::from_fn(|l| paired_stratum(s, n, (shuffles[l] >> 32) as u32));
     let xi = if pattern.is_random(n) {
         SampleKey::uniform2x8_of(prefixes, [LENS_PATH; 8], 0)
     } else {
@@ -126,7 +133,7 @@ mod tests {
     #[test]
     fn pixels_pair_aa_samples_with_lens_strata_differently() {
         let (n, h) = (4, mix64(7));
-        let pairing = |pixel| (0..n * n).map(|k| lens_stratum(k, n, shuffle_of(h, pixel))).collect::<Vec<_>>();
+        let pairing = |pixel| (0..n * n).map(|k| paired_stratum(k, n, shuffle_of(h, pixel))).collect::<Vec<_>>();
         let first = pairing(0);
         assert!((1..50).filter(|&p| pairing(p) == first).count() < 2);
     }

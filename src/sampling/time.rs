@@ -9,7 +9,7 @@
 //! that time.
 
 use super::key::{TIME_PATH, uniform2_of};
-use super::lens::permute;
+use super::lens::{paired_stratum, pixel_shuffle};
 use super::{SampleKey, SamplePattern, mix64};
 use crate::scene::Shutter;
 
@@ -17,18 +17,11 @@ use crate::scene::Shutter;
 /// the lens's shuffle sample u32::MAX).
 const TIME_SHUFFLE_SAMPLE: u32 = u32::MAX - 1;
 
-/// The pixel's time shuffle: the high 32 bits of the prefix of its key of
-/// [`TIME_SHUFFLE_SAMPLE`], from `seed_hash` = mix64(seed).
+/// The pixel's time shuffle: its [`pixel_shuffle`] of [`TIME_SHUFFLE_SAMPLE`], from
+/// `seed_hash` = mix64(seed).
 #[inline]
 pub fn time_shuffle_of(seed_hash: u64, pixel: u32) -> u32 {
-    (SampleKey::prefix_of(seed_hash, pixel, TIME_SHUFFLE_SAMPLE) >> 32) as u32
-}
-
-/// The shutter stratum (of N²) of AA sample `k` of an N×N grid, in the pixel of shuffle
-/// `shuffle`.
-#[inline]
-pub fn time_stratum(k: u32, n: u32, shuffle: u32) -> u32 {
-    permute(k, n * n, shuffle)
+    pixel_shuffle(seed_hash, pixel, TIME_SHUFFLE_SAMPLE)
 }
 
 /// The point u ∈ [0, 1] of the shutter of camera sample `key` (its AA sample of an N×N grid):
@@ -36,7 +29,7 @@ pub fn time_stratum(k: u32, n: u32, shuffle: u32) -> u32 {
 #[inline]
 pub fn shutter_point(key: SampleKey, n: u32, pattern: SamplePattern) -> f32 {
     let strata = n * n;
-    let stratum = time_stratum(key.sample, n, time_shuffle_of(mix64(key.seed), key.pixel));
+    let stratum = paired_stratum(key.sample, n, time_shuffle_of(mix64(key.seed), key.pixel));
     let xi = if pattern.is_random(n) { uniform2_of(mix64(mix64(key.prefix() ^ TIME_PATH))).0 } else { 0.5 };
     (stratum as f32 + xi) / strata as f32
 }
@@ -74,9 +67,9 @@ mod tests {
         assert_eq!(sample_time(&Shutter { open: 1.0, close: 3.0 }, key, 1, SamplePattern::Jittered), 2.0);
         assert_eq!(sample_time(&Shutter::INSTANT, key, 4, SamplePattern::Jittered), 0.0);
         let h = mix64(7);
-        use super::super::lens::{lens_stratum, shuffle_of};
-        let lens = |p| (0..16).map(move |k| lens_stratum(k, 4, shuffle_of(h, p)));
-        let time = |p| (0..16).map(move |k| time_stratum(k, 4, time_shuffle_of(h, p)));
+        use super::super::lens::shuffle_of;
+        let lens = |p| (0..16).map(move |k| paired_stratum(k, 4, shuffle_of(h, p)));
+        let time = |p| (0..16).map(move |k| paired_stratum(k, 4, time_shuffle_of(h, p)));
         assert!((0..50).filter(|&p| lens(p).eq(time(p))).count() < 2);
     }
 }
