@@ -34,33 +34,39 @@ pub(super) fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Optio
 }
 
 fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+    // Brute force's answers, computed once: every tree and traversal below is held to them.
     let brute = BruteForce { prims };
+    let truth: Vec<Truth> =
+        rays.iter().map(|r| Truth { hit: brute.intersect(r), occluded: brute.occluded(r) }).collect();
     for opt in PRESETS {
         let bvh = Bvh::build_with(prims, opt);
-        for ray in rays {
-            let want = brute.intersect(ray);
-            same_hit(prims, ray, bvh.intersect(ray), want).map_err(|e| format!("{opt:?}: {e}"))?;
-            if bvh.occluded(ray) != brute.occluded(ray) {
+        for (ray, want) in rays.iter().zip(&truth) {
+            same_hit(prims, ray, bvh.intersect(ray), want.hit).map_err(|e| format!("{opt:?}: {e}"))?;
+            if bvh.occluded(ray) != want.occluded {
                 return Err(format!("{opt:?}: occluded differs for {ray:?}"));
             }
-            if bvh.occluded(ray) != want.is_some() {
+            if bvh.occluded(ray) != want.hit.is_some() {
                 return Err(format!("{opt:?}: occluded disagrees with intersect for {ray:?}"));
             }
         }
     }
-    check_packets(prims, rays)
+    check_packets(prims, rays, &truth)
+}
+
+/// Brute force's closest hit and occlusion for one ray.
+struct Truth {
+    hit: Option<Hit>,
+    occluded: bool,
 }
 
 /// The packet BVH, as 8-ray packets (all-packet, hybrid, and all-single-ray traversal) and as
-/// single rays, gives brute force's answers.
-fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
-    let brute = BruteForce { prims };
+/// single rays, gives brute force's answers (`truth`, one per ray).
+fn check_packets(prims: &PrimitiveSet, rays: &[Ray], truth: &[Truth]) -> Result<(), String> {
     let mut pbvh = PacketBvh::build_layout(prims, BuildOptions::PACKET, KEEP_BINARY);
-    for ray in rays {
-        same_hit(prims, ray, pbvh.intersect1(ray), brute.intersect(ray)).map_err(|e| format!("intersect1: {e}"))?;
-        same_hit(prims, ray, pbvh.intersect1_binary(ray), brute.intersect(ray))
-            .map_err(|e| format!("intersect1_binary: {e}"))?;
-        if pbvh.occluded1(ray) != brute.occluded(ray) {
+    for (ray, want) in rays.iter().zip(truth) {
+        same_hit(prims, ray, pbvh.intersect1(ray), want.hit).map_err(|e| format!("intersect1: {e}"))?;
+        same_hit(prims, ray, pbvh.intersect1_binary(ray), want.hit).map_err(|e| format!("intersect1_binary: {e}"))?;
+        if pbvh.occluded1(ray) != want.occluded {
             return Err(format!("occluded1 differs for {ray:?}"));
         }
     }
@@ -78,9 +84,15 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
         });
         // As given (mostly mixed octants), and grouped by octant so packets are coherent and
         // take the octant-ordered slab test.
-        let mut by_octant = rays.to_vec();
-        by_octant.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
-        for chunk in rays.chunks(8).chain(by_octant.chunks(8)) {
+        let as_given: Vec<usize> = (0..rays.len()).collect();
+        let mut by_octant = as_given.clone();
+        by_octant.sort_by_key(|&i| {
+            let d = rays[i].dir;
+            (d.x < 0.0) as u8 | ((d.y < 0.0) as u8) << 1 | ((d.z < 0.0) as u8) << 2
+        });
+        for indices in as_given.chunks(8).chain(by_octant.chunks(8)) {
+            let chunk: Vec<Ray> = indices.iter().map(|&i| rays[i]).collect();
+            let chunk = &chunk[..];
             let mut forced = Ray8::from_rays(chunk);
             let mut forced_hits = Hit8::default();
             pbvh.intersect8(&mut forced, &mut forced_hits, Coherence::Coherent);
@@ -94,7 +106,7 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                     return Err(format!("occluded8 {coherence:?} {other:#010b}, Auto {occluded:#010b} for {chunk:?}"));
                 }
             }
-            for (lane, ray) in chunk.iter().enumerate() {
+            for (lane, (ray, want)) in chunk.iter().zip(indices.iter().map(|&i| &truth[i])).enumerate() {
                 let forced_hit = (forced_hits.mask.to_bitmask() & (1 << lane) != 0).then(|| {
                     Hit::new(
                         forced.tmax.as_array()[lane],
@@ -103,7 +115,7 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                         forced_hits.primitive[lane],
                     )
                 });
-                same_hit(prims, ray, forced_hit, brute.intersect(ray)).map_err(|e| {
+                same_hit(prims, ray, forced_hit, want.hit).map_err(|e| {
                     format!("packet traversal ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
                 })?;
                 let got = (hits.mask.to_bitmask() & (1 << lane) != 0).then(|| {
@@ -114,10 +126,10 @@ fn check_packets(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
                         hits.primitive[lane],
                     )
                 });
-                same_hit(prims, ray, got, brute.intersect(ray)).map_err(|e| {
+                same_hit(prims, ray, got, want.hit).map_err(|e| {
                     format!("intersect8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane}: {e}")
                 })?;
-                if (occluded & (1 << lane) != 0) != brute.occluded(ray) {
+                if (occluded & (1 << lane) != 0) != want.occluded {
                     return Err(format!(
                         "occluded8 ({tree:?}, threshold {threshold}, frustum {frustum:?}) lane {lane} differs for {ray:?}"
                     ));
