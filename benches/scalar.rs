@@ -63,7 +63,7 @@ fn kernels(c: &mut Criterion) {
 }
 
 fn traversal(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sphereflake.nff");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sphereflake.nff");
     let scene = load_scene(&path).expect("sphereflake loads");
     let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let frame = scene.camera.frame();

@@ -464,7 +464,7 @@ pub const TARGETS: &[Target] = &[
 
 impl Target {
     /// The seed inputs: files of the target's extensions under scenes/ (recursively) and in
-    /// tests/fuzz/corpus/NAME/, in name order.
+    /// tests/fuzz/corpus/NAME/, in name order, each content once (scenes/bench/ holds copies).
     pub fn seeds(&self) -> Vec<Vec<u8>> {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut files = Vec::new();
@@ -474,7 +474,14 @@ impl Target {
             files.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file()));
         }
         files.sort();
-        files.iter().map(|f| std::fs::read(f).expect("a seed file")).collect()
+        let mut seeds: Vec<Vec<u8>> = Vec::new();
+        for f in &files {
+            let bytes = std::fs::read(f).expect("a seed file");
+            if !seeds.contains(&bytes) {
+                seeds.push(bytes);
+            }
+        }
+        seeds
     }
 }
 
