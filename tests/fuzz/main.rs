@@ -5,6 +5,7 @@
 //! `cargo test` runs a fixed set of cases (a few minutes on 2 cores); a longer run and how to
 //! keep what it finds: docs/fuzzing.md.
 
+mod line_edits;
 mod mutate;
 mod runner;
 mod targets;

@@ -244,7 +244,7 @@ pub fn mutation(kind: Kind) -> BoxedStrategy<Mutation> {
 }
 
 /// Edits of JSON numbers and strings that keep the text well-formed.
-fn json_mutation() -> impl Strategy<Value = Mutation> {
+pub(super) fn json_mutation() -> impl Strategy<Value = Mutation> {
     let u = any::<u32>;
     prop_oneof![
         (u(), u(), u()).prop_map(|(line, which, word)| Mutation::ReplaceNumber { line, which, word }),
@@ -253,7 +253,7 @@ fn json_mutation() -> impl Strategy<Value = Mutation> {
 }
 
 /// Mutations for text formats.
-fn text_mutation() -> impl Strategy<Value = Mutation> {
+pub(super) fn text_mutation() -> impl Strategy<Value = Mutation> {
     let u = any::<u32>;
     prop_oneof![
         4 => (u(), u(), u()).prop_map(|(line, tok, word)| Mutation::ReplaceToken { line, tok, word }),
@@ -291,7 +291,7 @@ pub struct Context<'a> {
 
 impl Context<'_> {
     /// Dictionary word `i` (modulo) among the quoted ones, without a trailing `:`.
-    fn quoted_word(&self, i: u32) -> Option<&[u8]> {
+    pub(super) fn quoted_word(&self, i: u32) -> Option<&[u8]> {
         let quoted = || {
             self.words
                 .iter()
@@ -302,23 +302,39 @@ impl Context<'_> {
         quoted().nth(pick(i, n)).map(str::as_bytes)
     }
 
-    fn word(&self, i: u32) -> &[u8] {
+    pub(super) fn word(&self, i: u32) -> &[u8] {
         let n = self.words.len() + NUMBERS.len();
         let i = i as usize % n;
         if i < self.words.len() { self.words[i].as_bytes() } else { NUMBERS[i - self.words.len()].as_bytes() }
     }
 }
 
-fn lines(bytes: &[u8]) -> Vec<Vec<u8>> {
-    bytes.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect()
+/// Byte ranges of `bytes`' lines split at `\n` (the newlines excluded): one more than the
+/// newlines, so an empty input is one empty line. Edits splice the input in place through
+/// these ranges instead of copying it line by line.
+fn line_spans(bytes: &[u8]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for (i, _) in bytes.iter().enumerate().filter(|&(_, &b)| b == b'\n') {
+        out.push((start, i));
+        start = i + 1;
+    }
+    out.push((start, bytes.len()));
+    out
 }
 
-fn join(lines: &[Vec<u8>]) -> Vec<u8> {
-    lines.join(&b'\n')
+/// Inserts `line` as line `at` of `data` (`at` = the line count appends it).
+fn insert_line(data: &mut Vec<u8>, spans: &[(usize, usize)], at: usize, line: &[u8]) {
+    match spans.get(at) {
+        Some(&(s, _)) => {
+            data.splice(s..s, line.iter().copied().chain([b'\n']));
+        }
+        None => data.extend([b'\n'].into_iter().chain(line.iter().copied())),
+    }
 }
 
 /// Byte ranges of the whitespace-separated tokens of `line`.
-fn tokens(line: &[u8]) -> Vec<(usize, usize)> {
+pub(super) fn tokens(line: &[u8]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < line.len() {
@@ -337,7 +353,7 @@ fn tokens(line: &[u8]) -> Vec<(usize, usize)> {
 
 /// Byte ranges of the numbers in `line`: runs of digits, `-`, `+`, `.`, `e` and `E` that hold
 /// a digit.
-fn numbers(line: &[u8]) -> Vec<(usize, usize)> {
+pub(super) fn numbers(line: &[u8]) -> Vec<(usize, usize)> {
     let in_number = |b: u8| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.' | b'e' | b'E');
     let mut out = Vec::new();
     let mut i = 0;
@@ -359,71 +375,96 @@ fn numbers(line: &[u8]) -> Vec<(usize, usize)> {
 
 /// Byte ranges of the JSON strings of `line`, quotes included (escapes are not followed: a
 /// string with `\"` in it splits, which is one more way to mutate).
-fn strings(line: &[u8]) -> Vec<(usize, usize)> {
+pub(super) fn strings(line: &[u8]) -> Vec<(usize, usize)> {
     let quotes: Vec<usize> = line.iter().enumerate().filter(|(_, b)| **b == b'"').map(|(i, _)| i).collect();
     quotes.chunks_exact(2).map(|q| (q[0], q[1] + 1)).collect()
 }
 
-fn pick(i: u32, n: usize) -> usize {
+pub(super) fn pick(i: u32, n: usize) -> usize {
     if n == 0 { 0 } else { i as usize % n }
 }
 
-/// Applies one line- or token-level mutation.
+/// Applies one line- or token-level mutation; false if `m` is none.
 fn apply_lines(m: &Mutation, data: &mut Vec<u8>, cx: &Context) -> bool {
-    let mut ls = lines(data);
-    let n = ls.len();
+    use Mutation::*;
+    if !matches!(
+        m,
+        ReplaceToken { .. }
+            | InsertToken { .. }
+            | ReplaceNumber { .. }
+            | ReplaceString { .. }
+            | DeleteLine { .. }
+            | DuplicateLine { .. }
+            | SwapLines { .. }
+            | InsertLine { .. }
+            | SpliceLine { .. }
+    ) {
+        return false;
+    }
+    let spans = line_spans(data);
+    let n = spans.len();
     match m {
-        Mutation::ReplaceToken { line, tok, word } | Mutation::InsertToken { line, tok, word } => {
-            let l = &mut ls[pick(*line, n)];
-            let toks = tokens(l);
-            let w = cx.word(*word).to_vec();
+        ReplaceToken { line, tok, word } | InsertToken { line, tok, word } => {
+            let (l0, l1) = spans[pick(*line, n)];
+            let toks = tokens(&data[l0..l1]);
+            let w = cx.word(*word);
             match toks.get(pick(*tok, toks.len().max(1))) {
-                Some(&(s, e)) if matches!(m, Mutation::ReplaceToken { .. }) => {
-                    l.splice(s..e, w);
+                Some(&(s, e)) if matches!(m, ReplaceToken { .. }) => {
+                    data.splice(l0 + s..l0 + e, w.iter().copied());
                 }
                 Some(&(s, _)) => {
-                    l.splice(s..s, w.into_iter().chain([b' ']));
+                    data.splice(l0 + s..l0 + s, w.iter().copied().chain([b' ']));
                 }
-                None => l.extend(w),
+                None => {
+                    data.splice(l1..l1, w.iter().copied());
+                }
             }
         }
-        Mutation::ReplaceNumber { line, which, word } => {
-            let l = &mut ls[pick(*line, n)];
-            let nums = numbers(l);
+        ReplaceNumber { line, which, word } => {
+            let (l0, l1) = spans[pick(*line, n)];
+            let nums = numbers(&data[l0..l1]);
             if let Some(&(s, e)) = nums.get(pick(*which, nums.len())) {
-                l.splice(s..e, NUMBERS[pick(*word, NUMBERS.len())].bytes());
+                data.splice(l0 + s..l0 + e, NUMBERS[pick(*word, NUMBERS.len())].bytes());
             }
         }
-        Mutation::ReplaceString { line, which, word } => {
-            let l = &mut ls[pick(*line, n)];
-            let found = strings(l);
+        ReplaceString { line, which, word } => {
+            let (l0, l1) = spans[pick(*line, n)];
+            let found = strings(&data[l0..l1]);
             if let (Some(&(s, e)), Some(w)) = (found.get(pick(*which, found.len())), cx.quoted_word(*word)) {
-                l.splice(s..e, w.iter().copied());
+                data.splice(l0 + s..l0 + e, w.iter().copied());
             }
         }
-        Mutation::DeleteLine { line } if n > 1 => {
-            ls.remove(pick(*line, n));
-        }
-        Mutation::DuplicateLine { line, times } => {
+        DeleteLine { line } if n > 1 => {
+            // The line and the newline after it; the last line, with the newline before it.
             let i = pick(*line, n);
-            let copy = ls[i].clone();
-            for _ in 0..*times {
-                ls.insert(i, copy.clone());
+            let range = if i + 1 < n { spans[i].0..spans[i + 1].0 } else { spans[i - 1].1..spans[i].1 };
+            data.drain(range);
+        }
+        DuplicateLine { line, times } => {
+            let (s, e) = spans[pick(*line, n)];
+            let copies: Vec<u8> = (0..*times).flat_map(|_| data[s..e].iter().copied().chain([b'\n'])).collect();
+            data.splice(s..s, copies);
+        }
+        SwapLines { a, b } => {
+            let (i, j) = (pick(*a, n).min(pick(*b, n)), pick(*a, n).max(pick(*b, n)));
+            if i != j {
+                let ((si, ei), (sj, ej)) = (spans[i], spans[j]);
+                let swapped: Vec<u8> = [&data[sj..ej], &data[ei..sj], &data[si..ei]].concat();
+                data.splice(si..ej, swapped);
             }
         }
-        Mutation::SwapLines { a, b } => ls.swap(pick(*a, n), pick(*b, n)),
-        Mutation::InsertLine { line, words } => {
+        InsertLine { line, words } => {
             let l: Vec<u8> = words.iter().map(|&w| cx.word(w)).collect::<Vec<_>>().join(&b' ');
-            ls.insert(pick(*line, n + 1), l);
+            insert_line(data, &spans, pick(*line, n + 1), &l);
         }
-        Mutation::SpliceLine { line, seed, from } => {
-            let other = lines(&cx.seeds[pick(*seed, cx.seeds.len())]);
-            let l = other[pick(*from, other.len())].clone();
-            ls.insert(pick(*line, n + 1), l);
+        SpliceLine { line, seed, from } => {
+            let other = &cx.seeds[pick(*seed, cx.seeds.len())];
+            let other_spans = line_spans(other);
+            let (s, e) = other_spans[pick(*from, other_spans.len())];
+            insert_line(data, &spans, pick(*line, n + 1), &other[s..e]);
         }
-        _ => return false,
+        _ => {}
     }
-    *data = join(&ls);
     true
 }
 
