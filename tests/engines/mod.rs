@@ -2,11 +2,6 @@
 //! the scene and seed, shading and optics against closed forms, only the effects a scene asks
 //! for are traced, sampling, numerical stability, and the example scenes.
 
-// The test scenes, shared with the unit tests and benchmarks (each binary uses some).
-#[allow(dead_code)]
-#[path = "../../src/testutil.rs"]
-mod testutil;
-
 mod big_scene;
 mod depth_of_field;
 mod effects;

@@ -2,11 +2,6 @@
 //! against the scalar ones lane for lane, and the hard cases (degenerate geometry and rays,
 //! spheres at extreme scales, closed meshes that rays must not escape).
 
-// The test scenes, shared with the unit tests and benchmarks (each binary uses some).
-#[allow(dead_code)]
-#[path = "../../src/testutil.rs"]
-mod testutil;
-
 mod analytic;
 mod degenerate;
 mod packet_kernels;
