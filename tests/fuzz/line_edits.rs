@@ -30,7 +30,8 @@ fn reference(m: &Mutation, data: &[u8], cx: &Context) -> Option<Vec<u8>> {
         }
         ReplaceNumber { line, which, word } => {
             let l = &mut ls[pick(*line, n)];
-            if let Some(&(s, e)) = numbers(l).get(pick(*which, numbers(l).len())) {
+            let nums = numbers(l);
+            if let Some(&(s, e)) = nums.get(pick(*which, nums.len())) {
                 l.splice(s..e, mutate::NUMBERS[pick(*word, mutate::NUMBERS.len())].bytes());
             }
         }

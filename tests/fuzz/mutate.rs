@@ -446,7 +446,8 @@ fn apply_lines(m: &Mutation, data: &mut Vec<u8>, cx: &Context) -> bool {
             data.splice(s..s, copies);
         }
         SwapLines { a, b } => {
-            let (i, j) = (pick(*a, n).min(pick(*b, n)), pick(*a, n).max(pick(*b, n)));
+            let (x, y) = (pick(*a, n), pick(*b, n));
+            let (i, j) = (x.min(y), x.max(y));
             if i != j {
                 let ((si, ei), (sj, ej)) = (spans[i], spans[j]);
                 let swapped: Vec<u8> = [&data[sj..ej], &data[ei..sj], &data[si..ei]].concat();
