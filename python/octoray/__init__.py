@@ -28,7 +28,11 @@ import numpy as np
 from . import _octoray
 
 __version__ = _octoray.__version__
-__all__ = ["Scene", "INVALID_ID", "__version__"]
+#: The instruction set the kernels run with: ``"avx512"`` or ``"avx2"`` on x86-64 (the widest
+#: the CPU has, unless the environment variable ``OCTORAY_ISA`` names a lower one at import),
+#: ``"portable"`` elsewhere. The hits are the same bits whichever it is.
+isa = _octoray.isa
+__all__ = ["Scene", "INVALID_ID", "__version__", "isa"]
 
 #: The geometry and primitive id of a miss, as Open3D's ``RaycastingScene.INVALID_ID``.
 INVALID_ID = 0xFFFFFFFF

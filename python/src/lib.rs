@@ -18,6 +18,9 @@ use pyo3::prelude::*;
 
 #[pymodule]
 fn _octoray(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The instruction set, and an OCTORAY_ISA this CPU cannot honour, at import.
+    let isa = octoray_intersect::simd::isa::choose().map_err(pyo3::exceptions::PyValueError::new_err)?;
+    m.add("isa", isa.name())?;
     m.add_class::<scene::Scene>()?;
     m.add("BadRay", m.py().get_type::<scene::BadRay>())?;
     m.add_function(wrap_pyfunction!(reference::reference_hits, m)?)?;

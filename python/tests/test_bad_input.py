@@ -139,3 +139,30 @@ def test_nothing_half_done():
         s.add_spheres([[0, 0, 0]], [-1])
     assert s.cast_rays(RAYS)["t_hit"].tolist() == before
     assert s.primitive_count() == 2
+
+
+def test_isa_names_the_kernels_and_a_bad_variable_fails_the_import():
+    import os
+    import subprocess
+    import sys
+
+    assert octoray.isa in ("avx2", "avx512", "portable")
+
+    def import_with(value):
+        env = dict(os.environ, OCTORAY_ISA=value)
+        return subprocess.run(
+            [sys.executable, "-c", "import octoray; print(octoray.isa)"], env=env, capture_output=True, text=True
+        )
+
+    bad = import_with("sse2")
+    assert bad.returncode != 0
+    assert "ValueError: OCTORAY_ISA: unknown instruction set 'sse2': expected avx2 or avx512" in bad.stderr
+    if octoray.isa != "portable":
+        forced = import_with("avx2")
+        assert forced.returncode == 0, forced.stderr
+        assert forced.stdout.strip() == "avx2"
+        wide = import_with("avx512")
+        if octoray.isa == "avx512":
+            assert wide.stdout.strip() == "avx512"
+        else:
+            assert "asked for, but this CPU has only avx2 (it lacks avx512f" in wide.stderr

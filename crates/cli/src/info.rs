@@ -220,9 +220,8 @@ fn kernels_line() -> String {
     use octoray_intersect::simd::isa::{self, Isa};
     match (isa::in_use(), isa::detected()) {
         (None, _) => isa::unsupported().unwrap_or_default(),
-        (Some(k), Isa::Avx512) => {
-            format!("{} (this CPU also has avx512, which octoray's kernels do not use)", k.name())
-        }
+        (Some(Isa::Avx512), _) => "avx512 (one-ray traversal; the other kernels avx2)".to_string(),
+        (Some(k), Isa::Avx512) => format!("{} (this CPU also has avx512; {} lowers it)", k.name(), isa::ISA_VAR),
         (Some(k), _) => k.name().to_string(),
     }
 }

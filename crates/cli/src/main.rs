@@ -55,6 +55,11 @@ fn main() -> ExitCode {
         Ok(c) => c,
         Err(e) => return args::report(e),
     };
+    // The instruction set, and an OCTORAY_ISA the CPU cannot honour, before any work starts.
+    if let Err(why) = octoray_intersect::simd::isa::choose() {
+        eprintln!("error: {why}");
+        return ExitCode::from(args::ERROR_EXIT);
+    }
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),

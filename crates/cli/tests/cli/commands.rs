@@ -298,3 +298,52 @@ fn scenes_without_lights_or_primitives_are_warned_about() {
     let o = octoray(&["info", "empty.nff"], dir.path());
     assert!(o.status.success() && warned(&o, empty, "empty.nff") && !warned(&o, dark, "empty.nff"), "{}", stderr(&o));
 }
+
+#[test]
+fn info_names_the_instruction_set_and_octoray_isa_lowers_it_or_is_refused() {
+    use octoray_intersect::simd::isa::{self, Isa};
+    let (dir, _) = setup();
+    let with = |value: Option<&str>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_octoray"));
+        c.args(["info", "ball.nff", "--no-accel"]).current_dir(dir.path()).env_remove(isa::ISA_VAR);
+        if let Some(v) = value {
+            c.env(isa::ISA_VAR, v);
+        }
+        c.output().expect("octoray runs")
+    };
+    let kernels = |o: &std::process::Output| {
+        let t = String::from_utf8_lossy(&o.stdout).into_owned();
+        t.lines().find_map(|l| l.strip_prefix("kernels     ").map(str::to_string)).unwrap_or_else(|| panic!("{t}"))
+    };
+    let native = with(None);
+    assert!(native.status.success(), "{}", stderr(&native));
+    match isa::detected() {
+        Isa::Avx512 => assert_eq!(kernels(&native), "avx512 (one-ray traversal; the other kernels avx2)"),
+        Isa::Avx2 => assert_eq!(kernels(&native), "avx2"),
+        other => assert_eq!(kernels(&native), other.name()),
+    }
+    if isa::detected() < Isa::Avx2 || isa::detected() == Isa::Portable {
+        return;
+    }
+    let forced = with(Some("avx2"));
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    let want =
+        if isa::detected() == Isa::Avx512 { "avx2 (this CPU also has avx512; OCTORAY_ISA lowers it)" } else { "avx2" };
+    assert_eq!(kernels(&forced), want);
+    let bad = with(Some("sse2"));
+    assert!(!bad.status.success());
+    assert_eq!(stderr(&bad), "error: OCTORAY_ISA: unknown instruction set 'sse2': expected avx2 or avx512\n");
+    let wide = with(Some("avx512"));
+    if isa::detected() == Isa::Avx512 {
+        assert!(wide.status.success(), "{}", stderr(&wide));
+    } else {
+        assert!(!wide.status.success());
+        assert!(
+            stderr(&wide).starts_with(
+                "error: OCTORAY_ISA: instruction set 'avx512' asked for, but this CPU has only avx2 (it lacks avx512f"
+            ),
+            "{}",
+            stderr(&wide)
+        );
+    }
+}

@@ -110,7 +110,8 @@ impl Bvh8 {
         lane: usize,
         any_hit: bool,
     ) {
-        let found: Option<Hit> = self.intersect_from(leaves, r, &rays.lane(lane), any_hit);
+        // SAFETY: this function is compiled for, and only called with, the kernels' set.
+        let found: Option<Hit> = unsafe { self.intersect_from(leaves, r, &rays.lane(lane), any_hit) };
         set_lane_hit(rays, hits, lane, found);
     }
 }

@@ -201,7 +201,8 @@ impl Bvh8 {
         }
         let guarded = s.load(rays, self.root, leaves.watertight);
         for &i in &guarded {
-            s.hits[i as usize] = self.intersect_from(leaves, self.root, &s.rays[i as usize].ray(), any_hit);
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            s.hits[i as usize] = unsafe { self.intersect_from(leaves, self.root, &s.rays[i as usize].ray(), any_hit) };
         }
         while let Some((r, octant, start, len)) = s.stack.pop() {
             let (start, len) = (start as usize, len as usize);
@@ -217,7 +218,8 @@ impl Bvh8 {
                     continue;
                 }
                 let found = if len <= SINGLE_BELOW {
-                    self.intersect_from(leaves, r, &ray.ray(), any_hit)
+                    // SAFETY: as above.
+                    unsafe { self.intersect_from(leaves, r, &ray.ray(), any_hit) }
                 } else {
                     let sheared = if leaves.watertight { Some(ShearedRays8::splat(&s.sheared[i])) } else { None };
                     leaves.leaf1(&leaf_of(leaves, r), &ray.packet(), sheared.as_ref(), ray.tmax)

@@ -24,8 +24,42 @@ impl Bvh8 {
         unsafe { self.intersect_from(leaves, self.root, ray, any_hit) }
     }
 
+    /// The closest hit (or any hit) of `ray` in the subtree `root`, by the copy of the one-ray
+    /// traversal for the instruction set in use (`simd::isa`): both copies are the same source
+    /// and find the same hit, bit for bit.
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
+    #[inline(always)]
+    pub(crate) unsafe fn intersect_from(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::isa::avx512() {
+            // SAFETY: `isa::avx512` is true only where the CPU has AVX-512 F, BW, CD, DQ and VL.
+            return unsafe { self.intersect_from_avx512(leaves, root, ray, any_hit) };
+        }
+        // SAFETY: the caller's promise.
+        unsafe { self.intersect_from_avx2(leaves, root, ray, any_hit) }
+    }
+
+    /// [`Self::intersect_from`] compiled for AVX2.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(crate) fn intersect_from(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+    pub(crate) fn intersect_from_avx2(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        // SAFETY: this function is compiled for the kernels' set.
+        unsafe { self.intersect_from_body(leaves, root, ray, any_hit) }
+    }
+
+    /// [`Self::intersect_from`] compiled for AVX-512 (`isa::AVX512_FEATURES`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,avx512f,avx512bw,avx512cd,avx512dq,avx512vl")]
+    pub(crate) fn intersect_from_avx512(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
+        // SAFETY: this function is compiled for a superset of the kernels' set.
+        unsafe { self.intersect_from_body(leaves, root, ray, any_hit) }
+    }
+
+    /// # Safety
+    /// Inlined only into functions compiled for the kernels' set (or a wider one).
+    #[inline(always)]
+    unsafe fn intersect_from_body(&self, leaves: &Leaves, root: u32, ray: &Ray, any_hit: bool) -> Option<Hit> {
         // An infinite reciprocal (a zero direction component, or one so small that 1/d
         // overflows, also after the far-plane scale) makes 0·inf = NaN possible in the slab
         // test; only such rays pay for the NaN guard.
@@ -193,7 +227,9 @@ impl Bvh8 {
         any_hit: bool,
     ) -> bool {
         for i in set_lanes(bits) {
-            if let Some(h) = self.intersect_from(leaves, child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) {
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            let found = unsafe { self.intersect_from(leaves, child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) };
+            if let Some(h) = found {
                 *tmax = h.t;
                 *best = Some(h);
                 if any_hit {
@@ -445,5 +481,72 @@ mod tests {
             prop_assert_eq!(want_t.to_array().map(f32::to_bits), got_t.to_array().map(f32::to_bits));
             prop_assert_eq!(got & empty, 0, "an empty slot passed");
         }
+    }
+
+    /// The AVX-512 copy of the one-ray traversal finds the AVX2 copy's hits bit for bit, in both
+    /// node layouts and both leaf layouts, with both triangle tests, closest and any hit, on
+    /// rays through, beside, inside and along the axes of a random cluster of triangles and
+    /// spheres. Where the CPU lacks AVX-512 only the AVX2 copy can run: the test says so and
+    /// checks nothing more (the forced-AVX2 and emulated-AVX-512 runs of .ci/run and
+    /// scripts/avx512_emulated.sh run it where it can).
+    #[test]
+    fn the_avx512_copy_finds_the_avx2_copys_hits() {
+        use crate::accel::config::{LeafLayout, NodeLayout, PacketLayout};
+        use crate::accel::{BuildOptions, PacketBvh, PrimitiveSet};
+        use crate::kernels::TriangleTest;
+        use crate::simd::isa::{self, Isa};
+        use crate::test_rng::TestRng;
+        if isa::detected() != Isa::Avx512 {
+            eprintln!("this CPU has no AVX-512 ({}): only the AVX2 copy runs here", isa::detected().name());
+            return;
+        }
+        let mut rng = TestRng::new(512);
+        let corners: Vec<[Vec3; 3]> = (0..600)
+            .map(|_| {
+                let c = rng.vec3(-4.0, 4.0);
+                [c, c + rng.vec3(-0.6, 0.6), c + rng.vec3(-0.6, 0.6)]
+            })
+            .collect();
+        let spheres: Vec<(Vec3, f32)> = (0..60).map(|_| (rng.vec3(-4.0, 4.0), rng.range(0.05, 0.5))).collect();
+        let rays: Vec<Ray> = (0..3000)
+            .map(|i| {
+                let o = if i % 3 == 0 { rng.vec3(-3.0, 3.0) } else { rng.vec3(-9.0, 9.0) };
+                let mut d = rng.vec3(-1.0, 1.0);
+                if i % 7 == 0 {
+                    d = [Vec3::X, Vec3::NEG_Y, Vec3::Z][i % 3];
+                }
+                if i % 11 == 0 {
+                    d.x = 0.0;
+                }
+                Ray { origin: o, dir: d, tmin: 0.0, tmax: if i % 5 == 0 { rng.range(0.5, 6.0) } else { f32::INFINITY } }
+            })
+            .collect();
+        let mut hits = 0;
+        for test in [TriangleTest::Moeller, TriangleTest::Watertight] {
+            let set = PrimitiveSet::from_corners(spheres.clone(), corners.clone(), test);
+            for nodes in [NodeLayout::Exact, NodeLayout::Quantised] {
+                for leaf_layout in [LeafLayout::Batches, LeafLayout::Packed] {
+                    let layout = PacketLayout { leaves: leaf_layout, nodes, ..PacketLayout::default() };
+                    let bvh = PacketBvh::build_layout(&set, BuildOptions::default(), layout);
+                    let (tree, leaves) = (bvh.bvh8(), bvh.leaves());
+                    for ray in &rays {
+                        for any_hit in [false, true] {
+                            // SAFETY: the CPU has AVX-512 F, BW, CD, DQ and VL (checked above), so AVX2 too.
+                            let (a, b) = unsafe {
+                                (
+                                    tree.intersect_from_avx2(leaves, tree.root, ray, any_hit),
+                                    tree.intersect_from_avx512(leaves, tree.root, ray, any_hit),
+                                )
+                            };
+                            let bits =
+                                |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.u.to_bits(), h.v.to_bits(), h.primitive));
+                            assert_eq!(bits(a), bits(b), "{ray:?} any_hit {any_hit} {test:?} {layout:?}");
+                            hits += a.is_some() as usize;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(hits > 4000, "only {hits} hits");
     }
 }
