@@ -44,7 +44,7 @@ impl Isa {
         }
     }
 
-    fn code(self) -> u8 {
+    const fn code(self) -> u8 {
         self as u8 + 1
     }
 
@@ -211,18 +211,21 @@ pub fn unsupported() -> Option<String> {
 }
 
 /// Panics with [`unsupported`]'s message on a CPU that cannot run the kernels; a load and a
-/// branch otherwise. Every public entry into vector code calls it before entering.
+/// branch otherwise (the codes of the sets that can run are above Baseline's). Every public
+/// entry into vector code calls it before entering.
 #[inline(always)]
 pub fn require() {
-    if chosen() == Isa::Baseline {
-        refuse()
+    if CHOSEN.load(Ordering::Relaxed) <= Isa::Baseline.code() {
+        choose_or_refuse()
     }
 }
 
 #[cold]
 #[inline(never)]
-fn refuse() -> ! {
-    panic!("{}", unsupported().unwrap_or_default())
+fn choose_or_refuse() {
+    if chosen_slow() == Isa::Baseline {
+        panic!("{}", unsupported().unwrap_or_default())
+    }
 }
 
 #[cfg(test)]
