@@ -169,11 +169,14 @@ pub fn in_use() -> Option<Isa> {
 /// True when the one-ray traversal runs its AVX-512 copy: one load and a compare, read once
 /// per traversal call.
 #[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) fn avx512() -> bool {
     CHOSEN.load(Ordering::Relaxed) == Isa::Avx512.code()
 }
 
-/// The features of `set` (a `#[target_feature]` list) this CPU lacks.
+/// The features of `set` (a `#[target_feature]` list) this CPU lacks (none off x86-64, where
+/// no set is asked for).
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
 fn missing(set: &str) -> Vec<&'static str> {
     let mut lacks = Vec::new();
     #[cfg(target_arch = "x86_64")]
