@@ -487,8 +487,8 @@ mod tests {
     /// node layouts and both leaf layouts, with both triangle tests, closest and any hit, on
     /// rays through, beside, inside and along the axes of a random cluster of triangles and
     /// spheres. Where the CPU lacks AVX-512 only the AVX2 copy can run: the test says so and
-    /// checks nothing more (the forced-AVX2 and emulated-AVX-512 runs of .ci/run and
-    /// scripts/avx512_emulated.sh run it where it can).
+    /// checks nothing more; `scripts/avx512/check.sh` (in .ci/run) runs it on an emulated
+    /// AVX-512 CPU.
     #[test]
     fn the_avx512_copy_finds_the_avx2_copys_hits() {
         use crate::accel::config::{LeafLayout, NodeLayout, PacketLayout};
