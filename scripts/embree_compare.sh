@@ -82,14 +82,8 @@ TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
 OCTO="$TARGET_DIR/release/examples/embree_anchor_rays"
 
 # ------------------------------------------------------------------ runs, side by side per scene
-file_of() {
-  case "$1" in
-    bunny) echo "$E/data/bunny.obj" ;;
-    sphere1m) echo "$E/data/sphere_1m.obj" ;;
-    sphereflake) echo "$E/data/sphereflake4.txt" ;;
-    *) echo "unknown scene $1" >&2; exit 1 ;;
-  esac
-}
+# shellcheck source=scripts/anchor_files.sh
+source "$ROOT/scripts/anchor_files.sh"
 {
   echo "# date: $(date -u)"
   echo "# host: $(uname -srm); $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(nproc) cpus"

@@ -30,13 +30,8 @@ fi
 (cd "$ROOT" && cargo build --release --quiet --example embree_anchor_rays)
 OCT=$ROOT/target/release/examples/embree_anchor_rays
 
-file_of() {
-  case $1 in
-    bunny) echo "$E/data/bunny.obj" ;;
-    sphereflake) echo "$E/data/sphereflake4.txt" ;;
-    sphere1m) echo "$E/data/sphere_1m.obj" ;;
-  esac
-}
+# shellcheck source=scripts/anchor_files.sh
+source "$ROOT/scripts/anchor_files.sh"
 LOG=$OUT/compare/one_ray.log
 : > "$LOG"
 common=(--threads "$THREADS" --sets incoherent --min-time "$MIN_TIME" --reps "$REPS")

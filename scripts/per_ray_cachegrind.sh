@@ -19,13 +19,8 @@ OCT=$ROOT/target/release/examples/embree_anchor_rays
 W=$OUT/compare/cachegrind
 mkdir -p "$W"
 
-file_of() {
-  case $1 in
-    bunny) echo "$E/data/bunny.obj" ;;
-    sphereflake) echo "$E/data/sphereflake4.txt" ;;
-    sphere1m) echo "$E/data/sphere_1m.obj" ;;
-  esac
-}
+# shellcheck source=scripts/anchor_files.sh
+source "$ROOT/scripts/anchor_files.sh"
 run() { # lib scene reps
   local f; f=$(file_of "$2")
   local cmd=("$OCT" "$2" "$f" --engine single --triangle-test moeller --build-reps 1)

@@ -72,26 +72,14 @@ pub fn detected() -> Isa {
 }
 
 fn detect() -> Isa {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        let v3 = has!("avx")
-            && has!("avx2")
-            && has!("fma")
-            && has!("bmi1")
-            && has!("bmi2")
-            && has!("lzcnt")
-            && has!("popcnt");
-        let v4 = has!("avx512f") && has!("avx512bw") && has!("avx512cd") && has!("avx512dq") && has!("avx512vl");
-        match (v3, v4) {
-            (false, _) => Isa::Baseline,
-            (true, false) => Isa::Avx2,
-            (true, true) => Isa::Avx512,
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
+    if cfg!(not(target_arch = "x86_64")) {
         Isa::Portable
+    } else if !missing(AVX2_FEATURES).is_empty() {
+        Isa::Baseline
+    } else if !missing(AVX512_FEATURES).is_empty() {
+        Isa::Avx2
+    } else {
+        Isa::Avx512
     }
 }
 

@@ -526,6 +526,8 @@ mod tests {
             let set = PrimitiveSet::from_corners(spheres.clone(), corners.clone(), test);
             for nodes in [NodeLayout::Exact, NodeLayout::Quantised] {
                 for leaf_layout in [LeafLayout::Batches, LeafLayout::Packed] {
+                    // The update fills `keep_binary`, a field only with the `variants` feature.
+                    #[allow(clippy::needless_update)]
                     let layout = PacketLayout { leaves: leaf_layout, nodes, ..PacketLayout::default() };
                     let bvh = PacketBvh::build_layout(&set, BuildOptions::default(), layout);
                     let (tree, leaves) = (bvh.bvh8(), bvh.leaves());
