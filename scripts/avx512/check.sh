@@ -52,24 +52,25 @@ render_lines | while read -r name args; do
   echo "/prog/octoray render $args -o /tmp/$name.pfm && sha256sum /tmp/$name.pfm | sed 's|/tmp/||'" >> "$W/guest.sh"
 done
 
-# What this machine's kernels render (with OCTORAY_ISA=avx2 where it has AVX-512 itself).
-mkdir -p "$W/host"
-render_lines | while read -r name args; do
-  # shellcheck disable=SC2086
-  OCTORAY_ISA=avx2 "$bin" render $args -o "$W/host/$name.pfm"
-done
-(cd "$W/host" && sha256sum -- *.pfm) | sed 's/ \*/  /' | sort > "$W/want.txt"
+# Every render of render_lines on this machine with OCTORAY_ISA=$1, into $W/$1; their
+# "sha256  name" lines, sorted, to stdout.
+render_here() {
+  mkdir -p "$W/$1"
+  render_lines | while read -r name args; do
+    # shellcheck disable=SC2086
+    OCTORAY_ISA=$1 "$bin" render $args -o "$W/$1/$name.pfm"
+  done
+  (cd "$W/$1" && sha256sum -- *.pfm) | sed 's/ \*/  /' | sort
+}
+
+# What this machine's AVX2 kernels render (forced where it has AVX-512 itself).
+render_here avx2 > "$W/want.txt"
 
 if grep -q avx512vl /proc/cpuinfo; then
   echo "== this CPU has AVX-512: native run" >&2
   "$tests" "$TEST" --exact | tee "$W/test.txt"
   grep -q "test result: ok. 1 passed" "$W/test.txt"
-  mkdir -p "$W/native"
-  render_lines | while read -r name args; do
-    # shellcheck disable=SC2086
-    OCTORAY_ISA=avx512 "$bin" render $args -o "$W/native/$name.pfm"
-  done
-  (cd "$W/native" && sha256sum -- *.pfm) | sed 's/ \*/  /' | sort > "$W/got.txt"
+  render_here avx512 > "$W/got.txt"
 else
   for p in bochs grub-mkrescue xorriso busybox; do
     command -v "$p" >/dev/null || need=1

@@ -167,21 +167,16 @@ pub(crate) fn avx512() -> bool {
 #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
 fn missing(set: &str) -> Vec<&'static str> {
     let mut lacks = Vec::new();
+    // Each name once: `is_x86_feature_detected!` takes only a literal.
     #[cfg(target_arch = "x86_64")]
-    for (name, has) in [
-        ("avx", std::arch::is_x86_feature_detected!("avx")),
-        ("avx2", std::arch::is_x86_feature_detected!("avx2")),
-        ("fma", std::arch::is_x86_feature_detected!("fma")),
-        ("bmi1", std::arch::is_x86_feature_detected!("bmi1")),
-        ("bmi2", std::arch::is_x86_feature_detected!("bmi2")),
-        ("lzcnt", std::arch::is_x86_feature_detected!("lzcnt")),
-        ("popcnt", std::arch::is_x86_feature_detected!("popcnt")),
-        ("avx512f", std::arch::is_x86_feature_detected!("avx512f")),
-        ("avx512bw", std::arch::is_x86_feature_detected!("avx512bw")),
-        ("avx512cd", std::arch::is_x86_feature_detected!("avx512cd")),
-        ("avx512dq", std::arch::is_x86_feature_detected!("avx512dq")),
-        ("avx512vl", std::arch::is_x86_feature_detected!("avx512vl")),
-    ] {
+    macro_rules! detected {
+        ($($f:tt),*) => { [$(($f, std::arch::is_x86_feature_detected!($f))),*] };
+    }
+    #[cfg(target_arch = "x86_64")]
+    for (name, has) in detected!(
+        "avx", "avx2", "fma", "bmi1", "bmi2", "lzcnt", "popcnt", "avx512f", "avx512bw", "avx512cd", "avx512dq",
+        "avx512vl"
+    ) {
         if !has && set.split(',').any(|f| f == name) {
             lacks.push(name);
         }
