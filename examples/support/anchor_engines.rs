@@ -13,7 +13,7 @@ use octoray_intersect::geometry::vec3x8::Vec3x8;
 use octoray_intersect::geometry::{Hit8, Ray, Ray8};
 use octoray_intersect::kernels::TriangleTest;
 use octoray_intersect::kernels::triangle_moeller::TriangleEdges;
-use octoray_intersect::simd::f32x8;
+use octoray_intersect::simd::{f32x8, transpose8};
 
 /// primID of a miss (`RTC_INVALID_GEOMETRY_ID`).
 pub const MISS: u32 = u32::MAX;
@@ -117,6 +117,31 @@ impl Engine for PacketEngine {
             }
             return;
         }
+        octoray_intersect::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has AVX2 and FMA.
+        unsafe { self.packets_intersect(rays, t, prim) }
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        if self.single {
+            for (r, o) in rays.iter().zip(occ) {
+                *o = self.bvh.occluded1(&to_ray(r)) as u8;
+            }
+            return;
+        }
+        octoray_intersect::simd::isa::require();
+        // SAFETY: as in `intersect`.
+        unsafe { self.packets_occluded(rays, occ) }
+    }
+}
+
+/// The packet engine's chunk loops, compiled for AVX2 as the renderer's stages are: in a caller
+/// compiled for the baseline, every f32x8 operation of the packing and unpacking would be a
+/// call (as the crate's documentation says of code that uses its vectors directly).
+impl PacketEngine {
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma"))]
+    unsafe fn packets_intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
         for ((rs, ts), ps) in rays.chunks(8).zip(t.chunks_mut(8)).zip(prim.chunks_mut(8)) {
             let mut packet = packet_of(rs);
             let mut hits = Hit8::default();
@@ -129,13 +154,11 @@ impl Engine for PacketEngine {
             }
         }
     }
-    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
-        if self.single {
-            for (r, o) in rays.iter().zip(occ) {
-                *o = self.bvh.occluded1(&to_ray(r)) as u8;
-            }
-            return;
-        }
+
+    /// # Safety
+    /// The CPU has AVX2 and FMA.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma"))]
+    unsafe fn packets_occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
         for (rs, os) in rays.chunks(8).zip(occ.chunks_mut(8)) {
             let bits = self.bvh.occluded8(&mut packet_of(rs), Coherence::Auto);
             for (lane, o) in os.iter_mut().enumerate() {
@@ -208,59 +231,13 @@ impl Engine for StreamEngine {
 
 /// Up to 8 of the anchor's 32-byte rays (ox, oy, oz, tnear, dx, dy, dz, tfar) as a packet. A
 /// full chunk is one 8×8 transpose of its rows, whose columns are the packet's SoA fields.
-#[inline]
+#[inline(always)]
 fn packet_of(rs: &[SpecRay]) -> Ray8 {
     let Ok(rows) = <&[SpecRay; 8]>::try_from(rs) else {
         return Ray8::from_rays(&rs.iter().map(to_ray).collect::<Vec<_>>());
     };
-    let c = transpose8(rows);
+    let c = transpose8(rows.map(f32x8::from));
     Ray8::new(Vec3x8 { x: c[0], y: c[1], z: c[2] }, Vec3x8 { x: c[4], y: c[5], z: c[6] }, c[3], c[7])
-}
-
-/// The columns of an 8×8 matrix given by rows.
-#[inline]
-fn transpose8(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        octoray_intersect::simd::isa::require();
-        // SAFETY: `isa::require` returned: the CPU has AVX.
-        unsafe { transpose8_avx(r) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        std::array::from_fn(|c| f32x8::from(std::array::from_fn::<f32, 8, _>(|i| r[i][c])))
-    }
-}
-
-/// [`transpose8`] with AVX unpacks and shuffles.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn transpose8_avx(r: &[[f32; 8]; 8]) -> [f32x8; 8] {
-    // SAFETY: loads and stores stay in the arrays.
-    unsafe {
-        use std::arch::x86_64::*;
-        let row = |i: usize| _mm256_loadu_ps(r[i].as_ptr());
-        let (a, b) = (_mm256_unpacklo_ps(row(0), row(1)), _mm256_unpackhi_ps(row(0), row(1)));
-        let (c, d) = (_mm256_unpacklo_ps(row(2), row(3)), _mm256_unpackhi_ps(row(2), row(3)));
-        let (e, f) = (_mm256_unpacklo_ps(row(4), row(5)), _mm256_unpackhi_ps(row(4), row(5)));
-        let (g, h) = (_mm256_unpacklo_ps(row(6), row(7)), _mm256_unpackhi_ps(row(6), row(7)));
-        let q = [
-            _mm256_shuffle_ps::<0x44>(a, c),
-            _mm256_shuffle_ps::<0xEE>(a, c),
-            _mm256_shuffle_ps::<0x44>(b, d),
-            _mm256_shuffle_ps::<0xEE>(b, d),
-            _mm256_shuffle_ps::<0x44>(e, g),
-            _mm256_shuffle_ps::<0xEE>(e, g),
-            _mm256_shuffle_ps::<0x44>(f, h),
-            _mm256_shuffle_ps::<0xEE>(f, h),
-        ];
-        let mut out = [[0.0f32; 8]; 8];
-        for k in 0..4 {
-            _mm256_storeu_ps(out[k].as_mut_ptr(), _mm256_permute2f128_ps::<0x20>(q[k], q[k + 4]));
-            _mm256_storeu_ps(out[k + 4].as_mut_ptr(), _mm256_permute2f128_ps::<0x31>(q[k], q[k + 4]));
-        }
-        out.map(f32x8::from)
-    }
 }
 
 /// `--engine sorted`: the packet engine after sorting each chunk of rays by direction octant,

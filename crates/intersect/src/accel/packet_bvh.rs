@@ -30,7 +30,6 @@ use super::packet_build::build_leaves;
 use super::{Hit, Primitives};
 use crate::geometry::{Hit8, Ray, Ray8, Vec3x8};
 use crate::simd::f32x8;
-use crate::simd::set_lanes;
 
 pub struct PacketBvh {
     /// Topology and boxes of the binary tree, whose leaves encode their batches (see
@@ -255,9 +254,7 @@ impl PacketBvh {
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn each_lane_alone(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
         let active = rays.active().to_bitmask();
-        for lane in set_lanes(active) {
-            self.bvh8.single_lane(&self.leaves, self.bvh8.root, rays, hits, lane, any_hit);
-        }
+        self.bvh8.single_lanes(&self.leaves, self.bvh8.root, rays, hits, active, any_hit);
     }
 
     /// The closest hits (or, with `any_hit`, the hits that occlude) of a stream of rays, traced

@@ -5,7 +5,11 @@ use super::real::{Real, RealVec3};
 use glam::Vec3;
 
 /// A ray: origin, direction and the interval (tmin, tmax) a hit must lie in, in f32 or f64.
+///
+/// `repr(C)`: in f32 a ray is the eight floats (origin, dir, tmin, tmax) in that order, so a
+/// packet's lanes become rays by one transpose ([`Ray8::lanes`](super::Ray8::lanes)).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct Ray<R: Real = f32> {
     pub origin: R::V3,
     /// Unit length for every ray the renderer makes (t is then a distance); the kernels accept

@@ -4,7 +4,7 @@
 use super::Ray;
 use super::vec3x8::Vec3x8;
 use crate::geometry::{Hit, Hit8};
-use crate::simd::f32x8;
+use crate::simd::{f32x8, transpose8};
 
 /// Eight rays. Inactive lanes have tmax = −inf, so no test can report a hit for them.
 #[derive(Debug, Clone, Copy)]
@@ -111,6 +111,19 @@ impl Ray8 {
 }
 
 impl Ray8 {
+    /// All eight lanes as single rays, inactive ones included: one transpose of the packet.
+    /// Each ray is written whole (one 32-byte store), so the one-ray traversal's loads of it
+    /// are forwarded from that store, which element-wise writes would not be.
+    #[inline(always)]
+    pub fn lanes(&self) -> [Ray; 8] {
+        let (o, d) = (self.origin, self.dir);
+        let cols = transpose8([o.x, o.y, o.z, d.x, d.y, d.z, self.tmin, self.tmax]);
+        const { assert!(std::mem::size_of::<Ray>() == std::mem::size_of::<f32x8>()) };
+        // SAFETY: `Ray<f32>` is repr(C) over eight f32 (glam's `Vec3` is repr(C) x, y, z) in
+        // the order of the rows above; any bits are valid f32.
+        cols.map(|c| unsafe { std::mem::transmute::<[f32; 8], Ray>(c.to_array()) })
+    }
+
     /// Lane `lane` as a single ray.
     #[inline(always)]
     pub fn lane(&self, lane: usize) -> Ray {

@@ -265,6 +265,54 @@ mod tests {
     }
 
     #[test]
+    fn transpose8_moves_lane_j_of_row_i_to_lane_i_of_row_j() {
+        // Distinct bits everywhere, NaN payloads and signed zeros included: shuffles only.
+        let m: [[f32; 8]; 8] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| match (i + j) % 5 {
+                0 => f32::from_bits(0x7FC0_0000 | (i * 8 + j) as u32),
+                1 => -((i * 8 + j) as f32),
+                _ => (i * 8 + j) as f32 + 0.5,
+            })
+        });
+        let t = crate::simd::transpose8(m.map(f32x8::from)).map(|r| r.to_array().map(f32::to_bits));
+        for i in 0..8 {
+            for j in 0..8 {
+                assert_eq!(t[j][i], m[i][j].to_bits(), "row {i} lane {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn ray8_lanes_are_its_lanes_bit_for_bit() {
+        use crate::geometry::{Ray, Ray8};
+        let rays: Vec<Ray> = (0..7)
+            .map(|i| {
+                let f = i as f32;
+                Ray {
+                    origin: Vec3::new(f, -f - 0.5, f * 3.0),
+                    dir: Vec3::new(1.0 - f, if i == 2 { -0.0 } else { f * 0.25 }, 2.0 + f),
+                    tmin: f * 1e-3,
+                    tmax: 10.0 + f,
+                }
+            })
+            .collect();
+        let r8 = Ray8::from_rays(&rays);
+        let bits = |r: &Ray| {
+            [r.origin.to_array(), r.dir.to_array()]
+                .concat()
+                .into_iter()
+                .chain([r.tmin, r.tmax])
+                .map(f32::to_bits)
+                .collect::<Vec<_>>()
+        };
+        for (lane, got) in r8.lanes().iter().enumerate() {
+            assert_eq!(bits(got), bits(&r8.lane(lane)), "lane {lane}");
+        }
+        // The eighth lane is inactive (tmax = -inf) and comes out so.
+        assert_eq!(r8.lanes()[7].tmax, f32::NEG_INFINITY);
+    }
+
+    #[test]
     fn lane_min_and_max_find_the_extremes_in_every_lane() {
         for k in 0..8 {
             let mut a = [3.0f32, 1.5, 2.0, 7.0, 4.0, 2.5, 6.0, 5.0];

@@ -27,6 +27,7 @@ use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
 use crate::geometry::ray8::set_lane_hit;
 use crate::geometry::{Hit8, Ray8};
+use crate::simd::set_lanes;
 use node::{EMPTY, LEAF_BIT, leaf_of};
 use quantised::{NodeRef, QUANTISED, quantise};
 use rayon::prelude::*;
@@ -97,21 +98,25 @@ impl Bvh8 {
         true
     }
 
-    /// Lane `lane` finishes the subtree under child reference `r` alone; its hit goes back into
-    /// the packet.
+    /// The lanes in `bits` finish the subtree under child reference `r` alone, one after
+    /// another; their hits go back into the packet. (A lane's hit changes only its own lane,
+    /// so the lanes are made rays once, by one transpose.)
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(crate) fn single_lane(
+    pub(crate) fn single_lanes(
         &self,
         leaves: &Leaves,
         r: u32,
         rays: &mut Ray8,
         hits: &mut Hit8,
-        lane: usize,
+        bits: u32,
         any_hit: bool,
     ) {
-        // SAFETY: this function is compiled for, and only called with, the kernels' set.
-        let found: Option<Hit> = unsafe { self.intersect_from(leaves, r, &rays.lane(lane), any_hit) };
-        set_lane_hit(rays, hits, lane, found);
+        let lanes = rays.lanes();
+        for lane in set_lanes(bits) {
+            // SAFETY: this function is compiled for, and only called with, the kernels' set.
+            let found: Option<Hit> = unsafe { self.intersect_from(leaves, r, &lanes[lane], any_hit) };
+            set_lane_hit(rays, hits, lane, found);
+        }
     }
 }

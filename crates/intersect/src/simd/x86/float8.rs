@@ -336,6 +336,42 @@ impl f32x8 {
     pub fn from_i32x8(v: i32x8) -> Self {
         v.round_float()
     }
+
+    /// The columns of the 8×8 matrix whose rows are `rows`: lane j of result i is lane i of
+    /// row j (three rounds of unpacks and shuffles, 24 instructions).
+    #[inline(always)]
+    pub fn transpose8(rows: [f32x8; 8]) -> [f32x8; 8] {
+        let [r0, r1, r2, r3, r4, r5, r6, r7] = rows.map(|r| r.0);
+        // SAFETY: see the module documentation (AVX is present wherever this runs).
+        unsafe {
+            // Pairs of rows interleaved, then pairs of pairs: each 128-bit half holds four
+            // rows' lanes of one column quarter.
+            let (a0, a1) = (_mm256_unpacklo_ps(r0, r1), _mm256_unpackhi_ps(r0, r1));
+            let (a2, a3) = (_mm256_unpacklo_ps(r2, r3), _mm256_unpackhi_ps(r2, r3));
+            let (a4, a5) = (_mm256_unpacklo_ps(r4, r5), _mm256_unpackhi_ps(r4, r5));
+            let (a6, a7) = (_mm256_unpacklo_ps(r6, r7), _mm256_unpackhi_ps(r6, r7));
+            let b0 = _mm256_shuffle_ps::<0x44>(a0, a2);
+            let b1 = _mm256_shuffle_ps::<0xee>(a0, a2);
+            let b2 = _mm256_shuffle_ps::<0x44>(a1, a3);
+            let b3 = _mm256_shuffle_ps::<0xee>(a1, a3);
+            let b4 = _mm256_shuffle_ps::<0x44>(a4, a6);
+            let b5 = _mm256_shuffle_ps::<0xee>(a4, a6);
+            let b6 = _mm256_shuffle_ps::<0x44>(a5, a7);
+            let b7 = _mm256_shuffle_ps::<0xee>(a5, a7);
+            // Low halves of rows 0-3 with those of rows 4-7, then the high halves.
+            [
+                _mm256_permute2f128_ps::<0x20>(b0, b4),
+                _mm256_permute2f128_ps::<0x20>(b1, b5),
+                _mm256_permute2f128_ps::<0x20>(b2, b6),
+                _mm256_permute2f128_ps::<0x20>(b3, b7),
+                _mm256_permute2f128_ps::<0x31>(b0, b4),
+                _mm256_permute2f128_ps::<0x31>(b1, b5),
+                _mm256_permute2f128_ps::<0x31>(b2, b6),
+                _mm256_permute2f128_ps::<0x31>(b3, b7),
+            ]
+            .map(f32x8)
+        }
+    }
 }
 
 impl From<[f32; 8]> for f32x8 {
