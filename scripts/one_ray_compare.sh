@@ -3,7 +3,9 @@
 # single`), Embree 3's `rtcIntersect1` (MEDIUM BVH) and tinybvh's fastest CPU layout
 # (`BVH8_CPU::Intersect`, triangle scenes only) on the Embree anchor's incoherent rays, in turn
 # per scene and round, and the table of their Mrays/s and ratios (PERF.md section 2's one-ray
-# rows). Möller–Trumbore in octoray, as Embree's and tinybvh's tests.
+# rows). Möller–Trumbore in octoray, as Embree's and tinybvh's tests. octoray's packet engine
+# (`--engine packet`, `Coherence::Auto`: these packets go lane by lane) runs right after its
+# one-ray path on the same rays, for the packet engine / one ray column.
 #
 # usage: scripts/one_ray_compare.sh [OUT]   (OUT as scripts/embree_compare.sh's, which must have
 #        run once: its OUT/embree/embree_bench and OUT/embree/data; tinybvh_bench is built here)
@@ -45,6 +47,8 @@ for r in $(seq 1 "$ROUNDS"); do
     fi
     "$OCT" "$s" "$f" --engine single --triangle-test moeller --build-reps 1 "${common[@]}" |
       grep '^RESULT' | sed "s/^/round=$r lib=octoray /" >> "$LOG"
+    "$OCT" "$s" "$f" --engine packet --triangle-test moeller --build-reps 1 "${common[@]}" |
+      grep '^RESULT' | sed "s/^/round=$r lib=packet /" >> "$LOG"
     "$E/embree_bench" "$s" "$f" --quality medium --apis 1 "${common[@]}" |
       grep '^RESULT' | sed "s/^/round=$r lib=embree /" >> "$LOG"
   done
@@ -57,14 +61,14 @@ for line in open(sys.argv[1]):
     kv = dict(re.findall(r'(\w+)=(\S+)', line))
     rows.setdefault((kv['scene'], int(kv['threads']), kv['lib']), {})[int(kv['round'])] = float(kv['mrays_median'])
 scenes = sorted({k[0] for k in rows}, key=["bunny", "sphereflake", "sphere1m"].index)
-print("| scene | threads | octoray Mrays/s | Embree rtcIntersect1 | tinybvh BVH8_CPU | octoray / Embree | octoray / tinybvh |")
-print("|---|---:|---|---|---|---:|---:|")
+print("| scene | threads | octoray Mrays/s | Embree rtcIntersect1 | tinybvh BVH8_CPU | octoray / Embree | octoray / tinybvh | packet engine / one ray |")
+print("|---|---:|---|---|---|---:|---:|---:|")
 for s in scenes:
     for t in sorted({k[1] for k in rows if k[0] == s}):
-        o, e, b = (rows.get((s, t, l), {}) for l in ("octoray", "embree", "tinybvh"))
+        o, e, b, p = (rows.get((s, t, l), {}) for l in ("octoray", "embree", "tinybvh", "packet"))
         fmt = lambda d: " / ".join(f"{d[r]:.2f}" for r in sorted(d)) or "–"
         def ratio(x, y):
             rs = [x[r] / y[r] for r in sorted(x) if r in y]
             return f"**{statistics.median(rs):.2f}** ({' / '.join(f'{v:.2f}' for v in rs)})" if rs else "–"
-        print(f"| {s} | {t} | {fmt(o)} | {fmt(e)} | {fmt(b)} | {ratio(o, e)} | {ratio(o, b)} |")
+        print(f"| {s} | {t} | {fmt(o)} | {fmt(e)} | {fmt(b)} | {ratio(o, e)} | {ratio(o, b)} | {ratio(p, o)} |")
 PY

@@ -111,16 +111,15 @@ impl Ray8 {
 }
 
 impl Ray8 {
-    /// All eight lanes as single rays, inactive ones included: one transpose of the packet.
-    /// Each ray is written whole (one 32-byte store), so the one-ray traversal's loads of it
-    /// are forwarded from that store, which element-wise writes would not be.
+    /// All eight lanes as single rays, inactive ones included: one transpose of the packet
+    /// (24 shuffles), each ray then written whole by one 32-byte store, where [`Self::lane`]
+    /// moves 16 floats for each lane. For a packet traced lane by lane.
     #[inline(always)]
     pub fn lanes(&self) -> [Ray; 8] {
-        let (o, d) = (self.origin, self.dir);
-        let cols = transpose8([o.x, o.y, o.z, d.x, d.y, d.z, self.tmin, self.tmax]);
+        let cols = transpose8(self.rows());
         const { assert!(std::mem::size_of::<Ray>() == std::mem::size_of::<f32x8>()) };
         // SAFETY: `Ray<f32>` is repr(C) over eight f32 (glam's `Vec3` is repr(C) x, y, z) in
-        // the order of the rows above; any bits are valid f32.
+        // the order of `rows`; any bits are valid f32.
         cols.map(|c| unsafe { std::mem::transmute::<[f32; 8], Ray>(c.to_array()) })
     }
 
@@ -133,6 +132,13 @@ impl Ray8 {
             tmin: self.tmin.as_array()[lane],
             tmax: self.tmax.as_array()[lane],
         }
+    }
+
+    /// The packet as the rows of its rays' eight floats (`Ray`'s repr(C) order).
+    #[inline(always)]
+    fn rows(&self) -> [f32x8; 8] {
+        let (o, d) = (self.origin, self.dir);
+        [o.x, o.y, o.z, d.x, d.y, d.z, self.tmin, self.tmax]
     }
 }
 

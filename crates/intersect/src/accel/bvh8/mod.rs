@@ -98,9 +98,29 @@ impl Bvh8 {
         true
     }
 
+    /// Lane `lane` finishes the subtree under child reference `r` alone; its hit goes back into
+    /// the packet.
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(crate) fn single_lane(
+        &self,
+        leaves: &Leaves,
+        r: u32,
+        rays: &mut Ray8,
+        hits: &mut Hit8,
+        lane: usize,
+        any_hit: bool,
+    ) {
+        // SAFETY: this function is compiled for, and only called with, the kernels' set.
+        let found: Option<Hit> = unsafe { self.intersect_from(leaves, r, &rays.lane(lane), any_hit) };
+        set_lane_hit(rays, hits, lane, found);
+    }
+
     /// The lanes in `bits` finish the subtree under child reference `r` alone, one after
-    /// another; their hits go back into the packet. (A lane's hit changes only its own lane,
-    /// so the lanes are made rays once, by one transpose.)
+    /// another; their hits go back into the packet. A lane's hit changes only its own lane, so
+    /// the lanes are made rays once, by one transpose ([`Ray8::lanes`]): for a scattered packet,
+    /// all of whose lanes go alone; [`Self::single_lane`] is for the one or two lanes the packet
+    /// traversal hands over.
     #[inline]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(crate) fn single_lanes(

@@ -122,7 +122,9 @@ impl Bvh8 {
                 continue;
             }
             if want_bits.count_ones() <= cfg.single_ray_threshold {
-                self.single_lanes(leaves, r, rays, hits, want_bits, any_hit);
+                for lane in set_lanes(want_bits) {
+                    self.single_lane(leaves, r, rays, hits, lane, any_hit);
+                }
             } else if r & LEAF_BIT != 0 {
                 let frustum = frustum.as_ref().filter(|_| cfg.cull_leaves);
                 leaves.leaf_packet(&leaf_of(leaves, r), rays, hits, sheared.as_ref(), any_hit, frustum);
@@ -166,7 +168,9 @@ impl Bvh8 {
                         sp += 1;
                     } else {
                         let lanes = t.simd_le(rays.tmax).to_bitmask();
-                        self.single_lanes(leaves, c, rays, hits, lanes, any_hit);
+                        for lane in set_lanes(lanes) {
+                            self.single_lane(leaves, c, rays, hits, lane, any_hit);
+                        }
                     }
                 }
                 continue;
