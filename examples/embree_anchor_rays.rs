@@ -81,7 +81,8 @@ struct Args {
     /// `embree_bench --build-only`): no rays are made or traced.
     #[arg(long)]
     build_only: bool,
-    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | stream | sorted;
+    /// Tracing engine: scalar | packet | packet-lanes | packet-nofrustum | packet-noleafcull | packet-binary | single | stream | sorted
+    /// | accel (the library API, `Accel::intersect_stream`);
     /// a packet engine + "+packed" packs its leaves (LeafLayout::Packed), + "+quantised" quantises
     /// its nodes (NodeLayout::Quantised), + "+compact" both.
     #[arg(long, default_value = "scalar")]

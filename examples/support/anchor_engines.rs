@@ -4,6 +4,7 @@
 use super::Args;
 use super::embree_spec::{SceneData, SpecRay};
 use glam::Vec3;
+use octoray_intersect::Accel;
 use octoray_intersect::accel::bvh8::stream::StreamRays;
 use octoray_intersect::accel::config::{LeafLayout, NodeLayout, PacketCull, PacketLayout, PacketTree, TraversalConfig};
 use octoray_intersect::accel::{
@@ -166,6 +167,62 @@ impl PacketEngine {
             }
         }
     }
+}
+
+/// `--engine accel`: the library's API, as a user of it casts rays: an [`Accel`] built by
+/// `AccelBuilder` from the scene's buffers, each chunk converted to [`Ray`]s (in the timed
+/// region) and traced by `Accel::intersect_stream` / `occluded_stream` with `Coherence::Auto`.
+struct AccelEngine {
+    accel: Accel,
+}
+
+/// A chunk's rays, hits and occlusion flags, kept per thread between chunks.
+type AccelBuffers = (Vec<Ray>, Vec<Option<octoray_intersect::Hit>>, Vec<bool>);
+
+thread_local! {
+    static ACCEL_BUFFERS: std::cell::RefCell<AccelBuffers> = std::cell::RefCell::default();
+}
+
+impl Engine for AccelEngine {
+    fn bytes(&self) -> usize {
+        self.accel.memory_bytes()
+    }
+    fn intersect(&self, rays: &[SpecRay], t: &mut [f32], prim: &mut [u32]) {
+        ACCEL_BUFFERS.with_borrow_mut(|(rs, hits, _)| {
+            rs.clear();
+            rs.extend(rays.iter().map(to_ray));
+            hits.resize(rays.len(), None);
+            self.accel.intersect_stream(rs, hits, Coherence::Auto);
+            for ((h, t), p) in hits.iter().zip(t).zip(prim) {
+                (*t, *p) = h.map_or((f32::INFINITY, MISS), |h| (h.t, h.primitive));
+            }
+        });
+    }
+    fn occluded(&self, rays: &[SpecRay], occ: &mut [u8]) {
+        ACCEL_BUFFERS.with_borrow_mut(|(rs, _, o)| {
+            rs.clear();
+            rs.extend(rays.iter().map(to_ray));
+            o.resize(rays.len(), false);
+            self.accel.occluded_stream(rs, o, Coherence::Auto);
+            for (o, out) in o.iter().zip(occ) {
+                *out = *o as u8;
+            }
+        });
+    }
+}
+
+/// The anchor's scene as one geometry of an [`Accel`] (its spheres, or its triangles).
+fn accel_of(sd: &SceneData, test: TriangleTest) -> Result<Accel, String> {
+    let mut b = Accel::builder().triangle_test(test);
+    let added = if sd.is_spheres {
+        let centers: Vec<[f32; 3]> = sd.spheres.iter().map(|s| [s[0], s[1], s[2]]).collect();
+        let radii: Vec<f32> = sd.spheres.iter().map(|s| s[3]).collect();
+        b.spheres(&centers, &radii)
+    } else {
+        b.triangles(&sd.verts, &sd.tris)
+    };
+    added.map_err(|e| e.to_string())?;
+    Ok(b.build())
 }
 
 /// `--engine stream`: each chunk traced as one stream through the 8-wide tree
@@ -392,6 +449,7 @@ pub fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dy
         })),
         "single" => Ok(Box::new(PacketEngine { bvh: packet_bvh(wide), single: true })),
         "stream" => Ok(Box::new(StreamEngine { bvh: packet_bvh(wide) })),
+        "accel" => Ok(Box::new(AccelEngine { accel: accel_of(all.mesh.sd, all.mesh.test)? })),
         "sorted" => {
             let bounds =
                 (0..prims.len() as u32).fold(octoray_intersect::geometry::Aabb::EMPTY, |b, p| b.union(prims.bounds(p)));
@@ -403,7 +461,7 @@ pub fn make_engine<'a>(name: &str, all: &'a Prims, args: &Args) -> Result<Box<dy
             }))
         }
         _ => Err(format!(
-            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, stream, sorted; each but scalar also +packed, +quantised or +compact)"
+            "unknown --engine {name:?} (known: scalar, packet, packet-lanes, packet-nofrustum, packet-noleafcull, packet-binary, single, stream, sorted, accel; each but scalar and accel also +packed, +quantised or +compact)"
         )),
     }
 }

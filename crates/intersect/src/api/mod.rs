@@ -176,8 +176,21 @@ impl Accel {
             }
             return;
         }
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.intersect_packets(rays, hits, coherence) }
+    }
+
+    /// [`Self::intersect_stream`]'s packets of 8 consecutive rays. Compiled for the kernels' set,
+    /// so packing the rays and unpacking the hits are vector instructions: in a caller compiled
+    /// for the baseline each `f32x8` operation is a call.
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    unsafe fn intersect_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherence: Coherence) {
         for (rays, hits) in rays.chunks(8).zip(hits.chunks_mut(8)) {
-            let mut packet = Ray8::from_rays(rays);
+            let mut packet = packet_of(rays);
             let h8 = self.trace8(&mut packet, coherence);
             for (lane, slot) in hits.iter_mut().enumerate() {
                 *slot = h8.lane(lane);
@@ -195,8 +208,19 @@ impl Accel {
             }
             return;
         }
+        crate::simd::isa::require();
+        // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
+        unsafe { self.occluded_packets(rays, occluded, coherence) }
+    }
+
+    /// [`Self::occluded_stream`]'s packets, compiled as [`Self::intersect_packets`].
+    ///
+    /// # Safety
+    /// The CPU has what the kernels are compiled for (`isa::require` returned).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    unsafe fn occluded_packets(&self, rays: &[Ray], occluded: &mut [bool], coherence: Coherence) {
         for (rays, out) in rays.chunks(8).zip(occluded.chunks_mut(8)) {
-            let bits = self.occluded_lanes(&mut Ray8::from_rays(rays), coherence);
+            let bits = self.occluded_lanes(&mut packet_of(rays), coherence);
             for (lane, o) in out.iter_mut().enumerate() {
                 *o = bits & (1 << lane) != 0;
             }
@@ -209,6 +233,15 @@ impl Accel {
             (hits.geometry[lane], hits.primitive[lane]) = self.name(hits.primitive[lane]);
         }
         hits
+    }
+}
+
+/// Up to 8 rays as a packet: 8 by one transpose ([`Ray8::from_lanes`]), fewer lane by lane.
+#[inline(always)]
+fn packet_of(rays: &[Ray]) -> Ray8 {
+    match <&[Ray; 8]>::try_from(rays) {
+        Ok(eight) => Ray8::from_lanes(eight),
+        Err(_) => Ray8::from_rays(rays),
     }
 }
 

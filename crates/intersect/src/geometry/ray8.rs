@@ -26,6 +26,7 @@ impl Default for Ray8 {
 
 impl Ray8 {
     /// Packs up to 8 rays; missing lanes are inactive.
+    #[inline]
     pub fn from_rays(rays: &[Ray]) -> Self {
         assert!(rays.len() <= 8, "a packet holds at most 8 rays");
         let mut o = [[0.0f32; 8]; 3];
@@ -121,6 +122,16 @@ impl Ray8 {
         // SAFETY: `Ray<f32>` is repr(C) over eight f32 (glam's `Vec3` is repr(C) x, y, z) in
         // the order of `rows`; any bits are valid f32.
         cols.map(|c| unsafe { std::mem::transmute::<[f32; 8], Ray>(c.to_array()) })
+    }
+
+    /// Eight rays as a packet, by one transpose ([`Self::lanes`]'s inverse); the reciprocal
+    /// directions as [`Self::new`] computes them.
+    #[inline(always)]
+    pub fn from_lanes(rays: &[Ray; 8]) -> Self {
+        // SAFETY: as in `lanes`, the other way.
+        let rows = rays.map(|r| f32x8::from(unsafe { std::mem::transmute::<Ray, [f32; 8]>(r) }));
+        let [ox, oy, oz, dx, dy, dz, tmin, tmax] = transpose8(rows);
+        Ray8::new(Vec3x8 { x: ox, y: oy, z: oz }, Vec3x8 { x: dx, y: dy, z: dz }, tmin, tmax)
     }
 
     /// Lane `lane` as a single ray.

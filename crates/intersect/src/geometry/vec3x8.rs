@@ -310,6 +310,18 @@ mod tests {
         }
         // The eighth lane is inactive (tmax = -inf) and comes out so.
         assert_eq!(r8.lanes()[7].tmax, f32::NEG_INFINITY);
+        // And back: the same packet, reciprocal directions included (-0.0 gives -inf).
+        let back = Ray8::from_lanes(&r8.lanes());
+        let fields = |p: &Ray8| {
+            [p.origin, p.dir, p.inv_dir]
+                .iter()
+                .flat_map(|v| [v.x, v.y, v.z])
+                .chain([p.tmin, p.tmax])
+                .flat_map(|f| f.to_array().map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(fields(&back), fields(&r8));
+        assert_eq!(back.inv_dir.y.to_array()[2], f32::NEG_INFINITY);
     }
 
     #[test]
