@@ -93,10 +93,12 @@ fn every_query_form_names_the_brute_force_hit() {
                     assert_eq!(occluded & (1 << lane) != 0, w.is_some(), "occluded8 {coherence:?} lane {lane}");
                 }
             }
+            // 253 rays: 31 packets of 8 (made by one transpose) and a last one of 5.
+            let (rays, want) = (&rays[..rays.len() - 3], &want[..want.len() - 3]);
             let mut hits = vec![None; rays.len()];
             let mut occluded = vec![false; rays.len()];
-            accel.intersect_stream(&rays, &mut hits, coherence);
-            accel.occluded_stream(&rays, &mut occluded, coherence);
+            accel.intersect_stream(rays, &mut hits, coherence);
+            accel.occluded_stream(rays, &mut occluded, coherence);
             assert_eq!(hits.into_iter().map(name).collect::<Vec<_>>(), want, "intersect_stream {coherence:?}");
             assert_eq!(occluded, want.iter().map(Option::is_some).collect::<Vec<_>>(), "occluded_stream {coherence:?}");
         }
