@@ -118,9 +118,9 @@ impl Ray8 {
     #[inline(always)]
     pub fn lanes(&self) -> [Ray; 8] {
         let cols = transpose8(self.rows());
-        const { assert!(std::mem::size_of::<Ray>() == std::mem::size_of::<f32x8>()) };
         // SAFETY: `Ray<f32>` is repr(C) over eight f32 (glam's `Vec3` is repr(C) x, y, z) in
-        // the order of `rows`; any bits are valid f32.
+        // the order of `rows` (`transmute` refuses to compile for types of different sizes);
+        // any bits are valid f32.
         cols.map(|c| unsafe { std::mem::transmute::<[f32; 8], Ray>(c.to_array()) })
     }
 
