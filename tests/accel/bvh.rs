@@ -19,21 +19,25 @@ use proptest::prelude::*;
 
 const PRESETS: [BuildOptions; 3] = [BuildOptions::FAST, BuildOptions::MEDIUM, BuildOptions::HIGH];
 
-/// Same hit: same primitive and t bit for bit, or a different primitive at exactly the same t.
+/// Same hit: same primitive, t, u and v bit for bit. Of primitives hit at exactly the same t,
+/// every tree and traversal reports the lowest number (the tie rule, `Hit::precedes`), as brute
+/// force's loop does; `prims` names the primitives hit at the reported t when they differ.
 pub(super) fn same_hit(prims: &PrimitiveSet, ray: &Ray, a: Option<Hit>, b: Option<Hit>) -> Result<(), String> {
-    match (a, b) {
-        (None, None) => Ok(()),
-        (Some(a), Some(b)) if a == b => Ok(()),
-        (Some(a), Some(b)) if a.t == b.t => {
-            // A tie: both primitives really are hit at that t.
-            let ok = |h: Hit| prims.intersect(h.primitive, ray).is_some_and(|x| x.t == h.t);
-            if ok(a) && ok(b) { Ok(()) } else { Err(format!("tie at {} not confirmed: {a:?} vs {b:?}", a.t)) }
-        }
-        (a, b) => Err(format!("{ray:?}: bvh {a:?} vs brute force {b:?}")),
+    let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.u.to_bits(), h.v.to_bits()));
+    if bits(a) == bits(b) {
+        return Ok(());
     }
+    let at = |t: f32| -> Vec<u32> {
+        (0..prims.len() as u32).filter(|&p| prims.intersect(p, ray).is_some_and(|x| x.t == t)).collect()
+    };
+    let tie = match (a, b) {
+        (Some(a), Some(b)) if a.t == b.t => format!(" (a tie: primitives {:?} are hit at t = {})", at(a.t), a.t),
+        _ => String::new(),
+    };
+    Err(format!("{ray:?}: {a:?} vs brute force {b:?}{tie}"))
 }
 
-fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
+pub(super) fn check(prims: &PrimitiveSet, rays: &[Ray]) -> Result<(), String> {
     // Brute force's answers, computed once: every tree and traversal below is held to them.
     let brute = BruteForce { prims };
     let truth: Vec<Truth> =
@@ -150,29 +154,16 @@ fn check_packed(prims: &PrimitiveSet, rays: &[Ray], batches: &PacketBvh) -> Resu
         (LeafLayout::Packed, NodeLayout::Quantised),
     ] {
         let layout = PacketLayout { leaves, nodes, keep_binary: false };
-        check_layout(prims, rays, batches, &PacketBvh::build_layout(prims, BuildOptions::PACKET, layout), nodes)
+        check_layout(prims, rays, batches, &PacketBvh::build_layout(prims, BuildOptions::PACKET, layout))
             .map_err(|e| format!("{layout:?}: {e}"))?;
     }
     Ok(())
 }
 
-/// `other`'s hits against `batches`' (exact nodes, batches): bit for bit with exact nodes (the
-/// same leaves in the same order); with quantised nodes the same t, u, v, where the primitive may
-/// differ only in a confirmed tie (the looser boxes may change the order leaves are met in).
-fn check_layout(
-    prims: &PrimitiveSet,
-    rays: &[Ray],
-    batches: &PacketBvh,
-    other: &PacketBvh,
-    nodes: NodeLayout,
-) -> Result<(), String> {
-    let compare = |ray: &Ray, a: Option<Hit>, b: Option<Hit>| match nodes {
-        NodeLayout::Exact => {
-            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.u.to_bits(), h.v.to_bits()));
-            if bits(a) == bits(b) { Ok(()) } else { Err(format!("{a:?} vs {b:?}")) }
-        }
-        NodeLayout::Quantised => same_hit(prims, ray, a, b),
-    };
+/// `other`'s hits against `batches`' (exact nodes, batches), bit for bit: the looser quantised
+/// boxes may change the order leaves are met in, which the tie rule makes irrelevant.
+fn check_layout(prims: &PrimitiveSet, rays: &[Ray], batches: &PacketBvh, other: &PacketBvh) -> Result<(), String> {
+    let compare = |ray: &Ray, a: Option<Hit>, b: Option<Hit>| same_hit(prims, ray, a, b);
     for ray in rays {
         compare(ray, other.intersect1(ray), batches.intersect1(ray)).map_err(|e| format!("one ray {ray:?}: {e}"))?;
         if other.occluded1(ray) != batches.occluded1(ray) {
@@ -264,6 +255,15 @@ pub(super) fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
     out
 }
 
+/// With `twins`, every element again after the others, in reverse order: exact ties.
+fn twice<T: Clone>(mut v: Vec<T>, twins: bool) -> Vec<T> {
+    if twins {
+        let rev: Vec<T> = v.iter().rev().cloned().collect();
+        v.extend(rev);
+    }
+    v
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
@@ -273,9 +273,10 @@ proptest! {
         triangles in prop::collection::vec(triangle(), 0..60),
         rays in prop::collection::vec(ray(), 1..60),
         watertight in any::<bool>(),
+        twins in any::<bool>(),
     ) {
         let test = if watertight { TriangleTest::Watertight } else { TriangleTest::Moeller };
-        let prims = PrimitiveSet::from_edges(spheres, triangles, test);
+        let prims = PrimitiveSet::from_edges(twice(spheres, twins), twice(triangles, twins), test);
         let rays = aimed(&prims, &rays);
         if let Err(e) = check(&prims, &rays) {
             return Err(TestCaseError::fail(e));

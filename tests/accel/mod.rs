@@ -8,3 +8,4 @@ mod bvh;
 mod embree_spec;
 mod memory;
 mod stream;
+mod ties;

@@ -95,6 +95,41 @@ fn a_hundred_random_scenes_with_motion_render_the_same_bits_with_both_engines() 
     }
 }
 
+/// A floor, a smooth mesh sphere and a mirror ball, then the same three again with another
+/// material (`twice`): every hit on them is an exact tie between a primitive and its later twin.
+fn coincident_scene(twice: bool) -> Scene {
+    use crate::testutil::{add_floor, add_uv_sphere, builder, material};
+    use glam::Vec3;
+    let mut b = builder(40, 30);
+    b.scene_mut().settings.aa = 2;
+    let first = b.add_material(octoray::scene::Material { reflectivity: Vec3::splat(0.3), ..material(Vec3::X) });
+    let second = b.add_material(material(Vec3::Y));
+    b.add_light(octoray::scene::Light::Point { position: Vec3::new(2.0, 6.0, 3.0), color: Vec3::splat(0.9) });
+    for m in if twice { vec![first, second] } else { vec![first] } {
+        add_floor(&mut b, 4.0, 0.0, m);
+        add_uv_sphere(&mut b, Vec3::new(-0.7, 0.8, 0.2), 0.8, 10, 14, m);
+        b.add_sphere(Vec3::new(1.2, 0.6, -0.4), 0.6, m);
+    }
+    b.finish()
+}
+
+/// The tie rule in images: of coincident surfaces, the one listed first is what every engine
+/// shows, so the scene with the later twins renders the scene without them, bit for bit.
+#[test]
+fn coincident_surfaces_show_the_one_listed_first_in_every_engine() {
+    let (once, twice) = (coincident_scene(false), coincident_scene(true));
+    assert_engines_agree("coincident surfaces", &twice);
+    for engine in [Engine::Packet, Engine::Scalar, Engine::Scalar64] {
+        let run = |scene: &Scene| render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap();
+        let (a, b) = (run(&once), run(&twice));
+        let bits = |o: &octoray::RenderOutput| -> Vec<[u32; 3]> {
+            o.image.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "{engine:?}: the later twins changed the image");
+        assert_eq!(a.stats.trace.rays, b.stats.trace.rays, "{engine:?}");
+    }
+}
+
 #[test]
 fn queues_stay_bounded_whatever_the_sample_counts() {
     use octoray::engine::wavefront::{QUEUE_CAPACITY, arena_bound, shadow_queues};

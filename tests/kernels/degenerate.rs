@@ -40,7 +40,7 @@ fn kernels(test: TriangleTest, ray: &Ray, [a, b, c]: [Vec3; 3]) -> Option<(f32, 
     batch.intersect_packet(&mut p, &mut h);
     for lane in 0..8 {
         let got = (h.mask.to_bitmask() & (1 << lane) != 0)
-            .then(|| (p.tmax.as_array()[lane], h.u.as_array()[lane], h.v.as_array()[lane]));
+            .then(|| (h.t.as_array()[lane], h.u.as_array()[lane], h.v.as_array()[lane]));
         assert_eq!(
             got.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits())),
             scalar.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits())),

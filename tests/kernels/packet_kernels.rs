@@ -34,17 +34,20 @@ fn ray() -> impl Strategy<Value = Ray> {
     })
 }
 
-/// Scalar closest hit over a list, as the batch loop visits it (in order, tmax shrinking).
+/// Scalar closest hit over a list, as the batch loop visits it (in order, tmax shrinking to
+/// one float beyond the best hit): of equal t, the lowest id (`ids`) wins, the tie rule.
 fn scalar_closest<F: Fn(&Ray, usize) -> Option<(f32, f32, f32)>>(
     r: &Ray,
-    n: usize,
+    ids: &[u32],
     f: F,
 ) -> Option<(usize, f32, f32, f32)> {
     let mut r = *r;
-    let mut best = None;
-    for i in 0..n {
-        if let Some((t, u, v)) = f(&r, i) {
-            r.tmax = t;
+    let mut best: Option<(usize, f32, f32, f32)> = None;
+    for i in 0..ids.len() {
+        if let Some((t, u, v)) = f(&r, i)
+            && best.is_none_or(|b| t < b.1 || (t == b.1 && ids[i] < ids[b.0]))
+        {
+            r.tmax = t.next_up();
             best = Some((i, t, u, v));
         }
     }
@@ -66,7 +69,11 @@ fn check_lanes(rays: &[Ray], packet: &Ray8, hits: &Hit8, expect: &[Option<(usize
             Some((i, t, u, v)) => {
                 assert_ne!(hit_bits & (1 << lane), 0, "lane {lane}: scalar hit, packet missed");
                 assert_eq!(hits.primitive[lane], ids[i], "lane {lane}: primitive");
-                assert_eq!(packet.tmax.as_array()[lane].to_bits(), t.to_bits(), "lane {lane}: t");
+                assert_eq!(hits.t.as_array()[lane].to_bits(), t.to_bits(), "lane {lane}: t");
+                // The lane goes on to the search limit: beyond t by at most the margin.
+                let limit = packet.tmax.as_array()[lane];
+                let most = (t + t.abs() * octoray_intersect::geometry::hit::SEARCH_MARGIN).next_up();
+                assert!(t < limit && limit <= most, "lane {lane}: tmax {limit} for a hit at {t}");
                 assert_eq!(hits.u.as_array()[lane].to_bits(), u.to_bits(), "lane {lane}: u");
                 assert_eq!(hits.v.as_array()[lane].to_bits(), v.to_bits(), "lane {lane}: v");
             }
@@ -85,11 +92,11 @@ proptest! {
         let mut packet = Ray8::from_rays(&rays);
         let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
-        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, edges.len(), |r, i| {
+        let ids: Vec<u32> = edges.iter().map(|e| e.0).collect();
+        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, &ids, |r, i| {
             let e = &edges[i].1;
             intersect_triangle(r, 0, e.v0, e.e1, e.e2).map(|h| (h.t, h.u, h.v))
         })).collect();
-        let ids: Vec<u32> = edges.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
         let mut occ = octoray_intersect::simd::f32x8::ZERO;
         batch.occluded_packet(&Ray8::from_rays(&rays), &mut occ);
@@ -123,11 +130,11 @@ proptest! {
         let mut packet = Ray8::from_rays(&rays);
         let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
-        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, corners.len(), |r, i| {
+        let ids: Vec<u32> = corners.iter().map(|e| e.0).collect();
+        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, &ids, |r, i| {
             let [a, b, c] = corners[i].1;
             intersect_triangle_watertight(r, 0, a, b, c).map(|h| (h.t, h.u, h.v))
         })).collect();
-        let ids: Vec<u32> = corners.iter().map(|e| e.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
         let mut occ = octoray_intersect::simd::f32x8::ZERO;
         batch.occluded_packet(&Ray8::from_rays(&rays), &mut occ);
@@ -138,15 +145,15 @@ proptest! {
 
     #[test]
     fn sphere_batch_equals_scalar(rays in prop::collection::vec(ray(), 1..=8), spheres in prop::collection::vec((v3(), 0.01f32..2.0), 1..=8)) {
-        let list: Vec<(u32, Vec3, f32)> = spheres.iter().enumerate().map(|(i, &(c, r))| (7 + i as u32, c, r)).collect();
+        let list: Vec<(u32, Vec3, f32)> = spheres.iter().enumerate().map(|(i, &(c, r))| (20 - i as u32, c, r)).collect();
         let batch = Spheres8::new(&list);
         let mut packet = Ray8::from_rays(&rays);
         let mut hits = Hit8::default();
         batch.intersect_packet(&mut packet, &mut hits);
-        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, list.len(), |r, i| {
+        let ids: Vec<u32> = list.iter().map(|s| s.0).collect();
+        let expect: Vec<_> = rays.iter().map(|r| scalar_closest(r, &ids, |r, i| {
             intersect_sphere(r, 0, list[i].1, list[i].2).map(|h| h.t).map(|t| (t, 0.0, 0.0))
         })).collect();
-        let ids: Vec<u32> = list.iter().map(|s| s.0).collect();
         check_lanes(&rays, &packet, &hits, &expect, &ids);
     }
 }

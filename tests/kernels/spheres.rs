@@ -35,7 +35,7 @@ fn sphere_t(ray: &Ray, c: Vec3, r: f32) -> Option<f32> {
     let mut p = Ray8::from_rays(&rays);
     let mut h = Hit8::default();
     Spheres8::new(&[(0, c, r)]).intersect_packet(&mut p, &mut h);
-    let packet = (h.mask.to_bitmask() & (1 << 3) != 0).then(|| p.tmax.as_array()[3]);
+    let packet = (h.mask.to_bitmask() & (1 << 3) != 0).then(|| h.t.as_array()[3]);
     assert_eq!(scalar.map(f32::to_bits), packet.map(f32::to_bits), "packet differs from scalar for {ray:?}");
     scalar
 }

@@ -12,8 +12,10 @@ impl<R: Real> Aggregate<R> for BruteForce<'_, R> {
         let mut r = *ray;
         let mut best = None;
         for p in 0..self.prims.len() as u32 {
-            if let Some(h) = self.prims.intersect(p, &r) {
-                r.tmax = h.t;
+            if let Some(h) = self.prims.intersect(p, &r)
+                && h.improves(&best)
+            {
+                r.tmax = h.search_limit();
                 best = Some(h);
             }
         }

@@ -2,8 +2,8 @@
 //! every traversal of both trees (binary and 8-wide, one ray or 8) runs.
 //!
 //! Guarantee: the batch kernels are bit-equal to the scalar kernels, so whichever traversal
-//! reaches a leaf, a lane's closest hit has the scalar t, u, v (the primitive may differ only
-//! where two primitives give exactly the same t).
+//! reaches a leaf, a lane's closest hit has the scalar t, u, v, and of primitives at exactly
+//! the same t the lowest numbered (`Hit::precedes`), whatever order the leaves are met in.
 
 use super::frustum::Frustum8;
 use crate::geometry::Hit;
@@ -128,7 +128,8 @@ impl Leaves {
 
     /// One ray (broadcast in `packet`, and its watertight shear in `sheared`, see
     /// [`ShearedRays8::splat`]; needed for watertight batches) against a leaf's batches; hits
-    /// closer than `tmax`.
+    /// closer than `tmax`: the first ([`Hit::precedes`]), which the caller keeps if it
+    /// precedes its own best.
     #[inline(always)]
     pub fn leaf1(&self, leaf: &Leaf, packet: &Ray8, sheared: Option<&ShearedRays8>, mut tmax: f32) -> Option<Hit> {
         let mut best = None;
@@ -136,11 +137,12 @@ impl Leaves {
         if leaf.triangles != NONE
             && let Some(h) = self.batch(leaf.triangles, &mut slot).intersect1(packet, sheared, tmax)
         {
-            tmax = h.t;
+            tmax = h.search_limit();
             best = Some(h);
         }
         if leaf.spheres != NONE
             && let Some(h) = self.spheres[leaf.spheres as usize].intersect1(packet, tmax)
+            && h.improves(&best)
         {
             best = Some(h);
         }

@@ -135,12 +135,15 @@ impl PacketBvh {
         &self.bvh8
     }
 
-    /// Closest hits of all 8 lanes: each lane's `tmax` becomes its hit distance.
+    /// Closest hits of all 8 lanes (the first by [`Hit::precedes`]: of hits at exactly the
+    /// same t, the lowest primitive number's): each lane's `tmax` becomes its hit distance.
     #[inline(always)]
     pub fn intersect8(&self, rays: &mut Ray8, hits: &mut Hit8, coherence: Coherence) {
         crate::simd::isa::require();
         // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
         unsafe { self.trace8_from_root(rays, hits, false, coherence) };
+        // The traversals leave a hit lane's tmax at its search limit, one float beyond it.
+        rays.tmax = hits.mask.select(hits.t, rays.tmax);
     }
 
     /// Shadow rays: the lanes that hit anything within (tmin, tmax), as a bit mask. The

@@ -153,12 +153,12 @@ impl Ray8 {
     }
 }
 
-/// Puts a single ray's hit `found` (if any) back into lane `lane`: its t becomes the lane's
-/// tmax, its primitive and barycentrics the lane's hit.
+/// Puts a single ray's hit `found` (if any, from a search that ran against the lane's tmax)
+/// back into lane `lane` where it comes first ([`Hit8::keep_lane`]): its primitive and
+/// barycentrics become the lane's hit, the lane's tmax its search limit.
 #[inline(always)]
 pub fn set_lane_hit(rays: &mut Ray8, hits: &mut Hit8, lane: usize, found: Option<Hit>) {
     if let Some(h) = found {
-        rays.tmax.as_mut_array()[lane] = h.t;
-        hits.set_lane(lane, &h);
+        hits.keep_lane(&mut rays.tmax, lane, &h);
     }
 }

@@ -43,16 +43,26 @@ impl TriangleTest {
     }
 }
 
-/// The first lane (in batch order) with the smallest t among the hit lanes: the primitive a
-/// sequential loop with a shrinking tmax would keep. (Hit lanes have t > tmin ≥ 0, never NaN.)
-#[inline]
-pub(crate) fn closest_lane(mask: f32x8, t: f32x8) -> Option<usize> {
+/// The lane with the first hit among the hit lanes ([`Hit::precedes`](crate::geometry::Hit::precedes)):
+/// the smallest t, and of equal smallest t the lowest primitive number (`primitive`, the
+/// lanes' numbers). Hit lanes have t > tmin, never NaN.
+#[inline(always)]
+pub(crate) fn closest_lane(mask: f32x8, t: f32x8, primitive: &[u32; 8]) -> Option<usize> {
     if mask.to_bitmask() == 0 {
         return None;
     }
     let tm = mask.select(t, f32x8::INFINITY);
-    let nearest = tm.simd_eq(f32x8::splat(lane_min(tm))) & mask;
-    Some(nearest.to_bitmask().trailing_zeros() as usize)
+    let nearest = (tm.simd_eq(f32x8::splat(lane_min(tm))) & mask).to_bitmask();
+    if nearest & (nearest - 1) == 0 {
+        return Some(nearest.trailing_zeros() as usize);
+    }
+    Some(lowest_primitive(nearest, primitive))
+}
+
+/// Of the lanes in `lanes` (a tie: two or more), the one with the lowest primitive number.
+#[cold]
+fn lowest_primitive(lanes: u32, primitive: &[u32; 8]) -> usize {
+    crate::simd::set_lanes(lanes).min_by_key(|&i| primitive[i]).unwrap_or(0)
 }
 
 /// `LANES_BELOW[n]`: a mask of the first `n` lanes.
@@ -83,13 +93,15 @@ mod tests {
     }
 
     #[test]
-    fn closest_lane_keeps_the_first_of_equal_nearest_hits() {
+    fn closest_lane_takes_the_nearest_and_of_equal_nearest_the_lowest_primitive() {
         let t = f32x8::from([5.0, 2.0, 9.0, 2.0, 1.0, 2.0, 0.5, 3.0]);
-        assert_eq!(closest_lane(mask(0), t), None);
-        assert_eq!(closest_lane(mask(0xff), t), Some(6));
-        assert_eq!(closest_lane(mask(0b0010_1110), t), Some(1)); // 2.0 in lanes 1, 3, 5
-        assert_eq!(closest_lane(mask(0b0010_1000), t), Some(3));
-        assert_eq!(closest_lane(mask(0b1000_0000), t), Some(7));
+        let p = [0, 7, 1, 3, 2, 5, 6, 4];
+        assert_eq!(closest_lane(mask(0), t, &p), None);
+        assert_eq!(closest_lane(mask(0xff), t, &p), Some(6));
+        assert_eq!(closest_lane(mask(0b0010_1110), t, &p), Some(3)); // 2.0 in lanes 1, 3, 5: primitives 7, 3, 5
+        assert_eq!(closest_lane(mask(0b0010_0010), t, &p), Some(5)); // primitives 7, 5
+        assert_eq!(closest_lane(mask(0b0010_1000), t, &p), Some(3));
+        assert_eq!(closest_lane(mask(0b1000_0000), t, &p), Some(7));
         for (n, m) in LANES_BELOW.iter().enumerate() {
             assert_eq!(m.to_bitmask(), (1u32 << n) - 1);
         }

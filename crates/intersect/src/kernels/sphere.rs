@@ -100,8 +100,7 @@ impl Spheres8 {
     pub fn intersect_packet_with(&self, rays: &mut Ray8, hits: &mut Hit8, spheres: u32) {
         for i in set_lanes(spheres & ((1 << self.len) - 1)) {
             let h = intersect8(rays, self.splat_center(i), f32x8::splat(self.radius[i]), [self.primitive[i]; 8]);
-            rays.tmax = h.mask.select(h.t, rays.tmax);
-            hits.record(h.mask, self.primitive[i], h.t, h.u, h.v);
+            hits.record(&mut rays.tmax, h.mask, self.primitive[i], h.t, h.u, h.v);
         }
     }
 
@@ -165,14 +164,14 @@ pub fn intersect8(r: &Ray8, center: Vec3x8, radius: f32x8, primitive: [u32; 8]) 
 
 impl Spheres8 {
     /// One ray (broadcast in `packet`) against the 8 spheres at once: the closest hit below
-    /// `tmax`.
+    /// `tmax` (of equal t, the lowest primitive number).
     #[inline(always)]
     pub fn intersect1(&self, packet: &Ray8, tmax: f32) -> Option<Hit> {
         let b = self;
         let c = Vec3x8 { x: f32x8::from(b.center[0]), y: f32x8::from(b.center[1]), z: f32x8::from(b.center[2]) };
         let r = Ray8 { tmax: f32x8::splat(tmax), ..*packet };
         let h = intersect8(&r, c, f32x8::from(b.radius), b.primitive);
-        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t)
+        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t, &b.primitive)
             .map(|i| Hit::new(h.t.as_array()[i], 0.0, 0.0, b.primitive[i]))
     }
 }

@@ -119,7 +119,8 @@ impl Triangles8 {
         [n.x.to_array(), n.y.to_array(), n.z.to_array()]
     }
 
-    /// All 8 rays against every triangle of the batch; closer hits shorten `rays.tmax`.
+    /// All 8 rays against every triangle of the batch; hits before a lane's own
+    /// ([`Hit8::record`]) replace it, and the lane's `rays.tmax` becomes their search limit.
     #[inline]
     pub fn intersect_packet(&self, rays: &mut Ray8, hits: &mut Hit8) {
         let sheared = (self.test == TriangleTest::Watertight).then(|| ShearedRays8::new(rays));
@@ -138,8 +139,7 @@ impl Triangles8 {
         triangles: u32,
     ) {
         self.each_test(triangles, rays, sheared, |rays, i, h| {
-            rays.tmax = h.mask.select(h.t, rays.tmax);
-            hits.record(h.mask, self.primitive[i], h.t, h.u, h.v);
+            hits.record(&mut rays.tmax, h.mask, self.primitive[i], h.t, h.u, h.v);
         });
     }
 
@@ -169,7 +169,7 @@ impl Triangles8 {
 impl Triangles8 {
     /// One ray (broadcast in `packet`, with its watertight shear `sheared` for a watertight
     /// batch, see [`ShearedRays8::splat`]) against the 8 triangles at once: the closest hit
-    /// below `tmax`.
+    /// below `tmax` (of equal t, the lowest primitive number).
     #[inline(always)]
     pub fn intersect1(&self, packet: &Ray8, sheared: Option<&ShearedRays8>, tmax: f32) -> Option<Hit> {
         let b = self;
@@ -182,7 +182,7 @@ impl Triangles8 {
                 triangle_watertight::intersect8(s, r.tmin, r.tmax, p0, p1, p2, b.primitive)
             }
         };
-        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t)
+        closest_lane(h.mask & LANES_BELOW[b.len as usize], h.t, &b.primitive)
             .map(|i| Hit::new(h.t.as_array()[i], h.u.as_array()[i], h.v.as_array()[i], b.primitive[i]))
     }
 }

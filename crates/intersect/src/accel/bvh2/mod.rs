@@ -62,19 +62,23 @@ impl<'a, R: Real> Bvh<'a, R> {
             return None;
         }
         let sheared = sheared_ray(ray);
-        traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>| {
+        traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>, before: Option<&Hit<R>>| {
             let mut r = *r;
-            let mut best = None;
+            let mut best = before.copied();
+            let mut found = false;
             for &p in &self.order[n.first as usize..(n.first + n.count) as usize] {
-                if let Some(h) = self.prims.intersect_with(p, &r, &sheared) {
-                    r.tmax = h.t;
+                if let Some(h) = self.prims.intersect_with(p, &r, &sheared)
+                    && h.improves(&best)
+                {
+                    r.tmax = h.search_limit();
                     best = Some(h);
+                    found = true;
                     if any_hit {
                         break;
                     }
                 }
             }
-            best
+            best.filter(|_| found)
         })
     }
 }

@@ -137,8 +137,8 @@ fn single_lane(
 pub(crate) fn intersect1(nodes: &[BvhNode], leaves: &Leaves, root: usize, ray: &Ray, any_hit: bool) -> Option<Hit> {
     let packet = Ray8::splat(ray);
     let sheared = leaves.sheared1(ray);
-    traverse_binary(nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray| {
-        leaves.leaf1(&n.packet_leaf(), &packet, sheared.as_ref(), r.tmax)
+    traverse_binary(nodes, root, ray, any_hit, &mut |n: &BvhNode, r: &Ray, best: Option<&Hit>| {
+        leaves.leaf1(&n.packet_leaf(), &packet, sheared.as_ref(), r.tmax).filter(|h| best.is_none_or(|b| h.precedes(b)))
     })
 }
 

@@ -4,8 +4,9 @@
 //! Built by collapsing the binary SAH tree (`collapse`): a node keeps opening its
 //! largest-area inner child until it has 8 children. Leaves are the binary tree's
 //! leaves, with the same 8-wide primitive batches, so a ray's closest hit is bit-identical to
-//! the other traversals' (up to ties at exactly equal t). The child box test is conservative,
-//! NaN from rays lying in a slab's plane included.
+//! the other traversals', the primitive of a tie at exactly equal t included (the lowest
+//! number, `Hit::precedes`). The child box test is conservative, NaN from rays lying in a
+//! slab's plane included.
 
 //! One file per traversal: one ray (`traversal1`), 8 rays lane by lane against each child box
 //! (`traversal8`), 8 coherent rays by their interval frustum (`coherent8`, `frustum`).

@@ -169,11 +169,11 @@ impl StreamScratch {
         guarded
     }
 
-    /// Ray `i` found `h`, closer than anything before: its interval ends there (or, for any
-    /// hit, the ray is done).
+    /// Ray `i` found `h`, before anything found so far ([`Hit::precedes`]): its interval ends
+    /// at its search limit (or, for any hit, the ray is done).
     #[inline]
     fn found(&mut self, i: usize, h: Hit, any_hit: bool) {
-        self.rays[i].tmax = if any_hit { f32::NEG_INFINITY } else { h.t };
+        self.rays[i].tmax = if any_hit { f32::NEG_INFINITY } else { h.search_limit() };
         self.hits[i] = Some(h);
     }
 }
@@ -224,7 +224,9 @@ impl Bvh8 {
                     let sheared = if leaves.watertight { Some(ShearedRays8::splat(&s.sheared[i])) } else { None };
                     leaves.leaf1(&leaf_of(leaves, r), &ray.packet(), sheared.as_ref(), ray.tmax)
                 };
-                if let Some(h) = found {
+                if let Some(h) = found
+                    && h.improves(&s.hits[i])
+                {
                     s.found(i, h, any_hit);
                 }
             }

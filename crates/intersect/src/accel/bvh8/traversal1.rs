@@ -196,8 +196,10 @@ impl Bvh8 {
                 // SAFETY: written above.
                 cur = unsafe { stack[sp].assume_init_read() }.0;
             }
-            if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), packet, sheared.as_ref(), tmax) {
-                tmax = h.t;
+            if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), packet, sheared.as_ref(), tmax)
+                && h.improves(&best)
+            {
+                tmax = h.search_limit();
                 best = Some(h);
                 if any_hit {
                     return best;
@@ -229,8 +231,10 @@ impl Bvh8 {
         for i in set_lanes(bits) {
             // SAFETY: this function is compiled for, and only called with, the kernels' set.
             let found = unsafe { self.intersect_from(leaves, child[i], &Ray { tmax: *tmax, ..*ray }, any_hit) };
-            if let Some(h) = found {
-                *tmax = h.t;
+            if let Some(h) = found
+                && h.improves(best)
+            {
+                *tmax = h.search_limit();
                 *best = Some(h);
                 if any_hit {
                     return true;

@@ -13,8 +13,9 @@
 //! **Ties.** Two placements may give exactly the same t (two identical placements, or one
 //! surface shared by two): the lower placement number wins, whatever order a traversal meets
 //! them in, so every traversal and both engines report the same placement. Each inner query
-//! runs up to the best t so far, or one float beyond it for a placement numbered below the
-//! best one's, so a hit equal to the best is seen exactly where it would win.
+//! runs to the search limit of the best hit so far ([`Hit::search_limit`], a little beyond
+//! it), and what it finds is kept if nearer, or at the same t on a lower placement. (Within one
+//! placement the inner structure's own rule holds: the lower primitive number.)
 
 mod one_ray;
 mod packet;
@@ -84,13 +85,6 @@ impl InstanceTree {
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
-}
-
-/// The interval end an inner query of placement `k` runs to, the best hit so far being at
-/// `best_t` on placement `best_k` (see the module's note on ties).
-#[inline(always)]
-fn query_tmax<R: Real>(best_t: R, best_k: u32, k: u32) -> R {
-    if k < best_k && best_t < R::INFINITY { best_t.next_up() } else { best_t }
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! One ray through the top level, over any inner structure of one-ray queries
 //! ([`Aggregate`]): the scalar reference's (f32 and f64) and the packet BVH's single-ray path.
 
-use super::{InstanceHit, InstanceTree, query_tmax};
+use super::{InstanceHit, InstanceTree};
 use crate::accel::Aggregate;
 use crate::accel::bvh2::{BvhNode, traverse_binary};
 use crate::geometry::{Ray, Real};
@@ -23,14 +23,18 @@ impl InstanceTree {
             return None;
         }
         let mut best_k = u32::MAX;
-        let hit = traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>| {
-            let mut best = None;
-            let mut best_t = r.tmax;
+        let hit = traverse_binary(&self.nodes, 0, ray, any_hit, &mut |n: &BvhNode, r: &Ray<R>, before| {
+            // Each inner query runs to the ray's tmax, the search limit of the best hit so far
+            // (a little beyond it); what it finds is kept if nearer, or at the same t on a
+            // lower placement.
+            let mut best = before.copied();
+            let mut limit = r.tmax;
+            let mut found = false;
             for &k in &self.order[n.first as usize..(n.first + n.count) as usize] {
                 let inst = &self.instances[k as usize];
                 let inner = &geometries[inst.geometry as usize];
-                let q = Ray { tmax: query_tmax(best_t, best_k, k), ..*r };
-                let found = if any_hit {
+                let q = Ray { tmax: limit, ..*r };
+                let hit = if any_hit {
                     let hit = if inst.transform.is_identity() {
                         inner.occluded(&q)
                     } else {
@@ -42,16 +46,19 @@ impl InstanceTree {
                 } else {
                     inner.intersect(&inst.transform.ray_to_object(&q))
                 };
-                if let Some(h) = found {
-                    best_t = h.t;
+                if let Some(h) = hit
+                    && best.is_none_or(|b| h.t < b.t || (h.t == b.t && k < best_k))
+                {
+                    limit = h.search_limit();
                     best_k = k;
                     best = Some(h);
+                    found = true;
                     if any_hit {
                         break;
                     }
                 }
             }
-            best
+            best.filter(|_| found)
         });
         hit.map(|hit| InstanceHit { hit, instance: best_k })
     }

@@ -3,7 +3,7 @@
 //! space together and asks the inner tree's 8-ray query for them (whose own traversal picks how
 //! to trace them from the coherence hint).
 
-use super::{InstanceTree, query_tmax};
+use super::InstanceTree;
 use crate::accel::bvh2::BvhNode;
 use crate::accel::{Coherence, PacketBvh};
 use crate::geometry::{Hit8, Ray8};
@@ -73,7 +73,10 @@ struct Walk<'p> {
     rays: &'p mut Ray8,
     hits: &'p mut Hit8,
     instance: &'p mut [u32; 8],
+    /// Each lane's interval end: its own tmax, then the search limit of its best hit
+    /// ([`Hit::search_limit`](crate::geometry::Hit::search_limit)), whose t is `best_t`.
     tmax: [f32; 8],
+    best_t: [f32; 8],
     /// Lanes still looking (occlusion: not yet occluded).
     live: u32,
     any_hit: bool,
@@ -108,9 +111,9 @@ impl<G: Packet8> PacketInstances<'_, G> {
         }
         let lanes = Lanes::of(rays);
         let tmax = rays.tmax.to_array();
-        let mut w = Walk { rays, hits, instance, tmax, live, any_hit, coherence };
+        let mut w = Walk { rays, hits, instance, tmax, best_t: tmax, live, any_hit, coherence };
         self.visit(&lanes, &mut w, 0);
-        w.rays.tmax = f32x8::from(w.tmax);
+        w.rays.tmax = f32x8::from(w.best_t);
     }
 
     /// Visits the subtree at `root` depth first, nearer child first (by the first lane's entry).
@@ -165,7 +168,7 @@ impl<G: Packet8> PacketInstances<'_, G> {
             let mut q = if inst.transform.is_identity() { *w.rays } else { inst.transform.packet_to_object(w.rays) };
             let mut qt = [f32::NEG_INFINITY; 8];
             for l in set_lanes(mask) {
-                qt[l] = if w.any_hit { w.tmax[l] } else { query_tmax(w.tmax[l], w.instance[l], k) };
+                qt[l] = w.tmax[l];
             }
             q.tmax = f32x8::from(qt);
             let inner = &self.geometries[inst.geometry as usize];
@@ -181,14 +184,22 @@ impl<G: Packet8> PacketInstances<'_, G> {
             }
             let mut h = Hit8::NONE;
             inner.intersect8(&mut q, &mut h, w.coherence);
-            let got = h.mask.to_bitmask() & mask;
+            let mut got = h.mask.to_bitmask() & mask;
+            let (t, u, v) = (q.tmax.to_array(), h.u.to_array(), h.v.to_array());
+            // Kept where nearer than the lane's best, or at its t on a lower placement.
+            let had = w.hits.mask.to_bitmask();
+            for l in set_lanes(got & had) {
+                if !(t[l] < w.best_t[l] || (t[l] == w.best_t[l] && k < w.instance[l])) {
+                    got &= !(1 << l);
+                }
+            }
             if got == 0 {
                 continue;
             }
-            let (t, u, v) = (q.tmax.to_array(), h.u.to_array(), h.v.to_array());
             let (mut hu, mut hv, mut hh) = (w.hits.u.to_array(), w.hits.v.to_array(), w.hits.mask.to_array());
             for l in set_lanes(got) {
-                w.tmax[l] = t[l];
+                w.best_t[l] = t[l];
+                w.tmax[l] = crate::geometry::Hit::new(t[l], 0.0, 0.0, 0).search_limit();
                 (hu[l], hv[l], hh[l]) = (u[l], v[l], f32::from_bits(!0));
                 w.hits.primitive[l] = h.primitive[l];
                 w.instance[l] = k;
