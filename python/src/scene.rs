@@ -6,7 +6,7 @@ use crate::pool;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use octoray_intersect::glam::Vec3;
-use octoray_intersect::{Accel, AccelBuilder, AllHitsScratch, BuildQuality, Hit, Ray};
+use octoray_intersect::{Accel, AccelBuilder, AllHitsScratch, BuildQuality, Coherence, Hit, Ray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -232,8 +232,14 @@ impl Scene {
                 if !faults.check(k, rays) {
                     return;
                 }
-                for (i, r) in rays.iter().enumerate() {
-                    match accel.intersect1(&ray(r, 0.0, f32::INFINITY)) {
+                // Traced as the stream API cuts them, 8 consecutive rays to a packet (packets
+                // of scattered rays go lane by lane): a ray's hit does not depend on the rays
+                // beside it, ties at equal t included (the lowest primitive wins).
+                let stream: Vec<Ray> = rays.iter().map(|r| ray(r, 0.0, f32::INFINITY)).collect();
+                let mut hits = vec![None; stream.len()];
+                accel.intersect_stream(&stream, &mut hits, Coherence::Auto);
+                for (i, hit) in hits.into_iter().enumerate() {
+                    match hit {
                         Some(h) => {
                             (t[i], g[i], p[i]) = (h.t, h.geometry, h.primitive);
                             (uv[2 * i], uv[2 * i + 1]) = (h.u, h.v);
@@ -279,9 +285,8 @@ impl Scene {
             let accel = self.accel();
             rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).enumerate().for_each(|(k, (rays, o))| {
                 if faults.check(k, rays) {
-                    for (r, o) in rays.iter().zip(o) {
-                        *o = accel.occluded1(&ray(r, tnear, tfar));
-                    }
+                    let stream: Vec<Ray> = rays.iter().map(|r| ray(r, tnear, tfar)).collect();
+                    accel.occluded_stream(&stream, o, Coherence::Auto);
                 }
             });
         })?;
