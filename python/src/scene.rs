@@ -234,7 +234,8 @@ impl Scene {
                 }
                 // Traced as the stream API cuts them, 8 consecutive rays to a packet (packets
                 // of scattered rays go lane by lane): a ray's hit does not depend on the rays
-                // beside it, ties at equal t included (the lowest primitive wins).
+                // beside it, ties at equal t included (the lowest primitive wins), and the rays
+                // have no far end whose rounding could differ.
                 let stream: Vec<Ray> = rays.iter().map(|r| ray(r, 0.0, f32::INFINITY)).collect();
                 let mut hits = vec![None; stream.len()];
                 accel.intersect_stream(&stream, &mut hits, Coherence::Auto);
@@ -285,8 +286,12 @@ impl Scene {
             let accel = self.accel();
             rays.par_chunks(CHUNK).zip(o.par_chunks_mut(CHUNK)).enumerate().for_each(|(k, (rays, o))| {
                 if faults.check(k, rays) {
-                    let stream: Vec<Ray> = rays.iter().map(|r| ray(r, tnear, tfar)).collect();
-                    accel.occluded_stream(&stream, o, Coherence::Auto);
+                    // One ray at a time: a packet's box tests against `tfar` round differently
+                    // from one ray's, so a hit a few units in the last place below `tfar` could
+                    // count in one and not the other.
+                    for (r, o) in rays.iter().zip(o) {
+                        *o = accel.occluded1(&ray(r, tnear, tfar));
+                    }
                 }
             });
         })?;
