@@ -11,7 +11,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 python=${PYTHON:-python3.11}
-venv=${KEEP_VENV:-$(mktemp -d)/venv}
+if [ -n "${KEEP_VENV:-}" ]; then
+  venv=$KEEP_VENV
+else
+  # A fresh environment, removed on exit (about 1.4 GB with Open3D).
+  scratch=$(mktemp -d)
+  trap 'rm -rf "$scratch"' EXIT
+  venv=$scratch/venv
+fi
 [ -x "$venv/bin/python" ] || "$python" -m venv "$venv"
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
 # trimesh at the version whose tests the peers' folder holds; manifold3d for its boolean test.

@@ -142,7 +142,7 @@ impl PacketBvh {
         crate::simd::isa::require();
         // SAFETY: `isa::require` returned: the CPU has what the kernels are compiled for.
         unsafe { self.trace8_from_root(rays, hits, false, coherence) };
-        // The traversals leave a hit lane's tmax at its search limit, one float beyond it.
+        // The traversals leave a hit lane's tmax at its search limit, a little beyond it.
         rays.tmax = hits.mask.select(hits.t, rays.tmax);
     }
 

@@ -3,18 +3,20 @@
 //! Embree's `rtcIntersect1`/`rtcIntersect8`/`rtcOccluded8`.
 //!
 //! Geometries are added in order and numbered from 0; a [`Hit`] names its geometry and the
-//! primitive's index in that geometry's buffers. Of primitives hit at exactly the same t (a ray
-//! through a shared edge, coincident geometries), every query form reports the one numbered
-//! first in the structure (spheres before triangles, each kind in the order added; through
-//! instances, the lower placement first), so a ray's answer does not depend on the query form,
-//! the coherence hint or the rays beside it. (Except for a hit within rounding of a finite
-//! tmax: the box tests' entry distances round, and a box holding a hit a few units in the last
-//! place below tmax may be entered by one traversal and not by another.) A geometry may also be an instance: a built
+//! primitive's index in that geometry's buffers. A geometry may also be an instance: a built
 //! `Accel`, shared through an `Arc`, placed under a transform ([`AccelBuilder::instance`];
 //! one level deep, as Embree's instance geometries), whose hits name the instance and the
 //! primitive's number in the structure placed ([`Accel::locate`]). The 8-wide types are the kernels' own
 //! ([`Ray8`], [`Hit8`]: structure of arrays, as `RTCRay8`), built from and read as plain
 //! arrays and [`Ray`]s.
+//!
+//! **Ties.** Of primitives hit at exactly the same t (a ray through a shared edge, coincident
+//! geometries), every query form reports the one numbered first in the structure: spheres
+//! before triangles, each kind in the order added; through instances, the lower placement
+//! first. So a ray's answer does not depend on the query form, the coherence hint or the rays
+//! beside it, except for a hit within rounding of a finite tmax: the box tests' entry distances
+//! round, and a box holding a hit a few units in the last place below tmax may be entered by one
+//! traversal and not by another.
 
 mod all_hits;
 mod builder;

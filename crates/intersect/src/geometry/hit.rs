@@ -157,16 +157,14 @@ impl Hit8 {
         crate::simd::set_lanes(tie).filter(|&l| primitive < self.primitive[l]).fold(0, |m, l| m | 1 << l)
     }
 
-    /// Lane `lane`'s hit if `found` comes before it ([`Hit::precedes`]), from a one-ray search
-    /// that ran against the lane's `tmax`; `tmax` becomes its search limit. True if kept.
+    /// `found` becomes lane `lane`'s hit if it comes before the lane's own ([`Hit::precedes`]),
+    /// from a one-ray search that ran against the lane's `tmax`, which becomes its search limit.
     #[inline(always)]
-    pub fn keep_lane(&mut self, tmax: &mut f32x8, lane: usize, found: &Hit) -> bool {
-        if self.lane(lane).is_some_and(|h| !found.precedes(&h)) {
-            return false;
+    pub fn keep_lane(&mut self, tmax: &mut f32x8, lane: usize, found: &Hit) {
+        if self.lane(lane).is_none_or(|h| found.precedes(&h)) {
+            tmax.as_mut_array()[lane] = found.search_limit();
+            self.set_lane(lane, found);
         }
-        tmax.as_mut_array()[lane] = found.search_limit();
-        self.set_lane(lane, found);
-        true
     }
 
     /// Records `hit` in lane `lane`.

@@ -7,7 +7,7 @@ use crate::geometry::{Ray, Real, ray::reciprocal};
 
 /// Depth-first traversal of a binary tree of [`BvhNode`]s from `root`, nearer child first, for
 /// one ray: the closest hit, or with `any_hit` the first found. `leaf` tests a leaf against the
-/// ray, whose tmax is the search limit of the best hit so far ([`Hit::search_limit`]: one float
+/// ray, whose tmax is the search limit of the best hit so far ([`Hit::search_limit`]: a little
 /// beyond it, so a tie is still tested), and returns its hit only if it comes before that best
 /// (given: None before the first; the order is [`Hit::precedes`], or the caller's own, as the
 /// instances' placement order). Both the scalar reference's BVH and the packet BVH's
