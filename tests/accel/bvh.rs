@@ -256,7 +256,7 @@ pub(super) fn aimed(prims: &PrimitiveSet, rays: &[Ray]) -> Vec<Ray> {
 }
 
 /// With `twins`, every element again after the others, in reverse order: exact ties.
-fn twice<T: Clone>(mut v: Vec<T>, twins: bool) -> Vec<T> {
+pub(super) fn twice<T: Clone>(mut v: Vec<T>, twins: bool) -> Vec<T> {
     if twins {
         let rev: Vec<T> = v.iter().rev().cloned().collect();
         v.extend(rev);

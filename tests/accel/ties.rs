@@ -4,7 +4,7 @@
 //! The scenes are made of exact ties: grids whose triangles share edges and corners, and every
 //! triangle and sphere listed a second time after the first copies, in reverse order.
 
-use super::bvh::check;
+use super::bvh::{check, twice};
 use crate::testutil::SceneRng;
 use glam::Vec3;
 use octoray::{Accel, Coherence, Ray, Ray8};
@@ -21,13 +21,6 @@ fn grid(n: usize, origin: Vec3, a: Vec3, b: Vec3) -> Vec<[Vec3; 3]> {
             out.push([p(i, j), p(i + 1, j + 1), p(i, j + 1)]);
         }
     }
-    out
-}
-
-/// `v`, then `v` again in reverse order: every element and its twin.
-fn twins<T: Clone>(v: Vec<T>) -> Vec<T> {
-    let mut out = v.clone();
-    out.extend(v.into_iter().rev());
     out
 }
 
@@ -70,7 +63,7 @@ fn every_traversal_reports_the_first_numbered_of_primitives_at_one_distance() {
     let mut rng = SceneRng::new(30);
     for test in [TriangleTest::Watertight, TriangleTest::Moeller] {
         // Spheres are numbered first (0..2s), then the triangles (2s..2s + 2n).
-        let prims = PrimitiveSet::from_corners(twins(spheres.clone()), twins(tris.clone()), test);
+        let prims = PrimitiveSet::from_corners(twice(spheres.clone(), true), twice(tris.clone(), true), test);
         let rays = rays_at(&prims, &spheres, &tris, &mut rng);
         let (mut hits, mut ties) = (0, 0);
         for ray in &rays {
