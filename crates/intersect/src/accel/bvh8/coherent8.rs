@@ -36,9 +36,9 @@
 //! the object keeps tmax at infinity for the whole packet; PERF.md section 5).
 
 use super::Bvh8;
+use super::child_order::sort_farthest_first;
 use super::node::{EMPTY, LEAF_BIT, leaf_of};
 use super::quantised::Planes;
-use super::traversal1::sort_farthest_first;
 use super::traversal8::{SlabRays8, child_interval8};
 use crate::accel::config::TraversalConfig;
 use crate::accel::frustum::Frustum8;

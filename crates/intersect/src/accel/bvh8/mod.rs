@@ -9,9 +9,11 @@
 //! slab's plane included.
 
 //! One file per traversal: one ray (`traversal1`), 8 rays lane by lane against each child box
-//! (`traversal8`), 8 coherent rays by their interval frustum (`coherent8`, `frustum`).
+//! (`traversal8`), 8 coherent rays by their interval frustum (`coherent8`, `frustum`); the
+//! order hit children are visited in, and the one-ray stack, in `child_order`.
 
 pub(crate) mod all_hits;
+mod child_order;
 pub(crate) mod coherent8;
 mod collapse;
 pub(crate) mod node;

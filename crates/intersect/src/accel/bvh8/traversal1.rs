@@ -3,6 +3,7 @@
 
 use super::Bvh8;
 use super::Bvh8Node;
+use super::child_order::Stack;
 use super::node::{EMPTY, INDEX, LEAF_BIT, MIXED, SPHERES_ONLY, leaf_of};
 use crate::accel::leaves::Leaves;
 use crate::geometry::Hit;
@@ -11,7 +12,6 @@ use crate::geometry::{Ray, Ray8, Vec3x8};
 use crate::simd::f32x8;
 use crate::simd::set_lanes;
 use glam::Vec3;
-use std::mem::MaybeUninit;
 
 impl Bvh8 {
     /// Closest hit (or, with `any_hit`, the first hit found) of one ray.
@@ -97,9 +97,10 @@ impl Bvh8 {
 
     /// The one-ray traversal loop, whatever the node layout and guard (`T`): descends through
     /// inner nodes, a node's hit children handled by count (one: descend, nothing stacked; two:
-    /// one comparison; more: pushed and sorted farthest first, so the nearest is popped next),
-    /// and stack entries checked against the current hit's distance as they are popped. For
-    /// any hit the children go in slot order: the order does not change whether a hit is found.
+    /// one comparison; more: every one prefetched, then sorted by `child_order`'s network, the
+    /// nearest visited next and the others stacked farthest first), and stack entries checked
+    /// against the current hit's distance as they are popped. For any hit the children go in
+    /// slot order: the order does not change whether a hit is found.
     ///
     /// Inlined into `intersect_from` (compiled for AVX2 there), once per child test.
     ///
@@ -118,9 +119,7 @@ impl Bvh8 {
         let sheared = leaves.sheared1(ray);
         let mut tmax = ray.tmax;
         let mut best: Option<Hit> = None;
-        // Stack of (child reference, entry distance), uninitialised: every entry is written
-        // before it is read, and clearing it for every ray buys nothing.
-        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK];
+        let mut stack = Stack::new();
         let mut sp = 0usize;
         let mut cur = root;
         'pop: loop {
@@ -128,7 +127,7 @@ impl Bvh8 {
             while cur & LEAF_BIT == 0 {
                 let (enter, mut bits, child) = test.children(self, cur, tmax);
                 if bits == 0 {
-                    match pop_within(&stack, &mut sp, tmax) {
+                    match stack.pop_within(&mut sp, tmax) {
                         Some(c) => {
                             cur = c;
                             continue;
@@ -136,7 +135,7 @@ impl Bvh8 {
                         None => break 'pop,
                     }
                 }
-                let tn = enter.to_array();
+                let all = bits;
                 let i0 = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 if bits == 0 {
@@ -146,26 +145,24 @@ impl Bvh8 {
                 }
                 let i1 = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                if bits == 0 && sp + 1 < STACK {
-                    // Equal entries: the later slot first, as the stable sort below.
+                if bits == 0 && Stack::has_room(sp, 1) {
+                    let tn = enter.to_array();
+                    // Equal entries: the later slot first.
                     let (near, far) = if !any_hit && tn[i0] < tn[i1] { (i0, i1) } else { (i1, i0) };
-                    stack[sp].write((child[far], tn[far]));
-                    sp += 1;
+                    stack.push(&mut sp, child[far], tn[far]);
                     self.prefetch_child(leaves, child[far]);
                     cur = child[near];
                     self.prefetch_child(leaves, cur);
                     continue;
                 }
-                if sp + 8 > STACK {
+                if !Stack::has_room(sp, 8) {
                     // Stack full (a pathological tree): this node's children by recursion.
                     // SAFETY: the caller's promise.
-                    let found = unsafe {
-                        self.overflow(leaves, child, bits | 1 << i0 | 1 << i1, ray, &mut tmax, &mut best, any_hit)
-                    };
+                    let found = unsafe { self.overflow(leaves, child, all, ray, &mut tmax, &mut best, any_hit) };
                     if found {
                         return best;
                     }
-                    match pop_within(&stack, &mut sp, tmax) {
+                    match stack.pop_within(&mut sp, tmax) {
                         Some(c) => {
                             cur = c;
                             continue;
@@ -173,28 +170,22 @@ impl Bvh8 {
                         None => break 'pop,
                     }
                 }
-                let base = sp;
-                for i in [i0, i1] {
-                    stack[sp].write((child[i], tn[i]));
-                    sp += 1;
+                // Every hit child's lines are requested before the order is known.
+                for i in set_lanes(all) {
+                    self.prefetch_child(leaves, child[i]);
                 }
-                for i in set_lanes(bits) {
-                    stack[sp].write((child[i], tn[i]));
-                    sp += 1;
+                if any_hit {
+                    // Slot order: the order does not change whether a hit is found.
+                    let tn = enter.to_array();
+                    for i in set_lanes(all) {
+                        stack.push(&mut sp, child[i], tn[i]);
+                    }
+                    sp -= 1;
+                    cur = child[(31 - all.leading_zeros()) as usize];
+                } else {
+                    // SAFETY: room for 8 (checked above); the caller's promise.
+                    cur = unsafe { stack.push_sorted(&mut sp, enter, all, child) };
                 }
-                // SAFETY: entries base..sp were just written.
-                let pushed = unsafe {
-                    std::slice::from_raw_parts_mut(stack[base..sp].as_mut_ptr().cast::<(u32, f32)>(), sp - base)
-                };
-                if !any_hit {
-                    sort_farthest_first(pushed, |o| o.1);
-                }
-                for &(c, _) in pushed.iter() {
-                    self.prefetch_child(leaves, c);
-                }
-                sp -= 1;
-                // SAFETY: written above.
-                cur = unsafe { stack[sp].assume_init_read() }.0;
             }
             if let Some(h) = leaves.leaf1(&leaf_of(leaves, cur), packet, sheared.as_ref(), tmax)
                 && h.improves(&best)
@@ -205,7 +196,7 @@ impl Bvh8 {
                     return best;
                 }
             }
-            match pop_within(&stack, &mut sp, tmax) {
+            match stack.pop_within(&mut sp, tmax) {
                 Some(c) => cur = c,
                 None => break,
             }
@@ -291,23 +282,6 @@ fn splat_with_reciprocal(ray: &Ray, inv: Vec3) -> Ray8 {
         tmin: f32x8::splat(ray.tmin),
         tmax: f32x8::splat(ray.tmax),
     }
-}
-
-/// Stack entries of the one-ray traversals: far more than a tree's depth times 7.
-const STACK: usize = 8 * 32;
-
-/// Pops stack entries until one whose entry distance is within `tmax`: its child reference.
-#[inline(always)]
-fn pop_within(stack: &[MaybeUninit<(u32, f32)>; STACK], sp: &mut usize, tmax: f32) -> Option<u32> {
-    while *sp > 0 {
-        *sp -= 1;
-        // SAFETY: every entry below `sp` was written before `sp` passed it.
-        let (c, t) = unsafe { stack.get_unchecked(*sp).assume_init_read() };
-        if t <= tmax {
-            return Some(c);
-        }
-    }
-    None
 }
 
 /// One ray, broadcast, with the byte offsets in a [`Bvh8Node`] of its octant's near and far
@@ -414,19 +388,6 @@ pub(crate) fn slab_test8<const GUARD: bool>(
         }
     }
     (enter, enter.simd_le(exit).to_bitmask())
-}
-
-/// Sorts a node's hit children by entry distance, farthest first (so the nearest is pushed
-/// last and popped next): insertion sort, at most 8 entries, usually 1 to 3.
-#[inline]
-pub(crate) fn sort_farthest_first<T>(order: &mut [T], entry: impl Fn(&T) -> f32) {
-    for i in 1..order.len() {
-        let mut j = i;
-        while j > 0 && entry(&order[j - 1]) < entry(&order[j]) {
-            order.swap(j - 1, j);
-            j -= 1;
-        }
-    }
 }
 
 impl Bvh8 {

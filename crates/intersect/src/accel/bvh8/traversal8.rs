@@ -19,9 +19,9 @@
 //! order-free slab test and stay correct.
 
 use super::Bvh8;
+use super::child_order::sort_farthest_first;
 use super::node::{EMPTY, LEAF_BIT, leaf_of};
 use super::quantised::Planes;
-use super::traversal1::sort_farthest_first;
 use crate::accel::config::{PacketCull, TraversalConfig};
 use crate::accel::frustum::Frustum8;
 use crate::accel::leaves::Leaves;
