@@ -9,6 +9,11 @@ pub use test_rng::TestRng as SceneRng;
 use glam::{Vec2, Vec3};
 use octoray::scene::{Camera, Gloss, Lens, Light, Material, NO_INDEX, Scene, SceneBuilder, Triangle};
 
+/// An image's pixels as bits, for comparing renders exactly.
+pub fn pixel_bits(o: &octoray::RenderOutput) -> Vec<[u32; 3]> {
+    o.image.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+}
+
 pub fn camera(eye: Vec3, look_at: Vec3, width: u32, height: u32) -> Camera {
     Camera { eye, look_at, up: Vec3::Y, vfov_deg: 45.0, width, height, lens: Lens::PINHOLE }
 }

@@ -122,9 +122,7 @@ fn coincident_surfaces_show_the_one_listed_first_in_every_engine() {
     for engine in [Engine::Packet, Engine::Scalar, Engine::Scalar64] {
         let run = |scene: &Scene| render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap();
         let (a, b) = (run(&once), run(&twice));
-        let bits = |o: &octoray::RenderOutput| -> Vec<[u32; 3]> {
-            o.image.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
-        };
+        let bits = crate::testutil::pixel_bits;
         assert_eq!(bits(&a), bits(&b), "{engine:?}: the later twins changed the image");
         assert_eq!(a.stats.trace.rays, b.stats.trace.rays, "{engine:?}");
     }

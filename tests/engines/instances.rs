@@ -2,7 +2,9 @@
 //! the plain mesh's bits, and an instanced scene equals its flattened copy within float
 //! rounding.
 
-use crate::testutil::{add_floor, add_uv_sphere, builder, flatten, instanced_scene, material, placement};
+use crate::testutil::{
+    add_floor, add_uv_sphere, builder, flatten, instanced_scene, material, pixel_bits as bits, placement,
+};
 use glam::Vec3;
 use octoray::metrics::compare;
 use octoray::scene::{Light, Scene, Transform};
@@ -10,10 +12,6 @@ use octoray::{Engine, RenderOptions, render};
 
 fn run(scene: &Scene, engine: Engine) -> octoray::RenderOutput {
     render(scene, &RenderOptions { engine, ..Default::default() }, &|_| {}).unwrap()
-}
-
-fn bits(o: &octoray::RenderOutput) -> Vec<[u32; 3]> {
-    o.image.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
 }
 
 #[test]

@@ -48,8 +48,14 @@ impl<R: Real> Hit<R> {
     /// it precedes); what it finds beyond t is not kept.
     #[inline(always)]
     pub fn search_limit(&self) -> R {
-        self.t + (self.t.abs() * R::from_f32(SEARCH_MARGIN) + R::from_f32(TINY))
+        search_limit(self.t)
     }
+}
+
+/// [`Hit::search_limit`] of a best hit at distance `t`.
+#[inline(always)]
+pub fn search_limit<R: Real>(t: R) -> R {
+    t + (t.abs() * R::from_f32(SEARCH_MARGIN) + R::from_f32(TINY))
 }
 
 /// How far beyond its best hit, relative to t, a closest-hit search still looks. A primitive

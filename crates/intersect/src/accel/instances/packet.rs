@@ -199,7 +199,7 @@ impl<G: Packet8> PacketInstances<'_, G> {
             let (mut hu, mut hv, mut hh) = (w.hits.u.to_array(), w.hits.v.to_array(), w.hits.mask.to_array());
             for l in set_lanes(got) {
                 w.best_t[l] = t[l];
-                w.tmax[l] = crate::geometry::Hit::new(t[l], 0.0, 0.0, 0).search_limit();
+                w.tmax[l] = crate::geometry::hit::search_limit(t[l]);
                 (hu[l], hv[l], hh[l]) = (u[l], v[l], f32::from_bits(!0));
                 w.hits.primitive[l] = h.primitive[l];
                 w.instance[l] = k;
