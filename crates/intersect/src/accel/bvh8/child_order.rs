@@ -15,7 +15,7 @@ use crate::simd::f32x8;
 use std::mem::MaybeUninit;
 
 /// Stack entries of the one-ray traversals: far more than a tree's depth times 7.
-pub(super) const STACK: usize = 8 * 32;
+const STACK: usize = 8 * 32;
 
 /// The one-ray traversal's stack: children and their entry distances, as two arrays so that
 /// 8 sorted children go on with one vector store each. Its length is the caller's `sp`, a local
@@ -151,7 +151,8 @@ mod sort8 {
 
     /// The sort keys of the slots in `bits`: the entry distance's bits made order-preserving as
     /// a signed integer (negative floats' magnitude bits flipped), the low 3 bits the slot;
-    /// slots not in `bits` get `i32::MIN`, below every key (the smallest, −NaN's, is above it).
+    /// slots not in `bits` get `i32::MIN`, below the key of every number, −∞ included (only a
+    /// NaN's could reach it, and a NaN entry fails the box test, so its slot is never in `bits`).
     #[inline(always)]
     pub(super) fn keys(enter: f32x8, bits: u32) -> __m256i {
         // SAFETY: inlined only where AVX2 is enabled (the callers' promise).
@@ -218,9 +219,11 @@ mod tests {
         stack.push(&mut sp, 7, 0.5);
         // SAFETY: `isa::require` returned.
         let next = unsafe { stack.push_sorted(&mut sp, f32x8::from(enter), bits, &child) };
+        // SAFETY: entries below `sp` are written.
         let pushed = (1..sp)
             .map(|i| unsafe { (stack.child[i].assume_init_read(), stack.entry[i].assume_init_read()) })
             .collect();
+        // SAFETY: as above.
         assert_eq!(unsafe { stack.child[0].assume_init_read() }, 7, "the entry below was overwritten");
         (pushed, next)
     }
