@@ -453,7 +453,8 @@ mod tests {
     /// rays through, beside, inside and along the axes of a random cluster of triangles and
     /// spheres. Where the CPU lacks AVX-512 only the AVX2 copy can run: the test says so and
     /// checks nothing more; `scripts/avx512/check.sh` (in .ci/run) runs it on an emulated
-    /// AVX-512 CPU.
+    /// AVX-512 CPU. (x86-64 only: elsewhere there is one copy.)
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx512_copy_finds_the_avx2_copys_hits() {
         use crate::accel::config::{LeafLayout, NodeLayout, PacketLayout};
