@@ -175,13 +175,14 @@ impl Bvh8 {
                     self.prefetch_child(leaves, child[i]);
                 }
                 if any_hit {
-                    // Slot order: the order does not change whether a hit is found.
+                    // Slot order (the order does not change whether a hit is found): the last
+                    // slot visited next, the others stacked.
+                    let last = (31 - all.leading_zeros()) as usize;
                     let tn = enter.to_array();
-                    for i in set_lanes(all) {
+                    for i in set_lanes(all & !(1 << last)) {
                         stack.push(&mut sp, child[i], tn[i]);
                     }
-                    sp -= 1;
-                    cur = child[(31 - all.leading_zeros()) as usize];
+                    cur = child[last];
                 } else {
                     // SAFETY: room for 8 (checked above); the caller's promise.
                     cur = unsafe { stack.push_sorted(&mut sp, enter, all, child) };
