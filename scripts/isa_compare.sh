@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# The AVX-512 kernels (`simd::isa`: the one-ray traversal's AVX-512 copy, the 16-lane leaf test)
-# against the AVX2 ones, in one binary: the Embree anchor's rays (the incoherent set unless SETS
-# says more) through `embree_anchor_rays --engine single` and `--engine packet`, once as the CPU
-# chooses and once with `OCTORAY_ISA=avx2`, in turn per scene and
-# round, the order swapped every round (whichever runs first in a round tends to read faster
-# or slower). Prints the table of PERF.md section 2's AVX-512 rows: AVX-512 Mrays/s ÷ AVX2's,
-# the median of the rounds, each round's in brackets; the hits of the two must be the same.
+# The AVX-512 kernels (`simd::isa`: the one-ray traversal's AVX-512 copy) against the AVX2 ones,
+# in one binary: the Embree anchor's rays (the incoherent set unless SETS says more) through
+# `embree_anchor_rays --engine single` and `--engine packet`, once as the CPU chooses and once
+# with `OCTORAY_ISA=avx2`, in turn per scene and round, the order swapped every round (whichever
+# runs first in a round tends to read faster or slower). Prints the table of PERF.md section 2's
+# AVX-512 rows: AVX-512 Mrays/s ÷ AVX2's, the median of the rounds, each round's in brackets; the
+# hits of the two must be the same.
 #
 # usage: scripts/isa_compare.sh [OUT]   (OUT as scripts/embree_compare.sh's, which must have run
 #        once: its OUT/embree/data). Env: SCENES="bunny sphereflake sphere1m"  THREADS=1,2

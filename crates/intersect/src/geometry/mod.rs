@@ -4,7 +4,6 @@
 
 pub mod aabb;
 pub mod hit;
-pub mod lanes;
 pub mod offset;
 pub mod ray;
 pub mod ray8;
@@ -17,4 +16,4 @@ pub use offset::{offset_ray_origin, offset_ray_origin8};
 pub use ray::Ray;
 pub use ray8::Ray8;
 pub use real::{Real, RealVec3};
-pub use vec3x8::{Vec3x8, Vec3xN};
+pub use vec3x8::Vec3x8;

@@ -149,8 +149,6 @@ macro_rules! fused_impl {
 fused_impl!(f32);
 fused_impl!(f64);
 fused_impl!(crate::simd::f32x8);
-#[cfg(target_arch = "x86_64")]
-fused_impl!(crate::simd::f32x16);
 
 macro_rules! real_impl {
     ($f:ty, $v:ty, $name:literal) => {

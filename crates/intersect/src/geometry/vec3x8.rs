@@ -1,38 +1,16 @@
-//! Eight 3-vectors in structure-of-arrays form (`crate::simd::f32x8` per component; the
-//! dot and cross products for any lane width), and the lane
+//! Eight 3-vectors in structure-of-arrays form (`crate::simd::f32x8` per component), and the lane
 //! operations the packet code shares: masks, horizontal min/max, packing and permuting lanes.
 
-use crate::geometry::lanes::Lanes;
 use crate::geometry::real::fmadd;
 use crate::simd::f32x8;
 use glam::Vec3;
 
-/// x, y and z of as many vectors as `V` has lanes.
+/// Three f32x8 lanes: x, y and z of eight vectors.
 #[derive(Debug, Clone, Copy)]
-pub struct Vec3xN<V> {
-    pub x: V,
-    pub y: V,
-    pub z: V,
-}
-
-/// Eight 3-vectors, the packet code's.
-pub type Vec3x8 = Vec3xN<f32x8>;
-
-impl<V: Lanes> Vec3xN<V> {
-    /// Dot product with fused multiply-adds, lane for lane as `RealVec3::dot_fused` for f32.
-    #[inline(always)]
-    pub fn dot_fused(self, o: Self) -> V {
-        fmadd(self.z, o.z, fmadd(self.y, o.y, self.x * o.x))
-    }
-    /// Cross product with fused multiply-subtracts, lane for lane as `RealVec3::cross_fused`.
-    #[inline(always)]
-    pub fn cross_fused(self, o: Self) -> Self {
-        Vec3xN {
-            x: fmadd(self.y, o.z, -(self.z * o.y)),
-            y: fmadd(self.z, o.x, -(self.x * o.z)),
-            z: fmadd(self.x, o.y, -(self.y * o.x)),
-        }
-    }
+pub struct Vec3x8 {
+    pub x: f32x8,
+    pub y: f32x8,
+    pub z: f32x8,
 }
 
 impl Vec3x8 {
@@ -49,6 +27,20 @@ impl Vec3x8 {
     #[inline(always)]
     pub fn cross(self, o: Vec3x8) -> Vec3x8 {
         Vec3x8 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    /// Dot product with fused multiply-adds, lane for lane as `RealVec3::dot_fused` for f32.
+    #[inline(always)]
+    pub fn dot_fused(self, o: Vec3x8) -> f32x8 {
+        fmadd(self.z, o.z, fmadd(self.y, o.y, self.x * o.x))
+    }
+    /// Cross product with fused multiply-subtracts, lane for lane as `RealVec3::cross_fused`.
+    #[inline(always)]
+    pub fn cross_fused(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 {
+            x: fmadd(self.y, o.z, -(self.z * o.y)),
+            y: fmadd(self.z, o.x, -(self.x * o.z)),
+            z: fmadd(self.x, o.y, -(self.y * o.x)),
+        }
     }
     /// Component-wise absolute value.
     #[inline(always)]
@@ -69,11 +61,11 @@ impl Vec3x8 {
     }
 }
 
-impl<V: Lanes> std::ops::Sub for Vec3xN<V> {
-    type Output = Self;
+impl std::ops::Sub for Vec3x8 {
+    type Output = Vec3x8;
     #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        Vec3xN { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    fn sub(self, o: Vec3x8) -> Vec3x8 {
+        Vec3x8 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
     }
 }
 

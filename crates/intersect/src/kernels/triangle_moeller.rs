@@ -10,13 +10,12 @@
 //! uses fused multiply-adds where the target has them (`RealVec3::dot_fused`): 27 arithmetic
 //! operations for the products instead of 41 (21 in the packet kernel, which computes n once
 //! per 8-triangle leaf). The 8-ray form ([`intersect8`]) does the same operations in the
-//! same order, lane for lane, so both give the same bits; it is written once for any lane width
-//! ([`intersect_lanes`]).
+//! same order, lane for lane, so both give the same bits.
 
-use crate::geometry::lanes::{LaneHits, Lanes};
 use crate::geometry::real::{Real, RealVec3};
-use crate::geometry::vec3x8::{Vec3x8, Vec3xN};
+use crate::geometry::vec3x8::Vec3x8;
 use crate::geometry::{Hit, Hit8, Ray, Ray8};
+use crate::simd::f32x8;
 
 /// Möller–Trumbore's precomputed form of one triangle: v0 and the two edges from it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,32 +63,16 @@ pub fn intersect8(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, primitive: [u32;
 /// computes its 8 normals once for all its tests.
 #[inline(always)]
 pub fn intersect8_normal(r: &Ray8, v0: Vec3x8, e1: Vec3x8, e2: Vec3x8, n: Vec3x8, primitive: [u32; 8]) -> Hit8 {
-    let h = intersect_lanes(r.origin, r.dir, r.tmin, r.tmax, [v0, e1, e2, n]);
-    Hit8 { mask: h.mask, t: h.t, u: h.u, v: h.v, geometry: [0; 8], primitive }
-}
-
-/// The test in every lane of `V`: rays (origin, dir, tmin, tmax) against triangles
-/// (v0, e1, e2) with normals n = e1 × e2, lane by lane (8 lanes, or 16 in the AVX-512 leaf
-/// test: 8 rays against 2 triangles).
-#[inline(always)]
-pub(crate) fn intersect_lanes<V: Lanes>(
-    origin: Vec3xN<V>,
-    dir: Vec3xN<V>,
-    tmin: V,
-    tmax: V,
-    [v0, e1, e2, n]: [Vec3xN<V>; 4],
-) -> LaneHits<V> {
-    let (zero, one) = (V::splat(0.0), V::splat(1.0));
-    let det = n.dot_fused(dir);
-    let ok_det = !det.simd_eq(zero) & det.is_finite();
-    let inv_det = one / det;
-    let c = v0 - origin;
-    let rc = c.cross_fused(dir);
+    let det = n.dot_fused(r.dir);
+    let ok_det = !det.simd_eq(f32x8::ZERO) & det.is_finite();
+    let inv_det = f32x8::splat(1.0) / det;
+    let c = v0 - r.origin;
+    let rc = c.cross_fused(r.dir);
     let u = rc.dot_fused(e2) * inv_det;
-    let ok_u = u.simd_ge(zero) & u.simd_le(one);
+    let ok_u = u.simd_ge(f32x8::ZERO) & u.simd_le(f32x8::splat(1.0));
     let v = -rc.dot_fused(e1) * inv_det;
-    let ok_v = v.simd_ge(zero) & (u + v).simd_le(one);
+    let ok_v = v.simd_ge(f32x8::ZERO) & (u + v).simd_le(f32x8::splat(1.0));
     let t = c.dot_fused(n) * inv_det;
-    let ok_t = t.simd_gt(tmin) & t.simd_lt(tmax);
-    LaneHits { mask: ok_det & ok_u & ok_v & ok_t, t, u, v }
+    let ok_t = t.simd_gt(r.tmin) & t.simd_lt(r.tmax);
+    Hit8 { mask: ok_det & ok_u & ok_v & ok_t, t, u, v, geometry: [0; 8], primitive }
 }

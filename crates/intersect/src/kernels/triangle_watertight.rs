@@ -29,8 +29,7 @@
 //! so for one ray broadcast to 8 lanes). Lanes whose f32 edge functions have an exact zero redo
 //! them with the scalar f64 fallback.
 
-use crate::geometry::lanes::{LaneHits, Lanes};
-use crate::geometry::vec3x8::{Vec3x8, Vec3xN};
+use crate::geometry::vec3x8::Vec3x8;
 use crate::geometry::{Hit, Hit8, Ray, Ray8};
 use crate::simd::f32x8;
 use glam::Vec3;
@@ -141,29 +140,25 @@ pub fn intersect_sheared(r: &ShearedRay, primitive: u32, v0: Vec3, v1: Vec3, v2:
 
 /// Which component of a lane is its x, y and z in the sheared frame.
 #[derive(Debug, Clone, Copy)]
-enum Permutation<M> {
+enum Permutation {
     /// Every lane has this dominant axis.
     Uniform(usize),
     /// Per lane: masks of "dominant axis is x" and "dominant axis is y" (else z).
-    Lanes { z_is_x: M, z_is_y: M },
+    Lanes { z_is_x: f32x8, z_is_y: f32x8 },
 }
 
-/// Rays in the watertight test's frame (the packet form of [`ShearedRay`]), one per lane of
-/// `V`.
+/// 8 rays in the watertight test's frame (the packet form of [`ShearedRay`]).
 #[derive(Debug, Clone, Copy)]
-pub struct ShearedRays<V: Lanes> {
-    origin: Vec3xN<V>,
-    perm: Permutation<V::Mask>,
-    sx: V,
-    sy: V,
-    sz: V,
+pub struct ShearedRays8 {
+    origin: Vec3x8,
+    perm: Permutation,
+    sx: f32x8,
+    sy: f32x8,
+    sz: f32x8,
 }
-
-/// 8 rays in the watertight test's frame.
-pub type ShearedRays8 = ShearedRays<f32x8>;
 
 #[inline]
-fn component<V: Copy>(v: &Vec3xN<V>, k: usize) -> V {
+fn component(v: &Vec3x8, k: usize) -> f32x8 {
     match k {
         0 => v.x,
         1 => v.y,
@@ -204,46 +199,20 @@ impl ShearedRays8 {
             sz: f32x8::splat(r.sz),
         }
     }
-}
 
-impl<V: Lanes> ShearedRays<V> {
     /// (x, y, z) of `v` in each lane's permuted axis order (kx, ky, kz).
     #[inline(always)]
-    fn permute(&self, v: &Vec3xN<V>) -> (V, V, V) {
+    fn permute(&self, v: &Vec3x8) -> (f32x8, f32x8, f32x8) {
         match self.perm {
             Permutation::Uniform(kz) => {
                 let kx = (kz + 1) % 3;
                 (component(v, kx), component(v, (kx + 1) % 3), component(v, kz))
             }
             Permutation::Lanes { z_is_x, z_is_y } => (
-                V::select(z_is_x, v.y, V::select(z_is_y, v.z, v.x)),
-                V::select(z_is_x, v.z, V::select(z_is_y, v.x, v.y)),
-                V::select(z_is_x, v.x, V::select(z_is_y, v.y, v.z)),
+                z_is_x.select(v.y, z_is_y.select(v.z, v.x)),
+                z_is_x.select(v.z, z_is_y.select(v.x, v.y)),
+                z_is_x.select(v.x, z_is_y.select(v.y, v.z)),
             ),
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl ShearedRays<crate::simd::f32x16> {
-    /// The 8 rays of `r` in both halves: lanes i and 8 + i are ray i.
-    #[inline(always)]
-    pub fn twice(r: &ShearedRays8) -> Self {
-        use crate::simd::{Mask16, f32x16};
-        let v = |v: &Vec3x8| Vec3xN { x: f32x16::twice(v.x), y: f32x16::twice(v.y), z: f32x16::twice(v.z) };
-        let perm = match r.perm {
-            Permutation::Uniform(k) => Permutation::Uniform(k),
-            Permutation::Lanes { z_is_x, z_is_y } => Permutation::Lanes {
-                z_is_x: Mask16::twice(z_is_x.to_bitmask()),
-                z_is_y: Mask16::twice(z_is_y.to_bitmask()),
-            },
-        };
-        ShearedRays {
-            origin: v(&r.origin),
-            perm,
-            sx: f32x16::twice(r.sx),
-            sy: f32x16::twice(r.sy),
-            sz: f32x16::twice(r.sz),
         }
     }
 }
@@ -260,32 +229,25 @@ pub fn intersect8(
     v2: Vec3x8,
     primitive: [u32; 8],
 ) -> Hit8 {
-    let h = intersect_lanes(r, tmin, tmax, [v0, v1, v2]);
-    Hit8 { mask: h.mask, t: h.t, u: h.u, v: h.v, geometry: [0; 8], primitive }
-}
-
-/// The test in every lane of `V` (8 lanes, or 16 in the AVX-512 leaf test: 8 rays against 2
-/// triangles): rays `r` against triangles `v`, within (tmin, tmax).
-#[inline(always)]
-pub(crate) fn intersect_lanes<V: Lanes>(r: &ShearedRays<V>, tmin: V, tmax: V, v: [Vec3xN<V>; 3]) -> LaneHits<V> {
     // The permutation chosen once per call, each case a copy of the test with its own
     // (kx, ky, kz): a runtime axis index would cost a match per vertex component. Inlined into
     // the batch loop: no call passing 9 vertex vectors through memory.
+    let v = [v0, v1, v2];
     match r.perm {
-        Permutation::Uniform(0) => intersect_in::<V, 0>(r, tmin, tmax, v),
-        Permutation::Uniform(1) => intersect_in::<V, 1>(r, tmin, tmax, v),
-        Permutation::Uniform(_) => intersect_in::<V, 2>(r, tmin, tmax, v),
-        Permutation::Lanes { .. } => intersect_in::<V, LANES>(r, tmin, tmax, v),
+        Permutation::Uniform(0) => intersect8_in::<0>(r, tmin, tmax, v, primitive),
+        Permutation::Uniform(1) => intersect8_in::<1>(r, tmin, tmax, v, primitive),
+        Permutation::Uniform(_) => intersect8_in::<2>(r, tmin, tmax, v, primitive),
+        Permutation::Lanes { .. } => intersect8_in::<LANES>(r, tmin, tmax, v, primitive),
     }
 }
 
-/// [`intersect_in`]'s permutation for each lane's own axis order.
+/// [`intersect8_in`]'s permutation for each lane's own axis order.
 const LANES: u8 = 3;
 
 /// `v` in the axis order `P`: kz = `P` (x, y or z) for all lanes, or [`LANES`]: each lane's
-/// own ([`ShearedRays::permute`]).
+/// own ([`ShearedRays8::permute`]).
 #[inline(always)]
-fn permuted<V: Lanes, const P: u8>(r: &ShearedRays<V>, v: &Vec3xN<V>) -> (V, V, V) {
+fn permuted<const P: u8>(r: &ShearedRays8, v: &Vec3x8) -> (f32x8, f32x8, f32x8) {
     match P {
         0 => (v.y, v.z, v.x),
         1 => (v.z, v.x, v.y),
@@ -294,17 +256,18 @@ fn permuted<V: Lanes, const P: u8>(r: &ShearedRays<V>, v: &Vec3xN<V>) -> (V, V, 
     }
 }
 
-/// [`intersect_lanes`] with the rays' axis permutation `P` ([`permuted`]).
+/// [`intersect8`] with the rays' axis permutation `P` ([`permuted`]).
 #[inline(always)]
-fn intersect_in<V: Lanes, const P: u8>(
-    r: &ShearedRays<V>,
-    tmin: V,
-    tmax: V,
-    [v0, v1, v2]: [Vec3xN<V>; 3],
-) -> LaneHits<V> {
-    let (a0, a1, a2) = permuted::<V, P>(r, &(v0 - r.origin));
-    let (b0, b1, b2) = permuted::<V, P>(r, &(v1 - r.origin));
-    let (c0, c1, c2) = permuted::<V, P>(r, &(v2 - r.origin));
+fn intersect8_in<const P: u8>(
+    r: &ShearedRays8,
+    tmin: f32x8,
+    tmax: f32x8,
+    [v0, v1, v2]: [Vec3x8; 3],
+    primitive: [u32; 8],
+) -> Hit8 {
+    let (a0, a1, a2) = permuted::<P>(r, &(v0 - r.origin));
+    let (b0, b1, b2) = permuted::<P>(r, &(v1 - r.origin));
+    let (c0, c1, c2) = permuted::<P>(r, &(v2 - r.origin));
     let ax = a0 - r.sx * a2;
     let ay = a1 - r.sy * a2;
     let bx = b0 - r.sx * b2;
@@ -314,26 +277,23 @@ fn intersect_in<V: Lanes, const P: u8>(
     let mut u = cx * by - cy * bx;
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
-    let zero = V::splat(0.0);
+    let zero = f32x8::ZERO;
     let exact_zero_mask = u.simd_eq(zero) | v.simd_eq(zero) | w.simd_eq(zero);
     // Most tests miss: when no lane can pass the sign test (a lane with an exact zero might,
     // after the f64 recomputation), stop before the fallback, the division and t.
     let mixed =
         (u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero)) & (u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero));
-    if V::bits(!mixed | exact_zero_mask) == 0 {
-        return LaneHits::none();
+    if (!mixed | exact_zero_mask).to_bitmask() == 0 {
+        return Hit8 { mask: zero, t: zero, u: zero, v: zero, geometry: [0; 8], primitive };
     }
-    let exact_zero = V::bits(exact_zero_mask);
+    let exact_zero = exact_zero_mask.to_bitmask();
     if exact_zero != 0 {
         let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
-        let (ax, ay, bx, by, cx, cy) =
-            (ax.to_array(), ay.to_array(), bx.to_array(), by.to_array(), cx.to_array(), cy.to_array());
-        let l = |x: &V::Array, i: usize| x.as_ref()[i];
-        for i in crate::simd::set_lanes(exact_zero) {
-            (ua.as_mut()[i], va.as_mut()[i], wa.as_mut()[i]) =
-                edge_functions_f64(l(&ax, i), l(&ay, i), l(&bx, i), l(&by, i), l(&cx, i), l(&cy, i));
+        let l = |x: f32x8, i: usize| x.as_array()[i];
+        for i in (0..8).filter(|i| exact_zero & (1 << i) != 0) {
+            (ua[i], va[i], wa[i]) = edge_functions_f64(l(ax, i), l(ay, i), l(bx, i), l(by, i), l(cx, i), l(cy, i));
         }
-        (u, v, w) = (V::from_array(ua), V::from_array(va), V::from_array(wa));
+        (u, v, w) = (f32x8::from(ua), f32x8::from(va), f32x8::from(wa));
     }
     let any_neg = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
     let any_pos = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
@@ -343,8 +303,8 @@ fn intersect_in<V: Lanes, const P: u8>(
     let bz = r.sz * b2;
     let cz = r.sz * c2;
     let t_scaled = u * az + v * bz + w * cz;
-    let inv_det = V::splat(1.0) / det;
+    let inv_det = f32x8::splat(1.0) / det;
     let t = t_scaled * inv_det;
     let ok_t = t.simd_gt(tmin) & t.simd_lt(tmax);
-    LaneHits { mask: ok & ok_t, t, u: v * inv_det, v: w * inv_det }
+    Hit8 { mask: ok & ok_t, t, u: v * inv_det, v: w * inv_det, geometry: [0; 8], primitive }
 }

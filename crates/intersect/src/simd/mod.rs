@@ -13,7 +13,7 @@ mod x86;
 #[cfg(not(target_arch = "x86_64"))]
 pub use wide::{f32x8, i32x8, u32x8};
 #[cfg(target_arch = "x86_64")]
-pub use x86::{Mask16, Pick16, f32x8, f32x16, i32x8, u32x8};
+pub use x86::{f32x8, i32x8, u32x8};
 
 /// The columns of the 8×8 matrix whose rows are `rows`: lane j of result i is lane i of row j.
 #[inline(always)]
