@@ -157,6 +157,31 @@ pub fn to_fixed8(c: &[f32; 8]) -> [i64; 8] {
     c.map(|v| to_fixed(v as f64 * FIXED_ONE))
 }
 
+/// Adds lane l of `f` (fixed point, [`to_fixed8`] of each channel) to pixel `slot(l)` of `fb`,
+/// for the lanes of `lanes`, in lane order, as [`PixelSum::add_fixed`] of each lane would. The
+/// lanes of one pixel tend to follow each other (a light's samples of one point, a glossy lobe's
+/// rays): a run of them is summed in registers, and the pixel read and written once per run
+/// instead of once per lane, where each lane would wait for the last one's write.
+#[inline(always)]
+pub fn add_fixed_lanes(fb: &mut [PixelSum], f: &[[i64; 8]; 3], lanes: u32, slot: impl Fn(usize) -> usize) {
+    let mut rest = octoray_intersect::simd::set_lanes(lanes);
+    let Some(first) = rest.next() else { return };
+    let lane = |l: usize| [f[0][l], f[1][l], f[2][l]];
+    let mut at = slot(first);
+    let mut sum = fb[at];
+    sum.add_fixed(lane(first));
+    for l in rest {
+        let s = slot(l);
+        if s != at {
+            fb[at] = sum;
+            at = s;
+            sum = fb[at];
+        }
+        sum.add_fixed(lane(l));
+    }
+    fb[at] = sum;
+}
+
 impl PixelSum {
     #[inline]
     pub fn add<R: Real<V3 = V>, V: RealVec3<R>>(&mut self, c: V) {
@@ -274,5 +299,38 @@ mod tests {
             s.add(Vec3::splat(f32::MAX));
         }
         assert_eq!(s.0, [i64::MAX; 3]);
+    }
+    #[test]
+    fn add_fixed_lanes_adds_as_each_lane_would() {
+        // Runs of one pixel, alternating pixels, lanes left out, and sums near the saturation
+        // limits (where the order of the additions matters).
+        let mut h = 7u64;
+        let mut next = || {
+            h = crate::sampling::mix64(h);
+            h
+        };
+        for round in 0..3000 {
+            let mut f = [[0i64; 8]; 3];
+            for c in f.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = match next() % 4 {
+                        0 => i64::MAX / 3,
+                        1 => -(i64::MAX / 3),
+                        _ => (next() >> 20) as i64 - (1 << 43),
+                    };
+                }
+            }
+            let slots: [usize; 8] = std::array::from_fn(|_| (next() % if round % 2 == 0 { 2 } else { 5 }) as usize);
+            let lanes = (next() & 0xff) as u32;
+            let start: Vec<PixelSum> =
+                (0..5).map(|_| PixelSum([next() as i64 >> 2, 0, -(next() as i64 >> 2)])).collect();
+            let mut want = start.clone();
+            for l in (0..8).filter(|l| lanes & (1 << l) != 0) {
+                want[slots[l]].add_fixed([f[0][l], f[1][l], f[2][l]]);
+            }
+            let mut got = start;
+            add_fixed_lanes(&mut got, &f, lanes, |l| slots[l]);
+            assert_eq!(got, want, "round {round}: lanes {lanes:#b}, slots {slots:?}");
+        }
     }
 }

@@ -10,7 +10,7 @@
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
 use crate::engine::motion::AtTime;
-use crate::film::framebuffer::to_fixed8;
+use crate::film::framebuffer::{add_fixed_lanes, to_fixed8};
 use crate::film::{Stage, TraceStats};
 use crate::sampling::time::sample_time;
 use crate::scene::Scene;
@@ -348,9 +348,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
         // Non-finite lanes zeroed: to_fixed8 reads every lane.
         let ok = lane_mask(rest);
         let f = [c.x, c.y, c.z].map(|x| to_fixed8(ok.select(x, f32x8::ZERO).as_array()));
-        for l in set_lanes(rest) {
-            self.fb[slots[l] as usize].add_fixed([f[0][l], f[1][l], f[2][l]]);
-        }
+        add_fixed_lanes(&mut self.fb, &f, rest, |l| slots[l] as usize);
     }
 }
 

@@ -5,10 +5,9 @@
 use super::queues::{load8, packet_of};
 use super::{FROM_SECONDARY, TileEngine};
 use crate::film::Stage;
-use crate::film::framebuffer::to_fixed8;
+use crate::film::framebuffer::{add_fixed_lanes, to_fixed8};
 use glam::Vec3;
 use octoray_intersect::accel::Coherence;
-use octoray_intersect::simd::set_lanes;
 
 impl TileEngine<'_, '_> {
     /// Traces shadow queue `k` and adds the contributions of its unoccluded rays.
@@ -40,10 +39,8 @@ impl TileEngine<'_, '_> {
                 let c = |k: usize| <&[f32; 8]>::try_from(&q.contribution[k][start..start + 8]).expect("8 lanes");
                 let f = [to_fixed8(c(0)), to_fixed8(c(1)), to_fixed8(c(2))];
                 let lit = !occluded & 0xFF;
-                for lane in set_lanes(lit) {
-                    let slot = q.slot[start + lane] & !FROM_SECONDARY;
-                    self.fb[slot as usize].add_fixed([f[0][lane], f[1][lane], f[2][lane]]);
-                }
+                let slots = &q.slot[start..start + 8];
+                add_fixed_lanes(&mut self.fb, &f, lit, |l| (slots[l] & !FROM_SECONDARY) as usize);
             } else {
                 for lane in 0..lanes {
                     if occluded & (1 << lane) == 0 {
