@@ -300,6 +300,7 @@ mod tests {
         }
         assert_eq!(s.0, [i64::MAX; 3]);
     }
+
     #[test]
     fn add_fixed_lanes_adds_as_each_lane_would() {
         // Runs of one pixel, alternating pixels, lanes left out, and sums near the saturation
