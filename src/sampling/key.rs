@@ -41,6 +41,42 @@ impl Branch {
     }
 }
 
+/// Which branch a glossy lobe's samples take: [`Branch::Gloss`] or [`Branch::Translucent`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LobeBranch {
+    Gloss,
+    Translucent,
+}
+
+impl LobeBranch {
+    /// The branch of the lobe's sample k.
+    #[inline]
+    pub fn sample(self, k: u32) -> Branch {
+        match self {
+            LobeBranch::Gloss => Branch::Gloss(k),
+            LobeBranch::Translucent => Branch::Translucent(k),
+        }
+    }
+}
+
+/// Lobe samples whose hashed branch codes are tabled: every sample of a lobe of N ≤ 16.
+const TABLED_SAMPLES: usize = 256;
+
+/// `mix64(code)` of the branches of samples 0..[`TABLED_SAMPLES`] of a lobe whose codes carry
+/// `tag` in bits 60–63 (as [`Branch::code`]'s), made at compile time.
+const fn lobe_codes(tag: u64) -> [u64; TABLED_SAMPLES] {
+    let mut t = [0u64; TABLED_SAMPLES];
+    let mut k = 0;
+    while k < TABLED_SAMPLES {
+        t[k] = mix64((tag << 60) | k as u64);
+        k += 1;
+    }
+    t
+}
+
+static GLOSS_CODES: [u64; TABLED_SAMPLES] = lobe_codes(2);
+static TRANSLUCENT_CODES: [u64; TABLED_SAMPLES] = lobe_codes(4);
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SampleKey {
     pub seed: u64,
@@ -137,12 +173,16 @@ impl SampleKey {
 }
 
 impl SampleKey {
-    /// The key paths of the children `branch(k)` for k = k0..k0 + 8 (the `path` of
-    /// [`child`](Self::child)`(branch(k))`: a lobe's samples, [`Branch::Gloss`] or
-    /// [`Branch::Translucent`]), made 8 at once.
+    /// The key paths of the children `lobe.sample(k)` for k = k0..k0 + 8 (the `path` of
+    /// [`child`](Self::child)`(lobe.sample(k))`), made 8 at once; the hashed branch codes from
+    /// a table where it has them.
     #[inline(always)]
-    pub fn lobe_children8(self, k0: u32, branch: impl Fn(u32) -> Branch) -> [u64; 8] {
-        let codes = mix64x8(std::array::from_fn(|l| branch(k0 + l as u32).code()));
+    pub fn lobe_children8(self, k0: u32, lobe: LobeBranch) -> [u64; 8] {
+        let (k0, table) = (k0 as usize, if lobe == LobeBranch::Gloss { &GLOSS_CODES } else { &TRANSLUCENT_CODES });
+        let codes: [u64; 8] = match table.get(k0..k0 + 8) {
+            Some(c) => c.try_into().expect("8 codes"),
+            None => mix64x8(std::array::from_fn(|l| lobe.sample((k0 + l) as u32).code())),
+        };
         mix64x8(codes.map(|c| self.path ^ c))
     }
 
@@ -189,4 +229,27 @@ pub(crate) fn uniform2_of(b: u64) -> (f32, f32) {
 pub fn light_dim(light: u32, sample: u32) -> u64 {
     debug_assert!(sample < 1 << 24, "a light grid has at most 2^24 samples");
     (1 << 62) | ((light as u64) << 24) | sample as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lobe_children8_are_each_samples_child() {
+        // Ranges within the table, running past its end (k0 = 252, made by hashing) and
+        // beyond it, for both kinds of lobe and keys of any path.
+        let mut path = 0x0123_4567_89AB_CDEFu64;
+        for lobe in [LobeBranch::Gloss, LobeBranch::Translucent] {
+            for k0 in (0..TABLED_SAMPLES as u32 + 24).step_by(4) {
+                path = mix64(path);
+                let key = SampleKey { seed: 7, pixel: 3, sample: 1, path };
+                let got = key.lobe_children8(k0, lobe);
+                for (l, &p) in got.iter().enumerate() {
+                    let k = k0 + l as u32;
+                    assert_eq!(p, key.child(lobe.sample(k)).path, "{lobe:?} sample {k}");
+                }
+            }
+        }
+    }
 }

@@ -16,7 +16,7 @@ pub mod time;
 
 pub use hash8::{mix64x8, uniform2x8};
 pub use jitter::{concentric_disk, concentric_disk8};
-pub use key::{Branch, SampleKey, light_dim, mix64};
+pub use key::{Branch, LobeBranch, SampleKey, light_dim, mix64};
 pub use pattern::{SamplePattern, grid_cells8};
 
 /// The version of everything that decides a pixel's bits besides the scene and settings:

@@ -11,7 +11,7 @@ use super::geometry::HitGeometry;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
 use crate::sampling::gloss::GlossLobe;
-use crate::sampling::{Branch, SampleKey, SamplePattern, grid_cells8};
+use crate::sampling::{Branch, LobeBranch, SampleKey, SamplePattern, grid_cells8};
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use octoray_intersect::simd::f32x8;
@@ -60,12 +60,12 @@ pub struct Reflection<R: Real = f32> {
 }
 
 impl<R: Real> Reflection<R> {
-    /// The branch of the lobe's sample k.
+    /// The branch of the lobe's samples.
     #[inline]
-    pub fn branch(&self, k: u32) -> Branch {
+    pub fn lobe_branch(&self) -> LobeBranch {
         match self.kind {
-            LobeKind::Reflection => Branch::Gloss(k),
-            LobeKind::Translucency => Branch::Translucent(k),
+            LobeKind::Reflection => LobeBranch::Gloss,
+            LobeKind::Translucency => LobeBranch::Translucent,
         }
     }
 
@@ -87,7 +87,7 @@ impl<R: Real> Reflection<R> {
             let (ckey, dir, kind) = match &gloss {
                 None => (key.child(Branch::Reflect), self.r, RayKind::Reflection),
                 Some((gloss, prefix)) => {
-                    let ckey = key.child(self.branch(k));
+                    let ckey = key.child(self.lobe_branch().sample(k));
                     let xi = ckey.uniform2_after(*prefix, 0);
                     let mut d = if self.n == 1 {
                         gloss.single_direction(self.pattern, xi)
@@ -139,7 +139,7 @@ impl Reflection<f32> {
         for (k0, lanes, ci, cj) in grid_cells8(n) {
             // Each sample's child key and its numbers, then GlossLobe::direction's square
             // point, c = p·2 − 1, all 8 lanes at once.
-            let path = self.key.lobe_children8(k0, |k| self.branch(k));
+            let path = self.key.lobe_children8(k0, self.lobe_branch());
             let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
             let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
             emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));

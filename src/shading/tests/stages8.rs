@@ -130,7 +130,7 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
         // Lanes whose perturbed direction pointed below the surface before the fold.
         folded += (0..refl.n * refl.n)
             .filter(|&k| {
-                let xi = refl.key.child(refl.branch(k)).uniform2(0);
+                let xi = refl.key.child(refl.lobe_branch().sample(k)).uniform2(0);
                 gloss_direction_in(refl.pattern, r, refl.radius, k, refl.n, xi).dot(ng) < 0.0
             })
             .count();
