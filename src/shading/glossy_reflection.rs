@@ -3,15 +3,16 @@
 //! and, the same lobe around the refracted direction, its translucency (glossy transmission).
 //!
 //! [`Reflection::spawn`] is the reference, a ray at a time. [`Reflection::directions8`] makes
-//! 8 of a lobe's directions at once for the packet engine, lane for lane in the reference's
-//! operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines'
-//! gloss and translucency rays have the same bits (tests/engine_equality.rs).
+//! 8 of a lobe's directions at once for the packet engine, and [`Reflection::single_rays8`]
+//! the one ray of each of 8 lobes the gloss budget lowered to N = 1, lane for lane in the
+//! reference's operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both
+//! engines' gloss and translucency rays have the same bits (tests/engine_equality.rs).
 
 use super::geometry::HitGeometry;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
 use crate::sampling::gloss::GlossLobe;
-use crate::sampling::{Branch, LobeBranch, SampleKey, SamplePattern, grid_cells8};
+use crate::sampling::{Branch, LobeBranch, SampleKey, SamplePattern, grid_cells8, mix64, mix64x8};
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use octoray_intersect::simd::f32x8;
@@ -142,38 +143,66 @@ impl Reflection<f32> {
             let path = self.key.lobe_children8(k0, self.lobe_branch());
             let (px, py) = self.pattern.points8(ci, cj, n, SampleKey::uniform2x8_after(prefix, path, 0));
             let (two, one) = (f32x8::splat(2.0), f32x8::splat(1.0));
-            emit(&self.lanes8(u, v, half, px * two - one, py * two - one, &path, lanes as usize));
+            let (r, ng) = (Vec3x8::splat(self.r), Vec3x8::splat(self.ng));
+            let (u, v, half) = (Vec3x8::splat(u), Vec3x8::splat(v), f32x8::splat(half));
+            let dir = lobe_directions8(r, u, v, half, ng, px * two - one, py * two - one);
+            emit(&GlossRays8 { n: lanes as usize, dir, path });
         }
     }
 
+    /// The rays of up to 8 glossy reflection lobes the gloss budget lowered to one ray each
+    /// (`lobes[..n]`; lanes past n repeat a lobe and are not rays), 8 at once: lane l is the
+    /// ray `lobes[l].spawn` makes, bit for bit (its lobe's axes as [`GlossLobe::new`] makes
+    /// them, then [`GlossLobe::single_direction`] at its sample's numbers). The lobes are one
+    /// render's: one seed and one sample pattern.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn lanes8(
-        &self,
-        u: glam::Vec3,
-        v: glam::Vec3,
-        half: f32,
-        cx: f32x8,
-        cy: f32x8,
-        path: &[u64; 8],
-        n: usize,
-    ) -> GlossRays8 {
-        let one = f32x8::splat(1.0);
-        // (r + (u·cx + v·cy)·half).normalize(): glam's d · (1 / |d|).
-        let d =
-            Vec3x8::splat(self.r) + (Vec3x8::splat(u).scale(cx) + Vec3x8::splat(v).scale(cy)).scale(f32x8::splat(half));
-        let d = d.scale(one / d.dot(d).sqrt());
-        // Folded back where on the wrong side: (d − ng·(2·below)).normalize().
-        let ng = Vec3x8::splat(self.ng);
-        let below = d.dot(ng);
-        let fold = below.simd_lt(f32x8::ZERO);
-        let dir = if fold.any() {
-            let f = d - ng.scale(f32x8::splat(2.0) * below);
-            let f = f.scale(one / f.dot(f).sqrt());
-            select3(fold, f, d)
-        } else {
-            d
+    pub fn single_rays8(lobes: &[Reflection; 8], n: usize) -> GlossRays8 {
+        debug_assert!(lobes.iter().all(|l| l.glossy && l.n == 1 && l.kind == LobeKind::Reflection));
+        debug_assert!(lobes.iter().all(|l| l.key.seed == lobes[0].key.seed && l.pattern == lobes[0].pattern));
+        let lanes = |f: &dyn Fn(&Reflection) -> glam::Vec3| {
+            let v = lobes.map(|l| f(&l));
+            Vec3x8 { x: f32x8::from(v.map(|v| v.x)), y: f32x8::from(v.map(|v| v.y)), z: f32x8::from(v.map(|v| v.z)) }
         };
-        GlossRays8 { n, dir, path: *path }
+        let (r, ng) = (lanes(&|l| l.r), lanes(&|l| l.ng));
+        // GlossLobe::new: r.normalize() (glam's r · (1 / |r|)), then glam's
+        // any_orthonormal_pair (Duff et al. 2017), term by term; half = radius·|r|.
+        let one = f32x8::splat(1.0);
+        let len = r.dot(r).sqrt();
+        let rn = r.scale(one / len);
+        let sign = rn.z.is_nan().select(rn.z, one.copysign(rn.z));
+        let a = f32x8::splat(-1.0) / (sign + rn.z);
+        let b = rn.x * rn.y * a;
+        let u = Vec3x8 { x: one + sign * rn.x * rn.x * a, y: sign * b, z: -sign * rn.x };
+        let v = Vec3x8 { x: b, y: sign + rn.y * rn.y * a, z: -rn.y };
+        let half = f32x8::from(lobes.map(|l| l.radius)) * len;
+        // Each lobe's one sample: its key's child along Gloss(0), and that key's numbers.
+        let path = SampleKey::children8(lobes.map(|l| l.key.path), Branch::Gloss(0));
+        let seed_hash = mix64(lobes[0].key.seed);
+        let prefixes = mix64x8(lobes.map(|l| seed_hash ^ ((l.key.pixel as u64) << 32 | l.key.sample as u64)));
+        let (px, py) = match lobes[0].pattern {
+            SamplePattern::Regular => (f32x8::splat(0.5), f32x8::splat(0.5)),
+            SamplePattern::Jittered | SamplePattern::Uniform => SampleKey::uniform2x8_of(prefixes, path, 0),
+        };
+        let two = f32x8::splat(2.0);
+        GlossRays8 { n, dir: lobe_directions8(r, u, v, half, ng, px * two - one, py * two - one), path }
+    }
+}
+
+/// 8 directions of glossy lobes (r, axes u and v, half size `half`, surface normal ng) through
+/// the square points c: (r + (u·cx + v·cy)·half).normalize() (glam's d · (1 / |d|)), folded
+/// back where on the wrong side of the surface: (d − ng·(2·below)).normalize().
+#[inline(always)]
+fn lobe_directions8(r: Vec3x8, u: Vec3x8, v: Vec3x8, half: f32x8, ng: Vec3x8, cx: f32x8, cy: f32x8) -> Vec3x8 {
+    let one = f32x8::splat(1.0);
+    let d = r + (u.scale(cx) + v.scale(cy)).scale(half);
+    let d = d.scale(one / d.dot(d).sqrt());
+    let below = d.dot(ng);
+    let fold = below.simd_lt(f32x8::ZERO);
+    if fold.any() {
+        let f = d - ng.scale(f32x8::splat(2.0) * below);
+        let f = f.scale(one / f.dot(f).sqrt());
+        select3(fold, f, d)
+    } else {
+        d
     }
 }

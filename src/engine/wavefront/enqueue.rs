@@ -5,6 +5,7 @@
 
 use super::TileEngine;
 use super::queues::RayQueue;
+use crate::sampling::SampleKey;
 use crate::sampling::pixel::CameraRays8;
 use crate::shading::direct_lighting8::ShadowRays8;
 use crate::shading::glossy_reflection::Reflection;
@@ -85,6 +86,28 @@ impl<'b> TileEngine<'_, 'b> {
             let len = q.len();
             self.pushed(len);
         });
+    }
+
+    /// The rays of up to 8 glossy lobes the gloss budget lowered to one ray each (`lobes[..n]`,
+    /// for the pixel samples in `slots`), made 8 at once ([`Reflection::single_rays8`]), into
+    /// queue `next`.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(super) fn enqueue_single_gloss8(&mut self, next: usize, lobes: &[Reflection; 8], n: usize, slots: &[u32; 8]) {
+        let rays = Reflection::single_rays8(lobes, n);
+        let q = self.room(next, 8);
+        for (l, refl) in lobes.iter().enumerate().take(n) {
+            let ray = PathRay {
+                ray: Ray::up_to(refl.origin, rays.dir.lane(l), f32::INFINITY),
+                key: SampleKey { path: rays.path[l], ..refl.key },
+                kind: RayKind::Gloss,
+                depth: refl.depth,
+                throughput: refl.throughput,
+                split: refl.split,
+            };
+            q.push_path_ray(&ray, slots[l]);
+        }
+        let len = q.len();
+        self.pushed(len);
     }
 
     /// One secondary ray as the reference made it, into queue `next`.

@@ -1,8 +1,8 @@
 //! The shading stage: every ray of a queue that has a closest hit, 8 at a time, as the
 //! reference's [`shade`] shades each and bit-equal to it: surface points, the ambient term, ray
 //! offsets and point lights 8 lanes wide; the disk lights' samples of the 8 points 8 at a time;
-//! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time.
-//! Contributions go straight into the tile's pixels; shadow rays and secondary rays are handed
+//! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time, and
+//! the lobes of one ray (the gloss budget's N = 1) 8 lobes at a time. Contributions go straight into the tile's pixels; shadow rays and secondary rays are handed
 //! on through the engine's `enqueue` methods (their light's shadow queue, the next depth's
 //! queue). When self hits are counted, each ray is shaded by [`shade`] itself, through
 //! [`Sink`], which calls only those methods.
@@ -278,14 +278,25 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         }
         let seed = scene.settings.seed;
-        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe).
+        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe); those
+        // the gloss budget lowered to one ray, 8 lobes at a time.
+        let (mut singles, mut single_slots, mut n_single) = ([None; 8], [0u32; 8], 0);
         for l in set_lanes(glossy & 0xff) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &refl, st);
+                if refl.n == 1 && refl.count_self_hits_of.is_none() {
+                    (singles[n_single], single_slots[n_single]) = (Some(refl), s.slots[l]);
+                    n_single += 1;
+                } else {
+                    Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &refl, st);
+                }
             }
+        }
+        if n_single > 0 {
+            let lobes = std::array::from_fn(|l| singles[l.min(n_single - 1)].expect("a gathered lobe"));
+            self.enqueue_single_gloss8(d + 1, &lobes, n_single, &single_slots);
         }
         // Translucency lobes likewise.
         for l in set_lanes(translucent) {

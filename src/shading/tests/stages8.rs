@@ -138,6 +138,77 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
     assert!(rays > 3000 && folded > 100, "{rays} rays, {folded} of them folded");
 }
 
+/// The packet engine makes the one ray of up to 8 glossy lobes the gloss budget lowered to
+/// N = 1 at once; each lane must be the reference's ray of its own lobe, bit for bit (keys
+/// too), for lobe directions of either sign of z (and z = ±0), any size and pattern, including
+/// directions folded back to the lobe's side of the surface.
+#[test]
+fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
+    use crate::TraceStats;
+    use crate::sampling::{SampleKey, SamplePattern};
+    use crate::shading::glossy_reflection::{LobeKind, Reflection};
+    use crate::shading::shade::{PathRay, ShadeSink};
+    use crate::testutil::{SceneRng, builder};
+    use glam::Vec3;
+    use octoray_intersect::accel::PrimitiveSet;
+    use octoray_intersect::geometry::Ray;
+
+    #[derive(Default)]
+    struct Record(Vec<([u32; 3], u64)>);
+    impl ShadeSink for Record {
+        fn add(&mut self, _: Vec3) {}
+        fn shadow(&mut self, _: Ray, _: Vec3) {}
+        fn spawn(&mut self, c: PathRay) {
+            self.0.push((c.ray.dir.to_array().map(f32::to_bits), c.key.path));
+        }
+    }
+    let scene = builder(8, 8).finish();
+    let prims = PrimitiveSet::<f32>::from_scene(&scene);
+    let mut rng = SceneRng::new(5);
+    let (mut rays, mut folded, mut zero_z) = (0, 0, 0);
+    for case in 0..400 {
+        let (seed, pattern) = (case as u64 / 3, SamplePattern::ALL[case % 3]);
+        let lobes: [Reflection; 8] = std::array::from_fn(|l| {
+            let ng = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
+            let mut r = (rng.vec3(-1.0, 1.0) + ng * rng.range(-0.2, 1.5)).normalize_or(ng) * rng.range(0.5, 2.0);
+            if rng.below(6) == 0 {
+                r.z = if l % 2 == 0 { 0.0 } else { -0.0 };
+            }
+            Reflection {
+                origin: rng.vec3(-3.0, 3.0),
+                p: Vec3::ZERO,
+                ng,
+                r,
+                n: 1,
+                glossy: true,
+                radius: rng.range(0.01, 1.0),
+                pattern,
+                key: SampleKey { path: rng.next_u64(), ..SampleKey::camera(seed, rng.below(999), rng.below(4)) },
+                throughput: Vec3::ONE,
+                split: 1.0 / 81.0,
+                depth: 3,
+                count_self_hits_of: None,
+                kind: LobeKind::Reflection,
+            }
+        });
+        let n = 1 + case % 8;
+        let got = Reflection::single_rays8(&lobes, n);
+        assert_eq!(got.n, n);
+        for (l, lobe) in lobes.iter().enumerate().take(n) {
+            let mut reference = Record::default();
+            lobe.spawn(&prims, &mut reference, &mut TraceStats::default());
+            let lane = (got.dir.lane(l).to_array().map(f32::to_bits), got.path[l]);
+            assert_eq!(vec![lane], reference.0, "case {case}, lane {l}");
+            rays += 1;
+            zero_z += (lobe.r.z == 0.0) as usize;
+            // Rays on the surface's side after the fold whose lobe centre was not: a fold, or
+            // a near miss of one.
+            folded += (got.dir.lane(l).dot(lobe.ng) >= 0.0 && lobe.r.dot(lobe.ng) < 0.0) as usize;
+        }
+    }
+    assert!(rays > 1500 && zero_z > 100 && folded > 20, "{rays} rays, {zero_z} with r.z = ±0, {folded} folded");
+}
+
 /// The packet engine makes the surface points of 8 hits at once (spheres and triangles mixed
 /// in one packet, flat and smooth, textured or not, from either side); each lane must be the
 /// reference's surface point, bit for bit, and so must its offset ray origin.
