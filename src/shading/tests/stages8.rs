@@ -2,6 +2,21 @@
 //! bit for bit: camera rays, glossy lobes and surface points.
 
 use crate::engine::ScenePrimitiveSet;
+use crate::shading::shade::{PathRay, ShadeSink};
+use glam::Vec3;
+use octoray_intersect::geometry::Ray;
+
+/// The secondary rays a shading call spawns, as (direction bits, key path), in order.
+#[derive(Default)]
+struct Record(Vec<([u32; 3], u64)>);
+
+impl ShadeSink for Record {
+    fn add(&mut self, _: Vec3) {}
+    fn shadow(&mut self, _: Ray, _: Vec3) {}
+    fn spawn(&mut self, c: PathRay) {
+        self.0.push((c.ray.dir.to_array().map(f32::to_bits), c.key.path));
+    }
+}
 
 /// The packet engine makes a whole 4×2 block's camera rays 8 lanes at once; each lane must be
 /// the scalar engine's camera ray, bit for bit (origin and direction), for any camera, lens,
@@ -78,21 +93,10 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
     use crate::sampling::gloss::gloss_direction_in;
     use crate::sampling::{SampleKey, SamplePattern};
     use crate::shading::glossy_reflection::{LobeKind, Reflection};
-    use crate::shading::shade::{PathRay, ShadeSink};
     use crate::testutil::{SceneRng, builder};
     use glam::Vec3;
     use octoray_intersect::accel::PrimitiveSet;
-    use octoray_intersect::geometry::Ray;
 
-    #[derive(Default)]
-    struct Record(Vec<([u32; 3], u64)>);
-    impl ShadeSink for Record {
-        fn add(&mut self, _: Vec3) {}
-        fn shadow(&mut self, _: Ray, _: Vec3) {}
-        fn spawn(&mut self, c: PathRay) {
-            self.0.push((c.ray.dir.to_array().map(f32::to_bits), c.key.path));
-        }
-    }
     let scene = builder(8, 8).finish();
     let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let mut rng = SceneRng::new(3);
@@ -147,21 +151,10 @@ fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
     use crate::TraceStats;
     use crate::sampling::{SampleKey, SamplePattern};
     use crate::shading::glossy_reflection::{LobeKind, Reflection};
-    use crate::shading::shade::{PathRay, ShadeSink};
     use crate::testutil::{SceneRng, builder};
     use glam::Vec3;
     use octoray_intersect::accel::PrimitiveSet;
-    use octoray_intersect::geometry::Ray;
 
-    #[derive(Default)]
-    struct Record(Vec<([u32; 3], u64)>);
-    impl ShadeSink for Record {
-        fn add(&mut self, _: Vec3) {}
-        fn shadow(&mut self, _: Ray, _: Vec3) {}
-        fn spawn(&mut self, c: PathRay) {
-            self.0.push((c.ray.dir.to_array().map(f32::to_bits), c.key.path));
-        }
-    }
     let scene = builder(8, 8).finish();
     let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let mut rng = SceneRng::new(5);
