@@ -135,7 +135,7 @@ impl SampleKey {
     /// render shares.
     #[inline]
     pub fn prefix_of(seed_hash: u64, pixel: u32, sample: u32) -> u64 {
-        mix64(seed_hash ^ ((pixel as u64) << 32 | sample as u64))
+        mix64(prefix_input(seed_hash, pixel, sample))
     }
 
     /// [`bits`](Self::bits) from this key's [`prefix`](Self::prefix) (or that of any key with
@@ -212,8 +212,23 @@ impl SampleKey {
     /// [`prefix_of`](Self::prefix_of) of 8 pixels' keys of one sample, 8 at once.
     #[inline(always)]
     pub fn prefix_of8(seed_hash: u64, pixels: [u32; 8], sample: u32) -> [u64; 8] {
-        mix64x8(pixels.map(|p| seed_hash ^ ((p as u64) << 32 | sample as u64)))
+        mix64x8(pixels.map(|p| prefix_input(seed_hash, p, sample)))
     }
+
+    /// [`prefix`](Self::prefix) of 8 keys of one seed (pixels and samples of their own), 8 at
+    /// once.
+    #[inline(always)]
+    pub fn prefixes8(keys: &[SampleKey; 8]) -> [u64; 8] {
+        let seed_hash = mix64(keys[0].seed);
+        debug_assert!(keys.iter().all(|k| k.seed == keys[0].seed));
+        mix64x8(keys.map(|k| prefix_input(seed_hash, k.pixel, k.sample)))
+    }
+}
+
+/// What [`SampleKey::prefix_of`] hashes: the seed's hash and (pixel, sample) in one word.
+#[inline(always)]
+const fn prefix_input(seed_hash: u64, pixel: u32, sample: u32) -> u64 {
+    seed_hash ^ ((pixel as u64) << 32 | sample as u64)
 }
 
 /// Two numbers in [0, 1) of 24 bits each from 64 random bits (bits 40–63 and 8–31).

@@ -12,7 +12,7 @@ use super::geometry::HitGeometry;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
 use crate::film::TraceStats;
 use crate::sampling::gloss::GlossLobe;
-use crate::sampling::{Branch, LobeBranch, SampleKey, SamplePattern, grid_cells8, mix64, mix64x8};
+use crate::sampling::{Branch, LobeBranch, SampleKey, SamplePattern, grid_cells8};
 use octoray_intersect::geometry::vec3x8::{Vec3x8, select3};
 use octoray_intersect::geometry::{Ray, Real, RealVec3};
 use octoray_intersect::simd::f32x8;
@@ -158,12 +158,8 @@ impl Reflection<f32> {
     #[inline(always)]
     pub fn single_rays8(lobes: &[Reflection; 8], n: usize) -> GlossRays8 {
         debug_assert!(lobes.iter().all(|l| l.glossy && l.n == 1 && l.kind == LobeKind::Reflection));
-        debug_assert!(lobes.iter().all(|l| l.key.seed == lobes[0].key.seed && l.pattern == lobes[0].pattern));
-        let lanes = |f: &dyn Fn(&Reflection) -> glam::Vec3| {
-            let v = lobes.map(|l| f(&l));
-            Vec3x8 { x: f32x8::from(v.map(|v| v.x)), y: f32x8::from(v.map(|v| v.y)), z: f32x8::from(v.map(|v| v.z)) }
-        };
-        let (r, ng) = (lanes(&|l| l.r), lanes(&|l| l.ng));
+        debug_assert!(lobes.iter().all(|l| l.pattern == lobes[0].pattern));
+        let (r, ng) = (Vec3x8::from_lanes(lobes.map(|l| l.r)), Vec3x8::from_lanes(lobes.map(|l| l.ng)));
         // GlossLobe::new: r.normalize() (glam's r · (1 / |r|)), then glam's
         // any_orthonormal_pair (Duff et al. 2017), term by term; half = radius·|r|.
         let one = f32x8::splat(1.0);
@@ -177,8 +173,7 @@ impl Reflection<f32> {
         let half = f32x8::from(lobes.map(|l| l.radius)) * len;
         // Each lobe's one sample: its key's child along Gloss(0), and that key's numbers.
         let path = SampleKey::children8(lobes.map(|l| l.key.path), Branch::Gloss(0));
-        let seed_hash = mix64(lobes[0].key.seed);
-        let prefixes = mix64x8(lobes.map(|l| seed_hash ^ ((l.key.pixel as u64) << 32 | l.key.sample as u64)));
+        let prefixes = SampleKey::prefixes8(&lobes.map(|l| l.key));
         let (px, py) = match lobes[0].pattern {
             SamplePattern::Regular => (f32x8::splat(0.5), f32x8::splat(0.5)),
             SamplePattern::Jittered | SamplePattern::Uniform => SampleKey::uniform2x8_of(prefixes, path, 0),

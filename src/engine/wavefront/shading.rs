@@ -2,9 +2,9 @@
 //! reference's [`shade`] shades each and bit-equal to it: surface points, the ambient term, ray
 //! offsets and point lights 8 lanes wide; the disk lights' samples of the 8 points 8 at a time;
 //! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time, and
-//! the lobes of one ray (the gloss budget's N = 1) 8 lobes at a time. Contributions go straight into the tile's pixels; shadow rays and secondary rays are handed
-//! on through the engine's `enqueue` methods (their light's shadow queue, the next depth's
-//! queue). When self hits are counted, each ray is shaded by [`shade`] itself, through
+//! the lobes of one ray (the gloss budget's N = 1) 8 lobes at a time. Contributions go straight
+//! into the tile's pixels; shadow rays and secondary rays are handed on through the engine's
+//! `enqueue` methods (their light's shadow queue, the next depth's queue). When self hits are counted, each ray is shaded by [`shade`] itself, through
 //! [`Sink`], which calls only those methods.
 
 use super::queues::{KINDS, RayQueue, load8};

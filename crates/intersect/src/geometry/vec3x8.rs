@@ -18,6 +18,11 @@ impl Vec3x8 {
     pub fn splat(v: Vec3) -> Self {
         Vec3x8 { x: f32x8::splat(v.x), y: f32x8::splat(v.y), z: f32x8::splat(v.z) }
     }
+    /// Eight vectors, lane i the i-th.
+    #[inline(always)]
+    pub fn from_lanes(v: [Vec3; 8]) -> Self {
+        Vec3x8 { x: f32x8::from(v.map(|v| v.x)), y: f32x8::from(v.map(|v| v.y)), z: f32x8::from(v.map(|v| v.z)) }
+    }
     /// Dot product, summed left to right as glam's `Vec3::dot`.
     #[inline(always)]
     pub fn dot(self, o: Vec3x8) -> f32x8 {
