@@ -27,6 +27,8 @@
 #   XSAVES) makes it use the standard layout, which Bochs gets right.
 # - Debian's Bochs has no `nogui` display: an RFB display nobody connects to (timeout=0).
 # - Its bochs-bin has the debugger built in and stops at a prompt: `-rc` answers "c", "q".
+# - Its sound drivers default to ALSA, and on a host with ALSA's libraries but no sound card
+#   Bochs aborts at start ("buffer overflow detected"): the guest gets the dummy drivers.
 # - The guest's power-off is a Bochs "panic" (action=fatal), which ends Bochs: expected.
 set -euo pipefail
 
@@ -196,6 +198,7 @@ com1: enabled=1, mode=file, dev=$W/console.txt
 com2: enabled=1, mode=file, dev=$W/output.txt
 mouse: enabled=0
 speaker: enabled=0
+sound: waveoutdrv=dummy, waveindrv=dummy, midioutdrv=dummy
 log: $W/bochs.log
 panic: action=fatal
 error: action=report
