@@ -51,7 +51,7 @@ pub enum LobeBranch {
 impl LobeBranch {
     /// The branch of the lobe's sample k.
     #[inline]
-    pub fn sample(self, k: u32) -> Branch {
+    pub const fn sample(self, k: u32) -> Branch {
         match self {
             LobeBranch::Gloss => Branch::Gloss(k),
             LobeBranch::Translucent => Branch::Translucent(k),
@@ -62,20 +62,20 @@ impl LobeBranch {
 /// Lobe samples whose hashed branch codes are tabled: every sample of a lobe of N ≤ 16.
 const TABLED_SAMPLES: usize = 256;
 
-/// `mix64(code)` of the branches of samples 0..[`TABLED_SAMPLES`] of a lobe whose codes carry
-/// `tag` in bits 60–63 (as [`Branch::code`]'s), made at compile time.
-const fn lobe_codes(tag: u64) -> [u64; TABLED_SAMPLES] {
+/// `mix64(code)` of the branches of `lobe`'s samples 0..[`TABLED_SAMPLES`], made at compile
+/// time.
+const fn lobe_codes(lobe: LobeBranch) -> [u64; TABLED_SAMPLES] {
     let mut t = [0u64; TABLED_SAMPLES];
     let mut k = 0;
     while k < TABLED_SAMPLES {
-        t[k] = mix64((tag << 60) | k as u64);
+        t[k] = mix64(lobe.sample(k as u32).code());
         k += 1;
     }
     t
 }
 
-static GLOSS_CODES: [u64; TABLED_SAMPLES] = lobe_codes(2);
-static TRANSLUCENT_CODES: [u64; TABLED_SAMPLES] = lobe_codes(4);
+static GLOSS_CODES: [u64; TABLED_SAMPLES] = lobe_codes(LobeBranch::Gloss);
+static TRANSLUCENT_CODES: [u64; TABLED_SAMPLES] = lobe_codes(LobeBranch::Translucent);
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SampleKey {

@@ -173,10 +173,11 @@ impl Reflection<f32> {
         let half = f32x8::from(lobes.map(|l| l.radius)) * len;
         // Each lobe's one sample: its key's child along Gloss(0), and that key's numbers.
         let path = SampleKey::children8(lobes.map(|l| l.key.path), Branch::Gloss(0));
-        let prefixes = SampleKey::prefixes8(&lobes.map(|l| l.key));
         let (px, py) = match lobes[0].pattern {
             SamplePattern::Regular => (f32x8::splat(0.5), f32x8::splat(0.5)),
-            SamplePattern::Jittered | SamplePattern::Uniform => SampleKey::uniform2x8_of(prefixes, path, 0),
+            SamplePattern::Jittered | SamplePattern::Uniform => {
+                SampleKey::uniform2x8_of(SampleKey::prefixes8(&lobes.map(|l| l.key)), path, 0)
+            }
         };
         let two = f32x8::splat(2.0);
         GlossRays8 { n, dir: lobe_directions8(r, u, v, half, ng, px * two - one, py * two - one), path }

@@ -4,8 +4,9 @@
 //! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time, and
 //! the lobes of one ray (the gloss budget's N = 1) 8 lobes at a time. Contributions go straight
 //! into the tile's pixels; shadow rays and secondary rays are handed on through the engine's
-//! `enqueue` methods (their light's shadow queue, the next depth's queue). When self hits are counted, each ray is shaded by [`shade`] itself, through
-//! [`Sink`], which calls only those methods.
+//! `enqueue` methods (their light's shadow queue, the next depth's queue). When self hits are
+//! counted, each ray is shaded by [`shade`] itself, through [`Sink`], which calls only those
+//! methods.
 
 use super::queues::{KINDS, RayQueue, load8};
 use super::{FROM_SECONDARY, TileEngine};
