@@ -125,3 +125,43 @@ fn every_query_form_of_the_api_reports_the_first_geometry_of_coincident_ones() {
         assert_eq!(hits.into_iter().map(name).collect::<Vec<_>>(), want, "intersect_stream {coherence:?}");
     }
 }
+
+/// A tree of one 8-wide node traces even scattered packets together (`Coherence::Auto`), its
+/// leaves met in the lead lane's order rather than each lane's own: each lane still reports
+/// brute force's hit, the first numbered of primitives at one distance, and its occlusion.
+#[test]
+fn a_one_node_tree_traces_scattered_packets_together_with_brute_forces_hits() {
+    use octoray_intersect::accel::PacketBvh;
+    use octoray_intersect::geometry::{Hit, Hit8};
+    let tris = grid(2, Vec3::new(-1.0, -1.0, 0.0), Vec3::X, Vec3::Y);
+    let spheres = vec![(Vec3::new(0.5, 0.5, 1.5), 0.6), (Vec3::new(-0.8, 0.4, -1.2), 0.4)];
+    let prims =
+        PrimitiveSet::from_corners(twice(spheres.clone(), true), twice(tris.clone(), true), TriangleTest::Watertight);
+    let pbvh = PacketBvh::build(&prims);
+    assert_eq!(pbvh.bvh8().node_count(), 1, "the scene is meant to make one node");
+    let rays = rays_at(&prims, &spheres, &tris, &mut SceneRng::new(32));
+    let brute = BruteForce { prims: &prims };
+    let (mut scattered, mut hit_lanes) = (0, 0);
+    for chunk in rays.chunks(8) {
+        let mut packet = Ray8::from_rays(chunk);
+        scattered += PacketBvh::bundle(&packet).is_none() as u32;
+        let mut hits = Hit8::default();
+        pbvh.intersect8(&mut packet, &mut hits, Coherence::Auto);
+        let occluded = pbvh.occluded8(&mut Ray8::from_rays(chunk), Coherence::Auto);
+        for (lane, ray) in chunk.iter().enumerate() {
+            let a = hits.mask.to_bitmask() & (1 << lane) != 0;
+            let got = a.then(|| {
+                let (t, u, v) = (packet.tmax.as_array()[lane], hits.u.as_array()[lane], hits.v.as_array()[lane]);
+                Hit::new(t, u, v, hits.primitive[lane])
+            });
+            super::bvh::same_hit(&prims, ray, got, brute.intersect(ray)).unwrap_or_else(|e| panic!("lane {lane}: {e}"));
+            assert_eq!(occluded & (1 << lane) != 0, brute.occluded(ray), "occluded8, lane {lane} of {chunk:?}");
+            hit_lanes += a as u32;
+        }
+    }
+    let packets = rays.len().div_ceil(8) as u32;
+    assert!(
+        scattered * 2 > packets && hit_lanes * 2 > rays.len() as u32,
+        "{scattered} of {packets} packets scattered, {hit_lanes} hits"
+    );
+}

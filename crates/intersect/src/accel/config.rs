@@ -106,12 +106,13 @@ pub const BATCH_COST: f32 = 2.0;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Coherence {
     /// Decided from the rays: traced together when the active lanes' directions share an
-    /// octant, or lie within the cone of `BUNDLE_COS` (cosine 0.9); lane by lane otherwise.
+    /// octant, or lie within the cone of `BUNDLE_COS` (cosine 0.9), or when the tree is a
+    /// single node; lane by lane otherwise.
     #[default]
     Auto,
     /// Rays whose origins may lie far apart (the shadow rays of secondary hits, landing all
-    /// over the scene): together only when their directions lie within
-    /// the cone of `SCATTERED_SHADOW_COS` (cosine 0.99), or when the tree is a single node; lane by lane
+    /// over the scene): together only when their directions lie within the cone of
+    /// `SCATTERED_SHADOW_COS` (cosine 0.99), or when the tree is a single node; lane by lane
     /// otherwise.
     Scattered,
     /// Always together as one packet, without the coherence test (camera rays, a light's

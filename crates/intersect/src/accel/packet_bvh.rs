@@ -180,11 +180,23 @@ impl PacketBvh {
         match coherence {
             Coherence::Auto => match Self::bundle(rays) {
                 Some(coherent) => self.traverse_packet(rays, hits, any_hit, coherent),
-                None => self.each_lane_alone(rays, hits, any_hit),
+                None => self.trace8_apart(rays, hits, any_hit),
             },
             Coherence::Scattered => self.trace8_scattered(rays, hits, any_hit),
             Coherence::Coherent => self.traverse_packet(rays, hits, any_hit, Self::coherent(rays)),
             Coherence::Incoherent => self.each_lane_alone(rays, hits, any_hit),
+        }
+    }
+
+    /// A packet whose lanes part ways ([`Self::bundle`] None): lane by lane, or together when
+    /// the tree is one node. (Out of line: the common path stays as it was.)
+    #[inline(never)]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    fn trace8_apart(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
+        if self.one_node() {
+            self.traverse_packet(rays, hits, any_hit, false);
+        } else {
+            self.each_lane_alone(rays, hits, any_hit);
         }
     }
 
@@ -199,7 +211,7 @@ impl PacketBvh {
     #[inline(never)]
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn trace8_scattered(&self, rays: &mut Ray8, hits: &mut Hit8, any_hit: bool) {
-        if self.bvh8.node_count() <= 1 || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
+        if self.one_node() || Self::within_cone(rays, SCATTERED_SHADOW_COS) {
             self.trace8(rays, hits, any_hit, Coherence::Auto);
         } else {
             self.each_lane_alone(rays, hits, any_hit);
@@ -215,10 +227,19 @@ impl PacketBvh {
         self.bvh8.traverse_packet(&self.leaves, &self.config, rays, hits, any_hit, coherent)
     }
 
+    /// True when the 8-wide tree is a single node: every lane of a packet meets its few
+    /// leaves anyway, so even scattered lanes are traced together (one box test of the node's
+    /// children for all lanes, each leaf tested 8 lanes wide), which costs less than 8 walks.
+    #[inline(always)]
+    fn one_node(&self) -> bool {
+        self.bvh8.node_count() <= 1
+    }
+
     /// How a packet is traced: `Some(true)` together, its lanes in one direction octant (the
     /// ordered box test); `Some(false)` together, its lanes in several octants but within a
     /// cone of [`BUNDLE_COS`] around the first active lane (the order-free box test: a light's
-    /// shadow rays, a glossy lobe); None lane by lane, scattered rays.
+    /// shadow rays, a glossy lobe); None lane by lane, scattered rays (together all the same
+    /// when the tree is one node).
     #[inline]
     pub fn bundle(rays: &Ray8) -> Option<bool> {
         if Self::coherent(rays) {
