@@ -3,10 +3,11 @@
 //! and, the same lobe around the refracted direction, its translucency (glossy transmission).
 //!
 //! [`Reflection::spawn`] is the reference, a ray at a time. [`Reflection::directions8`] makes
-//! 8 of a lobe's directions at once for the packet engine, and [`Reflection::single_rays8`]
-//! the one ray of each of 8 lobes the gloss budget lowered to N = 1, lane for lane in the
-//! reference's operation order (IEEE +, −, ×, ÷ and √ round the same in every lane), so both
-//! engines' gloss and translucency rays have the same bits (tests/engine_equality.rs).
+//! 8 of a lobe's directions at once for the packet engine, and [`Reflection::last_rays8`]
+//! the last ray of each of 8 lobes (the one ray of a lobe the gloss budget lowered to N = 1,
+//! or the lone last one of an odd N), lane for lane in the reference's operation order
+//! (IEEE +, −, ×, ÷ and √ round the same in every lane), so both engines' gloss and
+//! translucency rays have the same bits (tests/engine_equality.rs).
 
 use super::geometry::HitGeometry;
 use super::shade::{PathRay, RayKind, ShadeSink, self_hit};
@@ -132,12 +133,27 @@ impl Reflection<f32> {
     /// A glossy lobe's (N > 1) directions, 8 at a time in sample order, to `emit`: the
     /// reference's rays, bit for bit.
     #[inline(always)]
-    pub fn directions8(&self, mut emit: impl FnMut(&GlossRays8)) {
+    pub fn directions8(&self, emit: impl FnMut(&GlossRays8)) {
+        self.directions8_in(false, emit);
+    }
+
+    /// [`directions8`](Self::directions8) but for a lone last sample (odd N: N² = 1 mod 8),
+    /// which [`last_rays8`](Self::last_rays8) makes with the last samples of other lobes.
+    #[inline(always)]
+    pub fn directions8_head(&self, emit: impl FnMut(&GlossRays8)) {
+        self.directions8_in(true, emit);
+    }
+
+    #[inline(always)]
+    fn directions8_in(&self, skip_lone_last: bool, mut emit: impl FnMut(&GlossRays8)) {
         debug_assert!(self.n > 1);
         let (lobe, prefix) = (GlossLobe::new(self.r, self.radius), self.key.prefix());
         let (u, v, half) = lobe.parts();
         let n = self.n;
         for (k0, lanes, ci, cj) in grid_cells8(n) {
+            if skip_lone_last && lanes == 1 {
+                break;
+            }
             // Each sample's child key and its numbers, then GlossLobe::direction's square
             // point, c = p·2 − 1, all 8 lanes at once.
             let path = self.key.lobe_children8(k0, self.lobe_branch());
@@ -150,16 +166,20 @@ impl Reflection<f32> {
         }
     }
 
-    /// The rays of up to 8 glossy reflection lobes the gloss budget lowered to one ray each
-    /// (`lobes[..n]`; lanes past n repeat a lobe and are not rays), 8 at once: lane l is the
-    /// ray `lobes[l].spawn` makes, bit for bit (its lobe's axes as [`GlossLobe::new`] makes
-    /// them, then [`GlossLobe::single_direction`] at its sample's numbers). The lobes are one
-    /// render's: one seed and one sample pattern.
+    /// The last rays (sample N² − 1) of up to 8 glossy lobes of one kind, one pattern and one
+    /// odd N (`lobes[..n]`; lanes past n repeat a lobe and are not rays), 8 at once: the one
+    /// ray of lobes the gloss budget lowered to N = 1, or the lone last one that
+    /// [`directions8_head`](Self::directions8_head) leaves. Lane l is the ray `lobes[l].spawn`
+    /// makes for that sample, bit for bit (its lobe's axes as [`GlossLobe::new`] makes them,
+    /// then [`GlossLobe::single_direction`], or `direction` at the grid's last cell).
     #[inline(always)]
-    pub fn single_rays8(lobes: &[Reflection; 8], n: usize) -> GlossRays8 {
-        debug_assert!(lobes.iter().all(|l| l.glossy && l.n == 1 && l.kind == LobeKind::Reflection));
-        debug_assert!(lobes.iter().all(|l| l.pattern == lobes[0].pattern));
-        let (r, ng) = (Vec3x8::from_lanes(lobes.map(|l| l.r)), Vec3x8::from_lanes(lobes.map(|l| l.ng)));
+    pub fn last_rays8(lobes: &[Reflection; 8], n: usize) -> GlossRays8 {
+        let (grid, kind, pattern) = (lobes[0].n, lobes[0].kind, lobes[0].pattern);
+        debug_assert!(grid % 2 == 1 && lobes.iter().all(|l| l.glossy && l.n == grid && l.kind == kind));
+        debug_assert!(lobes.iter().all(|l| l.pattern == pattern));
+        // (By reference: `map` would copy the 8 lobes for each field.)
+        let r = Vec3x8::from_lanes(std::array::from_fn(|l| lobes[l].r));
+        let ng = Vec3x8::from_lanes(std::array::from_fn(|l| lobes[l].ng));
         // GlossLobe::new: r.normalize() (glam's r · (1 / |r|)), then glam's
         // any_orthonormal_pair (Duff et al. 2017), term by term; half = radius·|r|.
         let one = f32x8::splat(1.0);
@@ -170,14 +190,18 @@ impl Reflection<f32> {
         let b = rn.x * rn.y * a;
         let u = Vec3x8 { x: one + sign * rn.x * rn.x * a, y: sign * b, z: -sign * rn.x };
         let v = Vec3x8 { x: b, y: sign + rn.y * rn.y * a, z: -rn.y };
-        let half = f32x8::from(lobes.map(|l| l.radius)) * len;
-        // Each lobe's one sample: its key's child along Gloss(0), and that key's numbers.
-        let path = SampleKey::children8(lobes.map(|l| l.key.path), Branch::Gloss(0));
-        let (px, py) = match lobes[0].pattern {
-            SamplePattern::Regular => (f32x8::splat(0.5), f32x8::splat(0.5)),
-            SamplePattern::Jittered | SamplePattern::Uniform => {
-                SampleKey::uniform2x8_of(SampleKey::prefixes8(&lobes.map(|l| l.key)), path, 0)
-            }
+        let half = f32x8::from(std::array::from_fn::<f32, 8, _>(|l| lobes[l].radius)) * len;
+        // Each lobe's last sample: its key's child, and that key's numbers.
+        let last = grid * grid - 1;
+        let keys: [SampleKey; 8] = std::array::from_fn(|l| lobes[l].key);
+        let path = SampleKey::children8(keys.map(|k| k.path), lobes[0].lobe_branch().sample(last));
+        // GlossLobe::single_direction: the centre, or a point of the whole square; for N > 1
+        // the grid's last cell, (N − 1, N − 1). (No closure: it would lose AVX2.)
+        let (px, py) = if grid == 1 && pattern == SamplePattern::Regular {
+            (f32x8::splat(0.5), f32x8::splat(0.5))
+        } else {
+            let xi = SampleKey::uniform2x8_of(SampleKey::prefixes8(&keys), path, 0);
+            if grid == 1 { xi } else { pattern.points8([grid - 1; 8], [grid - 1; 8], grid, xi) }
         };
         let two = f32x8::splat(2.0);
         GlossRays8 { n, dir: lobe_directions8(r, u, v, half, ng, px * two - one, py * two - one), path }

@@ -8,7 +8,7 @@ use super::queues::RayQueue;
 use crate::sampling::SampleKey;
 use crate::sampling::pixel::CameraRays8;
 use crate::shading::direct_lighting8::ShadowRays8;
-use crate::shading::glossy_reflection::Reflection;
+use crate::shading::glossy_reflection::{GlossRays8, Reflection};
 use crate::shading::secondary8::SecondaryRays8;
 use crate::shading::shade::{PathRay, RayKind};
 use glam::Vec3;
@@ -80,26 +80,38 @@ impl<'b> TileEngine<'_, 'b> {
     /// directions at a time ([`Reflection::directions8`]) into queue `next`.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     pub(super) fn enqueue_lobe(&mut self, next: usize, slot: u32, refl: &Reflection) {
-        refl.directions8(|rays| {
-            let q = self.room(next, 8);
-            q.push_lobe8(refl, rays, slot);
-            let len = q.len();
-            self.pushed(len);
-        });
+        refl.directions8(|rays| self.push_lobe8(next, slot, refl, rays));
     }
 
-    /// The rays of up to 8 glossy lobes the gloss budget lowered to one ray each (`lobes[..n]`,
-    /// for the pixel samples in `slots`), made 8 at once ([`Reflection::single_rays8`]), into
-    /// queue `next`.
+    /// [`enqueue_lobe`](Self::enqueue_lobe) but for the lobe's lone last ray (odd N), which
+    /// [`enqueue_last_rays8`](Self::enqueue_last_rays8) makes with other lobes' last rays.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
-    pub(super) fn enqueue_single_gloss8(&mut self, next: usize, lobes: &[Reflection; 8], n: usize, slots: &[u32; 8]) {
-        let rays = Reflection::single_rays8(lobes, n);
+    pub(super) fn enqueue_lobe_head(&mut self, next: usize, slot: u32, refl: &Reflection) {
+        refl.directions8_head(|rays| self.push_lobe8(next, slot, refl, rays));
+    }
+
+    #[inline]
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    fn push_lobe8(&mut self, next: usize, slot: u32, refl: &Reflection, rays: &GlossRays8) {
+        let q = self.room(next, 8);
+        q.push_lobe8(refl, rays, slot);
+        let len = q.len();
+        self.pushed(len);
+    }
+
+    /// The last rays of up to 8 glossy lobes of one odd N (`lobes[..n]`, for the pixel
+    /// samples in `slots`), made 8 at once ([`Reflection::last_rays8`]), into queue `next`:
+    /// the one ray of lobes the gloss budget lowered to N = 1, or the lone last ray that
+    /// [`enqueue_lobe_head`](Self::enqueue_lobe_head) left.
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
+    pub(super) fn enqueue_last_rays8(&mut self, next: usize, lobes: &[Reflection; 8], n: usize, slots: &[u32; 8]) {
+        let rays = Reflection::last_rays8(lobes, n);
         let q = self.room(next, 8);
         for (l, refl) in lobes.iter().enumerate().take(n) {
             let ray = PathRay {
                 ray: Ray::up_to(refl.origin, rays.dir.lane(l), f32::INFINITY),
                 key: SampleKey { path: rays.path[l], ..refl.key },
-                kind: RayKind::Gloss,
+                kind: refl.ray_kind(),
                 depth: refl.depth,
                 throughput: refl.throughput,
                 split: refl.split,

@@ -105,6 +105,33 @@ struct Shading8<'q, 'b> {
     times: [f32; 8],
 }
 
+/// The lobes of one odd N gathered from up to 8 lanes, whose last rays are made together.
+#[derive(Default)]
+struct LastRays {
+    lobes: [Option<Reflection>; 8],
+    slots: [u32; 8],
+    n: usize,
+}
+
+impl LastRays {
+    /// Whether `refl` may join: the set is empty or of its N.
+    #[inline]
+    fn takes(&self, refl: &Reflection) -> bool {
+        self.lobes[0].is_none_or(|first| first.n == refl.n)
+    }
+    #[inline]
+    fn push(&mut self, refl: Reflection, slot: u32) {
+        (self.lobes[self.n], self.slots[self.n]) = (Some(refl), slot);
+        self.n += 1;
+    }
+    /// The gathered lobes, lanes past n repeating the last (None: no lobe).
+    #[inline]
+    fn lobes(&self) -> Option<[Reflection; 8]> {
+        let n = self.n.checked_sub(1)?;
+        Some(std::array::from_fn(|l| self.lobes[l.min(n)].expect("a gathered lobe")))
+    }
+}
+
 #[inline]
 fn cols(a: [[f32; 8]; 3]) -> Vec3x8 {
     Vec3x8 { x: f32x8::from(a[0]), y: f32x8::from(a[1]), z: f32x8::from(a[2]) }
@@ -279,25 +306,30 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         }
         let seed = scene.settings.seed;
-        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe); those
-        // the gloss budget lowered to one ray, 8 lobes at a time.
-        let (mut singles, mut single_slots, mut n_single) = ([None; 8], [0u32; 8], 0);
+        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe); the
+        // last rays of lobes of odd N (one ray where the gloss budget lowered N to 1, else
+        // the lone ray after the full 8s), 8 lobes of one N at a time.
+        let (mut singles, mut lasts) = (LastRays::default(), LastRays::default());
         for l in set_lanes(glossy & 0xff) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
-                if refl.n == 1 && refl.count_self_hits_of.is_none() {
-                    (singles[n_single], single_slots[n_single]) = (Some(refl), s.slots[l]);
-                    n_single += 1;
+                let set = if refl.n == 1 { &mut singles } else { &mut lasts };
+                if refl.count_self_hits_of.is_none() && refl.n % 2 == 1 && set.takes(&refl) {
+                    if refl.n > 1 {
+                        self.enqueue_lobe_head(d + 1, s.slots[l], &refl);
+                    }
+                    set.push(refl, s.slots[l]);
                 } else {
                     Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &refl, st);
                 }
             }
         }
-        if n_single > 0 {
-            let lobes = std::array::from_fn(|l| singles[l.min(n_single - 1)].expect("a gathered lobe"));
-            self.enqueue_single_gloss8(d + 1, &lobes, n_single, &single_slots);
+        for set in [&singles, &lasts] {
+            if let Some(lobes) = set.lobes() {
+                self.enqueue_last_rays8(d + 1, &lobes, set.n, &set.slots);
+            }
         }
         // Translucency lobes likewise.
         for l in set_lanes(translucent) {

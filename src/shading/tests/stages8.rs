@@ -131,6 +131,13 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
         });
         assert_eq!(packed, reference.0, "case {case}");
         rays += packed.len();
+        // Without a lone last sample (odd N), the same rays but that one.
+        let mut head = Vec::new();
+        refl.directions8_head(|g| {
+            head.extend((0..g.n).map(|i| (g.dir.lane(i).to_array().map(f32::to_bits), g.path[i])))
+        });
+        let lone = (refl.n * refl.n % 8 == 1) as usize;
+        assert_eq!(head, reference.0[..reference.0.len() - lone], "case {case}: head");
         // Lanes whose perturbed direction pointed below the surface before the fold.
         folded += (0..refl.n * refl.n)
             .filter(|&k| {
@@ -142,12 +149,13 @@ fn gloss_rays_made_8_at_once_are_the_reference_rays() {
     assert!(rays > 3000 && folded > 100, "{rays} rays, {folded} of them folded");
 }
 
-/// The packet engine makes the one ray of up to 8 glossy lobes the gloss budget lowered to
-/// N = 1 at once; each lane must be the reference's ray of its own lobe, bit for bit (keys
-/// too), for lobe directions of either sign of z (and z = ±0), any size and pattern, including
-/// directions folded back to the lobe's side of the surface.
+/// The packet engine makes the last ray of up to 8 glossy lobes of one odd N at once (the one
+/// ray of lobes the gloss budget lowered to N = 1, the lone last one of N = 3, 5, 7); each
+/// lane must be the reference's last ray of its own lobe, bit for bit (keys too), for both
+/// kinds of lobe, lobe directions of either sign of z (and z = ±0), any size and pattern,
+/// including directions folded back to the lobe's side of the surface.
 #[test]
-fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
+fn last_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
     use crate::TraceStats;
     use crate::sampling::{SampleKey, SamplePattern};
     use crate::shading::glossy_reflection::{LobeKind, Reflection};
@@ -159,8 +167,10 @@ fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
     let prims = PrimitiveSet::<f32>::from_scene(&scene);
     let mut rng = SceneRng::new(5);
     let (mut rays, mut folded, mut zero_z) = (0, 0, 0);
-    for case in 0..400 {
+    for case in 0..480 {
         let (seed, pattern) = (case as u64 / 3, SamplePattern::ALL[case % 3]);
+        let grid = [1, 1, 3, 5, 1, 7][case / 3 % 6];
+        let kind = if case / 18 % 2 == 0 { LobeKind::Reflection } else { LobeKind::Translucency };
         let lobes: [Reflection; 8] = std::array::from_fn(|l| {
             let ng = rng.vec3(-1.0, 1.0).normalize_or(Vec3::Y);
             let mut r = (rng.vec3(-1.0, 1.0) + ng * rng.range(-0.2, 1.5)).normalize_or(ng) * rng.range(0.5, 2.0);
@@ -172,7 +182,7 @@ fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
                 p: Vec3::ZERO,
                 ng,
                 r,
-                n: 1,
+                n: grid,
                 glossy: true,
                 radius: rng.range(0.01, 1.0),
                 pattern,
@@ -181,17 +191,17 @@ fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
                 split: 1.0 / 81.0,
                 depth: 3,
                 count_self_hits_of: None,
-                kind: LobeKind::Reflection,
+                kind,
             }
         });
         let n = 1 + case % 8;
-        let got = Reflection::single_rays8(&lobes, n);
+        let got = Reflection::last_rays8(&lobes, n);
         assert_eq!(got.n, n);
         for (l, lobe) in lobes.iter().enumerate().take(n) {
             let mut reference = Record::default();
             lobe.spawn(&prims, &mut reference, &mut TraceStats::default());
             let lane = (got.dir.lane(l).to_array().map(f32::to_bits), got.path[l]);
-            assert_eq!(vec![lane], reference.0, "case {case}, lane {l}");
+            assert_eq!(Some(&lane), reference.0.last(), "case {case} (N = {grid}, {kind:?}), lane {l}");
             rays += 1;
             zero_z += (lobe.r.z == 0.0) as usize;
             // Rays on the surface's side after the fold whose lobe centre was not: a fold, or
@@ -199,7 +209,7 @@ fn single_gloss_rays_made_8_lobes_at_once_are_the_reference_rays() {
             folded += (got.dir.lane(l).dot(lobe.ng) >= 0.0 && lobe.r.dot(lobe.ng) < 0.0) as usize;
         }
     }
-    assert!(rays > 1500 && zero_z > 100 && folded > 20, "{rays} rays, {zero_z} with r.z = ±0, {folded} folded");
+    assert!(rays > 1800 && zero_z > 100 && folded > 20, "{rays} rays, {zero_z} with r.z = ±0, {folded} folded");
 }
 
 /// The packet engine makes the surface points of 8 hits at once (spheres and triangles mixed
