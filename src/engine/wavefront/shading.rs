@@ -105,7 +105,8 @@ struct Shading8<'q, 'b> {
     times: [f32; 8],
 }
 
-/// The lobes of one odd N gathered from up to 8 lanes, whose last rays are made together.
+/// The lobes of one kind and one odd N gathered from up to 8 lanes, whose last rays are made
+/// together.
 #[derive(Default)]
 struct LastRays {
     lobes: [Option<Reflection>; 8],
@@ -114,6 +115,11 @@ struct LastRays {
 }
 
 impl LastRays {
+    /// The sets of one kind of lobe: N = 1, and one odd N > 1.
+    #[inline]
+    fn sets() -> [LastRays; 2] {
+        [LastRays::default(), LastRays::default()]
+    }
     /// Whether `refl` may join: the set is empty or of its N.
     #[inline]
     fn takes(&self, refl: &Reflection) -> bool {
@@ -286,7 +292,7 @@ impl<'a, 'b> TileEngine<'a, 'b> {
     /// transmits; into the next depth's queue.
     #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt"))]
     fn secondaries8(&mut self, s: &Shading8, c: &Colors8, prim: [u32; 8], st: &mut TraceStats) {
-        let (scene, prims, d) = (self.scene, self.geo, s.d);
+        let (scene, d) = (self.scene, s.d);
         let (mut mirror, mut glossy, mut transmit, mut translucent) = (0u32, 0u32, 0u32, 0u32);
         let (mut transmission, mut eta) = ([[0.0f32; 8]; 3], [0.0f32; 8]);
         let kr = |l: usize| Vec3::new(c.reflectivity[0][l], c.reflectivity[1][l], c.reflectivity[2][l]);
@@ -306,39 +312,30 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             }
         }
         let seed = scene.settings.seed;
-        // Glossy lobes per lane, 8 directions at a time (Sink::reflect, enqueue_lobe); the
-        // last rays of lobes of odd N (one ray where the gloss budget lowered N to 1, else
-        // the lone ray after the full 8s), 8 lobes of one N at a time.
-        let (mut singles, mut lasts) = (LastRays::default(), LastRays::default());
+        // Glossy and translucency lobes per lane, 8 directions at a time (Sink::reflect,
+        // enqueue_lobe); the last rays of lobes of odd N (one ray where the gloss budget
+        // lowered N to 1, else the lone ray after the full 8s), 8 lobes of one N at a time.
+        let mut sets = LastRays::sets();
         for l in set_lanes(glossy & 0xff) {
             let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
             let spl = s.sp.lane(l);
             let m = &scene.materials[spl.material as usize];
             if let Some(refl) = reflection(scene, &pr, &spl, m, kr(l), s.above.lane(l), prim[l], st) {
-                let set = if refl.n == 1 { &mut singles } else { &mut lasts };
-                if refl.count_self_hits_of.is_none() && refl.n % 2 == 1 && set.takes(&refl) {
-                    if refl.n > 1 {
-                        self.enqueue_lobe_head(d + 1, s.slots[l], &refl);
-                    }
-                    set.push(refl, s.slots[l]);
-                } else {
-                    Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &refl, st);
+                self.enqueue_lobe_of(s, l, refl, &mut sets, st);
+            }
+        }
+        self.enqueue_last_rays(d, &sets);
+        if translucent != 0 {
+            let mut sets = LastRays::sets();
+            for l in set_lanes(translucent) {
+                let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
+                let spl = s.sp.lane(l);
+                let m = &scene.materials[spl.material as usize];
+                if let Some(lobe) = translucency(scene, &pr, &spl, m, prim[l], st) {
+                    self.enqueue_lobe_of(s, l, lobe, &mut sets, st);
                 }
             }
-        }
-        for set in [&singles, &lasts] {
-            if let Some(lobes) = set.lobes() {
-                self.enqueue_last_rays8(d + 1, &lobes, set.n, &set.slots);
-            }
-        }
-        // Translucency lobes likewise.
-        for l in set_lanes(translucent) {
-            let pr = s.queue.path_ray(s.start + l, seed, d as u32 + 1);
-            let spl = s.sp.lane(l);
-            let m = &scene.materials[spl.material as usize];
-            if let Some(lobe) = translucency(scene, &pr, &spl, m, prim[l], st) {
-                Sink { engine: self, slot: s.slots[l], depth: d, time: s.times[l] }.reflect(prims, &lobe, st);
-            }
+            self.enqueue_last_rays(d, &sets);
         }
         if mirror | transmit == 0 {
             return;
@@ -370,6 +367,41 @@ impl<'a, 'b> TileEngine<'a, 'b> {
             let (rays, cut) = parents.refraction8(cols(transmission), f32x8::from(eta), transmit, cutoff);
             st.cutoff_rays += cut.count_ones() as u64;
             self.enqueue_secondaries8(d + 1, &rays, RayKind::Refraction, &s.slots, &pixel, &sample);
+        }
+    }
+
+    /// Lane l's lobe: its rays now, but for the last ray of an odd N, which joins `sets` (of
+    /// N = 1, of N > 1) when the set is empty or of its N.
+    #[inline(always)]
+    fn enqueue_lobe_of(
+        &mut self,
+        s: &Shading8,
+        l: usize,
+        refl: Reflection,
+        sets: &mut [LastRays; 2],
+        st: &mut TraceStats,
+    ) {
+        let set = &mut sets[(refl.n > 1) as usize];
+        if refl.count_self_hits_of.is_none() && refl.n % 2 == 1 && set.takes(&refl) {
+            if refl.n > 1 {
+                // SAFETY: a TileEngine exists only after `isa::require` (TileEngine::new).
+                unsafe { self.enqueue_lobe_head(s.d + 1, s.slots[l], &refl) };
+            }
+            set.push(refl, s.slots[l]);
+        } else {
+            let geo = self.geo;
+            Sink { engine: self, slot: s.slots[l], depth: s.d, time: s.times[l] }.reflect(geo, &refl, st);
+        }
+    }
+
+    /// The gathered lobes' last rays, 8 lobes at a time, into queue d + 1.
+    #[inline(always)]
+    fn enqueue_last_rays(&mut self, d: usize, sets: &[LastRays; 2]) {
+        for set in sets {
+            if let Some(lobes) = set.lobes() {
+                // SAFETY: as above.
+                unsafe { self.enqueue_last_rays8(d + 1, &lobes, set.n, &set.slots) };
+            }
         }
     }
 
