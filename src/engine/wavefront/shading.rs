@@ -1,8 +1,9 @@
 //! The shading stage: every ray of a queue that has a closest hit, 8 at a time, as the
 //! reference's [`shade`] shades each and bit-equal to it: surface points, the ambient term, ray
 //! offsets and point lights 8 lanes wide; the disk lights' samples of the 8 points 8 at a time;
-//! mirror and refracted rays 8 lanes wide; a glossy lobe per lane, 8 directions at a time, and
-//! the lobes of one ray (the gloss budget's N = 1) 8 lobes at a time. Contributions go straight
+//! mirror and refracted rays 8 lanes wide; a glossy or translucency lobe per lane, 8 directions
+//! at a time, and the last ray of lobes of odd N (the one ray where the gloss budget lowered N
+//! to 1, else the lone ray after the full 8s) 8 lobes at a time. Contributions go straight
 //! into the tile's pixels; shadow rays and secondary rays are handed on through the engine's
 //! `enqueue` methods (their light's shadow queue, the next depth's queue). When self hits are
 //! counted, each ray is shaded by [`shade`] itself, through [`Sink`], which calls only those
